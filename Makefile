@@ -1,0 +1,59 @@
+# slung — one-command set-up, build, demo and test (README.md).
+# `make demo` and `make test` each bootstrap what is missing: .venv, ROS 2 wheels, colcon build.
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+PYTHON ?= python3
+VENV := .venv
+VENV_STAMP := $(VENV)/.slung-installed
+BUILD_STAMP := install/.slung-built
+# Run a command in the workspace environment (venv + ROS prefix + install overlay).
+IN_ENV := source tools/env.sh &&
+# A sourced /opt/ros/jazzy takes the place of the PyPI wheels (DESIGN.md §3).
+ifeq ($(ROS_DISTRO),jazzy)
+ROS_REQUIREMENTS :=
+else
+ROS_REQUIREMENTS := requirements/ros-wheels.txt
+endif
+SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
+PYTEST_ARGS ?=
+
+.PHONY: help setup build demo test bench lint clean distclean
+
+help:
+	@echo "make demo   # set up, build, and run the demo (see README.md)"
+	@echo "make test   # set up, build, and run every test"
+	@echo "make build | setup | bench | lint | clean | distclean"
+
+setup: $(VENV_STAMP)
+
+$(VENV_STAMP): requirements/python.txt $(ROS_REQUIREMENTS)
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/python.txt $(addprefix -r ,$(ROS_REQUIREMENTS))
+	$(if $(ROS_REQUIREMENTS),$(VENV)/bin/python tools/fix_wheel_cmake.py $(VENV))
+	touch $@
+
+build: $(BUILD_STAMP)
+
+$(BUILD_STAMP): $(VENV_STAMP) $(SRC_FILES) colcon.meta
+	SLUNG_SKIP_OVERLAY=1 $(IN_ENV) colcon --log-base log build --base-paths src --metas colcon.meta \
+	  --event-handlers console_cohesion+ summary+ --cmake-args -DBUILD_TESTING=OFF -Wno-dev
+	touch $@
+
+demo: $(BUILD_STAMP)
+	$(IN_ENV) python tools/demo.py
+
+test: $(BUILD_STAMP)
+	$(IN_ENV) python -m pytest src --import-mode=importlib -p no:cacheprovider $(PYTEST_ARGS)
+
+bench: $(BUILD_STAMP)
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/bench.txt
+	$(IN_ENV) python bench/plant.py
+
+lint: $(VENV_STAMP)
+	$(IN_ENV) python -m compileall -q src bench tools
+
+clean:
+	rm -rf build install log
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""Scenarios, the slung CLI, graph runner, recorder, player and report."""

@@ -1,0 +1,1 @@
+"""Fractional operators, IO/FO PID controllers, SMC, mixer, trajectory, PSO tuner."""

@@ -1,0 +1,1 @@
+"""EKF estimator of drone and payload, offline bag replay."""

@@ -1,0 +1,1 @@
+"""Simulated Velodyne VLP-16 and the k-means payload tracker."""
