@@ -22,7 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "plant = slung_sim.plant_node:main",
+            "plant = slung_sim.nodes.plant:main",
         ],
     },
 )

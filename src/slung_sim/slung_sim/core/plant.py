@@ -1,0 +1,176 @@
+"""Stateful plant: the dynamics of ``dynamics`` driven by QDrone throttles, ROS-free.
+
+One ``SlungPlant`` is one vehicle (1-D state) or a batch of N vehicles stepped together
+(state of shape (STATE_SIZE, N), throttles of shape (4, N)); the tuner uses the batch form,
+the plant node the single form. Time is kept in integer nanoseconds so that stamps never drift.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import dynamics
+from .dynamics import SlungParams
+from .vehicle import QDroneActuation
+
+#: A tension below this (N) flags the cable as slack; the margin only hides round-off at zero.
+SLACK_TENSION_N = -1e-6
+
+
+class PlantModelError(RuntimeError):
+    """The rigid-cable model left its domain (cable horizontal or above the drone, or non-finite state)."""
+
+
+@dataclass
+class PlantConfig:
+    """Everything that defines a plant run apart from the initial state."""
+
+    params: SlungParams = field(default_factory=SlungParams)
+    actuation: QDroneActuation = field(default_factory=QDroneActuation)
+    dt: float = 1e-3          # control period [s]; one ``step`` advances this much
+    substeps: int = 1         # RK4 steps per control period
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first out-of-range parameter."""
+        self.params.validate()
+        self.actuation.validate()
+        if not (self.dt > 0.0 and self.dt <= 0.1):
+            raise ValueError(f"parameter 'dt' must be in (0, 0.1] s, got {self.dt!r}")
+        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 100):
+            raise ValueError(f"parameter 'substeps' must be an integer in [1, 100], got {self.substeps!r}")
+
+
+class SlungPlant:
+    """Drone + payload integrated with RK4; thrust and torques from throttles (thesis eq. 6.38)."""
+
+    def __init__(self, config: PlantConfig, state: np.ndarray):
+        config.validate()
+        self.config = config
+        self.state = np.array(state, dtype=float)
+        if self.state.shape[0] != dynamics.STATE_SIZE or self.state.ndim not in (1, 2):
+            raise ValueError(f"state must have shape ({dynamics.STATE_SIZE},) or ({dynamics.STATE_SIZE}, N)")
+        self._mix = config.actuation.matrix()
+        self._dt_ns = int(round(config.dt * 1e9))
+        self.step_count = 0
+        zeros = np.zeros(self.batch_shape)
+        self.throttle = np.zeros((4,) + self.batch_shape)
+        self.drone_acceleration = np.zeros((3,) + self.batch_shape)
+        self.tension = zeros.copy() if self.batch_shape else 0.0
+        self.slack = np.zeros(self.batch_shape, dtype=bool) if self.batch_shape else False
+        self.slack_count = np.zeros(self.batch_shape, dtype=int) if self.batch_shape else 0
+        self._check_state()
+        zero = np.zeros((3, 1)) if self.batch_shape else [0.0, 0.0, 0.0]
+        self._update_outputs(0.0, zero, zero)
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """() for one plant, (N,) for a batch."""
+        return self.state.shape[1:]
+
+    @property
+    def time_ns(self) -> int:
+        """Sim time [ns] of the current state."""
+        return self.step_count * self._dt_ns
+
+    @property
+    def time(self) -> float:
+        """Sim time [s] of the current state."""
+        return self.time_ns * 1e-9
+
+    def step(self, throttle, drone_force=(0.0, 0.0, 0.0), payload_force=(0.0, 0.0, 0.0)) -> None:
+        """Advance one control period with throttles u1..u4 (held), external forces in map [N].
+
+        Throttles must be finite; they are clipped to the physical range [0, 1].
+        Raises ``ValueError`` for non-finite inputs (the state is left untouched) and
+        ``PlantModelError`` when the rigid-cable model leaves its domain.
+        """
+        u = np.asarray(throttle, dtype=float)
+        drone_f = np.asarray(drone_force, dtype=float)
+        payload_f = np.asarray(payload_force, dtype=float)
+        if not (np.isfinite(u).all() and np.isfinite(drone_f).all() and np.isfinite(payload_f).all()):
+            raise ValueError("non-finite throttle or external force rejected by the plant")
+        u = np.minimum(np.maximum(u, 0.0), 1.0)
+        wrench = self._mix @ u
+        if self.batch_shape:
+            thrust, torque = wrench[0], wrench[1:4]
+            drone_f = drone_f.reshape(3, -1)
+            payload_f = payload_f.reshape(3, -1)
+        else:
+            thrust, *torque = wrench.tolist()
+            drone_f, payload_f = drone_f.tolist(), payload_f.tolist()
+        h = self.config.dt / self.config.substeps
+        state = self.state
+        try:
+            for _ in range(self.config.substeps):
+                state, _ = dynamics.rk4_step(state, h, thrust, torque, drone_f, payload_f, self.config.params)
+        except ValueError as exc:  # math.sqrt of a negative number: the cable passed horizontal
+            raise PlantModelError(f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}") from exc
+        self.state = state
+        self.throttle = u
+        self.step_count += 1
+        self._check_state()
+        self._update_outputs(thrust, drone_f, payload_f)
+
+    def _check_state(self) -> None:
+        s = self.state
+        if not np.isfinite(s).all():
+            raise PlantModelError(f"non-finite plant state at t={self.time:.3f} s")
+        dx, dy = s[3] - s[0], s[4] - s[1]
+        if np.any(self.config.params.cable_length ** 2 - dx * dx - dy * dy <= 0.0):
+            raise PlantModelError(f"payload at or above the drone at t={self.time:.3f} s")
+
+    def _update_outputs(self, thrust, drone_force, payload_force) -> None:
+        """Drone acceleration, cable tension and slack flag at the current state and held input."""
+        batch = bool(self.batch_shape)
+        s = self.state if batch else self.state.tolist()
+        zb = dynamics.body_z_axis(*s[10:14])
+        force = [thrust * zb[i] + drone_force[i] for i in range(3)]
+        qdd, tension = dynamics.translational_acceleration(
+            s[0:5], s[5:10], force, payload_force, self.config.params, sqrt=np.sqrt if batch else math.sqrt)
+        self.drone_acceleration = np.array(qdd[:3])
+        self.tension = tension
+        self.slack = tension < SLACK_TENSION_N
+        self.slack_count = self.slack_count + self.slack
+
+    # Convenience views -------------------------------------------------------------------
+    @property
+    def drone_position(self) -> np.ndarray:
+        """(xd, yd, zd) in map [m]."""
+        return self.state[0:3]
+
+    @property
+    def drone_velocity(self) -> np.ndarray:
+        """(ẋd, ẏd, żd) in map [m/s]."""
+        return self.state[5:8]
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Unit quaternion (w, x, y, z), base_link → map."""
+        return self.state[dynamics.QUAT_SLICE]
+
+    @property
+    def angular_velocity(self) -> np.ndarray:
+        """Body rates (FLU) [rad/s]."""
+        return self.state[dynamics.OMEGA_SLICE]
+
+    @property
+    def payload_position(self) -> np.ndarray:
+        """(xp, yp, zp) in map [m]."""
+        return dynamics.payload_position(self.state, self.config.params)
+
+    @property
+    def payload_velocity(self) -> np.ndarray:
+        """Payload velocity in map [m/s]."""
+        return dynamics.payload_velocity(self.state, self.config.params)
+
+    @property
+    def swing_angle(self):
+        """Cable angle from the downward vertical [rad]."""
+        return dynamics.swing_angle(self.state, self.config.params)
+
+    @property
+    def energy(self):
+        """Total mechanical energy [J]."""
+        return dynamics.mechanical_energy(self.state, self.config.params)

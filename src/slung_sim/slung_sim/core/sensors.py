@@ -1,0 +1,128 @@
+"""Simulated drone sensors, ROS-free: a Vicon-like motion capture and an IMU (thesis §6.1.1).
+
+All noise is drawn from ``numpy.random.Generator`` streams spawned from one seed, one stream per
+sensor, so a run is reproducible and adding a sensor does not change another's noise.
+Stamps are integer nanoseconds of sim time at which the data was *valid*; the motion capture
+releases a sample only ``delay`` after that (transport delay, thesis §6.1.1: ≈ 10 ms).
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def sensor_generators(seed: int, count: int) -> list[np.random.Generator]:
+    """``count`` independent generators from one seed."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(count)]
+
+
+def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a ⊗ b of (w, x, y, z) quaternions."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw])
+
+
+def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
+    """quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``."""
+    angle = float(np.linalg.norm(rotation_noise))
+    if angle < 1e-12:
+        return np.array(quat, dtype=float)
+    axis = rotation_noise / angle
+    delta = np.concatenate(([math.cos(angle / 2.0)], math.sin(angle / 2.0) * axis))
+    out = quaternion_multiply(np.asarray(quat, dtype=float), delta)
+    return out / np.linalg.norm(out)
+
+
+@dataclass(frozen=True)
+class MocapSample:
+    """One motion-capture pose: stamp [ns] when valid, position [m] and quaternion in map."""
+
+    stamp_ns: int
+    position: np.ndarray
+    orientation: np.ndarray
+
+
+class MotionCapture:
+    """Vicon-like pose sensor: ``rate_hz`` samples, Gaussian noise, fixed transport delay."""
+
+    def __init__(self, rate_hz: float = 100.0, delay_s: float = 0.01, position_noise_m: float = 0.001,
+                 orientation_noise_rad: float = 0.001, rng: np.random.Generator | None = None):
+        if not rate_hz > 0.0:
+            raise ValueError(f"parameter 'mocap_rate' must be > 0, got {rate_hz!r}")
+        if not delay_s >= 0.0:
+            raise ValueError(f"parameter 'mocap_delay' must be >= 0, got {delay_s!r}")
+        if not (position_noise_m >= 0.0 and orientation_noise_rad >= 0.0):
+            raise ValueError("parameters 'mocap_position_noise' and 'mocap_orientation_noise' must be >= 0")
+        self.period_ns = int(round(1e9 / rate_hz))
+        self.delay_ns = int(round(delay_s * 1e9))
+        self.position_noise = position_noise_m
+        self.orientation_noise = orientation_noise_rad
+        self.rng = rng or np.random.default_rng(0)
+        self._pending: deque[tuple[int, MocapSample]] = deque()
+
+    def observe(self, time_ns: int, position: np.ndarray, orientation: np.ndarray) -> None:
+        """Take a sample if ``time_ns`` is a sampling instant; it is released after the delay."""
+        if time_ns % self.period_ns:
+            return
+        noisy_position = np.asarray(position, dtype=float) + self.rng.normal(0.0, self.position_noise, 3)
+        noisy_orientation = perturb_quaternion(orientation, self.rng.normal(0.0, self.orientation_noise, 3))
+        self._pending.append((time_ns + self.delay_ns, MocapSample(time_ns, noisy_position, noisy_orientation)))
+
+    def release(self, time_ns: int) -> list[MocapSample]:
+        """Samples whose transport delay has elapsed by ``time_ns``, oldest first."""
+        out = []
+        while self._pending and self._pending[0][0] <= time_ns:
+            out.append(self._pending.popleft()[1])
+        return out
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """Attitude estimate, body rates [rad/s] and specific force [m/s²] in base_link."""
+
+    stamp_ns: int
+    orientation: np.ndarray
+    angular_velocity: np.ndarray
+    linear_acceleration: np.ndarray
+
+
+class Imu:
+    """IMU on the drone: attitude (as the flight software's estimate), gyro and accelerometer."""
+
+    def __init__(self, orientation_noise_rad: float = 0.002, gyro_noise_rad_s: float = 0.005,
+                 accel_noise_m_s2: float = 0.05, gravity: float = 9.81, rng: np.random.Generator | None = None):
+        for name, value in (("imu_orientation_noise", orientation_noise_rad), ("imu_gyro_noise", gyro_noise_rad_s),
+                            ("imu_accel_noise", accel_noise_m_s2)):
+            if not value >= 0.0:
+                raise ValueError(f"parameter '{name}' must be >= 0, got {value!r}")
+        self.orientation_noise = orientation_noise_rad
+        self.gyro_noise = gyro_noise_rad_s
+        self.accel_noise = accel_noise_m_s2
+        self.gravity = gravity
+        self.rng = rng or np.random.default_rng(1)
+
+    def sample(self, time_ns: int, orientation: np.ndarray, angular_velocity: np.ndarray,
+               acceleration_world: np.ndarray) -> ImuSample:
+        """Noisy reading at ``time_ns``; the accelerometer measures Rᵀ (a - g) with g = (0, 0, -g)."""
+        rotation = rotation_matrix(orientation)
+        specific_force = rotation.T @ (np.asarray(acceleration_world, dtype=float) + np.array([0.0, 0.0, self.gravity]))
+        noise = self.rng.normal(0.0, 1.0, 9)
+        return ImuSample(time_ns,
+                         perturb_quaternion(orientation, self.orientation_noise * noise[0:3]),
+                         np.asarray(angular_velocity, dtype=float) + self.gyro_noise * noise[3:6],
+                         specific_force + self.accel_noise * noise[6:9])
+
+
+def rotation_matrix(quat: np.ndarray) -> np.ndarray:
+    """3×3 rotation matrix (body → world) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])

@@ -1,0 +1,70 @@
+"""One simulated vehicle with its sensors: what the plant node publishes each step, ROS-free."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .plant import PlantConfig, SlungPlant
+from .sensors import Imu, ImuSample, MocapSample, MotionCapture, sensor_generators
+
+
+@dataclass
+class SensorConfig:
+    """Noise and timing of the drone's sensors (thesis §6.1.1; REFERENCE.md)."""
+
+    mocap_rate: float = 100.0                 # Hz
+    mocap_delay: float = 0.01                 # s
+    mocap_position_noise: float = 0.001       # m (1σ)
+    mocap_orientation_noise: float = 0.001    # rad (1σ)
+    imu_orientation_noise: float = 0.002      # rad (1σ)
+    imu_gyro_noise: float = 0.005             # rad/s (1σ)
+    imu_accel_noise: float = 0.05             # m/s² (1σ)
+    seed: int = 0
+
+
+@dataclass
+class StepOutputs:
+    """Sensor data available at ``time_ns``: an IMU sample and the mocap samples released now."""
+
+    time_ns: int
+    imu: ImuSample
+    mocap: list[MocapSample] = field(default_factory=list)
+
+
+class VehicleSimulation:
+    """A ``SlungPlant`` with a motion capture and an IMU attached; one vehicle (no batch)."""
+
+    def __init__(self, config: PlantConfig, state: np.ndarray, sensors: SensorConfig | None = None,
+                 payload_force=(0.0, 0.0, 0.0), drone_force=(0.0, 0.0, 0.0)):
+        self.sensors = sensors or SensorConfig()
+        self.plant = SlungPlant(config, state)
+        if self.plant.batch_shape:
+            raise ValueError("VehicleSimulation simulates one vehicle; use SlungPlant for batches")
+        mocap_rng, imu_rng = sensor_generators(self.sensors.seed, 2)
+        s = self.sensors
+        self.mocap = MotionCapture(s.mocap_rate, s.mocap_delay, s.mocap_position_noise,
+                                   s.mocap_orientation_noise, mocap_rng)
+        self.imu = Imu(s.imu_orientation_noise, s.imu_gyro_noise, s.imu_accel_noise,
+                       config.params.gravity, imu_rng)
+        self.payload_force = np.asarray(payload_force, dtype=float)
+        self.drone_force = np.asarray(drone_force, dtype=float)
+        self._outputs = self._measure()
+
+    @property
+    def outputs(self) -> StepOutputs:
+        """Sensor data at the current state."""
+        return self._outputs
+
+    def step(self, throttle) -> StepOutputs:
+        """Advance one control period with ``throttle`` held; return the new sensor data."""
+        self.plant.step(throttle, self.drone_force, self.payload_force)
+        self._outputs = self._measure()
+        return self._outputs
+
+    def _measure(self) -> StepOutputs:
+        p = self.plant
+        t = p.time_ns
+        self.mocap.observe(t, p.drone_position, p.quaternion)
+        return StepOutputs(t, self.imu.sample(t, p.quaternion, p.angular_velocity, p.drone_acceleration),
+                           self.mocap.release(t))

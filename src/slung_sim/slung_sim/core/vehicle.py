@@ -1,0 +1,52 @@
+"""The Quanser QDrone's actuation model (thesis §6.1.2.3, eqs. 6.33-6.38), ROS-free.
+
+Motor layout implied by the thesis's torque rules, in base_link (FLU: x forward, y left):
+motor 1 back-right, motor 2 front-right, motor 3 back-left, motor 4 front-left; motors 1 and 4
+spin clockwise, 2 and 3 counter-clockwise. The plant applies ``M @ u`` and the mixer inverts
+it, so the one matrix below is the single source of both.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class QDroneActuation:
+    """Actuator constants: Kf max thrust per motor [N], Kt torque per propeller [N m], arm lengths [m]."""
+
+    kf: float = 5.11
+    kt: float = 0.0487
+    l_roll: float = 0.2    # motor centre-to-centre distance along body y (not given by the thesis)
+    l_pitch: float = 0.2   # motor centre-to-centre distance along body x (not given by the thesis)
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first out-of-range constant."""
+        for name in ("kf", "kt", "l_roll", "l_pitch"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"parameter '{name}' must be a finite number > 0, got {value!r}")
+
+    def matrix(self) -> np.ndarray:
+        """M of thesis eq. 6.38: [F, τx, τy, τz]ᵀ = M u."""
+        kf, kt = self.kf, self.kt
+        r = kf * self.l_roll / 2.0
+        p = kf * self.l_pitch / 2.0
+        return np.array([[kf, kf, kf, kf],
+                         [-r, -r, r, r],
+                         [p, -p, p, -p],
+                         [kt, -kt, -kt, kt]])
+
+    def wrench_from_throttle(self, throttle: np.ndarray) -> np.ndarray:
+        """[F, τx, τy, τz] (N, N m in base_link) from throttles u1..u4 (shape (4,) or (4, N))."""
+        return self.matrix() @ np.asarray(throttle, dtype=float)
+
+    def throttle_from_wrench(self, wrench: np.ndarray) -> np.ndarray:
+        """u = M⁻¹ [F, τx, τy, τz] (thesis eq. 6.37), unclipped; shape (4,) or (4, N)."""
+        return np.linalg.solve(self.matrix(), np.asarray(wrench, dtype=float))
+
+    def hover_throttle(self, total_mass: float, gravity: float = 9.81) -> float:
+        """Equal throttle on all motors whose thrust carries ``total_mass``: (M+m) g / (4 Kf)."""
+        return total_mass * gravity / (4.0 * self.kf)

@@ -1,0 +1,158 @@
+"""rclpy helpers shared by every slung node: ranged parameters, diagnostics, QoS, entry points.
+
+The other packages' nodes import these too, so that every node declares its parameters, reports
+its health and starts/stops the same way.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Sequence
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+
+#: Lockstep streams: nothing may be dropped, so reliable with a generous queue.
+LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: Latest-value streams (setpoints, status) where a late joiner wants the last sample.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock: reliable publisher, compatible with rclpy's best-effort time-source subscription.
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def stream_qos(lockstep: bool) -> QoSProfile:
+    """QoS of a sensor stream: reliable in lockstep, sensor-data (best effort) when free-running."""
+    return LOCKSTEP_QOS if lockstep else qos_profile_sensor_data
+
+
+class ParameterRangeError(ValueError):
+    """A parameter is out of its documented range; the message names it."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One ROS parameter: name, default (its type is the parameter's type), range and meaning."""
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    length: int | None = None   # for array parameters: required number of elements
+
+    def descriptor(self) -> ParameterDescriptor:
+        """A ``ParameterDescriptor`` carrying the description and the numeric range."""
+        text = self.description
+        descriptor = ParameterDescriptor(description=text)
+        if isinstance(self.default, bool) or self.low is None or self.high is None:
+            return descriptor
+        if isinstance(self.default, int):
+            descriptor.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=0)]
+        elif isinstance(self.default, float):
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(self.low),
+                                                                  to_value=float(self.high), step=0.0)]
+        return descriptor
+
+    def check(self, value: Any) -> None:
+        """Raise ``ParameterRangeError`` if ``value`` breaks what the descriptor cannot express."""
+        if isinstance(self.default, (list, tuple)):
+            if self.length is not None and len(value) != self.length:
+                raise ParameterRangeError(
+                    f"parameter '{self.name}' must have {self.length} elements, got {len(value)}")
+            for item in value:
+                if isinstance(item, float) and not math.isfinite(item):
+                    raise ParameterRangeError(f"parameter '{self.name}' must be finite, got {list(value)}")
+                self._check_bounds(item, list(value))
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ParameterRangeError(f"parameter '{self.name}' must be finite, got {value}")
+            self._check_bounds(value, value)
+
+    def _check_bounds(self, item: float, shown: Any) -> None:
+        if (self.low is not None and item < self.low) or (self.high is not None and item > self.high):
+            raise ParameterRangeError(
+                f"parameter '{self.name}' = {shown} is out of range [{self.low}, {self.high}]: {self.description}")
+
+
+def declare_parameters(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
+    """Declare every spec on ``node`` and return the values; raise ``ParameterRangeError`` on a bad one."""
+    values: dict[str, Any] = {}
+    for spec in specs:
+        try:
+            param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        except ParameterException as exc:
+            raise ParameterRangeError(
+                f"parameter '{spec.name}' rejected: {exc} (range [{spec.low}, {spec.high}]: {spec.description})"
+            ) from exc
+        value = param.value
+        if isinstance(spec.default, (list, tuple)):
+            value = list(value)
+        spec.check(value)
+        values[spec.name] = value
+    return values
+
+
+def to_time_msg(time_ns: int) -> Time:
+    """``builtin_interfaces/Time`` from integer nanoseconds."""
+    return Time(sec=int(time_ns // 1_000_000_000), nanosec=int(time_ns % 1_000_000_000))
+
+
+def from_time_msg(stamp: Time) -> int:
+    """Integer nanoseconds from ``builtin_interfaces/Time``."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+class Diagnostics:
+    """Publishes one ``DiagnosticStatus`` of this node on ``/diagnostics``."""
+
+    OK = DiagnosticStatus.OK
+    WARN = DiagnosticStatus.WARN
+    ERROR = DiagnosticStatus.ERROR
+
+    def __init__(self, node: Node, hardware_id: str = "slung"):
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+        self._name = f"{node.get_namespace().rstrip('/')}/{node.get_name()}".lstrip("/")
+        self._hardware_id = hardware_id
+
+    def publish(self, stamp_ns: int, level: bytes, message: str, values: dict[str, Any]) -> None:
+        """Publish ``level`` (OK/WARN/ERROR), a one-line ``message`` and key/value counters."""
+        status = DiagnosticStatus(level=level, name=self._name, message=message,
+                                  hardware_id=self._hardware_id,
+                                  values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = to_time_msg(stamp_ns)
+        self._pub.publish(array)
+
+
+def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) -> int:
+    """Entry point body of every executable: init, build the node, spin, shut down cleanly.
+
+    A ``ParameterRangeError`` while building the node stops it at start with the message and
+    exit code 2. Ctrl-C and external shutdown end it with exit code 0.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except ParameterRangeError as exc:
+        print(f"[ERROR] [{getattr(factory, 'NODE_NAME', factory.__name__)}]: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
