@@ -43,7 +43,7 @@ demo: $(BUILD_STAMP)
 	$(IN_ENV) python tools/demo.py
 
 test: $(BUILD_STAMP)
-	$(IN_ENV) python -m pytest src --import-mode=importlib -p no:cacheprovider $(PYTEST_ARGS)
+	$(IN_ENV) python -m pytest $(PYTEST_ARGS)
 
 bench: $(BUILD_STAMP)
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/bench.txt

@@ -156,3 +156,23 @@ def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) ->
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def resolve_executable(package: str, executable: str) -> str:
+    """Path of ``executable`` of ``package`` found through the ament index, as ``ros2 run`` does.
+
+    ``ros2 run`` looks up the package prefix in the ament index and takes the file
+    ``<prefix>/lib/<package>/<executable>``; a missing package or file raises ``LookupError``.
+    """
+    import os
+
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+    try:
+        prefix = get_package_prefix(package)
+    except PackageNotFoundError as exc:
+        raise LookupError(f"package '{package}' not found in the ament index") from exc
+    path = os.path.join(prefix, "lib", package, executable)
+    if not (os.path.isfile(path) and os.access(path, os.X_OK)):
+        raise LookupError(f"no executable '{executable}' in {os.path.dirname(path)}")
+    return path

@@ -121,7 +121,7 @@ class PlantNode(Node):
         self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor_command, stream_qos(True))
         self._throttle = np.zeros(4)
         self.counters = {"steps": 0, "missed_steps": 0, "stale_commands": 0, "rejected_commands": 0,
-                         "cable_slack_steps": 0, "model_errors": 0}
+                         "cable_slack_steps": 0, "model_errors": 0, "overruns": 0}
         self._seen_command = False
         self._failed = False
         self._last_advance_wall = time.monotonic()
@@ -130,6 +130,8 @@ class PlantNode(Node):
             self._timer = self.create_timer(self.p["command_timeout"], self._on_lockstep_timeout)
         else:
             self._wall_start = time.monotonic()
+            self._sim_at_wall_start = 0
+            self._max_steps_per_tick = max(1, int(round(0.01 * rate)))
             self._timer = self.create_timer(0.001, self._on_free_running_tick)
         self.get_logger().info(
             f"plant ready: {'lockstep' if self._lockstep else 'free-running'}, {rate:.0f} Hz, "
@@ -169,9 +171,21 @@ class PlantNode(Node):
         self._advance()
 
     def _on_free_running_tick(self) -> None:
-        due_ns = (time.monotonic() - self._wall_start) * self.p["real_time_factor"] * 1e9
-        while self.sim.plant.time_ns + 1 <= due_ns and not self._finished():
+        """Catch up with wall time x real_time_factor, at most 10 ms of sim time per tick.
+
+        When the machine cannot keep the requested factor, the schedule is re-based instead of
+        piling up a backlog (which would starve every other callback); it is counted.
+        """
+        rtf = self.p["real_time_factor"]
+        due_ns = self._sim_at_wall_start + (time.monotonic() - self._wall_start) * rtf * 1e9
+        for _ in range(self._max_steps_per_tick):
+            if self.sim.plant.time_ns + 1 > due_ns or self._finished():
+                return
             self._advance()
+        if self.sim.plant.time_ns + 1 <= due_ns:
+            self.counters["overruns"] += 1
+            self._wall_start = time.monotonic()
+            self._sim_at_wall_start = self.sim.plant.time_ns
 
     # Stepping ----------------------------------------------------------------------------
     def _finished(self) -> bool:

@@ -1,0 +1,71 @@
+"""Every slung executable resolves through the ament index as `ros2 run` does, starts and stops."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+from ament_index_python.packages import get_packages_with_prefixes
+
+from slung_sim.nodes.common import resolve_executable
+
+#: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
+EXPECTED = [("slung_sim", "plant")]
+
+
+def installed_executables():
+    found = []
+    for package, prefix in sorted(get_packages_with_prefixes().items()):
+        lib = os.path.join(prefix, "lib", package)
+        if package.startswith("slung_") and os.path.isdir(lib):
+            found += [(package, name) for name in sorted(os.listdir(lib))
+                      if os.access(os.path.join(lib, name), os.X_OK)]
+    return found
+
+
+def test_expected_executables_are_installed():
+    assert set(EXPECTED) <= set(installed_executables())
+
+
+def test_resolution_fails_clearly_for_unknown_names():
+    with pytest.raises(LookupError, match="no_such_pkg"):
+        resolve_executable("no_such_pkg", "plant")
+    with pytest.raises(LookupError, match="no_such_exe"):
+        resolve_executable("slung_sim", "no_such_exe")
+
+
+def _start(package, executable, *ros_args):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(60 + os.getpid() % 30), PYTHONUNBUFFERED="1")
+    cmd = [resolve_executable(package, executable), "--ros-args", *ros_args]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+
+
+@pytest.mark.parametrize("package, executable", installed_executables())
+def test_executable_starts_and_stops_on_sigint(package, executable):
+    proc = _start(package, executable)
+    time.sleep(2.5)
+    assert proc.poll() is None, proc.communicate()[0]
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=15)
+    assert proc.returncode == 0, out
+    assert "ready" in out
+
+
+def test_params_file_is_read(tmp_path):
+    params = tmp_path / "plant.yaml"
+    params.write_text("plant:\n  ros__parameters:\n    cable_length: 1.5\n    fixed_drone: true\n")
+    proc = _start("slung_sim", "plant", "--params-file", str(params))
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=15)
+    assert "L=1.5 m" in out and "fixed drone" in out
+
+
+@pytest.mark.parametrize("name, value", [("cable_length", "-1.0"), ("payload_mass", "-0.5")])
+def test_out_of_range_parameter_exits_with_a_message_naming_it(name, value):
+    proc = _start("slung_sim", "plant", "-p", f"{name}:={value}")
+    out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 2
+    assert f"parameter '{name}'" in out
