@@ -9,6 +9,10 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>slung_msgs</exec_depend>
+  <exec_depend>slung_sim</exec_depend>
+  <exec_depend>slung_control</exec_depend>
+  <exec_depend>slung_lidar</exec_depend>
+  <exec_depend>slung_estimation</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -13,6 +13,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -22,7 +23,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "slung = slung_bringup.cli:main",
+            "recorder = slung_bringup.nodes.recorder:main",
         ],
     },
 )

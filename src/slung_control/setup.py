@@ -22,7 +22,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "controller = slung_control.nodes.controller:main",
+            "mixer = slung_control.nodes.mixer:main",
+            "trajectory = slung_control.nodes.trajectory:main",
         ],
     },
 )

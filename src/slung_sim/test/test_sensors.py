@@ -57,3 +57,13 @@ def test_quaternion_perturbation_is_a_rotation_of_the_given_angle():
     angle = np.arccos((np.trace(r0.T @ r) - 1.0) / 2.0)
     assert angle == pytest.approx(0.01, rel=1e-6)
     assert np.allclose(r @ r.T, np.eye(3), atol=1e-12)
+
+
+def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
+    from slung_sim.core.sensors import rotate_into_body
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        v = rng.normal(size=3)
+        assert np.allclose(rotate_into_body(q, v), rotation_matrix(q).T @ v, atol=1e-12)

@@ -31,13 +31,13 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
     """quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``."""
-    angle = float(np.linalg.norm(rotation_noise))
+    nx, ny, nz = (float(v) for v in rotation_noise)
+    angle = math.sqrt(nx * nx + ny * ny + nz * nz)
     if angle < 1e-12:
         return np.array(quat, dtype=float)
-    axis = rotation_noise / angle
-    delta = np.concatenate(([math.cos(angle / 2.0)], math.sin(angle / 2.0) * axis))
-    out = quaternion_multiply(np.asarray(quat, dtype=float), delta)
-    return out / np.linalg.norm(out)
+    k = math.sin(angle / 2.0) / angle
+    out = quaternion_multiply(np.asarray(quat, dtype=float), (math.cos(angle / 2.0), k * nx, k * ny, k * nz))
+    return out / math.sqrt(float(out @ out))
 
 
 @dataclass(frozen=True)
@@ -94,10 +94,15 @@ class ImuSample:
 
 
 class Imu:
-    """IMU on the drone: attitude (as the flight software's estimate), gyro and accelerometer."""
+    """IMU on the drone: attitude (as the flight software's estimate), gyro and accelerometer.
+
+    Noise is drawn in blocks of ``block`` samples (the same stream as one draw per sample would
+    give, just fewer calls), since the IMU is sampled at the control rate.
+    """
 
     def __init__(self, orientation_noise_rad: float = 0.002, gyro_noise_rad_s: float = 0.005,
-                 accel_noise_m_s2: float = 0.05, gravity: float = 9.81, rng: np.random.Generator | None = None):
+                 accel_noise_m_s2: float = 0.05, gravity: float = 9.81, rng: np.random.Generator | None = None,
+                 block: int = 1000):
         for name, value in (("imu_orientation_noise", orientation_noise_rad), ("imu_gyro_noise", gyro_noise_rad_s),
                             ("imu_accel_noise", accel_noise_m_s2)):
             if not value >= 0.0:
@@ -107,17 +112,40 @@ class Imu:
         self.accel_noise = accel_noise_m_s2
         self.gravity = gravity
         self.rng = rng or np.random.default_rng(1)
+        self._block = block
+        self._noise = np.empty((0, 9))
+        self._next = 0
+
+    def _draw(self) -> np.ndarray:
+        if self._next >= len(self._noise):
+            self._noise = self.rng.normal(0.0, 1.0, (self._block, 9))
+            self._next = 0
+        row = self._noise[self._next]
+        self._next += 1
+        return row
 
     def sample(self, time_ns: int, orientation: np.ndarray, angular_velocity: np.ndarray,
                acceleration_world: np.ndarray) -> ImuSample:
-        """Noisy reading at ``time_ns``; the accelerometer measures Rᵀ (a - g) with g = (0, 0, -g)."""
-        rotation = rotation_matrix(orientation)
-        specific_force = rotation.T @ (np.asarray(acceleration_world, dtype=float) + np.array([0.0, 0.0, self.gravity]))
-        noise = self.rng.normal(0.0, 1.0, 9)
+        """Noisy reading at ``time_ns``; the accelerometer measures Rᵀ (a − g) with g = (0, 0, −g)."""
+        noise = self._draw()
+        a = np.asarray(acceleration_world, dtype=float) + np.array([0.0, 0.0, self.gravity])
+        specific_force = rotate_into_body(orientation, a)
         return ImuSample(time_ns,
                          perturb_quaternion(orientation, self.orientation_noise * noise[0:3]),
                          np.asarray(angular_velocity, dtype=float) + self.gyro_noise * noise[3:6],
                          specific_force + self.accel_noise * noise[6:9])
+
+
+def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """Rᵀ v for the rotation (body → world) of the unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat.tolist()
+    vx, vy, vz = vector.tolist()
+    # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
+    ux, uy, uz = -x, -y, -z
+    cx = uy * vz - uz * vy + w * vx
+    cy = uz * vx - ux * vz + w * vy
+    cz = ux * vy - uy * vx + w * vz
+    return np.array([vx + 2.0 * (uy * cz - uz * cy), vy + 2.0 * (uz * cx - ux * cz), vz + 2.0 * (ux * cy - uy * cx)])
 
 
 def rotation_matrix(quat: np.ndarray) -> np.ndarray:

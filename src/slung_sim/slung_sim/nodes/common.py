@@ -53,7 +53,8 @@ class ParamSpec:
     def descriptor(self) -> ParameterDescriptor:
         """A ``ParameterDescriptor`` carrying the description and the numeric range."""
         text = self.description
-        descriptor = ParameterDescriptor(description=text)
+        # dynamic typing: a YAML 2 for a float parameter is accepted and converted in ``check``
+        descriptor = ParameterDescriptor(description=text, dynamic_typing=True)
         if isinstance(self.default, bool) or self.low is None or self.high is None:
             return descriptor
         if isinstance(self.default, int):
@@ -62,6 +63,22 @@ class ParamSpec:
             descriptor.floating_point_range = [FloatingPointRange(from_value=float(self.low),
                                                                   to_value=float(self.high), step=0.0)]
         return descriptor
+
+    def coerce(self, value: Any) -> Any:
+        """``value`` converted to the default's type (int → float), or ``ParameterRangeError``."""
+        expected = type(self.default)
+        if isinstance(self.default, float) and isinstance(value, int) and not isinstance(value, bool):
+            return float(value)
+        if isinstance(self.default, (list, tuple)):
+            if not isinstance(value, (list, tuple)) and not hasattr(value, "__len__"):
+                raise ParameterRangeError(f"parameter '{self.name}' must be a list, got {value!r}")
+            value = list(value)
+            if self.default and isinstance(self.default[0], float):
+                value = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
+            return value
+        if not isinstance(value, expected) or (isinstance(value, bool) != isinstance(self.default, bool)):
+            raise ParameterRangeError(f"parameter '{self.name}' must be of type {expected.__name__}, got {value!r}")
+        return value
 
     def check(self, value: Any) -> None:
         """Raise ``ParameterRangeError`` if ``value`` breaks what the descriptor cannot express."""
@@ -94,9 +111,7 @@ def declare_parameters(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]
             raise ParameterRangeError(
                 f"parameter '{spec.name}' rejected: {exc} (range [{spec.low}, {spec.high}]: {spec.description})"
             ) from exc
-        value = param.value
-        if isinstance(spec.default, (list, tuple)):
-            value = list(value)
+        value = spec.coerce(param.value)
         spec.check(value)
         values[spec.name] = value
     return values

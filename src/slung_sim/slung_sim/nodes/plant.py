@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
+from rclpy.task import Future
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
@@ -49,7 +50,7 @@ PLANT_PARAMETERS = (
     ParamSpec("command_timeout", 2.0, "lockstep: wall seconds to wait for a command before holding the last", 0.001, 600.0),
     ParamSpec("real_time_factor", 1.0, "free-running: sim seconds per wall second", 0.01, 1000.0),
     ParamSpec("duration", 0.0, "stop advancing at this sim time [s]; 0 runs forever", 0.0, 1e7),
-    ParamSpec("state_rate", 1000.0, "rate of slung/state [Hz] (a divisor of control_rate)", 1.0, 10000.0),
+    ParamSpec("state_rate", 100.0, "rate of slung/state [Hz] (a divisor of control_rate)", 1.0, 10000.0),
     ParamSpec("mocap_rate", 100.0, "motion capture rate [Hz]", 1.0, 1000.0),
     ParamSpec("mocap_delay", 0.01, "motion capture transport delay [s]", 0.0, 1.0),
     ParamSpec("mocap_position_noise", 0.001, "motion capture position noise 1 sigma [m]", 0.0, 1.0),
@@ -124,7 +125,9 @@ class PlantNode(Node):
                          "cable_slack_steps": 0, "model_errors": 0, "overruns": 0}
         self._seen_command = False
         self._failed = False
+        self.done = Future()    # completed when the plant reaches its duration or stops on an error
         self._last_advance_wall = time.monotonic()
+        self._make_messages()
         self._publish_outputs(self.sim.outputs)
         if self._lockstep:
             self._timer = self.create_timer(self.p["command_timeout"], self._on_lockstep_timeout)
@@ -188,6 +191,11 @@ class PlantNode(Node):
             self._sim_at_wall_start = self.sim.plant.time_ns
 
     # Stepping ----------------------------------------------------------------------------
+    @property
+    def finished(self) -> bool:
+        """True once the plant reached ``duration`` or stopped on a model error."""
+        return self._finished()
+
     def _finished(self) -> bool:
         return self._failed or (self._end_ns > 0 and self.sim.plant.time_ns >= self._end_ns)
 
@@ -201,6 +209,7 @@ class PlantNode(Node):
             self.counters["model_errors"] += 1
             self.get_logger().error(f"plant stopped: {exc}")
             self._publish_diagnostics()
+            self.done.set_result("model_error")
             return
         self._last_advance_wall = time.monotonic()
         self.counters["steps"] += 1
@@ -213,56 +222,58 @@ class PlantNode(Node):
         if self._finished():
             self.get_logger().info(f"reached duration {self.p['duration']} s of sim time")
             self._publish_diagnostics()
+            self.done.set_result("duration")
 
     # Outputs -----------------------------------------------------------------------------
     def _publish_outputs(self, out: StepOutputs) -> None:
+        # Messages are built once and refilled: rclpy serializes at publish(), so reuse is safe
+        # and saves most of the per-step cost of constructing nested message objects.
         stamp = to_time_msg(out.time_ns)
-        self._clock_pub.publish(Clock(clock=stamp))
+        self._clock_msg.clock = stamp
+        self._clock_pub.publish(self._clock_msg)
         step = self.sim.plant.step_count
         if step % self._state_every == 0:
             self._state_pub.publish(self._state_message(stamp))
         for sample in out.mocap:
-            pose = PoseStamped()
+            pose = self._pose_msg
             pose.header.stamp = to_time_msg(sample.stamp_ns)
-            pose.header.frame_id = "map"
-            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in sample.position)
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = sample.position.tolist()
             o = pose.pose.orientation
-            o.w, o.x, o.y, o.z = (float(v) for v in sample.orientation)
+            o.w, o.x, o.y, o.z = sample.orientation.tolist()
             self._pose_pub.publish(pose)
-        self._imu_pub.publish(self._imu_message(stamp, out))
+        imu = self._imu_msg
+        imu.header.stamp = stamp
+        o, w, a = imu.orientation, imu.angular_velocity, imu.linear_acceleration
+        o.w, o.x, o.y, o.z = out.imu.orientation.tolist()
+        w.x, w.y, w.z = out.imu.angular_velocity.tolist()
+        a.x, a.y, a.z = out.imu.linear_acceleration.tolist()
+        self._imu_pub.publish(imu)
         if step % self._diag_every == 0:
             self._publish_diagnostics()
 
-    def _imu_message(self, stamp, out: StepOutputs) -> Imu:
-        s = self.sensors_config
+    def _make_messages(self) -> None:
+        """The reusable outgoing messages, with their constant fields filled in."""
+        s = self.sim.sensors
+        self._clock_msg = Clock()
+        self._pose_msg = PoseStamped()
+        self._pose_msg.header.frame_id = "map"
         imu = Imu()
-        imu.header.stamp = stamp
         imu.header.frame_id = "base_link"
-        o = imu.orientation
-        o.w, o.x, o.y, o.z = (float(v) for v in out.imu.orientation)
-        w = imu.angular_velocity
-        w.x, w.y, w.z = (float(v) for v in out.imu.angular_velocity)
-        a = imu.linear_acceleration
-        a.x, a.y, a.z = (float(v) for v in out.imu.linear_acceleration)
         imu.orientation_covariance = _diagonal(s.imu_orientation_noise ** 2)
         imu.angular_velocity_covariance = _diagonal(s.imu_gyro_noise ** 2)
         imu.linear_acceleration_covariance = _diagonal(s.imu_accel_noise ** 2)
-        return imu
-
-    @property
-    def sensors_config(self) -> SensorConfig:
-        """The sensor noise model in use."""
-        return self.sim.sensors
+        self._imu_msg = imu
+        self._state_msg = SlungState()
+        self._state_msg.header.frame_id = "map"
 
     def _state_message(self, stamp) -> SlungState:
         plant = self.sim.plant
-        msg = SlungState()
+        msg = self._state_msg
         msg.header.stamp = stamp
-        msg.header.frame_id = "map"
         _fill(msg.drone_position, plant.drone_position)
         _fill(msg.drone_velocity, plant.drone_velocity)
         q = msg.drone_orientation
-        q.w, q.x, q.y, q.z = (float(v) for v in plant.quaternion)
+        q.w, q.x, q.y, q.z = plant.quaternion.tolist()
         _fill(msg.drone_angular_velocity, plant.angular_velocity)
         _fill(msg.drone_acceleration, plant.drone_acceleration)
         _fill(msg.payload_position, plant.payload_position)
@@ -271,7 +282,7 @@ class PlantNode(Node):
         msg.swing_angle = float(plant.swing_angle)
         msg.cable_slack = bool(plant.slack)
         msg.cable_slack_count = int(plant.slack_count)
-        msg.throttle = [float(v) for v in plant.throttle]
+        msg.throttle = plant.throttle.tolist()
         return msg
 
     def _publish_diagnostics(self) -> None:
@@ -288,8 +299,8 @@ class PlantNode(Node):
         self._diag.publish(self.sim.plant.time_ns, level, text, values)
 
 
-def _fill(target, values) -> None:
-    target.x, target.y, target.z = (float(v) for v in values)
+def _fill(target, values: np.ndarray) -> None:
+    target.x, target.y, target.z = values.tolist()
 
 
 def _diagonal(variance: float) -> list[float]:

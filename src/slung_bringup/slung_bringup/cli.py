@@ -1,0 +1,157 @@
+"""``slung``: the command line of the workspace (DESIGN.md §6 "Bringup").
+
+    slung run SCENARIO [--out DIR] [--set key=value ...] [--composed | --isolated]
+    slung report BAG [--out DIR]
+    slung bag info BAG
+    slung approx [--out DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import shutil
+import sys
+
+from .core.scenario import ScenarioError, load_scenario
+
+
+def _default_domain_id() -> int:
+    return 1 + os.getpid() % 100
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run a scenario, record it, write summary.json, report.md and figures."""
+    from .core.report import DIFFERENCES_NOTE
+    from .graph import annotate_bag, run_composed, run_isolated
+
+    try:
+        scenario = load_scenario(args.scenario, args.set)
+    except ScenarioError as exc:
+        print(f"slung run: {exc}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out or f"bags/{scenario.name}-{scenario.controller_mode}")
+    bag = out / "bag"
+    if bag.exists():
+        shutil.rmtree(bag)
+    out.mkdir(parents=True, exist_ok=True)
+    mode = "isolated" if args.isolated else "composed"
+    print(f"slung run: {scenario.name} ({scenario.description}), controller {scenario.controller_mode}, "
+          f"{scenario.duration:.1f} s, {mode}, seed {scenario.seed} -> {out}")
+    runner = run_isolated if args.isolated else run_composed
+    from slung_sim.nodes.common import ParameterRangeError
+
+    try:
+        outcome = runner(scenario, bag, args.domain_id or _default_domain_id())
+    except (RuntimeError, ParameterRangeError) as exc:
+        print(f"slung run: {exc}", file=sys.stderr)
+        return 1
+    annotate_bag(bag, {"scenario": scenario.name, "controller": scenario.controller_mode, "seed": scenario.seed,
+                       "wall_time_s": f"{outcome.wall_time_s:.3f}", "bag": str(bag), "graph": mode})
+    code = write_outputs(bag, out, scenario.step_time, DIFFERENCES_NOTE if scenario.name == "thesis_step" else "")
+    if outcome.interrupted:
+        print("slung run: interrupted; the bag holds everything up to the interruption", file=sys.stderr)
+        return 130
+    return code
+
+
+def write_outputs(bag: pathlib.Path, out: pathlib.Path, step_time: float, notes: str = "") -> int:
+    """summary.json, report.md and figures of a bag into ``out``; prints where they are."""
+    from .core.report import load_series, plot_run, report_markdown, summarize, write_summary
+
+    series = load_series(bag)
+    summary = summarize(series, step_time)
+    write_summary(out / "summary.json", summary)
+    figures = plot_run(series, out, f"{summary.get('scenario')}, {summary.get('controller')}", step_time)
+    (out / "report.md").write_text(report_markdown(summary, figures, notes))
+    p = summary["payload"]
+    print(f"  sim {summary['sim_time_s']:.2f} s in {summary['wall_time_s'] or float('nan'):.2f} s wall "
+          f"(real-time factor {summary['real_time_factor'] or float('nan'):.2f}), missed steps {summary['missed_steps']}")
+    for axis in ("x", "y"):
+        m = p[axis]
+        if m["settling_time_s"] is not None or m["overshoot_pct"] is not None:
+            print(f"  payload {axis}: settling {m['settling_time_s']} s, overshoot {m['overshoot_pct']:.2f} %, "
+                  f"steady-state error {m['steady_state_error_m']:.4f} m")
+    print(f"  max swing {summary['max_swing_deg']:.1f} deg; bag {bag}; report {out / 'report.md'}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Rebuild summary.json, report.md and figures from a recorded bag."""
+    bag = pathlib.Path(args.bag)
+    if not (bag / "metadata.yaml").exists():
+        print(f"slung report: {bag} is not a rosbag2 directory (no metadata.yaml)", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out) if args.out else bag.parent
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        return write_outputs(bag, out, args.step_time)
+    except ValueError as exc:
+        print(f"slung report: {exc}", file=sys.stderr)
+        return 2
+
+
+def cmd_bag_info(args: argparse.Namespace) -> int:
+    """Topics, types, counts and duration of a bag."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(pathlib.Path(args.bag)) as reader:
+            print(f"bag: {args.bag}\nduration: {reader.duration * 1e-9:.3f} s\nmessages: {reader.message_count}")
+            for c in reader.connections:
+                print(f"  {c.topic:32s} {c.msgtype:40s} {c.msgcount:8d}")
+    except Exception as exc:  # noqa: BLE001 - any reader error is reported, not raised
+        print(f"slung bag info: cannot read {args.bag}: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def cmd_approx(args: argparse.Namespace) -> int:
+    """Bode comparison of Oustaloup, CFE and Matsuda for s^0.5 (thesis figs. 5.4 / 5.5)."""
+    from slung_control.core.approx_report import write_approx_report
+
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(write_approx_report(out, alpha=args.alpha))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``slung``."""
+    parser = argparse.ArgumentParser(prog="slung", description="slung: drone + slung-payload ROS 2 workspace CLI")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scenario in lockstep, record a bag, write summary and report")
+    run.add_argument("scenario", help="scenario name (thesis_step, ...) or a YAML path")
+    run.add_argument("--out", help="output directory (default bags/<scenario>-<controller>)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override: <node>.<parameter>=v, a shared quantity (cable_length=...), seed=N, duration=S")
+    group = run.add_mutually_exclusive_group()
+    group.add_argument("--composed", action="store_true", help="all nodes in one process, one executor (default)")
+    group.add_argument("--isolated", action="store_true", help="one process per node, resolved like ros2 run")
+    run.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the run (default: from the pid)")
+    run.set_defaults(func=cmd_run)
+    report = sub.add_parser("report", help="rebuild summary.json, report.md and figures from a bag")
+    report.add_argument("bag")
+    report.add_argument("--out", help="output directory (default: the bag's parent)")
+    report.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
+    report.set_defaults(func=cmd_report)
+    bag = sub.add_parser("bag", help="bag tools")
+    bag_sub = bag.add_subparsers(dest="bag_command", required=True)
+    info = bag_sub.add_parser("info", help="topics, types and counts of a bag")
+    info.add_argument("bag")
+    info.set_defaults(func=cmd_bag_info)
+    approx = sub.add_parser("approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)")
+    approx.add_argument("--out", default="bags/approx", help="output directory")
+    approx.add_argument("--alpha", type=float, default=0.5, help="order of s^alpha")
+    approx.set_defaults(func=cmd_approx)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``slung`` console script."""
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""ROS-free core of slung_bringup: scenarios, bag I/O, metrics, reports."""

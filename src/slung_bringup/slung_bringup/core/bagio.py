@@ -1,0 +1,118 @@
+"""rosbag2 MCAP bags with rosbags: the type store, a crash-tolerant writer, a reader. ROS-free.
+
+Standard types come from rosbags' ROS 2 Jazzy store; ``slung_msgs`` types are parsed from the
+installed ``.msg`` files (the ament index's share directory), so the definitions embedded in a
+bag are the real ones.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+from dataclasses import dataclass
+from typing import Any, Iterator
+
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.store import Typestore
+
+BAG_VERSION = 9
+_TYPESTORE: Typestore | None = None
+
+
+def slung_msgs_dir() -> pathlib.Path:
+    """share/slung_msgs/msg of the installed interfaces (found through the ament index)."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return pathlib.Path(get_package_share_directory("slung_msgs")) / "msg"
+
+
+def typestore() -> Typestore:
+    """Jazzy's standard types plus every ``slung_msgs/msg/*.msg``."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        store = get_typestore(Stores.ROS2_JAZZY)
+        types: dict = {}
+        for path in sorted(slung_msgs_dir().glob("*.msg")):
+            types.update(get_types_from_msg(path.read_text(), f"slung_msgs/msg/{path.stem}"))
+        store.register(types)
+        _TYPESTORE = store
+    return _TYPESTORE
+
+
+@dataclass(frozen=True)
+class QosSpec:
+    """The QoS a topic is offered with (reliability, durability, depth), for the bag's metadata."""
+
+    reliable: bool = True
+    transient_local: bool = False
+    depth: int = 10
+
+    def to_rosbags(self) -> Qos:
+        """As rosbags' ``Qos``."""
+        never = QosTime(sec=2147483647, nsec=4294967295)
+        return Qos(QosHistory.KEEP_LAST, self.depth,
+                   QosReliability.RELIABLE if self.reliable else QosReliability.BEST_EFFORT,
+                   QosDurability.TRANSIENT_LOCAL if self.transient_local else QosDurability.VOLATILE,
+                   never, never, QosLiveliness.AUTOMATIC, never, False)
+
+
+class BagWriter:
+    """rosbag2 (metadata version 9) MCAP writer that survives being killed.
+
+    Every completed chunk (~1 MiB) is flushed to the file at once, so a recorder killed with
+    SIGKILL leaves an MCAP file readable up to its last chunk; ``close()`` writes the summary
+    and ``metadata.yaml``.
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = pathlib.Path(path)
+        self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        self._connections: dict[str, Any] = {}
+        self._chunks_flushed = 0
+        self.counts: dict[str, int] = {}
+
+    def add_topic(self, topic: str, msgtype: str, qos: QosSpec = QosSpec()) -> None:
+        """Register ``topic`` of ``msgtype`` (``pkg/msg/Type``)."""
+        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=typestore(),
+                                                               offered_qos_profiles=[qos.to_rosbags()])
+        self.counts[topic] = 0
+
+    def write(self, topic: str, stamp_ns: int, cdr: bytes) -> None:
+        """Append one serialized message received at ``stamp_ns``."""
+        self._writer.write(self._connections[topic], stamp_ns, cdr)
+        self.counts[topic] += 1
+        storage = self._writer.storage
+        chunks = len(getattr(storage, "chunks", ()))
+        if chunks != self._chunks_flushed:
+            storage.bio.flush()
+            self._chunks_flushed = chunks
+
+    def close(self) -> None:
+        """Finish the file: summary, footer and metadata.yaml."""
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+
+@dataclass
+class BagMessage:
+    """One decoded message of a bag."""
+
+    topic: str
+    msgtype: str
+    log_time_ns: int
+    msg: Any
+
+
+def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterator[BagMessage]:
+    """Decoded messages of a rosbag2 bag in log-time order (optionally only ``topics``)."""
+    from rosbags.rosbag2 import Reader
+
+    store = typestore()
+    with Reader(pathlib.Path(path)) as reader:
+        connections = [c for c in reader.connections if topics is None or c.topic in topics]
+        for connection, timestamp, raw in reader.messages(connections=connections):
+            yield BagMessage(connection.topic, connection.msgtype, timestamp,
+                             store.deserialize_cdr(raw, connection.msgtype))

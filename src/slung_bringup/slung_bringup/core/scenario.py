@@ -1,0 +1,151 @@
+"""Scenarios: YAML files describing a run, ``--set`` overrides, per-node parameters. ROS-free.
+
+A scenario names its nodes and their parameters. Physical quantities that several nodes model
+(``SHARED_QUANTITIES``) have one name everywhere: their value is the plant's, unless a node's
+section sets it explicitly (a deliberately wrong model). ``seed`` reseeds every noise source:
+each node with a ``seed`` parameter gets ``seed + its offset``.
+"""
+from __future__ import annotations
+
+import copy
+import pathlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+#: Node name → (package, executable, module:Class). The executable is what ``ros2 run`` starts.
+NODES: dict[str, tuple[str, str, str]] = {
+    "plant": ("slung_sim", "plant", "slung_sim.nodes.plant:PlantNode"),
+    "controller": ("slung_control", "controller", "slung_control.nodes.controller:ControllerNode"),
+    "mixer": ("slung_control", "mixer", "slung_control.nodes.mixer:MixerNode"),
+    "trajectory": ("slung_control", "trajectory", "slung_control.nodes.trajectory:TrajectoryNode"),
+}
+SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
+SHARED_QUANTITIES = ("cable_length", "drone_mass", "payload_mass", "gravity", "kf", "kt", "l_roll", "l_pitch",
+                     "control_rate")
+TOP_LEVEL = ("duration", "seed", "description", "step_time", "name")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or an override is invalid; the message says which key."""
+
+
+@dataclass
+class Scenario:
+    """A resolved scenario: its name, duration, seed, nodes and each node's parameters."""
+
+    name: str
+    duration: float
+    seed: int = 0
+    description: str = ""
+    step_time: float = 5.0
+    nodes: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def node_parameters(self, node: str) -> dict[str, Any]:
+        """Parameters of ``node`` with the shared quantities and the seed resolved."""
+        own = dict(self.nodes.get(node, {}))
+        plant = self.nodes.get("plant", {})
+        for quantity in SHARED_QUANTITIES:
+            if quantity in plant and quantity not in own:
+                own[quantity] = plant[quantity]
+        if node in SEED_OFFSETS:
+            own["seed"] = int(self.seed) + SEED_OFFSETS[node]
+        if node == "plant":
+            own["duration"] = float(self.duration)
+        own["use_sim_time"] = node != "plant"
+        return own
+
+    @property
+    def controller_mode(self) -> str:
+        """The controller's mode (io | fo | smc)."""
+        return str(self.nodes.get("controller", {}).get("mode", "io"))
+
+
+def scenario_dirs() -> list[pathlib.Path]:
+    """Where scenario files are looked up: the installed share directory, then the source tree."""
+    dirs = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        dirs.append(pathlib.Path(get_package_share_directory("slung_bringup")) / "scenarios")
+    except Exception:  # noqa: BLE001 - not installed: fall back to the source tree
+        pass
+    dirs.append(pathlib.Path(__file__).resolve().parents[2] / "scenarios")
+    return dirs
+
+
+def find_scenario(name_or_path: str) -> pathlib.Path:
+    """Path of a scenario given its name (``thesis_step``) or a YAML path."""
+    path = pathlib.Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") and path.exists():
+        return path
+    for directory in scenario_dirs():
+        candidate = directory / f"{name_or_path}.yaml"
+        if candidate.exists():
+            return candidate
+    known = sorted({p.stem for d in scenario_dirs() if d.exists() for p in d.glob("*.yaml")})
+    raise ScenarioError(f"unknown scenario '{name_or_path}'; known: {', '.join(known)}")
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``key=value`` with a YAML value (``plant.cable_length=1.5``, ``controller.mode=fo``)."""
+    if "=" not in text:
+        raise ScenarioError(f"override '{text}' must read key=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if not key:
+        raise ScenarioError(f"override '{text}' has no key")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"override '{text}': value is not valid YAML: {exc}") from exc
+    return key, value
+
+
+def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scenario:
+    """Load a scenario file and apply ``key=value`` overrides."""
+    path = find_scenario(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: not valid YAML: {exc}") from exc
+    return scenario_from_dict(data, overrides or [], default_name=path.stem)
+
+
+def scenario_from_dict(data: dict, overrides: list[str], default_name: str = "scenario") -> Scenario:
+    """Validate a scenario mapping and apply overrides."""
+    data = copy.deepcopy(data)
+    nodes = data.get("nodes") or {}
+    if not isinstance(nodes, dict):
+        raise ScenarioError("'nodes' must map node names to parameter mappings")
+    for name, params in list(nodes.items()):
+        if name not in NODES:
+            raise ScenarioError(f"unknown node '{name}' (known: {', '.join(NODES)})")
+        nodes[name] = dict(params or {})
+    for text in overrides:
+        key, value = parse_override(text)
+        if "." in key:
+            node, param = key.split(".", 1)
+            if node not in nodes:
+                raise ScenarioError(f"override '{text}': node '{node}' is not in this scenario "
+                                    f"(nodes: {', '.join(nodes)})")
+            nodes[node][param] = value
+        elif key in TOP_LEVEL:
+            data[key] = value
+        elif key in SHARED_QUANTITIES:
+            for params in nodes.values():
+                params[key] = value
+        else:
+            raise ScenarioError(f"override '{text}': '{key}' is neither <node>.<parameter>, a shared quantity "
+                                f"({', '.join(SHARED_QUANTITIES)}) nor one of {', '.join(TOP_LEVEL)}")
+    try:
+        duration = float(data.get("duration", 10.0))
+        seed = int(data.get("seed", 0))
+        step_time = float(data.get("step_time", 5.0))
+    except (TypeError, ValueError) as exc:
+        raise ScenarioError(f"'duration', 'seed' and 'step_time' must be numbers: {exc}") from exc
+    if not duration > 0:
+        raise ScenarioError(f"'duration' must be > 0, got {duration}")
+    return Scenario(name=str(data.get("name", default_name)), duration=duration, seed=seed,
+                    description=str(data.get("description", "")), step_time=step_time, nodes=nodes)

@@ -1,0 +1,41 @@
+"""The topics of the node graph (DESIGN.md §5) and how each is recorded. ROS-free."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .bagio import QosSpec
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """A recorded topic: name (relative names follow the namespace), type, QoS it is offered with."""
+
+    name: str
+    msgtype: str
+    qos: QosSpec = QosSpec(depth=200)
+
+
+#: What the recorder takes by default. /clock is left out: every message carries the sim time it
+#: was valid at, `slung bag play` (and `ros2 bag play --clock`) regenerate the clock, and
+#: recording its 1 kHz stream costs the lockstep graph a tenth of its speed.
+GRAPH_TOPICS = (
+    TopicSpec("slung/state", "slung_msgs/msg/SlungState"),
+    TopicSpec("slung/mocap/pose", "geometry_msgs/msg/PoseStamped"),
+    TopicSpec("slung/imu", "sensor_msgs/msg/Imu"),
+    TopicSpec("slung/setpoint", "geometry_msgs/msg/PoseStamped", QosSpec(transient_local=True, depth=100)),
+    TopicSpec("slung/wrench_cmd", "geometry_msgs/msg/WrenchStamped"),
+    TopicSpec("slung/motor_cmd", "slung_msgs/msg/MotorCommand"),
+    TopicSpec("slung/controller/status", "slung_msgs/msg/ControllerStatus"),
+    TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QosSpec(depth=10)),
+)
+
+
+def import_message_class(msgtype: str):
+    """The Python message class of ``pkg/msg/Type`` (the rosidl layout ``pkg.msg.Type``)."""
+    import importlib
+
+    parts = msgtype.split("/")
+    if len(parts) != 3:
+        raise ValueError(f"message type must read 'pkg/msg/Type', got '{msgtype}'")
+    module = importlib.import_module(f"{parts[0]}.{parts[1]}")
+    return getattr(module, parts[2])

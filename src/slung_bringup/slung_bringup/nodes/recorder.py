@@ -1,0 +1,82 @@
+"""``slung_bringup recorder``: records topics raw (CDR) into a rosbag2 MCAP bag with rosbags.
+
+Parameters ``topics`` and ``types`` list what to record (defaults: the whole graph of DESIGN.md §5);
+relative names follow the node's namespace. The bag is closed cleanly on SIGINT/SIGTERM; if the
+process is killed, every completed chunk is already on disk (``BagWriter``).
+"""
+from __future__ import annotations
+
+import datetime
+import pathlib
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from slung_sim.nodes.common import ParameterRangeError, ParamSpec, declare_parameters, run_node
+
+from ..core.bagio import BagWriter, QosSpec
+from ..core.topics import GRAPH_TOPICS, import_message_class
+
+RECORDER_PARAMETERS = (
+    ParamSpec("output", "", "bag directory to create (default bags/slung-<date-time>)"),
+    ParamSpec("topics", [t.name for t in GRAPH_TOPICS], "topics to record"),
+    ParamSpec("types", [t.msgtype for t in GRAPH_TOPICS], "their types, pkg/msg/Type, one per topic"),
+    ParamSpec("reliable", True, "subscribe reliably (lockstep); false matches best-effort publishers too"),
+)
+
+
+class RecorderNode(Node):
+    """Raw subscriptions → ``BagWriter``."""
+
+    NODE_NAME = "recorder"
+
+    def __init__(self, **node_kwargs):
+        super().__init__(self.NODE_NAME, **node_kwargs)
+        p = declare_parameters(self, RECORDER_PARAMETERS)
+        if len(p["topics"]) != len(p["types"]):
+            raise ParameterRangeError("parameters 'topics' and 'types' must have the same length")
+        output = p["output"] or f"bags/slung-{datetime.datetime.now():%Y%m%d-%H%M%S}"
+        self.path = pathlib.Path(output)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.writer = BagWriter(self.path)
+        known = {t.name: t.qos for t in GRAPH_TOPICS}
+        for name, msgtype in zip(p["topics"], p["types"]):
+            try:
+                cls = import_message_class(msgtype)
+            except (ImportError, AttributeError, ValueError) as exc:
+                raise ParameterRangeError(f"parameter 'types': cannot import '{msgtype}': {exc}") from exc
+            resolved = self.resolve_topic_name(name)
+            offered = known.get(name, QosSpec(depth=200))
+            self.writer.add_topic(resolved, msgtype, offered)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(offered.depth, 1000),
+                             reliability=ReliabilityPolicy.RELIABLE if p["reliable"] else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if offered.transient_local
+                             else DurabilityPolicy.VOLATILE)
+            self.create_subscription(cls, resolved, self._callback(resolved), qos, raw=True)
+        self.get_logger().info(f"recorder ready: {len(p['topics'])} topics -> {self.path}")
+
+    def _callback(self, topic: str):
+        def on_message(data: bytes) -> None:
+            if self.writer is not None:
+                self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+        return on_message
+
+    def close(self) -> None:
+        """Finish the bag (idempotent)."""
+        if self.writer is not None:
+            self.writer.close()
+            self.get_logger().info(f"bag closed: {self.path} ({sum(self.writer.counts.values())} messages)")
+            self.writer = None
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(args=None) -> int:
+    """``ros2 run slung_bringup recorder``."""
+    return run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

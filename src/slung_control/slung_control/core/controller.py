@@ -1,0 +1,227 @@
+"""Position PID + attitude PD cascade of thesis §6.1.2, integer (IO) or fractional (FO), ROS-free.
+
+Per position axis (thesis eqs. 6.1-6.16): e = p_des − p, F = Kp e + Ki s^−ξ[e] + Kd s^ζ[−p].
+The derivative acts on the measurement (the desired velocity is zero, thesis eqs. 6.8-6.10), which
+also avoids a derivative kick at setpoint steps; ``derivative_on="error"`` gives the literal
+eqs. 6.14-6.16. With ξ = ζ = 1 the operators are the exact integer ones (trapezoidal integrator,
+filtered derivative s/(T_v s + 1) of eq. 6.7), so the IO controller is this same class in mode
+``io``. Attitude (eqs. 6.21-6.32), desired attitude zero: τ = Kp e_θ + Kd s^(ζ−1)[−ω], i.e.
+the derivative of the angle error s^ζ[e_θ] computed from the gyro rate ω (s e_θ = −ω near level),
+so IO uses the rate directly (eq. 6.27) and FO adds the fractional remainder.
+Force to command (eqs. 6.17-6.20): thrust = F_z (+ hover feed-forward (M+m)g), τx = −F_y L_roll/2,
+τy = F_x L_pitch/2, τz = 0; the attitude torques are added.
+
+Inputs and outputs are floats (one controller) or arrays with a trailing batch axis (the tuner).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .fractional import FractionalOperator, OperatorSpec
+from .gains import IO_GAINS, GainSet, PositionGains
+
+MODES = ("io", "fo")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything that defines the controller apart from its state."""
+
+    mode: str = "io"
+    gains: GainSet = IO_GAINS
+    operator: OperatorSpec = field(default_factory=OperatorSpec)
+    total_mass: float = 1.275          # M + m [kg], for the hover feed-forward
+    gravity: float = 9.81
+    hover_feedforward: bool = True     # add (M+m)g to the thrust command
+    l_roll: float = 0.2                # [m], eq. 6.18
+    l_pitch: float = 0.2               # [m], eq. 6.19
+    force_limit_xy: float = 10.0       # |F_x|, |F_y| limit [N]
+    thrust_max: float = 4 * 5.11       # 4 Kf [N]
+    torque_limit: float = 1.0          # |τ| limit per axis [N m]
+    derivative_on: str = "measurement"  # or "error"
+    integral_band: float = 0.05        # integrate only while |e| < band [m]; 0 = always (literal thesis)
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first inconsistent setting."""
+        if self.mode not in MODES:
+            raise ValueError(f"parameter 'mode' must be one of {MODES}, got '{self.mode}'")
+        if self.derivative_on not in ("measurement", "error"):
+            raise ValueError(f"parameter 'derivative_on' must be 'measurement' or 'error', got '{self.derivative_on}'")
+        for name in ("total_mass", "gravity", "l_roll", "l_pitch", "force_limit_xy", "thrust_max", "torque_limit"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"parameter '{name}' must be a finite number > 0, got {value}")
+        if self.mode == "io":
+            for axis in ("x", "y", "z", "roll", "pitch", "yaw"):
+                g = getattr(self.gains, axis)
+                if g.zeta != 1.0 or getattr(g, "xi", 1.0) != 1.0:
+                    raise ValueError(f"parameter '{axis}_zeta'/'{axis}_xi' must be 1 in mode 'io'")
+
+    @property
+    def hover_thrust(self) -> float:
+        """(M+m) g [N]."""
+        return self.total_mass * self.gravity
+
+
+def euler_from_quaternion(qw, qx, qy, qz):
+    """Roll, pitch, yaw (ZYX) [rad] of a unit quaternion (w, x, y, z); floats or arrays."""
+    if isinstance(qw, np.ndarray):
+        atan2, asin = np.arctan2, np.arcsin
+        sin_pitch = np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0)
+    else:
+        atan2, asin = math.atan2, math.asin
+        sin_pitch = max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx)))
+    roll = atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+    yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return roll, asin(sin_pitch), yaw
+
+
+def _clip(x, low, high):
+    if isinstance(x, np.ndarray):
+        return np.minimum(np.maximum(x, low), high)
+    return min(max(x, low), high)
+
+
+class PositionAxis:
+    """One axis of thesis eqs. 6.11-6.16 with conditional-integration anti-windup."""
+
+    def __init__(self, gains: PositionGains, operator: OperatorSpec, low: float, high: float,
+                 derivative_on_error: bool, integral_band: float = 0.0):
+        self.gains = gains
+        self.integral = FractionalOperator(-gains.xi, operator)
+        self.derivative = FractionalOperator(gains.zeta, operator)
+        self.low, self.high = low, high
+        self.derivative_on_error = derivative_on_error
+        self.integral_band = integral_band
+        self._primed = False
+
+    def reset(self, like: Any = 0.0) -> None:
+        """Zero the filter states (shape of ``like``); the derivative is primed on the next step."""
+        self.integral.reset(like)
+        self.derivative.reset(like)
+        self._primed = False
+
+    def step(self, error, measured):
+        """(force, p, i, d, integrator frozen, force clipped) for a position error and measurement."""
+        g = self.gains
+        p = g.kp * error
+        d_input = error if self.derivative_on_error else -measured
+        if not self._primed:  # the signal is taken as constant before the first sample: no kick
+            self.derivative.prime(d_input)
+            self._primed = True
+        d = g.kd * self.derivative.step(d_input)
+        i_out, pending = self.integral.evaluate(error)
+        i = g.ki * i_out
+        unclipped = p + i + d
+        force = _clip(unclipped, self.low, self.high)
+        if isinstance(unclipped, np.ndarray):
+            freeze = (unclipped > self.high) & (error > 0) | (unclipped < self.low) & (error < 0)
+            if self.integral_band > 0.0:
+                freeze = freeze | (np.abs(error) >= self.integral_band)
+        else:
+            freeze = (unclipped > self.high and error > 0) or (unclipped < self.low and error < 0) \
+                or (self.integral_band > 0.0 and abs(error) >= self.integral_band)
+        self.integral.commit(pending, freeze)
+        clipped = (unclipped > self.high) | (unclipped < self.low) if isinstance(unclipped, np.ndarray) \
+            else not (self.low <= unclipped <= self.high)
+        return force, p, i, d, freeze, clipped
+
+
+@dataclass
+class ControllerOutput:
+    """One control step: commands and the internals the status message reports."""
+
+    thrust: Any
+    torque: tuple[Any, Any, Any]
+    force: tuple[Any, Any, Any]
+    position_error: tuple[Any, Any, Any]
+    attitude_error: tuple[Any, Any, Any]
+    p_term: tuple[Any, Any, Any]
+    i_term: tuple[Any, Any, Any]
+    d_term: tuple[Any, Any, Any]
+    saturated: Any
+    anti_windup: Any
+    failsafe: bool = False
+
+    @property
+    def wrench(self) -> np.ndarray:
+        """[F, τx, τy, τz] for the mixer (shape (4,) or (4, N))."""
+        return np.array([self.thrust, *self.torque])
+
+
+class CascadeController:
+    """Position PIDs → force-to-command mapping + attitude PDs → [thrust, τx, τy, τz]."""
+
+    def __init__(self, config: ControllerConfig):
+        config.validate()
+        self.config = config
+        c = config
+        lim = c.force_limit_xy
+        z_low = -c.hover_thrust if c.hover_feedforward else 0.0
+        z_high = c.thrust_max - (c.hover_thrust if c.hover_feedforward else 0.0)
+        on_error = c.derivative_on == "error"
+        band = c.integral_band
+        self.axes = [PositionAxis(c.gains.x, c.operator, -lim, lim, on_error, band),
+                     PositionAxis(c.gains.y, c.operator, -lim, lim, on_error, band),
+                     PositionAxis(c.gains.z, c.operator, z_low, z_high, on_error, band)]
+        self.attitude = [(c.gains.roll, FractionalOperator(c.gains.roll.zeta - 1.0, c.operator)),
+                         (c.gains.pitch, FractionalOperator(c.gains.pitch.zeta - 1.0, c.operator)),
+                         (c.gains.yaw, FractionalOperator(c.gains.yaw.zeta - 1.0, c.operator))]
+
+    def reset(self, like: Any = 0.0) -> None:
+        """Zero every filter (``like`` gives the batch shape)."""
+        for axis in self.axes:
+            axis.reset(like)
+        for _, op in self.attitude:
+            op.reset(like)
+
+    def attitude_torque(self, quaternion, body_rates):
+        """τ of the attitude PDs to zero attitude, and the attitude error (roll, pitch, yaw)."""
+        angles = euler_from_quaternion(*quaternion)
+        errors = tuple(-a for a in angles)
+        torque = tuple(g.kp * e + g.kd * op.step(-w)
+                       for (g, op), e, w in zip(self.attitude, errors, body_rates))
+        return torque, errors
+
+    def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
+        """One control period from position setpoint/measurement (map), attitude and body rates."""
+        c = self.config
+        errors = tuple(s - p for s, p in zip(setpoint, position))
+        results = [axis.step(e, p) for axis, e, p in zip(self.axes, errors, position)]
+        fx, fy, fz = (r[0] for r in results)
+        thrust = fz + (c.hover_thrust if c.hover_feedforward else 0.0)
+        att_torque, att_error = self.attitude_torque(quaternion, body_rates)
+        tau_pos = (-fy * c.l_roll / 2.0, fx * c.l_pitch / 2.0, 0.0 * fx)
+        raw_torque = tuple(a + b for a, b in zip(att_torque, tau_pos))
+        torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in raw_torque)
+        thrust_clipped = _clip(thrust, 0.0, c.thrust_max)
+        saturated = _any_of([thrust_clipped != thrust] + [t != r for t, r in zip(torque, raw_torque)]
+                            + [r[5] for r in results])
+        return ControllerOutput(thrust_clipped, torque, (fx, fy, fz), errors, att_error,
+                                tuple(r[1] for r in results), tuple(r[2] for r in results),
+                                tuple(r[3] for r in results), saturated, _any_of([r[4] for r in results]))
+
+    def failsafe(self, quaternion, body_rates) -> ControllerOutput:
+        """Level attitude and hover thrust; position loops untouched (their states are kept)."""
+        c = self.config
+        torque, att_error = self.attitude_torque(quaternion, body_rates)
+        torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in torque)
+        zero = 0.0 * torque[0]
+        zeros = (zero, zero, zero)
+        return ControllerOutput(c.hover_thrust + zero, torque, zeros, zeros, att_error, zeros, zeros, zeros,
+                                False, False, failsafe=True)
+
+
+def _any_of(flags: list) -> Any:
+    if any(isinstance(f, np.ndarray) for f in flags):
+        return np.logical_or.reduce([np.asarray(f) for f in flags])
+    return any(bool(f) for f in flags)
+
+
+def with_mode(config: ControllerConfig, mode: str, gains: GainSet) -> ControllerConfig:
+    """A copy of ``config`` in another mode with other gains."""
+    return replace(config, mode=mode, gains=gains)

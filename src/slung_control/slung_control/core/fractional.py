@@ -1,0 +1,274 @@
+"""Rational approximations of the fractional operator s^α and their discrete filters (thesis ch. 5).
+
+Continuous approximations, each returned as ``(zeros, poles, gain)`` in rad/s, so that
+H(s) = gain · Π(s − zᵢ) / Π(s − pᵢ):
+
+* ``oustaloup(alpha, wl, wh, n)``: Oustaloup's recursive filter, thesis eqs. 5.21-5.24, with
+  2n+1 zero/pole pairs; its order is n, as in the thesis (§5.2.2.3) and FOMCON. Valid for
+  −1 < α < 1 (a negative α is the inverted filter the thesis uses for integrals).
+* ``cfe(alpha, order)``: the continued-fraction expansion of (1+x)^α at x = s − 1 (eqs. 5.14-5.15),
+  truncated to a rational function of degree ``order``. Its band cannot be chosen.
+* ``matsuda(alpha, wl, wh, order)``: Matsuda's method, continued-fraction interpolation of |G(jω)|
+  at 2·order+1 log-spaced frequencies of [wl, wh] (eqs. 5.16-5.20).
+
+``FractionalOperator`` splits α into an integer and a fractional part (eq. 5.25,
+s^α = s^floor(α) · s^(α − floor(α))), discretizes at the control rate (Tustin by default) and
+runs as a cascade of second-order sections. Integer parts are exact: 1/s is the trapezoidal
+integrator, s is the filtered derivative s/(T_v s + 1) of thesis eq. 6.7. A stateful ``step``
+takes a float or an array (a batch dimension) alike.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import signal
+
+Zpk = tuple[np.ndarray, np.ndarray, float]
+
+
+def oustaloup(alpha: float, wl: float, wh: float, n: int) -> Zpk:
+    """Oustaloup's filter for s^α on [wl, wh] with 2n+1 zero/pole pairs (thesis eqs. 5.21-5.24).
+
+    Zeros at −ω'_k, ω'_k = wl (wh/wl)^((k+n+½(1−α))/(2n+1)); poles at −ω_k,
+    ω_k = wl (wh/wl)^((k+n+½(1+α))/(2n+1)), k = −n..n; gain K = wh^α.
+    """
+    _check_band(wl, wh)
+    if not -1.0 < alpha < 1.0:
+        raise ValueError(f"Oustaloup's filter needs -1 < alpha < 1 (split the integer part), got {alpha}")
+    if n < 0 or int(n) != n:
+        raise ValueError(f"n must be a non-negative integer, got {n}")
+    k = np.arange(-n, n + 1, dtype=float)
+    ratio = wh / wl
+    zero_freqs = wl * ratio ** ((k + n + 0.5 * (1.0 - alpha)) / (2 * n + 1))
+    pole_freqs = wl * ratio ** ((k + n + 0.5 * (1.0 + alpha)) / (2 * n + 1))
+    return -zero_freqs, -pole_freqs, float(wh ** alpha)
+
+
+def _cfe_terms(alpha: float, count: int) -> tuple[list[float], list[float]]:
+    """Partial numerators a_k (times x) and denominators b_k of (1+x)^α = 1 + a₁x/(b₁ + a₂x/(b₂ + ...))."""
+    nums, dens = [], []
+    for k in range(1, count + 1):
+        if k == 1:
+            nums.append(alpha)
+            dens.append(1.0)
+        else:
+            m = k // 2
+            nums.append(m - alpha if k % 2 == 0 else m + alpha)
+            dens.append(2.0 if k % 2 == 0 else float(k))
+    return nums, dens
+
+
+def _continued_fraction(head: np.poly1d, nums: list[np.poly1d], dens: list[np.poly1d]) -> tuple[np.poly1d, np.poly1d]:
+    """P/Q of head + nums[0]/(dens[0] + nums[1]/(dens[1] + ...)) by the fundamental recurrences."""
+    p_prev, q_prev = np.poly1d([1.0]), np.poly1d([0.0])   # A₋₁, B₋₁
+    p, q = head, np.poly1d([1.0])                          # A₀, B₀
+    for a, b in zip(nums, dens):
+        p, p_prev = b * p + a * p_prev, p
+        q, q_prev = b * q + a * q_prev, q
+    return p, q
+
+
+def _zpk_from_polys(num: np.poly1d, den: np.poly1d) -> Zpk:
+    num_c, den_c = np.trim_zeros(num.coeffs, "f"), np.trim_zeros(den.coeffs, "f")
+    return np.roots(num_c), np.roots(den_c), float(num_c[0] / den_c[0])
+
+
+def cfe(alpha: float, order: int) -> Zpk:
+    """CFE approximation of s^α of degree ``order`` (thesis eqs. 5.14-5.15, x = s − 1)."""
+    if order < 1:
+        raise ValueError(f"order must be >= 1, got {order}")
+    x = np.poly1d([1.0, -1.0])
+    nums, dens = _cfe_terms(alpha, 2 * order)
+    num, den = _continued_fraction(np.poly1d([1.0]), [a * x for a in nums], [np.poly1d([b]) for b in dens])
+    return _zpk_from_polys(num, den)
+
+
+def matsuda(alpha: float, wl: float, wh: float, order: int) -> Zpk:
+    """Matsuda's approximation of s^α on [wl, wh] of degree ``order`` (thesis eqs. 5.16-5.20).
+
+    Interpolates d₀(ω) = |G(jω)| = ω^α at 2·order+1 log-spaced frequencies by a Thiele continued
+    fraction H(s) = a₀ + (s − ω₀)/(a₁ + (s − ω₁)/(a₂ + ...)), a_k = d_k(ω_k).
+    """
+    _check_band(wl, wh)
+    if order < 1:
+        raise ValueError(f"order must be >= 1, got {order}")
+    count = 2 * order + 1
+    w = wl * (wh / wl) ** (np.arange(count) / (count - 1))
+    d = w ** alpha
+    a = np.empty(count)
+    a[0] = d[0]
+    for k in range(1, count):
+        d = np.where(np.arange(count) >= k, (w - w[k - 1]) / (d - a[k - 1] + (np.arange(count) < k)), d)
+        a[k] = d[k]
+    nums = [np.poly1d([1.0, -w[k]]) for k in range(count - 1)]
+    dens = [np.poly1d([a[k]]) for k in range(1, count)]
+    num, den = _continued_fraction(np.poly1d([a[0]]), nums, dens)
+    return _zpk_from_polys(num, den)
+
+
+def _check_band(wl: float, wh: float) -> None:
+    if not (0.0 < wl < wh and math.isfinite(wh)):
+        raise ValueError(f"the band needs 0 < wl < wh, got [{wl}, {wh}]")
+
+
+APPROXIMATIONS = ("oustaloup", "cfe", "matsuda")
+
+
+def fractional_zpk(alpha: float, method: str = "oustaloup", wl: float = 1e-3, wh: float = 1e3,
+                   order: int = 7) -> Zpk:
+    """Continuous approximation of s^f for the fractional part 0 ≤ f < 1 (no integer part).
+
+    ``order`` is N for Oustaloup (2N+1 zero/pole pairs, the thesis's and FOMCON's convention)
+    and the degree of the rational function for CFE and Matsuda.
+    """
+    if alpha == 0.0:
+        return np.array([]), np.array([]), 1.0
+    if method == "oustaloup":
+        return oustaloup(alpha, wl, wh, order)
+    if method == "cfe":
+        return cfe(alpha, order)
+    if method == "matsuda":
+        return matsuda(alpha, wl, wh, order)
+    raise ValueError(f"unknown approximation '{method}', expected one of {APPROXIMATIONS}")
+
+
+def split_order(alpha: float) -> tuple[int, float]:
+    """(floor(α), α − floor(α)) of thesis eq. 5.25; near-integers snap to the integer."""
+    integer = math.floor(alpha + 1e-12)
+    fraction = alpha - integer
+    return integer, (0.0 if abs(fraction) < 1e-12 else fraction)
+
+
+@dataclass(frozen=True)
+class OperatorSpec:
+    """How s^α is realized: approximation, band, order, sampling period, derivative filter, discretization."""
+
+    method: str = "oustaloup"
+    wl: float = 1e-3            # rad/s
+    wh: float = 1e3             # rad/s
+    order: int = 5             # N for Oustaloup (FOMCON's default), degree for CFE / Matsuda
+    dt: float = 1e-3            # s
+    derivative_tc: float = 0.01  # T_v of the filtered derivative s/(T_v s + 1) (thesis eq. 6.7) [s]
+    discretization: str = "tustin"
+
+
+def continuous_zpk(alpha: float, spec: OperatorSpec) -> Zpk:
+    """The whole continuous operator: integer part (exact) times the fractional approximation."""
+    integer, fraction = split_order(alpha)
+    zeros, poles, gain = fractional_zpk(fraction, spec.method, spec.wl, spec.wh, spec.order)
+    zeros, poles = list(zeros), list(poles)
+    if integer > 0:      # (s / (T_v s + 1))^k
+        zeros += [0.0] * integer
+        poles += [-1.0 / spec.derivative_tc] * integer
+        gain /= spec.derivative_tc ** integer
+    elif integer < 0:    # (1/s)^k
+        poles += [0.0] * (-integer)
+    return np.array(zeros, dtype=complex), np.array(poles, dtype=complex), gain
+
+
+def discretize(zpk: Zpk, dt: float, method: str = "tustin") -> np.ndarray:
+    """Second-order sections (rows b0 b1 b2 a0 a1 a2) of the discrete operator."""
+    zeros, poles, gain = zpk
+    if method == "tustin":
+        zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, 1.0 / dt)
+    elif method == "matched":
+        zd, pd = np.exp(np.asarray(zeros) * dt), np.exp(np.asarray(poles) * dt)
+        zd = np.concatenate([zd, -np.ones(len(pd) - len(zd))])  # zeros at infinity to Nyquist
+        kd = gain * _dc_or_unit_gain_ratio(zeros, poles, zd, pd, dt)
+    else:
+        raise ValueError(f"unknown discretization '{method}', expected 'tustin' or 'matched'")
+    if len(pd) == 0:
+        return np.array([[kd, 0.0, 0.0, 1.0, 0.0, 0.0]])
+    return signal.zpk2sos(zd, pd, kd, pairing="nearest")
+
+
+def _dc_or_unit_gain_ratio(zc, pc, zd, pd, dt) -> float:
+    """Gain factor making the matched-pole-zero filter match the continuous one at ω = 1/(10 dt)."""
+    w = 0.1 / dt
+    _, hc = signal.freqs_zpk(zc, pc, 1.0, [w])
+    _, hd = signal.freqz_zpk(zd, pd, 1.0, [w * dt])
+    return float(abs(hc[0]) / abs(hd[0]))
+
+
+class FractionalOperator:
+    """Discrete s^α as a cascade of second-order sections (direct form II transposed).
+
+    ``step(x)`` accepts a float (one controller) or an array (a batch) and keeps the state of
+    that shape; ``freeze=True`` returns the output without advancing the state (anti-windup).
+    """
+
+    def __init__(self, alpha: float, spec: OperatorSpec = OperatorSpec()):
+        self.alpha = alpha
+        self.spec = spec
+        self.sos = discretize(continuous_zpk(alpha, spec), spec.dt, spec.discretization)
+        sos = self.sos / self.sos[:, 3:4]
+        self._coeffs = [tuple(float(c) for c in (row[0], row[1], row[2], row[4], row[5])) for row in sos]
+        self.reset()
+
+    def reset(self, value: Any = 0.0) -> None:
+        """Zero state (shape of ``value`` for a batch)."""
+        zero = value * 0.0
+        self._state = [(zero, zero) for _ in self._coeffs]
+
+    def prime(self, x0: Any) -> None:
+        """Set the state as if the input had been ``x0`` forever (no start-up transient).
+
+        Needs a finite DC gain in every section; an integrator (a pole at z = 1) cannot be primed.
+        """
+        x = x0
+        state = []
+        for b0, b1, b2, a1, a2 in self._coeffs:
+            den = 1.0 + a1 + a2
+            if abs(den) < 1e-12:
+                raise ValueError("an operator with an integrator has no steady state to prime")
+            y = (b0 + b1 + b2) / den * x
+            state.append(((b1 + b2) * x - (a1 + a2) * y, b2 * x - a2 * y))
+            x = y
+        self._state = state
+
+    @property
+    def dc_gain(self) -> float:
+        """Gain at z = 1 (inf for an integrator)."""
+        gain = 1.0
+        for b0, b1, b2, a1, a2 in self._coeffs:
+            den = 1.0 + a1 + a2
+            gain *= (b0 + b1 + b2) / den if abs(den) > 1e-12 else math.inf
+        return gain
+
+    def output(self, x: Any) -> Any:
+        """Output for input ``x`` without changing the state."""
+        return self.evaluate(x)[0]
+
+    def step(self, x: Any, freeze: Any = False) -> Any:
+        """Filter one sample; where ``freeze`` is true the state is left unchanged."""
+        y, pending = self.evaluate(x)
+        self.commit(pending, freeze)
+        return y
+
+    def evaluate(self, x: Any) -> tuple[Any, list]:
+        """Output for ``x`` and the state it would leave (``commit`` makes it current)."""
+        y = x
+        pending = []
+        for (b0, b1, b2, a1, a2), (s1, s2) in zip(self._coeffs, self._state):
+            inp = y
+            y = b0 * inp + s1
+            pending.append((b1 * inp - a1 * y + s2, b2 * inp - a2 * y))
+        return y, pending
+
+    def commit(self, pending: list, freeze: Any = False) -> None:
+        """Make ``pending`` the state, except where ``freeze`` is true (anti-windup)."""
+        if freeze is False or freeze is None:
+            self._state = pending
+        elif isinstance(freeze, np.ndarray):
+            self._state = [(np.where(freeze, old[0], new[0]), np.where(freeze, old[1], new[1]))
+                           for old, new in zip(self._state, pending)]
+        elif not freeze:
+            self._state = pending
+
+    def frequency_response(self, w: np.ndarray) -> np.ndarray:
+        """Discrete frequency response at angular frequencies ``w`` [rad/s]."""
+        _, h = signal.sosfreqz(self.sos, worN=np.asarray(w) * self.spec.dt)
+        return h

@@ -1,0 +1,39 @@
+"""Motor mixing of thesis eqs. 6.37-6.38: u = M⁻¹ [F, τx, τy, τz], clipped to [0, 1], ROS-free.
+
+The matrix M is the plant's own actuation model (``slung_sim.core.vehicle``), so the mixer is
+the exact inverse of what the plant applies.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slung_sim.core.vehicle import QDroneActuation
+
+
+@dataclass
+class MixResult:
+    """Throttles u1..u4 in [0, 1] and whether any was clipped."""
+
+    throttle: np.ndarray
+    saturated: bool | np.ndarray
+
+
+class Mixer:
+    """u = M⁻¹ w with saturation; rejects non-finite wrenches."""
+
+    def __init__(self, actuation: QDroneActuation = QDroneActuation()):
+        actuation.validate()
+        self.actuation = actuation
+        self._inverse = np.linalg.inv(actuation.matrix())
+
+    def mix(self, wrench) -> MixResult:
+        """Throttles for [F, τx, τy, τz] (shape (4,) or (4, N)); ``ValueError`` if not finite."""
+        w = np.asarray(wrench, dtype=float)
+        if w.shape[0] != 4 or not np.isfinite(w).all():
+            raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w.tolist()}")
+        raw = self._inverse @ w
+        throttle = np.minimum(np.maximum(raw, 0.0), 1.0)
+        saturated = np.any(throttle != raw, axis=0)
+        return MixResult(throttle, bool(saturated) if saturated.ndim == 0 else saturated)

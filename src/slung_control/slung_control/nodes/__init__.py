@@ -1,0 +1,1 @@
+"""rclpy node wrappers of slung_control."""

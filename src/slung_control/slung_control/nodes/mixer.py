@@ -1,0 +1,79 @@
+"""``slung_control mixer``: u = M⁻¹ [F, τx, τy, τz] (thesis eqs. 6.37-6.38) to QDrone throttles.
+
+Subscribes ``slung/wrench_cmd`` (WrenchStamped: force.z = thrust, torque = τx τy τz in base_link),
+publishes ``slung/motor_cmd`` (MotorCommand, same stamp: the lockstep key) with u clipped to
+[0, 1] and the ``saturated`` flag. A non-finite wrench is rejected, counted and never reaches the
+motors.
+"""
+from __future__ import annotations
+
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from slung_msgs.msg import MotorCommand
+
+from slung_sim.core.vehicle import QDroneActuation
+from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
+                                    from_time_msg, run_node, stream_qos)
+
+from ..core.mixer import Mixer
+
+MIXER_PARAMETERS = (
+    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
+    ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
+    ParamSpec("l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0),
+    ParamSpec("l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)", 0.01, 5.0),
+)
+
+
+class MixerNode(Node):
+    """Wraps ``Mixer``: wrench in, throttles out."""
+
+    NODE_NAME = "mixer"
+
+    def __init__(self, **node_kwargs):
+        super().__init__(self.NODE_NAME, **node_kwargs)
+        p = declare_parameters(self, MIXER_PARAMETERS)
+        try:
+            self.mixer = Mixer(QDroneActuation(p["kf"], p["kt"], p["l_roll"], p["l_pitch"]))
+        except ValueError as exc:
+            raise ParameterRangeError(str(exc)) from exc
+        self.counters = {"commands": 0, "saturated": 0, "rejected": 0}
+        self._command = MotorCommand()
+        self._command.header.frame_id = "base_link"
+        self._pub = self.create_publisher(MotorCommand, "slung/motor_cmd", stream_qos(True))
+        self._diag = Diagnostics(self)
+        self._next_diag_ns = 0
+        self.create_subscription(WrenchStamped, "slung/wrench_cmd", self._on_wrench, stream_qos(True))
+        self.get_logger().info("mixer ready: QDrone matrix, throttles clipped to [0, 1]")
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        w = msg.wrench
+        stamp_ns = from_time_msg(msg.header.stamp)
+        try:
+            result = self.mixer.mix([w.force.z, w.torque.x, w.torque.y, w.torque.z])
+        except ValueError as exc:
+            self.counters["rejected"] += 1
+            self.get_logger().error(f"rejected wrench command at t={stamp_ns * 1e-9:.3f} s: {exc}",
+                                    throttle_duration_sec=1.0)
+            self._diag.publish(stamp_ns, Diagnostics.ERROR, "rejected a non-finite wrench command", self.counters)
+            return
+        self.counters["commands"] += 1
+        self.counters["saturated"] += int(result.saturated)
+        out = self._command                # reused: publish() serializes immediately
+        out.throttle = result.throttle
+        out.saturated = bool(result.saturated)
+        out.header.stamp = msg.header.stamp
+        self._pub.publish(out)
+        if stamp_ns >= self._next_diag_ns:
+            self._next_diag_ns = stamp_ns + 1_000_000_000
+            level = Diagnostics.WARN if self.counters["rejected"] else Diagnostics.OK
+            self._diag.publish(stamp_ns, level, "mixing", self.counters)
+
+
+def main(args=None) -> int:
+    """``ros2 run slung_control mixer``."""
+    return run_node(MixerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
