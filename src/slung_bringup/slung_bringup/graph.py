@@ -67,7 +67,12 @@ def _make_executor(context: Context):
     try:
         from rclpy.experimental import EventsExecutor
 
-        return EventsExecutor(context=context)
+        # it calls faulthandler.enable(), which needs a real stderr (not a captured one)
+        captured, sys.stderr = sys.stderr, sys.__stderr__
+        try:
+            return EventsExecutor(context=context)
+        finally:
+            sys.stderr = captured
     except ImportError:  # pragma: no cover - older rclpy
         from rclpy.executors import SingleThreadedExecutor
 
@@ -139,6 +144,10 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     probe = rclpy.create_node("slung_run_probe", context=context)
+    from rclpy.executors import SingleThreadedExecutor
+
+    probe_executor = SingleThreadedExecutor(context=context)
+    probe_executor.add_node(probe)
     clock = {"t": 0.0}
     probe.create_subscription(Clock, "/clock", lambda m: clock.__setitem__("t", m.clock.sec + m.clock.nanosec * 1e-9), 10)
     interrupted = False
@@ -152,7 +161,7 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
         expected = {"recorder", *others}
         deadline = time.monotonic() + 60.0
         while not expected <= set(probe.get_node_names()):
-            rclpy.spin_once(probe, timeout_sec=0.1)
+            probe_executor.spin_once(timeout_sec=0.1)
             _check_alive(procs, workdir)
             if time.monotonic() > deadline:
                 raise RuntimeError(f"nodes did not come up: missing {expected - set(probe.get_node_names())}")
@@ -162,7 +171,7 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
         start_wall = time.monotonic()
         try:
             while clock["t"] < scenario.duration - 1e-9:
-                rclpy.spin_once(probe, timeout_sec=0.1)
+                probe_executor.spin_once(timeout_sec=0.1)
                 _check_alive(procs, workdir)
                 _progress(clock["t"], scenario.duration, time.monotonic() - start_wall)
         except KeyboardInterrupt:
@@ -180,6 +189,7 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
                 proc.kill()
         for log in logs:
             log.close()
+        probe_executor.shutdown()
         probe.destroy_node()
         rclpy.try_shutdown(context=context)
     if sys.stderr.isatty():

@@ -12,7 +12,9 @@ from ament_index_python.packages import get_packages_with_prefixes
 from slung_sim.nodes.common import resolve_executable
 
 #: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
-EXPECTED = [("slung_sim", "plant")]
+EXPECTED = [("slung_sim", "plant"), ("slung_control", "controller"), ("slung_control", "mixer"),
+            ("slung_control", "trajectory"), ("slung_bringup", "recorder"), ("slung_bringup", "slung")]
+NOT_NODES = {"slung"}   # the CLI, checked by its own test
 
 
 def installed_executables():
@@ -42,8 +44,9 @@ def _start(package, executable, *ros_args):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
 
 
-@pytest.mark.parametrize("package, executable", installed_executables())
-def test_executable_starts_and_stops_on_sigint(package, executable):
+@pytest.mark.parametrize("package, executable", [e for e in installed_executables() if e[1] not in NOT_NODES])
+def test_executable_starts_and_stops_on_sigint(package, executable, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)        # the recorder writes its default bag under the working directory
     proc = _start(package, executable)
     time.sleep(2.5)
     assert proc.poll() is None, proc.communicate()[0]
@@ -69,3 +72,10 @@ def test_out_of_range_parameter_exits_with_a_message_naming_it(name, value):
     out, _ = proc.communicate(timeout=20)
     assert proc.returncode == 2
     assert f"parameter '{name}'" in out
+
+
+def test_the_cli_answers_help_on_every_subcommand():
+    for args in ([], ["run"], ["report"], ["bag", "info"], ["approx"]):
+        result = subprocess.run([resolve_executable("slung_bringup", "slung"), *args, "--help"],
+                                capture_output=True, text=True, timeout=60)
+        assert result.returncode == 0 and "usage: slung" in result.stdout

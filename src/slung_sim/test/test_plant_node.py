@@ -79,7 +79,7 @@ def test_a_missing_command_is_counted_and_the_last_one_held(ros):
 
 
 def test_state_message_carries_truth_in_map(ros):
-    plant = make_plant(ros, command_timeout=60.0, initial_drone_position=[1.0, 2.0, 3.0])
+    plant = make_plant(ros, command_timeout=60.0, initial_drone_position=[1.0, 2.0, 3.0], state_rate=1000.0)
     rec = Recorder(ros)
     assert ros.wait_for_match(rec.commands)
     rec.commands.publish(command(0))

@@ -56,9 +56,11 @@ class RecorderNode(Node):
         self.get_logger().info(f"recorder ready: {len(p['topics'])} topics -> {self.path}")
 
     def _callback(self, topic: str):
+        clock = self.get_clock()
+
         def on_message(data: bytes) -> None:
             if self.writer is not None:
-                self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+                self.writer.write(topic, clock.now().nanoseconds, data)
         return on_message
 
     def close(self) -> None:

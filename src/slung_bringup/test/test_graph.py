@@ -1,0 +1,83 @@
+"""The closed loop through ROS: a short composed lockstep run, the bag it leaves, repeatability."""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from slung_bringup.cli import main as slung
+from slung_bringup.core.bagio import read_bag
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("runs")
+    outs = []
+    for name in ("a", "b"):
+        out = base / name
+        assert slung(["run", "thesis_step", "--set", "duration=3", "--set", "seed=3", "--out", str(out)]) == 0
+        outs.append(out)
+    return outs
+
+
+def test_the_drone_climbs_and_holds(runs):
+    summary = json.loads((runs[0] / "summary.json").read_text())
+    assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(3.0)
+    z = summary["payload"]["z"]
+    assert z["settling_time_s"] is not None and z["settling_time_s"] < 2.0
+    assert z["steady_state_error_m"] < 0.01
+    for key in ("scenario", "controller", "real_time_factor", "max_swing_deg", "attitude_sse", "estimation",
+                "tracker", "cable_slack_events", "bag"):
+        assert key in summary
+
+
+def test_bag_reads_back_completely_with_rosbags_and_mcap_ros2(runs):
+    bag = runs[0] / "bag"
+    by_rosbags = {}
+    for item in read_bag(bag):
+        by_rosbags[item.topic] = by_rosbags.get(item.topic, 0) + 1
+    mcap_files = list(bag.glob("*.mcap"))
+    assert len(mcap_files) == 1
+    by_mcap = {}
+    with open(mcap_files[0], "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            assert decoded is not None
+            by_mcap[channel.topic] = by_mcap.get(channel.topic, 0) + 1
+    assert by_rosbags == by_mcap
+    assert by_rosbags["/slung/imu"] >= 3000 and by_rosbags["/slung/motor_cmd"] >= 2999
+    import yaml
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    types = {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in meta["topics_with_message_count"]}
+    assert types["/slung/state"] == "slung_msgs/msg/SlungState"
+
+
+def test_same_seed_same_summary(runs):
+    a, b = (json.loads((r / "summary.json").read_text()) for r in runs)
+    for volatile in ("wall_time_s", "real_time_factor", "bag"):
+        a.pop(volatile), b.pop(volatile)
+    assert a == b
+
+
+def test_report_rebuilds_from_the_bag(runs, tmp_path):
+    assert slung(["report", str(runs[0] / "bag"), "--out", str(tmp_path)]) == 0
+    original = json.loads((runs[0] / "summary.json").read_text())
+    rebuilt = json.loads((tmp_path / "summary.json").read_text())
+    assert rebuilt == original
+    assert (tmp_path / "report.md").read_text().count("thesis Table 7.1") == 1
+    assert (tmp_path / "payload_x.png").stat().st_size > 1000
+
+
+def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
+    assert slung(["run", "thesis_step", "--isolated", "--set", "duration=1.5", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(1.5)
+
+
+def test_bad_override_fails_cleanly(tmp_path, capsys):
+    assert slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)]) == 1
+    assert "cable_length" in capsys.readouterr().err
