@@ -39,8 +39,19 @@ $(BUILD_STAMP): $(VENV_STAMP) $(SRC_FILES) colcon.meta
 	  --event-handlers console_cohesion+ summary+ --cmake-args -DBUILD_TESTING=OFF -Wno-dev
 	touch $@
 
+DEMO_OUT ?= bags/demo
+
 demo: $(BUILD_STAMP)
-	$(IN_ENV) python tools/demo.py
+	./slung run thesis_step --set controller.mode=io --out $(DEMO_OUT)/thesis_step-io
+	./slung run thesis_step --set controller.mode=fo --out $(DEMO_OUT)/thesis_step-fo
+	./slung approx --out $(DEMO_OUT)/approx > /dev/null
+	$(IN_ENV) python tools/demo.py $(DEMO_OUT)/pendulum_rig
+	@echo
+	@echo "demo outputs:"
+	@echo "  $(DEMO_OUT)/thesis_step-io/{bag,summary.json,report.md,*.png}   IO controller, thesis_step"
+	@echo "  $(DEMO_OUT)/thesis_step-fo/{bag,summary.json,report.md,*.png}   FO controller, thesis_step"
+	@echo "  $(DEMO_OUT)/approx/approx.md                                    Oustaloup / CFE / Matsuda Bode comparison"
+	@echo "  $(DEMO_OUT)/pendulum_rig/                                       the plant alone: fixed-drone rig swing"
 
 test: $(BUILD_STAMP)
 	$(IN_ENV) python -m pytest $(PYTEST_ARGS)
@@ -48,6 +59,7 @@ test: $(BUILD_STAMP)
 bench: $(BUILD_STAMP)
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/bench.txt
 	$(IN_ENV) python bench/plant.py
+	$(IN_ENV) python bench/control.py
 
 lint: $(VENV_STAMP)
 	$(IN_ENV) python -m compileall -q src bench tools

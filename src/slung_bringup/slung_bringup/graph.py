@@ -20,7 +20,7 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from slung_sim.nodes.common import resolve_executable
+from slung_sim.nodes.common import make_executor, resolve_executable
 
 from .core.scenario import NODES, Scenario
 from .nodes.recorder import RecorderNode
@@ -63,27 +63,11 @@ def annotate_bag(bag: pathlib.Path, data: dict) -> None:
     path.write_text(yaml.safe_dump(meta, sort_keys=False))
 
 
-def _make_executor(context: Context):
-    try:
-        from rclpy.experimental import EventsExecutor
-
-        # it calls faulthandler.enable(), which needs a real stderr (not a captured one)
-        captured, sys.stderr = sys.stderr, sys.__stderr__
-        try:
-            return EventsExecutor(context=context)
-        finally:
-            sys.stderr = captured
-    except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        return SingleThreadedExecutor(context=context)
-
-
 def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOutcome:
     """All nodes in this process on one executor; returns when the plant reached the duration."""
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
-    executor = _make_executor(context)
+    executor = make_executor(context)
     nodes = []
     interrupted = False
     try:

@@ -52,6 +52,7 @@ class SlungPlant:
         if self.state.shape[0] != dynamics.STATE_SIZE or self.state.ndim not in (1, 2):
             raise ValueError(f"state must have shape ({dynamics.STATE_SIZE},) or ({dynamics.STATE_SIZE}, N)")
         self._mix = config.actuation.matrix()
+        self._mix_rows = self._mix.tolist()
         self._dt_ns = int(round(config.dt * 1e9))
         self.step_count = 0
         zeros = np.zeros(self.batch_shape)
@@ -86,20 +87,10 @@ class SlungPlant:
         Raises ``ValueError`` for non-finite inputs (the state is left untouched) and
         ``PlantModelError`` when the rigid-cable model leaves its domain.
         """
-        u = np.asarray(throttle, dtype=float)
-        drone_f = np.asarray(drone_force, dtype=float)
-        payload_f = np.asarray(payload_force, dtype=float)
-        if not (np.isfinite(u).all() and np.isfinite(drone_f).all() and np.isfinite(payload_f).all()):
-            raise ValueError("non-finite throttle or external force rejected by the plant")
-        u = np.minimum(np.maximum(u, 0.0), 1.0)
-        wrench = self._mix @ u
         if self.batch_shape:
-            thrust, torque = wrench[0], wrench[1:4]
-            drone_f = drone_f.reshape(3, -1)
-            payload_f = payload_f.reshape(3, -1)
+            thrust, torque, drone_f, payload_f, u = self._batch_inputs(throttle, drone_force, payload_force)
         else:
-            thrust, *torque = wrench.tolist()
-            drone_f, payload_f = drone_f.tolist(), payload_f.tolist()
+            thrust, torque, drone_f, payload_f, u = self._single_inputs(throttle, drone_force, payload_force)
         h = self.config.dt / self.config.substeps
         state = self.state
         try:
@@ -113,9 +104,30 @@ class SlungPlant:
         self._check_state()
         self._update_outputs(thrust, drone_f, payload_f)
 
+    def _batch_inputs(self, throttle, drone_force, payload_force):
+        u = np.asarray(throttle, dtype=float)
+        drone_f = np.asarray(drone_force, dtype=float).reshape(3, -1)
+        payload_f = np.asarray(payload_force, dtype=float).reshape(3, -1)
+        if not (np.isfinite(u).all() and np.isfinite(drone_f).all() and np.isfinite(payload_f).all()):
+            raise ValueError("non-finite throttle or external force rejected by the plant")
+        u = np.minimum(np.maximum(u, 0.0), 1.0)
+        wrench = self._mix @ u
+        return wrench[0], wrench[1:4], drone_f, payload_f, u
+
+    def _single_inputs(self, throttle, drone_force, payload_force):
+        """The same conversion on Python floats (numpy's per-call cost dominates 4 numbers)."""
+        u, drone_f, payload_f = (v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
+                                 for v in (throttle, drone_force, payload_force))
+        if len(u) != 4 or not math.isfinite(sum(u) + sum(drone_f) + sum(payload_f)):
+            raise ValueError("non-finite throttle or external force rejected by the plant")
+        u = [min(max(v, 0.0), 1.0) for v in u]
+        thrust, tx, ty, tz = (r[0] * u[0] + r[1] * u[1] + r[2] * u[2] + r[3] * u[3] for r in self._mix_rows)
+        return thrust, (tx, ty, tz), drone_f, payload_f, np.array(u)
+
     def _check_state(self) -> None:
         s = self.state
-        if not np.isfinite(s).all():
+        finite = np.isfinite(s).all() if self.batch_shape else math.isfinite(sum(s.tolist()))
+        if not finite:
             raise PlantModelError(f"non-finite plant state at t={self.time:.3f} s")
         dx, dy = s[3] - s[0], s[4] - s[1]
         if np.any(self.config.params.cable_length ** 2 - dx * dx - dy * dy <= 0.0):

@@ -150,6 +150,22 @@ class Diagnostics:
         self._pub.publish(array)
 
 
+def make_executor(context):
+    """rclpy's EventsExecutor (lowest per-message cost) when present, else SingleThreadedExecutor."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:  # pragma: no cover - older rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor(context=context)
+    # EventsExecutor calls faulthandler.enable(), which needs a real stderr (not a captured one)
+    captured, sys.stderr = sys.stderr, sys.__stderr__
+    try:
+        return EventsExecutor(context=context)
+    finally:
+        sys.stderr = captured
+
+
 def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) -> int:
     """Entry point body of every executable: init, build the node, spin, shut down cleanly.
 
@@ -160,6 +176,8 @@ def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) ->
     node = None
     try:
         node = factory()
+        # the standard executor: it ends cleanly on SIGINT/SIGTERM (the EventsExecutor of this
+        # rclpy does not, so it is only used by the composed runner, which owns its loop)
         rclpy.spin(node)
     except ParameterRangeError as exc:
         print(f"[ERROR] [{getattr(factory, 'NODE_NAME', factory.__name__)}]: {exc}", file=sys.stderr)
