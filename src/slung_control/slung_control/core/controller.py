@@ -43,7 +43,7 @@ class ControllerConfig:
     thrust_max: float = 4 * 5.11       # 4 Kf [N]
     torque_limit: float = 1.0          # |τ| limit per axis [N m]
     derivative_on: str = "measurement"  # or "error"
-    integral_band: float = 0.05        # integrate only while |e| < band [m]; 0 = always (literal thesis)
+    integral_band: float = 0.05        # x, y integrate only while |e| < band [m]; 0 = always (literal thesis)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first inconsistent setting."""
@@ -167,7 +167,7 @@ class CascadeController:
         band = c.integral_band
         self.axes = [PositionAxis(c.gains.x, c.operator, -lim, lim, on_error, band),
                      PositionAxis(c.gains.y, c.operator, -lim, lim, on_error, band),
-                     PositionAxis(c.gains.z, c.operator, z_low, z_high, on_error, band)]
+                     PositionAxis(c.gains.z, c.operator, z_low, z_high, on_error, 0.0)]
         self.attitude = [(c.gains.roll, FractionalOperator(c.gains.roll.zeta - 1.0, c.operator)),
                          (c.gains.pitch, FractionalOperator(c.gains.pitch.zeta - 1.0, c.operator)),
                          (c.gains.yaw, FractionalOperator(c.gains.yaw.zeta - 1.0, c.operator))]

@@ -40,7 +40,7 @@ CONTROLLER_PARAMETERS = (
     ParamSpec("discretization", "tustin", "discretization of the operators: tustin | matched"),
     ParamSpec("derivative_filter_tc", 0.01, "T_v of the filtered derivative s/(T_v s+1), thesis eq. 6.7 [s]", 1e-4, 1.0),
     ParamSpec("derivative_on", "measurement", "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)"),
-    ParamSpec("integral_band", 0.05, "integrate only while |position error| < band [m]; 0 = always", 0.0, 100.0),
+    ParamSpec("integral_band", 0.05, "x and y integrate only while |position error| < band [m]; 0 = always (z always integrates)", 0.0, 100.0),
     ParamSpec("hover_feedforward", True, "add (M+m) g to the thrust command"),
     ParamSpec("drone_mass", 1.1, "drone mass M for the hover feed-forward [kg]", 0.01, 100.0),
     ParamSpec("payload_mass", 0.175, "payload mass m for the hover feed-forward [kg]", 0.0, 100.0),
