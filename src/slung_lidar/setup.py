@@ -22,7 +22,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "vlp16 = slung_lidar.nodes.vlp16:main",
+            "tracker = slung_lidar.nodes.tracker:main",
         ],
     },
 )

@@ -15,6 +15,8 @@ nodes:
   controller:
     mode: io
   mixer: {}
+  vlp16: {}
+  tracker: {}
   trajectory:
     waypoints: [0.0, 0.0, 0.0, 1.3,
                 5.0, 1.0, 1.0, 1.3]

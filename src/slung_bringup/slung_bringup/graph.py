@@ -67,11 +67,19 @@ def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
     """All nodes in this process on one executor; returns when the plant reached the duration."""
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
-    executor = make_executor(context)
+    # The experimental EventsExecutor stalls a free-running plant's 1 ms wall timer (seen with this
+    # rclpy: the timer stops after a few ticks); lockstep is driven by messages and is fine with it.
+    if scenario.lockstep:
+        executor = make_executor(context)
+    else:
+        from rclpy.executors import SingleThreadedExecutor
+
+        executor = SingleThreadedExecutor(context=context)
     nodes = []
     interrupted = False
     try:
-        recorder = RecorderNode(context=context, parameter_overrides=_overrides({"output": str(bag), "use_sim_time": True}))
+        recorder = RecorderNode(context=context, parameter_overrides=_overrides(
+            {"output": str(bag), "use_sim_time": True, "reliable": scenario.lockstep}))
         nodes.append(recorder)
         for name in scenario.nodes:
             if name != "plant":
@@ -137,7 +145,8 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
     interrupted = False
     start_wall = time.monotonic()
     try:
-        start("recorder", "slung_bringup", "recorder", {"output": str(bag.resolve()), "use_sim_time": True})
+        start("recorder", "slung_bringup", "recorder",
+              {"output": str(bag.resolve()), "use_sim_time": True, "reliable": scenario.lockstep})
         others = [n for n in scenario.nodes if n != "plant"]
         for name in others:
             package, executable, _ = NODES[name]

@@ -42,9 +42,24 @@ class RunSeries:
     swing: np.ndarray
     tension: np.ndarray
     slack: np.ndarray
+    quaternion: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     setpoints: list[tuple[float, np.ndarray]] = field(default_factory=list)
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     metadata: dict[str, str] = field(default_factory=dict)
+    detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # stamp, log time, valid, x, y, z
+
+    def payload_in_base_link(self, t: np.ndarray) -> np.ndarray:
+        """True payload − drone, expressed in base_link, at times ``t`` (interpolated)."""
+        def lerp(values):
+            return np.stack([np.interp(t, self.t, values[:, i]) for i in range(values.shape[1])], axis=1)
+        rel = lerp(self.payload - self.drone)
+        q = lerp(self.quaternion)
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        w, x, y, z = q.T
+        r = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                      np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], axis=1)
+        return np.einsum("nji,nj->ni", r, rel)
 
     def setpoint_at(self, t: np.ndarray) -> np.ndarray:
         """Setpoint (x, y, z) holding at each time of ``t``."""
@@ -56,9 +71,13 @@ class RunSeries:
 
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints and last diagnostics of every node from ``bag``."""
-    rows, setpoints, diagnostics = [], {}, {}
+    rows, setpoints, diagnostics, detections = [], {}, {}, []
     for item in read_bag(bag, None):
         m = item.msg
+        if item.msgtype == "slung_msgs/msg/PayloadDetection":
+            c = m.centroid
+            detections.append((_stamp(m.header), item.log_time_ns * 1e-9, float(m.valid), c.x, c.y, c.z))
+            continue
         if item.msgtype == "slung_msgs/msg/SlungState":
             o = m.drone_orientation
             rows.append((_stamp(m.header), m.drone_position.x, m.drone_position.y, m.drone_position.z,
@@ -76,8 +95,27 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
     _, unique = np.unique(data[:, 0], return_index=True)
     data = data[unique]
     return RunSeries(t=data[:, 0], drone=data[:, 1:4], payload=data[:, 4:7], rpy=_rpy(data[:, 7:11]),
-                     swing=data[:, 11], tension=data[:, 12], slack=data[:, 13] > 0.5,
-                     setpoints=sorted(setpoints.items()), diagnostics=diagnostics, metadata=_bag_metadata(bag))
+                     swing=data[:, 11], tension=data[:, 12], slack=data[:, 13] > 0.5, quaternion=data[:, 7:11],
+                     setpoints=sorted(setpoints.items()), diagnostics=diagnostics, metadata=_bag_metadata(bag),
+                     detections=np.array(sorted(detections)) if detections else np.zeros((0, 6)))
+
+
+def tracker_summary(series: RunSeries) -> dict[str, Any]:
+    """Frames, validity, latency and the centroid error (detection − truth, base_link) per axis."""
+    det = series.detections
+    if len(det) == 0:
+        return {"frames": None, "valid": None, "invalid": None, "mean_latency_ms": None, "centroid_error": None}
+    valid = det[det[:, 2] > 0.5]
+    inside = valid[(valid[:, 0] >= series.t[0]) & (valid[:, 0] <= series.t[-1])]
+    errors = inside[:, 3:6] - series.payload_in_base_link(inside[:, 0]) if len(inside) else np.zeros((0, 3))
+    from scipy.stats import skew
+
+    stats = {axis: {"mean_m": float(np.mean(errors[:, i])), "var_m2": float(np.var(errors[:, i])),
+                    "std_m": float(np.std(errors[:, i])),
+                    "skewness": float(skew(errors[:, i])) if len(errors) > 2 else None}
+             for i, axis in enumerate(AXES)} if len(errors) else None
+    return {"frames": int(len(det)), "valid": int(len(valid)), "invalid": int(len(det) - len(valid)),
+            "mean_latency_ms": float(np.mean(det[:, 1] - det[:, 0]) * 1e3), "centroid_error": stats}
 
 
 def _bag_metadata(bag) -> dict[str, str]:
@@ -93,8 +131,10 @@ def _bag_metadata(bag) -> dict[str, str]:
 def payload_steps(series: RunSeries, step_time: float) -> dict[str, tuple[float, float, float] | None]:
     """(initial, target, step time) of the payload per axis, from the setpoint schedule."""
     cable = float(np.median(np.linalg.norm(series.payload - series.drone, axis=1)))
-    steps: dict[str, tuple[float, float, float] | None] = {}
-    final = series.setpoints[-1][1] if series.setpoints else series.drone[-1]
+    steps: dict[str, tuple[float, float, float] | None] = {axis: None for axis in AXES}
+    if not series.setpoints:        # no trajectory (the pendulum rig): no step response
+        return steps
+    final = series.setpoints[-1][1]
     for i, axis in enumerate(AXES):
         target = final[i] - (cable if axis == "z" else 0.0)
         initial = series.payload[0, i]
@@ -132,7 +172,7 @@ def summarize(series: RunSeries, step_time: float = 5.0, extra: dict[str, Any] |
         "attitude_sse": {name: attitude_sse(series.rpy[:, i], rate) for i, name in enumerate(("roll", "pitch", "yaw"))},
         "estimation": {"payload_rel_rms_m": None, "payload_rel_max_m": None, "drone_rms_m": None,
                        "nees_in_95_pct": None},
-        "tracker": {"frames": None, "valid": None, "invalid": None, "mean_latency_ms": None},
+        "tracker": tracker_summary(series),
         "cable_slack_events": slack_events,
         "cable_slack_steps": int(plant["cable_slack_steps"]) if "cable_slack_steps" in plant else None,
         "min_cable_tension_n": float(np.min(series.tension)),
@@ -164,17 +204,19 @@ def plot_run(series: RunSeries, out: pathlib.Path, label: str, step_time: float)
 
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    sp = series.setpoint_at(series.t)
+    sp = series.setpoint_at(series.t) if series.setpoints else None
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for i, axis in enumerate(AXES):
         axes[i].plot(series.t, series.drone[:, i], label=f"drone {axis}")
-        axes[i].plot(series.t, sp[:, i], "k--", lw=1, label="setpoint")
+        if sp is not None:
+            axes[i].plot(series.t, sp[:, i], "k--", lw=1, label="setpoint")
         axes[i].set_ylabel(f"{axis} [m]" + (" (ENU, up)" if axis == "z" else ""))
         axes[i].grid(True)
         axes[i].legend(loc="lower right")
     axes[-1].set_xlabel("sim time [s]")
     fig.suptitle(f"Drone position ({label}), cf. thesis fig. 6.9")
     files.append(_save(fig, out / "drone_position.png"))
+    files += plot_tracking(series, out, label, plt)
     steps = payload_steps(series, step_time)
     for i, axis in enumerate(("x", "y")):
         fig, ax = plt.subplots(figsize=(8, 4))
@@ -201,6 +243,23 @@ def plot_run(series: RunSeries, out: pathlib.Path, label: str, step_time: float)
     return files
 
 
+def plot_tracking(series: RunSeries, out: pathlib.Path, label: str, plt) -> list[pathlib.Path]:
+    """Thesis figs. 4.8-4.10: LiDAR centroid against the truth, per axis, in base_link."""
+    det = series.detections
+    valid = det[det[:, 2] > 0.5] if len(det) else det
+    if len(valid) == 0:
+        return []
+    truth = series.payload_in_base_link(series.t)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, axis in enumerate(AXES):
+        axes[i].plot(series.t, truth[:, i], "k-", lw=1, label="truth")
+        axes[i].plot(valid[:, 0], valid[:, 3 + i], ".", ms=3, label="LiDAR centroid")
+        axes[i].set_ylabel(f"{axis} [m] (base_link)"), axes[i].grid(True)
+    axes[0].legend(loc="upper right"), axes[-1].set_xlabel("sim time [s]")
+    fig.suptitle(f"Payload relative to the drone: LiDAR vs truth ({label}), cf. thesis figs. 4.8-4.10")
+    return [_save(fig, out / "lidar_centroid.png")]
+
+
 def _save(fig, path: pathlib.Path) -> pathlib.Path:
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -213,6 +272,28 @@ def _fmt(value, unit="", digits=2) -> str:
     if value is None:
         return "—"
     return f"{value:.{digits}f}{unit}"
+
+
+#: Table 4.1 (measured LiDAR centroid error of the pendulum rig).
+TABLE_4_1 = {"x": {"mean_m": 5.78e-4, "var_m2": 8.08e-5}, "y": {"mean_m": 4.3e-8, "var_m2": 9.49e-6}}
+
+
+def tracker_table(tracker: dict) -> list[str]:
+    """Centroid error statistics beside Table 4.1 (empty when no tracker ran)."""
+    errors = tracker.get("centroid_error")
+    if not errors:
+        return []
+    lines = [f"LiDAR tracker: {tracker['frames']} scans, {tracker['valid']} valid, {tracker['invalid']} invalid, "
+             f"mean latency {tracker['mean_latency_ms']:.1f} ms (sim time, payload hits to detection).", "",
+             "| centroid error (base_link) | mean [m] | variance [m²] | std [mm] | skewness | thesis Table 4.1 mean / variance |",
+             "|---|---|---|---|---|---|"]
+    for axis in AXES:
+        e = errors[axis]
+        ref = TABLE_4_1.get(axis)
+        ref_text = f"{ref['mean_m']:.3g} / {ref['var_m2']:.3g}" if ref else "—"
+        skew_text = f"{e['skewness']:.2f}" if e["skewness"] is not None else "—"
+        lines.append(f"| {axis} | {e['mean_m']:.2e} | {e['var_m2']:.2e} | {e['std_m'] * 1e3:.1f} | {skew_text} | {ref_text} |")
+    return lines + [""]
 
 
 def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "") -> str:
@@ -239,6 +320,7 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
     sse = summary["attitude_sse"]
     lines += ["", f"Attitude SSE (Σ e² at 1 kHz, eqs. 6.50-6.52): roll {sse['roll']:.3g}, pitch {sse['pitch']:.3g}, "
               f"yaw {sse['yaw']:.3g} rad².", ""]
+    lines += tracker_table(summary.get("tracker") or {})
     if notes:
         lines += [notes, ""]
     lines += [f"![{f.stem}]({f.name})" for f in figures]

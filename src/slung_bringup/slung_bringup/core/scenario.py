@@ -20,6 +20,8 @@ NODES: dict[str, tuple[str, str, str]] = {
     "controller": ("slung_control", "controller", "slung_control.nodes.controller:ControllerNode"),
     "mixer": ("slung_control", "mixer", "slung_control.nodes.mixer:MixerNode"),
     "trajectory": ("slung_control", "trajectory", "slung_control.nodes.trajectory:TrajectoryNode"),
+    "vlp16": ("slung_lidar", "vlp16", "slung_lidar.nodes.vlp16:Vlp16Node"),
+    "tracker": ("slung_lidar", "tracker", "slung_lidar.nodes.tracker:TrackerNode"),
 }
 SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
 SHARED_QUANTITIES = ("cable_length", "drone_mass", "payload_mass", "gravity", "kf", "kt", "l_roll", "l_pitch",
@@ -57,9 +59,16 @@ class Scenario:
         return own
 
     @property
+    def lockstep(self) -> bool:
+        """Whether the plant runs in lockstep (else free-running: sensor streams are best effort)."""
+        return bool(self.nodes.get("plant", {}).get("lockstep", True))
+
+    @property
     def controller_mode(self) -> str:
         """The controller's mode (io | fo | smc)."""
-        return str(self.nodes.get("controller", {}).get("mode", "io"))
+        if "controller" not in self.nodes:
+            return "none"
+        return str(self.nodes["controller"].get("mode", "io"))
 
 
 def scenario_dirs() -> list[pathlib.Path]:
@@ -139,6 +148,8 @@ def scenario_from_dict(data: dict, overrides: list[str], default_name: str = "sc
         else:
             raise ScenarioError(f"override '{text}': '{key}' is neither <node>.<parameter>, a shared quantity "
                                 f"({', '.join(SHARED_QUANTITIES)}) nor one of {', '.join(TOP_LEVEL)}")
+    for name in [n for n, params in nodes.items() if params.pop("enabled", True) is False]:
+        del nodes[name]                       # `--set vlp16.enabled=false` leaves a node out
     try:
         duration = float(data.get("duration", 10.0))
         seed = int(data.get("seed", 0))

@@ -26,6 +26,8 @@ GRAPH_TOPICS = (
     TopicSpec("slung/wrench_cmd", "geometry_msgs/msg/WrenchStamped"),
     TopicSpec("slung/motor_cmd", "slung_msgs/msg/MotorCommand"),
     TopicSpec("slung/controller/status", "slung_msgs/msg/ControllerStatus"),
+    TopicSpec("slung/lidar/points", "sensor_msgs/msg/PointCloud2", QosSpec(depth=20)),
+    TopicSpec("slung/payload/detection", "slung_msgs/msg/PayloadDetection"),
     TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QosSpec(depth=10)),
 )
 

@@ -209,6 +209,7 @@ class PlantNode(Node):
             self.counters["model_errors"] += 1
             self.get_logger().error(f"plant stopped: {exc}")
             self._publish_diagnostics()
+            self._stop()
             self.done.set_result("model_error")
             return
         self._last_advance_wall = time.monotonic()
@@ -222,7 +223,13 @@ class PlantNode(Node):
         if self._finished():
             self.get_logger().info(f"reached duration {self.p['duration']} s of sim time")
             self._publish_diagnostics()
+            self._stop()
             self.done.set_result("duration")
+
+    def _stop(self) -> None:
+        """No more stepping: the free-running timer is cancelled (an executor can then go idle)."""
+        if not self._lockstep:
+            self._timer.cancel()
 
     # Outputs -----------------------------------------------------------------------------
     def _publish_outputs(self, out: StepOutputs) -> None:

@@ -1,0 +1,1 @@
+"""rclpy nodes of slung_lidar: vlp16, tracker."""
