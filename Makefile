@@ -60,6 +60,7 @@ bench: $(BUILD_STAMP)
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/bench.txt
 	$(IN_ENV) python bench/plant.py
 	$(IN_ENV) python bench/control.py
+	$(IN_ENV) python bench/lidar.py
 
 lint: $(VENV_STAMP)
 	$(IN_ENV) python -m compileall -q src bench tools

@@ -26,9 +26,9 @@ def runs(tmp_path_factory):
 def test_the_drone_climbs_and_holds(runs):
     summary = json.loads((runs[0] / "summary.json").read_text())
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(3.0)
-    z = summary["payload"]["z"]
-    assert z["settling_time_s"] is not None and z["settling_time_s"] < 2.0
-    assert z["steady_state_error_m"] < 0.01
+    z = summary["payload"]["z"]                 # the 0.2 m climb from hover at 1.1 m
+    assert z["steady_state_error_m"] < 0.01 and z["overshoot_pct"] < 10.0
+    assert summary["tracker"]["frames"] >= 29 and summary["tracker"]["valid"] == summary["tracker"]["frames"]
     for key in ("scenario", "controller", "real_time_factor", "max_swing_deg", "attitude_sse", "estimation",
                 "tracker", "cable_slack_events", "bag"):
         assert key in summary
