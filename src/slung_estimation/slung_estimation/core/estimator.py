@@ -1,0 +1,175 @@
+"""Asynchronous drone + payload estimator around the EKF (thesis §4.3.2), ROS-free.
+
+Inputs arrive at the control rate (throttles + attitude → u of eq. 4.29), drone poses at 100 Hz
+(10 ms late), payload detections at 10 Hz (~75 ms late: a LiDAR sweep). Every measurement is
+applied at its own stamp, in stamp order: measurements wait in a queue for ``lag`` seconds of
+newer data (a fixed-lag sequencer, as robot_localization replays lagged measurements), then the
+filter is propagated to the stamp with the inputs that were valid in between and updated.
+A measurement older than the filter when it comes out of the queue is counted as late. A filter
+whose state or covariance stops being finite / positive definite is reset and counted.
+"""
+from __future__ import annotations
+
+import bisect
+import heapq
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from slung_sim.core.dynamics import SlungParams
+from slung_sim.core.sensors import rotation_matrix
+
+from .ekf import ExtendedKalmanFilter
+from .models import SlungModel
+
+H_POSE = np.hstack([np.eye(3), np.zeros((3, 7))])
+H_PAYLOAD = np.zeros((2, 10))
+H_PAYLOAD[0, 3], H_PAYLOAD[0, 0], H_PAYLOAD[1, 4], H_PAYLOAD[1, 1] = 1.0, -1.0, 1.0, -1.0
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Noise models (REFERENCE.md: eqs. 4.32 and 4.34) and sequencing."""
+
+    params: SlungParams = field(default_factory=SlungParams)
+    kf: float = 5.11
+    input_noise: tuple[float, ...] = (4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2)   # W, N²
+    pose_noise: tuple[float, float, float] = (1e-6, 1e-6, 1e-6)                  # R drone, m²
+    payload_noise: tuple[float, float] = (8e-5, 9e-6)                            # R payload x, y, m²
+    max_step: float = 0.005            # s, longest single prediction step
+    lag: float = 0.15                  # s, how long measurements wait for older ones
+    gate_probability: float = 0.9999   # χ² gate
+    initial_sigma: tuple[float, float] = (0.05, 0.2)   # m, m/s
+
+
+@dataclass
+class Estimate:
+    """The filter after one measurement update."""
+
+    stamp_ns: int
+    x: np.ndarray
+    P: np.ndarray
+    nis: float
+    sensor: str
+
+
+class SlungEstimator:
+    """Fixed-lag sequencer + ``ExtendedKalmanFilter`` on ``SlungModel``."""
+
+    def __init__(self, config: EstimatorConfig, x0: np.ndarray, t0_ns: int = 0):
+        self.config = config
+        pos, vel = config.initial_sigma
+        P0 = np.diag([pos ** 2] * 5 + [vel ** 2] * 5)
+        self.filter = ExtendedKalmanFilter(SlungModel(config.params), x0, P0, np.diag(config.input_noise),
+                                           config.gate_probability)
+        self.time_ns = t0_ns
+        self._input_times: list[int] = []
+        self._inputs: list[np.ndarray] = []
+        self._queue: list = []
+        self._order = itertools.count()
+        self._newest_ns = t0_ns
+        self.counters = {"pose_accepted": 0, "pose_rejected": 0, "payload_accepted": 0, "payload_rejected": 0,
+                         "late": 0, "resets": 0, "rejected_inputs": 0}
+        self.last_nis = float("nan")
+
+    # Inputs ------------------------------------------------------------------------------
+    def add_input(self, stamp_ns: int, throttle, quaternion) -> bool:
+        """u = [Kf Σu · R(q) e3, 0, 0] (thrust along body z, no known payload force) from ``stamp_ns``."""
+        throttle = np.asarray(throttle, dtype=float)
+        quaternion = np.asarray(quaternion, dtype=float)
+        if not (np.all(np.isfinite(throttle)) and np.all(np.isfinite(quaternion))):
+            self.counters["rejected_inputs"] += 1
+            return False
+        thrust = self.config.kf * float(np.sum(np.clip(throttle, 0.0, 1.0)))
+        force = thrust * rotation_matrix(quaternion / np.linalg.norm(quaternion))[:, 2]
+        index = bisect.bisect_right(self._input_times, stamp_ns)
+        self._input_times.insert(index, stamp_ns)
+        self._inputs.insert(index, np.array([force[0], force[1], force[2], 0.0, 0.0]))
+        self._newest_ns = max(self._newest_ns, stamp_ns)
+        return True
+
+    def add_pose(self, stamp_ns: int, position) -> None:
+        """Queue a drone position (map) valid at ``stamp_ns``."""
+        self._push(stamp_ns, "pose", np.asarray(position, dtype=float))
+
+    def add_payload(self, stamp_ns: int, relative_world_xy) -> None:
+        """Queue a payload − drone (x, y) measurement, world-aligned, valid at ``stamp_ns``."""
+        self._push(stamp_ns, "payload", np.asarray(relative_world_xy, dtype=float))
+
+    def _push(self, stamp_ns: int, kind: str, z: np.ndarray) -> None:
+        if not np.all(np.isfinite(z)):
+            self.counters[f"{kind}_rejected"] += 1
+            return
+        heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z))
+        self._newest_ns = max(self._newest_ns, stamp_ns)
+
+    # Processing --------------------------------------------------------------------------
+    def process(self, flush: bool = False) -> list[Estimate]:
+        """Apply every queued measurement older than newest − lag (all of them if ``flush``)."""
+        horizon = self._newest_ns - int(self.config.lag * 1e9)
+        out = []
+        while self._queue and (flush or self._queue[0][0] <= horizon):
+            stamp, _, kind, z = heapq.heappop(self._queue)
+            if stamp < self.time_ns:
+                self.counters["late"] += 1
+                continue
+            self._propagate(stamp)
+            result = self._update(kind, z)
+            self.counters[f"{kind}_{'accepted' if result.accepted else 'rejected'}"] += 1
+            if result.accepted:
+                self.last_nis = result.nis
+            if not self.filter.healthy():
+                self.counters["resets"] += 1
+                self.filter.reset()
+            out.append(Estimate(stamp, self.filter.x.copy(), self.filter.P.copy(), result.nis, kind))
+        self._forget_inputs()
+        return out
+
+    def _update(self, kind: str, z: np.ndarray):
+        x = self.filter.x
+        if kind == "pose":
+            return self.filter.update(z, x[0:3], H_POSE, np.diag(self.config.pose_noise))
+        return self.filter.update(z, np.array([x[3] - x[0], x[4] - x[1]]), H_PAYLOAD, np.diag(self.config.payload_noise))
+
+    def _propagate(self, stamp_ns: int) -> None:
+        """Predict from the filter time to ``stamp_ns`` in steps ≤ max_step, each with the mean input."""
+        step_ns = int(self.config.max_step * 1e9)
+        while self.time_ns < stamp_ns:
+            end = min(stamp_ns, self.time_ns + step_ns)
+            self.filter.predict(self._mean_input(self.time_ns, end), (end - self.time_ns) * 1e-9)
+            self.time_ns = end
+
+    def _mean_input(self, start: int, end: int) -> np.ndarray:
+        """Time-weighted mean of the piecewise-constant input over [start, end)."""
+        if not self._inputs:
+            g = self.config.params.gravity
+            total = self.config.params.drone_mass + self.config.params.payload_mass
+            return np.array([0.0, 0.0, total * g, 0.0, 0.0])
+        i = max(0, bisect.bisect_right(self._input_times, start) - 1)
+        acc, t = np.zeros(5), start
+        while t < end:
+            following = self._input_times[i + 1] if i + 1 < len(self._input_times) else end
+            segment_end = min(end, max(following, t))
+            acc += self._inputs[i] * (segment_end - t)
+            t = segment_end
+            if t < end:
+                i += 1
+        return acc / (end - start)
+
+    def _forget_inputs(self) -> None:
+        keep = max(0, bisect.bisect_right(self._input_times, self.time_ns) - 2)
+        if keep:
+            del self._input_times[:keep]
+            del self._inputs[:keep]
+
+    def payload_relative(self) -> tuple[np.ndarray, np.ndarray]:
+        """Payload − drone (3-D, world-aligned) and its 3×3 covariance (z from the cable)."""
+        x, P = self.filter.x, self.filter.P
+        L = self.config.params.cable_length
+        dx, dy = x[3] - x[0], x[4] - x[1]
+        h = np.sqrt(max(L * L - dx * dx - dy * dy, 1e-12))
+        J = np.zeros((3, 10))
+        J[0, 3], J[0, 0], J[1, 4], J[1, 1] = 1.0, -1.0, 1.0, -1.0
+        J[2, :] = (dx * J[0] + dy * J[1]) / h        # d(−h) = (dx ddx + dy ddy) / h
+        return np.array([dx, dy, -h]), J @ P @ J.T

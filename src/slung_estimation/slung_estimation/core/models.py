@@ -1,0 +1,82 @@
+"""EKF process models built on the plant's own dynamics (one model, not a copy), ROS-free.
+
+* ``SlungModel``: thesis eq. 4.28, x = [xd yd zd xp yp vxd vyd vzd vxp vyp], inputs
+  u = [Fdx Fdy Fdz Fpx Fpy] (eq. 4.29: forces on drone and payload in map, gravity in the model).
+* ``PendulumModel``: thesis eq. 4.17, x = [xp yp vxp vyp] with the drone fixed at the origin;
+  inputs u = [Fpx Fpy].
+
+Both evaluate ``slung_sim.core.dynamics.translational_acceleration``. Its element-wise form takes
+complex arrays as well, so the Jacobians G = ∂f/∂x and B = ∂f/∂u (eqs. 4.5-4.6) come from the
+complex step, f(x + i h e_j) = f + i h ∂f/∂x_j + O(h²): exact to round-off, all columns in one
+vectorized evaluation.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from slung_sim.core.dynamics import SlungParams, translational_acceleration
+
+COMPLEX_STEP = 1e-30
+
+
+class SlungModel:
+    """10-state drone + payload model of thesis §3.2 / eq. 4.28."""
+
+    n_states, n_inputs = 10, 5
+
+    def __init__(self, params: SlungParams):
+        self.params = replace(params, fixed_drone=False)
+
+    def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """ẋ for states (10,) or (10, N) and inputs (5,) or (5, N); real or complex."""
+        zero = 0.0 * x[0]
+        qdd, _ = translational_acceleration(x[0:5], x[5:10], (u[0], u[1], u[2]), (u[3], u[4], zero),
+                                            self.params, sqrt=np.sqrt)
+        return np.array([x[5], x[6], x[7], x[8], x[9], *qdd])
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """G = ∂f/∂x (10×10) and B = ∂f/∂u (10×5) at (x, u) by the complex step."""
+        return complex_step_jacobians(self.f, x, u)
+
+
+class PendulumModel:
+    """4-state pendulum of thesis §3.1 / eq. 4.17: the drone is fixed at the origin of map."""
+
+    n_states, n_inputs = 4, 2
+
+    def __init__(self, params: SlungParams):
+        self.params = replace(params, fixed_drone=True)
+
+    def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """ẋ for [xp yp vxp vyp] and payload forces [Fpx Fpy]."""
+        zero = 0.0 * x[0]
+        qdd, _ = translational_acceleration((zero, zero, zero, x[0], x[1]), (zero, zero, zero, x[2], x[3]),
+                                            (zero, zero, zero), (u[0], u[1], zero), self.params, sqrt=np.sqrt)
+        return np.array([x[2], x[3], qdd[3], qdd[4]])
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """G (4×4) and B (4×2) by the complex step."""
+        return complex_step_jacobians(self.f, x, u)
+
+
+def complex_step_jacobians(f, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """∂f/∂x and ∂f/∂u of ``f(x, u)``, every column at once (a batch of perturbed copies)."""
+    nx, nu = len(x), len(u)
+    n = nx + nu
+    xs = np.repeat(np.asarray(x, dtype=complex)[:, None], n, axis=1)
+    us = np.repeat(np.asarray(u, dtype=complex)[:, None], n, axis=1)
+    xs[np.arange(nx), np.arange(nx)] += 1j * COMPLEX_STEP
+    us[np.arange(nu), nx + np.arange(nu)] += 1j * COMPLEX_STEP
+    jac = np.imag(f(xs, us)) / COMPLEX_STEP
+    return jac[:, :nx], jac[:, nx:]
+
+
+def rk4(f, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+    """One RK4 step of ẋ = f(x, u) with u held."""
+    k1 = f(x, u)
+    k2 = f(x + 0.5 * dt * k1, u)
+    k3 = f(x + 0.5 * dt * k2, u)
+    k4 = f(x + dt * k3, u)
+    return x + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)

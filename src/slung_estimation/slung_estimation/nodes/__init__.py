@@ -1,0 +1,1 @@
+"""rclpy nodes of slung_estimation."""
