@@ -17,6 +17,7 @@ nodes:
   mixer: {}
   vlp16: {}
   tracker: {}
+  ekf: {}
   trajectory:
     waypoints: [0.0, 0.0, 0.0, 1.4,
                 5.0, 0.5, 0.0, 1.4,

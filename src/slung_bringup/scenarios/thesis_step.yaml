@@ -17,6 +17,7 @@ nodes:
   mixer: {}
   vlp16: {}
   tracker: {}
+  ekf: {}
   trajectory:
     waypoints: [0.0, 0.0, 0.0, 1.3,
                 5.0, 1.0, 1.0, 1.3]

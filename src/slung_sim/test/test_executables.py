@@ -14,7 +14,7 @@ from slung_sim.nodes.common import resolve_executable
 #: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
 EXPECTED = [("slung_sim", "plant"), ("slung_control", "controller"), ("slung_control", "mixer"),
             ("slung_control", "trajectory"), ("slung_bringup", "recorder"), ("slung_bringup", "slung"),
-            ("slung_lidar", "vlp16"), ("slung_lidar", "tracker")]
+            ("slung_lidar", "vlp16"), ("slung_lidar", "tracker"), ("slung_estimation", "ekf")]
 NOT_NODES = {"slung"}   # the CLI, checked by its own test
 
 

@@ -47,6 +47,15 @@ class RunSeries:
     diagnostics: dict[str, dict[str, str]] = field(default_factory=dict)
     metadata: dict[str, str] = field(default_factory=dict)
     detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # stamp, log time, valid, x, y, z
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))    # drone v (3), payload v (3)
+    estimates: list = field(default_factory=list)                              # (stamp, x, P, rel, rel_cov)
+
+    def truth_state(self, t: np.ndarray) -> np.ndarray:
+        """The EKF's state vector (eq. 4.28) of the truth at times ``t``."""
+        def lerp(values):
+            return np.stack([np.interp(t, self.t, values[:, i]) for i in range(values.shape[1])], axis=1)
+        d, p, v = lerp(self.drone), lerp(self.payload), lerp(self.velocity)
+        return np.column_stack([d, p[:, :2], v[:, :3], v[:, 3:5]])
 
     def payload_in_base_link(self, t: np.ndarray) -> np.ndarray:
         """True payload − drone, expressed in base_link, at times ``t`` (interpolated)."""
@@ -71,9 +80,14 @@ class RunSeries:
 
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints and last diagnostics of every node from ``bag``."""
-    rows, setpoints, diagnostics, detections = [], {}, {}, []
+    rows, setpoints, diagnostics, detections, estimates = [], {}, {}, [], []
     for item in read_bag(bag, None):
         m = item.msg
+        if item.msgtype == "slung_msgs/msg/SlungEstimate":
+            r = m.payload_relative
+            estimates.append((_stamp(m.header), np.array(m.state), np.array(m.covariance).reshape(10, 10),
+                              np.array([r.x, r.y, r.z]), np.array(m.payload_relative_covariance).reshape(3, 3)))
+            continue
         if item.msgtype == "slung_msgs/msg/PayloadDetection":
             c = m.centroid
             detections.append((_stamp(m.header), item.log_time_ns * 1e-9, float(m.valid), c.x, c.y, c.z))
@@ -82,7 +96,9 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
             o = m.drone_orientation
             rows.append((_stamp(m.header), m.drone_position.x, m.drone_position.y, m.drone_position.z,
                          m.payload_position.x, m.payload_position.y, m.payload_position.z, o.w, o.x, o.y, o.z,
-                         m.swing_angle, m.cable_tension, float(m.cable_slack)))
+                         m.swing_angle, m.cable_tension, float(m.cable_slack),
+                         m.drone_velocity.x, m.drone_velocity.y, m.drone_velocity.z,
+                         m.payload_velocity.x, m.payload_velocity.y, m.payload_velocity.z))
         elif item.topic.endswith("slung/setpoint"):
             p = m.pose.position
             setpoints[_stamp(m.header)] = np.array([p.x, p.y, p.z])
@@ -97,7 +113,30 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
     return RunSeries(t=data[:, 0], drone=data[:, 1:4], payload=data[:, 4:7], rpy=_rpy(data[:, 7:11]),
                      swing=data[:, 11], tension=data[:, 12], slack=data[:, 13] > 0.5, quaternion=data[:, 7:11],
                      setpoints=sorted(setpoints.items()), diagnostics=diagnostics, metadata=_bag_metadata(bag),
-                     detections=np.array(sorted(detections)) if detections else np.zeros((0, 6)))
+                     detections=np.array(sorted(detections)) if detections else np.zeros((0, 6)),
+                     velocity=data[:, 14:20], estimates=sorted(estimates, key=lambda e: e[0]))
+
+
+def estimation_summary(series: RunSeries) -> dict[str, Any]:
+    """RMS and max error of the payload relative position and of the drone, and NEES consistency."""
+    from scipy.stats import chi2
+
+    empty = {"payload_rel_rms_m": None, "payload_rel_max_m": None, "drone_rms_m": None, "nees_in_95_pct": None}
+    est = [e for e in series.estimates if series.t[0] <= e[0] <= series.t[-1]]
+    if not est:
+        return empty
+    t = np.array([e[0] for e in est])
+    truth = series.truth_state(t)
+    rel_true = np.stack([np.interp(t, series.t, (series.payload - series.drone)[:, i]) for i in range(3)], axis=1)
+    rel_err = np.array([e[3] for e in est]) - rel_true
+    drone_err = np.array([e[1][:3] for e in est]) - truth[:, :3]
+    nees = np.array([(e[1] - x) @ np.linalg.solve(e[2], e[1] - x) for e, x in zip(est, truth)])
+    axes = lambda v: {axis: float(v[i]) for i, axis in enumerate(AXES)}  # noqa: E731
+    return {"payload_rel_rms_m": axes(np.sqrt(np.mean(rel_err ** 2, axis=0))),
+            "payload_rel_max_m": axes(np.max(np.abs(rel_err), axis=0)),
+            "drone_rms_m": axes(np.sqrt(np.mean(drone_err ** 2, axis=0))),
+            "nees_in_95_pct": float(100.0 * np.mean(nees <= chi2.ppf(0.95, 10))),
+            "estimates": int(len(est))}
 
 
 def tracker_summary(series: RunSeries) -> dict[str, Any]:
@@ -170,8 +209,7 @@ def summarize(series: RunSeries, step_time: float = 5.0, extra: dict[str, Any] |
         "payload": payload,
         "max_swing_deg": float(np.degrees(np.max(np.abs(series.swing)))),
         "attitude_sse": {name: attitude_sse(series.rpy[:, i], rate) for i, name in enumerate(("roll", "pitch", "yaw"))},
-        "estimation": {"payload_rel_rms_m": None, "payload_rel_max_m": None, "drone_rms_m": None,
-                       "nees_in_95_pct": None},
+        "estimation": estimation_summary(series),
         "tracker": tracker_summary(series),
         "cable_slack_events": slack_events,
         "cable_slack_steps": int(plant["cable_slack_steps"]) if "cable_slack_steps" in plant else None,
@@ -217,6 +255,7 @@ def plot_run(series: RunSeries, out: pathlib.Path, label: str, step_time: float)
     fig.suptitle(f"Drone position ({label}), cf. thesis fig. 6.9")
     files.append(_save(fig, out / "drone_position.png"))
     files += plot_tracking(series, out, label, plt)
+    files += plot_estimation(series, out, label, plt)
     steps = payload_steps(series, step_time)
     for i, axis in enumerate(("x", "y")):
         fig, ax = plt.subplots(figsize=(8, 4))
@@ -296,6 +335,47 @@ def tracker_table(tracker: dict) -> list[str]:
     return lines + [""]
 
 
+#: Hypothesis H1 (thesis §4.5): ±1σ bounds of the EKF error.
+H1_BOUNDS_M = {"payload_rel": {"x": 0.020, "y": 0.017, "z": 0.005}, "drone": 0.008}
+
+
+def estimation_table(estimation: dict) -> list[str]:
+    """EKF accuracy beside hypothesis H1."""
+    rms = estimation.get("payload_rel_rms_m")
+    if not rms:
+        return []
+    mx, drone = estimation["payload_rel_max_m"], estimation["drone_rms_m"]
+    lines = [f"EKF: {estimation['estimates']} estimates; NEES inside its 95 % bound for "
+             f"{estimation['nees_in_95_pct']:.1f} % of them.", "",
+             "| EKF error | RMS [cm] | max [cm] | thesis H1 ±1σ bound [cm] |", "|---|---|---|---|"]
+    for axis in AXES:
+        lines.append(f"| payload − drone {axis} | {rms[axis] * 100:.2f} | {mx[axis] * 100:.2f} | "
+                     f"{H1_BOUNDS_M['payload_rel'][axis] * 100:.1f} |")
+    lines.append(f"| drone x / y / z | {drone['x'] * 100:.2f} / {drone['y'] * 100:.2f} / {drone['z'] * 100:.2f} | | "
+                 f"{H1_BOUNDS_M['drone'] * 100:.1f} |")
+    return lines + [""]
+
+
+def plot_estimation(series: RunSeries, out: pathlib.Path, label: str, plt) -> list[pathlib.Path]:
+    """Thesis figs. 4.21-4.24: EKF errors with their ±1σ bounds."""
+    est = [e for e in series.estimates if series.t[0] <= e[0] <= series.t[-1]]
+    if not est:
+        return []
+    t = np.array([e[0] for e in est])
+    rel_true = np.stack([np.interp(t, series.t, (series.payload - series.drone)[:, i]) for i in range(3)], axis=1)
+    err = np.array([e[3] for e in est]) - rel_true
+    sigma = np.sqrt(np.array([np.diag(e[4]) for e in est]))
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, axis in enumerate(AXES):
+        axes[i].plot(t, err[:, i] * 100, lw=0.8, label="error")
+        axes[i].plot(t, sigma[:, i] * 100, "k--", lw=0.8, label="±1σ")
+        axes[i].plot(t, -sigma[:, i] * 100, "k--", lw=0.8)
+        axes[i].set_ylabel(f"{axis} [cm]"), axes[i].grid(True)
+    axes[0].legend(loc="upper right"), axes[-1].set_xlabel("sim time [s]")
+    fig.suptitle(f"EKF payload − drone error with ±1σ ({label}), cf. thesis figs. 4.21-4.24")
+    return [_save(fig, out / "ekf_error.png")]
+
+
 def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "") -> str:
     """``report.md``: our metrics side by side with Table 7.1, then the figures."""
     mode = summary.get("controller") or "?"
@@ -321,6 +401,7 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
     lines += ["", f"Attitude SSE (Σ e² at 1 kHz, eqs. 6.50-6.52): roll {sse['roll']:.3g}, pitch {sse['pitch']:.3g}, "
               f"yaw {sse['yaw']:.3g} rad².", ""]
     lines += tracker_table(summary.get("tracker") or {})
+    lines += estimation_table(summary.get("estimation") or {})
     if notes:
         lines += [notes, ""]
     lines += [f"![{f.stem}]({f.name})" for f in figures]

@@ -22,6 +22,7 @@ NODES: dict[str, tuple[str, str, str]] = {
     "trajectory": ("slung_control", "trajectory", "slung_control.nodes.trajectory:TrajectoryNode"),
     "vlp16": ("slung_lidar", "vlp16", "slung_lidar.nodes.vlp16:Vlp16Node"),
     "tracker": ("slung_lidar", "tracker", "slung_lidar.nodes.tracker:TrackerNode"),
+    "ekf": ("slung_estimation", "ekf", "slung_estimation.nodes.ekf:EkfNode"),
 }
 SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
 SHARED_QUANTITIES = ("cable_length", "drone_mass", "payload_mass", "gravity", "kf", "kt", "l_roll", "l_pitch",

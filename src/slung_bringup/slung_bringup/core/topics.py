@@ -28,6 +28,8 @@ GRAPH_TOPICS = (
     TopicSpec("slung/controller/status", "slung_msgs/msg/ControllerStatus"),
     TopicSpec("slung/lidar/points", "sensor_msgs/msg/PointCloud2", QosSpec(depth=20)),
     TopicSpec("slung/payload/detection", "slung_msgs/msg/PayloadDetection"),
+    TopicSpec("slung/estimate", "slung_msgs/msg/SlungEstimate"),
+    TopicSpec("slung/payload/relative", "geometry_msgs/msg/PointStamped"),
     TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QosSpec(depth=10)),
 )
 
