@@ -61,6 +61,7 @@ bench: $(BUILD_STAMP)
 	$(IN_ENV) python bench/plant.py
 	$(IN_ENV) python bench/control.py
 	$(IN_ENV) python bench/lidar.py
+	$(IN_ENV) python bench/ekf.py
 
 lint: $(VENV_STAMP)
 	$(IN_ENV) python -m compileall -q src bench tools

@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""Benchmark (not a test): one EKF predict (van Loan over 5 ms, complex-step Jacobians, RK4) plus one
+pose update of the 10-state model, and filterpy's ExtendedKalmanFilter doing the same matrix work
+(given the same A, Q, H, R) in the same run.
+
+Run: ``make bench`` or ``source tools/env.sh && python bench/ekf.py``.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
+
+from slung_estimation.core.ekf import ExtendedKalmanFilter, van_loan
+from slung_estimation.core.estimator import H_POSE
+from slung_estimation.core.models import SlungModel
+from slung_sim.core.dynamics import SlungParams
+
+
+def best_of(fn, repeats=5, number=300):
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        best = min(best, (time.perf_counter() - start) / number)
+    return best
+
+
+def main() -> None:
+    model = SlungModel(SlungParams())
+    x0 = np.array([0.0, 0.0, 1.3, 0.1, -0.05, 0.0, 0.0, 0.0, 0.1, 0.0])
+    u = np.array([0.1, -0.1, 12.5, 0.0, 0.0])
+    Qu = np.diag([4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2])
+    R = np.eye(3) * 1e-6
+    ours = ExtendedKalmanFilter(model, x0, np.eye(10) * 1e-3, Qu)
+
+    def step_ours():
+        ours.predict(u, 0.005)
+        ours.update(ours.x[:3] + 1e-4, ours.x[:3], H_POSE, R, gate=False)
+
+    G, B = model.jacobians(x0, u)
+    A, Qk = van_loan(G, B, Qu, 0.005)
+    ref = FilterpyEKF(dim_x=10, dim_z=3)
+    ref.x, ref.P, ref.F, ref.Q = x0.copy(), np.eye(10) * 1e-3, A, Qk
+
+    def step_filterpy():
+        ref.predict()
+        ref.update(ref.x[:3] + 1e-4, lambda x: H_POSE, lambda x: H_POSE @ x, R=R)
+
+    t_ours = best_of(step_ours)
+    t_jac = best_of(lambda: model.jacobians(x0, u))
+    t_vl = best_of(lambda: van_loan(G, B, Qu, 0.005))
+    t_ref = best_of(step_filterpy)
+    print("| what | per call |\n|---|---|")
+    print(f"| slung EKF predict (Jacobians + van Loan + RK4) + pose update | {t_ours * 1e3:.3f} ms |")
+    print(f"|   of which complex-step Jacobians G, B | {t_jac * 1e3:.3f} ms |")
+    print(f"|   of which van Loan (expm of 20x20) | {t_vl * 1e3:.3f} ms |")
+    print(f"| filterpy EKF predict + update with A, Q given (no linearization) | {t_ref * 1e3:.3f} ms |")
+    print(f"| ratio slung / filterpy | {t_ours / t_ref:.1f}x (slung also linearizes and discretizes) |")
+
+
+if __name__ == "__main__":
+    main()
