@@ -91,6 +91,36 @@ def cmd_report(args: argparse.Namespace) -> int:
         return 2
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a bag's sensor topics through the estimator core; new bag + summary."""
+    from .core.scenario import parse_override
+    from .replay import replay
+
+    bag = pathlib.Path(args.bag)
+    if not bag.exists():
+        print(f"slung replay: {bag} does not exist", file=sys.stderr)
+        return 2
+    overrides = {}
+    for text in args.set:
+        key, value = parse_override(text)
+        node, _, name = key.partition(".")
+        if node != "ekf" or not name:
+            print(f"slung replay: override '{text}' must name ekf.<parameter>", file=sys.stderr)
+            return 2
+        overrides[name] = value
+    out = pathlib.Path(args.out or f"{bag.parent}/replay")
+    if (out / "bag").exists():
+        shutil.rmtree(out / "bag")
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        counts = replay(bag, out / "bag", overrides)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"slung replay: {exc}", file=sys.stderr)
+        return 2
+    print(f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> {out / 'bag'}")
+    return write_outputs(out / "bag", out, args.step_time)
+
+
 def cmd_bag_info(args: argparse.Namespace) -> int:
     """Topics, types, counts and duration of a bag."""
     from rosbags.rosbag2 import Reader
@@ -135,6 +165,12 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--out", help="output directory (default: the bag's parent)")
     report.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
     report.set_defaults(func=cmd_report)
+    rep = sub.add_parser("replay", help="replay a bag's sensors through the estimator core (offline)")
+    rep.add_argument("bag")
+    rep.add_argument("--out", help="output directory (default: <bag's parent>/replay)")
+    rep.add_argument("--set", action="append", default=[], metavar="ekf.NAME=VALUE", help="estimator parameter")
+    rep.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
+    rep.set_defaults(func=cmd_replay)
     bag = sub.add_parser("bag", help="bag tools")
     bag_sub = bag.add_subparsers(dest="bag_command", required=True)
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")

@@ -110,7 +110,19 @@ def parse_override(text: str) -> tuple[str, Any]:
         value = yaml.safe_load(raw)
     except yaml.YAMLError as exc:
         raise ScenarioError(f"override '{text}': value is not valid YAML: {exc}") from exc
-    return key, value
+    return key, _numbers(value)
+
+
+def _numbers(value: Any) -> Any:
+    """YAML 1.1 reads ``1e-3`` (no dot) as a string: take such strings as the numbers they are."""
+    if isinstance(value, list):
+        return [_numbers(v) for v in value]
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scenario:

@@ -163,13 +163,86 @@ class SlungEstimator:
             del self._input_times[:keep]
             del self._inputs[:keep]
 
-    def payload_relative(self) -> tuple[np.ndarray, np.ndarray]:
-        """Payload − drone (3-D, world-aligned) and its 3×3 covariance (z from the cable)."""
-        x, P = self.filter.x, self.filter.P
-        L = self.config.params.cable_length
-        dx, dy = x[3] - x[0], x[4] - x[1]
-        h = np.sqrt(max(L * L - dx * dx - dy * dy, 1e-12))
-        J = np.zeros((3, 10))
-        J[0, 3], J[0, 0], J[1, 4], J[1, 1] = 1.0, -1.0, 1.0, -1.0
-        J[2, :] = (dx * J[0] + dy * J[1]) / h        # d(−h) = (dx ddx + dy ddy) / h
-        return np.array([dx, dy, -h]), J @ P @ J.T
+
+
+def payload_relative(estimate: Estimate, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Payload − drone (3-D, world-aligned) of an estimate and its 3×3 covariance (z from the cable)."""
+    x, P = estimate.x, estimate.P
+    dx, dy = x[3] - x[0], x[4] - x[1]
+    h = np.sqrt(max(cable_length ** 2 - dx * dx - dy * dy, 1e-12))
+    J = np.zeros((3, 10))
+    J[0, 3], J[0, 0], J[1, 4], J[1, 1] = 1.0, -1.0, 1.0, -1.0
+    J[2, :] = (dx * J[0] + dy * J[1]) / h        # d(−h) = (dx ddx + dy ddy) / h
+    return np.array([dx, dy, -h]), J @ P @ J.T
+
+
+class EstimatorFrontEnd:
+    """What the ``ekf`` node does with each message, without ROS: the node and ``slung replay``
+    both call these, so a bag replayed offline gives the node's estimates.
+
+    The first drone pose initializes the filter (payload hanging straight below, at rest); IMU
+    attitudes are kept for a few seconds to turn throttles into world forces and base_link
+    detections into world-aligned offsets at their stamps.
+    """
+
+    def __init__(self, config: EstimatorConfig, attitude_memory: int = 2000):
+        self.config = config
+        self.estimator: SlungEstimator | None = None
+        self._imu_times: list[int] = []
+        self._imu_quats: list[np.ndarray] = []
+        self._memory = attitude_memory
+        self.counters = {"rejected_detections": 0, "invalid_detections": 0, "rejected_imu": 0}
+
+    def attitude_at(self, stamp_ns: int) -> np.ndarray | None:
+        """The latest IMU attitude at or before ``stamp_ns`` (the oldest kept if none)."""
+        if not self._imu_times:
+            return None
+        i = bisect.bisect_right(self._imu_times, stamp_ns) - 1
+        return self._imu_quats[max(i, 0)]
+
+    def on_imu(self, stamp_ns: int, quaternion) -> None:
+        """Keep a unit attitude (w, x, y, z); others are counted and dropped."""
+        q = np.asarray(quaternion, dtype=float)
+        if not (np.all(np.isfinite(q)) and abs(q @ q - 1.0) < 1e-3):
+            self.counters["rejected_imu"] += 1
+            return
+        index = bisect.bisect_right(self._imu_times, stamp_ns)
+        self._imu_times.insert(index, stamp_ns)
+        self._imu_quats.insert(index, q)
+        if len(self._imu_times) > self._memory:
+            del self._imu_times[0], self._imu_quats[0]
+
+    def on_motor(self, stamp_ns: int, throttle) -> None:
+        """A motor command: one input of the filter."""
+        quat = self.attitude_at(stamp_ns)
+        if self.estimator is not None and quat is not None:
+            self.estimator.add_input(stamp_ns, throttle, quat)
+
+    def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
+        """A drone position: initializes the filter, else is queued; returns what got processed."""
+        z = np.asarray(position, dtype=float)
+        if self.estimator is None:
+            if np.all(np.isfinite(z)):
+                x0 = np.array([z[0], z[1], z[2], z[0], z[1], 0, 0, 0, 0, 0], dtype=float)
+                self.estimator = SlungEstimator(self.config, x0, stamp_ns)
+            return []
+        self.estimator.add_pose(stamp_ns, z)
+        return self.estimator.process()
+
+    def on_detection(self, stamp_ns: int, valid: bool, centroid_base) -> None:
+        """A tracker detection (base_link centroid): rotated to world axes and queued."""
+        if self.estimator is None:
+            return
+        if not valid:
+            self.counters["invalid_detections"] += 1
+            return
+        quat = self.attitude_at(stamp_ns)
+        c = np.asarray(centroid_base, dtype=float)
+        if quat is None or not np.all(np.isfinite(c)):
+            self.counters["rejected_detections"] += 1
+            return
+        self.estimator.add_payload(stamp_ns, (rotation_matrix(quat) @ c)[:2])
+
+    def flush(self) -> list[Estimate]:
+        """Process everything still queued (end of a replay)."""
+        return self.estimator.process(flush=True) if self.estimator is not None else []

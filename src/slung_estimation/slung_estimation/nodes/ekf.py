@@ -9,9 +9,6 @@ Measurements are applied at their own stamps, in stamp order, after ``lag`` (see
 """
 from __future__ import annotations
 
-import bisect
-from collections import deque
-
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.node import Node
@@ -19,11 +16,10 @@ from sensor_msgs.msg import Imu
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 
 from slung_sim.core.dynamics import SlungParams
-from slung_sim.core.sensors import rotation_matrix
 from slung_sim.nodes.common import (Diagnostics, ParamSpec, declare_parameters, from_time_msg, run_node,
                                     stream_qos, to_time_msg)
 
-from ..core.estimator import EstimatorConfig, SlungEstimator
+from ..core.estimator import Estimate, EstimatorConfig, EstimatorFrontEnd, SlungEstimator, payload_relative
 
 EKF_PARAMETERS = (
     ParamSpec("drone_mass", 1.1, "drone mass M of the model [kg]", 0.01, 100.0),
@@ -44,21 +40,15 @@ EKF_PARAMETERS = (
 
 
 class EkfNode(Node):
-    """Messages → ``SlungEstimator`` → SlungEstimate."""
+    """Messages → ``EstimatorFrontEnd`` (the same object ``slung replay`` drives) → SlungEstimate."""
 
     NODE_NAME = "ekf"
 
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, EKF_PARAMETERS)
-        params = SlungParams(drone_mass=p["drone_mass"], payload_mass=p["payload_mass"],
-                             cable_length=p["cable_length"], damping=p["damping"], gravity=p["gravity"])
-        self.config = EstimatorConfig(params, p["kf"], tuple(p["input_noise"]), tuple(p["pose_noise"]),
-                                      tuple(p["payload_noise"]), p["max_step"], p["lag"], p["gate_probability"])
-        self.estimator: SlungEstimator | None = None
-        self._imu_times: deque = deque(maxlen=2000)
-        self._imu_quats: deque = deque(maxlen=2000)
-        self.counters = {"rejected_detections": 0, "invalid_detections": 0, "estimates": 0}
+        self.front = EstimatorFrontEnd(estimator_config(p))
+        self.counters = {"estimates": 0}
         qos = stream_qos(p["lockstep"])
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
         self._rel_pub = self.create_publisher(PointStamped, "slung/payload/relative", stream_qos(True))
@@ -68,84 +58,65 @@ class EkfNode(Node):
         self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
         self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor, stream_qos(True))
         self.create_subscription(PayloadDetection, "slung/payload/detection", self._on_detection, stream_qos(True))
-        self.get_logger().info(f"ekf ready: 10-state model, L={params.cable_length} m, lag {p['lag']} s")
-
-    def _attitude_at(self, stamp_ns: int):
-        if not self._imu_times:
-            return None
-        i = bisect.bisect_right(self._imu_times, stamp_ns) - 1
-        return self._imu_quats[max(i, 0)]
+        self.get_logger().info(f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s")
 
     def _on_imu(self, msg: Imu) -> None:
         q = msg.orientation
-        quat = np.array([q.w, q.x, q.y, q.z])
-        if np.all(np.isfinite(quat)) and abs(quat @ quat - 1.0) < 1e-3:
-            self._imu_times.append(from_time_msg(msg.header.stamp))
-            self._imu_quats.append(quat)
+        self.front.on_imu(from_time_msg(msg.header.stamp), (q.w, q.x, q.y, q.z))
 
     def _on_motor(self, msg: MotorCommand) -> None:
-        stamp = from_time_msg(msg.header.stamp)
-        quat = self._attitude_at(stamp)
-        if self.estimator is not None and quat is not None:
-            self.estimator.add_input(stamp, np.asarray(msg.throttle), quat)
+        self.front.on_motor(from_time_msg(msg.header.stamp), np.asarray(msg.throttle))
 
     def _on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
-        z = np.array([p.x, p.y, p.z])
-        stamp = from_time_msg(msg.header.stamp)
-        if self.estimator is None:
-            if not np.all(np.isfinite(z)):
-                return
-            L = self.config.params.cable_length
-            x0 = np.array([z[0], z[1], z[2], z[0], z[1], 0, 0, 0, 0, 0], dtype=float)
-            self.estimator = SlungEstimator(self.config, x0, stamp)
-            self.get_logger().info(f"ekf initialized at t={stamp * 1e-9:.3f} s, payload assumed {L} m below")
-            return
-        self.estimator.add_pose(stamp, z)
-        self._publish(self.estimator.process())
+        self._publish(self.front.on_pose(from_time_msg(msg.header.stamp), (p.x, p.y, p.z)))
 
     def _on_detection(self, msg: PayloadDetection) -> None:
-        if self.estimator is None:
-            return
-        if not msg.valid:
-            self.counters["invalid_detections"] += 1
-            return
-        stamp = from_time_msg(msg.header.stamp)
-        quat = self._attitude_at(stamp)
-        c = np.array([msg.centroid.x, msg.centroid.y, msg.centroid.z])
-        if quat is None or not np.all(np.isfinite(c)):
-            self.counters["rejected_detections"] += 1
-            return
-        rel_world = rotation_matrix(quat) @ c
-        self.estimator.add_payload(stamp, rel_world[:2])
+        c = msg.centroid
+        self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z))
 
     def _publish(self, estimates) -> None:
-        est = self.estimator
+        est = self.front.estimator
         for e in estimates:
-            msg = SlungEstimate()
-            msg.header.stamp = to_time_msg(e.stamp_ns)
-            msg.header.frame_id = "map"
-            msg.state = e.x.tolist()
-            msg.covariance = e.P.ravel().tolist()
-            rel, rel_cov = est.payload_relative()
-            msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z = rel.tolist()
-            msg.payload_relative_covariance = rel_cov.ravel().tolist()
-            msg.nis = float(e.nis)
-            c = est.counters
-            msg.pose_updates_accepted, msg.pose_updates_rejected = c["pose_accepted"], c["pose_rejected"]
-            msg.payload_updates_accepted, msg.payload_updates_rejected = c["payload_accepted"], c["payload_rejected"]
-            msg.late_measurements, msg.resets = c["late"], c["resets"]
+            msg = estimate_message(e, est)
             self._pub.publish(msg)
             point = PointStamped()
             point.header = msg.header
-            point.point.x, point.point.y, point.point.z = rel.tolist()
+            point.point.x, point.point.y, point.point.z = msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z
             self._rel_pub.publish(point)
             self.counters["estimates"] += 1
             if e.stamp_ns >= self._next_diag_ns:
                 self._next_diag_ns = e.stamp_ns + 1_000_000_000
+                c = est.counters
                 bad = c["resets"] or c["late"] or c["pose_rejected"] or c["payload_rejected"]
                 self._diag.publish(e.stamp_ns, Diagnostics.WARN if bad else Diagnostics.OK,
-                                   f"nis {est.last_nis:.2f}", dict(c, **self.counters))
+                                   f"nis {est.last_nis:.2f}", dict(c, **self.front.counters, **self.counters))
+
+
+def estimator_config(p: dict) -> EstimatorConfig:
+    """The core configuration from the node's parameter values (also used by ``slung replay``)."""
+    params = SlungParams(drone_mass=p["drone_mass"], payload_mass=p["payload_mass"],
+                         cable_length=p["cable_length"], damping=p["damping"], gravity=p["gravity"])
+    return EstimatorConfig(params, p["kf"], tuple(p["input_noise"]), tuple(p["pose_noise"]),
+                           tuple(p["payload_noise"]), p["max_step"], p["lag"], p["gate_probability"])
+
+
+def estimate_message(e: Estimate, est: SlungEstimator) -> SlungEstimate:
+    """SlungEstimate of one processed estimate."""
+    msg = SlungEstimate()
+    msg.header.stamp = to_time_msg(e.stamp_ns)
+    msg.header.frame_id = "map"
+    msg.state = e.x.tolist()
+    msg.covariance = e.P.ravel().tolist()
+    rel, rel_cov = payload_relative(e, est.config.params.cable_length)
+    msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z = rel.tolist()
+    msg.payload_relative_covariance = rel_cov.ravel().tolist()
+    msg.nis = float(e.nis)
+    c = est.counters
+    msg.pose_updates_accepted, msg.pose_updates_rejected = c["pose_accepted"], c["pose_rejected"]
+    msg.payload_updates_accepted, msg.payload_updates_rejected = c["payload_accepted"], c["payload_rejected"]
+    msg.late_measurements, msg.resets = c["late"], c["resets"]
+    return msg
 
 
 def main(args=None) -> int:

@@ -1,0 +1,134 @@
+"""``slung replay BAG``: the recorded sensor topics through the estimator core, offline (no DDS).
+
+The bag's IMU, motor commands, drone poses and payload detections are fed, in log-time order, to
+the same ``EstimatorFrontEnd`` the ``ekf`` node uses, with the node's parameters (defaults, then
+``--set ekf.<name>=value``). A new bag holds every original topic except the old estimates, plus
+the new ``slung/estimate`` and ``slung/payload/relative``; its summary compares them with the
+recorded truth. A bag that cannot be read whole is read as far as it goes, with a warning.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+from typing import Any
+
+from geometry_msgs.msg import PointStamped
+from rclpy.serialization import serialize_message
+
+from slung_estimation.core.estimator import EstimatorFrontEnd
+from slung_estimation.nodes.ekf import EKF_PARAMETERS, estimate_message, estimator_config
+
+from .core.bagio import BagWriter, QosSpec, typestore
+from .core.topics import GRAPH_TOPICS
+
+SENSOR_TYPES = ("sensor_msgs/msg/Imu", "slung_msgs/msg/MotorCommand", "geometry_msgs/msg/PoseStamped",
+                "slung_msgs/msg/PayloadDetection")
+REPLACED = ("/slung/estimate", "/slung/payload/relative")
+
+
+def ekf_parameters(overrides: dict[str, Any]) -> dict[str, Any]:
+    """The ekf node's parameter values: defaults, then ``overrides`` (coerced and range-checked)."""
+    values = {}
+    for spec in EKF_PARAMETERS:
+        value = spec.coerce(overrides.pop(spec.name)) if spec.name in overrides else spec.default
+        spec.check(value)
+        values[spec.name] = list(value) if isinstance(value, (list, tuple)) else value
+    if overrides:
+        raise ValueError(f"unknown ekf parameter(s): {', '.join(sorted(overrides))}")
+    return values
+
+
+def read_raw(bag: pathlib.Path):
+    """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(bag) as reader:
+            for connection, timestamp, raw in reader.messages():
+                yield connection.topic, connection.msgtype, timestamp, raw
+        return
+    except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
+        print(f"slung replay: {bag} cannot be read as a whole ({exc}); reading what the MCAP stream holds",
+              file=sys.stderr)
+    yield from _stream_mcap(bag)
+
+
+def _stream_mcap(bag: pathlib.Path):
+    """Records of the MCAP file read front to back, up to the first damaged one."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
+    if not files:
+        raise FileNotFoundError(f"{bag}: no .mcap file")
+    rows, schemas, channels = [], {}, {}
+    with open(files[0], "rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    channels[record.id] = (record.topic, record.schema_id)
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    topic, schema_id = channels[record.channel_id]
+                    rows.append((topic, schemas.get(schema_id, ""), record.log_time, bytes(record.data)))
+        except Exception as exc:  # noqa: BLE001 - truncated: keep what came before the damage
+            print(f"slung replay: stream ends early ({type(exc).__name__}: {exc}); {len(rows)} messages recovered",
+                  file=sys.stderr)
+    rows.sort(key=lambda r: r[2])
+    yield from rows
+
+
+def replay(bag: pathlib.Path, out_bag: pathlib.Path, overrides: dict[str, Any]) -> dict[str, int]:
+    """Run the estimator over ``bag`` and write ``out_bag``; returns message counts."""
+    store = typestore()
+    front = EstimatorFrontEnd(estimator_config(ekf_parameters(dict(overrides))))
+    writer = BagWriter(out_bag)
+    known = {t.name.lstrip("/"): t.qos for t in GRAPH_TOPICS}
+    counts = {"in": 0, "estimates": 0}
+    try:
+        writer.add_topic("/slung/estimate", "slung_msgs/msg/SlungEstimate")
+        writer.add_topic("/slung/payload/relative", "geometry_msgs/msg/PointStamped")
+        for topic, msgtype, log_ns, raw in read_raw(bag):
+            counts["in"] += 1
+            if topic in REPLACED:
+                continue
+            if topic not in writer.counts:
+                writer.add_topic(topic, msgtype, known.get(topic.lstrip("/"), QosSpec(depth=200)))
+            writer.write(topic, log_ns, raw)
+            if msgtype in SENSOR_TYPES and (msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")):
+                estimates = feed(front, msgtype, store.deserialize_cdr(raw, msgtype))
+                counts["estimates"] += write_estimates(writer, front, estimates)
+        counts["estimates"] += write_estimates(writer, front, front.flush())
+    finally:
+        writer.close()
+    return counts
+
+
+def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
+    """One decoded message into the front end, as the ekf node's callbacks do."""
+    stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+    if msgtype == "sensor_msgs/msg/Imu":
+        q = m.orientation
+        front.on_imu(stamp, (q.w, q.x, q.y, q.z))
+    elif msgtype == "slung_msgs/msg/MotorCommand":
+        front.on_motor(stamp, m.throttle)
+    elif msgtype == "geometry_msgs/msg/PoseStamped":
+        p = m.pose.position
+        return front.on_pose(stamp, (p.x, p.y, p.z))
+    elif msgtype == "slung_msgs/msg/PayloadDetection":
+        c = m.centroid
+        front.on_detection(stamp, bool(m.valid), (c.x, c.y, c.z))
+    return []
+
+
+def write_estimates(writer: BagWriter, front: EstimatorFrontEnd, estimates) -> int:
+    """Serialize estimates exactly as the node publishes them."""
+    for e in estimates:
+        msg = estimate_message(e, front.estimator)
+        writer.write("/slung/estimate", e.stamp_ns, serialize_message(msg))
+        point = PointStamped()
+        point.header = msg.header
+        point.point.x, point.point.y, point.point.z = msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z
+        writer.write("/slung/payload/relative", e.stamp_ns, serialize_message(point))
+    return len(estimates)

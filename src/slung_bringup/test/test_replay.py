@@ -1,0 +1,64 @@
+"""Replay: a recorded run through the estimator core offline equals the ekf node's output."""
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from slung_bringup.cli import main as slung
+from slung_bringup.core.bagio import read_bag
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec")
+    assert slung(["run", "thesis_step", "--set", "duration=3", "--out", str(out)]) == 0
+    return out / "bag"
+
+
+def estimates(bag):
+    return [m.msg for m in read_bag(bag, ["/slung/estimate"])]
+
+
+def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
+    assert slung(["replay", str(recorded), "--out", str(tmp_path)]) == 0
+    node, offline = estimates(recorded), estimates(tmp_path / "bag")
+    assert len(node) > 250
+    # the node stops with its last 0.15 s of measurements still queued; the replay flushes them
+    assert len(offline) >= len(node)
+    for a, b in zip(node, offline):
+        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec)
+        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)
+        assert np.allclose(a.covariance, b.covariance, rtol=0, atol=1e-9)
+    truth_topics = {m.topic for m in read_bag(tmp_path / "bag", ["/slung/state"])}
+    assert truth_topics == {"/slung/state"}
+
+
+def test_replay_with_other_parameters_changes_the_estimates(recorded, tmp_path):
+    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--set", "ekf.payload_noise=[1e-3, 1e-3]"]) == 0
+    a, b = estimates(recorded), estimates(tmp_path / "bag")
+    assert not np.allclose(a[-1].covariance, b[len(a) - 1].covariance)
+
+
+def test_a_truncated_bag_replays_what_is_readable(recorded, tmp_path, capsys):
+    damaged = tmp_path / "damaged"
+    shutil.copytree(recorded, damaged)
+    (damaged / "metadata.yaml").unlink()
+    mcap = next(damaged.glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) // 2])
+    out = tmp_path / "out"
+    assert slung(["replay", str(damaged), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "cannot be read as a whole" in err
+    assert len(estimates(out / "bag")) > 50
+
+
+def test_unreadable_input_is_a_clear_error(tmp_path, capsys):
+    empty = tmp_path / "nothing"
+    empty.mkdir()
+    assert slung(["replay", str(empty), "--out", str(tmp_path / "o")]) == 2
+    assert "no .mcap" in capsys.readouterr().err
+    assert slung(["replay", str(tmp_path / "missing")]) == 2
+    assert slung(["replay", str(empty), "--set", "ekf.bogus=1"]) == 2
