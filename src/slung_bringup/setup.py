@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "slung = slung_bringup.cli:main",
             "recorder = slung_bringup.nodes.recorder:main",
+            "player = slung_bringup.nodes.player:main",
         ],
     },
 )

@@ -136,6 +136,33 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bag_play(args: argparse.Namespace) -> int:
+    """Publish a bag on its topics with /clock (the player node, in this process)."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from slung_sim.nodes.common import ParameterRangeError
+
+    from .nodes.player import PlayerNode
+
+    rclpy.init()
+    try:
+        node = PlayerNode(parameter_overrides=[Parameter("bag", value=args.bag), Parameter("rate", value=args.rate),
+                                               Parameter("exclude", value=args.exclude or [""])])
+    except ParameterRangeError as exc:
+        print(f"slung bag play: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin_until_future_complete(node, node.done)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
 def cmd_approx(args: argparse.Namespace) -> int:
     """Bode comparison of Oustaloup, CFE and Matsuda for s^0.5 (thesis figs. 5.4 / 5.5)."""
     from slung_control.core.approx_report import write_approx_report
@@ -176,6 +203,11 @@ def build_parser() -> argparse.ArgumentParser:
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")
     info.add_argument("bag")
     info.set_defaults(func=cmd_bag_info)
+    play = bag_sub.add_parser("play", help="publish a bag on its topics with /clock (feeds e.g. the ekf node)")
+    play.add_argument("bag")
+    play.add_argument("--rate", type=float, default=1.0, help="speed relative to the recording")
+    play.add_argument("--exclude", action="append", default=[], metavar="TOPIC", help="topic not to publish")
+    play.set_defaults(func=cmd_bag_play)
     approx = sub.add_parser("approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)")
     approx.add_argument("--out", default="bags/approx", help="output directory")
     approx.add_argument("--alpha", type=float, default=0.5, help="order of s^alpha")

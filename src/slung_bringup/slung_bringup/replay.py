@@ -9,7 +9,6 @@ recorded truth. A bag that cannot be read whole is read as far as it goes, with 
 from __future__ import annotations
 
 import pathlib
-import sys
 from typing import Any
 
 from geometry_msgs.msg import PointStamped
@@ -18,7 +17,7 @@ from rclpy.serialization import serialize_message
 from slung_estimation.core.estimator import EstimatorFrontEnd
 from slung_estimation.nodes.ekf import EKF_PARAMETERS, estimate_message, estimator_config
 
-from .core.bagio import BagWriter, QosSpec, typestore
+from .core.bagio import BagWriter, QosSpec, read_raw, typestore
 from .core.topics import GRAPH_TOPICS
 
 SENSOR_TYPES = ("sensor_msgs/msg/Imu", "slung_msgs/msg/MotorCommand", "geometry_msgs/msg/PoseStamped",
@@ -36,47 +35,6 @@ def ekf_parameters(overrides: dict[str, Any]) -> dict[str, Any]:
     if overrides:
         raise ValueError(f"unknown ekf parameter(s): {', '.join(sorted(overrides))}")
     return values
-
-
-def read_raw(bag: pathlib.Path):
-    """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order."""
-    from rosbags.rosbag2 import Reader
-
-    try:
-        with Reader(bag) as reader:
-            for connection, timestamp, raw in reader.messages():
-                yield connection.topic, connection.msgtype, timestamp, raw
-        return
-    except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
-        print(f"slung replay: {bag} cannot be read as a whole ({exc}); reading what the MCAP stream holds",
-              file=sys.stderr)
-    yield from _stream_mcap(bag)
-
-
-def _stream_mcap(bag: pathlib.Path):
-    """Records of the MCAP file read front to back, up to the first damaged one."""
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-
-    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
-    if not files:
-        raise FileNotFoundError(f"{bag}: no .mcap file")
-    rows, schemas, channels = [], {}, {}
-    with open(files[0], "rb") as f:
-        try:
-            for record in StreamReader(f, skip_magic=False).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record.name
-                elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, record.schema_id)
-                elif isinstance(record, Message) and record.channel_id in channels:
-                    topic, schema_id = channels[record.channel_id]
-                    rows.append((topic, schemas.get(schema_id, ""), record.log_time, bytes(record.data)))
-        except Exception as exc:  # noqa: BLE001 - truncated: keep what came before the damage
-            print(f"slung replay: stream ends early ({type(exc).__name__}: {exc}); {len(rows)} messages recovered",
-                  file=sys.stderr)
-    rows.sort(key=lambda r: r[2])
-    yield from rows
 
 
 def replay(bag: pathlib.Path, out_bag: pathlib.Path, overrides: dict[str, Any]) -> dict[str, int]:

@@ -62,3 +62,33 @@ def test_unreadable_input_is_a_clear_error(tmp_path, capsys):
     assert "no .mcap" in capsys.readouterr().err
     assert slung(["replay", str(tmp_path / "missing")]) == 2
     assert slung(["replay", str(empty), "--set", "ekf.bogus=1"]) == 2
+
+
+def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded, tmp_path):
+    """The same bag through DDS into the ekf node itself, and through the core offline."""
+    from rclpy.parameter import Parameter
+    from slung_msgs.msg import SlungEstimate
+
+    from slung_bringup.nodes.player import PlayerNode
+    from slung_estimation.nodes.ekf import EkfNode
+    from slung_sim.nodes.common import LOCKSTEP_QOS
+    from slung_sim.testing import RosHarness
+
+    assert slung(["replay", str(recorded), "--out", str(tmp_path)]) == 0
+    offline = estimates(tmp_path / "bag")
+    ros = RosHarness()
+    try:
+        ros.add(EkfNode(context=ros.context, parameter_overrides=[Parameter("use_sim_time", value=True)]))
+        live: list[SlungEstimate] = []
+        ros.probe.create_subscription(SlungEstimate, "/slung/estimate", live.append, LOCKSTEP_QOS)
+        player = ros.add(PlayerNode(context=ros.context, parameter_overrides=[
+            Parameter("bag", value=str(recorded)), Parameter("rate", value=1.0), Parameter("start_delay", value=1.0),
+            Parameter("exclude", value=["/slung/estimate", "/slung/payload/relative"])]))
+        assert ros.spin_until(lambda: player.done.done(), 60.0)
+        ros.spin_for(1.0)
+    finally:
+        ros.close()
+    assert len(live) > 250
+    for a, b in zip(live, offline):
+        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec)
+        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)

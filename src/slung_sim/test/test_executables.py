@@ -14,8 +14,10 @@ from slung_sim.nodes.common import resolve_executable
 #: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
 EXPECTED = [("slung_sim", "plant"), ("slung_control", "controller"), ("slung_control", "mixer"),
             ("slung_control", "trajectory"), ("slung_bringup", "recorder"), ("slung_bringup", "slung"),
-            ("slung_lidar", "vlp16"), ("slung_lidar", "tracker"), ("slung_estimation", "ekf")]
-NOT_NODES = {"slung"}   # the CLI, checked by its own test
+            ("slung_lidar", "vlp16"), ("slung_lidar", "tracker"), ("slung_estimation", "ekf"),
+            ("slung_bringup", "player")]
+NOT_NODES = {"slung", "player"}   # the CLI, and the player (needs a bag): checked by their own tests
+
 
 
 def installed_executables():
@@ -76,7 +78,7 @@ def test_out_of_range_parameter_exits_with_a_message_naming_it(name, value):
 
 
 def test_the_cli_answers_help_on_every_subcommand():
-    for args in ([], ["run"], ["report"], ["bag", "info"], ["approx"]):
+    for args in ([], ["run"], ["report"], ["replay"], ["bag", "info"], ["bag", "play"], ["approx"]):
         result = subprocess.run([resolve_executable("slung_bringup", "slung"), *args, "--help"],
                                 capture_output=True, text=True, timeout=60)
         assert result.returncode == 0 and "usage: slung" in result.stdout

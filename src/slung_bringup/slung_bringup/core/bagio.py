@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import sys
 from dataclasses import dataclass
 from typing import Any, Iterator
 
@@ -116,3 +117,44 @@ def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterat
         for connection, timestamp, raw in reader.messages(connections=connections):
             yield BagMessage(connection.topic, connection.msgtype, timestamp,
                              store.deserialize_cdr(raw, connection.msgtype))
+
+
+def read_raw(bag: pathlib.Path):
+    """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(bag) as reader:
+            for connection, timestamp, raw in reader.messages():
+                yield connection.topic, connection.msgtype, timestamp, raw
+        return
+    except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
+        print(f"{bag} cannot be read as a whole ({exc}); reading what the MCAP stream holds",
+              file=sys.stderr)
+    yield from _stream_mcap(bag)
+
+
+def _stream_mcap(bag: pathlib.Path):
+    """Records of the MCAP file read front to back, up to the first damaged one."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
+    if not files:
+        raise FileNotFoundError(f"{bag}: no .mcap file")
+    rows, schemas, channels = [], {}, {}
+    with open(files[0], "rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    channels[record.id] = (record.topic, record.schema_id)
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    topic, schema_id = channels[record.channel_id]
+                    rows.append((topic, schemas.get(schema_id, ""), record.log_time, bytes(record.data)))
+        except Exception as exc:  # noqa: BLE001 - truncated: keep what came before the damage
+            print(f"stream ends early ({type(exc).__name__}: {exc}); {len(rows)} messages recovered",
+                  file=sys.stderr)
+    rows.sort(key=lambda r: r[2])
+    yield from rows

@@ -191,6 +191,8 @@ class EstimatorFrontEnd:
         self._imu_times: list[int] = []
         self._imu_quats: list[np.ndarray] = []
         self._memory = attitude_memory
+        self._pending_motor: list[tuple[int, np.ndarray]] = []    # waiting for the IMU of their stamp
+        self._early_inputs: list[tuple[int, np.ndarray, np.ndarray]] = []   # before the filter exists
         self.counters = {"rejected_detections": 0, "invalid_detections": 0, "rejected_imu": 0}
 
     def attitude_at(self, stamp_ns: int) -> np.ndarray | None:
@@ -211,12 +213,29 @@ class EstimatorFrontEnd:
         self._imu_quats.insert(index, q)
         if len(self._imu_times) > self._memory:
             del self._imu_times[0], self._imu_quats[0]
+        self._release_motor()
 
     def on_motor(self, stamp_ns: int, throttle) -> None:
-        """A motor command: one input of the filter."""
-        quat = self.attitude_at(stamp_ns)
-        if self.estimator is not None and quat is not None:
-            self.estimator.add_input(stamp_ns, throttle, quat)
+        """A motor command: one input of the filter, once the attitude at its stamp is known.
+
+        Waiting for the IMU sample of the same stamp makes the input independent of the order in
+        which the two topics happen to arrive (live, played back or replayed).
+        """
+        self._pending_motor.append((stamp_ns, np.asarray(throttle, dtype=float)))
+        self._release_motor()
+
+    def _release_motor(self) -> None:
+        if not self._imu_times:
+            return
+        newest = self._imu_times[-1]
+        ready = [m for m in self._pending_motor if m[0] <= newest]
+        self._pending_motor = [m for m in self._pending_motor if m[0] > newest]
+        for stamp, throttle in ready:
+            quat = self.attitude_at(stamp)
+            if self.estimator is None:
+                self._early_inputs.append((stamp, throttle, quat))
+            else:
+                self.estimator.add_input(stamp, throttle, quat)
 
     def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
         """A drone position: initializes the filter, else is queued; returns what got processed."""
@@ -225,6 +244,9 @@ class EstimatorFrontEnd:
             if np.all(np.isfinite(z)):
                 x0 = np.array([z[0], z[1], z[2], z[0], z[1], 0, 0, 0, 0, 0], dtype=float)
                 self.estimator = SlungEstimator(self.config, x0, stamp_ns)
+                for stamp, throttle, quat in self._early_inputs:
+                    self.estimator.add_input(stamp, throttle, quat)
+                self._early_inputs = []
             return []
         self.estimator.add_pose(stamp_ns, z)
         return self.estimator.process()
