@@ -6,6 +6,8 @@ Run: ``make bench`` or ``source tools/env.sh && python bench/control.py``.
 """
 from __future__ import annotations
 
+from timing import best_of
+
 import time
 
 import numpy as np
@@ -17,14 +19,6 @@ from slung_control.core.mixer import Mixer
 PERIOD = 1e-3
 
 
-def best_of(fn, repeats: int = 5, number: int = 2000) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
 
 
 def main() -> None:
@@ -43,7 +37,7 @@ def main() -> None:
               f"({tb / n * 1e6:.2f} µs per controller) |")
     m = Mixer()
     w = np.array([12.5, 0.01, -0.01, 0.0])
-    t = best_of(lambda: m.mix(w))
+    t = best_of(lambda: m.mix(w), number=2000)
     print(f"| mixer | {t * 1e6:.1f} µs | {t / PERIOD:.1%} |")
 
 

@@ -7,6 +7,8 @@ Run: ``make bench`` or ``source tools/env.sh && python bench/ekf.py``.
 """
 from __future__ import annotations
 
+from timing import best_of
+
 import time
 
 import numpy as np
@@ -18,14 +20,6 @@ from slung_estimation.core.models import SlungModel
 from slung_sim.core.dynamics import SlungParams
 
 
-def best_of(fn, repeats=5, number=300):
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
 
 
 def main() -> None:
@@ -49,10 +43,10 @@ def main() -> None:
         ref.predict()
         ref.update(ref.x[:3] + 1e-4, lambda x: H_POSE, lambda x: H_POSE @ x, R=R)
 
-    t_ours = best_of(step_ours)
-    t_jac = best_of(lambda: model.jacobians(x0, u))
-    t_vl = best_of(lambda: van_loan(G, B, Qu, 0.005))
-    t_ref = best_of(step_filterpy)
+    t_ours = best_of(step_ours, number=300)
+    t_jac = best_of(lambda: model.jacobians(x0, u), number=300)
+    t_vl = best_of(lambda: van_loan(G, B, Qu, 0.005), number=300)
+    t_ref = best_of(step_filterpy, number=300)
     print("| what | per call |\n|---|---|")
     print(f"| slung EKF predict (Jacobians + van Loan + RK4) + pose update | {t_ours * 1e3:.3f} ms |")
     print(f"|   of which complex-step Jacobians G, B | {t_jac * 1e3:.3f} ms |")

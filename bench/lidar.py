@@ -6,6 +6,8 @@ Run: ``make bench`` (installs scikit-learn) or ``source tools/env.sh && python b
 """
 from __future__ import annotations
 
+from timing import best_of
+
 import time
 import warnings
 
@@ -17,14 +19,6 @@ from slung_lidar.core.tracker import PayloadTracker, TrackerConfig
 from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
 
 
-def best_of(fn, repeats=5, number=20):
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
 
 
 def main() -> None:
@@ -32,11 +26,11 @@ def main() -> None:
     drone, payload = hanging(2.6, 1.71, (0.0, 0.4))
     traj = static_trajectory(drone, payload)
     sensor, scene = vlp16.Vlp16Config(), vlp16.SceneConfig()
-    t_cast = best_of(lambda: vlp16.cast(PATTERN, traj, sensor, scene, rng))
+    t_cast = best_of(lambda: vlp16.cast(PATTERN, traj, sensor, scene, rng), number=20)
     scan = vlp16.cast(PATTERN, traj, sensor, scene, rng)
     points = as_cloud(scan)
     tracker = PayloadTracker(TrackerConfig(cable_length=1.71))
-    t_track = best_of(lambda: tracker.process(points))
+    t_track = best_of(lambda: tracker.process(points), number=20)
     near, far = tracker.range_window()
     rng_l = np.linalg.norm(scan.points, axis=1)
     gated = (scan.points[(rng_l >= near) & (rng_l <= far)]).astype(float)

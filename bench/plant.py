@@ -10,6 +10,8 @@ Run: ``make bench`` (installs rotorpy into the venv first) or ``python bench/pla
 """
 from __future__ import annotations
 
+from timing import best_of
+
 import time
 
 import numpy as np
@@ -21,21 +23,12 @@ from slung_sim.core.vehicle import QDroneActuation
 DT = 1e-3
 
 
-def best_of(fn, repeats: int = 5, number: int = 1000) -> float:
-    """Best mean seconds per call over ``repeats`` runs of ``number`` calls."""
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - start) / number)
-    return best
 
 
 def slung_single() -> float:
     plant = SlungPlant(PlantConfig(), dynamics.initial_state(payload_offset=(0.1, -0.05)))
     u = np.full(4, QDroneActuation().hover_throttle(1.275))
-    return best_of(lambda: plant.step(u))
+    return best_of(lambda: plant.step(u), number=1000)
 
 
 def slung_batch(n: int = 100) -> float:
