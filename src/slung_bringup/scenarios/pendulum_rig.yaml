@@ -19,3 +19,6 @@ nodes:
     lockstep: false
   tracker:
     lockstep: false
+  ekf:
+    model: pendulum
+    lockstep: false

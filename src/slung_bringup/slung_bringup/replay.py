@@ -14,8 +14,8 @@ from typing import Any
 from geometry_msgs.msg import PointStamped
 from rclpy.serialization import serialize_message
 
-from slung_estimation.core.estimator import EstimatorFrontEnd
-from slung_estimation.nodes.ekf import EKF_PARAMETERS, estimate_message, estimator_config
+from slung_estimation.core.estimator import EstimatorFrontEnd  # noqa: F401 - the object replay drives
+from slung_estimation.nodes.ekf import EKF_PARAMETERS, estimate_message, front_end
 
 from .core.bagio import BagWriter, QosSpec, read_raw, typestore
 from .core.topics import GRAPH_TOPICS
@@ -40,7 +40,7 @@ def ekf_parameters(overrides: dict[str, Any]) -> dict[str, Any]:
 def replay(bag: pathlib.Path, out_bag: pathlib.Path, overrides: dict[str, Any]) -> dict[str, int]:
     """Run the estimator over ``bag`` and write ``out_bag``; returns message counts."""
     store = typestore()
-    front = EstimatorFrontEnd(estimator_config(ekf_parameters(dict(overrides))))
+    front = front_end(ekf_parameters(dict(overrides)))
     writer = BagWriter(out_bag)
     known = {t.name.lstrip("/"): t.qos for t in GRAPH_TOPICS}
     counts = {"in": 0, "estimates": 0}
@@ -76,14 +76,14 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
         return front.on_pose(stamp, (p.x, p.y, p.z))
     elif msgtype == "slung_msgs/msg/PayloadDetection":
         c = m.centroid
-        front.on_detection(stamp, bool(m.valid), (c.x, c.y, c.z))
+        return front.on_detection(stamp, bool(m.valid), (c.x, c.y, c.z))
     return []
 
 
 def write_estimates(writer: BagWriter, front: EstimatorFrontEnd, estimates) -> int:
     """Serialize estimates exactly as the node publishes them."""
     for e in estimates:
-        msg = estimate_message(e, front.estimator)
+        msg = estimate_message(e, front.counter_source)
         writer.write("/slung/estimate", e.stamp_ns, serialize_message(msg))
         point = PointStamped()
         point.header = msg.header

@@ -99,3 +99,25 @@ def test_late_and_non_finite_measurements_are_counted_not_applied():
     est.process(flush=True)
     assert est.counters["late"] == 1 and est.counters["pose_rejected"] == 1 and est.counters["rejected_inputs"] == 1
     assert np.all(np.isfinite(est.filter.x))
+
+
+def test_pendulum_filter_tracks_the_rig_within_the_thesis_bounds():
+    """Thesis §4.3.1.2 rig: L 1.71 m, m 0.65 kg, y0 0.65 m; LiDAR-like x, y at 10 Hz."""
+    from slung_estimation.core.estimator import PendulumConfig, PendulumEstimator
+    from slung_sim.core.dynamics import SlungParams
+    from slung_sim.core.plant import SlungPlant
+
+    params = SlungParams(payload_mass=0.65, cable_length=1.71, fixed_drone=True)
+    plant = SlungPlant(PlantConfig(params), dynamics.initial_state((0, 0, 2.6), payload_offset=(0.0, 0.65)))
+    est = PendulumEstimator(PendulumConfig(params), np.array([0.0, 0.65, 0.0, 0.0]), 0)
+    rng = np.random.default_rng(1)
+    errors = []
+    for k in range(22000):
+        plant.step(np.zeros(4))
+        if k % 100 == 99:
+            rel = plant.state[3:5] - plant.state[0:2]
+            e = est.add_detection(plant.time_ns, rel + rng.normal(0.0, [0.009, 0.003]))
+            errors.append(e.x[:2] - rel)
+    errors = np.abs(np.array(errors[20:]))
+    assert errors[:, 0].max() < 0.06 and errors[:, 1].max() < 0.035   # thesis: within ±6 cm (x), ±3.5 cm (y)
+    assert est.counters["payload_accepted"] == 220

@@ -185,8 +185,11 @@ class EstimatorFrontEnd:
     detections into world-aligned offsets at their stamps.
     """
 
-    def __init__(self, config: EstimatorConfig, attitude_memory: int = 2000):
+    def __init__(self, config: EstimatorConfig, attitude_memory: int = 2000, pendulum: "PendulumConfig | None" = None):
         self.config = config
+        self.pendulum_config = pendulum      # the fixed-drone rig: the 4-state filter on detections only
+        self.pendulum: PendulumEstimator | None = None
+        self._drone = np.full(3, np.nan)
         self.estimator: SlungEstimator | None = None
         self._imu_times: list[int] = []
         self._imu_quats: list[np.ndarray] = []
@@ -240,6 +243,10 @@ class EstimatorFrontEnd:
     def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
         """A drone position: initializes the filter, else is queued; returns what got processed."""
         z = np.asarray(position, dtype=float)
+        if self.pendulum_config is not None:
+            if np.all(np.isfinite(z)):
+                self._drone = z
+            return []
         if self.estimator is None:
             if np.all(np.isfinite(z)):
                 x0 = np.array([z[0], z[1], z[2], z[0], z[1], 0, 0, 0, 0, 0], dtype=float)
@@ -251,20 +258,93 @@ class EstimatorFrontEnd:
         self.estimator.add_pose(stamp_ns, z)
         return self.estimator.process()
 
-    def on_detection(self, stamp_ns: int, valid: bool, centroid_base) -> None:
-        """A tracker detection (base_link centroid): rotated to world axes and queued."""
+    def on_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
+        """A tracker detection (base_link centroid): rotated to world axes and queued (or, on the
+        rig, applied at once by the pendulum filter, whose estimates are returned)."""
+        if self.pendulum_config is not None:
+            return self._pendulum_detection(stamp_ns, valid, centroid_base)
         if self.estimator is None:
-            return
+            return []
         if not valid:
             self.counters["invalid_detections"] += 1
-            return
+            return []
         quat = self.attitude_at(stamp_ns)
         c = np.asarray(centroid_base, dtype=float)
         if quat is None or not np.all(np.isfinite(c)):
             self.counters["rejected_detections"] += 1
-            return
+            return []
         self.estimator.add_payload(stamp_ns, (rotation_matrix(quat) @ c)[:2])
+        return []
+
+    def _pendulum_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
+        c = np.asarray(centroid_base, dtype=float)
+        if not valid or not np.all(np.isfinite(c)):
+            self.counters["invalid_detections" if not valid else "rejected_detections"] += 1
+            return []
+        quat = self.attitude_at(stamp_ns)
+        rel = (rotation_matrix(quat) @ c) if quat is not None else c
+        if self.pendulum is None:
+            self.pendulum = PendulumEstimator(self.pendulum_config, np.array([rel[0], rel[1], 0.0, 0.0]), stamp_ns)
+        e = self.pendulum.add_detection(stamp_ns, rel[:2])
+        return [] if e is None else [self._as_slung_estimate(e)]
+
+    def _as_slung_estimate(self, e: Estimate) -> Estimate:
+        """The 4-state estimate in the 10-state layout: the drone is the (fixed) mocap position."""
+        drone = np.where(np.isfinite(self._drone), self._drone, 0.0)
+        x = np.array([*drone, drone[0] + e.x[0], drone[1] + e.x[1], 0.0, 0.0, 0.0, e.x[2], e.x[3]])
+        P = np.eye(10) * 1e-6                      # drone: known to the mocap's millimetre, at rest
+        idx = [3, 4, 8, 9]
+        P[np.ix_(idx, idx)] = e.P
+        return Estimate(e.stamp_ns, x, P, e.nis, "payload")
 
     def flush(self) -> list[Estimate]:
         """Process everything still queued (end of a replay)."""
         return self.estimator.process(flush=True) if self.estimator is not None else []
+
+    @property
+    def counter_source(self):
+        """The running filter's counters (the 10-state estimator's or the pendulum's)."""
+        return self.pendulum if self.pendulum_config is not None else self.estimator
+
+
+@dataclass(frozen=True)
+class PendulumConfig:
+    """The fixed-drone rig's filter (thesis §4.3.1.2): Q and R of eqs. 4.22 and 4.24."""
+
+    params: SlungParams = field(default_factory=SlungParams)
+    input_noise: tuple[float, float] = (9e-2, 9e-2)        # N² on the payload forces (eq. 4.22)
+    payload_noise: tuple[float, float] = (1e-2, 2.5e-3)    # m², LiDAR x, y (eq. 4.24)
+    max_step: float = 0.005
+    gate_probability: float = 0.9999
+
+
+class PendulumEstimator:
+    """4-state EKF of thesis eq. 4.17 on LiDAR detections only (payload relative to the fixed drone)."""
+
+    def __init__(self, config: PendulumConfig, x0: np.ndarray, t0_ns: int):
+        from .models import PendulumModel
+
+        self.config = config
+        self.filter = ExtendedKalmanFilter(PendulumModel(config.params), x0, np.diag([0.05 ** 2] * 2 + [0.5 ** 2] * 2),
+                                           np.diag(config.input_noise), config.gate_probability)
+        self.time_ns = t0_ns
+        self.counters = {"payload_accepted": 0, "payload_rejected": 0, "late": 0, "resets": 0}
+        self.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+
+    def add_detection(self, stamp_ns: int, relative_xy) -> Estimate | None:
+        """Propagate to the detection's stamp and update with its x, y."""
+        z = np.asarray(relative_xy, dtype=float)
+        if stamp_ns < self.time_ns or not np.all(np.isfinite(z)):
+            self.counters["late" if stamp_ns < self.time_ns else "payload_rejected"] += 1
+            return None
+        step_ns = int(self.config.max_step * 1e9)
+        while self.time_ns < stamp_ns:
+            end = min(stamp_ns, self.time_ns + step_ns)
+            self.filter.predict(np.zeros(2), (end - self.time_ns) * 1e-9)
+            self.time_ns = end
+        result = self.filter.update(z, self.filter.x[:2], self.H, np.diag(self.config.payload_noise))
+        self.counters["payload_accepted" if result.accepted else "payload_rejected"] += 1
+        if not self.filter.healthy():
+            self.counters["resets"] += 1
+            self.filter.reset()
+        return Estimate(stamp_ns, self.filter.x.copy(), self.filter.P.copy(), result.nis, "payload")

@@ -16,10 +16,10 @@ from sensor_msgs.msg import Imu
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 
 from slung_sim.core.dynamics import SlungParams
-from slung_sim.nodes.common import (Diagnostics, ParamSpec, declare_parameters, from_time_msg, run_node,
-                                    stream_qos, to_time_msg)
+from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters, from_time_msg,
+                                    run_node, stream_qos, to_time_msg)
 
-from ..core.estimator import Estimate, EstimatorConfig, EstimatorFrontEnd, SlungEstimator, payload_relative
+from ..core.estimator import Estimate, EstimatorConfig, EstimatorFrontEnd, PendulumConfig, payload_relative
 
 EKF_PARAMETERS = (
     ParamSpec("drone_mass", 1.1, "drone mass M of the model [kg]", 0.01, 100.0),
@@ -36,6 +36,7 @@ EKF_PARAMETERS = (
     ParamSpec("max_step", 0.005, "longest prediction step [s]", 1e-4, 0.1),
     ParamSpec("gate_probability", 0.9999, "chi-square gate of the innovations", 0.5, 1.0),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
+    ParamSpec("model", "slung", "slung: 10-state drone + payload (eq. 4.28); pendulum: 4-state rig (eq. 4.17)"),
 )
 
 
@@ -47,7 +48,7 @@ class EkfNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, EKF_PARAMETERS)
-        self.front = EstimatorFrontEnd(estimator_config(p))
+        self.front = front_end(p)
         self.counters = {"estimates": 0}
         qos = stream_qos(p["lockstep"])
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
@@ -73,10 +74,10 @@ class EkfNode(Node):
 
     def _on_detection(self, msg: PayloadDetection) -> None:
         c = msg.centroid
-        self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z))
+        self._publish(self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z)))
 
     def _publish(self, estimates) -> None:
-        est = self.front.estimator
+        est = self.front.counter_source
         for e in estimates:
             msg = estimate_message(e, est)
             self._pub.publish(msg)
@@ -88,9 +89,18 @@ class EkfNode(Node):
             if e.stamp_ns >= self._next_diag_ns:
                 self._next_diag_ns = e.stamp_ns + 1_000_000_000
                 c = est.counters
-                bad = c["resets"] or c["late"] or c["pose_rejected"] or c["payload_rejected"]
+                bad = c["resets"] or c["late"] or c.get("pose_rejected", 0) or c["payload_rejected"]
                 self._diag.publish(e.stamp_ns, Diagnostics.WARN if bad else Diagnostics.OK,
-                                   f"nis {est.last_nis:.2f}", dict(c, **self.front.counters, **self.counters))
+                                   f"nis {e.nis:.2f}", dict(c, **self.front.counters, **self.counters))
+
+
+def front_end(p: dict) -> EstimatorFrontEnd:
+    """The estimator front end the parameters ask for (also used by ``slung replay``)."""
+    if p["model"] not in ("slung", "pendulum"):
+        raise ParameterRangeError(f"parameter 'model' must be 'slung' or 'pendulum', got '{p['model']}'")
+    config = estimator_config(p)
+    pendulum = PendulumConfig(config.params, gate_probability=p["gate_probability"]) if p["model"] == "pendulum" else None
+    return EstimatorFrontEnd(config, pendulum=pendulum)
 
 
 def estimator_config(p: dict) -> EstimatorConfig:
@@ -101,7 +111,7 @@ def estimator_config(p: dict) -> EstimatorConfig:
                            tuple(p["payload_noise"]), p["max_step"], p["lag"], p["gate_probability"])
 
 
-def estimate_message(e: Estimate, est: SlungEstimator) -> SlungEstimate:
+def estimate_message(e: Estimate, est) -> SlungEstimate:
     """SlungEstimate of one processed estimate."""
     msg = SlungEstimate()
     msg.header.stamp = to_time_msg(e.stamp_ns)
@@ -109,10 +119,10 @@ def estimate_message(e: Estimate, est: SlungEstimator) -> SlungEstimate:
     msg.state = e.x.tolist()
     msg.covariance = e.P.ravel().tolist()
     rel, rel_cov = payload_relative(e, est.config.params.cable_length)
+    c = {"pose_accepted": 0, "pose_rejected": 0, **est.counters}
     msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z = rel.tolist()
     msg.payload_relative_covariance = rel_cov.ravel().tolist()
     msg.nis = float(e.nis)
-    c = est.counters
     msg.pose_updates_accepted, msg.pose_updates_rejected = c["pose_accepted"], c["pose_rejected"]
     msg.payload_updates_accepted, msg.payload_updates_rejected = c["payload_accepted"], c["payload_rejected"]
     msg.late_measurements, msg.resets = c["late"], c["resets"]
