@@ -89,6 +89,6 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
     finally:
         ros.close()
     assert len(live) > 250
-    for a, b in zip(live, offline):
-        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec)
-        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)
+    for i, (a, b) in enumerate(zip(live, offline)):
+        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec), i
+        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9), (i, a.header.stamp, np.abs(np.array(a.state) - b.state).max())

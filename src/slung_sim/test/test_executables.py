@@ -51,22 +51,39 @@ def _start(package, executable, *ros_args):
 def test_executable_starts_and_stops_on_sigint(package, executable, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)        # the recorder writes its default bag under the working directory
     proc = _start(package, executable)
-    time.sleep(2.5)
-    assert proc.poll() is None, proc.communicate()[0]
+    seen = _wait_for_line(proc, "ready", timeout=60.0)   # a cold start imports scipy: can take seconds
+    assert proc.poll() is None, "".join(seen)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=15)
-    assert proc.returncode == 0, out
-    assert "ready" in out
+    assert proc.returncode == 0, "".join(seen) + out
+    assert any("ready" in line for line in seen)
+
+
+def _wait_for_line(proc, text: str, timeout: float) -> list[str]:
+    """Lines of ``proc``'s output up to the first containing ``text`` (or the timeout / its exit)."""
+    import selectors
+
+    lines: list[str] = []
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and proc.poll() is None:
+        if sel.select(timeout=0.2):
+            line = proc.stdout.readline()
+            lines.append(line)
+            if text in line:
+                break
+    return lines
 
 
 def test_params_file_is_read(tmp_path):
     params = tmp_path / "plant.yaml"
     params.write_text("plant:\n  ros__parameters:\n    cable_length: 1.5\n    fixed_drone: true\n")
     proc = _start("slung_sim", "plant", "--params-file", str(params))
-    time.sleep(2.0)
+    seen = "".join(_wait_for_line(proc, "ready", timeout=60.0))
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=15)
-    assert "L=1.5 m" in out and "fixed drone" in out
+    assert "L=1.5 m" in seen + out and "fixed drone" in seen + out
 
 
 @pytest.mark.parametrize("name, value", [("cable_length", "-1.0"), ("payload_mass", "-0.5")])

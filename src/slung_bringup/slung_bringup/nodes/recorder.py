@@ -48,7 +48,7 @@ class RecorderNode(Node):
             resolved = self.resolve_topic_name(name)
             offered = known.get(name, QosSpec(depth=200))
             self.writer.add_topic(resolved, msgtype, offered)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(offered.depth, 1000),
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(offered.depth, 10000),
                              reliability=ReliabilityPolicy.RELIABLE if p["reliable"] else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if offered.transient_local
                              else DurabilityPolicy.VOLATILE)

@@ -69,6 +69,7 @@ class SlungEstimator:
         self._queue: list = []
         self._order = itertools.count()
         self._newest_ns = t0_ns
+        self._newest_input_ns: int | None = None
         self.counters = {"pose_accepted": 0, "pose_rejected": 0, "payload_accepted": 0, "payload_rejected": 0,
                          "late": 0, "resets": 0, "rejected_inputs": 0}
         self.last_nis = float("nan")
@@ -86,7 +87,7 @@ class SlungEstimator:
         index = bisect.bisect_right(self._input_times, stamp_ns)
         self._input_times.insert(index, stamp_ns)
         self._inputs.insert(index, np.array([force[0], force[1], force[2], 0.0, 0.0]))
-        self._newest_ns = max(self._newest_ns, stamp_ns)
+        self._newest_input_ns = stamp_ns if self._newest_input_ns is None else max(self._newest_input_ns, stamp_ns)
         return True
 
     def add_pose(self, stamp_ns: int, position) -> None:
@@ -104,10 +105,17 @@ class SlungEstimator:
         heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z))
         self._newest_ns = max(self._newest_ns, stamp_ns)
 
+    @property
+    def horizon_ns(self) -> int:
+        """Measurements up to here are applied. Propagation needs the inputs, so once inputs come
+        the horizon follows the newest input (not a measurement that outran them), less ``lag``."""
+        newest = self._newest_input_ns if self._newest_input_ns is not None else self._newest_ns
+        return newest - int(self.config.lag * 1e9)
+
     # Processing --------------------------------------------------------------------------
     def process(self, flush: bool = False) -> list[Estimate]:
         """Apply every queued measurement older than newest − lag (all of them if ``flush``)."""
-        horizon = self._newest_ns - int(self.config.lag * 1e9)
+        horizon = self.horizon_ns
         out = []
         while self._queue and (flush or self._queue[0][0] <= horizon):
             stamp, _, kind, z = heapq.heappop(self._queue)

@@ -16,7 +16,7 @@ from sensor_msgs.msg import Imu
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 
 from slung_sim.core.dynamics import SlungParams
-from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters, from_time_msg,
+from slung_sim.nodes.common import (DEEP_QOS, Diagnostics, ParameterRangeError, ParamSpec, declare_parameters, from_time_msg,
                                     run_node, stream_qos, to_time_msg)
 
 from ..core.estimator import Estimate, EstimatorConfig, EstimatorFrontEnd, PendulumConfig, payload_relative
@@ -50,15 +50,15 @@ class EkfNode(Node):
         p = declare_parameters(self, EKF_PARAMETERS)
         self.front = front_end(p)
         self.counters = {"estimates": 0}
-        qos = stream_qos(p["lockstep"])
+        qos = DEEP_QOS if p["lockstep"] else stream_qos(False)
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
         self._rel_pub = self.create_publisher(PointStamped, "slung/payload/relative", stream_qos(True))
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
         self.create_subscription(Imu, "slung/imu", self._on_imu, qos)
         self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
-        self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor, stream_qos(True))
-        self.create_subscription(PayloadDetection, "slung/payload/detection", self._on_detection, stream_qos(True))
+        self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor, DEEP_QOS)
+        self.create_subscription(PayloadDetection, "slung/payload/detection", self._on_detection, DEEP_QOS)
         self.get_logger().info(f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s")
 
     def _on_imu(self, msg: Imu) -> None:

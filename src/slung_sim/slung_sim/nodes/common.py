@@ -22,6 +22,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 #: Lockstep streams: nothing may be dropped, so reliable with a generous queue.
 LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
                           reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: Subscribers that must see every sample of a 1 kHz stream even when they fall behind for a while
+#: (the EKF's inputs, the recorder): 10 s of history before anything is lost.
+DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 #: Latest-value streams (setpoints, status) where a late joiner wants the last sample.
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
