@@ -74,11 +74,14 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
     from slung_sim.nodes.common import LOCKSTEP_QOS
     from slung_sim.testing import RosHarness
 
-    assert slung(["replay", str(recorded), "--out", str(tmp_path)]) == 0
+    # Through DDS the topics may be taken out of step with each other (more so on a loaded
+    # machine); a lag longer than that skew makes the order irrelevant. Both sides use it.
+    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--set", "ekf.lag=1.0"]) == 0
     offline = estimates(tmp_path / "bag")
     ros = RosHarness()
     try:
-        ros.add(EkfNode(context=ros.context, parameter_overrides=[Parameter("use_sim_time", value=True)]))
+        ros.add(EkfNode(context=ros.context, parameter_overrides=[Parameter("use_sim_time", value=True),
+                                                                  Parameter("lag", value=1.0)]))
         live: list[SlungEstimate] = []
         ros.probe.create_subscription(SlungEstimate, "/slung/estimate", live.append, LOCKSTEP_QOS)
         player = ros.add(PlayerNode(context=ros.context, parameter_overrides=[
@@ -88,7 +91,7 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
         ros.spin_for(1.0)
     finally:
         ros.close()
-    assert len(live) > 250
+    assert len(live) > 180              # the last lag (1 s) of a 3 s bag stays queued in the node
     for i, (a, b) in enumerate(zip(live, offline)):
         assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec), i
         assert np.allclose(a.state, b.state, rtol=0, atol=1e-9), (i, a.header.stamp, np.abs(np.array(a.state) - b.state).max())

@@ -191,7 +191,10 @@ def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) ->
     finally:
         if node is not None:
             node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except Exception:  # noqa: BLE001 - the signal handler may have shut the context down meanwhile
+            pass
     return 0
 
 
