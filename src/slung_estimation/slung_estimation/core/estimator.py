@@ -203,6 +203,7 @@ class EstimatorFrontEnd:
         self._imu_quats: list[np.ndarray] = []
         self._memory = attitude_memory
         self._pending_motor: list[tuple[int, np.ndarray]] = []    # waiting for the IMU of their stamp
+        self._pending_detections: list[tuple[int, np.ndarray]] = []
         self._early_inputs: list[tuple[int, np.ndarray, np.ndarray]] = []   # before the filter exists
         self.counters = {"rejected_detections": 0, "invalid_detections": 0, "rejected_imu": 0}
 
@@ -239,6 +240,11 @@ class EstimatorFrontEnd:
         if not self._imu_times:
             return
         newest = self._imu_times[-1]
+        if self.estimator is not None:
+            ready = [d for d in self._pending_detections if d[0] <= newest]
+            self._pending_detections = [d for d in self._pending_detections if d[0] > newest]
+            for stamp, c in ready:
+                self.estimator.add_payload(stamp, (rotation_matrix(self.attitude_at(stamp)) @ c)[:2])
         ready = [m for m in self._pending_motor if m[0] <= newest]
         self._pending_motor = [m for m in self._pending_motor if m[0] > newest]
         for stamp, throttle in ready:
@@ -276,12 +282,13 @@ class EstimatorFrontEnd:
         if not valid:
             self.counters["invalid_detections"] += 1
             return []
-        quat = self.attitude_at(stamp_ns)
         c = np.asarray(centroid_base, dtype=float)
-        if quat is None or not np.all(np.isfinite(c)):
+        if not np.all(np.isfinite(c)):
             self.counters["rejected_detections"] += 1
             return []
-        self.estimator.add_payload(stamp_ns, (rotation_matrix(quat) @ c)[:2])
+        # rotated with the attitude at its stamp once that IMU sample is here (any arrival order)
+        self._pending_detections.append((stamp_ns, c))
+        self._release_motor()
         return []
 
     def _pendulum_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
