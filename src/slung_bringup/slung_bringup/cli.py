@@ -121,6 +121,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return write_outputs(out / "bag", out, args.step_time)
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """The cable-length study: qdrone_tracking per length, RMS error against L."""
+    from .sweep import run_sweep
+
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"slung sweep: cable lengths {args.lengths} m, {args.duration} s each -> {out}")
+    run_sweep(args.lengths, out, args.duration, args.domain_id or _default_domain_id())
+    print(f"  wrote {out / 'sweep.json'} and {out / 'sweep.png'}")
+    return 0
+
+
 def cmd_bag_info(args: argparse.Namespace) -> int:
     """Topics, types, counts and duration of a bag."""
     from rosbags.rosbag2 import Reader
@@ -198,6 +210,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--set", action="append", default=[], metavar="ekf.NAME=VALUE", help="estimator parameter")
     rep.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
     rep.set_defaults(func=cmd_replay)
+    sweep = sub.add_parser("sweep", help="cable-length study: qdrone_tracking for several L, error against L")
+    sweep.add_argument("--lengths", type=float, nargs="+", default=[0.6, 0.8, 1.0, 1.5, 2.0, 2.5, 3.0])
+    sweep.add_argument("--duration", type=float, default=40.0, help="sim seconds per run")
+    sweep.add_argument("--out", default="bags/sweep", help="output directory")
+    sweep.add_argument("--domain-id", type=int, default=None)
+    sweep.set_defaults(func=cmd_sweep)
     bag = sub.add_parser("bag", help="bag tools")
     bag_sub = bag.add_subparsers(dest="bag_command", required=True)
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")

@@ -95,7 +95,7 @@ def test_out_of_range_parameter_exits_with_a_message_naming_it(name, value):
 
 
 def test_the_cli_answers_help_on_every_subcommand():
-    for args in ([], ["run"], ["report"], ["replay"], ["bag", "info"], ["bag", "play"], ["approx"]):
+    for args in ([], ["run"], ["report"], ["replay"], ["sweep"], ["bag", "info"], ["bag", "play"], ["approx"]):
         result = subprocess.run([resolve_executable("slung_bringup", "slung"), *args, "--help"],
                                 capture_output=True, text=True, timeout=60)
         assert result.returncode == 0 and "usage: slung" in result.stdout
