@@ -12,6 +12,7 @@ vectorized evaluation.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -30,7 +31,16 @@ class SlungModel:
         self.params = replace(params, fixed_drone=False)
 
     def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """ẋ for states (10,) or (10, N) and inputs (5,) or (5, N); real or complex."""
+        """ẋ for states (10,) or (10, N) and inputs (5,) or (5, N); real or complex.
+
+        One real state runs on Python floats (numpy's per-call cost dominates 10 numbers), as
+        the plant does; arrays (the complex-step batch) run element-wise in numpy.
+        """
+        if x.ndim == 1 and not np.iscomplexobj(x) and not np.iscomplexobj(u):
+            xs, us = x.tolist(), np.asarray(u, dtype=float).tolist()
+            qdd, _ = translational_acceleration(xs[0:5], xs[5:10], us[0:3], (us[3], us[4], 0.0), self.params,
+                                                sqrt=math.sqrt)
+            return np.array(xs[5:10] + list(qdd))
         zero = 0.0 * x[0]
         qdd, _ = translational_acceleration(x[0:5], x[5:10], (u[0], u[1], u[2]), (u[3], u[4], zero),
                                             self.params, sqrt=np.sqrt)
