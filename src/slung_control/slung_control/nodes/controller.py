@@ -21,7 +21,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import Imu
 from slung_msgs.msg import ControllerStatus
 
-from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
+from slung_sim.nodes.common import (Diagnostics, physical, ParameterRangeError, ParamSpec, declare_parameters,
                                     from_time_msg, run_node, stream_qos, to_time_msg)
 
 from ..core.controller import MODES, CascadeController, ControllerConfig, ControllerOutput
@@ -42,12 +42,7 @@ CONTROLLER_PARAMETERS = (
     ParamSpec("derivative_on", "measurement", "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)"),
     ParamSpec("integral_band", 0.05, "x and y integrate only while |position error| < band [m]; 0 = always (z always integrates)", 0.0, 100.0),
     ParamSpec("hover_feedforward", True, "add (M+m) g to the thrust command"),
-    ParamSpec("drone_mass", 1.1, "drone mass M for the hover feed-forward [kg]", 0.01, 100.0),
-    ParamSpec("payload_mass", 0.175, "payload mass m for the hover feed-forward [kg]", 0.0, 100.0),
-    ParamSpec("gravity", 9.81, "gravitational acceleration [m/s^2]", 0.1, 30.0),
-    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N] (thrust limit 4 Kf)", 0.01, 100.0),
-    ParamSpec("l_roll", 0.2, "L_roll of eq. 6.18 [m]", 0.01, 5.0),
-    ParamSpec("l_pitch", 0.2, "L_pitch of eq. 6.19 [m]", 0.01, 5.0),
+    *physical("drone_mass", "payload_mass", "gravity", "kf", "l_roll", "l_pitch"),
     ParamSpec("force_limit_xy", 10.0, "limit of the x and y position forces [N]", 0.01, 1000.0),
     ParamSpec("torque_limit", 1.0, "limit of each torque command [N m]", 0.001, 100.0),
     ParamSpec("control_rate", 1000.0, "control rate the operators are discretized for [Hz]", 10.0, 10000.0),

@@ -12,16 +12,13 @@ from rclpy.node import Node
 from slung_msgs.msg import MotorCommand
 
 from slung_sim.core.vehicle import QDroneActuation
-from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
+from slung_sim.nodes.common import (Diagnostics, physical, ParameterRangeError, ParamSpec, declare_parameters,
                                     from_time_msg, run_node, stream_qos)
 
 from ..core.mixer import Mixer
 
 MIXER_PARAMETERS = (
-    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
-    ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
-    ParamSpec("l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0),
-    ParamSpec("l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)", 0.01, 5.0),
+    *physical("kf", "kt", "l_roll", "l_pitch"),
 )
 
 

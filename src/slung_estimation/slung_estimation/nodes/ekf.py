@@ -16,18 +16,13 @@ from sensor_msgs.msg import Imu
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 
 from slung_sim.core.dynamics import SlungParams
-from slung_sim.nodes.common import (DEEP_QOS, Diagnostics, ParameterRangeError, ParamSpec, declare_parameters, from_time_msg,
+from slung_sim.nodes.common import (DEEP_QOS, physical, Diagnostics, ParameterRangeError, ParamSpec, declare_parameters, from_time_msg,
                                     run_node, stream_qos, to_time_msg)
 
 from ..core.estimator import Estimate, EstimatorConfig, EstimatorFrontEnd, PendulumConfig, payload_relative
 
 EKF_PARAMETERS = (
-    ParamSpec("drone_mass", 1.1, "drone mass M of the model [kg]", 0.01, 100.0),
-    ParamSpec("payload_mass", 0.175, "payload mass m of the model [kg]", 0.001, 100.0),
-    ParamSpec("cable_length", 1.0, "cable length L of the model [m]", 0.05, 20.0),
-    ParamSpec("damping", 0.0073, "Rayleigh damping b of the model [N s/m]", 0.0, 10.0),
-    ParamSpec("gravity", 9.81, "gravitational acceleration [m/s^2]", 0.1, 30.0),
-    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
+    *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
     ParamSpec("input_noise", [4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2],
               "W: variance of the force inputs Fdx Fdy Fdz Fpx Fpy [N^2] (thesis eq. 4.34)", 0.0, 1e3, 5),
     ParamSpec("pose_noise", [1e-6, 1e-6, 1e-6], "R of the drone position [m^2] (eq. 4.32)", 1e-12, 1.0, 3),

@@ -12,14 +12,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from slung_msgs.msg import PayloadDetection
 
-from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
+from slung_sim.nodes.common import (Diagnostics, physical, ParameterRangeError, ParamSpec, declare_parameters,
                                     from_time_msg, run_node, stream_qos, to_time_msg)
 
 from ..core import cloud
 from ..core.tracker import STATUS_MALFORMED, STATUS_OK, Detection, PayloadTracker, TrackerConfig
 
 TRACKER_PARAMETERS = (
-    ParamSpec("cable_length", 1.0, "cable length L the tracker assumes [m]", 0.05, 20.0),
+    *physical("cable_length"),
     ParamSpec("box_size", [0.2, 0.2, 0.15], "payload box size x, y, z [m]", 0.01, 5.0, 3),
     ParamSpec("min_points", 10, "fewest payload returns for a valid detection", 3, 100000),
     ParamSpec("clusters", 2, "k of k-means (>= 2)", 2, 10),

@@ -105,6 +105,26 @@ class ParamSpec:
                 f"parameter '{self.name}' = {shown} is out of range [{self.low}, {self.high}]: {self.description}")
 
 
+#: Physical quantities several nodes model: one name, one meaning, one range everywhere
+#: (DESIGN.md §6: the plant's value is the one the controller, tracker and EKF use too).
+PHYSICAL_PARAMETERS = {spec.name: spec for spec in (
+    ParamSpec("drone_mass", 1.1, "drone mass M [kg]", 0.01, 100.0),
+    ParamSpec("payload_mass", 0.175, "payload mass m [kg]", 0.001, 100.0),
+    ParamSpec("cable_length", 1.0, "cable length L [m]", 0.05, 20.0),
+    ParamSpec("damping", 0.0073, "Rayleigh dissipation b on the drone-payload relative velocity [N s/m]", 0.0, 10.0),
+    ParamSpec("gravity", 9.81, "gravitational acceleration g [m/s^2]", 0.1, 30.0),
+    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
+    ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
+    ParamSpec("l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0),
+    ParamSpec("l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)", 0.01, 5.0),
+)}
+
+
+def physical(*names: str) -> tuple[ParamSpec, ...]:
+    """The shared specs of the named physical quantities."""
+    return tuple(PHYSICAL_PARAMETERS[name] for name in names)
+
+
 def declare_parameters(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
     """Declare every spec on ``node`` and return the values; raise ``ParameterRangeError`` on a bad one."""
     values: dict[str, Any] = {}

@@ -27,22 +27,14 @@ from ..core.dynamics import SlungParams, initial_state
 from ..core.plant import PlantConfig, PlantModelError
 from ..core.simulation import SensorConfig, StepOutputs, VehicleSimulation
 from ..core.vehicle import QDroneActuation
-from .common import (CLOCK_QOS, Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
+from .common import (CLOCK_QOS, physical, Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
                      from_time_msg, run_node, stream_qos, to_time_msg)
 
 PLANT_PARAMETERS = (
-    ParamSpec("drone_mass", 1.1, "drone mass M [kg]", 0.01, 100.0),
-    ParamSpec("payload_mass", 0.175, "payload mass m [kg]", 0.001, 100.0),
-    ParamSpec("cable_length", 1.0, "cable length L [m]", 0.05, 20.0),
-    ParamSpec("damping", 0.0073, "Rayleigh dissipation b on the drone-payload relative velocity [N s/m]", 0.0, 10.0),
-    ParamSpec("gravity", 9.81, "gravitational acceleration g [m/s^2]", 0.1, 30.0),
+    *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf", "kt", "l_roll", "l_pitch"),
     ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
     ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
     ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
-    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
-    ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
-    ParamSpec("l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0),
-    ParamSpec("l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)", 0.01, 5.0),
     ParamSpec("fixed_drone", False, "pendulum rig: the drone is held fixed, only the payload swings"),
     ParamSpec("control_rate", 1000.0, "control / plant step rate [Hz]", 10.0, 10000.0),
     ParamSpec("substeps", 1, "RK4 steps per control period", 1, 100),
