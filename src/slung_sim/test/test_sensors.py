@@ -67,3 +67,10 @@ def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
         q /= np.linalg.norm(q)
         v = rng.normal(size=3)
         assert np.allclose(rotate_into_body(q, v), rotation_matrix(q).T @ v, atol=1e-12)
+
+
+def test_batched_rotation_matrices_equal_the_single_ones():
+    from slung_sim.core.sensors import rotation_matrices
+    q = np.random.default_rng(3).normal(size=(7, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    assert np.allclose(rotation_matrices(q), [rotation_matrix(row) for row in q], atol=1e-15)

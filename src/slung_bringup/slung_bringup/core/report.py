@@ -13,6 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from slung_control.core.controller import euler_from_quaternion
+from slung_sim.core.sensors import rotation_matrices
+
 from .bagio import read_bag
 from .metrics import TABLE_7_1, attitude_sse, enu_z_to_thesis_z, step_metrics
 
@@ -24,11 +27,8 @@ def _stamp(header) -> float:
 
 
 def _rpy(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q.T
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1, 1))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
+    """(N, 3) roll, pitch, yaw of (N, 4) quaternions (the controller's own conversion)."""
+    return np.stack(euler_from_quaternion(*np.asarray(q, dtype=float).T), axis=1)
 
 
 @dataclass
@@ -64,11 +64,7 @@ class RunSeries:
         rel = lerp(self.payload - self.drone)
         q = lerp(self.quaternion)
         q /= np.linalg.norm(q, axis=1, keepdims=True)
-        w, x, y, z = q.T
-        r = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-                      np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-                      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], axis=1)
-        return np.einsum("nji,nj->ni", r, rel)
+        return np.einsum("nji,nj->ni", rotation_matrices(q), rel)
 
     def setpoint_at(self, t: np.ndarray) -> np.ndarray:
         """Setpoint (x, y, z) holding at each time of ``t``."""

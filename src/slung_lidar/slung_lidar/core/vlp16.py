@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slung_sim.core.sensors import rotation_matrices
+
 #: Elevation [deg] of laser id 0..15, which is also the firing order (VLP-16 manual).
 ELEVATIONS_DEG = (-15.0, 1.0, -13.0, 3.0, -11.0, 5.0, -9.0, 7.0, -7.0, 9.0, -5.0, 11.0, -3.0, 13.0, -1.0, 15.0)
 FIRING_CYCLE_S = 55.296e-6
@@ -98,15 +100,6 @@ def scan_pattern(rpm: float) -> ScanPattern:
                           np.broadcast_to(np.sin(elevation), azimuth.shape)], axis=-1)
     ring = np.argsort(np.argsort(ELEVATIONS_DEG)).astype(np.uint16)   # rank of the elevation
     return ScanPattern(column_time, time, ring, direction, deg_per_s * FIRING_CYCLE_S)
-
-
-def rotation_from_quaternions(q: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotation matrices of (N, 4) unit quaternions (w, x, y, z)."""
-    w, x, y, z = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1)], axis=1)
 
 
 def box_rotations(drone: np.ndarray, payload: np.ndarray) -> np.ndarray:
@@ -236,7 +229,7 @@ def interpolate_trajectory(stamps: np.ndarray, drone: np.ndarray, quaternions: n
         return np.stack([np.interp(times, stamps, values[:, i]) for i in range(values.shape[1])], axis=1)
     q = lerp(quaternions)
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    return ScanTrajectory(lerp(drone), rotation_from_quaternions(q), lerp(payload))
+    return ScanTrajectory(lerp(drone), rotation_matrices(q), lerp(payload))
 
 
 def lidar_to_base(points: np.ndarray, mount_offset=(0.0, 0.0, 0.0)) -> np.ndarray:
