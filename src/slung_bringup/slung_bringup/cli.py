@@ -175,6 +175,46 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tune(args: argparse.Namespace) -> int:
+    """PSO tuning of one controller on a scenario; writes a gains YAML, a convergence plot, tune.json."""
+    import json
+
+    from .core.scenario import ScenarioError, load_scenario
+    from .tune import convergence_plot, default_config, tune, tuning_problem, write_gains_yaml
+
+    try:
+        scenario = load_scenario(args.scenario, args.set)
+        problem = tuning_problem(scenario, args.controller, feedback_delay_steps=0)
+    except (ScenarioError, ValueError) as exc:
+        print(f"slung tune: {exc}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out or f"bags/tune/{args.controller}/gains.yaml")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    checkpoint = pathlib.Path(args.checkpoint) if args.checkpoint else out.with_suffix(".checkpoint.json")
+    config = default_config(args.iterations, args.swarm, args.seed)
+    print(f"slung tune: {args.controller} on {scenario.name} ({scenario.duration:g} s), seed {args.seed}, "
+          f"checkpoint {checkpoint}" + (" (resuming)" if checkpoint.exists() else ""))
+    try:
+        outcome = tune(problem, args.controller, config, args.workers, checkpoint, args.bounds)
+    except ValueError as exc:
+        print(f"slung tune: {exc}", file=sys.stderr)
+        return 2
+    r = outcome.result
+    write_gains_yaml(out, args.controller, outcome.gains,
+                     f"slung tune --controller {args.controller} --seed {args.seed} on {scenario.name}: "
+                     f"cost {r.best_cost:.4f} (start {outcome.initial_cost:.4f}), {r.iterations} iterations, {r.reason}")
+    convergence_plot({args.controller: r.history}, out.with_name("convergence.png"))
+    info = {"controller": args.controller, "scenario": scenario.name, "seed": args.seed,
+            "swarm_size": config.size_for(len(outcome.names)), "tuned": outcome.names,
+            "iterations": r.iterations, "stop_reason": r.reason, "initial_cost": outcome.initial_cost,
+            "best_cost": r.best_cost, "history": r.history, "wall_time_s": outcome.wall_time_s,
+            "evaluations": outcome.evaluations, "workers": args.workers, "gains": outcome.gains}
+    out.with_name("tune.json").write_text(json.dumps(info, indent=2))
+    print(f"  cost {outcome.initial_cost:.4f} -> {r.best_cost:.4f} in {r.iterations} iterations ({r.reason}), "
+          f"{outcome.wall_time_s:.0f} s\n  wrote {out}, {out.with_name('convergence.png')}, {out.with_name('tune.json')}")
+    return 0
+
+
 def cmd_approx(args: argparse.Namespace) -> int:
     """Bode comparison of Oustaloup, CFE and Matsuda for s^0.5 (thesis figs. 5.4 / 5.5)."""
     from slung_control.core.approx_report import write_approx_report
@@ -226,6 +266,18 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("--rate", type=float, default=1.0, help="speed relative to the recording")
     play.add_argument("--exclude", action="append", default=[], metavar="TOPIC", help="topic not to publish")
     play.set_defaults(func=cmd_bag_play)
+    tune = sub.add_parser("tune", help="PSO tuning of a controller (thesis 6.2.2); writes a gains YAML")
+    tune.add_argument("--controller", choices=("io", "fo", "smc"), default="io")
+    tune.add_argument("--scenario", default="thesis_step", help="scenario to tune on")
+    tune.add_argument("--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))")
+    tune.add_argument("--iterations", type=int, default=30, help="iteration cap (the thesis's stall rule may stop earlier)")
+    tune.add_argument("--seed", type=int, default=0)
+    tune.add_argument("--out", help="gains YAML (default bags/tune/<controller>/gains.yaml)")
+    tune.add_argument("--checkpoint", help="checkpoint file, resumed if present (default next to --out)")
+    tune.add_argument("--workers", type=int, default=2, help="processes, each flying one batch of the swarm")
+    tune.add_argument("--bounds", help="bounds YAML (default: slung_control's config/tuning_bounds.yaml)")
+    tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
+    tune.set_defaults(func=cmd_tune)
     approx = sub.add_parser("approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)")
     approx.add_argument("--out", default="bags/approx", help="output directory")
     approx.add_argument("--alpha", type=float, default=0.5, help="order of s^alpha")

@@ -16,6 +16,7 @@ from rclpy.serialization import serialize_message
 
 from slung_estimation.core.estimator import EstimatorFrontEnd  # noqa: F401 - the object replay drives
 from slung_estimation.nodes.ekf import EKF_PARAMETERS, estimate_message, front_end
+from slung_sim.nodes.common import resolve_parameters
 
 from .core.bagio import BagWriter, QosSpec, read_raw, typestore
 from .core.topics import GRAPH_TOPICS
@@ -27,14 +28,7 @@ REPLACED = ("/slung/estimate", "/slung/payload/relative")
 
 def ekf_parameters(overrides: dict[str, Any]) -> dict[str, Any]:
     """The ekf node's parameter values: defaults, then ``overrides`` (coerced and range-checked)."""
-    values = {}
-    for spec in EKF_PARAMETERS:
-        value = spec.coerce(overrides.pop(spec.name)) if spec.name in overrides else spec.default
-        spec.check(value)
-        values[spec.name] = list(value) if isinstance(value, (list, tuple)) else value
-    if overrides:
-        raise ValueError(f"unknown ekf parameter(s): {', '.join(sorted(overrides))}")
-    return values
+    return resolve_parameters(EKF_PARAMETERS, overrides, "ekf")
 
 
 def replay(bag: pathlib.Path, out_bag: pathlib.Path, overrides: dict[str, Any]) -> dict[str, int]:

@@ -94,7 +94,7 @@ def test_euler_angles_of_a_known_rotation():
 def fly(mode: str, seconds: float, trajectory: StepTrajectory):
     sim = VehicleSimulation(PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.1)), SensorConfig(seed=4))
     loop = ClosedLoop(sim, CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode])), Mixer(), trajectory)
-    return loop.run(seconds).arrays()
+    return loop.run(seconds)[0].arrays()
 
 
 @pytest.mark.parametrize("mode", ["io", "fo"])

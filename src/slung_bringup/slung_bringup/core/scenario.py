@@ -26,7 +26,7 @@ NODES: dict[str, tuple[str, str, str]] = {
 }
 SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
 SHARED_QUANTITIES = ("cable_length", "drone_mass", "payload_mass", "gravity", "kf", "kt", "l_roll", "l_pitch",
-                     "control_rate")
+                     "inertia_x", "inertia_y", "inertia_z", "control_rate")
 TOP_LEVEL = ("duration", "seed", "description", "step_time", "name")
 
 

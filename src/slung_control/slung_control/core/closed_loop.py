@@ -2,77 +2,123 @@
 
 It follows the lockstep graph step for step: at sim time t_k the plant's IMU sample and the
 motion-capture samples released at t_k reach the controller (poses first), the controller's
-wrench goes through the mixer, and the plant advances one period with those throttles. The tuner
-and the tests use it; the nodes use the same core objects one message at a time.
+wrench goes through the mixer, and the plant advances one period with those throttles. The tuner,
+the comparison and the tests use it; the nodes use the same core objects one message at a time.
+
+One class serves one vehicle (floats, the nodes' path) and a batch of N vehicles (arrays with a
+trailing axis, the PSO swarm): a batch is N independent loops that share the sensor-noise and
+gust draws. ``feedback_delay_steps`` holds every sensor output back that many control periods
+(the 10 ms feedback delay of the flight tests, thesis §6.3).
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
 from slung_sim.core.simulation import StepOutputs, VehicleSimulation
 
-from .controller import CascadeController, ControllerOutput
+from .controller import ControllerOutput, euler_from_quaternion
 from .mixer import Mixer
 from .trajectory import StepTrajectory
 
 
+class LoopObserver(Protocol):
+    """Called once per control step, before the plant advances (state at t_k)."""
+
+    def observe(self, loop: "ClosedLoop", command: ControllerOutput, throttle: np.ndarray) -> None: ...
+
+
 @dataclass
 class LoopRecord:
-    """Time series of one closed-loop run (rows: steps)."""
+    """Time series of one closed-loop run (rows: steps), every ``every`` steps."""
 
+    every: int = 10
     time: list[float] = field(default_factory=list)
     drone: list[np.ndarray] = field(default_factory=list)
     payload: list[np.ndarray] = field(default_factory=list)
     setpoint: list[tuple[float, float, float]] = field(default_factory=list)
     attitude_error: list[tuple[float, float, float]] = field(default_factory=list)
+    attitude: list[tuple[float, float, float]] = field(default_factory=list)
     swing: list[float] = field(default_factory=list)
     throttle: list[np.ndarray] = field(default_factory=list)
+    torque: list[tuple[float, float, float]] = field(default_factory=list)
     saturated: list[bool] = field(default_factory=list)
 
+    def observe(self, loop: "ClosedLoop", command: ControllerOutput, throttle: np.ndarray) -> None:
+        """Append the state and command of this step (every ``every``-th step)."""
+        p = loop.sim.plant
+        if p.step_count % self.every:
+            return
+        wp = loop.trajectory.at(p.time)
+        self.time.append(p.time)
+        self.drone.append(p.drone_position.copy())
+        self.payload.append(p.payload_position.copy())
+        self.setpoint.append((wp.x, wp.y, wp.z))
+        self.attitude_error.append(command.attitude_error)
+        self.attitude.append(euler_from_quaternion(*p.quaternion))
+        self.swing.append(p.swing_angle)
+        self.throttle.append(throttle)
+        self.torque.append(command.torque)
+        self.saturated.append(command.saturated)
+
     def arrays(self) -> dict[str, np.ndarray]:
-        """Every series as a numpy array."""
-        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+        """Every series as a numpy array (batch runs: the batch axis last)."""
+        return {k: np.asarray(v) for k, v in self.__dict__.items() if isinstance(v, list)}
+
+
+def _rows(a: np.ndarray) -> Any:
+    """Floats of a (k,) array (the fast single path) or the rows of a (k, N) batch."""
+    return a.tolist() if a.ndim == 1 else list(a)
 
 
 class ClosedLoop:
-    """One vehicle flown by the cascade controller through the mixer, in lockstep."""
+    """One vehicle, or a batch, flown by a controller through the mixer, in lockstep."""
 
-    def __init__(self, sim: VehicleSimulation, controller: CascadeController, mixer: Mixer,
-                 trajectory: StepTrajectory):
+    def __init__(self, sim: VehicleSimulation, controller: Any, mixer: Mixer, trajectory: StepTrajectory,
+                 feedback_delay_steps: int = 0):
+        if not (isinstance(feedback_delay_steps, int) and feedback_delay_steps >= 0):
+            raise ValueError(f"feedback_delay_steps must be an integer >= 0, got {feedback_delay_steps!r}")
         self.sim, self.controller, self.mixer, self.trajectory = sim, controller, mixer, trajectory
+        self.batch = bool(sim.plant.batch_shape)
         self.pose = None
+        self._delayed: deque[StepOutputs] = deque()
+        self.delay = feedback_delay_steps
+
+    def _feedback(self, out: StepOutputs) -> StepOutputs | None:
+        """The sensor data the controller sees now: ``out`` from ``delay`` steps ago."""
+        if not self.delay:
+            return out
+        self._delayed.append(out)
+        return self._delayed.popleft() if len(self._delayed) > self.delay else None
 
     def control(self, out: StepOutputs) -> tuple[ControllerOutput, np.ndarray]:
         """Controller + mixer for the sensor data of one step; returns the output and throttles."""
-        if out.mocap:
-            self.pose = out.mocap[-1]
+        seen = self._feedback(out)
+        if seen is not None and seen.mocap:
+            self.pose = seen.mocap[-1]
+        imu = seen.imu if seen is not None else out.imu
         wp = self.trajectory.at(out.time_ns * 1e-9)
-        if self.pose is None:
-            cmd = self.controller.failsafe(out.imu.orientation, out.imu.angular_velocity)
+        if self.pose is None or seen is None:
+            cmd = self.controller.failsafe(_rows(imu.orientation), _rows(imu.angular_velocity))
         else:
-            cmd = self.controller.step((wp.x, wp.y, wp.z), self.pose.position.tolist(),
-                                       out.imu.orientation.tolist(), out.imu.angular_velocity.tolist())
-        return cmd, self.mixer.mix(cmd.wrench).throttle
+            cmd = self.controller.step((wp.x, wp.y, wp.z), _rows(self.pose.position),
+                                       _rows(imu.orientation), _rows(imu.angular_velocity))
+        wrench = cmd.wrench
+        if self.batch:  # a diverged particle's non-finite command must not stop the swarm
+            wrench = np.where(np.isfinite(wrench), wrench, 0.0)
+        return cmd, self.mixer.mix(wrench).throttle
 
-    def run(self, duration: float, record_every: int = 10) -> LoopRecord:
-        """Fly for ``duration`` sim seconds; record every ``record_every`` steps."""
-        rec = LoopRecord()
+    def run(self, duration: float, observers: list[LoopObserver] | None = None) -> list[LoopObserver]:
+        """Fly for ``duration`` sim seconds, calling every observer at each step; returns them."""
+        observers = observers if observers is not None else [LoopRecord()]
         out = self.sim.outputs
         steps = int(round(duration / self.sim.plant.config.dt))
-        for k in range(steps):
+        for _ in range(steps):
             cmd, throttle = self.control(out)
-            if k % record_every == 0:
-                p = self.sim.plant
-                wp = self.trajectory.at(p.time)
-                rec.time.append(p.time)
-                rec.drone.append(p.drone_position.copy())
-                rec.payload.append(p.payload_position.copy())
-                rec.setpoint.append((wp.x, wp.y, wp.z))
-                rec.attitude_error.append(cmd.attitude_error)
-                rec.swing.append(float(p.swing_angle))
-                rec.throttle.append(throttle)
-                rec.saturated.append(bool(cmd.saturated))
+            for observer in observers:
+                observer.observe(self, cmd, throttle)
             out = self.sim.step(throttle)
-        return rec
+        return observers

@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from .fractional import FractionalOperator, OperatorSpec
-from .gains import IO_GAINS, GainSet, PositionGains
+from .gains import IO_GAINS, GainSet, PositionGains, SmcGainSet
 
-MODES = ("io", "fo")
+MODES = ("io", "fo", "smc")
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,8 @@ class ControllerConfig:
     torque_limit: float = 1.0          # |τ| limit per axis [N m]
     derivative_on: str = "measurement"  # or "error"
     integral_band: float = 0.05        # x, y integrate only while |e| < band [m]; 0 = always (literal thesis)
+    inertia: tuple[float, float, float] = (0.01, 0.0082, 0.0148)  # Ix, Iy, Iz [kg m²] (SMC's model)
+    max_tilt: float = 0.35             # attitude reference limit of the SMC [rad]
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first inconsistent setting."""
@@ -51,10 +53,15 @@ class ControllerConfig:
             raise ValueError(f"parameter 'mode' must be one of {MODES}, got '{self.mode}'")
         if self.derivative_on not in ("measurement", "error"):
             raise ValueError(f"parameter 'derivative_on' must be 'measurement' or 'error', got '{self.derivative_on}'")
-        for name in ("total_mass", "gravity", "l_roll", "l_pitch", "force_limit_xy", "thrust_max", "torque_limit"):
+        for name in ("total_mass", "gravity", "l_roll", "l_pitch", "force_limit_xy", "thrust_max", "torque_limit",
+                     "max_tilt"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"parameter '{name}' must be a finite number > 0, got {value}")
+        if not all(math.isfinite(i) and i > 0.0 for i in self.inertia):
+            raise ValueError(f"parameters 'inertia_x/y/z' must be finite numbers > 0, got {self.inertia}")
+        if (self.mode == "smc") != isinstance(self.gains, SmcGainSet):
+            raise ValueError(f"mode '{self.mode}' needs {'SMC' if self.mode == 'smc' else 'PID/PD'} gains")
         if self.mode == "io":
             for axis in ("x", "y", "z", "roll", "pitch", "yaw"):
                 g = getattr(self.gains, axis)
@@ -214,6 +221,14 @@ class CascadeController:
         zeros = (zero, zero, zero)
         return ControllerOutput(c.hover_thrust + zero, torque, zeros, zeros, att_error, zeros, zeros, zeros,
                                 False, False, failsafe=True)
+
+
+def make_controller(config: ControllerConfig) -> Any:
+    """The controller of ``config.mode``: the cascade (io, fo) or the sliding-mode controller (smc)."""
+    if config.mode == "smc":
+        from .smc import SlidingModeController
+        return SlidingModeController(config)
+    return CascadeController(config)
 
 
 def _any_of(flags: list) -> Any:

@@ -193,19 +193,41 @@ def _dc_or_unit_gain_ratio(zc, pc, zd, pd, dt) -> float:
     return float(abs(hc[0]) / abs(hd[0]))
 
 
+def batch_sos(alphas: np.ndarray, spec: OperatorSpec) -> np.ndarray:
+    """(N, S, 6) sections for N orders, padded with unit sections to the longest cascade."""
+    cache: dict[float, np.ndarray] = {}
+    for a in alphas.tolist():
+        if a not in cache:
+            cache[a] = discretize(continuous_zpk(a, spec), spec.dt, spec.discretization)
+    sections = max(len(v) for v in cache.values())
+    out = np.tile(np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0]), (len(alphas), sections, 1))
+    for i, a in enumerate(alphas.tolist()):
+        out[i, :len(cache[a])] = cache[a]
+    return out
+
+
 class FractionalOperator:
     """Discrete s^α as a cascade of second-order sections (direct form II transposed).
 
     ``step(x)`` accepts a float (one controller) or an array (a batch) and keeps the state of
     that shape; ``freeze=True`` returns the output without advancing the state (anti-windup).
+    With an array of orders (one per batch column, the tuner) every section's coefficients are
+    arrays (cascades padded with unit sections to one length), so a batch column computes exactly
+    what the single operator of its order computes, to the last bit.
     """
 
-    def __init__(self, alpha: float, spec: OperatorSpec = OperatorSpec()):
+    def __init__(self, alpha: Any, spec: OperatorSpec = OperatorSpec()):
+        """``alpha`` a float (one operator) or an array (one order per batch column, the tuner)."""
         self.alpha = alpha
         self.spec = spec
-        self.sos = discretize(continuous_zpk(alpha, spec), spec.dt, spec.discretization)
-        sos = self.sos / self.sos[:, 3:4]
-        self._coeffs = [tuple(float(c) for c in (row[0], row[1], row[2], row[4], row[5])) for row in sos]
+        if np.ndim(alpha) == 0:
+            self.sos = discretize(continuous_zpk(float(alpha), spec), spec.dt, spec.discretization)
+            sos = self.sos / self.sos[:, 3:4]
+            self._coeffs = [tuple(float(c) for c in (row[0], row[1], row[2], row[4], row[5])) for row in sos]
+        else:
+            self.sos = batch_sos(np.asarray(alpha, dtype=float), spec)
+            sos = self.sos / self.sos[:, :, 3:4]
+            self._coeffs = [tuple(sos[:, k, j].copy() for j in (0, 1, 2, 4, 5)) for k in range(sos.shape[1])]
         self.reset()
 
     def reset(self, value: Any = 0.0) -> None:
@@ -222,7 +244,7 @@ class FractionalOperator:
         state = []
         for b0, b1, b2, a1, a2 in self._coeffs:
             den = 1.0 + a1 + a2
-            if abs(den) < 1e-12:
+            if np.any(np.abs(den) < 1e-12):
                 raise ValueError("an operator with an integrator has no steady state to prime")
             y = (b0 + b1 + b2) / den * x
             state.append(((b1 + b2) * x - (a1 + a2) * y, b2 * x - a2 * y))
@@ -248,7 +270,7 @@ class FractionalOperator:
         self.commit(pending, freeze)
         return y
 
-    def evaluate(self, x: Any) -> tuple[Any, list]:
+    def evaluate(self, x: Any) -> tuple[Any, Any]:
         """Output for ``x`` and the state it would leave (``commit`` makes it current)."""
         y = x
         pending = []

@@ -1,7 +1,45 @@
-"""Controller gains (thesis Table 6.1) and their flat parameter names, ROS-free."""
+"""Controller gains (thesis Table 6.1, our SMC) and their flat parameter names, ROS-free.
+
+Every gain set is a frozen dataclass of per-axis dataclasses (plus optional scalar fields); its
+flat names ``<axis>_<gain>`` are the controller node's parameter names, the tuner's variables and
+the keys of a gains YAML. Gains may be floats (one controller) or arrays (one value per batch
+column, the tuner).
+"""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields, is_dataclass, replace
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def to_flat(gains: Any) -> dict[str, Any]:
+    """``{"x_kp": ..., "roll_zeta": ..., "position_boundary": ...}`` of a gain set."""
+    out = {}
+    for f in fields(gains):
+        value = getattr(gains, f.name)
+        if is_dataclass(value):
+            for key, v in asdict(value).items():
+                out[f"{f.name}_{key}"] = v if hasattr(v, "shape") else float(v)
+        else:
+            out[f.name] = value if hasattr(value, "shape") else float(value)
+    return out
+
+
+def from_flat(base: T, flat: dict[str, Any]) -> T:
+    """``base`` with every flat entry present in ``flat`` replacing its value (arrays kept as arrays)."""
+    def value(v):
+        return v if hasattr(v, "shape") else float(v)
+    updated = {}
+    for f in fields(base):
+        current = getattr(base, f.name)
+        if is_dataclass(current):
+            changes = {g.name: value(flat[f"{f.name}_{g.name}"]) for g in fields(current)
+                       if f"{f.name}_{g.name}" in flat}
+            updated[f.name] = replace(current, **changes)
+        elif f.name in flat:
+            updated[f.name] = value(flat[f.name])
+    return replace(base, **updated)
 
 POSITION_AXES = ("x", "y", "z")
 ATTITUDE_AXES = ("roll", "pitch", "yaw")
@@ -40,21 +78,12 @@ class GainSet:
 
     def to_flat(self) -> dict[str, float]:
         """``{"x_kp": ..., "roll_zeta": ...}``: the controller node's parameter names."""
-        out = {}
-        for axis in POSITION_AXES + ATTITUDE_AXES:
-            for key, value in asdict(getattr(self, axis)).items():
-                out[f"{axis}_{key}"] = float(value)
-        return out
+        return to_flat(self)
 
     @classmethod
     def from_flat(cls, flat: dict[str, float], base: "GainSet") -> "GainSet":
         """``base`` with every ``<axis>_<gain>`` entry of ``flat`` replacing its value."""
-        updated = {}
-        for axis in POSITION_AXES + ATTITUDE_AXES:
-            current = getattr(base, axis)
-            changes = {f.name: float(flat[f"{axis}_{f.name}"]) for f in fields(current) if f"{axis}_{f.name}" in flat}
-            updated[axis] = replace(current, **changes)
-        return cls(**updated)
+        return from_flat(base, flat)
 
     def tunable_names(self, mode: str) -> list[str]:
         """Flat names PSO tunes: 15 for IO (orders fixed at 1), 24 for FO (thesis §6.2.2)."""
@@ -80,3 +109,46 @@ FO_GAINS = GainSet(
     yaw=AttitudeGains(0.8969, 0.0978, 0.9004))
 
 TABLE_6_1 = {"io": IO_GAINS, "fo": FO_GAINS}
+
+#: Default gains of each controller mode.
+DEFAULT_GAINS: dict[str, Any] = {}
+
+
+@dataclass(frozen=True)
+class SlidingAxisGains:
+    """One sliding surface s = ė + λ e with the reaching law ṡ = −η s − k sat(s/φ) (see ``smc``)."""
+
+    lam: float     # λ, slope of the surface [1/s]
+    eta: float     # η, proportional reaching rate [1/s]
+    k: float       # switching gain [m/s² or rad/s²]
+
+
+@dataclass(frozen=True)
+class SmcGainSet:
+    """Gains of the sliding-mode controller: six surfaces and two boundary-layer widths."""
+
+    x: SlidingAxisGains
+    y: SlidingAxisGains
+    z: SlidingAxisGains
+    roll: SlidingAxisGains
+    pitch: SlidingAxisGains
+    yaw: SlidingAxisGains
+    position_boundary: float = 0.3   # φ of the position surfaces [m/s]; 0 = sign law
+    attitude_boundary: float = 0.5   # φ of the attitude surfaces [rad/s]; 0 = sign law
+
+    def to_flat(self) -> dict[str, float]:
+        """Flat parameter names (``x_lam``, ..., ``attitude_boundary``)."""
+        return to_flat(self)
+
+    def tunable_names(self, mode: str = "smc") -> list[str]:
+        """All 20 flat names (λ, η, k of six surfaces and the two widths)."""
+        return list(self.to_flat())
+
+
+#: Hand-set starting point of the SMC (not in the thesis, which gives no SMC gains); the tuner improves it.
+SMC_GAINS = SmcGainSet(
+    x=SlidingAxisGains(0.8, 0.5, 0.3), y=SlidingAxisGains(0.8, 0.5, 0.3), z=SlidingAxisGains(2.0, 2.0, 1.0),
+    roll=SlidingAxisGains(8.0, 10.0, 5.0), pitch=SlidingAxisGains(8.0, 10.0, 5.0), yaw=SlidingAxisGains(4.0, 5.0, 2.0),
+    position_boundary=0.3, attitude_boundary=0.5)
+
+DEFAULT_GAINS.update(io=IO_GAINS, fo=FO_GAINS, smc=SMC_GAINS)

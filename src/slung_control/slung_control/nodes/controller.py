@@ -1,4 +1,9 @@
-"""``slung_control controller``: position PID + attitude PD cascade (thesis §6.1.2), IO or FO.
+"""``slung_control controller``: position PID + attitude PD cascade (thesis §6.1.2), IO or FO, or SMC.
+
+``mode`` io | fo: the cascade with Table 6.1's gains as defaults; smc: the sliding-mode controller
+of ``slung_control.core.smc`` (its status reports the equivalent part as p_term, the switching
+part as d_term). Gains are one parameter each (``x_kp``, ..., ``x_lam``, ``attitude_boundary``), so
+a gains YAML from ``slung tune`` loads with ``--ros-args --params-file``.
 
 Subscribes ``slung/mocap/pose`` (PoseStamped, map), ``slung/imu`` (Imu, base_link) and
 ``slung/setpoint`` (PoseStamped, map; a setpoint holds from its header stamp on). Each IMU sample
@@ -24,9 +29,9 @@ from slung_msgs.msg import ControllerStatus
 from slung_sim.nodes.common import (Diagnostics, physical, ParameterRangeError, ParamSpec, declare_parameters,
                                     from_time_msg, run_node, stream_qos, to_time_msg)
 
-from ..core.controller import MODES, CascadeController, ControllerConfig, ControllerOutput
+from ..core.controller import MODES, ControllerConfig, ControllerOutput, make_controller
 from ..core.fractional import APPROXIMATIONS, OperatorSpec
-from ..core.gains import TABLE_6_1, GainSet
+from ..core.gains import DEFAULT_GAINS, from_flat
 
 #: Setpoints: reliable, latched, deep enough to hold a whole scenario schedule.
 SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -42,7 +47,8 @@ CONTROLLER_PARAMETERS = (
     ParamSpec("derivative_on", "measurement", "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)"),
     ParamSpec("integral_band", 0.05, "x and y integrate only while |position error| < band [m]; 0 = always (z always integrates)", 0.0, 100.0),
     ParamSpec("hover_feedforward", True, "add (M+m) g to the thrust command"),
-    *physical("drone_mass", "payload_mass", "gravity", "kf", "l_roll", "l_pitch"),
+    *physical("drone_mass", "payload_mass", "gravity", "kf", "l_roll", "l_pitch", "inertia_x", "inertia_y", "inertia_z"),
+    ParamSpec("max_tilt", 0.35, "SMC: limit of the roll and pitch references [rad]", 0.01, 1.5),
     ParamSpec("force_limit_xy", 10.0, "limit of the x and y position forces [N]", 0.01, 1000.0),
     ParamSpec("torque_limit", 1.0, "limit of each torque command [N m]", 0.001, 100.0),
     ParamSpec("control_rate", 1000.0, "control rate the operators are discretized for [Hz]", 10.0, 10000.0),
@@ -54,12 +60,13 @@ CONTROLLER_PARAMETERS = (
 
 
 def gain_parameters(mode: str) -> list[ParamSpec]:
-    """One ranged parameter per gain, defaulting to Table 6.1 of ``mode``."""
+    """One ranged parameter per gain, defaulting to Table 6.1 (io, fo) or our SMC start (smc)."""
     specs = []
-    for name, value in TABLE_6_1[mode].to_flat().items():
+    source = "thesis Table 6.1" if mode in ("io", "fo") else "slung's hand-set SMC start"
+    for name, value in DEFAULT_GAINS[mode].to_flat().items():
         kind = name.rsplit("_", 1)[1]
-        high = 2.0 if kind in ("xi", "zeta") else 1e4
-        specs.append(ParamSpec(name, value, f"gain {name} (thesis Table 6.1, {mode.upper()} default)", 0.0, high))
+        high = 2.0 if kind in ("xi", "zeta") else 100.0 if kind == "boundary" else 1e4
+        specs.append(ParamSpec(name, value, f"gain {name} ({source}, {mode.upper()} default)", 0.0, high))
     return specs
 
 
@@ -72,16 +79,17 @@ def build_config(p: dict) -> ControllerConfig:
         raise ParameterRangeError(f"parameter 'approximation' must be one of {APPROXIMATIONS}, got '{p['approximation']}'")
     if not p["band_low"] < p["band_high"]:
         raise ParameterRangeError("parameter 'band_low' must be below 'band_high'")
-    gains = GainSet.from_flat(p, TABLE_6_1[p["mode"]])
+    gains = from_flat(DEFAULT_GAINS[p["mode"]], p)
     config = ControllerConfig(mode=p["mode"], gains=gains, operator=spec,
                               total_mass=p["drone_mass"] + p["payload_mass"], gravity=p["gravity"],
                               hover_feedforward=p["hover_feedforward"], l_roll=p["l_roll"], l_pitch=p["l_pitch"],
                               force_limit_xy=p["force_limit_xy"], thrust_max=4.0 * p["kf"],
                               torque_limit=p["torque_limit"], derivative_on=p["derivative_on"],
-                              integral_band=p["integral_band"])
+                              integral_band=p["integral_band"],
+                              inertia=(p["inertia_x"], p["inertia_y"], p["inertia_z"]), max_tilt=p["max_tilt"])
     try:
         config.validate()
-        CascadeController(config)
+        make_controller(config)
     except ValueError as exc:
         raise ParameterRangeError(str(exc)) from exc
     return config
@@ -104,7 +112,7 @@ class ControllerNode(Node):
         self.p = declare_parameters(self, list(CONTROLLER_PARAMETERS) + gain_parameters(mode))
         self.p["mode"] = mode
         self.config = build_config(self.p)
-        self.controller = CascadeController(self.config)
+        self.controller = make_controller(self.config)
         self._setpoint_times: list[int] = []
         self._setpoints: list[tuple[float, float, float]] = []
         self._pose: tuple[int, list[float]] | None = None

@@ -45,7 +45,10 @@ class PlantConfig:
 class SlungPlant:
     """Drone + payload integrated with RK4; thrust and torques from throttles (thesis eq. 6.38)."""
 
-    def __init__(self, config: PlantConfig, state: np.ndarray):
+    def __init__(self, config: PlantConfig, state: np.ndarray, hold_failed: bool = False):
+        """``hold_failed`` (batches only): a vehicle that leaves the model's domain is frozen at its
+        last valid state and flagged in ``failed`` instead of raising for the whole batch (the
+        tuner's unstable particles)."""
         config.validate()
         self.config = config
         self.state = np.array(state, dtype=float)
@@ -55,6 +58,8 @@ class SlungPlant:
         self._mix_rows = self._mix.tolist()
         self._dt_ns = int(round(config.dt * 1e9))
         self.step_count = 0
+        self.hold_failed = bool(hold_failed and self.batch_shape)
+        self.failed = np.zeros(self.batch_shape, dtype=bool) if self.batch_shape else False
         zeros = np.zeros(self.batch_shape)
         self.throttle = np.zeros((4,) + self.batch_shape)
         self.drone_acceleration = np.zeros((3,) + self.batch_shape)
@@ -92,12 +97,18 @@ class SlungPlant:
         else:
             thrust, torque, drone_f, payload_f, u = self._single_inputs(throttle, drone_force, payload_force)
         h = self.config.dt / self.config.substeps
-        state = self.state
+        previous = state = self.state
         try:
-            for _ in range(self.config.substeps):
-                state, _ = dynamics.rk4_step(state, h, thrust, torque, drone_f, payload_f, self.config.params)
+            with np.errstate(invalid="ignore", over="ignore"):  # a batch reports its failures below
+                for _ in range(self.config.substeps):
+                    state, _ = dynamics.rk4_step(state, h, thrust, torque, drone_f, payload_f, self.config.params)
         except ValueError as exc:  # math.sqrt of a negative number: the cable passed horizontal
             raise PlantModelError(f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}") from exc
+        if self.hold_failed:
+            bad = self._invalid_columns(state) | self.failed
+            if bad.any():
+                state[:, bad] = previous[:, bad]
+                self.failed = bad
         self.state = state
         self.throttle = u
         self.step_count += 1
@@ -123,6 +134,12 @@ class SlungPlant:
         u = [min(max(v, 0.0), 1.0) for v in u]
         thrust, tx, ty, tz = (r[0] * u[0] + r[1] * u[1] + r[2] * u[2] + r[3] * u[3] for r in self._mix_rows)
         return thrust, (tx, ty, tz), drone_f, payload_f, np.array(u)
+
+    def _invalid_columns(self, state: np.ndarray) -> np.ndarray:
+        """Batch columns with a non-finite state or the payload at or above the drone."""
+        dx, dy = state[3] - state[0], state[4] - state[1]
+        with np.errstate(invalid="ignore", over="ignore"):
+            return ~np.isfinite(state).all(axis=0) | ~(self.config.params.cable_length ** 2 - dx * dx - dy * dy > 0.0)
 
     def _check_state(self) -> None:
         s = self.state

@@ -2,6 +2,9 @@
 
 All noise is drawn from ``numpy.random.Generator`` streams spawned from one seed, one stream per
 sensor, so a run is reproducible and adding a sensor does not change another's noise.
+For a batch of vehicles (states of shape (k, N), the tuner) every vehicle sees the same noise
+draw (common random numbers): the batch is then exactly N single runs with the same seed, and
+particles are compared on equal terms.
 Stamps are integer nanoseconds of sim time at which the data was *valid*; the motion capture
 releases a sample only ``delay`` after that (transport delay, thesis §6.1.1: ≈ 10 ms).
 """
@@ -30,14 +33,24 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
-    """quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``."""
+    """quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``.
+
+    ``quat`` is (4,) or a batch (4, N); the one rotation error applies to every column.
+    """
     nx, ny, nz = (float(v) for v in rotation_noise)
     angle = math.sqrt(nx * nx + ny * ny + nz * nz)
     if angle < 1e-12:
         return np.array(quat, dtype=float)
     k = math.sin(angle / 2.0) / angle
     out = quaternion_multiply(np.asarray(quat, dtype=float), (math.cos(angle / 2.0), k * nx, k * ny, k * nz))
-    return out / math.sqrt(float(out @ out))
+    if out.ndim == 1:
+        return out / math.sqrt(float(out @ out))
+    return out / np.sqrt(np.sum(out * out, axis=0))
+
+
+def _as_column(noise: np.ndarray, like: np.ndarray) -> np.ndarray:
+    """A (3,) noise vector shaped to add to ``like`` ((3,) or a batch (3, N))."""
+    return noise if np.ndim(like) == 1 else noise[:, None]
 
 
 @dataclass(frozen=True)
@@ -71,7 +84,8 @@ class MotionCapture:
         """Take a sample if ``time_ns`` is a sampling instant; it is released after the delay."""
         if time_ns % self.period_ns:
             return
-        noisy_position = np.asarray(position, dtype=float) + self.rng.normal(0.0, self.position_noise, 3)
+        position = np.asarray(position, dtype=float)
+        noisy_position = position + _as_column(self.rng.normal(0.0, self.position_noise, 3), position)
         noisy_orientation = perturb_quaternion(orientation, self.rng.normal(0.0, self.orientation_noise, 3))
         self._pending.append((time_ns + self.delay_ns, MocapSample(time_ns, noisy_position, noisy_orientation)))
 
@@ -128,18 +142,19 @@ class Imu:
                acceleration_world: np.ndarray) -> ImuSample:
         """Noisy reading at ``time_ns``; the accelerometer measures Rᵀ (a − g) with g = (0, 0, −g)."""
         noise = self._draw()
-        a = np.asarray(acceleration_world, dtype=float) + np.array([0.0, 0.0, self.gravity])
+        omega = np.asarray(angular_velocity, dtype=float)
+        a = np.asarray(acceleration_world, dtype=float) + _as_column(np.array([0.0, 0.0, self.gravity]), omega)
         specific_force = rotate_into_body(orientation, a)
         return ImuSample(time_ns,
                          perturb_quaternion(orientation, self.orientation_noise * noise[0:3]),
-                         np.asarray(angular_velocity, dtype=float) + self.gyro_noise * noise[3:6],
-                         specific_force + self.accel_noise * noise[6:9])
+                         omega + self.gyro_noise * _as_column(noise[3:6], omega),
+                         specific_force + self.accel_noise * _as_column(noise[6:9], omega))
 
 
 def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """Rᵀ v for the rotation (body → world) of the unit quaternion (w, x, y, z)."""
-    w, x, y, z = quat.tolist()
-    vx, vy, vz = vector.tolist()
+    """Rᵀ v for the rotation (body → world) of the unit quaternion (w, x, y, z); (4,)/(3,) or batches."""
+    w, x, y, z = quat.tolist() if quat.ndim == 1 else quat
+    vx, vy, vz = vector.tolist() if vector.ndim == 1 else vector
     # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
     ux, uy, uz = -x, -y, -z
     cx = uy * vz - uz * vy + w * vx

@@ -7,6 +7,7 @@ import numpy as np
 
 from .plant import PlantConfig, SlungPlant
 from .sensors import Imu, ImuSample, MocapSample, MotionCapture, sensor_generators
+from .wind import DrydenWind, WindConfig
 
 
 @dataclass
@@ -33,14 +34,17 @@ class StepOutputs:
 
 
 class VehicleSimulation:
-    """A ``SlungPlant`` with a motion capture and an IMU attached; one vehicle (no batch)."""
+    """A ``SlungPlant`` with a motion capture and an IMU attached.
+
+    One vehicle, or a batch (state (17, N)) whose vehicles all see the same sensor noise draws.
+    """
 
     def __init__(self, config: PlantConfig, state: np.ndarray, sensors: SensorConfig | None = None,
-                 payload_force=(0.0, 0.0, 0.0), drone_force=(0.0, 0.0, 0.0)):
+                 payload_force=(0.0, 0.0, 0.0), drone_force=(0.0, 0.0, 0.0), wind: WindConfig | None = None,
+                 hold_failed: bool = False):
         self.sensors = sensors or SensorConfig()
-        self.plant = SlungPlant(config, state)
-        if self.plant.batch_shape:
-            raise ValueError("VehicleSimulation simulates one vehicle; use SlungPlant for batches")
+        self.plant = SlungPlant(config, state, hold_failed=hold_failed)
+        self.wind = DrydenWind(wind, config.dt) if wind is not None and wind.active else None
         mocap_rng, imu_rng = sensor_generators(self.sensors.seed, 2)
         s = self.sensors
         self.mocap = MotionCapture(s.mocap_rate, s.mocap_delay, s.mocap_position_noise,
@@ -58,7 +62,14 @@ class VehicleSimulation:
 
     def step(self, throttle) -> StepOutputs:
         """Advance one control period with ``throttle`` held; return the new sensor data."""
-        self.plant.step(throttle, self.drone_force, self.payload_force)
+        drone_force, payload_force = self.drone_force, self.payload_force
+        if self.wind is not None:
+            p = self.plant
+            drone_drag, payload_drag = self.wind.forces(p.drone_velocity, p.payload_velocity)
+            drone_force = drone_drag + (drone_force if drone_drag.ndim == 1 else drone_force[:, None])
+            payload_force = payload_drag + (payload_force if payload_drag.ndim == 1 else payload_force[:, None])
+            self.wind.advance()
+        self.plant.step(throttle, drone_force, payload_force)
         self._outputs = self._measure()
         return self._outputs
 

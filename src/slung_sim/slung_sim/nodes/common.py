@@ -117,12 +117,33 @@ PHYSICAL_PARAMETERS = {spec.name: spec for spec in (
     ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
     ParamSpec("l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0),
     ParamSpec("l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)", 0.01, 5.0),
+    ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
+    ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
+    ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
 )}
 
 
 def physical(*names: str) -> tuple[ParamSpec, ...]:
     """The shared specs of the named physical quantities."""
     return tuple(PHYSICAL_PARAMETERS[name] for name in names)
+
+
+def resolve_parameters(specs: Iterable[ParamSpec], overrides: dict[str, Any], who: str) -> dict[str, Any]:
+    """A node's parameter values without a node: defaults, then ``overrides`` (coerced, range-checked).
+
+    What the offline tools (replay, tuner) use to configure the same core objects as the node.
+    Unknown names raise ``ParameterRangeError`` naming them.
+    """
+    overrides = dict(overrides)
+    values = {}
+    for spec in specs:
+        value = spec.coerce(overrides.pop(spec.name)) if spec.name in overrides else spec.default
+        spec.check(value)
+        values[spec.name] = list(value) if isinstance(value, (list, tuple)) else value
+    overrides.pop("use_sim_time", None)
+    if overrides:
+        raise ParameterRangeError(f"unknown {who} parameter(s): {', '.join(sorted(overrides))}")
+    return values
 
 
 def declare_parameters(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:

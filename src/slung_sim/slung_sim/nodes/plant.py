@@ -26,15 +26,17 @@ from slung_msgs.msg import MotorCommand, SlungState
 from ..core.dynamics import SlungParams, initial_state
 from ..core.plant import PlantConfig, PlantModelError
 from ..core.simulation import SensorConfig, StepOutputs, VehicleSimulation
+from ..core.wind import WindConfig
+
+#: The gust stream's seed is the node's seed plus this (independent of the sensor streams).
+WIND_SEED_OFFSET = 7919
 from ..core.vehicle import QDroneActuation
 from .common import (CLOCK_QOS, physical, Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
                      from_time_msg, run_node, stream_qos, to_time_msg)
 
 PLANT_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf", "kt", "l_roll", "l_pitch"),
-    ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
-    ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
-    ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
+    *physical("inertia_x", "inertia_y", "inertia_z"),
     ParamSpec("fixed_drone", False, "pendulum rig: the drone is held fixed, only the payload swings"),
     ParamSpec("control_rate", 1000.0, "control / plant step rate [Hz]", 10.0, 10000.0),
     ParamSpec("substeps", 1, "RK4 steps per control period", 1, 100),
@@ -57,6 +59,13 @@ PLANT_PARAMETERS = (
     ParamSpec("initial_attitude", [0.0, 0.0, 0.0], "initial roll, pitch, yaw (ZYX) [rad]", -math.pi, math.pi, 3),
     ParamSpec("payload_force", [0.0, 0.0, 0.0], "constant direct force on the payload in map [N]", -1e3, 1e3, 3),
     ParamSpec("drone_force", [0.0, 0.0, 0.0], "constant external force on the drone in map [N]", -1e3, 1e3, 3),
+    ParamSpec("wind_mean", [0.0, 0.0, 0.0], "mean wind in map [m/s]", -50.0, 50.0, 3),
+    ParamSpec("wind_sigma_horizontal", 0.0, "Dryden turbulence sigma in x, y [m/s]", 0.0, 20.0),
+    ParamSpec("wind_sigma_vertical", 0.0, "Dryden turbulence sigma in z [m/s]", 0.0, 20.0),
+    ParamSpec("wind_length_scale", 5.0, "Dryden scale length L [m]", 0.1, 1000.0),
+    ParamSpec("wind_airspeed", 2.0, "Dryden frozen-turbulence reference speed V [m/s]", 0.1, 100.0),
+    ParamSpec("wind_drone_drag", 0.0, "linear drag of the drone on the relative air velocity [N s/m] (0: no wind)", 0.0, 100.0),
+    ParamSpec("wind_payload_drag", 0.0, "linear drag of the payload on the relative air velocity [N s/m]", 0.0, 100.0),
 )
 
 
@@ -85,8 +94,11 @@ def build_simulation(p: dict) -> VehicleSimulation:
                           quaternion=quaternion_from_rpy(*p["initial_attitude"]))
     sensors = SensorConfig(p["mocap_rate"], p["mocap_delay"], p["mocap_position_noise"], p["mocap_orientation_noise"],
                            p["imu_orientation_noise"], p["imu_gyro_noise"], p["imu_accel_noise"], p["seed"])
+    wind = WindConfig(tuple(p["wind_mean"]), p["wind_sigma_horizontal"], p["wind_sigma_vertical"],
+                      p["wind_length_scale"], p["wind_airspeed"], p["wind_drone_drag"], p["wind_payload_drag"],
+                      seed=p["seed"] + WIND_SEED_OFFSET)
     try:
-        return VehicleSimulation(config, state, sensors, p["payload_force"], p["drone_force"])
+        return VehicleSimulation(config, state, sensors, p["payload_force"], p["drone_force"], wind)
     except ValueError as exc:
         raise ParameterRangeError(str(exc)) from exc
 

@@ -1,0 +1,180 @@
+"""``slung tune``: PSO tuning of a controller on a scenario (thesis §6.2.2).
+
+The scenario's plant, controller and trajectory parameters are resolved exactly as the nodes
+resolve them (defaults, then the scenario's values), and turned into the same core objects, so
+the tuner flies what ``slung run`` flies — minus ROS. The swarm is one batched ``ClosedLoop``
+(``slung_control.core.tuning``); the optimizer is ``slung_control.core.pso``.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import yaml
+
+from slung_control.core.gains import DEFAULT_GAINS
+from slung_control.core.pso import ParticleSwarm, PsoConfig, PsoResult, SwarmState
+from slung_control.core.trajectory import StepTrajectory
+from slung_control.core.tuning import SwarmEvaluator, TuningProblem, step_targets
+from slung_control.nodes.controller import CONTROLLER_PARAMETERS, build_config, gain_parameters
+from slung_control.nodes.trajectory import TRAJECTORY_PARAMETERS
+from slung_sim.core.wind import WindConfig
+from slung_sim.nodes.common import ParamSpec, resolve_parameters
+from slung_sim.nodes.plant import PLANT_PARAMETERS, build_simulation
+
+from .core.scenario import Scenario
+
+
+def _bounds_file() -> pathlib.Path:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        installed = pathlib.Path(get_package_share_directory("slung_control")) / "config" / "tuning_bounds.yaml"
+        if installed.exists():
+            return installed
+    except Exception:  # noqa: BLE001 - not installed: the source tree
+        pass
+    return pathlib.Path(__file__).resolve().parents[2].parent / "slung_control" / "config" / "tuning_bounds.yaml"
+
+
+def load_bounds(mode: str, path: str | pathlib.Path | None = None) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Tuned names and their lower/upper bounds for ``mode`` from the bounds YAML."""
+    path = pathlib.Path(path) if path else _bounds_file()
+    table = yaml.safe_load(path.read_text()).get(mode)
+    if not table:
+        raise ValueError(f"{path} has no bounds for mode '{mode}'")
+    expected = DEFAULT_GAINS[mode].tunable_names(mode)
+    unknown = sorted(set(table) - set(expected))
+    if unknown:
+        raise ValueError(f"{path}: unknown gain(s) for mode '{mode}': {', '.join(unknown)}")
+    names = [n for n in expected if n in table]
+    lower = np.array([float(table[n][0]) for n in names])
+    upper = np.array([float(table[n][1]) for n in names])
+    return names, lower, upper
+
+
+def node_values(own: dict[str, Any], specs: tuple[ParamSpec, ...] | list[ParamSpec], who: str) -> dict[str, Any]:
+    """A node's parameter values as it would declare them from ``own`` (names it lacks dropped)."""
+    names = {s.name for s in specs}
+    return resolve_parameters(specs, {k: v for k, v in own.items() if k in names}, who)
+
+
+def tuning_problem(scenario: Scenario, mode: str | None = None, feedback_delay_steps: int = 0,
+                   wind: WindConfig | None = None) -> TuningProblem:
+    """The core problem of flying ``scenario`` with the controller in ``mode`` (default: the scenario's)."""
+    mode = mode or scenario.controller_mode
+    plant_p = node_values(scenario.node_parameters("plant"), PLANT_PARAMETERS, "plant")
+    sim = build_simulation(plant_p)
+    controller_own = dict(scenario.node_parameters("controller"))
+    controller_own["mode"] = mode
+    specs = [ParamSpec("mode", mode, "controller law")] + list(CONTROLLER_PARAMETERS) + gain_parameters(mode)
+    controller = build_config(node_values(controller_own, specs, "controller"))
+    trajectory_p = node_values(scenario.node_parameters("trajectory"), TRAJECTORY_PARAMETERS, "trajectory")
+    trajectory = StepTrajectory.from_flat([float(v) for v in trajectory_p["waypoints"]])
+    config = sim.plant.config
+    return TuningProblem(config, sim.plant.state.copy(), sim.sensors, trajectory, float(scenario.duration), controller,
+                         step_targets(trajectory, sim.plant.state, config.params), feedback_delay_steps,
+                         wind if wind is not None else (sim.wind.config if sim.wind else None))
+
+
+@dataclass
+class TuneOutcome:
+    """What a tuning run produced."""
+
+    mode: str
+    names: list[str]
+    result: PsoResult
+    initial_cost: float
+    gains: dict[str, float]
+    wall_time_s: float
+    evaluations: int
+
+
+def tune(problem: TuningProblem, mode: str, config: PsoConfig, workers: int = 2,
+         checkpoint: pathlib.Path | None = None, bounds: str | pathlib.Path | None = None,
+         quiet: bool = False) -> TuneOutcome:
+    """Run PSO on ``problem``; the mode's default gains (Table 6.1) are one of the initial particles."""
+    names, lower, upper = load_bounds(mode, bounds)
+    start_flat = problem.controller.gains.to_flat()
+    initial = np.array([start_flat[n] for n in names])
+    swarm = ParticleSwarm(lower, upper, config, initial=initial)
+    started = time.perf_counter()
+    bar = ProgressBar(config.max_iterations, quiet)
+    with SwarmEvaluator(problem, names, workers) as evaluate:
+        result = swarm.run(evaluate, checkpoint, bar.update)
+        evaluations = evaluate.evaluations
+    bar.close()
+    initial_cost = problem.evaluate_one(names, initial)
+    gains = dict(start_flat)
+    gains.update({n: float(v) for n, v in zip(names, result.best)})
+    return TuneOutcome(mode, names, result, initial_cost, gains, time.perf_counter() - started, evaluations)
+
+
+class ProgressBar:
+    """One line on stderr: iteration, best cost, elapsed and estimated remaining time."""
+
+    def __init__(self, total: int, quiet: bool = False, width: int = 30):
+        self.total, self.quiet, self.width = total, quiet, width
+        self.started = time.perf_counter()
+
+    def update(self, state: SwarmState) -> None:
+        """Redraw for the state after an iteration."""
+        if self.quiet:
+            return
+        done = state.iteration
+        elapsed = time.perf_counter() - self.started
+        filled = int(self.width * done / max(self.total, 1))
+        eta = elapsed / done * (self.total - done) if done else float("nan")
+        sys.stderr.write(f"\r  [{'#' * filled}{'.' * (self.width - filled)}] iteration {done}/{self.total} "
+                         f"best cost {state.best_cost:.4f}  {elapsed:6.0f} s elapsed, <= {eta:5.0f} s left ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        """End the line."""
+        if not self.quiet:
+            sys.stderr.write("\n")
+
+
+def write_gains_yaml(path: pathlib.Path, mode: str, gains: dict[str, float], comment: str = "") -> None:
+    """A ``--params-file`` for the controller node (any namespace: ``/**/controller``)."""
+    params = {"mode": mode}
+    params.update({k: float(v) for k, v in gains.items()})
+    header = "".join(f"# {line}\n" for line in comment.splitlines())
+    path.write_text(header + yaml.safe_dump({"/**/controller": {"ros__parameters": params}}, sort_keys=False))
+
+
+def read_gains_yaml(path: str | pathlib.Path) -> tuple[str, dict[str, float]]:
+    """(mode, gains) of a file written by ``write_gains_yaml``."""
+    data = yaml.safe_load(pathlib.Path(path).read_text())
+    params = dict(next(iter(data.values()))["ros__parameters"])
+    mode = str(params.pop("mode"))
+    return mode, {k: float(v) for k, v in params.items()}
+
+
+def convergence_plot(histories: dict[str, list[float]], path: pathlib.Path) -> None:
+    """Best cost against iteration, one line per tuning run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for label, history in histories.items():
+        ax.plot(range(len(history)), history, marker=".", label=label)
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("best cost (eq. 6.46)")
+    ax.set_title("PSO convergence")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def default_config(iterations: int, swarm: int | None, seed: int) -> PsoConfig:
+    """The thesis's stop rule (20 stall iterations, 1e-3) with an iteration cap."""
+    return replace(PsoConfig(), max_iterations=iterations, swarm_size=swarm, seed=seed)

@@ -1,0 +1,98 @@
+"""The tuning objective of thesis eq. 6.46 and the chattering metric, accumulated online, ROS-free.
+
+f_obj = t_s,x + t_s,y + t_s,z + Σ θx² + Σ θy² + Σ θz²   (eqs. 6.46-6.52)
+
+t_s per axis is the payload's settling time in the ±2 % band of its step (the same definition as
+``slung_bringup``'s report: the time after the step until the payload stays in the band); the
+sums run over the control-rate samples of the drone's attitude against the desired level attitude
+(thesis §6.1.2: the attitude set-points are zero). One accumulator serves a single run (floats)
+and a swarm (arrays with a batch axis).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controller import euler_from_quaternion
+
+#: Cost of a particle whose plant left the model's domain (diverged).
+FAILED_COST = 1e4
+
+
+@dataclass(frozen=True)
+class StepTargets:
+    """Per map axis: the payload's value before the step, its target and the step time [s]."""
+
+    initial: tuple[float, float, float]
+    target: tuple[float, float, float]
+    step_time: tuple[float, float, float]
+    band: float = 0.02
+
+
+class StepObjective:
+    """Observer of a ``ClosedLoop`` that accumulates eq. 6.46 step by step."""
+
+    def __init__(self, targets: StepTargets, duration: float):
+        self.targets = targets
+        self.duration = duration
+        self.initial = np.asarray(targets.initial, dtype=float)
+        self.target = np.asarray(targets.target, dtype=float)
+        self.step_time = np.asarray(targets.step_time, dtype=float)
+        self.half_width = targets.band * np.abs(self.target - self.initial)
+        if np.any(self.half_width <= 0.0):
+            raise ValueError("every axis of the objective needs a non-zero step")
+        self.last_outside: np.ndarray | None = None    # (3,) or (3, N): time of the last sample outside
+        self.outside_now: np.ndarray | None = None
+        self.attitude_sse: np.ndarray | None = None
+        self.max_swing = None
+        self.dt = None
+
+    def observe(self, loop, command, throttle) -> None:
+        """Account for the state at this step."""
+        p = loop.sim.plant
+        t = p.time
+        position = np.asarray(p.payload_position)
+        shape = (3, 1) if position.ndim == 2 else (3,)
+        started = (t >= self.step_time).reshape(shape)
+        outside = started & (np.abs(position - self.target.reshape(shape)) > self.half_width.reshape(shape))
+        if self.last_outside is None:
+            self.last_outside = np.full(position.shape, -np.inf)
+            self.attitude_sse = np.zeros(position.shape)
+            self.max_swing = np.zeros(position.shape[1:])
+            self.dt = p.config.dt
+        self.last_outside = np.where(outside, t, self.last_outside)
+        self.outside_now = outside
+        angles = np.asarray(euler_from_quaternion(*p.quaternion))
+        self.attitude_sse = self.attitude_sse + angles * angles
+        self.max_swing = np.maximum(self.max_swing, p.swing_angle)
+
+    def settling_times(self) -> np.ndarray:
+        """(3,[N]) settling times [s]; NaN where still outside the band at the end."""
+        shape = self.last_outside.shape[:1] + (1,) * (self.last_outside.ndim - 1)
+        since_step = self.last_outside + self.dt - self.step_time.reshape(shape)
+        settled = np.where(np.isinf(self.last_outside), 0.0, since_step)
+        return np.where(self.outside_now, np.nan, settled)
+
+    def cost(self, failed=False) -> np.ndarray | float:
+        """eq. 6.46; an unsettled axis counts twice its remaining time, a diverged run ``FAILED_COST``."""
+        shape = self.last_outside.shape[:1] + (1,) * (self.last_outside.ndim - 1)
+        penalty = 2.0 * (self.duration - self.step_time.reshape(shape)) * np.ones(self.last_outside.shape)
+        settling = self.settling_times()
+        settling = np.where(np.isnan(settling), penalty, settling)
+        total = settling.sum(axis=0) + self.attitude_sse.sum(axis=0)
+        total = np.where(failed, FAILED_COST, total)
+        return float(total) if np.ndim(total) == 0 else total
+
+
+def chattering(torque: np.ndarray, dt: float, limit: float) -> dict[str, list[float]]:
+    """Total variation of each torque command per second and the share of samples at its limit.
+
+    ``torque`` is (samples, 3) at the control period ``dt``; a sign-law SMC switching every step
+    has a total variation of ~2 k / dt per second, a smooth controller a few N m/s.
+    """
+    torque = np.asarray(torque, dtype=float)
+    seconds = max(len(torque) - 1, 1) * dt
+    variation = np.abs(np.diff(torque, axis=0)).sum(axis=0) / seconds
+    at_limit = (np.abs(torque) >= limit * (1.0 - 1e-9)).mean(axis=0)
+    return {"torque_total_variation_per_s": variation.tolist(), "torque_at_limit_share": at_limit.tolist()}

@@ -1,0 +1,78 @@
+"""Wind gusts on drone and payload (thesis §6.3's outdoor disturbances, future work), ROS-free.
+
+Turbulence per map axis follows the Dryden longitudinal spectrum (MIL-F-8785C), whose shaping
+filter H(s) = σ √(2 L/(π V)) / (1 + (L/V) s) is a first-order Gauss-Markov process with time
+constant L/V; it is discretized exactly, w[k+1] = a w[k] + σ √(1 − a²) n[k], a = exp(−V dt / L),
+so the stationary standard deviation is σ at any step size. V is a reference airspeed (a hovering
+drone has none of its own, so the frozen-turbulence speed is a parameter). The air velocity is
+``mean + turbulence``; the force on each body is linear drag on the relative air velocity,
+F = c (w − v) — the downwash-like gusts that pushed the payload around in the flight tests.
+Seeded; one gust realization is shared by every vehicle of a batch (common random numbers).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    """Mean wind, Dryden turbulence and drag coefficients; all zero is calm air."""
+
+    mean: tuple[float, float, float] = (0.0, 0.0, 0.0)   # mean wind in map [m/s]
+    sigma_horizontal: float = 0.0     # σ of the x, y turbulence [m/s]
+    sigma_vertical: float = 0.0       # σ of the z turbulence [m/s]
+    length_scale: float = 5.0         # Dryden scale length L [m]
+    airspeed: float = 2.0             # frozen-turbulence reference speed V [m/s]
+    drone_drag: float = 0.0           # c of the drone [N s/m]
+    payload_drag: float = 0.0         # c of the payload [N s/m]
+    seed: int = 0
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first out-of-range parameter."""
+        for name in ("sigma_horizontal", "sigma_vertical", "drone_drag", "payload_drag"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"parameter 'wind_{name}' must be a finite number >= 0, got {value!r}")
+        for name in ("length_scale", "airspeed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"parameter 'wind_{name}' must be a finite number > 0, got {value!r}")
+        if len(self.mean) != 3 or not all(math.isfinite(v) for v in self.mean):
+            raise ValueError(f"parameter 'wind_mean' must be 3 finite numbers, got {self.mean!r}")
+
+    @property
+    def active(self) -> bool:
+        """Whether any force can arise."""
+        return self.drone_drag > 0.0 or self.payload_drag > 0.0
+
+
+class DrydenWind:
+    """Air velocity over time and the drag forces it puts on drone and payload."""
+
+    def __init__(self, config: WindConfig, dt: float):
+        config.validate()
+        self.config = config
+        self.decay = math.exp(-config.airspeed * dt / config.length_scale)
+        self.sigma = np.array([config.sigma_horizontal, config.sigma_horizontal, config.sigma_vertical])
+        self.rng = np.random.default_rng(config.seed)
+        self.turbulence = self.sigma * self.rng.standard_normal(3)   # start in the stationary distribution
+        self.mean = np.asarray(config.mean, dtype=float)
+
+    @property
+    def air_velocity(self) -> np.ndarray:
+        """Current wind vector in map [m/s]."""
+        return self.mean + self.turbulence
+
+    def advance(self) -> None:
+        """One step of the exactly discretized shaping filters."""
+        self.turbulence = (self.decay * self.turbulence
+                           + self.sigma * math.sqrt(1.0 - self.decay ** 2) * self.rng.standard_normal(3))
+
+    def forces(self, drone_velocity: np.ndarray, payload_velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Drag on drone and payload [N] for their velocities ((3,) or (3, N))."""
+        w = self.air_velocity if np.ndim(drone_velocity) == 1 else self.air_velocity[:, None]
+        return (self.config.drone_drag * (w - drone_velocity),
+                self.config.payload_drag * (w - payload_velocity))
