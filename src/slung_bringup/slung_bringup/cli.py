@@ -215,6 +215,23 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Tune IO, FO and SMC with one objective and seed, fly nominal / delayed / gusty, write compare.md."""
+    from .compare import run_compare
+    from .core.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario, args.set)
+    except ScenarioError as exc:
+        print(f"slung compare: {exc}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    run_compare(scenario, out, args.iterations, args.swarm, args.seed, args.workers, graph=not args.no_graph,
+                modes=tuple(args.controllers))
+    print(f"slung compare: wrote {out / 'compare.md'}, {out / 'compare.json'} and figures")
+    return 0
+
+
 def cmd_approx(args: argparse.Namespace) -> int:
     """Bode comparison of Oustaloup, CFE and Matsuda for s^0.5 (thesis figs. 5.4 / 5.5)."""
     from slung_control.core.approx_report import write_approx_report
@@ -278,6 +295,17 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--bounds", help="bounds YAML (default: slung_control's config/tuning_bounds.yaml)")
     tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
     tune.set_defaults(func=cmd_tune)
+    compare = sub.add_parser("compare", help="tune IO, FO, SMC alike, fly nominal/delay/gust, write compare.md")
+    compare.add_argument("--scenario", default="thesis_step")
+    compare.add_argument("--controllers", nargs="+", choices=("io", "fo", "smc"), default=["io", "fo", "smc"])
+    compare.add_argument("--iterations", type=int, default=30, help="PSO iteration cap per controller")
+    compare.add_argument("--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))")
+    compare.add_argument("--seed", type=int, default=0)
+    compare.add_argument("--workers", type=int, default=2)
+    compare.add_argument("--out", default="bags/compare")
+    compare.add_argument("--no-graph", action="store_true", help="skip the slung run flights of the tuned gains")
+    compare.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
+    compare.set_defaults(func=cmd_compare)
     approx = sub.add_parser("approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)")
     approx.add_argument("--out", default="bags/approx", help="output directory")
     approx.add_argument("--alpha", type=float, default=0.5, help="order of s^alpha")
