@@ -26,9 +26,9 @@ help:
 
 setup: $(VENV_STAMP)
 
-$(VENV_STAMP): requirements/python.txt $(ROS_REQUIREMENTS)
+$(VENV_STAMP): requirements/python.txt requirements/test.txt $(ROS_REQUIREMENTS)
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/python.txt $(addprefix -r ,$(ROS_REQUIREMENTS))
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/python.txt -r requirements/test.txt $(addprefix -r ,$(ROS_REQUIREMENTS))
 	$(if $(ROS_REQUIREMENTS),$(VENV)/bin/python tools/fix_wheel_cmake.py $(VENV))
 	touch $@
 
@@ -62,6 +62,7 @@ bench: $(BUILD_STAMP)
 	$(IN_ENV) python bench/control.py
 	$(IN_ENV) python bench/lidar.py
 	$(IN_ENV) python bench/ekf.py
+	$(IN_ENV) python bench/tune.py
 
 lint: $(VENV_STAMP)
 	$(IN_ENV) python -m compileall -q src bench tools

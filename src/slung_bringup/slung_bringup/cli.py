@@ -43,7 +43,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     try:
         outcome = runner(scenario, bag, args.domain_id or _default_domain_id())
-    except (RuntimeError, ParameterRangeError) as exc:
+    except (RuntimeError, ParameterRangeError, ScenarioError) as exc:
         print(f"slung run: {exc}", file=sys.stderr)
         return 1
     annotate_bag(bag, {"scenario": scenario.name, "controller": scenario.controller_mode, "seed": scenario.seed,

@@ -22,7 +22,7 @@ from rosgraph_msgs.msg import Clock
 
 from slung_sim.nodes.common import make_executor, resolve_executable
 
-from .core.scenario import NODES, Scenario
+from .core.scenario import NODES, Scenario, ScenarioError, check_known
 from .nodes.recorder import RecorderNode
 
 
@@ -63,6 +63,18 @@ def annotate_bag(bag: pathlib.Path, data: dict) -> None:
     path.write_text(yaml.safe_dump(meta, sort_keys=False))
 
 
+def _checked_node(name: str, scenario: Scenario, context):
+    """The scenario's node ``name``; ``ScenarioError`` if the scenario gives it parameters it lacks."""
+    params = scenario.node_parameters(name)
+    node = _node_class(name)(context=context, parameter_overrides=_overrides(params))
+    try:
+        check_known(name, params, {k for k in params if node.has_parameter(k)})
+    except ScenarioError:
+        node.destroy_node()
+        raise
+    return node
+
+
 def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOutcome:
     """All nodes in this process on one executor; returns when the plant reached the duration."""
     context = Context()
@@ -83,11 +95,11 @@ def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
         nodes.append(recorder)
         for name in scenario.nodes:
             if name != "plant":
-                nodes.append(_node_class(name)(context=context, parameter_overrides=_overrides(scenario.node_parameters(name))))
+                nodes.append(_checked_node(name, scenario, context))
         for node in nodes:
             executor.add_node(node)
         _spin_for(executor, 0.3)           # let subscriptions match before the plant's first step
-        plant = _node_class("plant")(context=context, parameter_overrides=_overrides(scenario.node_parameters("plant")))
+        plant = _checked_node("plant", scenario, context)
         nodes.append(plant)
         executor.add_node(plant)
         start = time.monotonic()

@@ -26,7 +26,7 @@ from slung_sim.core.wind import WindConfig
 from slung_sim.nodes.common import ParamSpec, resolve_parameters
 from slung_sim.nodes.plant import PLANT_PARAMETERS, build_simulation
 
-from .core.scenario import Scenario
+from .core.scenario import Scenario, check_known
 
 
 def _bounds_file() -> pathlib.Path:
@@ -58,8 +58,9 @@ def load_bounds(mode: str, path: str | pathlib.Path | None = None) -> tuple[list
 
 
 def node_values(own: dict[str, Any], specs: tuple[ParamSpec, ...] | list[ParamSpec], who: str) -> dict[str, Any]:
-    """A node's parameter values as it would declare them from ``own`` (names it lacks dropped)."""
+    """A node's parameter values as it would declare them from ``own``; unknown names raise."""
     names = {s.name for s in specs}
+    check_known(who, own, names)
     return resolve_parameters(specs, {k: v for k, v in own.items() if k in names}, who)
 
 

@@ -81,3 +81,18 @@ def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
 def test_bad_override_fails_cleanly(tmp_path, capsys):
     assert slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)]) == 1
     assert "cable_length" in capsys.readouterr().err
+
+
+def test_a_parameter_no_node_declares_is_an_error_not_silently_ignored(tmp_path, capsys):
+    assert slung(["run", "thesis_step", "--set", "controller.x_kpp=2", "--out", str(tmp_path)]) == 1
+    assert "x_kpp" in capsys.readouterr().err
+
+
+def test_smc_flies_the_graph_and_reports_chattering(tmp_path):
+    assert slung(["run", "thesis_step", "--set", "controller.mode=smc", "--set", "duration=2",
+                  "--set", "vlp16.enabled=false", "--set", "tracker.enabled=false", "--set", "ekf.enabled=false",
+                  "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["controller"] == "smc" and summary["missed_steps"] == 0
+    variation = summary["chattering"]["torque_total_variation_per_s"]
+    assert set(variation) == {"roll", "pitch", "yaw"} and all(v >= 0.0 for v in variation.values())

@@ -4,11 +4,13 @@ from __future__ import annotations
 import math
 
 import pytest
+import yaml
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu
 from slung_msgs.msg import ControllerStatus, MotorCommand
 
+from slung_control.core.gains import SMC_GAINS
 from slung_control.nodes.controller import SETPOINT_QOS, ControllerNode
 from slung_control.nodes.mixer import MixerNode
 from slung_sim.nodes.common import LOCKSTEP_QOS, ParameterRangeError, from_time_msg, to_time_msg
@@ -136,3 +138,30 @@ def test_mixer_forwards_the_stamp_and_never_sends_nan(ros):
     pub.publish(wrench(10_000_000, 100.0))
     assert ros.spin_until(lambda: len(commands) == 2)
     assert commands[1].saturated and max(commands[1].throttle) == 1.0
+
+
+# --- mode smc and gains files of `slung tune` ---------------------------------------------
+
+def test_smc_node_climbs_towards_the_setpoint(ros):
+    rig = ControllerRig(ros, mode="smc", status_rate=1000.0)
+    rig.setpoint.publish(pose(0, z=1.3))
+    for k in range(5):
+        wrench = rig.step(k * 1_000_000)
+    assert wrench.wrench.force.z > 1.275 * 9.81
+    assert rig.status[-1].mode == "smc" and not rig.status[-1].failsafe
+
+
+def test_params_file_with_tuned_gains_is_loaded(ros, tmp_path):
+    gains = dict(SMC_GAINS.to_flat(), x_lam=0.61, attitude_boundary=0.27)
+    path = tmp_path / "gains.yaml"
+    path.write_text(yaml.safe_dump({"/**/controller": {"ros__parameters": {"mode": "smc", **gains}}}))
+    node = ros.add(ControllerNode(context=ros.context, cli_args=["--ros-args", "--params-file", str(path)],
+                                  parameter_overrides=[Parameter("use_sim_time", value=True)]))
+    assert node.config.mode == "smc"
+    assert node.config.gains.x.lam == 0.61 and node.config.gains.attitude_boundary == 0.27
+
+
+def test_negative_boundary_width_stops_the_node_naming_it(ros):
+    with pytest.raises(ParameterRangeError, match="attitude_boundary"):
+        ControllerNode(context=ros.context, parameter_overrides=[Parameter("mode", value="smc"),
+                                                                 Parameter("attitude_boundary", value=-0.1)])

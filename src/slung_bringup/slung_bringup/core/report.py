@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from slung_control.core.controller import euler_from_quaternion
+from slung_control.core.objective import chattering
 from slung_sim.core.sensors import rotation_matrices
 
 from .bagio import read_bag
@@ -49,6 +50,7 @@ class RunSeries:
     detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # stamp, log time, valid, x, y, z
     velocity: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))    # drone v (3), payload v (3)
     estimates: list = field(default_factory=list)                              # (stamp, x, P, rel, rel_cov)
+    torque: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))       # stamp, τx, τy, τz (wrench_cmd)
 
     def truth_state(self, t: np.ndarray) -> np.ndarray:
         """The EKF's state vector (eq. 4.28) of the truth at times ``t``."""
@@ -76,9 +78,13 @@ class RunSeries:
 
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints and last diagnostics of every node from ``bag``."""
-    rows, setpoints, diagnostics, detections, estimates = [], {}, {}, [], []
+    rows, setpoints, diagnostics, detections, estimates, torques = [], {}, {}, [], [], []
     for item in read_bag(bag, None):
         m = item.msg
+        if item.msgtype == "geometry_msgs/msg/WrenchStamped":
+            tq = m.wrench.torque
+            torques.append((_stamp(m.header), tq.x, tq.y, tq.z))
+            continue
         if item.msgtype == "slung_msgs/msg/SlungEstimate":
             r = m.payload_relative
             estimates.append((_stamp(m.header), np.array(m.state), np.array(m.covariance).reshape(10, 10),
@@ -110,7 +116,19 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
                      swing=data[:, 11], tension=data[:, 12], slack=data[:, 13] > 0.5, quaternion=data[:, 7:11],
                      setpoints=sorted(setpoints.items()), diagnostics=diagnostics, metadata=_bag_metadata(bag),
                      detections=np.array(sorted(detections)) if detections else np.zeros((0, 6)),
-                     velocity=data[:, 14:20], estimates=sorted(estimates, key=lambda e: e[0]))
+                     velocity=data[:, 14:20], estimates=sorted(estimates, key=lambda e: e[0]),
+                     torque=np.array(sorted(torques)) if torques else np.zeros((0, 4)))
+
+
+def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str, Any] | None:
+    """Total variation per second of the recorded torque commands and their share at the limit."""
+    if len(series.torque) < 3:
+        return None
+    dt = float(np.median(np.diff(series.torque[:, 0])))
+    c = chattering(series.torque[:, 1:4], dt, torque_limit)
+    names = ("roll", "pitch", "yaw")
+    return {"torque_total_variation_per_s": dict(zip(names, c["torque_total_variation_per_s"])),
+            "torque_at_limit_share": dict(zip(names, c["torque_at_limit_share"])), "torque_limit_nm": torque_limit}
 
 
 def estimation_summary(series: RunSeries) -> dict[str, Any]:
@@ -207,6 +225,7 @@ def summarize(series: RunSeries, step_time: float = 5.0, extra: dict[str, Any] |
         "attitude_sse": {name: attitude_sse(series.rpy[:, i], rate) for i, name in enumerate(("roll", "pitch", "yaw"))},
         "estimation": estimation_summary(series),
         "tracker": tracker_summary(series),
+        "chattering": chattering_summary(series),
         "cable_slack_events": slack_events,
         "cable_slack_steps": int(plant["cable_slack_steps"]) if "cable_slack_steps" in plant else None,
         "min_cable_tension_n": float(np.min(series.tension)),

@@ -34,6 +34,17 @@ class ScenarioError(ValueError):
     """A scenario file or an override is invalid; the message says which key."""
 
 
+#: Names ``Scenario.node_parameters`` hands to every node, whether it declares them or not.
+INJECTED = set(SHARED_QUANTITIES) | {"seed", "duration", "use_sim_time"}
+
+
+def check_known(node: str, given: dict[str, Any], declared) -> None:
+    """Raise ``ScenarioError`` for a parameter ``node`` does not declare (ROS would ignore it silently)."""
+    unknown = sorted(k for k in given if k not in declared and k not in INJECTED)
+    if unknown:
+        raise ScenarioError(f"node '{node}' has no parameter(s) {', '.join(unknown)}")
+
+
 @dataclass
 class Scenario:
     """A resolved scenario: its name, duration, seed, nodes and each node's parameters."""

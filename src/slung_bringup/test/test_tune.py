@@ -1,0 +1,68 @@
+"""``slung tune`` / ``slung compare`` on short flights: the problem is the scenario's, outputs load back."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from slung_bringup.cli import main
+from slung_bringup.core.metrics import step_metrics
+from slung_bringup.core.scenario import load_scenario
+from slung_bringup.tune import load_bounds, read_gains_yaml, tuning_problem
+from slung_control.core.gains import DEFAULT_GAINS, TABLE_6_1
+
+
+def test_the_problem_is_the_scenario_the_graph_flies():
+    problem = tuning_problem(load_scenario("thesis_step", ["plant.cable_length=1.4", "controller.x_kp=1.5"]), "fo")
+    assert problem.plant.params.cable_length == 1.4
+    assert problem.controller.mode == "fo" and problem.controller.gains.x.kp == 1.5
+    assert problem.controller.gains.y == TABLE_6_1["fo"].y
+    assert problem.targets.step_time == (5.0, 5.0, 0.0)
+    assert problem.targets.target == pytest.approx((1.0, 1.0, 1.3 - 1.4))
+    assert problem.duration == 30.0
+
+
+def test_online_settling_time_equals_the_reports_step_metrics():
+    problem = tuning_problem(load_scenario("thesis_step", ["duration=15"]), "io")
+    record, objective = problem.simulate(record_every=1)
+    a = record.arrays()
+    t = problem.targets
+    for i in range(3):
+        m = step_metrics(a["time"], a["payload"][:, i], t.initial[i], t.target[i], t.step_time[i])
+        online = objective.settling_times()[i]
+        if m.settling_time_s is None:
+            assert np.isnan(online)
+        else:
+            assert online == pytest.approx(m.settling_time_s, abs=1e-9)
+    assert np.isfinite(objective.settling_times()[:2]).all()   # x and y settle within 10 s of the step
+
+
+def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
+    for mode, count in (("io", 15), ("fo", 24), ("smc", 20)):
+        names, lower, upper = load_bounds(mode)
+        assert names == DEFAULT_GAINS[mode].tunable_names(mode) and len(names) == count
+        start = DEFAULT_GAINS[mode].to_flat()
+        assert all(lo <= start[n] <= hi for n, lo, hi in zip(names, lower, upper)), mode
+
+
+def test_tune_writes_a_gains_file_no_worse_than_the_start(tmp_path):
+    out = tmp_path / "gains.yaml"
+    code = main(["tune", "--controller", "smc", "--swarm", "6", "--iterations", "2", "--workers", "2",
+                 "--set", "duration=4", "--set", "step_time=1", "--set", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]",
+                 "--out", str(out)])
+    assert code == 0
+    info = json.loads((tmp_path / "tune.json").read_text())
+    assert info["best_cost"] <= info["initial_cost"] and info["iterations"] == 2 and info["swarm_size"] == 6
+    mode, gains = read_gains_yaml(out)
+    assert mode == "smc" and set(gains) == set(DEFAULT_GAINS["smc"].to_flat())
+    assert (tmp_path / "convergence.png").stat().st_size > 1000
+    resumed = main(["tune", "--controller", "smc", "--swarm", "6", "--iterations", "2", "--workers", "1",
+                    "--set", "duration=4", "--set", "step_time=1",
+                    "--set", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]", "--out", str(out)])
+    assert resumed == 0 and json.loads((tmp_path / "tune.json").read_text())["history"] == info["history"]
+
+
+def test_tune_rejects_an_unknown_override(capsys):
+    assert main(["tune", "--controller", "io", "--set", "controller.no_such_gain=1"]) == 2
+    assert "no_such_gain" in capsys.readouterr().err
