@@ -6,8 +6,8 @@ mixer, objective) for ``DURATION`` sim seconds, in this process, in this run:
 - one by one: ``TuningProblem.evaluate_one`` per particle, the single-vehicle float path the nodes run
   (the fastest way the core flies one vehicle);
 - batched: ``TuningProblem.evaluate`` on all particles at once (one column per particle).
-The ratio is per particle. Also shown: one particle through the batch path (a batch of 1), and the
-estimated wall time of a full tuning (swarm 100, 30 iterations + the start, 30 s flights, 2 workers).
+The ratio is per particle. Also shown: one particle through the batch path (a batch of 1). The wall
+time of a full tuning is measured by ``slung tune`` itself (tune.json, README).
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/tune.py [duration]``.
 """
@@ -40,8 +40,8 @@ def seconds(fn) -> float:
 def main() -> None:
     print(f"{DURATION:g} s flights of thesis_step (step at 1 s), costs per particle")
     print("| controller | one by one (float path) | batch of 1 | batch of 100 | ratio @100 | batch of 300 | "
-          "ratio @300 | full tuning estimate |")
-    print("|---|---|---|---|---|---|---|---|")
+          "ratio @300 |")
+    print("|---|---|---|---|---|---|---|")
     for mode in ("io", "fo", "smc"):
         problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
         names, swarm = particles(mode, 300)
@@ -50,11 +50,9 @@ def main() -> None:
         per = {}
         for n in (100, 300):
             per[n] = seconds(lambda: problem.evaluate(names, swarm[:n])) / n
-        # 31 swarm evaluations of 100 particles over 30 s, two workers of 50 (≈ the cost of a batch of 100 each)
-        full = 31 * per[100] * 100 * (30.0 / DURATION) * 0.5 / 60.0
         print(f"| {mode.upper()} ({len(names)} gains) | {single * 1e3:.0f} ms | {batch_of_one * 1e3:.0f} ms | "
               f"{per[100] * 1e3:.1f} ms | {single / per[100]:.1f}x | {per[300] * 1e3:.1f} ms | "
-              f"{single / per[300]:.1f}x | ~{full:.0f} min (lower bound) |")
+              f"{single / per[300]:.1f}x |")
 
 
 if __name__ == "__main__":
