@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .fractional import FractionalOperator, OperatorSpec
+from .fractional import FractionalOperator, OperatorBank, OperatorSpec
 from .gains import IO_GAINS, GainSet, PositionGains, SmcGainSet
 
 MODES = ("io", "fo", "smc")
@@ -93,49 +93,24 @@ def _clip(x, low, high):
     return min(max(x, low), high)
 
 
-class PositionAxis:
-    """One axis of thesis eqs. 6.11-6.16 with conditional-integration anti-windup."""
-
-    def __init__(self, gains: PositionGains, operator: OperatorSpec, low: float, high: float,
-                 derivative_on_error: bool, integral_band: float = 0.0):
-        self.gains = gains
-        self.integral = FractionalOperator(-gains.xi, operator)
-        self.derivative = FractionalOperator(gains.zeta, operator)
-        self.low, self.high = low, high
-        self.derivative_on_error = derivative_on_error
-        self.integral_band = integral_band
-        self._primed = False
-
-    def reset(self, like: Any = 0.0) -> None:
-        """Zero the filter states (shape of ``like``); the derivative is primed on the next step."""
-        self.integral.reset(like)
-        self.derivative.reset(like)
-        self._primed = False
-
-    def step(self, error, measured):
-        """(force, p, i, d, integrator frozen, force clipped) for a position error and measurement."""
-        g = self.gains
-        p = g.kp * error
-        d_input = error if self.derivative_on_error else -measured
-        if not self._primed:  # the signal is taken as constant before the first sample: no kick
-            self.derivative.prime(d_input)
-            self._primed = True
-        d = g.kd * self.derivative.step(d_input)
-        i_out, pending = self.integral.evaluate(error)
-        i = g.ki * i_out
-        unclipped = p + i + d
-        force = _clip(unclipped, self.low, self.high)
-        if isinstance(unclipped, np.ndarray):
-            freeze = (unclipped > self.high) & (error > 0) | (unclipped < self.low) & (error < 0)
-            if self.integral_band > 0.0:
-                freeze = freeze | (np.abs(error) >= self.integral_band)
-        else:
-            freeze = (unclipped > self.high and error > 0) or (unclipped < self.low and error < 0) \
-                or (self.integral_band > 0.0 and abs(error) >= self.integral_band)
-        self.integral.commit(pending, freeze)
-        clipped = (unclipped > self.high) | (unclipped < self.low) if isinstance(unclipped, np.ndarray) \
-            else not (self.low <= unclipped <= self.high)
-        return force, p, i, d, freeze, clipped
+def position_force(gains: PositionGains, low: float, high: float, integral_band: float, error, integral, derivative):
+    """Thesis eqs. 6.11-6.16 for one axis from its operators' outputs, with conditional-integration
+    anti-windup: (force, p, i, d, integrator frozen, force clipped)."""
+    p = gains.kp * error
+    i = gains.ki * integral
+    d = gains.kd * derivative
+    unclipped = p + i + d
+    force = _clip(unclipped, low, high)
+    if isinstance(unclipped, np.ndarray):
+        freeze = (unclipped > high) & (error > 0) | (unclipped < low) & (error < 0)
+        if integral_band > 0.0:
+            freeze = freeze | (np.abs(error) >= integral_band)
+        clipped = (unclipped > high) | (unclipped < low)
+    else:
+        freeze = (unclipped > high and error > 0) or (unclipped < low and error < 0) \
+            or (integral_band > 0.0 and abs(error) >= integral_band)
+        clipped = not (low <= unclipped <= high)
+    return force, p, i, d, freeze, clipped
 
 
 @dataclass
@@ -170,38 +145,45 @@ class CascadeController:
         lim = c.force_limit_xy
         z_low = -c.hover_thrust if c.hover_feedforward else 0.0
         z_high = c.thrust_max - (c.hover_thrust if c.hover_feedforward else 0.0)
-        on_error = c.derivative_on == "error"
-        band = c.integral_band
-        self.axes = [PositionAxis(c.gains.x, c.operator, -lim, lim, on_error, band),
-                     PositionAxis(c.gains.y, c.operator, -lim, lim, on_error, band),
-                     PositionAxis(c.gains.z, c.operator, z_low, z_high, on_error, 0.0)]
-        self.attitude = [(c.gains.roll, FractionalOperator(c.gains.roll.zeta - 1.0, c.operator)),
-                         (c.gains.pitch, FractionalOperator(c.gains.pitch.zeta - 1.0, c.operator)),
-                         (c.gains.yaw, FractionalOperator(c.gains.yaw.zeta - 1.0, c.operator))]
+        self.derivative_on_error = c.derivative_on == "error"
+        self.position_gains = (c.gains.x, c.gains.y, c.gains.z)
+        self.limits = ((-lim, lim), (-lim, lim), (z_low, z_high))
+        self.integral_bands = (c.integral_band, c.integral_band, 0.0)   # z always integrates
+        self.attitude_gains = (c.gains.roll, c.gains.pitch, c.gains.yaw)
+        # operators 0-2: s^−ξ of the position errors; 3-5: s^ζ of the D inputs; 6-8: s^(ζ−1) of −ω
+        self.bank = OperatorBank([FractionalOperator(-g.xi, c.operator) for g in self.position_gains]
+                                 + [FractionalOperator(g.zeta, c.operator) for g in self.position_gains]
+                                 + [FractionalOperator(g.zeta - 1.0, c.operator) for g in self.attitude_gains])
+        self._primed = False
 
     def reset(self, like: Any = 0.0) -> None:
-        """Zero every filter (``like`` gives the batch shape)."""
-        for axis in self.axes:
-            axis.reset(like)
-        for _, op in self.attitude:
-            op.reset(like)
+        """Zero every filter; the D operators are primed again on the next step."""
+        self.bank.reset()
+        self._primed = False
 
-    def attitude_torque(self, quaternion, body_rates):
-        """τ of the attitude PDs to zero attitude, and the attitude error (roll, pitch, yaw)."""
-        angles = euler_from_quaternion(*quaternion)
-        errors = tuple(-a for a in angles)
-        torque = tuple(g.kp * e + g.kd * op.step(-w)
-                       for (g, op), e, w in zip(self.attitude, errors, body_rates))
+    def _attitude(self, quaternion, rate_outputs):
+        """τ of the attitude PDs to zero attitude (eqs. 6.27-6.32), and the attitude error."""
+        errors = tuple(-a for a in euler_from_quaternion(*quaternion))
+        torque = tuple(g.kp * e + g.kd * r for g, e, r in zip(self.attitude_gains, errors, rate_outputs))
         return torque, errors
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period from position setpoint/measurement (map), attitude and body rates."""
         c = self.config
         errors = tuple(s - p for s, p in zip(setpoint, position))
-        results = [axis.step(e, p) for axis, e, p in zip(self.axes, errors, position)]
+        d_inputs = errors if self.derivative_on_error else tuple(-p for p in position)
+        if not self._primed:  # the D inputs are taken as constant before the first sample: no kick
+            for k, d in enumerate(d_inputs):
+                self.bank.prime(3 + k, d)
+            self._primed = True
+        outputs, pending = self.bank.evaluate([*errors, *d_inputs, *(-w for w in body_rates)])
+        results = [position_force(g, low, high, band, e, outputs[k], outputs[3 + k])
+                   for k, (g, (low, high), band, e) in enumerate(zip(self.position_gains, self.limits,
+                                                                     self.integral_bands, errors))]
+        self.bank.commit(pending, [r[4] for r in results] + [False] * 6)
         fx, fy, fz = (r[0] for r in results)
         thrust = fz + (c.hover_thrust if c.hover_feedforward else 0.0)
-        att_torque, att_error = self.attitude_torque(quaternion, body_rates)
+        att_torque, att_error = self._attitude(quaternion, outputs[6:9])
         tau_pos = (-fy * c.l_roll / 2.0, fx * c.l_pitch / 2.0, 0.0 * fx)
         raw_torque = tuple(a + b for a, b in zip(att_torque, tau_pos))
         torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in raw_torque)
@@ -215,7 +197,10 @@ class CascadeController:
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust; position loops untouched (their states are kept)."""
         c = self.config
-        torque, att_error = self.attitude_torque(quaternion, body_rates)
+        zero = 0.0 * body_rates[0]
+        outputs, pending = self.bank.evaluate([zero] * 6 + [-w for w in body_rates])
+        self.bank.commit(pending, [True] * 6 + [False] * 3)
+        torque, att_error = self._attitude(quaternion, outputs[6:9])
         torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in torque)
         zero = 0.0 * torque[0]
         zeros = (zero, zero, zero)

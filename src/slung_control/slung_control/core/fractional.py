@@ -235,21 +235,53 @@ class FractionalOperator:
         zero = value * 0.0
         self._state = [(zero, zero) for _ in self._coeffs]
 
-    def prime(self, x0: Any) -> None:
-        """Set the state as if the input had been ``x0`` forever (no start-up transient).
+    def prime(self, x0: Any, where: np.ndarray | None = None) -> None:
+        """Set the state as if the input had been ``x0`` forever (no start-up transient); with
+        ``where`` (a batch mask) only those columns.
 
         Needs a finite DC gain in every section; an integrator (a pole at z = 1) cannot be primed.
         """
+        previous = self._state
         x = x0
         state = []
         for b0, b1, b2, a1, a2 in self._coeffs:
             den = 1.0 + a1 + a2
-            if np.any(np.abs(den) < 1e-12):
+            singular = np.abs(den) < 1e-12
+            if where is not None:   # other columns (an integrator, say) are left as they are
+                singular = singular & where
+                den = np.where(where, den, 1.0)
+            if np.any(singular):
                 raise ValueError("an operator with an integrator has no steady state to prime")
             y = (b0 + b1 + b2) / den * x
             state.append(((b1 + b2) * x - (a1 + a2) * y, b2 * x - a2 * y))
             x = y
+        if where is not None:
+            state = [(np.where(where, new[0], old[0]), np.where(where, new[1], old[1]))
+                     for old, new in zip(previous, state)]
         self._state = state
+
+    @classmethod
+    def stack(cls, operators: list["FractionalOperator"], n: int) -> "FractionalOperator":
+        """One operator over (k·N,) arrays running k operators on N columns each: their sections
+        (padded with unit sections) and states laid end to end, the arithmetic per element unchanged."""
+        unit = (1.0, 0.0, 0.0, 0.0, 0.0)
+        sections = max(len(op._coeffs) for op in operators)
+
+        def column(values):
+            return np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
+
+        stacked = cls.__new__(cls)
+        stacked.alpha = [op.alpha for op in operators]
+        stacked.spec = operators[0].spec
+        stacked.sos = None
+        stacked._coeffs = []
+        stacked._state = []
+        for k in range(sections):
+            rows = [op._coeffs[k] if k < len(op._coeffs) else unit for op in operators]
+            states = [op._state[k] if k < len(op._state) else (0.0, 0.0) for op in operators]
+            stacked._coeffs.append(tuple(column([r[j] for r in rows]) for j in range(5)))
+            stacked._state.append((column([st[0] for st in states]), column([st[1] for st in states])))
+        return stacked
 
     @property
     def dc_gain(self) -> float:
@@ -294,3 +326,65 @@ class FractionalOperator:
         """Discrete frequency response at angular frequencies ``w`` [rad/s]."""
         _, h = signal.sosfreqz(self.sos, worN=np.asarray(w) * self.spec.dt)
         return h
+
+
+class OperatorBank:
+    """Several operators stepped together (a controller's nine).
+
+    One controller (float inputs): each operator steps on its own, on Python floats. A batch
+    (array inputs): the operators are stacked into one cascade over (k·N,) arrays
+    (``FractionalOperator.stack``), so a step costs one set of numpy calls for all k operators
+    instead of k — with the same arithmetic per element, so a column equals the single run.
+    """
+
+    def __init__(self, operators: list[FractionalOperator]):
+        self.operators = operators
+        self._stacked: FractionalOperator | None = None
+        self._n = 0
+
+    def _stack_for(self, values) -> FractionalOperator | None:
+        if self._stacked is None:
+            sizes = [np.size(v) for v in values if isinstance(v, np.ndarray)]
+            if not sizes:
+                return None
+            self._n = sizes[0]
+            self._stacked = FractionalOperator.stack(self.operators, self._n)
+        return self._stacked
+
+    def _column(self, values) -> np.ndarray:
+        return np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (self._n,)) for v in values])
+
+    def reset(self) -> None:
+        """Zero every state."""
+        for op in self.operators:
+            op.reset()
+        self._stacked = None
+
+    def prime(self, index: int, value: Any) -> None:
+        """``FractionalOperator.prime`` of operator ``index``."""
+        stacked = self._stack_for([value])
+        if stacked is None:
+            self.operators[index].prime(value)
+            return
+        mask = np.zeros((len(self.operators), self._n), dtype=bool)
+        mask[index] = True
+        stacked.prime(self._column([value] * len(self.operators)), where=mask.ravel())
+
+    def evaluate(self, inputs: list) -> tuple[list, Any]:
+        """Every operator's output for its input, and the pending state (``commit`` applies it)."""
+        stacked = self._stack_for(inputs)
+        if stacked is None:
+            results = [op.evaluate(x) for op, x in zip(self.operators, inputs)]
+            return [r[0] for r in results], [r[1] for r in results]
+        y, pending = stacked.evaluate(self._column(inputs))
+        n = self._n
+        return [y[i * n:(i + 1) * n] for i in range(len(self.operators))], pending
+
+    def commit(self, pending: Any, freeze: list) -> None:
+        """Apply ``pending`` except where an operator's ``freeze`` (bool or mask) is true."""
+        if self._stacked is None:
+            for op, p, f in zip(self.operators, pending, freeze):
+                op.commit(p, f)
+            return
+        mask = self._column(freeze).astype(bool) if any(np.any(f) for f in freeze) else False
+        self._stacked.commit(pending, mask)
