@@ -6,7 +6,7 @@ import pytest
 from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 
 from slung_estimation.core.ekf import ExtendedKalmanFilter, van_loan
-from slung_estimation.core.models import PendulumModel, SlungModel
+from slung_estimation.core.models import PendulumModel, SlungModel, complex_step_jacobians
 from slung_sim.core.dynamics import SlungParams
 
 
@@ -64,13 +64,26 @@ def test_predict_and_joseph_update_equal_filterpy():
     (PendulumModel(SlungParams(cable_length=1.71, payload_mass=0.65)), np.array([0.1, 0.6, -0.3, 0.2]),
      np.array([0.01, -0.02])),
 ])
-def test_complex_step_jacobians_match_finite_differences(model, x, u):
+def test_jacobians_match_finite_differences(model, x, u):
     G, B = model.jacobians(x, u)
     h = 1e-6
     G_fd = np.column_stack([(model.f(x + h * e, u) - model.f(x - h * e, u)) / (2 * h) for e in np.eye(len(x))])
     B_fd = np.column_stack([(model.f(x, u + h * e) - model.f(x, u - h * e)) / (2 * h) for e in np.eye(len(u))])
     assert np.allclose(G, G_fd, rtol=1e-6, atol=1e-6)
     assert np.allclose(B, B_fd, rtol=1e-6, atol=1e-6)
+
+
+def test_analytic_jacobians_equal_the_complex_step_of_the_same_dynamics():
+    model = SlungModel(SlungParams())
+    rng = np.random.default_rng(4)
+    for _ in range(25):
+        rel = rng.uniform(-0.6, 0.6, 2)
+        x = np.array([0.2, -0.1, 1.3, 0.2 + rel[0], -0.1 + rel[1], *rng.normal(0.0, 1.0, 5)])
+        u = np.array([*rng.normal(0.0, 1.0, 2), 12.5 + rng.normal(), *rng.normal(0.0, 0.3, 2)])
+        G, B = model.jacobians(x, u)
+        G_cs, B_cs = complex_step_jacobians(model.f, x, u)
+        np.testing.assert_allclose(G, G_cs, rtol=0, atol=1e-12 * np.abs(G_cs).max())
+        np.testing.assert_allclose(B, B_cs, rtol=0, atol=1e-12 * np.abs(B_cs).max())
 
 
 def test_models_are_the_plants_dynamics():

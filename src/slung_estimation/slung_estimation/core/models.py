@@ -5,10 +5,11 @@
 * ``PendulumModel``: thesis eq. 4.17, x = [xp yp vxp vyp] with the drone fixed at the origin;
   inputs u = [Fpx Fpy].
 
-Both evaluate ``slung_sim.core.dynamics.translational_acceleration``. Its element-wise form takes
-complex arrays as well, so the Jacobians G = ∂f/∂x and B = ∂f/∂u (eqs. 4.5-4.6) come from the
-complex step, f(x + i h e_j) = f + i h ∂f/∂x_j + O(h²): exact to round-off, all columns in one
-vectorized evaluation.
+Both evaluate ``slung_sim.core.dynamics.translational_acceleration``. The 10-state model's
+Jacobians G = ∂f/∂x and B = ∂f/∂u (eqs. 4.5-4.6) are the plant's analytic
+``acceleration_jacobian`` (the EKF's hot path); ``complex_step_jacobians`` — f(x + i h e_j) =
+f + i h ∂f/∂x_j + O(h²), exact to round-off, all columns in one vectorized evaluation of the
+element-wise dynamics on complex arrays — serves the pendulum model and checks the analytic one.
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from slung_sim.core.dynamics import SlungParams, translational_acceleration
+from slung_sim.core.dynamics import SlungParams, acceleration_jacobian, translational_acceleration
 
 COMPLEX_STEP = 1e-30
 
@@ -47,8 +48,16 @@ class SlungModel:
         return np.array([x[5], x[6], x[7], x[8], x[9], *qdd])
 
     def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """G = ∂f/∂x (10×10) and B = ∂f/∂u (10×5) at (x, u) by the complex step."""
-        return complex_step_jacobians(self.f, x, u)
+        """G = ∂f/∂x (10×10) and B = ∂f/∂u (10×5) at (x, u), analytic."""
+        xs, us = np.asarray(x, dtype=float).tolist(), np.asarray(u, dtype=float).tolist()
+        dq, dqdot, dforce = acceleration_jacobian(xs[0:5], xs[5:10], us[0:3], (us[3], us[4], 0.0), self.params)
+        G = np.zeros((10, 10))
+        G[0:5, 5:10] = np.eye(5)
+        G[5:10, 0:5] = dq
+        G[5:10, 5:10] = dqdot
+        B = np.zeros((10, 5))
+        B[5:10] = dforce
+        return G, B
 
 
 class PendulumModel:

@@ -158,6 +158,74 @@ def translational_acceleration(q, qdot, drone_force, payload_force, params: Slun
     return (a0, a1, a2, a3, a4), tension
 
 
+def _inverse_mass_times(r, jx, jy, inv_big_m, inv_small_m, small_m):
+    """(D + m J Jᵀ)⁻¹ r by Sherman-Morrison, J = (−jx, −jy, 1, jx, jy) (as in ``translational_acceleration``)."""
+    r0, r1, r2, r3, r4 = r
+    jt_dinv_r = inv_big_m * (r2 - jx * r0 - jy * r1) + inv_small_m * (jx * r3 + jy * r4)
+    jt_dinv_j = inv_big_m * (jx * jx + jy * jy + 1.0) + inv_small_m * (jx * jx + jy * jy)
+    lam = small_m * jt_dinv_r / (1.0 + small_m * jt_dinv_j)
+    return (inv_big_m * (r0 + jx * lam), inv_big_m * (r1 + jy * lam), inv_big_m * (r2 - lam),
+            inv_small_m * (r3 - jx * lam), inv_small_m * (r4 - jy * lam))
+
+
+def acceleration_jacobian(q, qdot, drone_force, payload_force, params: SlungParams):
+    """∂q̈/∂q, ∂q̈/∂q̇ (5×5 each) and ∂q̈/∂(F_d, F_px, F_py) (5×5) of ``translational_acceleration``.
+
+    Analytic, on Python floats (the EKF's G and B, thesis eqs. 4.5-4.6): differentiating
+    M(q) q̈ = r(q, q̇, F) gives M dq̈ = dr − dM q̈ with dM = m (dJ Jᵀ + J dJᵀ); each direction is
+    one Sherman-Morrison solve. The coordinates enter only through Δx = xp − xd and Δy = yp − yd
+    (and zd not at all), the velocities only through their differences, which halves the work.
+    The tests check it against the complex step of ``translational_acceleration`` itself.
+    """
+    xd, yd, zd, xp, yp = q
+    vxd, vyd, vzd, vxp, vyp = qdot
+    big_m, small_m, b = params.drone_mass, params.payload_mass, params.damping
+    inv_big_m = 0.0 if params.fixed_drone else 1.0 / big_m
+    inv_small_m = 1.0 / small_m
+    dx, dy = xp - xd, yp - yd
+    h = math.sqrt(params.cable_length * params.cable_length - dx * dx - dy * dy)
+    inv_h = 1.0 / h
+    jx, jy = dx * inv_h, dy * inv_h
+    dvx, dvy = vxp - vxd, vyp - vyd
+    dvz = jx * dvx + jy * dvy
+    c = (dvx * dvx + dvy * dvy + dvz * dvz) * inv_h
+    pfz = payload_force[2] - b * dvz - small_m * params.gravity
+    pe = pfz - small_m * c
+    r = (drone_force[0] + b * dvx - pe * jx, drone_force[1] + b * dvy - pe * jy,
+         drone_force[2] + b * dvz - big_m * params.gravity + pe,
+         payload_force[0] - b * dvx + pe * jx, payload_force[1] - b * dvy + pe * jy)
+    acc = _inverse_mass_times(r, jx, jy, inv_big_m, inv_small_m, small_m)
+    j_dot_a = -jx * acc[0] - jy * acc[1] + acc[2] + jx * acc[3] + jy * acc[4]
+
+    # geometry: ∂jx/∂Δx = (1 + jx²)/h, ∂jx/∂Δy = ∂jy/∂Δx = jx jy/h, ∂jy/∂Δy = (1 + jy²)/h; ∂h/∂Δx = −jx
+    columns = []
+    for djx, djy, dh, ddvx, ddvy, dforce in (
+            ((1.0 + jx * jx) * inv_h, jx * jy * inv_h, -jx, 0.0, 0.0, (0.0,) * 5),     # Δx
+            (jx * jy * inv_h, (1.0 + jy * jy) * inv_h, -jy, 0.0, 0.0, (0.0,) * 5),     # Δy
+            (0.0, 0.0, 0.0, 1.0, 0.0, (0.0,) * 5),                                    # Δvx
+            (0.0, 0.0, 0.0, 0.0, 1.0, (0.0,) * 5),                                    # Δvy
+            *((0.0, 0.0, 0.0, 0.0, 0.0, tuple(float(i == k) for i in range(5))) for k in range(5))):
+        ddvz = djx * dvx + djy * dvy + jx * ddvx + jy * ddvy
+        dc = (2.0 * (dvx * ddvx + dvy * ddvy + dvz * ddvz) - c * dh) * inv_h
+        dpe = -b * ddvz - small_m * dc
+        dr = (dforce[0] + b * ddvx - dpe * jx - pe * djx, dforce[1] + b * ddvy - dpe * jy - pe * djy,
+              dforce[2] + b * ddvz + dpe,
+              dforce[3] - b * ddvx + dpe * jx + pe * djx, dforce[4] - b * ddvy + dpe * jy + pe * djy)
+        dj_dot_a = -djx * acc[0] - djy * acc[1] + djx * acc[3] + djy * acc[4]
+        dm_a = (small_m * (-djx * j_dot_a - jx * dj_dot_a), small_m * (-djy * j_dot_a - jy * dj_dot_a),
+                small_m * dj_dot_a, small_m * (djx * j_dot_a + jx * dj_dot_a),
+                small_m * (djy * j_dot_a + jy * dj_dot_a))
+        columns.append(_inverse_mass_times(tuple(a - m_ for a, m_ in zip(dr, dm_a)), jx, jy,
+                                           inv_big_m, inv_small_m, small_m))
+    d_dx, d_dy, d_dvx, d_dvy = columns[:4]
+    zero = (0.0,) * 5
+    neg = lambda col: tuple(-v for v in col)  # noqa: E731
+    dq = np.array([neg(d_dx), neg(d_dy), zero, d_dx, d_dy]).T
+    dqdot = np.array([neg(d_dvx), neg(d_dvy), zero, d_dvx, d_dvy]).T
+    dforce = np.array(columns[4:]).T
+    return dq, dqdot, dforce
+
+
 def _derivative_rows(s: Sequence[Any], thrust, torque, drone_force_ext, payload_force,
                      params: SlungParams, sqrt) -> tuple[tuple[Any, ...], Any]:
     """ẋ as a tuple of rows, and the cable tension, from the rows ``s`` of a state."""
