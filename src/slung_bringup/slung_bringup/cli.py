@@ -20,15 +20,22 @@ def _default_domain_id() -> int:
     return 1 + os.getpid() % 100
 
 
+def _scenario_or_none(args: argparse.Namespace, command: str):
+    """The scenario of ``args`` (name and --set overrides), or None after printing why not."""
+    try:
+        return load_scenario(args.scenario, args.set)
+    except ScenarioError as exc:
+        print(f"slung {command}: {exc}", file=sys.stderr)
+        return None
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario, record it, write summary.json, report.md and figures."""
     from .core.report import DIFFERENCES_NOTE
     from .graph import annotate_bag, run_composed, run_isolated
 
-    try:
-        scenario = load_scenario(args.scenario, args.set)
-    except ScenarioError as exc:
-        print(f"slung run: {exc}", file=sys.stderr)
+    scenario = _scenario_or_none(args, "run")
+    if scenario is None:
         return 2
     out = pathlib.Path(args.out or f"bags/{scenario.name}-{scenario.controller_mode}")
     bag = out / "bag"
@@ -179,13 +186,14 @@ def cmd_tune(args: argparse.Namespace) -> int:
     """PSO tuning of one controller on a scenario; writes a gains YAML, a convergence plot, tune.json."""
     import json
 
-    from .core.scenario import ScenarioError, load_scenario
     from .tune import convergence_plot, default_config, tune, tuning_problem, write_gains_yaml
 
+    scenario = _scenario_or_none(args, "tune")
+    if scenario is None:
+        return 2
     try:
-        scenario = load_scenario(args.scenario, args.set)
-        problem = tuning_problem(scenario, args.controller, feedback_delay_steps=0)
-    except (ScenarioError, ValueError) as exc:
+        problem = tuning_problem(scenario, args.controller)
+    except ValueError as exc:
         print(f"slung tune: {exc}", file=sys.stderr)
         return 2
     out = pathlib.Path(args.out or f"bags/tune/{args.controller}/gains.yaml")
@@ -218,12 +226,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Tune IO, FO and SMC with one objective and seed, fly nominal / delayed / gusty, write compare.md."""
     from .compare import run_compare
-    from .core.scenario import ScenarioError, load_scenario
 
-    try:
-        scenario = load_scenario(args.scenario, args.set)
-    except ScenarioError as exc:
-        print(f"slung compare: {exc}", file=sys.stderr)
+    scenario = _scenario_or_none(args, "compare")
+    if scenario is None:
         return 2
     out = pathlib.Path(args.out)
     run_compare(scenario, out, args.iterations, args.swarm, args.seed, args.workers, graph=not args.no_graph,
