@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): one EKF predict (van Loan over 5 ms, complex-step Jacobians, RK4) plus one
+"""Benchmark (not a test): one EKF predict (van Loan over 5 ms, analytic Jacobians, RK4) plus one
 pose update of the 10-state model, and filterpy's ExtendedKalmanFilter doing the same matrix work
 (given the same A, Q, H, R) in the same run.
 
@@ -49,7 +49,7 @@ def main() -> None:
     t_ref = best_of(step_filterpy, number=300)
     print("| what | per call |\n|---|---|")
     print(f"| slung EKF predict (Jacobians + van Loan + RK4) + pose update | {t_ours * 1e3:.3f} ms |")
-    print(f"|   of which complex-step Jacobians G, B | {t_jac * 1e3:.3f} ms |")
+    print(f"|   of which the analytic Jacobians G, B | {t_jac * 1e3:.3f} ms |")
     print(f"|   of which van Loan (expm of 20x20) | {t_vl * 1e3:.3f} ms |")
     print(f"| filterpy EKF predict + update with A, Q given (no linearization) | {t_ref * 1e3:.3f} ms |")
     print(f"| ratio slung / filterpy | {t_ours / t_ref:.1f}x (slung also linearizes and discretizes) |")
