@@ -344,6 +344,8 @@ class OperatorBank:
 
     def _stack_for(self, values) -> FractionalOperator | None:
         if self._stacked is None:
+            if type(values[0]) is float:  # noqa: E721  the single controller's fast path
+                return None
             sizes = [np.size(v) for v in values if isinstance(v, np.ndarray)]
             if not sizes:
                 return None
@@ -374,8 +376,12 @@ class OperatorBank:
         """Every operator's output for its input, and the pending state (``commit`` applies it)."""
         stacked = self._stack_for(inputs)
         if stacked is None:
-            results = [op.evaluate(x) for op, x in zip(self.operators, inputs)]
-            return [r[0] for r in results], [r[1] for r in results]
+            outputs, pending = [], []
+            for op, x in zip(self.operators, inputs):
+                y, p = op.evaluate(x)
+                outputs.append(y)
+                pending.append(p)
+            return outputs, pending
         y, pending = stacked.evaluate(self._column(inputs))
         n = self._n
         return [y[i * n:(i + 1) * n] for i in range(len(self.operators))], pending
