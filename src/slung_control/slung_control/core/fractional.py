@@ -354,7 +354,11 @@ class OperatorBank:
         return self._stacked
 
     def _column(self, values) -> np.ndarray:
-        return np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (self._n,)) for v in values])
+        """The k inputs (length-N arrays or scalars) laid end to end."""
+        n = self._n
+        if all(type(v) is np.ndarray and v.shape == (n,) for v in values):  # noqa: E721
+            return np.concatenate(values)
+        return np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
 
     def reset(self) -> None:
         """Zero every state."""
@@ -392,5 +396,11 @@ class OperatorBank:
             for op, p, f in zip(self.operators, pending, freeze):
                 op.commit(p, f)
             return
-        mask = self._column(freeze).astype(bool) if any(np.any(f) for f in freeze) else False
-        self._stacked.commit(pending, mask)
+        n, mask = self._n, None
+        for i, f in enumerate(freeze):
+            if f is False or (type(f) is bool and not f):  # noqa: E721
+                continue
+            if mask is None:
+                mask = np.zeros(len(self.operators) * n, dtype=bool)
+            mask[i * n:(i + 1) * n] = f
+        self._stacked.commit(pending, False if mask is None else mask)
