@@ -26,19 +26,13 @@ from slung_sim.core.wind import WindConfig
 from slung_sim.nodes.common import ParamSpec, resolve_parameters
 from slung_sim.nodes.plant import PLANT_PARAMETERS, build_simulation
 
-from .core.scenario import Scenario, check_known
+from .core.scenario import Scenario, check_known, share_dirs
 
 
 def _bounds_file() -> pathlib.Path:
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        installed = pathlib.Path(get_package_share_directory("slung_control")) / "config" / "tuning_bounds.yaml"
-        if installed.exists():
-            return installed
-    except Exception:  # noqa: BLE001 - not installed: the source tree
-        pass
-    return pathlib.Path(__file__).resolve().parents[2].parent / "slung_control" / "config" / "tuning_bounds.yaml"
+    """slung_control's ``config/tuning_bounds.yaml``, installed or in the source tree."""
+    candidates = share_dirs("slung_control", "config", "tuning_bounds.yaml")
+    return next((c for c in candidates if c.exists()), candidates[-1])
 
 
 def load_bounds(mode: str, path: str | pathlib.Path | None = None) -> tuple[list[str], np.ndarray, np.ndarray]:

@@ -124,3 +124,10 @@ def test_feedback_delay_shows_the_controller_data_that_many_steps_old():
         delayed.sim.step(np.full(4, 0.3))
     assert seen[:10] == [None] * 10
     assert seen[10:] == [k * 1_000_000 for k in range(20)]
+
+
+def test_io_mode_checks_array_orders_too():
+    problem = thesis_step_problem("io", duration=0.01)
+    problem.config_for({"x_zeta": np.ones(3)}).validate()
+    with pytest.raises(ValueError, match="x_zeta"):
+        problem.config_for({"x_zeta": np.array([1.0, 0.9, 1.0])}).validate()

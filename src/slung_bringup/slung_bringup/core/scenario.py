@@ -83,17 +83,23 @@ class Scenario:
         return str(self.nodes["controller"].get("mode", "io"))
 
 
-def scenario_dirs() -> list[pathlib.Path]:
-    """Where scenario files are looked up: the installed share directory, then the source tree."""
+def share_dirs(package: str, *parts: str) -> list[pathlib.Path]:
+    """``share/<package>/<parts>`` of the installed package (ament index), then the source tree's
+    ``src/<package>/<parts>`` (a checkout used without ``make build``)."""
     dirs = []
     try:
         from ament_index_python.packages import get_package_share_directory
 
-        dirs.append(pathlib.Path(get_package_share_directory("slung_bringup")) / "scenarios")
+        dirs.append(pathlib.Path(get_package_share_directory(package), *parts))
     except Exception:  # noqa: BLE001 - not installed: fall back to the source tree
         pass
-    dirs.append(pathlib.Path(__file__).resolve().parents[2] / "scenarios")
+    dirs.append(pathlib.Path(__file__).resolve().parents[3] / package / pathlib.Path(*parts))
     return dirs
+
+
+def scenario_dirs() -> list[pathlib.Path]:
+    """Where scenario files are looked up: the installed share directory, then the source tree."""
+    return share_dirs("slung_bringup", "scenarios")
 
 
 def find_scenario(name_or_path: str) -> pathlib.Path:

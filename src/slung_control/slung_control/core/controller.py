@@ -16,7 +16,7 @@ Inputs and outputs are floats (one controller) or arrays with a trailing batch a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -65,7 +65,7 @@ class ControllerConfig:
         if self.mode == "io":
             for axis in ("x", "y", "z", "roll", "pitch", "yaw"):
                 g = getattr(self.gains, axis)
-                if g.zeta != 1.0 or getattr(g, "xi", 1.0) != 1.0:
+                if np.any(np.asarray(g.zeta) != 1.0) or np.any(np.asarray(getattr(g, "xi", 1.0)) != 1.0):
                     raise ValueError(f"parameter '{axis}_zeta'/'{axis}_xi' must be 1 in mode 'io'")
 
     @property
@@ -220,8 +220,3 @@ def _any_of(flags: list) -> Any:
     if any(isinstance(f, np.ndarray) for f in flags):
         return np.logical_or.reduce([np.asarray(f) for f in flags])
     return any(bool(f) for f in flags)
-
-
-def with_mode(config: ControllerConfig, mode: str, gains: GainSet) -> ControllerConfig:
-    """A copy of ``config`` in another mode with other gains."""
-    return replace(config, mode=mode, gains=gains)

@@ -110,9 +110,6 @@ FO_GAINS = GainSet(
 
 TABLE_6_1 = {"io": IO_GAINS, "fo": FO_GAINS}
 
-#: Default gains of each controller mode.
-DEFAULT_GAINS: dict[str, Any] = {}
-
 
 @dataclass(frozen=True)
 class SlidingAxisGains:
@@ -151,4 +148,5 @@ SMC_GAINS = SmcGainSet(
     roll=SlidingAxisGains(8.0, 10.0, 5.0), pitch=SlidingAxisGains(8.0, 10.0, 5.0), yaw=SlidingAxisGains(4.0, 5.0, 2.0),
     position_boundary=0.3, attitude_boundary=0.5)
 
-DEFAULT_GAINS.update(io=IO_GAINS, fo=FO_GAINS, smc=SMC_GAINS)
+#: Default gains of each controller mode.
+DEFAULT_GAINS: dict[str, Any] = {"io": IO_GAINS, "fo": FO_GAINS, "smc": SMC_GAINS}

@@ -47,20 +47,22 @@ class StepObjective:
         self.attitude_sse: np.ndarray | None = None
         self.max_swing = None
         self.dt = None
+        self._step_time = self._target = self._half_width = None   # shaped like a state column
 
     def observe(self, loop, command, throttle) -> None:
         """Account for the state at this step."""
         p = loop.sim.plant
         t = p.time
         position = np.asarray(p.payload_position)
-        shape = (3, 1) if position.ndim == 2 else (3,)
-        started = (t >= self.step_time).reshape(shape)
-        outside = started & (np.abs(position - self.target.reshape(shape)) > self.half_width.reshape(shape))
         if self.last_outside is None:
+            shape = (3, 1) if position.ndim == 2 else (3,)
+            self._step_time, self._target, self._half_width = (v.reshape(shape) for v in
+                                                               (self.step_time, self.target, self.half_width))
             self.last_outside = np.full(position.shape, -np.inf)
             self.attitude_sse = np.zeros(position.shape)
             self.max_swing = np.zeros(position.shape[1:])
             self.dt = p.config.dt
+        outside = (t >= self._step_time) & (np.abs(position - self._target) > self._half_width)
         self.last_outside = np.where(outside, t, self.last_outside)
         self.outside_now = outside
         angles = np.asarray(euler_from_quaternion(*p.quaternion))

@@ -13,7 +13,7 @@ attached), gives the commanded acceleration a_i = η s + k sat(s/φ) − λ v. T
 ``max_tilt``): pitch_ref = atan(a_fwd/(g + a_z)), roll_ref = atan(−a_left cos(pitch_ref)/(g + a_z)).
 
 Attitude, per body axis with e = θ_ref − θ and ė = −ω (the reference's own rate is left out: it
-would differentiate the measurement noise twice; ``reference_rate=True`` adds it, filtered):
+would differentiate the measurement noise twice through the position loop):
 
     s = ė + λ e,   ṡ = −η s − k sat(s/φ),   τ = I (λ ė + η s + k sat(s/φ)) + gyroscopic terms
 
@@ -52,35 +52,27 @@ def reaching(surface: Any, gains: Any, width: Any) -> Any:
 class SlidingModeController:
     """Position surfaces → thrust and attitude references → attitude surfaces → torques."""
 
-    def __init__(self, config: ControllerConfig, reference_rate: bool = False):
+    def __init__(self, config: ControllerConfig):
         config.validate()
         if config.mode != "smc":
             raise ValueError("SlidingModeController needs mode 'smc'")
         self.config = config
-        self.use_reference_rate = reference_rate
-        derivative = lambda: FractionalOperator(1.0, config.operator)  # noqa: E731  filtered s
-        self.velocity = [derivative() for _ in range(3)]
-        self.reference_rate = [derivative() for _ in range(3)]
+        self.velocity = [FractionalOperator(1.0, config.operator) for _ in range(3)]  # filtered s
         self._primed = False
 
     def reset(self, like: Any = 0.0) -> None:
         """Zero every filter; the derivatives are primed on the next step."""
-        for op in self.velocity + self.reference_rate:
+        for op in self.velocity:
             op.reset(like)
         self._primed = False
-
-    def _prime(self, position, like) -> None:
-        for op, p in zip(self.velocity, position):
-            op.prime(p)
-        for op in self.reference_rate:
-            op.prime(0.0 * like)
-        self._primed = True
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period (same signature and output as ``CascadeController.step``)."""
         c, g = self.config, self.config.gains
-        if not self._primed:
-            self._prime(position, position[0])
+        if not self._primed:  # the position is taken as constant before the first sample
+            for op, p in zip(self.velocity, position):
+                op.prime(p)
+            self._primed = True
         errors = tuple(s - p for s, p in zip(setpoint, position))
         velocity = [op.step(p) for op, p in zip(self.velocity, position)]
         equivalent, switching = [], []
@@ -92,7 +84,7 @@ class SlidingModeController:
         roll, pitch, yaw = euler_from_quaternion(*quaternion)
         references, tilt_clipped = self._attitude_references(accel, yaw)
         thrust, thrust_clipped = self._thrust(accel[2], roll, pitch)
-        torque, raw_torque, att_errors = self._attitude_torque(references, (roll, pitch, yaw), body_rates, True)
+        torque, raw_torque, att_errors = self._attitude_torque(references, (roll, pitch, yaw), body_rates)
         m = c.total_mass
         saturated = _any_of([thrust_clipped, tilt_clipped] + [t != r for t, r in zip(torque, raw_torque)])
         zero = 0.0 * thrust
@@ -123,7 +115,7 @@ class SlidingModeController:
         thrust = _clip(raw, 0.0, c.thrust_max)
         return thrust, thrust != raw
 
-    def _attitude_torque(self, references, angles, body_rates, advance: bool):
+    def _attitude_torque(self, references, angles, body_rates):
         """Torques of the attitude surfaces (eqs. 6.39-6.41 inverted), clipped; and the errors."""
         c, g = self.config, self.config.gains
         ix, iy, iz = c.inertia
@@ -132,10 +124,8 @@ class SlidingModeController:
         raw, errors = [], []
         for k, (axis_gains, ref, angle, rate) in enumerate(zip((g.roll, g.pitch, g.yaw), references, angles,
                                                                body_rates)):
-            op = self.reference_rate[k]
-            ref_rate = (op.step(ref) if advance else op.output(ref)) if self.use_reference_rate else 0.0
             e = ref - angle
-            e_dot = ref_rate - rate
+            e_dot = -rate
             surface = e_dot + axis_gains.lam * e
             accel = axis_gains.lam * e_dot + reaching(surface, axis_gains, g.attitude_boundary)
             raw.append(c.inertia[k] * accel + gyroscopic[k])
@@ -148,7 +138,7 @@ class SlidingModeController:
         c = self.config
         angles = euler_from_quaternion(*quaternion)
         zero = 0.0 * angles[0]
-        torque, _, att_errors = self._attitude_torque((zero, zero, zero), angles, body_rates, False)
+        torque, _, att_errors = self._attitude_torque((zero, zero, zero), angles, body_rates)
         zeros = (zero, zero, zero)
         return ControllerOutput(c.hover_thrust + zero, torque, zeros, zeros, att_errors, zeros, zeros, zeros,
                                 False, False, failsafe=True)

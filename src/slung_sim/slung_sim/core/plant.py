@@ -96,15 +96,16 @@ class SlungPlant:
             thrust, torque, drone_f, payload_f, u = self._batch_inputs(throttle, drone_force, payload_force)
         else:
             thrust, torque, drone_f, payload_f, u = self._single_inputs(throttle, drone_force, payload_force)
-        h = self.config.dt / self.config.substeps
-        previous = state = self.state
+        previous = self.state
         try:
-            with np.errstate(invalid="ignore", over="ignore"):  # a batch reports its failures below
-                for _ in range(self.config.substeps):
-                    state, _ = dynamics.rk4_step(state, h, thrust, torque, drone_f, payload_f, self.config.params)
+            if self.batch_shape:
+                with np.errstate(invalid="ignore", over="ignore"):  # NaN columns are found below
+                    state = self._integrate(previous, thrust, torque, drone_f, payload_f)
+            else:
+                state = self._integrate(previous, thrust, torque, drone_f, payload_f)
         except ValueError as exc:  # math.sqrt of a negative number: the cable passed horizontal
             raise PlantModelError(f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}") from exc
-        if self.hold_failed:
+        if self.hold_failed:  # failed columns go back to their last valid state: nothing left to check
             bad = self._invalid_columns(state) | self.failed
             if bad.any():
                 state[:, bad] = previous[:, bad]
@@ -112,8 +113,16 @@ class SlungPlant:
         self.state = state
         self.throttle = u
         self.step_count += 1
-        self._check_state()
+        if not self.hold_failed:
+            self._check_state()
         self._update_outputs(thrust, drone_f, payload_f)
+
+    def _integrate(self, state, thrust, torque, drone_f, payload_f):
+        """``substeps`` RK4 steps over one control period."""
+        h = self.config.dt / self.config.substeps
+        for _ in range(self.config.substeps):
+            state, _ = dynamics.rk4_step(state, h, thrust, torque, drone_f, payload_f, self.config.params)
+        return state
 
     def _batch_inputs(self, throttle, drone_force, payload_force):
         u = np.asarray(throttle, dtype=float)
