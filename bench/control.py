@@ -6,11 +6,8 @@ Run: ``make bench`` or ``source tools/env.sh && python bench/control.py``.
 """
 from __future__ import annotations
 
-from timing import best_of
-
-import time
-
 import numpy as np
+from timing import best_of
 
 from slung_control.core.controller import CascadeController, ControllerConfig
 from slung_control.core.gains import TABLE_6_1

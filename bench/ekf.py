@@ -7,19 +7,14 @@ Run: ``make bench`` or ``source tools/env.sh && python bench/ekf.py``.
 """
 from __future__ import annotations
 
-from timing import best_of
-
-import time
-
-import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
+import numpy as np
+from timing import best_of
 
 from slung_estimation.core.ekf import ExtendedKalmanFilter, van_loan
 from slung_estimation.core.estimator import H_POSE
 from slung_estimation.core.models import SlungModel
-from slung_sim.core.dynamics import SlungParams
-
-
+from slung_model.dynamics import SlungParams
 
 
 def main() -> None:

@@ -6,19 +6,15 @@ Run: ``make bench`` (installs scikit-learn) or ``source tools/env.sh && python b
 """
 from __future__ import annotations
 
-from timing import best_of
-
-import time
 import warnings
 
 import numpy as np
 from scipy.cluster.vq import kmeans2
+from timing import best_of
 
 from slung_lidar.core import cloud, vlp16
 from slung_lidar.core.tracker import PayloadTracker, TrackerConfig
 from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
-
-
 
 
 def main() -> None:
@@ -37,7 +33,7 @@ def main() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         t_kmeans2 = best_of(lambda: kmeans2(gated, 2, minit="++", seed=np.random.default_rng(1)), number=50)
-    print(f"| what | per call |\n|---|---|")
+    print("| what | per call |\n|---|---|")
     print(f"| cast one revolution ({PATTERN.direction.shape[0] * 16} rays, {len(scan.points)} returns) | {t_cast * 1e3:.2f} ms |")
     print(f"| tracker on that scan ({len(gated)} points in the range window) | {t_track * 1e3:.2f} ms |")
     print(f"| scipy kmeans2, k=2, ++ init | {t_kmeans2 * 1e3:.3f} ms |")

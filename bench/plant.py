@@ -10,15 +10,12 @@ Run: ``make bench`` (installs rotorpy into the venv first) or ``python bench/pla
 """
 from __future__ import annotations
 
+import numpy as np
 from timing import best_of
 
-import time
-
-import numpy as np
-
-from slung_sim.core import dynamics
+from slung_model import dynamics
+from slung_model.actuation import QDroneActuation
 from slung_sim.core.plant import PlantConfig, SlungPlant
-from slung_sim.core.vehicle import QDroneActuation
 
 DT = 1e-3
 

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from slung_control.core.gains import DEFAULT_GAINS
-from slung_control.testing import thesis_step_problem
+from slung_tuning.testing import thesis_step_problem
 
 DURATION = float(sys.argv[1]) if len(sys.argv) > 1 else 3.0
 SINGLES = 3

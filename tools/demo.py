@@ -16,11 +16,12 @@ import time
 import numpy as np
 from rclpy.parameter import Parameter
 from scipy.special import ellipk
-from slung_msgs.msg import SlungState
 
-from slung_sim.nodes.common import LOCKSTEP_QOS, from_time_msg
+from slung_msgs.msg import SlungState
+from slung_ros.qos import LOCKSTEP_QOS
+from slung_ros.stamps import from_time_msg
+from slung_ros.testing import RosHarness
 from slung_sim.nodes.plant import PlantNode
-from slung_sim.testing import RosHarness
 
 OUT = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "out/demo")
 DURATION, LENGTH, Y0 = 22.0, 1.71, 0.65

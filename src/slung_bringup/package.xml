@@ -7,20 +7,28 @@
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>slung_msgs</exec_depend>
-  <exec_depend>slung_sim</exec_depend>
-  <exec_depend>slung_control</exec_depend>
-  <exec_depend>slung_lidar</exec_depend>
-  <exec_depend>slung_estimation</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- message packages of the recorded topics, imported by type name (core/topics.py) -->
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>slung_msgs</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>slung_control</exec_depend>
+  <exec_depend>slung_estimation</exec_depend>
+  <exec_depend>slung_model</exec_depend>
+  <exec_depend>slung_ros</exec_depend>
+  <exec_depend>slung_sim</exec_depend>
+  <exec_depend>slung_tuning</exec_depend>
 
+  <test_depend>python3-mcap-ros2</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

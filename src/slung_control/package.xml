@@ -3,22 +3,21 @@
 <package format="3">
   <name>slung_control</name>
   <version>0.1.0</version>
-  <description>Fractional operators, IO/FO PID controllers, SMC, mixer, trajectory, PSO tuner.</description>
+  <description>Flight control: fractional operators, IO/FO PID + PD cascade, SMC, mixer and trajectory nodes.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>slung_msgs</exec_depend>
-  <exec_depend>slung_sim</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>slung_model</exec_depend>
+  <exec_depend>slung_msgs</exec_depend>
+  <exec_depend>slung_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

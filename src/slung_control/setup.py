@@ -18,7 +18,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="Fractional operators, IO/FO PID controllers, SMC, mixer, trajectory, PSO tuner.",
+    description="Flight control: fractional operators, IO/FO PID + PD cascade, SMC, mixer and trajectory nodes.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -3,21 +3,20 @@
 <package format="3">
   <name>slung_estimation</name>
   <version>0.1.0</version>
-  <description>EKF estimator of drone and payload, offline bag replay.</description>
+  <description>EKF of drone and payload (10-state, thesis eq. 4.28; 4-state pendulum rig) and its node.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>slung_msgs</exec_depend>
-  <exec_depend>slung_sim</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>slung_model</exec_depend>
+  <exec_depend>slung_msgs</exec_depend>
+  <exec_depend>slung_ros</exec_depend>
 
+  <test_depend>python3-filterpy</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -18,7 +18,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="EKF estimator of drone and payload, offline bag replay.",
+    description="EKF of drone and payload (10-state, thesis eq. 4.28; 4-state pendulum rig) and its node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

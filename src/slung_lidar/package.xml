@@ -7,16 +7,13 @@
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>slung_msgs</exec_depend>
-  <exec_depend>slung_sim</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>slung_model</exec_depend>
+  <exec_depend>slung_msgs</exec_depend>
+  <exec_depend>slung_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -46,7 +46,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"slung run: {scenario.name} ({scenario.description}), controller {scenario.controller_mode}, "
           f"{scenario.duration:.1f} s, {mode}, seed {scenario.seed} -> {out}")
     runner = run_isolated if args.isolated else run_composed
-    from slung_sim.nodes.common import ParameterRangeError
+    from slung_model.parameters import ParameterRangeError
 
     try:
         outcome = runner(scenario, bag, args.domain_id or _default_domain_id())
@@ -160,7 +160,7 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.parameter import Parameter
 
-    from slung_sim.nodes.common import ParameterRangeError
+    from slung_model.parameters import ParameterRangeError
 
     from .nodes.player import PlayerNode
 
@@ -239,7 +239,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_approx(args: argparse.Namespace) -> int:
     """Bode comparison of Oustaloup, CFE and Matsuda for s^0.5 (thesis figs. 5.4 / 5.5)."""
-    from slung_control.core.approx_report import write_approx_report
+    from slung_bringup.approx import write_approx_report
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -297,7 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--out", help="gains YAML (default bags/tune/<controller>/gains.yaml)")
     tune.add_argument("--checkpoint", help="checkpoint file, resumed if present (default next to --out)")
     tune.add_argument("--workers", type=int, default=2, help="processes, each flying one batch of the swarm")
-    tune.add_argument("--bounds", help="bounds YAML (default: slung_control's config/tuning_bounds.yaml)")
+    tune.add_argument("--bounds", help="bounds YAML (default: slung_tuning's config/tuning_bounds.yaml)")
     tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
     tune.set_defaults(func=cmd_tune)
     compare = sub.add_parser("compare", help="tune IO, FO, SMC alike, fly nominal/delay/gust, write compare.md")

@@ -9,24 +9,31 @@ per-run reports. Everything lands in one directory with ``compare.md`` and ``com
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import json
 import pathlib
 import subprocess
 import sys
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from slung_control.core.closed_loop import LoopRecord
 from slung_control.core.gains import TABLE_6_1
-from slung_control.core.objective import chattering
-from slung_control.core.tuning import TuningProblem
 from slung_sim.core.wind import WindConfig
+from slung_tuning.objective import chattering
+from slung_tuning.tuning import TuningProblem
 
 from .core.metrics import TABLE_7_1, step_metrics
 from .core.scenario import Scenario
-from .tune import TuneOutcome, convergence_plot, default_config, read_gains_yaml, tune, tuning_problem, write_gains_yaml
+from .tune import (
+    TuneOutcome,
+    convergence_plot,
+    default_config,
+    read_gains_yaml,
+    tune,
+    tuning_problem,
+    write_gains_yaml,
+)
 
 MODES = ("io", "fo", "smc")
 #: The robustness gusts: zero-mean Dryden turbulence, σ 1 m/s horizontal / 0.5 m/s vertical,

@@ -2,6 +2,7 @@
 or isolated (one process per node, each resolved through the ament index as ``ros2 run`` does)."""
 from __future__ import annotations
 
+from dataclasses import dataclass
 import importlib
 import os
 import pathlib
@@ -11,16 +12,15 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 
 import rclpy
 import rclpy.clock
-import yaml
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
+import yaml
 
-from slung_sim.nodes.common import make_executor, resolve_executable
+from slung_ros.executors import make_executor, resolve_executable
 
 from .core.scenario import NODES, Scenario, ScenarioError, check_known
 from .nodes.recorder import RecorderNode

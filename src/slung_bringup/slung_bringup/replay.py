@@ -14,9 +14,10 @@ from typing import Any
 from geometry_msgs.msg import PointStamped
 from rclpy.serialization import serialize_message
 
-from slung_estimation.core.estimator import EstimatorFrontEnd  # noqa: F401 - the object replay drives
-from slung_estimation.nodes.ekf import EKF_PARAMETERS, estimate_message, front_end
-from slung_sim.nodes.common import resolve_parameters
+from slung_estimation.core.config import EKF_PARAMETERS, front_end
+from slung_estimation.core.estimator import EstimatorFrontEnd
+from slung_estimation.messages import estimate_message
+from slung_model.parameters import resolve_parameters
 
 from .core.bagio import BagWriter, QosSpec, read_raw, typestore
 from .core.topics import GRAPH_TOPICS

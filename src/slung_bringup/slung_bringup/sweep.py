@@ -11,9 +11,9 @@ import json
 import math
 import pathlib
 
-from .graph import annotate_bag, run_composed
 from .core.report import load_series, summarize
 from .core.scenario import load_scenario
+from .graph import annotate_bag, run_composed
 
 BOX_HEIGHT = 0.15
 

@@ -3,35 +3,38 @@
 The scenario's plant, controller and trajectory parameters are resolved exactly as the nodes
 resolve them (defaults, then the scenario's values), and turned into the same core objects, so
 the tuner flies what ``slung run`` flies — minus ROS. The swarm is one batched ``ClosedLoop``
-(``slung_control.core.tuning``); the optimizer is ``slung_control.core.pso``.
+(``slung_tuning.tuning``); the optimizer is ``slung_tuning.pso``.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 import pathlib
 import sys
 import time
-from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import yaml
 
+from slung_control.core.config import (
+    TRAJECTORY_PARAMETERS,
+    build_config,
+    build_trajectory,
+    controller_parameters,
+)
 from slung_control.core.gains import DEFAULT_GAINS
-from slung_control.core.pso import ParticleSwarm, PsoConfig, PsoResult, SwarmState
-from slung_control.core.trajectory import StepTrajectory
-from slung_control.core.tuning import SwarmEvaluator, TuningProblem, step_targets
-from slung_control.nodes.controller import CONTROLLER_PARAMETERS, build_config, gain_parameters
-from slung_control.nodes.trajectory import TRAJECTORY_PARAMETERS
+from slung_model.parameters import ParamSpec, resolve_parameters
+from slung_sim.core.config import PLANT_PARAMETERS, build_simulation
 from slung_sim.core.wind import WindConfig
-from slung_sim.nodes.common import ParamSpec, resolve_parameters
-from slung_sim.nodes.plant import PLANT_PARAMETERS, build_simulation
+from slung_tuning.pso import ParticleSwarm, PsoConfig, PsoResult, SwarmState
+from slung_tuning.tuning import SwarmEvaluator, TuningProblem, step_targets
 
 from .core.scenario import Scenario, check_known, share_dirs
 
 
 def _bounds_file() -> pathlib.Path:
-    """slung_control's ``config/tuning_bounds.yaml``, installed or in the source tree."""
-    candidates = share_dirs("slung_control", "config", "tuning_bounds.yaml")
+    """slung_tuning's ``config/tuning_bounds.yaml``, installed or in the source tree."""
+    candidates = share_dirs("slung_tuning", "config", "tuning_bounds.yaml")
     return next((c for c in candidates if c.exists()), candidates[-1])
 
 
@@ -66,10 +69,10 @@ def tuning_problem(scenario: Scenario, mode: str | None = None, feedback_delay_s
     sim = build_simulation(plant_p)
     controller_own = dict(scenario.node_parameters("controller"))
     controller_own["mode"] = mode
-    specs = [ParamSpec("mode", mode, "controller law")] + list(CONTROLLER_PARAMETERS) + gain_parameters(mode)
+    specs = [ParamSpec("mode", mode, "controller law")] + controller_parameters(mode)
     controller = build_config(node_values(controller_own, specs, "controller"))
     trajectory_p = node_values(scenario.node_parameters("trajectory"), TRAJECTORY_PARAMETERS, "trajectory")
-    trajectory = StepTrajectory.from_flat([float(v) for v in trajectory_p["waypoints"]])
+    trajectory = build_trajectory(trajectory_p)
     config = sim.plant.config
     return TuningProblem(config, sim.plant.state.copy(), sim.sensors, trajectory, float(scenario.duration), controller,
                          step_targets(trajectory, sim.plant.state, config.params), feedback_delay_steps,

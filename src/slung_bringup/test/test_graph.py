@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 import json
-import pathlib
 
-import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag

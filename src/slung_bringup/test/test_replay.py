@@ -67,12 +67,12 @@ def test_unreadable_input_is_a_clear_error(tmp_path, capsys):
 def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded, tmp_path):
     """The same bag through DDS into the ekf node itself, and through the core offline."""
     from rclpy.parameter import Parameter
-    from slung_msgs.msg import SlungEstimate
 
     from slung_bringup.nodes.player import PlayerNode
     from slung_estimation.nodes.ekf import EkfNode
-    from slung_sim.nodes.common import LOCKSTEP_QOS
-    from slung_sim.testing import RosHarness
+    from slung_msgs.msg import SlungEstimate
+    from slung_ros.qos import LOCKSTEP_QOS
+    from slung_ros.testing import RosHarness
 
     # Through DDS the topics may be taken out of step with each other (more so on a loaded
     # machine); a lag longer than that skew makes the order irrelevant. Both sides use it.

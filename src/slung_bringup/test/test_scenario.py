@@ -3,7 +3,12 @@ from __future__ import annotations
 
 import pytest
 
-from slung_bringup.core.scenario import ScenarioError, load_scenario, parse_override, scenario_from_dict
+from slung_bringup.core.scenario import (
+    ScenarioError,
+    load_scenario,
+    parse_override,
+    scenario_from_dict,
+)
 
 BASE = {"name": "t", "duration": 2.0, "nodes": {"plant": {"cable_length": 1.0}, "controller": {"mode": "io"},
                                                  "mixer": {}, "trajectory": {}}}

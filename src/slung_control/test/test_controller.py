@@ -1,17 +1,15 @@
-"""Cascade controller: the thesis's sign rules, limits, anti-windup, failsafe and the closed loop."""
+"""Cascade controller: the thesis's sign rules, limits, anti-windup and failsafe."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from slung_control.core.closed_loop import ClosedLoop
-from slung_control.core.controller import CascadeController, ControllerConfig, euler_from_quaternion
-from slung_control.core.gains import FO_GAINS, IO_GAINS, TABLE_6_1, GainSet
-from slung_control.core.mixer import Mixer
-from slung_control.core.trajectory import StepTrajectory, Waypoint
-from slung_sim.core import dynamics
-from slung_sim.core.plant import PlantConfig
-from slung_sim.core.simulation import SensorConfig, VehicleSimulation
+from slung_control.core.controller import (
+    CascadeController,
+    ControllerConfig,
+    euler_from_quaternion,
+)
+from slung_control.core.gains import FO_GAINS, IO_GAINS, GainSet
 
 LEVEL = [1.0, 0.0, 0.0, 0.0]
 STILL = [0.0, 0.0, 0.0]
@@ -89,18 +87,3 @@ def test_euler_angles_of_a_known_rotation():
     q = (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
     assert np.allclose(euler_from_quaternion(*q), (roll, pitch, yaw))
     assert np.allclose(euler_from_quaternion(*[np.array([v]) for v in q]), [[roll], [pitch], [yaw]])
-
-
-def fly(mode: str, seconds: float, trajectory: StepTrajectory):
-    sim = VehicleSimulation(PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.1)), SensorConfig(seed=4))
-    loop = ClosedLoop(sim, CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode])), Mixer(), trajectory)
-    return loop.run(seconds)[0].arrays()
-
-
-@pytest.mark.parametrize("mode", ["io", "fo"])
-def test_closed_loop_climbs_and_moves_the_payload_to_the_step(mode):
-    rec = fly(mode, 15.0, StepTrajectory([Waypoint(0, 0, 0, 1.3), Waypoint(2.0, 1.0, 1.0, 1.3)]))
-    final = rec["payload"][-100:].mean(axis=0)
-    assert final[:2] == pytest.approx([1.0, 1.0], abs=0.03)
-    assert rec["drone"][-1][2] == pytest.approx(1.3, abs=0.01)
-    assert np.degrees(rec["swing"]).max() < 25.0

@@ -7,8 +7,16 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from slung_control.core.fractional import (FractionalOperator, OperatorSpec, cfe, continuous_zpk, fractional_zpk,
-                                           matsuda, oustaloup, split_order)
+from slung_control.core.fractional import (
+    FractionalOperator,
+    OperatorSpec,
+    cfe,
+    continuous_zpk,
+    fractional_zpk,
+    matsuda,
+    oustaloup,
+    split_order,
+)
 
 W_WIDE = np.logspace(-2, 2, 401)
 

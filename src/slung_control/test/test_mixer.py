@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from slung_control.core.mixer import Mixer
-from slung_sim.core.vehicle import QDroneActuation
+from slung_model.actuation import QDroneActuation
 
 
 def test_round_trip_through_the_plant_matrix():

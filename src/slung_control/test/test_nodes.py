@@ -3,18 +3,20 @@ from __future__ import annotations
 
 import math
 
-import pytest
-import yaml
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+import pytest
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu
-from slung_msgs.msg import ControllerStatus, MotorCommand
+import yaml
 
 from slung_control.core.gains import SMC_GAINS
-from slung_control.nodes.controller import SETPOINT_QOS, ControllerNode
+from slung_control.nodes.controller import ControllerNode
 from slung_control.nodes.mixer import MixerNode
-from slung_sim.nodes.common import LOCKSTEP_QOS, ParameterRangeError, from_time_msg, to_time_msg
-from slung_sim.testing import RosHarness
+from slung_model.parameters import ParameterRangeError
+from slung_msgs.msg import ControllerStatus, MotorCommand
+from slung_ros.qos import LOCKSTEP_QOS, SETPOINT_QOS
+from slung_ros.stamps import from_time_msg, to_time_msg
+from slung_ros.testing import RosHarness
 
 
 @pytest.fixture

@@ -1,13 +1,13 @@
 """EKF pieces against independent references: filterpy, the closed-form van Loan, finite differences."""
 from __future__ import annotations
 
+from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 import numpy as np
 import pytest
-from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 
 from slung_estimation.core.ekf import ExtendedKalmanFilter, van_loan
 from slung_estimation.core.models import PendulumModel, SlungModel, complex_step_jacobians
-from slung_sim.core.dynamics import SlungParams
+from slung_model.dynamics import SlungParams
 
 
 class LinearModel:
@@ -87,7 +87,7 @@ def test_analytic_jacobians_equal_the_complex_step_of_the_same_dynamics():
 
 
 def test_models_are_the_plants_dynamics():
-    from slung_sim.core import dynamics
+    from slung_model import dynamics
     params = SlungParams()
     state = dynamics.initial_state((0.1, 0.2, 1.3), payload_offset=(0.2, -0.1), drone_velocity=(0.1, 0, 0),
                                    payload_relative_velocity=(0.3, 0.2))

@@ -3,16 +3,17 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import PointCloud2, PointField
-from slung_msgs.msg import PayloadDetection, SlungState
 
 from slung_lidar.nodes.tracker import TrackerNode
 from slung_lidar.nodes.vlp16 import Vlp16Node
-from slung_sim.nodes.common import LOCKSTEP_QOS, ParameterRangeError, to_time_msg
-from slung_sim.testing import RosHarness
+from slung_model.parameters import ParameterRangeError
+from slung_msgs.msg import PayloadDetection, SlungState
+from slung_ros.qos import LOCKSTEP_QOS
+from slung_ros.stamps import to_time_msg
+from slung_ros.testing import RosHarness
 
 
 @pytest.fixture

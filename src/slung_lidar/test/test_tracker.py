@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
 
 from slung_lidar.core import tracker
 from slung_lidar.core.tracker import PayloadTracker, TrackerConfig
 from slung_lidar.core.vlp16 import SceneConfig, Vlp16Config, cast
+from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
 
 
 def detect(cfg: TrackerConfig, drone, payload, rng, sensor=Vlp16Config(), scene=SceneConfig()):

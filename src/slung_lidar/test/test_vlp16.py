@@ -3,10 +3,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
 
 from slung_lidar.core import cloud, vlp16
-from slung_lidar.core.vlp16 import HIT_BOX, HIT_CABLE, HIT_GROUND, SceneConfig, Vlp16Config, box_rotations, cast
+from slung_lidar.core.vlp16 import (
+    HIT_BOX,
+    HIT_CABLE,
+    HIT_GROUND,
+    SceneConfig,
+    Vlp16Config,
+    box_rotations,
+    cast,
+)
+from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
 
 
 def test_rings_elevations_firing_order_and_azimuth_step():

@@ -8,10 +8,10 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
-from slung_sim.core import dynamics
-from slung_sim.core.dynamics import SlungParams
+from slung_model import dynamics
+from slung_model.actuation import QDroneActuation
+from slung_model.dynamics import SlungParams
 from slung_sim.core.plant import PlantConfig, SlungPlant
-from slung_sim.core.vehicle import QDroneActuation
 
 RIG = SlungParams(payload_mass=0.65, cable_length=1.71, damping=0.0, fixed_drone=True)  # thesis eq. 4.16
 

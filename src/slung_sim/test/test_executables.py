@@ -6,10 +6,10 @@ import signal
 import subprocess
 import time
 
-import pytest
 from ament_index_python.packages import get_packages_with_prefixes
+import pytest
 
-from slung_sim.nodes.common import resolve_executable
+from slung_ros.executors import resolve_executable
 
 #: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
 EXPECTED = [("slung_sim", "plant"), ("slung_control", "controller"), ("slung_control", "mixer"),

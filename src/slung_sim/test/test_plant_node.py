@@ -6,11 +6,13 @@ import math
 import pytest
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from slung_msgs.msg import MotorCommand, SlungState
 
-from slung_sim.nodes.common import LOCKSTEP_QOS, ParameterRangeError, from_time_msg, to_time_msg
+from slung_model.parameters import ParameterRangeError
+from slung_msgs.msg import MotorCommand, SlungState
+from slung_ros.qos import LOCKSTEP_QOS
+from slung_ros.stamps import from_time_msg, to_time_msg
+from slung_ros.testing import RosHarness
 from slung_sim.nodes.plant import PlantNode
-from slung_sim.testing import RosHarness
 
 
 @pytest.fixture

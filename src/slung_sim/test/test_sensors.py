@@ -4,11 +4,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from slung_sim.core import dynamics
+from slung_model import dynamics
+from slung_model.actuation import QDroneActuation
+from slung_model.rotations import rotation_matrix
 from slung_sim.core.plant import PlantConfig
-from slung_sim.core.sensors import perturb_quaternion, rotation_matrix
+from slung_sim.core.sensors import perturb_quaternion
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
-from slung_sim.core.vehicle import QDroneActuation
 
 HOVER = np.full(4, QDroneActuation().hover_throttle(1.275))
 
@@ -60,7 +61,7 @@ def test_quaternion_perturbation_is_a_rotation_of_the_given_angle():
 
 
 def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
-    from slung_sim.core.sensors import rotate_into_body
+    from slung_model.rotations import rotate_into_body
     rng = np.random.default_rng(2)
     for _ in range(20):
         q = rng.normal(size=4)
@@ -70,7 +71,7 @@ def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
 
 
 def test_batched_rotation_matrices_equal_the_single_ones():
-    from slung_sim.core.sensors import rotation_matrices
+    from slung_model.rotations import rotation_matrices
     q = np.random.default_rng(3).normal(size=(7, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     assert np.allclose(rotation_matrices(q), [rotation_matrix(row) for row in q], atol=1e-15)

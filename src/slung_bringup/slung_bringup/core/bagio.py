@@ -6,13 +6,20 @@ bag are the real ones.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import os
 import pathlib
 import sys
-from dataclasses import dataclass
 from typing import Any, Iterator
 
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore

@@ -1,8 +1,8 @@
 """Step-response metrics of thesis §6.2 (settling in a 2 % band, overshoot, steady-state error). ROS-free."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 

@@ -5,17 +5,16 @@ rebuilds exactly what ``slung run`` wrote.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import json
 import math
 import pathlib
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from slung_control.core.controller import euler_from_quaternion
-from slung_control.core.objective import chattering
-from slung_sim.core.sensors import rotation_matrices
+from slung_model.rotations import euler_from_quaternion, rotation_matrices
+from slung_tuning.objective import chattering
 
 from .bagio import read_bag
 from .metrics import TABLE_7_1, attitude_sse, enu_z_to_thesis_z, step_metrics

@@ -8,8 +8,8 @@ each node with a ``seed`` parameter gets ``seed + its offset``.
 from __future__ import annotations
 
 import copy
-import pathlib
 from dataclasses import dataclass, field
+import pathlib
 from typing import Any
 
 import yaml

@@ -12,7 +12,9 @@ import pathlib
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from slung_sim.nodes.common import ParameterRangeError, ParamSpec, declare_parameters, run_node
+from slung_model.parameters import ParameterRangeError, ParamSpec
+from slung_ros.executors import run_node
+from slung_ros.parameters import declare_parameters
 
 from ..core.bagio import BagWriter, QosSpec
 from ..core.topics import GRAPH_TOPICS, import_message_class

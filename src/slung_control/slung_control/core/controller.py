@@ -15,82 +15,16 @@ Inputs and outputs are floats (one controller) or arrays with a trailing batch a
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .fractional import FractionalOperator, OperatorBank, OperatorSpec
-from .gains import IO_GAINS, GainSet, PositionGains, SmcGainSet
+from slung_model.rotations import euler_from_quaternion  # noqa: F401 - public here too
 
-MODES = ("io", "fo", "smc")
-
-
-@dataclass(frozen=True)
-class ControllerConfig:
-    """Everything that defines the controller apart from its state."""
-
-    mode: str = "io"
-    gains: GainSet = IO_GAINS
-    operator: OperatorSpec = field(default_factory=OperatorSpec)
-    total_mass: float = 1.275          # M + m [kg], for the hover feed-forward
-    gravity: float = 9.81
-    hover_feedforward: bool = True     # add (M+m)g to the thrust command
-    l_roll: float = 0.2                # [m], eq. 6.18
-    l_pitch: float = 0.2               # [m], eq. 6.19
-    force_limit_xy: float = 10.0       # |F_x|, |F_y| limit [N]
-    thrust_max: float = 4 * 5.11       # 4 Kf [N]
-    torque_limit: float = 1.0          # |τ| limit per axis [N m]
-    derivative_on: str = "measurement"  # or "error"
-    integral_band: float = 0.05        # x, y integrate only while |e| < band [m]; 0 = always (literal thesis)
-    inertia: tuple[float, float, float] = (0.01, 0.0082, 0.0148)  # Ix, Iy, Iz [kg m²] (SMC's model)
-    max_tilt: float = 0.35             # attitude reference limit of the SMC [rad]
-
-    def validate(self) -> None:
-        """Raise ``ValueError`` naming the first inconsistent setting."""
-        if self.mode not in MODES:
-            raise ValueError(f"parameter 'mode' must be one of {MODES}, got '{self.mode}'")
-        if self.derivative_on not in ("measurement", "error"):
-            raise ValueError(f"parameter 'derivative_on' must be 'measurement' or 'error', got '{self.derivative_on}'")
-        for name in ("total_mass", "gravity", "l_roll", "l_pitch", "force_limit_xy", "thrust_max", "torque_limit",
-                     "max_tilt"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"parameter '{name}' must be a finite number > 0, got {value}")
-        if not all(math.isfinite(i) and i > 0.0 for i in self.inertia):
-            raise ValueError(f"parameters 'inertia_x/y/z' must be finite numbers > 0, got {self.inertia}")
-        if (self.mode == "smc") != isinstance(self.gains, SmcGainSet):
-            raise ValueError(f"mode '{self.mode}' needs {'SMC' if self.mode == 'smc' else 'PID/PD'} gains")
-        if self.mode == "io":
-            for axis in ("x", "y", "z", "roll", "pitch", "yaw"):
-                g = getattr(self.gains, axis)
-                if np.any(np.asarray(g.zeta) != 1.0) or np.any(np.asarray(getattr(g, "xi", 1.0)) != 1.0):
-                    raise ValueError(f"parameter '{axis}_zeta'/'{axis}_xi' must be 1 in mode 'io'")
-
-    @property
-    def hover_thrust(self) -> float:
-        """(M+m) g [N]."""
-        return self.total_mass * self.gravity
-
-
-def euler_from_quaternion(qw, qx, qy, qz):
-    """Roll, pitch, yaw (ZYX) [rad] of a unit quaternion (w, x, y, z); floats or arrays."""
-    if isinstance(qw, np.ndarray):
-        atan2, asin = np.arctan2, np.arcsin
-        sin_pitch = np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0)
-    else:
-        atan2, asin = math.atan2, math.asin
-        sin_pitch = max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx)))
-    roll = atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
-    yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    return roll, asin(sin_pitch), yaw
-
-
-def _clip(x, low, high):
-    if isinstance(x, np.ndarray):
-        return np.minimum(np.maximum(x, low), high)
-    return min(max(x, low), high)
+from .fractional import FractionalOperator, OperatorBank
+from .gains import PositionGains
+from .law import MODES, ControllerConfig, ControllerOutput, any_of, clip  # noqa: F401 - public here
+from .smc import SlidingModeController
 
 
 def position_force(gains: PositionGains, low: float, high: float, integral_band: float, error, integral, derivative):
@@ -100,7 +34,7 @@ def position_force(gains: PositionGains, low: float, high: float, integral_band:
     i = gains.ki * integral
     d = gains.kd * derivative
     unclipped = p + i + d
-    force = _clip(unclipped, low, high)
+    force = clip(unclipped, low, high)
     if isinstance(unclipped, np.ndarray):
         freeze = (unclipped > high) & (error > 0) | (unclipped < low) & (error < 0)
         if integral_band > 0.0:
@@ -111,28 +45,6 @@ def position_force(gains: PositionGains, low: float, high: float, integral_band:
             or (integral_band > 0.0 and abs(error) >= integral_band)
         clipped = not (low <= unclipped <= high)
     return force, p, i, d, freeze, clipped
-
-
-@dataclass
-class ControllerOutput:
-    """One control step: commands and the internals the status message reports."""
-
-    thrust: Any
-    torque: tuple[Any, Any, Any]
-    force: tuple[Any, Any, Any]
-    position_error: tuple[Any, Any, Any]
-    attitude_error: tuple[Any, Any, Any]
-    p_term: tuple[Any, Any, Any]
-    i_term: tuple[Any, Any, Any]
-    d_term: tuple[Any, Any, Any]
-    saturated: Any
-    anti_windup: Any
-    failsafe: bool = False
-
-    @property
-    def wrench(self) -> np.ndarray:
-        """[F, τx, τy, τz] for the mixer (shape (4,) or (4, N))."""
-        return np.array([self.thrust, *self.torque])
 
 
 class CascadeController:
@@ -186,13 +98,13 @@ class CascadeController:
         att_torque, att_error = self._attitude(quaternion, outputs[6:9])
         tau_pos = (-fy * c.l_roll / 2.0, fx * c.l_pitch / 2.0, 0.0 * fx)
         raw_torque = tuple(a + b for a, b in zip(att_torque, tau_pos))
-        torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in raw_torque)
-        thrust_clipped = _clip(thrust, 0.0, c.thrust_max)
-        saturated = _any_of([thrust_clipped != thrust] + [t != r for t, r in zip(torque, raw_torque)]
+        torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in raw_torque)
+        thrust_clipped = clip(thrust, 0.0, c.thrust_max)
+        saturated = any_of([thrust_clipped != thrust] + [t != r for t, r in zip(torque, raw_torque)]
                             + [r[5] for r in results])
         return ControllerOutput(thrust_clipped, torque, (fx, fy, fz), errors, att_error,
                                 tuple(r[1] for r in results), tuple(r[2] for r in results),
-                                tuple(r[3] for r in results), saturated, _any_of([r[4] for r in results]))
+                                tuple(r[3] for r in results), saturated, any_of([r[4] for r in results]))
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust; position loops untouched (their states are kept)."""
@@ -201,22 +113,15 @@ class CascadeController:
         outputs, pending = self.bank.evaluate([zero] * 6 + [-w for w in body_rates])
         self.bank.commit(pending, [True] * 6 + [False] * 3)
         torque, att_error = self._attitude(quaternion, outputs[6:9])
-        torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in torque)
+        torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in torque)
         zero = 0.0 * torque[0]
         zeros = (zero, zero, zero)
         return ControllerOutput(c.hover_thrust + zero, torque, zeros, zeros, att_error, zeros, zeros, zeros,
                                 False, False, failsafe=True)
 
 
-def make_controller(config: ControllerConfig) -> Any:
-    """The controller of ``config.mode``: the cascade (io, fo) or the sliding-mode controller (smc)."""
+def make_controller(config: ControllerConfig) -> CascadeController | SlidingModeController:
+    """Return the law of ``config.mode``: the cascade (io, fo) or the sliding-mode controller."""
     if config.mode == "smc":
-        from .smc import SlidingModeController
         return SlidingModeController(config)
     return CascadeController(config)
-
-
-def _any_of(flags: list) -> Any:
-    if any(isinstance(f, np.ndarray) for f in flags):
-        return np.logical_or.reduce([np.asarray(f) for f in flags])
-    return any(bool(f) for f in flags)

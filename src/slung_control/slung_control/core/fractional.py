@@ -19,8 +19,8 @@ takes a float or an array (a batch dimension) alike.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Any
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Motor mixing of thesis eqs. 6.37-6.38: u = M⁻¹ [F, τx, τy, τz], clipped to [0, 1], ROS-free.
 
-The matrix M is the plant's own actuation model (``slung_sim.core.vehicle``), so the mixer is
+The matrix M is the plant's own actuation model (``slung_model.actuation``), so the mixer is
 the exact inverse of what the plant applies.
 """
 from __future__ import annotations
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slung_sim.core.vehicle import QDroneActuation
+from slung_model.actuation import QDroneActuation
 
 
 @dataclass

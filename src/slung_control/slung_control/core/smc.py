@@ -30,8 +30,10 @@ from typing import Any
 
 import numpy as np
 
-from .controller import ControllerConfig, ControllerOutput, _any_of, _clip, euler_from_quaternion
+from slung_model.rotations import euler_from_quaternion
+
 from .fractional import FractionalOperator
+from .law import ControllerConfig, ControllerOutput, any_of, clip
 
 #: The smallest boundary width used in a division; narrower is the sign law.
 _MIN_WIDTH = 1e-12
@@ -86,7 +88,7 @@ class SlidingModeController:
         thrust, thrust_clipped = self._thrust(accel[2], roll, pitch)
         torque, raw_torque, att_errors = self._attitude_torque(references, (roll, pitch, yaw), body_rates)
         m = c.total_mass
-        saturated = _any_of([thrust_clipped, tilt_clipped] + [t != r for t, r in zip(torque, raw_torque)])
+        saturated = any_of([thrust_clipped, tilt_clipped] + [t != r for t, r in zip(torque, raw_torque)])
         zero = 0.0 * thrust
         return ControllerOutput(thrust, torque, tuple(m * a for a in accel), errors, att_errors,
                                 tuple(m * a for a in equivalent), (zero, zero, zero),
@@ -98,21 +100,21 @@ class SlidingModeController:
         cos_yaw, sin_yaw = (np.cos(yaw), np.sin(yaw)) if isinstance(yaw, np.ndarray) else (math.cos(yaw), math.sin(yaw))
         forward = cos_yaw * accel[0] + sin_yaw * accel[1]
         left = -sin_yaw * accel[0] + cos_yaw * accel[1]
-        vertical = _clip(c.gravity + accel[2], 0.1 * c.gravity, 3.0 * c.gravity)
+        vertical = clip(c.gravity + accel[2], 0.1 * c.gravity, 3.0 * c.gravity)
         atan = np.arctan if isinstance(forward, np.ndarray) or isinstance(vertical, np.ndarray) else math.atan
         pitch_ref = atan(forward / vertical)
         roll_ref = atan(-left * (np.cos(pitch_ref) if isinstance(pitch_ref, np.ndarray) else math.cos(pitch_ref))
                         / vertical)
-        limited = tuple(_clip(r, -c.max_tilt, c.max_tilt) for r in (roll_ref, pitch_ref))
-        clipped = _any_of([limited[0] != roll_ref, limited[1] != pitch_ref])
+        limited = tuple(clip(r, -c.max_tilt, c.max_tilt) for r in (roll_ref, pitch_ref))
+        clipped = any_of([limited[0] != roll_ref, limited[1] != pitch_ref])
         return (limited[0], limited[1], 0.0 * roll_ref), clipped
 
     def _thrust(self, accel_z, roll, pitch):
         c = self.config
         cos = np.cos if isinstance(roll, np.ndarray) else math.cos
-        tilt = _clip(cos(roll) * cos(pitch), 0.5, 1.0)
+        tilt = clip(cos(roll) * cos(pitch), 0.5, 1.0)
         raw = c.total_mass * (c.gravity + accel_z) / tilt
-        thrust = _clip(raw, 0.0, c.thrust_max)
+        thrust = clip(raw, 0.0, c.thrust_max)
         return thrust, thrust != raw
 
     def _attitude_torque(self, references, angles, body_rates):
@@ -130,7 +132,7 @@ class SlidingModeController:
             accel = axis_gains.lam * e_dot + reaching(surface, axis_gains, g.attitude_boundary)
             raw.append(c.inertia[k] * accel + gyroscopic[k])
             errors.append(e)
-        torque = tuple(_clip(t, -c.torque_limit, c.torque_limit) for t in raw)
+        torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in raw)
         return torque, tuple(raw), tuple(errors)
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import bisect
-import math
 from dataclasses import dataclass
+import math
 
 
 @dataclass(frozen=True)

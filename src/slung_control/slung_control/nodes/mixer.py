@@ -9,17 +9,15 @@ from __future__ import annotations
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
+
 from slung_msgs.msg import MotorCommand
+from slung_ros.diagnostics import Diagnostics
+from slung_ros.executors import run_node
+from slung_ros.parameters import declare_parameters
+from slung_ros.qos import stream_qos
+from slung_ros.stamps import from_time_msg
 
-from slung_sim.core.vehicle import QDroneActuation
-from slung_sim.nodes.common import (Diagnostics, physical, ParameterRangeError, ParamSpec, declare_parameters,
-                                    from_time_msg, run_node, stream_qos)
-
-from ..core.mixer import Mixer
-
-MIXER_PARAMETERS = (
-    *physical("kf", "kt", "l_roll", "l_pitch"),
-)
+from ..core.config import MIXER_PARAMETERS, build_mixer
 
 
 class MixerNode(Node):
@@ -30,10 +28,7 @@ class MixerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, MIXER_PARAMETERS)
-        try:
-            self.mixer = Mixer(QDroneActuation(p["kf"], p["kt"], p["l_roll"], p["l_pitch"]))
-        except ValueError as exc:
-            raise ParameterRangeError(str(exc)) from exc
+        self.mixer = build_mixer(p)
         self.counters = {"commands": 0, "saturated": 0, "rejected": 0}
         self._command = MotorCommand()
         self._command.header.frame_id = "base_link"

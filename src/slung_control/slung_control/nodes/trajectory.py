@@ -12,17 +12,14 @@ import math
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 
-from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters, run_node,
-                                    to_time_msg)
+from slung_ros.diagnostics import Diagnostics
+from slung_ros.executors import run_node
+from slung_ros.parameters import declare_parameters
+from slung_ros.stamps import to_time_msg
 
-from ..core.trajectory import StepTrajectory, Waypoint
+from ..core.config import TRAJECTORY_PARAMETERS, build_trajectory
+from ..core.trajectory import Waypoint
 from .controller import SETPOINT_QOS
-
-TRAJECTORY_PARAMETERS = (
-    ParamSpec("waypoints", [0.0, 0.0, 0.0, 1.3], "flat list t x y z (s, m in map), one group per waypoint",
-              -1e6, 1e6),
-    ParamSpec("heartbeat_rate", 1.0, "re-publication rate of the active setpoint [Hz, sim time]", 0.01, 100.0),
-)
 
 
 class TrajectoryNode(Node):
@@ -33,10 +30,7 @@ class TrajectoryNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, TRAJECTORY_PARAMETERS)
-        try:
-            self.trajectory = StepTrajectory.from_flat([float(v) for v in p["waypoints"]])
-        except ValueError as exc:
-            raise ParameterRangeError(str(exc)) from exc
+        self.trajectory = build_trajectory(p)
         self._pub = self.create_publisher(PoseStamped, "slung/setpoint", SETPOINT_QOS)
         self._diag = Diagnostics(self)
         for waypoint in self.trajectory.waypoints:

@@ -11,14 +11,15 @@ whose state or covariance stops being finite / positive definite is reset and co
 from __future__ import annotations
 
 import bisect
+from dataclasses import dataclass, field
 import heapq
 import itertools
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from slung_sim.core.dynamics import SlungParams
-from slung_sim.core.sensors import rotation_matrix
+from slung_model.dynamics import SlungParams
+from slung_model.parameters import default
+from slung_model.rotations import rotation_matrix
 
 from .ekf import ExtendedKalmanFilter
 from .models import SlungModel
@@ -30,10 +31,10 @@ H_PAYLOAD[0, 3], H_PAYLOAD[0, 0], H_PAYLOAD[1, 4], H_PAYLOAD[1, 1] = 1.0, -1.0, 
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """Noise models (REFERENCE.md: eqs. 4.32 and 4.34) and sequencing."""
+    """Noise models (thesis eqs. 4.32 and 4.34) and sequencing; the ekf node's defaults."""
 
     params: SlungParams = field(default_factory=SlungParams)
-    kf: float = 5.11
+    kf: float = default("kf")
     input_noise: tuple[float, ...] = (4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2)   # W, N²
     pose_noise: tuple[float, float, float] = (1e-6, 1e-6, 1e-6)                  # R drone, m²
     payload_noise: tuple[float, float] = (8e-5, 9e-6)                            # R payload x, y, m²

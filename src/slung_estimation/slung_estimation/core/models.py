@@ -5,7 +5,7 @@
 * ``PendulumModel``: thesis eq. 4.17, x = [xp yp vxp vyp] with the drone fixed at the origin;
   inputs u = [Fpx Fpy].
 
-Both evaluate ``slung_sim.core.dynamics.translational_acceleration``. The 10-state model's
+Both evaluate ``slung_model.dynamics.translational_acceleration``. The 10-state model's
 Jacobians G = ∂f/∂x and B = ∂f/∂u (eqs. 4.5-4.6) are the plant's analytic
 ``acceleration_jacobian`` (the EKF's hot path); ``complex_step_jacobians`` — f(x + i h e_j) =
 f + i h ∂f/∂x_j + O(h²), exact to round-off, all columns in one vectorized evaluation of the
@@ -13,12 +13,12 @@ element-wise dynamics on complex arrays — serves the pendulum model and checks
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
+import math
 
 import numpy as np
 
-from slung_sim.core.dynamics import SlungParams, acceleration_jacobian, translational_acceleration
+from slung_model.dynamics import SlungParams, acceleration_jacobian, translational_acceleration
 
 COMPLEX_STEP = 1e-30
 

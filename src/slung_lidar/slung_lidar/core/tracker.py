@@ -19,9 +19,9 @@
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import math
 import warnings
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.cluster.vq import kmeans2

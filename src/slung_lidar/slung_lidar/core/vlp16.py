@@ -16,12 +16,12 @@ interpolated at its own firing time, so a moving payload is smeared as in a real
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from slung_sim.core.sensors import rotation_matrices
+from slung_model.rotations import rotation_matrices
 
 #: Elevation [deg] of laser id 0..15, which is also the firing order (VLP-16 manual).
 ELEVATIONS_DEG = (-15.0, 1.0, -13.0, 3.0, -11.0, 5.0, -9.0, 7.0, -7.0, 9.0, -5.0, 11.0, -3.0, 13.0, -1.0, 15.0)

@@ -7,32 +7,19 @@ NaN points, too few payload points, a payload in the blind zone or out of the be
 """
 from __future__ import annotations
 
-import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
-from slung_msgs.msg import PayloadDetection
 
-from slung_sim.nodes.common import (Diagnostics, physical, ParameterRangeError, ParamSpec, declare_parameters,
-                                    from_time_msg, run_node, stream_qos, to_time_msg)
+from slung_msgs.msg import PayloadDetection
+from slung_ros.diagnostics import Diagnostics
+from slung_ros.executors import run_node
+from slung_ros.parameters import declare_parameters
+from slung_ros.qos import stream_qos
+from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core import cloud
-from ..core.tracker import STATUS_MALFORMED, STATUS_OK, Detection, PayloadTracker, TrackerConfig
-
-TRACKER_PARAMETERS = (
-    *physical("cable_length"),
-    ParamSpec("box_size", [0.2, 0.2, 0.15], "payload box size x, y, z [m]", 0.01, 5.0, 3),
-    ParamSpec("min_points", 10, "fewest payload returns for a valid detection", 3, 100000),
-    ParamSpec("clusters", 2, "k of k-means (>= 2)", 2, 10),
-    ParamSpec("ground_margin", 0.1, "with a mounting offset: returns beyond L + offset + half diagonal + this are ground [m]", 0.0, 10.0),
-    ParamSpec("cable_margin", 0.05, "returns nearer than the top face less this are cable [m]", 0.0, 10.0),
-    ParamSpec("surface_bias_correction", True, "move the centroid of the seen top face back to the box centre"),
-    ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
-    ParamSpec("min_range", 0.5, "the sensor's blind zone [m]", 0.0, 10.0),
-    ParamSpec("range_noise", 0.015, "the sensor's range noise 1 sigma [m]", 0.0, 1.0),
-    ParamSpec("rpm", 600.0, "the sensor's head speed [rpm]", 300.0, 1200.0),
-    ParamSpec("seed", 2, "seed of k-means' initialization", 0, 2**31 - 1),
-    ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
-)
+from ..core.config import TRACKER_PARAMETERS, build_tracker
+from ..core.tracker import STATUS_MALFORMED, STATUS_OK, Detection
 
 
 class TrackerNode(Node):
@@ -43,18 +30,12 @@ class TrackerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, TRACKER_PARAMETERS)
-        config = TrackerConfig(p["cable_length"], tuple(p["box_size"]), p["min_points"], p["clusters"],
-                               p["ground_margin"], p["cable_margin"], p["surface_bias_correction"],
-                               tuple(p["mount_offset"]), p["min_range"], p["range_noise"], p["rpm"], p["seed"])
-        try:
-            self.tracker = PayloadTracker(config)
-        except ValueError as exc:
-            raise ParameterRangeError(str(exc)) from exc
+        self.tracker = build_tracker(p)
         self.counters = {"frames": 0, "valid": 0, "invalid": 0, "malformed": 0, "non_finite_points": 0}
         self._pub = self.create_publisher(PayloadDetection, "slung/payload/detection", stream_qos(True))
         self._diag = Diagnostics(self)
         self.create_subscription(PointCloud2, "slung/lidar/points", self._on_cloud, stream_qos(p["lockstep"]))
-        self.get_logger().info(f"tracker ready: L={config.cable_length} m, k={config.clusters}")
+        self.get_logger().info(f"tracker ready: L={p['cable_length']} m, k={p['clusters']}")
 
     def _on_cloud(self, msg: PointCloud2) -> None:
         stamp_ns = from_time_msg(msg.header.stamp)

@@ -13,26 +13,17 @@ from collections import deque
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2, PointField
-from slung_msgs.msg import SlungState
 
-from slung_sim.nodes.common import (Diagnostics, ParameterRangeError, ParamSpec, declare_parameters,
-                                    from_time_msg, run_node, stream_qos, to_time_msg)
+from slung_msgs.msg import SlungState
+from slung_ros.diagnostics import Diagnostics
+from slung_ros.executors import run_node
+from slung_ros.parameters import declare_parameters
+from slung_ros.qos import stream_qos
+from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core import cloud
-from ..core.vlp16 import SceneConfig, Vlp16Config, cast, interpolate_trajectory, scan_pattern
-
-VLP16_PARAMETERS = (
-    ParamSpec("rpm", 600.0, "head speed [rpm]; 600 rpm = 10 Hz scans, 0.2° azimuth step", 300.0, 1200.0),
-    ParamSpec("range_noise", 0.015, "range noise 1 sigma [m]", 0.0, 1.0),
-    ParamSpec("min_range", 0.5, "blind zone: no return closer than this [m]", 0.0, 10.0),
-    ParamSpec("max_range", 100.0, "maximum range [m]", 1.0, 200.0),
-    ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
-    ParamSpec("box_size", [0.2, 0.2, 0.15], "payload box size x, y, z (z along the cable) [m]", 0.01, 5.0, 3),
-    ParamSpec("cable_radius", 0.003, "cable radius [m]", 0.0, 0.1),
-    ParamSpec("ground_z", 0.0, "height of the ground plane in map [m]", -100.0, 100.0),
-    ParamSpec("seed", 1, "seed of the range noise", 0, 2**31 - 1),
-    ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
-)
+from ..core.config import VLP16_PARAMETERS, build_sensor
+from ..core.vlp16 import cast, interpolate_trajectory, scan_pattern
 
 
 class Vlp16Node(Node):
@@ -43,13 +34,7 @@ class Vlp16Node(Node):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, VLP16_PARAMETERS)
-        self.sensor = Vlp16Config(p["rpm"], p["range_noise"], p["min_range"], p["max_range"], tuple(p["mount_offset"]))
-        self.scene = SceneConfig(tuple(p["box_size"]), p["cable_radius"], p["ground_z"])
-        try:
-            self.sensor.validate()
-            self.scene.validate()
-        except ValueError as exc:
-            raise ParameterRangeError(str(exc)) from exc
+        self.sensor, self.scene = build_sensor(p)
         self.pattern = scan_pattern(self.sensor.rpm)
         self.rng = np.random.default_rng(p["seed"])
         self._period_ns = int(round(self.sensor.period * 1e9))

@@ -6,14 +6,14 @@ the plant node the single form. Time is kept in integer nanoseconds so that stam
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
-from . import dynamics
-from .dynamics import SlungParams
-from .vehicle import QDroneActuation
+from slung_model import dynamics
+from slung_model.actuation import QDroneActuation
+from slung_model.dynamics import SlungParams
 
 #: A tension below this (N) flags the cable as slack; the margin only hides round-off at zero.
 SLACK_TENSION_N = -1e-6

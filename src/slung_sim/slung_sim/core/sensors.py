@@ -10,26 +10,18 @@ releases a sample only ``delay`` after that (transport delay, thesis §6.1.1: �
 """
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
+import math
 
 import numpy as np
+
+from slung_model.rotations import quaternion_multiply, rotate_into_body
 
 
 def sensor_generators(seed: int, count: int) -> list[np.random.Generator]:
     """``count`` independent generators from one seed."""
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(count)]
-
-
-def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a ⊗ b of (w, x, y, z) quaternions."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
 
 
 def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
@@ -151,30 +143,3 @@ class Imu:
                          specific_force + self.accel_noise * _as_column(noise[6:9], omega))
 
 
-def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """Rᵀ v for the rotation (body → world) of the unit quaternion (w, x, y, z); (4,)/(3,) or batches."""
-    w, x, y, z = quat.tolist() if quat.ndim == 1 else quat
-    vx, vy, vz = vector.tolist() if vector.ndim == 1 else vector
-    # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
-    ux, uy, uz = -x, -y, -z
-    cx = uy * vz - uz * vy + w * vx
-    cy = uz * vx - ux * vz + w * vy
-    cz = ux * vy - uy * vx + w * vz
-    return np.array([vx + 2.0 * (uy * cz - uz * cy), vy + 2.0 * (uz * cx - ux * cz), vz + 2.0 * (ux * cy - uy * cx)])
-
-
-def rotation_matrix(quat: np.ndarray) -> np.ndarray:
-    """3×3 rotation matrix (body → world) of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = quat
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def rotation_matrices(q: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) rotation matrices (body → world) of (N, 4) unit quaternions (w, x, y, z)."""
-    w, x, y, z = np.asarray(q, dtype=float).T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1)], axis=1)

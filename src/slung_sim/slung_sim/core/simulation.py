@@ -12,7 +12,7 @@ from .wind import DrydenWind, WindConfig
 
 @dataclass
 class SensorConfig:
-    """Noise and timing of the drone's sensors (thesis §6.1.1; REFERENCE.md)."""
+    """Noise and timing of the drone's sensors (thesis §6.1.1); the plant node's defaults."""
 
     mocap_rate: float = 100.0                 # Hz
     mocap_delay: float = 0.01                 # s

@@ -11,8 +11,8 @@ Seeded; one gust realization is shared by every vehicle of a batch (common rando
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 

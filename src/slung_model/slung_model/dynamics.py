@@ -13,7 +13,7 @@ plus a rank-one term, it is inverted exactly with the Sherman-Morrison formula i
 The drone's attitude obeys Euler's rigid-body equations (thesis eqs. 6.39-6.41, written here
 in the body frame with the gyroscopic term ω × Iω) and the body rates are integrated to a unit
 quaternion (no small-angle Euler rates). Thrust acts along body z (thesis eq. 6.42); body
-torques and thrust come from the QDrone mixing matrix (thesis eq. 6.38, see ``vehicle``).
+torques and thrust come from the QDrone mixing matrix (thesis eq. 6.38, see ``actuation``).
 
 State layout (``STATE_SIZE`` rows, optionally a trailing batch axis of N columns):
     0..4   q   = xd, yd, zd, xp, yp                  [m]
@@ -27,11 +27,13 @@ line is a length-N numpy operation). The same lines of physics serve both.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
+import math
 from typing import Any, Sequence
 
 import numpy as np
+
+from .parameters import default
 
 STATE_SIZE = 17
 Q_SLICE = slice(0, 5)
@@ -43,16 +45,16 @@ GENERALIZED_NAMES = ("xd", "yd", "zd", "xp", "yp")
 
 @dataclass(frozen=True)
 class SlungParams:
-    """Physical constants of the drone + payload (REFERENCE.md, thesis §6.2.1-6.2.2)."""
+    """Physical constants of the drone + payload (thesis §6.2.1-6.2.2; defaults: ``parameters``)."""
 
-    drone_mass: float = 1.1          # M [kg]
-    payload_mass: float = 0.175      # m [kg]
-    cable_length: float = 1.0        # L [m]
-    damping: float = 0.0073          # b [N s/m], Rayleigh dissipation on the relative velocity
-    gravity: float = 9.81            # g [m/s²]
-    inertia_x: float = 0.01          # Ix [kg m²]
-    inertia_y: float = 0.0082        # Iy [kg m²]
-    inertia_z: float = 0.0148        # Iz [kg m²]
+    drone_mass: float = default("drone_mass")        # M [kg]
+    payload_mass: float = default("payload_mass")    # m [kg]
+    cable_length: float = default("cable_length")    # L [m]
+    damping: float = default("damping")              # b [N s/m], Rayleigh, on the relative velocity
+    gravity: float = default("gravity")              # g [m/s²]
+    inertia_x: float = default("inertia_x")          # Ix [kg m²]
+    inertia_y: float = default("inertia_y")          # Iy [kg m²]
+    inertia_z: float = default("inertia_z")          # Iz [kg m²]
     fixed_drone: bool = False        # pendulum rig (thesis §3.1/§4.3.1): the drone does not move
 
     def validate(self) -> None:

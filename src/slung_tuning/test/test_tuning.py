@@ -6,12 +6,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from slung_control.testing import thesis_step_problem
-from slung_control.core.closed_loop import LoopRecord
 from slung_control.core.gains import DEFAULT_GAINS
-from slung_control.core.objective import FAILED_COST, chattering
 from slung_control.core.smc import saturation
 from slung_sim.core.wind import DrydenWind, WindConfig
+from slung_tuning.closed_loop import LoopRecord
+from slung_tuning.objective import FAILED_COST, chattering
+from slung_tuning.testing import thesis_step_problem
 
 
 def start_vector(mode):

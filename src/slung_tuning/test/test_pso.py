@@ -2,11 +2,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pyswarms  # a test dependency (requirements/test.txt), installed by every set-up
 import pytest
 
-from slung_control.core.pso import ParticleSwarm, PsoConfig, SwarmState
-
-import pyswarms  # a test dependency (requirements/test.txt), installed by every set-up
+from slung_tuning.pso import ParticleSwarm, PsoConfig, SwarmState
 
 DIM, SWARM, ITERATIONS, SEEDS = 10, 100, 500, range(12)
 #: Clerc-Kennedy coefficients for both libraries, and pyswarms' default (periodic) boundary handling.

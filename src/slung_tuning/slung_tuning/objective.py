@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import euler_from_quaternion
+from slung_model.rotations import euler_from_quaternion
 
 #: Cost of a particle whose plant left the model's domain (diverged).
 FAILED_COST = 1e4

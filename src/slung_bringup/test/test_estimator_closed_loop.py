@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from slung_control.core.closed_loop import ClosedLoop
 from slung_control.core.controller import CascadeController, ControllerConfig
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory, Waypoint
 from slung_estimation.core.estimator import EstimatorConfig, SlungEstimator
-from slung_sim.core import dynamics
+from slung_model import dynamics
 from slung_sim.core.plant import PlantConfig
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
+from slung_tuning.closed_loop import ClosedLoop
 
 PAYLOAD_SIGMA = np.sqrt([8e-5, 9e-6])
 
@@ -104,7 +104,7 @@ def test_late_and_non_finite_measurements_are_counted_not_applied():
 def test_pendulum_filter_tracks_the_rig_within_the_thesis_bounds():
     """Thesis §4.3.1.2 rig: L 1.71 m, m 0.65 kg, y0 0.65 m; LiDAR-like x, y at 10 Hz."""
     from slung_estimation.core.estimator import PendulumConfig, PendulumEstimator
-    from slung_sim.core.dynamics import SlungParams
+    from slung_model.dynamics import SlungParams
     from slung_sim.core.plant import SlungPlant
 
     params = SlungParams(payload_mass=0.65, cable_length=1.71, fixed_drone=True)

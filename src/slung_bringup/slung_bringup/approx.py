@@ -6,7 +6,7 @@ import pathlib
 import numpy as np
 from scipy import signal
 
-from .fractional import APPROXIMATIONS, fractional_zpk
+from slung_control.core.fractional import APPROXIMATIONS, fractional_zpk
 
 ORDERS = (1, 3, 7)
 BAND = (1e-3, 1e3)

@@ -7,20 +7,22 @@ it, so the one matrix below is the single source of both.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
+
+from .parameters import default
 
 
 @dataclass(frozen=True)
 class QDroneActuation:
     """Actuator constants: Kf max thrust per motor [N], Kt torque per propeller [N m], arm lengths [m]."""
 
-    kf: float = 5.11
-    kt: float = 0.0487
-    l_roll: float = 0.2    # motor centre-to-centre distance along body y (not given by the thesis)
-    l_pitch: float = 0.2   # motor centre-to-centre distance along body x (not given by the thesis)
+    kf: float = default("kf")
+    kt: float = default("kt")
+    l_roll: float = default("l_roll")    # motor distance along body y (not given by the thesis)
+    l_pitch: float = default("l_pitch")  # motor distance along body x (not given by the thesis)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range constant."""
@@ -47,6 +49,6 @@ class QDroneActuation:
         """u = M⁻¹ [F, τx, τy, τz] (thesis eq. 6.37), unclipped; shape (4,) or (4, N)."""
         return np.linalg.solve(self.matrix(), np.asarray(wrench, dtype=float))
 
-    def hover_throttle(self, total_mass: float, gravity: float = 9.81) -> float:
+    def hover_throttle(self, total_mass: float, gravity: float = default("gravity")) -> float:
         """Equal throttle on all motors whose thrust carries ``total_mass``: (M+m) g / (4 Kf)."""
         return total_mass * gravity / (4.0 * self.kf)

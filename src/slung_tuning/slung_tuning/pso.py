@@ -12,10 +12,10 @@ a resumed run continues exactly as the uninterrupted one would have.
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, field
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 

@@ -1,14 +1,14 @@
 """Test helpers (ROS-free): the thesis_step closed loop as a ``TuningProblem`` without bringup."""
 from __future__ import annotations
 
-from slung_sim.core import dynamics
+from slung_control.core.controller import ControllerConfig
+from slung_control.core.gains import DEFAULT_GAINS
+from slung_control.core.trajectory import StepTrajectory, Waypoint
+from slung_model import dynamics
 from slung_sim.core.plant import PlantConfig
 from slung_sim.core.simulation import SensorConfig
 
-from .core.controller import ControllerConfig
-from .core.gains import DEFAULT_GAINS
-from .core.trajectory import StepTrajectory, Waypoint
-from .core.tuning import TuningProblem, step_targets
+from .tuning import TuningProblem, step_targets
 
 
 def thesis_step_problem(mode: str = "io", duration: float = 30.0, step_time: float = 5.0, seed: int = 0,

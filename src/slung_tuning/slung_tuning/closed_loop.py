@@ -18,11 +18,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from slung_control.core.controller import ControllerOutput
+from slung_control.core.mixer import Mixer
+from slung_control.core.trajectory import StepTrajectory
+from slung_model.rotations import euler_from_quaternion
 from slung_sim.core.simulation import StepOutputs, VehicleSimulation
-
-from .controller import ControllerOutput, euler_from_quaternion
-from .mixer import Mixer
-from .trajectory import StepTrajectory
 
 
 class LoopObserver(Protocol):

@@ -12,17 +12,17 @@ from typing import Any
 
 import numpy as np
 
-from slung_sim.core import dynamics
+from slung_control.core.controller import ControllerConfig, make_controller
+from slung_control.core.gains import from_flat
+from slung_control.core.mixer import Mixer
+from slung_control.core.trajectory import StepTrajectory
+from slung_model import dynamics
 from slung_sim.core.plant import PlantConfig, PlantModelError
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_sim.core.wind import WindConfig
 
 from .closed_loop import ClosedLoop, LoopRecord
-from .controller import ControllerConfig, make_controller
-from .gains import from_flat
-from .mixer import Mixer
 from .objective import StepObjective, StepTargets
-from .trajectory import StepTrajectory
 
 
 @dataclass(frozen=True)

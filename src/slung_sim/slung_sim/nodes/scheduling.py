@@ -1,0 +1,100 @@
+"""When the plant node advances: lockstep on motor commands, or free-running on wall time.
+
+Both schedulers own a wall timer of the node and call back into it: ``advance()`` steps the
+plant once, ``finished()`` tells whether it reached its end, ``republish()`` re-sends the current
+outputs. The node itself only converts messages and counts.
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from rclpy.node import Node
+
+
+class LockstepScheduler:
+    """Advance on the motor command for the current step; hold the last one after a timeout.
+
+    If no command arrives within ``timeout`` wall seconds after the first one was seen, the plant
+    advances with the last command held and ``missed`` counts it. Before the first command the
+    current outputs are re-published at that period, so subscribers that joined late are served.
+    """
+
+    def __init__(self, node: Node, timeout: float, advance: Callable[[], None],
+                 finished: Callable[[], bool], republish: Callable[[], None]):
+        self._timeout = timeout
+        self._advance = advance
+        self._finished = finished
+        self._republish = republish
+        self._node = node
+        self.seen_command = False
+        self.missed = 0
+        self._last_advance_wall = time.monotonic()
+        self._timer = node.create_timer(timeout, self._on_timeout)
+
+    def on_command(self) -> None:
+        """Advance now: the command for the current step has arrived."""
+        self.seen_command = True
+        self._step()
+
+    def _step(self) -> None:
+        self._last_advance_wall = time.monotonic()
+        self._advance()
+
+    def _on_timeout(self) -> None:
+        if time.monotonic() - self._last_advance_wall < self._timeout:
+            return
+        if not self.seen_command:
+            self._republish()
+            self._last_advance_wall = time.monotonic()
+            return
+        if self._finished():
+            return
+        self.missed += 1
+        self._node.get_logger().warn(
+            f"no motor command within {self._timeout} s: holding the last one "
+            f"(missed_steps={self.missed})", throttle_duration_sec=1.0)
+        self._step()
+
+    def stop(self) -> None:
+        """Cancel the timeout timer."""
+        self._timer.cancel()
+
+
+class FreeRunningScheduler:
+    """Step on a 1 ms wall timer so that sim time follows wall time × ``real_time_factor``.
+
+    At most 10 ms of sim time per tick; when the machine cannot keep the factor, the schedule is
+    re-based instead of piling up a backlog that would starve every other callback (``overruns``).
+    """
+
+    def __init__(self, node: Node, rate: float, real_time_factor: float,
+                 advance: Callable[[], None], finished: Callable[[], bool],
+                 now_ns: Callable[[], int]):
+        self._rtf = real_time_factor
+        self._advance = advance
+        self._finished = finished
+        self._now_ns = now_ns
+        self._max_steps_per_tick = max(1, int(round(0.01 * rate)))
+        self._wall_start = time.monotonic()
+        self._sim_at_wall_start = now_ns()
+        self.overruns = 0
+        self._timer = node.create_timer(0.001, self._on_tick)
+
+    def on_command(self) -> None:
+        """A command only replaces the held throttle; time drives the steps."""
+
+    def _on_tick(self) -> None:
+        due_ns = self._sim_at_wall_start + (time.monotonic() - self._wall_start) * self._rtf * 1e9
+        for _ in range(self._max_steps_per_tick):
+            if self._now_ns() + 1 > due_ns or self._finished():
+                return
+            self._advance()
+        if self._now_ns() + 1 <= due_ns:
+            self.overruns += 1
+            self._wall_start = time.monotonic()
+            self._sim_at_wall_start = self._now_ns()
+
+    def stop(self) -> None:
+        """Cancel the stepping timer (an executor can then go idle)."""
+        self._timer.cancel()
