@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): one controller step (IO and FO) and one mixer step, as a ratio to the
-1 ms control period, plus the batched controller (100 controllers per call) for the tuner.
+"""Benchmark (not a test): controller (IO, FO) and mixer steps against the 1 ms period.
+
+One controller step (IO and FO) and one mixer step, as a ratio to the 1 ms control period, plus the
+batched controller (100 controllers per call) for the tuner.
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/control.py``.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,22 +19,31 @@ from slung_control.core.mixer import Mixer
 PERIOD = 1e-3
 
 
-
-
 def main() -> None:
     print("| what | per call | share of the 1 ms period |")
     print("|---|---|---|")
     for mode in ("io", "fo"):
         c = CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
-        t = best_of(lambda: c.step((0.0, 0.0, 1.3), [0.0, 0.0, 1.1], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0]))
-        print(f"| controller step, {mode.upper()} (Oustaloup N=5 for FO) | {t * 1e6:.1f} µs | {t / PERIOD:.1%} |")
+        t = best_of(
+            lambda: c.step((0.0, 0.0, 1.3), [0.0, 0.0, 1.1], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        )
+        print(
+            f"| controller step, {mode.upper()} (Oustaloup N=5 for FO) | {t * 1e6:.1f} µs | "
+            f"{t / PERIOD:.1%} |"
+        )
         n = 100
         batch = CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
         batch.reset(np.zeros(n))
         z, o = np.zeros(n), np.ones(n)
-        tb = best_of(lambda: batch.step((z, z, o * 1.3), [z, z, o * 1.1], [o, z, z, z], [z, z, z]), number=500)
-        print(f"| controller step, {mode.upper()}, batch of {n} | {tb * 1e6:.1f} µs | {tb / PERIOD:.1%} "
-              f"({tb / n * 1e6:.2f} µs per controller) |")
+        tb = best_of(
+            lambda: batch.step((z, z, o * 1.3), [z, z, o * 1.1], [o, z, z, z], [z, z, z]),
+            number=500,
+        )
+        print(
+            f"| controller step, {mode.upper()}, batch of {n} | {tb * 1e6:.1f} µs | "
+            f"{tb / PERIOD:.1%} "
+            f"({tb / n * 1e6:.2f} µs per controller) |"
+        )
     m = Mixer()
     w = np.array([12.5, 0.01, -0.01, 0.0])
     t = best_of(lambda: m.mix(w), number=2000)

@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): one EKF predict (van Loan over 5 ms, analytic Jacobians, RK4) plus one
-pose update of the 10-state model, and filterpy's ExtendedKalmanFilter doing the same matrix work
+"""Benchmark (not a test): one EKF predict + update against filterpy's.
+
+One EKF predict (van Loan over 5 ms, analytic Jacobians, RK4) plus one pose update of the 10-state
+model, and filterpy's ExtendedKalmanFilter doing the same matrix work
 (given the same A, Q, H, R) in the same run.
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/ekf.py``.
 """
+
 from __future__ import annotations
 
 from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
@@ -43,11 +46,19 @@ def main() -> None:
     t_vl = best_of(lambda: van_loan(G, B, Qu, 0.005), number=300)
     t_ref = best_of(step_filterpy, number=300)
     print("| what | per call |\n|---|---|")
-    print(f"| slung EKF predict (Jacobians + van Loan + RK4) + pose update | {t_ours * 1e3:.3f} ms |")
+    print(
+        f"| slung EKF predict (Jacobians + van Loan + RK4) + pose update | {t_ours * 1e3:.3f} ms |"
+    )
     print(f"|   of which the analytic Jacobians G, B | {t_jac * 1e3:.3f} ms |")
     print(f"|   of which van Loan (expm of 20x20) | {t_vl * 1e3:.3f} ms |")
-    print(f"| filterpy EKF predict + update with A, Q given (no linearization) | {t_ref * 1e3:.3f} ms |")
-    print(f"| ratio slung / filterpy | {t_ours / t_ref:.1f}x (slung also linearizes and discretizes) |")
+    print(
+        f"| filterpy EKF predict + update with A, Q given (no linearization) | {t_ref * 1e3:.3f} "
+        "ms |"
+    )
+    print(
+        f"| ratio slung / filterpy | {t_ours / t_ref:.1f}x (slung also linearizes and "
+        "discretizes) |"
+    )
 
 
 if __name__ == "__main__":

@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): the VLP-16 ray caster, the tracker, its clustering step against
-scikit-learn's KMeans on the same points, and the cost of building + publishing a scan.
+"""Benchmark (not a test): the VLP-16 ray caster and the tracker.
+
+The caster, the tracker, its clustering step against scikit-learn's KMeans on the same points, and
+the cost of building + publishing a scan.
 
 Run: ``make bench`` (installs scikit-learn) or ``source tools/env.sh && python bench/lidar.py``.
 """
+
 from __future__ import annotations
 
 import warnings
@@ -32,10 +35,18 @@ def main() -> None:
     gated = (scan.points[(rng_l >= near) & (rng_l <= far)]).astype(float)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        t_kmeans2 = best_of(lambda: kmeans2(gated, 2, minit="++", seed=np.random.default_rng(1)), number=50)
+        t_kmeans2 = best_of(
+            lambda: kmeans2(gated, 2, minit="++", seed=np.random.default_rng(1)), number=50
+        )
     print("| what | per call |\n|---|---|")
-    print(f"| cast one revolution ({PATTERN.direction.shape[0] * 16} rays, {len(scan.points)} returns) | {t_cast * 1e3:.2f} ms |")
-    print(f"| tracker on that scan ({len(gated)} points in the range window) | {t_track * 1e3:.2f} ms |")
+    print(
+        f"| cast one revolution ({PATTERN.direction.shape[0] * 16} rays, {len(scan.points)} "
+        f"returns) | {t_cast * 1e3:.2f} ms |"
+    )
+    print(
+        f"| tracker on that scan ({len(gated)} points in the range window) | {t_track * 1e3:.2f} "
+        "ms |"
+    )
     print(f"| scipy kmeans2, k=2, ++ init | {t_kmeans2 * 1e3:.3f} ms |")
     try:
         from sklearn.cluster import KMeans
@@ -46,7 +57,9 @@ def main() -> None:
         print(f"| ratio scikit-learn / kmeans2 | {t_sklearn / t_kmeans2:.1f}x |")
     except ImportError:
         print("| scikit-learn KMeans | not installed (make bench installs it) |")
-    t_pack = best_of(lambda: cloud.pack(scan.points, scan.intensity, scan.ring, scan.time), number=50)
+    t_pack = best_of(
+        lambda: cloud.pack(scan.points, scan.intensity, scan.ring, scan.time), number=50
+    )
     print(f"| pack {len(scan.points)} points into one buffer | {t_pack * 1e3:.2f} ms |")
     try:
         import rclpy
@@ -61,10 +74,23 @@ def main() -> None:
 
         def publish():
             data = cloud.pack(scan.points, scan.intensity, scan.ring, scan.time)
-            pub.publish(PointCloud2(height=1, width=len(scan.points), fields=fields, point_step=22,
-                                    row_step=len(data), data=data, is_dense=True))
+            pub.publish(
+                PointCloud2(
+                    height=1,
+                    width=len(scan.points),
+                    fields=fields,
+                    point_step=22,
+                    row_step=len(data),
+                    data=data,
+                    is_dense=True,
+                )
+            )
+
         t_pub = best_of(publish, number=20)
-        print(f"| build + publish the PointCloud2 ({len(scan.points) * 22 / 1024:.0f} KiB, no subscriber) | {t_pub * 1e3:.2f} ms |")
+        print(
+            f"| build + publish the PointCloud2 ({len(scan.points) * 22 / 1024:.0f} KiB, no "
+            f"subscriber) | {t_pub * 1e3:.2f} ms |"
+        )
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
     except ImportError:

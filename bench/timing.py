@@ -1,4 +1,5 @@
 """The timing helper every benchmark here uses (best mean of several repeats)."""
+
 from __future__ import annotations
 
 import time

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): the tuner's batched swarm evaluation against the same particles one by one.
+"""Benchmark (not a test): the tuner's batched swarm against the same particles one by one.
 
 Both sides fly the same particles through the same core (plant, sensors, operators, controller,
 mixer, objective) for ``DURATION`` sim seconds, in this process, in this run:
-- one by one: ``TuningProblem.evaluate_one`` per particle, the single-vehicle float path the nodes run
+- one by one: ``TuningProblem.evaluate_one`` per particle, the single-vehicle float path the nodes
+run
   (the fastest way the core flies one vehicle);
 - batched: ``TuningProblem.evaluate`` on all particles at once (one column per particle).
 The ratio is per particle. Also shown: one particle through the batch path (a batch of 1). The wall
@@ -11,6 +12,7 @@ time of a full tuning is measured by ``slung tune`` itself (tune.json, README).
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/tune.py [duration]``.
 """
+
 from __future__ import annotations
 
 import sys
@@ -39,20 +41,28 @@ def seconds(fn) -> float:
 
 def main() -> None:
     print(f"{DURATION:g} s flights of thesis_step (step at 1 s), costs per particle")
-    print("| controller | one by one (float path) | batch of 1 | batch of 100 | ratio @100 | batch of 300 | "
-          "ratio @300 |")
+    print(
+        "| controller | one by one (float path) | batch of 1 | batch of 100 | ratio @100 | batch "
+        "of 300 | "
+        "ratio @300 |"
+    )
     print("|---|---|---|---|---|---|---|")
     for mode in ("io", "fo", "smc"):
         problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
         names, swarm = particles(mode, 300)
-        single = seconds(lambda: [problem.evaluate_one(names, p) for p in swarm[:SINGLES]]) / SINGLES
+        single = (
+            seconds(lambda: [problem.evaluate_one(names, p) for p in swarm[:SINGLES]]) / SINGLES
+        )
         batch_of_one = seconds(lambda: problem.evaluate(names, swarm[:1]))
         per = {}
         for n in (100, 300):
             per[n] = seconds(lambda: problem.evaluate(names, swarm[:n])) / n
-        print(f"| {mode.upper()} ({len(names)} gains) | {single * 1e3:.0f} ms | {batch_of_one * 1e3:.0f} ms | "
-              f"{per[100] * 1e3:.1f} ms | {single / per[100]:.1f}x | {per[300] * 1e3:.1f} ms | "
-              f"{single / per[300]:.1f}x |")
+        print(
+            f"| {mode.upper()} ({len(names)} gains) | {single * 1e3:.0f} ms | "
+            f"{batch_of_one * 1e3:.0f} ms | "
+            f"{per[100] * 1e3:.1f} ms | {single / per[100]:.1f}x | {per[300] * 1e3:.1f} ms | "
+            f"{single / per[300]:.1f}x |"
+        )
 
 
 if __name__ == "__main__":

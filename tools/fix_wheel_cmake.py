@@ -7,6 +7,7 @@ target whose INTERFACE_INCLUDE_DIRECTORIES does not exist, so ``rosidl_generate_
 fails at generate time. This rewrites those paths, in place, to this interpreter's.
 Idempotent: a second run finds nothing to change.
 """
+
 from __future__ import annotations
 
 import pathlib
@@ -16,7 +17,9 @@ import sysconfig
 
 import numpy
 
-_BUILD_MACHINE_NUMPY = re.compile(r"/opt/python/cp\d+-cp\d+/lib/python\d+\.\d+/site-packages/numpy/_core/include")
+_BUILD_MACHINE_NUMPY = re.compile(
+    r"/opt/python/cp\d+-cp\d+/lib/python\d+\.\d+/site-packages/numpy/_core/include"
+)
 _BUILD_MACHINE_PYTHON = re.compile(r"/opt/python/cp\d+-cp\d+/include/python\d+\.\d+")
 
 

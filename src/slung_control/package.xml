@@ -3,7 +3,7 @@
 <package format="3">
   <name>slung_control</name>
   <version>0.1.0</version>
-  <description>Flight control: fractional operators, IO/FO PID + PD cascade, SMC, mixer and trajectory nodes.</description>
+  <description>Flight control: fractional operators, IO/FO cascade, SMC, mixer, trajectory.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 

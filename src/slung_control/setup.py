@@ -1,4 +1,5 @@
 """ament_python package slung_control (ros2 pkg create layout)."""
+
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -18,7 +19,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="Flight control: fractional operators, IO/FO PID + PD cascade, SMC, mixer and trajectory nodes.",
+    description="Flight control: fractional operators, IO/FO cascade, SMC, mixer, trajectory.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -3,7 +3,7 @@
 <package format="3">
   <name>slung_estimation</name>
   <version>0.1.0</version>
-  <description>EKF of drone and payload (10-state, thesis eq. 4.28; 4-state pendulum rig) and its node.</description>
+  <description>EKF of drone and payload (thesis eq. 4.28; pendulum rig eq. 4.17), its node.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,4 +1,5 @@
 """ament_python package slung_estimation (ros2 pkg create layout)."""
+
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -18,7 +19,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="EKF of drone and payload (10-state, thesis eq. 4.28; 4-state pendulum rig) and its node.",
+    description="EKF of drone and payload (thesis eq. 4.28; pendulum rig eq. 4.17), its node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

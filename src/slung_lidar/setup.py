@@ -1,4 +1,5 @@
 """ament_python package slung_lidar (ros2 pkg create layout)."""
+
 from glob import glob
 
 from setuptools import find_packages, setup

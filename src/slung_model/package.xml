@@ -3,7 +3,7 @@
 <package format="3">
   <name>slung_model</name>
   <version>0.1.0</version>
-  <description>ROS-free model of the drone and its slung payload: physical parameters, dynamics and Jacobians, QDrone actuation, rotations and frames.</description>
+  <description>ROS-free model of drone and payload: parameters, dynamics, actuation, frames.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 

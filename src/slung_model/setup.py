@@ -1,4 +1,5 @@
 """ament_python package slung_model (ros2 pkg create layout)."""
+
 from setuptools import find_packages, setup
 
 PACKAGE = "slung_model"
@@ -15,7 +16,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="ROS-free model of the drone and its slung payload: physical parameters, dynamics and Jacobians, QDrone actuation, rotations and frames.",
+    description="ROS-free model of drone and payload: parameters, dynamics, actuation, frames.",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

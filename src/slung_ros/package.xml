@@ -3,7 +3,7 @@
 <package format="3">
   <name>slung_ros</name>
   <version>0.1.0</version>
-  <description>rclpy helpers shared by every slung node: ranged parameters, QoS, diagnostics, stamps, entry points.</description>
+  <description>rclpy helpers of every slung node: parameters, QoS, diagnostics, entry points.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 

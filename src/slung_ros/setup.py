@@ -1,4 +1,5 @@
 """ament_python package slung_ros (ros2 pkg create layout)."""
+
 from setuptools import find_packages, setup
 
 PACKAGE = "slung_ros"
@@ -15,7 +16,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="rclpy helpers shared by every slung node: ranged parameters, QoS, diagnostics, stamps, entry points.",
+    description="rclpy helpers of every slung node: parameters, QoS, diagnostics, entry points.",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

@@ -3,7 +3,7 @@
 <package format="3">
   <name>slung_sim</name>
   <version>0.1.0</version>
-  <description>Plant simulator: Lagrangian drone + cable-suspended payload, attitude dynamics, mocap and IMU sensors.</description>
+  <description>Plant simulator: drone + slung payload dynamics, attitude, mocap and IMU.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,4 +1,5 @@
 """ament_python package slung_sim (ros2 pkg create layout)."""
+
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -18,7 +19,7 @@ setup(
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="Plant simulator: Lagrangian drone + cable-suspended payload, attitude dynamics, mocap and IMU sensors.",
+    description="Plant simulator: drone + slung payload dynamics, attitude, mocap and IMU.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

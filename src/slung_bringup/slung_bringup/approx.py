@@ -1,4 +1,5 @@
 """Bode comparison of the s^α approximations (thesis §5.2.3, figs. 5.4 and 5.5). ROS-free."""
+
 from __future__ import annotations
 
 import pathlib
@@ -12,7 +13,9 @@ ORDERS = (1, 3, 7)
 BAND = (1e-3, 1e3)
 
 
-def approximation_errors(alpha: float, order: int, w: np.ndarray) -> dict[str, tuple[float, float]]:
+def approximation_errors(
+    alpha: float, order: int, w: np.ndarray
+) -> dict[str, tuple[float, float]]:
     """Worst magnitude [dB] and phase [deg] error against s^α over ``w`` for each method."""
     out = {}
     for method in APPROXIMATIONS:
@@ -26,14 +29,20 @@ def approximation_errors(alpha: float, order: int, w: np.ndarray) -> dict[str, t
 def write_approx_report(out: pathlib.Path, alpha: float = 0.5) -> str:
     """Figures ``approx_order_{1,3,7}.png`` and ``approx.md``; returns the markdown."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     w = np.logspace(-4, 4, 800)
-    lines = [f"# Approximations of s^{alpha} over [{BAND[0]:g}, {BAND[1]:g}] rad/s (thesis §5.2.3)", "",
-             "Order: N of Oustaloup (2N+1 zero/pole pairs), degree for CFE and Matsuda.", "",
-             "| order | band of the error | Oustaloup mag / phase | CFE mag / phase | Matsuda mag / phase |",
-             "|---|---|---|---|---|"]
+    lines = [
+        f"# Approximations of s^{alpha} over [{BAND[0]:g}, {BAND[1]:g}] rad/s (thesis §5.2.3)",
+        "",
+        "Order: N of Oustaloup (2N+1 zero/pole pairs), degree for CFE and Matsuda.",
+        "",
+        "| order | band of the error | Oustaloup mag / phase | CFE mag / phase | Matsuda mag / "
+        "phase |",
+        "|---|---|---|---|---|",
+    ]
     for order in ORDERS:
         fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         ax_m.semilogx(w, 20 * alpha * np.log10(w), "k", lw=2, label=f"s^{alpha}")
@@ -42,15 +51,23 @@ def write_approx_report(out: pathlib.Path, alpha: float = 0.5) -> str:
             _, h = signal.freqs_zpk(*fractional_zpk(alpha, method, *BAND, order), w)
             ax_m.semilogx(w, 20 * np.log10(np.abs(h)), label=method)
             ax_p.semilogx(w, np.degrees(np.unwrap(np.angle(h))))
-        ax_m.set_ylabel("magnitude [dB]"), ax_p.set_ylabel("phase [deg]"), ax_p.set_xlabel("ω [rad/s]")
+        (
+            ax_m.set_ylabel("magnitude [dB]"),
+            ax_p.set_ylabel("phase [deg]"),
+            ax_p.set_xlabel("ω [rad/s]"),
+        )
         ax_m.legend(), ax_m.grid(True, which="both"), ax_p.grid(True, which="both")
         fig.suptitle(f"s^{alpha}: order {order} (cf. thesis figs. 5.4/5.5)")
         fig.tight_layout()
         fig.savefig(out / f"approx_order_{order}.png", dpi=90)
         plt.close(fig)
         for low, high in ((1e-2, 1e2), (1e-1, 1e1)):
-            errors = approximation_errors(alpha, order, np.logspace(np.log10(low), np.log10(high), 400))
-            cells = " | ".join(f"{errors[m][0]:.2f} dB / {errors[m][1]:.2f}°" for m in APPROXIMATIONS)
+            errors = approximation_errors(
+                alpha, order, np.logspace(np.log10(low), np.log10(high), 400)
+            )
+            cells = " | ".join(
+                f"{errors[m][0]:.2f} dB / {errors[m][1]:.2f}°" for m in APPROXIMATIONS
+            )
             lines.append(f"| {order} | [{low:g}, {high:g}] | {cells} |")
     lines += [""] + [f"![order {o}](approx_order_{o}.png)" for o in ORDERS]
     text = "\n".join(lines) + "\n"

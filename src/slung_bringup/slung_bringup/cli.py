@@ -1,10 +1,11 @@
 """``slung``: the command line of the workspace (DESIGN.md §6 "Bringup").
 
-    slung run SCENARIO [--out DIR] [--set key=value ...] [--composed | --isolated]
-    slung report BAG [--out DIR]
-    slung bag info BAG
-    slung approx [--out DIR]
+slung run SCENARIO [--out DIR] [--set key=value ...] [--composed | --isolated]
+slung report BAG [--out DIR]
+slung bag info BAG
+slung approx [--out DIR]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,7 +22,7 @@ def _default_domain_id() -> int:
 
 
 def _scenario_or_none(args: argparse.Namespace, command: str):
-    """The scenario of ``args`` (name and --set overrides), or None after printing why not."""
+    """Return the scenario of ``args`` (name and --set overrides), or None after saying why."""
     try:
         return load_scenario(args.scenario, args.set)
     except ScenarioError as exc:
@@ -31,7 +32,7 @@ def _scenario_or_none(args: argparse.Namespace, command: str):
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario, record it, write summary.json, report.md and figures."""
-    from .core.report import DIFFERENCES_NOTE
+    from .core.thesis import DIFFERENCES_NOTE
     from .graph import annotate_bag, run_composed, run_isolated
 
     scenario = _scenario_or_none(args, "run")
@@ -43,8 +44,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         shutil.rmtree(bag)
     out.mkdir(parents=True, exist_ok=True)
     mode = "isolated" if args.isolated else "composed"
-    print(f"slung run: {scenario.name} ({scenario.description}), controller {scenario.controller_mode}, "
-          f"{scenario.duration:.1f} s, {mode}, seed {scenario.seed} -> {out}")
+    print(
+        f"slung run: {scenario.name} ({scenario.description}), controller "
+        f"{scenario.controller_mode}, "
+        f"{scenario.duration:.1f} s, {mode}, seed {scenario.seed} -> {out}"
+    )
     runner = run_isolated if args.isolated else run_composed
     from slung_model.parameters import ParameterRangeError
 
@@ -53,32 +57,58 @@ def cmd_run(args: argparse.Namespace) -> int:
     except (RuntimeError, ParameterRangeError, ScenarioError) as exc:
         print(f"slung run: {exc}", file=sys.stderr)
         return 1
-    annotate_bag(bag, {"scenario": scenario.name, "controller": scenario.controller_mode, "seed": scenario.seed,
-                       "wall_time_s": f"{outcome.wall_time_s:.3f}", "bag": str(bag), "graph": mode})
-    code = write_outputs(bag, out, scenario.step_time, DIFFERENCES_NOTE if scenario.name == "thesis_step" else "")
+    annotate_bag(
+        bag,
+        {
+            "scenario": scenario.name,
+            "controller": scenario.controller_mode,
+            "seed": scenario.seed,
+            "wall_time_s": f"{outcome.wall_time_s:.3f}",
+            "bag": str(bag),
+            "graph": mode,
+        },
+    )
+    code = write_outputs(
+        bag, out, scenario.step_time, DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
+    )
     if outcome.interrupted:
-        print("slung run: interrupted; the bag holds everything up to the interruption", file=sys.stderr)
+        print(
+            "slung run: interrupted; the bag holds everything up to the interruption",
+            file=sys.stderr,
+        )
         return 130
     return code
 
 
 def write_outputs(bag: pathlib.Path, out: pathlib.Path, step_time: float, notes: str = "") -> int:
     """summary.json, report.md and figures of a bag into ``out``; prints where they are."""
-    from .core.report import load_series, plot_run, report_markdown, summarize, write_summary
+    from .core.figures import plot_run
+    from .core.markdown import report_markdown
+    from .core.series import load_series
+    from .core.summary import summarize, write_summary
 
     series = load_series(bag)
     summary = summarize(series, step_time)
     write_summary(out / "summary.json", summary)
-    figures = plot_run(series, out, f"{summary.get('scenario')}, {summary.get('controller')}", step_time)
+    figures = plot_run(
+        series, out, f"{summary.get('scenario')}, {summary.get('controller')}", step_time
+    )
     (out / "report.md").write_text(report_markdown(summary, figures, notes))
     p = summary["payload"]
-    print(f"  sim {summary['sim_time_s']:.2f} s in {summary['wall_time_s'] or float('nan'):.2f} s wall "
-          f"(real-time factor {summary['real_time_factor'] or float('nan'):.2f}), missed steps {summary['missed_steps']}")
+    print(
+        f"  sim {summary['sim_time_s']:.2f} s in {summary['wall_time_s'] or float('nan'):.2f} s "
+        "wall "
+        f"(real-time factor {summary['real_time_factor'] or float('nan'):.2f}), missed steps "
+        f"{summary['missed_steps']}"
+    )
     for axis in ("x", "y"):
         m = p[axis]
         if m["settling_time_s"] is not None or m["overshoot_pct"] is not None:
-            print(f"  payload {axis}: settling {m['settling_time_s']} s, overshoot {m['overshoot_pct']:.2f} %, "
-                  f"steady-state error {m['steady_state_error_m']:.4f} m")
+            print(
+                f"  payload {axis}: settling {m['settling_time_s']} s, overshoot "
+                f"{m['overshoot_pct']:.2f} %, "
+                f"steady-state error {m['steady_state_error_m']:.4f} m"
+            )
     print(f"  max swing {summary['max_swing_deg']:.1f} deg; bag {bag}; report {out / 'report.md'}")
     return 0
 
@@ -87,7 +117,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Rebuild summary.json, report.md and figures from a recorded bag."""
     bag = pathlib.Path(args.bag)
     if not (bag / "metadata.yaml").exists():
-        print(f"slung report: {bag} is not a rosbag2 directory (no metadata.yaml)", file=sys.stderr)
+        print(
+            f"slung report: {bag} is not a rosbag2 directory (no metadata.yaml)", file=sys.stderr
+        )
         return 2
     out = pathlib.Path(args.out) if args.out else bag.parent
     out.mkdir(parents=True, exist_ok=True)
@@ -124,12 +156,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError) as exc:
         print(f"slung replay: {exc}", file=sys.stderr)
         return 2
-    print(f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> {out / 'bag'}")
+    print(
+        f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> "
+        f"{out / 'bag'}"
+    )
     return write_outputs(out / "bag", out, args.step_time)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """The cable-length study: qdrone_tracking per length, RMS error against L."""
+    """Run the cable-length study: qdrone_tracking per length, RMS error against L."""
     from .sweep import run_sweep
 
     out = pathlib.Path(args.out)
@@ -146,7 +181,10 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
 
     try:
         with Reader(pathlib.Path(args.bag)) as reader:
-            print(f"bag: {args.bag}\nduration: {reader.duration * 1e-9:.3f} s\nmessages: {reader.message_count}")
+            print(
+                f"bag: {args.bag}\nduration: {reader.duration * 1e-9:.3f} s\nmessages: "
+                f"{reader.message_count}"
+            )
             for c in reader.connections:
                 print(f"  {c.topic:32s} {c.msgtype:40s} {c.msgcount:8d}")
     except Exception as exc:  # noqa: BLE001 - any reader error is reported, not raised
@@ -166,8 +204,13 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
 
     rclpy.init()
     try:
-        node = PlayerNode(parameter_overrides=[Parameter("bag", value=args.bag), Parameter("rate", value=args.rate),
-                                               Parameter("exclude", value=args.exclude or [""])])
+        node = PlayerNode(
+            parameter_overrides=[
+                Parameter("bag", value=args.bag),
+                Parameter("rate", value=args.rate),
+                Parameter("exclude", value=args.exclude or [""]),
+            ]
+        )
     except ParameterRangeError as exc:
         print(f"slung bag play: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
@@ -183,7 +226,7 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    """PSO tuning of one controller on a scenario; writes a gains YAML, a convergence plot, tune.json."""
+    """Tune one controller by PSO on a scenario; write gains YAML, convergence plot, tune.json."""
     import json
 
     from .tune import convergence_plot, default_config, tune, tuning_problem, write_gains_yaml
@@ -198,41 +241,74 @@ def cmd_tune(args: argparse.Namespace) -> int:
         return 2
     out = pathlib.Path(args.out or f"bags/tune/{args.controller}/gains.yaml")
     out.parent.mkdir(parents=True, exist_ok=True)
-    checkpoint = pathlib.Path(args.checkpoint) if args.checkpoint else out.with_suffix(".checkpoint.json")
+    checkpoint = (
+        pathlib.Path(args.checkpoint) if args.checkpoint else out.with_suffix(".checkpoint.json")
+    )
     config = default_config(args.iterations, args.swarm, args.seed)
-    print(f"slung tune: {args.controller} on {scenario.name} ({scenario.duration:g} s), seed {args.seed}, "
-          f"checkpoint {checkpoint}" + (" (resuming)" if checkpoint.exists() else ""))
+    print(
+        f"slung tune: {args.controller} on {scenario.name} ({scenario.duration:g} s), seed "
+        f"{args.seed}, "
+        f"checkpoint {checkpoint}" + (" (resuming)" if checkpoint.exists() else "")
+    )
     try:
         outcome = tune(problem, args.controller, config, args.workers, checkpoint, args.bounds)
     except ValueError as exc:
         print(f"slung tune: {exc}", file=sys.stderr)
         return 2
     r = outcome.result
-    write_gains_yaml(out, args.controller, outcome.gains,
-                     f"slung tune --controller {args.controller} --seed {args.seed} on {scenario.name}: "
-                     f"cost {r.best_cost:.4f} (start {outcome.initial_cost:.4f}), {r.iterations} iterations, {r.reason}")
+    write_gains_yaml(
+        out,
+        args.controller,
+        outcome.gains,
+        f"slung tune --controller {args.controller} --seed {args.seed} on {scenario.name}: "
+        f"cost {r.best_cost:.4f} (start {outcome.initial_cost:.4f}), {r.iterations} iterations, "
+        f"{r.reason}",
+    )
     convergence_plot({args.controller: r.history}, out.with_name("convergence.png"))
-    info = {"controller": args.controller, "scenario": scenario.name, "seed": args.seed,
-            "swarm_size": config.size_for(len(outcome.names)), "tuned": outcome.names,
-            "iterations": r.iterations, "stop_reason": r.reason, "initial_cost": outcome.initial_cost,
-            "best_cost": r.best_cost, "history": r.history, "wall_time_s": outcome.wall_time_s,
-            "evaluations": outcome.evaluations, "workers": args.workers, "gains": outcome.gains}
+    info = {
+        "controller": args.controller,
+        "scenario": scenario.name,
+        "seed": args.seed,
+        "swarm_size": config.size_for(len(outcome.names)),
+        "tuned": outcome.names,
+        "iterations": r.iterations,
+        "stop_reason": r.reason,
+        "initial_cost": outcome.initial_cost,
+        "best_cost": r.best_cost,
+        "history": r.history,
+        "wall_time_s": outcome.wall_time_s,
+        "evaluations": outcome.evaluations,
+        "workers": args.workers,
+        "gains": outcome.gains,
+    }
     out.with_name("tune.json").write_text(json.dumps(info, indent=2))
-    print(f"  cost {outcome.initial_cost:.4f} -> {r.best_cost:.4f} in {r.iterations} iterations ({r.reason}), "
-          f"{outcome.wall_time_s:.0f} s\n  wrote {out}, {out.with_name('convergence.png')}, {out.with_name('tune.json')}")
+    print(
+        f"  cost {outcome.initial_cost:.4f} -> {r.best_cost:.4f} in {r.iterations} iterations "
+        f"({r.reason}), "
+        f"{outcome.wall_time_s:.0f} s\n  wrote {out}, {out.with_name('convergence.png')}, "
+        f"{out.with_name('tune.json')}"
+    )
     return 0
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Tune IO, FO and SMC with one objective and seed, fly nominal / delayed / gusty, write compare.md."""
+    """Tune IO, FO and SMC with one objective and seed, fly them three ways, write compare.md."""
     from .compare import run_compare
 
     scenario = _scenario_or_none(args, "compare")
     if scenario is None:
         return 2
     out = pathlib.Path(args.out)
-    run_compare(scenario, out, args.iterations, args.swarm, args.seed, args.workers, graph=not args.no_graph,
-                modes=tuple(args.controllers))
+    run_compare(
+        scenario,
+        out,
+        args.iterations,
+        args.swarm,
+        args.seed,
+        args.workers,
+        graph=not args.no_graph,
+        modes=tuple(args.controllers),
+    )
     print(f"slung compare: wrote {out / 'compare.md'}, {out / 'compare.json'} and figures")
     return 0
 
@@ -248,32 +324,61 @@ def cmd_approx(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``slung``."""
-    parser = argparse.ArgumentParser(prog="slung", description="slung: drone + slung-payload ROS 2 workspace CLI")
+    """Return the argument parser of ``slung``."""
+    parser = argparse.ArgumentParser(
+        prog="slung", description="slung: drone + slung-payload ROS 2 workspace CLI"
+    )
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run a scenario in lockstep, record a bag, write summary and report")
+    run = sub.add_parser(
+        "run", help="run a scenario in lockstep, record a bag, write summary and report"
+    )
     run.add_argument("scenario", help="scenario name (thesis_step, ...) or a YAML path")
     run.add_argument("--out", help="output directory (default bags/<scenario>-<controller>)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override: <node>.<parameter>=v, a shared quantity (cable_length=...), seed=N, duration=S")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override: <node>.<parameter>=v, a shared quantity (cable_length=...), seed=N, "
+        "duration=S",
+    )
     group = run.add_mutually_exclusive_group()
-    group.add_argument("--composed", action="store_true", help="all nodes in one process, one executor (default)")
-    group.add_argument("--isolated", action="store_true", help="one process per node, resolved like ros2 run")
-    run.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the run (default: from the pid)")
+    group.add_argument(
+        "--composed", action="store_true", help="all nodes in one process, one executor (default)"
+    )
+    group.add_argument(
+        "--isolated", action="store_true", help="one process per node, resolved like ros2 run"
+    )
+    run.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID for the run (default: from the pid)",
+    )
     run.set_defaults(func=cmd_run)
-    report = sub.add_parser("report", help="rebuild summary.json, report.md and figures from a bag")
+    report = sub.add_parser(
+        "report", help="rebuild summary.json, report.md and figures from a bag"
+    )
     report.add_argument("bag")
     report.add_argument("--out", help="output directory (default: the bag's parent)")
     report.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
     report.set_defaults(func=cmd_report)
-    rep = sub.add_parser("replay", help="replay a bag's sensors through the estimator core (offline)")
+    rep = sub.add_parser(
+        "replay", help="replay a bag's sensors through the estimator core (offline)"
+    )
     rep.add_argument("bag")
     rep.add_argument("--out", help="output directory (default: <bag's parent>/replay)")
-    rep.add_argument("--set", action="append", default=[], metavar="ekf.NAME=VALUE", help="estimator parameter")
+    rep.add_argument(
+        "--set", action="append", default=[], metavar="ekf.NAME=VALUE", help="estimator parameter"
+    )
     rep.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
     rep.set_defaults(func=cmd_replay)
-    sweep = sub.add_parser("sweep", help="cable-length study: qdrone_tracking for several L, error against L")
-    sweep.add_argument("--lengths", type=float, nargs="+", default=[0.6, 0.8, 1.0, 1.5, 2.0, 2.5, 3.0])
+    sweep = sub.add_parser(
+        "sweep", help="cable-length study: qdrone_tracking for several L, error against L"
+    )
+    sweep.add_argument(
+        "--lengths", type=float, nargs="+", default=[0.6, 0.8, 1.0, 1.5, 2.0, 2.5, 3.0]
+    )
     sweep.add_argument("--duration", type=float, default=40.0, help="sim seconds per run")
     sweep.add_argument("--out", default="bags/sweep", help="output directory")
     sweep.add_argument("--domain-id", type=int, default=None)
@@ -283,35 +388,70 @@ def build_parser() -> argparse.ArgumentParser:
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")
     info.add_argument("bag")
     info.set_defaults(func=cmd_bag_info)
-    play = bag_sub.add_parser("play", help="publish a bag on its topics with /clock (feeds e.g. the ekf node)")
+    play = bag_sub.add_parser(
+        "play", help="publish a bag on its topics with /clock (feeds e.g. the ekf node)"
+    )
     play.add_argument("bag")
     play.add_argument("--rate", type=float, default=1.0, help="speed relative to the recording")
-    play.add_argument("--exclude", action="append", default=[], metavar="TOPIC", help="topic not to publish")
+    play.add_argument(
+        "--exclude", action="append", default=[], metavar="TOPIC", help="topic not to publish"
+    )
     play.set_defaults(func=cmd_bag_play)
-    tune = sub.add_parser("tune", help="PSO tuning of a controller (thesis 6.2.2); writes a gains YAML")
+    tune = sub.add_parser(
+        "tune", help="PSO tuning of a controller (thesis 6.2.2); writes a gains YAML"
+    )
     tune.add_argument("--controller", choices=("io", "fo", "smc"), default="io")
     tune.add_argument("--scenario", default="thesis_step", help="scenario to tune on")
-    tune.add_argument("--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))")
-    tune.add_argument("--iterations", type=int, default=30, help="iteration cap (the thesis's stall rule may stop earlier)")
+    tune.add_argument(
+        "--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))"
+    )
+    tune.add_argument(
+        "--iterations",
+        type=int,
+        default=30,
+        help="iteration cap (the thesis's stall rule may stop earlier)",
+    )
     tune.add_argument("--seed", type=int, default=0)
     tune.add_argument("--out", help="gains YAML (default bags/tune/<controller>/gains.yaml)")
-    tune.add_argument("--checkpoint", help="checkpoint file, resumed if present (default next to --out)")
-    tune.add_argument("--workers", type=int, default=2, help="processes, each flying one batch of the swarm")
-    tune.add_argument("--bounds", help="bounds YAML (default: slung_tuning's config/tuning_bounds.yaml)")
-    tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
+    tune.add_argument(
+        "--checkpoint", help="checkpoint file, resumed if present (default next to --out)"
+    )
+    tune.add_argument(
+        "--workers", type=int, default=2, help="processes, each flying one batch of the swarm"
+    )
+    tune.add_argument(
+        "--bounds", help="bounds YAML (default: slung_tuning's config/tuning_bounds.yaml)"
+    )
+    tune.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
+    )
     tune.set_defaults(func=cmd_tune)
-    compare = sub.add_parser("compare", help="tune IO, FO, SMC alike, fly nominal/delay/gust, write compare.md")
+    compare = sub.add_parser(
+        "compare", help="tune IO, FO, SMC alike, fly nominal/delay/gust, write compare.md"
+    )
     compare.add_argument("--scenario", default="thesis_step")
-    compare.add_argument("--controllers", nargs="+", choices=("io", "fo", "smc"), default=["io", "fo", "smc"])
-    compare.add_argument("--iterations", type=int, default=30, help="PSO iteration cap per controller")
-    compare.add_argument("--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))")
+    compare.add_argument(
+        "--controllers", nargs="+", choices=("io", "fo", "smc"), default=["io", "fo", "smc"]
+    )
+    compare.add_argument(
+        "--iterations", type=int, default=30, help="PSO iteration cap per controller"
+    )
+    compare.add_argument(
+        "--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))"
+    )
     compare.add_argument("--seed", type=int, default=0)
     compare.add_argument("--workers", type=int, default=2)
     compare.add_argument("--out", default="bags/compare")
-    compare.add_argument("--no-graph", action="store_true", help="skip the slung run flights of the tuned gains")
-    compare.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
+    compare.add_argument(
+        "--no-graph", action="store_true", help="skip the slung run flights of the tuned gains"
+    )
+    compare.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
+    )
     compare.set_defaults(func=cmd_compare)
-    approx = sub.add_parser("approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)")
+    approx = sub.add_parser(
+        "approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)"
+    )
     approx.add_argument("--out", default="bags/approx", help="output directory")
     approx.add_argument("--alpha", type=float, default=0.5, help="order of s^alpha")
     approx.set_defaults(func=cmd_approx)

@@ -1,5 +1,9 @@
-"""Runs a scenario's node graph in lockstep and records it: composed (one process, one executor)
-or isolated (one process per node, each resolved through the ament index as ``ros2 run`` does)."""
+"""Run a scenario's node graph in lockstep and record it.
+
+Composed (one process, one executor) or isolated (one process per node, each resolved through the
+ament index as ``ros2 run`` does).
+"""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -48,12 +52,14 @@ def _overrides(params: dict) -> list[Parameter]:
 def _progress(sim: float, total: float, wall: float) -> None:
     if sys.stderr.isatty():
         done = int(30 * min(sim / total, 1.0))
-        sys.stderr.write(f"\r[{'#' * done}{'.' * (30 - done)}] {sim:6.2f}/{total:.1f} s sim, {wall:6.1f} s wall")
+        sys.stderr.write(
+            f"\r[{'#' * done}{'.' * (30 - done)}] {sim:6.2f}/{total:.1f} s sim, {wall:6.1f} s wall"
+        )
         sys.stderr.flush()
 
 
 def annotate_bag(bag: pathlib.Path, data: dict) -> None:
-    """Add ``data`` to the bag's metadata.yaml ``custom_data`` (scenario, controller, wall time...)."""
+    """Add ``data`` to the bag's metadata.yaml ``custom_data`` (scenario, controller, ...)."""
     path = bag / "metadata.yaml"
     meta = yaml.safe_load(path.read_text())
     info = meta["rosbag2_bagfile_information"]
@@ -64,7 +70,7 @@ def annotate_bag(bag: pathlib.Path, data: dict) -> None:
 
 
 def _checked_node(name: str, scenario: Scenario, context):
-    """The scenario's node ``name``; ``ScenarioError`` if the scenario gives it parameters it lacks."""
+    """Return the scenario's node ``name``; ``ScenarioError`` for parameters it lacks."""
     params = scenario.node_parameters(name)
     node = _node_class(name)(context=context, parameter_overrides=_overrides(params))
     try:
@@ -80,7 +86,8 @@ def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     # The experimental EventsExecutor stalls a free-running plant's 1 ms wall timer (seen with this
-    # rclpy: the timer stops after a few ticks); lockstep is driven by messages and is fine with it.
+    # rclpy: the timer stops after a few ticks); lockstep is driven by messages and is fine with
+    # it.
     if scenario.lockstep:
         executor = make_executor(context)
     else:
@@ -90,22 +97,28 @@ def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
     nodes = []
     interrupted = False
     try:
-        recorder = RecorderNode(context=context, parameter_overrides=_overrides(
-            {"output": str(bag), "use_sim_time": True, "reliable": scenario.lockstep}))
+        recorder = RecorderNode(
+            context=context,
+            parameter_overrides=_overrides(
+                {"output": str(bag), "use_sim_time": True, "reliable": scenario.lockstep}
+            ),
+        )
         nodes.append(recorder)
         for name in scenario.nodes:
             if name != "plant":
                 nodes.append(_checked_node(name, scenario, context))
         for node in nodes:
             executor.add_node(node)
-        _spin_for(executor, 0.3)           # let subscriptions match before the plant's first step
+        _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
         plant = _checked_node("plant", scenario, context)
         nodes.append(plant)
         executor.add_node(plant)
         start = time.monotonic()
-        progress = plant.create_timer(0.5, lambda: _progress(plant.sim.plant.time, scenario.duration,
-                                                             time.monotonic() - start),
-                                      clock=rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME))
+        progress = plant.create_timer(
+            0.5,
+            lambda: _progress(plant.sim.plant.time, scenario.duration, time.monotonic() - start),
+            clock=rclpy.clock.Clock(clock_type=rclpy.clock.ClockType.STEADY_TIME),
+        )
         try:
             executor.spin_until_future_complete(plant.done)
         except KeyboardInterrupt:
@@ -113,10 +126,10 @@ def run_composed(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
         plant.destroy_timer(progress)
         wall = time.monotonic() - start
         sim = plant.sim.plant.time
-        _spin_for(executor, 0.3)           # drain what is in flight to the recorder
+        _spin_for(executor, 0.3)  # drain what is in flight to the recorder
     finally:
         for node in reversed(nodes):
-            node.destroy_node()            # the recorder closes its bag here
+            node.destroy_node()  # the recorder closes its bag here
         executor.shutdown()
         rclpy.try_shutdown(context=context)
     if sys.stderr.isatty():
@@ -131,7 +144,7 @@ def _spin_for(executor, seconds: float) -> None:
 
 
 def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOutcome:
-    """One process per node started from its ament-index executable with a generated params file."""
+    """Run one process per node, from its ament-index executable, with a params file."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
     workdir = pathlib.Path(tempfile.mkdtemp(prefix="slung-run-"))
     procs: list[tuple[str, subprocess.Popen]] = []
@@ -142,7 +155,12 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
         params_file.write_text(yaml.safe_dump({name: {"ros__parameters": params}}))
         log = open(workdir / f"{name}.log", "w")
         logs.append(log)
-        cmd = [resolve_executable(package, executable), "--ros-args", "--params-file", str(params_file)]
+        cmd = [
+            resolve_executable(package, executable),
+            "--ros-args",
+            "--params-file",
+            str(params_file),
+        ]
         procs.append((name, subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)))
 
     context = Context()
@@ -153,12 +171,18 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
     probe_executor = SingleThreadedExecutor(context=context)
     probe_executor.add_node(probe)
     clock = {"t": 0.0}
-    probe.create_subscription(Clock, "/clock", lambda m: clock.__setitem__("t", m.clock.sec + m.clock.nanosec * 1e-9), 10)
+    probe.create_subscription(
+        Clock, "/clock", lambda m: clock.__setitem__("t", m.clock.sec + m.clock.nanosec * 1e-9), 10
+    )
     interrupted = False
     start_wall = time.monotonic()
     try:
-        start("recorder", "slung_bringup", "recorder",
-              {"output": str(bag.resolve()), "use_sim_time": True, "reliable": scenario.lockstep})
+        start(
+            "recorder",
+            "slung_bringup",
+            "recorder",
+            {"output": str(bag.resolve()), "use_sim_time": True, "reliable": scenario.lockstep},
+        )
         others = [n for n in scenario.nodes if n != "plant"]
         for name in others:
             package, executable, _ = NODES[name]
@@ -169,8 +193,10 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
             probe_executor.spin_once(timeout_sec=0.1)
             _check_alive(procs, workdir)
             if time.monotonic() > deadline:
-                raise RuntimeError(f"nodes did not come up: missing {expected - set(probe.get_node_names())}")
-        time.sleep(1.0)                    # discovery of every endpoint between them
+                raise RuntimeError(
+                    f"nodes did not come up: missing {expected - set(probe.get_node_names())}"
+                )
+        time.sleep(1.0)  # discovery of every endpoint between them
         package, executable, _ = NODES["plant"]
         start("plant", package, executable, scenario.node_parameters("plant"))
         start_wall = time.monotonic()
@@ -184,10 +210,10 @@ def run_isolated(scenario: Scenario, bag: pathlib.Path, domain_id: int) -> RunOu
         wall = time.monotonic() - start_wall
         time.sleep(0.5)
     finally:
-        for name, proc in reversed(procs):
+        for _name, proc in reversed(procs):
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
-        for name, proc in procs:
+        for _name, proc in procs:
             try:
                 proc.wait(timeout=20)
             except subprocess.TimeoutExpired:

@@ -6,6 +6,7 @@ the same ``EstimatorFrontEnd`` the ``ekf`` node uses, with the node's parameters
 the new ``slung/estimate`` and ``slung/payload/relative``; its summary compares them with the
 recorded truth. A bag that cannot be read whole is read as far as it goes, with a warning.
 """
+
 from __future__ import annotations
 
 import pathlib
@@ -22,13 +23,17 @@ from slung_model.parameters import resolve_parameters
 from .core.bagio import BagWriter, QosSpec, read_raw, typestore
 from .core.topics import GRAPH_TOPICS
 
-SENSOR_TYPES = ("sensor_msgs/msg/Imu", "slung_msgs/msg/MotorCommand", "geometry_msgs/msg/PoseStamped",
-                "slung_msgs/msg/PayloadDetection")
+SENSOR_TYPES = (
+    "sensor_msgs/msg/Imu",
+    "slung_msgs/msg/MotorCommand",
+    "geometry_msgs/msg/PoseStamped",
+    "slung_msgs/msg/PayloadDetection",
+)
 REPLACED = ("/slung/estimate", "/slung/payload/relative")
 
 
 def ekf_parameters(overrides: dict[str, Any]) -> dict[str, Any]:
-    """The ekf node's parameter values: defaults, then ``overrides`` (coerced and range-checked)."""
+    """Return the ekf node's parameter values: defaults, then checked ``overrides``."""
     return resolve_parameters(EKF_PARAMETERS, overrides, "ekf")
 
 
@@ -49,7 +54,9 @@ def replay(bag: pathlib.Path, out_bag: pathlib.Path, overrides: dict[str, Any]) 
             if topic not in writer.counts:
                 writer.add_topic(topic, msgtype, known.get(topic.lstrip("/"), QosSpec(depth=200)))
             writer.write(topic, log_ns, raw)
-            if msgtype in SENSOR_TYPES and (msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")):
+            if msgtype in SENSOR_TYPES and (
+                msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")
+            ):
                 estimates = feed(front, msgtype, store.deserialize_cdr(raw, msgtype))
                 counts["estimates"] += write_estimates(writer, front, estimates)
         counts["estimates"] += write_estimates(writer, front, front.flush())
@@ -82,6 +89,10 @@ def write_estimates(writer: BagWriter, front: EstimatorFrontEnd, estimates) -> i
         writer.write("/slung/estimate", e.stamp_ns, serialize_message(msg))
         point = PointStamped()
         point.header = msg.header
-        point.point.x, point.point.y, point.point.z = msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z
+        point.point.x, point.point.y, point.point.z = (
+            msg.payload_relative.x,
+            msg.payload_relative.y,
+            msg.payload_relative.z,
+        )
         writer.write("/slung/payload/relative", e.stamp_ns, serialize_message(point))
     return len(estimates)

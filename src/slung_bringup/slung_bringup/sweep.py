@@ -5,41 +5,65 @@ payload clears it), collects the EKF's payload error per axis, and plots RMS err
 the VLP-16's limits marked: the blind zone (the top face closer than ``min_range``) and the
 ±15° beam fan (the largest x swing the fan still sees, tan 15° · L).
 """
+
 from __future__ import annotations
 
 import json
 import math
 import pathlib
 
-from .core.report import load_series, summarize
 from .core.scenario import load_scenario
+from .core.series import load_series
+from .core.summary import summarize
 from .graph import annotate_bag, run_composed
 
 BOX_HEIGHT = 0.15
 
 
-def run_sweep(lengths: list[float], out: pathlib.Path, duration: float, domain_id: int) -> list[dict]:
+def run_sweep(
+    lengths: list[float], out: pathlib.Path, duration: float, domain_id: int
+) -> list[dict]:
     """One run per length; returns the rows written to ``out/sweep.json``."""
     rows = []
     for length in lengths:
         z = length + 0.4
         waypoints = [0.0, 0.0, 0.0, z, 5.0, 0.5, 0.0, z, 15.0, 0.5, 0.5, z, 25.0, 0.0, 0.0, z]
-        scenario = load_scenario("qdrone_tracking", [f"cable_length={length}", f"duration={duration}",
-                                                     f"plant.initial_drone_position=[0.0, 0.0, {z}]",
-                                                     f"trajectory.waypoints={waypoints}"])
+        scenario = load_scenario(
+            "qdrone_tracking",
+            [
+                f"cable_length={length}",
+                f"duration={duration}",
+                f"plant.initial_drone_position=[0.0, 0.0, {z}]",
+                f"trajectory.waypoints={waypoints}",
+            ],
+        )
         bag = out / f"L{length:.2f}" / "bag"
         bag.parent.mkdir(parents=True, exist_ok=True)
         outcome = run_composed(scenario, bag, domain_id)
-        annotate_bag(bag, {"scenario": scenario.name, "controller": scenario.controller_mode,
-                           "wall_time_s": f"{outcome.wall_time_s:.3f}", "bag": str(bag)})
+        annotate_bag(
+            bag,
+            {
+                "scenario": scenario.name,
+                "controller": scenario.controller_mode,
+                "wall_time_s": f"{outcome.wall_time_s:.3f}",
+                "bag": str(bag),
+            },
+        )
         summary = summarize(load_series(bag), scenario.step_time)
-        row = {"cable_length_m": length, "estimation": summary["estimation"],
-               "tracker": {k: summary["tracker"][k] for k in ("frames", "valid", "invalid")},
-               "max_swing_deg": summary["max_swing_deg"]}
+        row = {
+            "cable_length_m": length,
+            "estimation": summary["estimation"],
+            "tracker": {k: summary["tracker"][k] for k in ("frames", "valid", "invalid")},
+            "max_swing_deg": summary["max_swing_deg"],
+        }
         rows.append(row)
         est = row["estimation"]["payload_rel_rms_m"] or {}
-        print(f"  L = {length:.2f} m: tracker {row['tracker']['valid']}/{row['tracker']['frames']} valid, "
-              f"EKF payload RMS x {est.get('x', float('nan')) * 100:.2f} cm, y {est.get('y', float('nan')) * 100:.2f} cm")
+        print(
+            f"  L = {length:.2f} m: tracker {row['tracker']['valid']}/{row['tracker']['frames']} "
+            "valid, "
+            f"EKF payload RMS x {est.get('x', float('nan')) * 100:.2f} cm, y "
+            f"{est.get('y', float('nan')) * 100:.2f} cm"
+        )
     (out / "sweep.json").write_text(json.dumps(rows, indent=2) + "\n")
     plot_sweep(rows, out / "sweep.png", min_range=0.5)
     return rows
@@ -48,18 +72,26 @@ def run_sweep(lengths: list[float], out: pathlib.Path, duration: float, domain_i
 def plot_sweep(rows: list[dict], path: pathlib.Path, min_range: float) -> None:
     """RMS payload error per axis against cable length, with the sensor's limits."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     lengths = [r["cable_length_m"] for r in rows]
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for axis in ("x", "y", "z"):
-        values = [(r["estimation"]["payload_rel_rms_m"] or {}).get(axis, math.nan) * 100 for r in rows]
+        values = [
+            (r["estimation"]["payload_rel_rms_m"] or {}).get(axis, math.nan) * 100 for r in rows
+        ]
         ax.plot(lengths, values, "o-", label=f"EKF payload − drone {axis}")
     blind = min_range + BOX_HEIGHT / 2
     ax.axvspan(0, blind, color="r", alpha=0.15, label=f"blind zone (top face < {min_range} m)")
     ax2 = ax.twinx()
-    ax2.plot(lengths, [math.tan(math.radians(15)) * L for L in lengths], "k:", label="beam fan reach in x, tan15°·L")
+    ax2.plot(
+        lengths,
+        [math.tan(math.radians(15)) * L for L in lengths],
+        "k:",
+        label="beam fan reach in x, tan15°·L",
+    )
     ax2.set_ylabel("largest x offset the ±15° fan sees [m]")
     ax.set_xlabel("cable length L [m]"), ax.set_ylabel("RMS error [cm]"), ax.grid(True)
     ax.set_xlim(0, max(lengths) * 1.05)

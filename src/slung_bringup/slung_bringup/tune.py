@@ -5,6 +5,7 @@ resolve them (defaults, then the scenario's values), and turned into the same co
 the tuner flies what ``slung run`` flies — minus ROS. The swarm is one batched ``ClosedLoop``
 (``slung_tuning.tuning``); the optimizer is ``slung_tuning.pso``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -38,7 +39,9 @@ def _bounds_file() -> pathlib.Path:
     return next((c for c in candidates if c.exists()), candidates[-1])
 
 
-def load_bounds(mode: str, path: str | pathlib.Path | None = None) -> tuple[list[str], np.ndarray, np.ndarray]:
+def load_bounds(
+    mode: str, path: str | pathlib.Path | None = None
+) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Tuned names and their lower/upper bounds for ``mode`` from the bounds YAML."""
     path = pathlib.Path(path) if path else _bounds_file()
     table = yaml.safe_load(path.read_text()).get(mode)
@@ -54,16 +57,22 @@ def load_bounds(mode: str, path: str | pathlib.Path | None = None) -> tuple[list
     return names, lower, upper
 
 
-def node_values(own: dict[str, Any], specs: tuple[ParamSpec, ...] | list[ParamSpec], who: str) -> dict[str, Any]:
-    """A node's parameter values as it would declare them from ``own``; unknown names raise."""
+def node_values(
+    own: dict[str, Any], specs: tuple[ParamSpec, ...] | list[ParamSpec], who: str
+) -> dict[str, Any]:
+    """Return a node's parameter values as it would declare them; unknown names raise."""
     names = {s.name for s in specs}
     check_known(who, own, names)
     return resolve_parameters(specs, {k: v for k, v in own.items() if k in names}, who)
 
 
-def tuning_problem(scenario: Scenario, mode: str | None = None, feedback_delay_steps: int = 0,
-                   wind: WindConfig | None = None) -> TuningProblem:
-    """The core problem of flying ``scenario`` with the controller in ``mode`` (default: the scenario's)."""
+def tuning_problem(
+    scenario: Scenario,
+    mode: str | None = None,
+    feedback_delay_steps: int = 0,
+    wind: WindConfig | None = None,
+) -> TuningProblem:
+    """Return the core problem of flying ``scenario`` in ``mode`` (default: the scenario's)."""
     mode = mode or scenario.controller_mode
     plant_p = node_values(scenario.node_parameters("plant"), PLANT_PARAMETERS, "plant")
     sim = build_simulation(plant_p)
@@ -71,12 +80,22 @@ def tuning_problem(scenario: Scenario, mode: str | None = None, feedback_delay_s
     controller_own["mode"] = mode
     specs = [ParamSpec("mode", mode, "controller law")] + controller_parameters(mode)
     controller = build_config(node_values(controller_own, specs, "controller"))
-    trajectory_p = node_values(scenario.node_parameters("trajectory"), TRAJECTORY_PARAMETERS, "trajectory")
+    trajectory_p = node_values(
+        scenario.node_parameters("trajectory"), TRAJECTORY_PARAMETERS, "trajectory"
+    )
     trajectory = build_trajectory(trajectory_p)
     config = sim.plant.config
-    return TuningProblem(config, sim.plant.state.copy(), sim.sensors, trajectory, float(scenario.duration), controller,
-                         step_targets(trajectory, sim.plant.state, config.params), feedback_delay_steps,
-                         wind if wind is not None else (sim.wind.config if sim.wind else None))
+    return TuningProblem(
+        config,
+        sim.plant.state.copy(),
+        sim.sensors,
+        trajectory,
+        float(scenario.duration),
+        controller,
+        step_targets(trajectory, sim.plant.state, config.params),
+        feedback_delay_steps,
+        wind if wind is not None else (sim.wind.config if sim.wind else None),
+    )
 
 
 @dataclass
@@ -92,10 +111,16 @@ class TuneOutcome:
     evaluations: int
 
 
-def tune(problem: TuningProblem, mode: str, config: PsoConfig, workers: int = 2,
-         checkpoint: pathlib.Path | None = None, bounds: str | pathlib.Path | None = None,
-         quiet: bool = False) -> TuneOutcome:
-    """Run PSO on ``problem``; the mode's default gains (Table 6.1) are one of the initial particles."""
+def tune(
+    problem: TuningProblem,
+    mode: str,
+    config: PsoConfig,
+    workers: int = 2,
+    checkpoint: pathlib.Path | None = None,
+    bounds: str | pathlib.Path | None = None,
+    quiet: bool = False,
+) -> TuneOutcome:
+    """Run PSO on ``problem``; the default gains (Table 6.1) are one initial particle."""
     names, lower, upper = load_bounds(mode, bounds)
     start_flat = problem.controller.gains.to_flat()
     initial = np.array([start_flat[n] for n in names])
@@ -109,7 +134,9 @@ def tune(problem: TuningProblem, mode: str, config: PsoConfig, workers: int = 2,
     initial_cost = problem.evaluate_one(names, initial)
     gains = dict(start_flat)
     gains.update({n: float(v) for n, v in zip(names, result.best)})
-    return TuneOutcome(mode, names, result, initial_cost, gains, time.perf_counter() - started, evaluations)
+    return TuneOutcome(
+        mode, names, result, initial_cost, gains, time.perf_counter() - started, evaluations
+    )
 
 
 class ProgressBar:
@@ -127,8 +154,10 @@ class ProgressBar:
         elapsed = time.perf_counter() - self.started
         filled = int(self.width * done / max(self.total, 1))
         eta = elapsed / done * (self.total - done) if done else float("nan")
-        sys.stderr.write(f"\r  [{'#' * filled}{'.' * (self.width - filled)}] iteration {done}/{self.total} "
-                         f"best cost {state.best_cost:.4f}  {elapsed:6.0f} s elapsed, <= {eta:5.0f} s left ")
+        sys.stderr.write(
+            f"\r  [{'#' * filled}{'.' * (self.width - filled)}] iteration {done}/{self.total} "
+            f"best cost {state.best_cost:.4f}  {elapsed:6.0f} s elapsed, <= {eta:5.0f} s left "
+        )
         sys.stderr.flush()
 
     def close(self) -> None:
@@ -137,12 +166,16 @@ class ProgressBar:
             sys.stderr.write("\n")
 
 
-def write_gains_yaml(path: pathlib.Path, mode: str, gains: dict[str, float], comment: str = "") -> None:
-    """A ``--params-file`` for the controller node (any namespace: ``/**/controller``)."""
+def write_gains_yaml(
+    path: pathlib.Path, mode: str, gains: dict[str, float], comment: str = ""
+) -> None:
+    """Write a ``--params-file`` for the controller node (any namespace: ``/**/controller``)."""
     params = {"mode": mode}
     params.update({k: float(v) for k, v in gains.items()})
     header = "".join(f"# {line}\n" for line in comment.splitlines())
-    path.write_text(header + yaml.safe_dump({"/**/controller": {"ros__parameters": params}}, sort_keys=False))
+    path.write_text(
+        header + yaml.safe_dump({"/**/controller": {"ros__parameters": params}}, sort_keys=False)
+    )
 
 
 def read_gains_yaml(path: str | pathlib.Path) -> tuple[str, dict[str, float]]:
@@ -174,5 +207,5 @@ def convergence_plot(histories: dict[str, list[float]], path: pathlib.Path) -> N
 
 
 def default_config(iterations: int, swarm: int | None, seed: int) -> PsoConfig:
-    """The thesis's stop rule (20 stall iterations, 1e-3) with an iteration cap."""
+    """Return the thesis's stop rule (20 stall iterations, 1e-3) with an iteration cap."""
     return replace(PsoConfig(), max_iterations=iterations, swarm_size=swarm, seed=seed)

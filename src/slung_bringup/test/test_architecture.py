@@ -5,6 +5,7 @@ nodes can be built in a process where the simulator cannot be imported; (3) core
 load rclpy; (4) each package.xml declares exactly what its modules import; (5) nothing points
 outside the repository; (6) ruff, configured in the repository, finds nothing.
 """
+
 from __future__ import annotations
 
 import ast
@@ -17,6 +18,7 @@ import sys
 import xml.etree.ElementTree as ElementTree
 
 import pytest
+
 from slung_bringup.core.topics import GRAPH_TOPICS
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
@@ -31,8 +33,8 @@ ALLOWED = {
     "slung_estimation": BASE,
     "slung_control": BASE,
     "slung_tuning": {"slung_model", "slung_sim", "slung_control"},
-    "slung_bringup": BASE | {"slung_sim", "slung_lidar", "slung_estimation", "slung_control",
-                             "slung_tuning"},
+    "slung_bringup": BASE
+    | {"slung_sim", "slung_lidar", "slung_estimation", "slung_control", "slung_tuning"},
 }
 FLIGHT_NODES = {
     "slung_lidar.nodes.tracker": "TrackerNode",
@@ -42,11 +44,18 @@ FLIGHT_NODES = {
     "slung_control.nodes.trajectory": "TrajectoryNode",
 }
 #: rosdep keys of the Python distributions the packages import.
-ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yaml",
-               "matplotlib": "python3-matplotlib", "rosbags": "python3-rosbags",
-               "mcap": "python3-mcap", "mcap_ros2": "python3-mcap-ros2",
-               "pytest": "python3-pytest", "filterpy": "python3-filterpy",
-               "pyswarms": "python3-pyswarms"}
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib",
+    "rosbags": "python3-rosbags",
+    "mcap": "python3-mcap",
+    "mcap_ros2": "python3-mcap-ros2",
+    "pytest": "python3-pytest",
+    "filterpy": "python3-filterpy",
+    "pyswarms": "python3-pyswarms",
+}
 
 
 def top_level_imports(files) -> set[str]:
@@ -95,20 +104,30 @@ for module, cls in {FLIGHT_NODES!r}.items():
 rclpy.try_shutdown(context=context)
 print(sorted(m for m in sys.modules if m.startswith(('slung_sim', 'slung_tuning'))))
 """
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout.count("built ") == len(FLIGHT_NODES)
     assert result.stdout.strip().endswith("[]")
 
 
 def ros_free_modules() -> list[str]:
-    names = [f"slung_model.{m.name}" for m in pkgutil.iter_modules(
-        importlib.import_module("slung_model").__path__)]
-    names += [f"slung_tuning.{m.name}" for m in pkgutil.iter_modules(
-        importlib.import_module("slung_tuning").__path__)]
-    for package in ("slung_sim", "slung_lidar", "slung_estimation", "slung_control",
-                    "slung_bringup"):
+    names = [
+        f"slung_model.{m.name}"
+        for m in pkgutil.iter_modules(importlib.import_module("slung_model").__path__)
+    ]
+    names += [
+        f"slung_tuning.{m.name}"
+        for m in pkgutil.iter_modules(importlib.import_module("slung_tuning").__path__)
+    ]
+    for package in (
+        "slung_sim",
+        "slung_lidar",
+        "slung_estimation",
+        "slung_control",
+        "slung_bringup",
+    ):
         core = importlib.import_module(f"{package}.core")
         names += [f"{package}.core.{m.name}" for m in pkgutil.iter_modules(core.__path__)]
     return names
@@ -117,13 +136,16 @@ def ros_free_modules() -> list[str]:
 def test_core_modules_never_import_rclpy():
     modules = ros_free_modules()
     assert "slung_model.dynamics" in modules and "slung_control.core.config" in modules
-    code = ("import importlib, sys\n"
-            f"for name in {modules!r}:\n"
-            "    importlib.import_module(name)\n"
-            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('rclpy', 'slung_msgs', 'slung_ros')))\n")
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=120)
+    code = (
+        "import importlib, sys\n"
+        f"for name in {modules!r}:\n"
+        "    importlib.import_module(name)\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('rclpy', 'slung_msgs', 'slung_ros')))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]"
 
@@ -149,24 +171,41 @@ def test_package_xml_declares_exactly_what_the_package_imports(package):
     imported = {ROSDEP_KEYS.get(n, n) for n in top_level_imports(modules_of(package))}
     imported = (imported | dynamic_imports(package)) - {package}
     assert run == imported
-    tests = {ROSDEP_KEYS.get(n, n) for n in top_level_imports((SRC / package / "test").rglob(
-        "*.py"))} - {package}
+    tests = {
+        ROSDEP_KEYS.get(n, n) for n in top_level_imports((SRC / package / "test").rglob("*.py"))
+    } - {package}
     assert tests <= run | test
     assert test - run <= tests
 
 
 def test_nothing_points_outside_the_repository():
     pattern = re.compile(r"\.\./shared|DESIGN\.md|REFERENCE\.md")
-    files = [ROOT / "README.md", ROOT / "Makefile", *ROOT.glob("docs/**/*.md"),
-             *ROOT.glob("src/**/*.py"), *ROOT.glob("src/**/*.yaml"), *ROOT.glob("src/**/*.xml"),
-             *ROOT.glob("src/**/*.msg"), *ROOT.glob("bench/*.py"), *ROOT.glob("tools/*")]
-    offenders = [str(f.relative_to(ROOT)) for f in files
-                 if f.is_file() and f != pathlib.Path(__file__) and pattern.search(f.read_text())]
+    files = [
+        ROOT / "README.md",
+        ROOT / "Makefile",
+        *ROOT.glob("docs/**/*.md"),
+        *ROOT.glob("src/**/*.py"),
+        *ROOT.glob("src/**/*.yaml"),
+        *ROOT.glob("src/**/*.xml"),
+        *ROOT.glob("src/**/*.msg"),
+        *ROOT.glob("bench/*.py"),
+        *ROOT.glob("tools/*"),
+    ]
+    offenders = [
+        str(f.relative_to(ROOT))
+        for f in files
+        if f.is_file() and f != pathlib.Path(__file__) and pattern.search(f.read_text())
+    ]
     assert offenders == []
 
 
 def test_ruff_finds_nothing():
     ruff = pathlib.Path(sys.executable).with_name("ruff")
-    result = subprocess.run([str(ruff), "check", "--no-cache", "--output-format", "concise",
-                             str(ROOT)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    result = subprocess.run(
+        [str(ruff), "check", "--no-cache", "--output-format", "concise", str(ROOT)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]

@@ -1,4 +1,5 @@
 """The asynchronous estimator on a simulated flight: accuracy, consistency, ordering, bad input."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,9 +19,15 @@ PAYLOAD_SIGMA = np.sqrt([8e-5, 9e-6])
 
 
 def fly_and_estimate(seconds=8.0, seed=3):
-    sim = VehicleSimulation(PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.2)), SensorConfig(seed=seed))
-    loop = ClosedLoop(sim, CascadeController(ControllerConfig()), Mixer(),
-                      StepTrajectory([Waypoint(0, 0, 0, 1.2), Waypoint(1.0, 0.6, -0.4, 1.2)]))
+    sim = VehicleSimulation(
+        PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.2)), SensorConfig(seed=seed)
+    )
+    loop = ClosedLoop(
+        sim,
+        CascadeController(ControllerConfig()),
+        Mixer(),
+        StepTrajectory([Waypoint(0, 0, 0, 1.2), Waypoint(1.0, 0.6, -0.4, 1.2)]),
+    )
     x0 = np.concatenate([sim.plant.state[0:5], sim.plant.state[5:10]])
     est = SlungEstimator(EstimatorConfig(), x0)
     rng = np.random.default_rng(seed + 100)
@@ -53,7 +60,7 @@ def test_errors_stay_inside_the_filters_own_three_sigma(run):
     inside, total = 0, 0
     for e in estimates:
         if e.stamp_ns < 1_000_000_000:
-            continue                                   # after the initial transient
+            continue  # after the initial transient
         err = e.x - truth[e.stamp_ns]
         sigma = np.sqrt(np.diag(e.P))
         inside += int(np.sum(np.abs(err) <= 3 * sigma))
@@ -73,7 +80,8 @@ def test_accuracy_of_positions_and_consistency_of_nees(run):
         rel_err.append([err[3] - err[0], err[4] - err[1]])
         nees.append(err @ np.linalg.solve(e.P, err))
     assert np.sqrt(np.mean(np.square(drone_err), axis=0)).max() < 0.003
-    # thesis H1: payload relative to the drone within 2.0 cm (x) and 1.7 cm (y), here with measurements
+    # thesis H1: payload relative to the drone within 2.0 cm (x) and 1.7 cm (y), here with
+    # measurements
     # as noisy as the thesis's R (eq. 4.32), not our tracker's (which is better)
     assert np.all(np.sqrt(np.mean(np.square(rel_err), axis=0)) < [0.020, 0.017])
     within = np.mean(np.array(nees) <= chi2.ppf(0.95, 10))
@@ -93,11 +101,15 @@ def test_late_and_non_finite_measurements_are_counted_not_applied():
     est.add_input(0, [0.612] * 4, [1, 0, 0, 0])
     est.add_pose(500_000_000, [0.0, 0.0, 1.0])
     est.process(flush=True)
-    est.add_pose(100_000_000, [0.0, 0.0, 1.0])          # older than the filter now
+    est.add_pose(100_000_000, [0.0, 0.0, 1.0])  # older than the filter now
     est.add_pose(600_000_000, [np.nan, 0.0, 1.0])
     est.add_input(600_000_000, [np.nan] * 4, [1, 0, 0, 0])
     est.process(flush=True)
-    assert est.counters["late"] == 1 and est.counters["pose_rejected"] == 1 and est.counters["rejected_inputs"] == 1
+    assert (
+        est.counters["late"] == 1
+        and est.counters["pose_rejected"] == 1
+        and est.counters["rejected_inputs"] == 1
+    )
     assert np.all(np.isfinite(est.filter.x))
 
 
@@ -108,7 +120,9 @@ def test_pendulum_filter_tracks_the_rig_within_the_thesis_bounds():
     from slung_sim.core.plant import SlungPlant
 
     params = SlungParams(payload_mass=0.65, cable_length=1.71, fixed_drone=True)
-    plant = SlungPlant(PlantConfig(params), dynamics.initial_state((0, 0, 2.6), payload_offset=(0.0, 0.65)))
+    plant = SlungPlant(
+        PlantConfig(params), dynamics.initial_state((0, 0, 2.6), payload_offset=(0.0, 0.65))
+    )
     est = PendulumEstimator(PendulumConfig(params), np.array([0.0, 0.65, 0.0, 0.0]), 0)
     rng = np.random.default_rng(1)
     errors = []
@@ -119,5 +133,7 @@ def test_pendulum_filter_tracks_the_rig_within_the_thesis_bounds():
             e = est.add_detection(plant.time_ns, rel + rng.normal(0.0, [0.009, 0.003]))
             errors.append(e.x[:2] - rel)
     errors = np.abs(np.array(errors[20:]))
-    assert errors[:, 0].max() < 0.06 and errors[:, 1].max() < 0.035   # thesis: within ±6 cm (x), ±3.5 cm (y)
+    assert (
+        errors[:, 0].max() < 0.06 and errors[:, 1].max() < 0.035
+    )  # thesis: within ±6 cm (x), ±3.5 cm (y)
     assert est.counters["payload_accepted"] == 220

@@ -1,4 +1,5 @@
 """The closed loop through ROS: a short composed lockstep run, the bag it leaves, repeatability."""
+
 from __future__ import annotations
 
 import json
@@ -17,7 +18,12 @@ def runs(tmp_path_factory):
     outs = []
     for name in ("a", "b"):
         out = base / name
-        assert slung(["run", "thesis_step", "--set", "duration=3", "--set", "seed=3", "--out", str(out)]) == 0
+        assert (
+            slung(
+                ["run", "thesis_step", "--set", "duration=3", "--set", "seed=3", "--out", str(out)]
+            )
+            == 0
+        )
         outs.append(out)
     return outs
 
@@ -25,11 +31,23 @@ def runs(tmp_path_factory):
 def test_the_drone_climbs_and_holds(runs):
     summary = json.loads((runs[0] / "summary.json").read_text())
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(3.0)
-    z = summary["payload"]["z"]                 # the 0.2 m climb from hover at 1.1 m
+    z = summary["payload"]["z"]  # the 0.2 m climb from hover at 1.1 m
     assert z["steady_state_error_m"] < 0.01 and z["overshoot_pct"] < 10.0
-    assert summary["tracker"]["frames"] >= 29 and summary["tracker"]["valid"] == summary["tracker"]["frames"]
-    for key in ("scenario", "controller", "real_time_factor", "max_swing_deg", "attitude_sse", "estimation",
-                "tracker", "cable_slack_events", "bag"):
+    assert (
+        summary["tracker"]["frames"] >= 29
+        and summary["tracker"]["valid"] == summary["tracker"]["frames"]
+    )
+    for key in (
+        "scenario",
+        "controller",
+        "real_time_factor",
+        "max_swing_deg",
+        "attitude_sse",
+        "estimation",
+        "tracker",
+        "cable_slack_events",
+        "bag",
+    ):
         assert key in summary
 
 
@@ -49,9 +67,13 @@ def test_bag_reads_back_completely_with_rosbags_and_mcap_ros2(runs):
     assert by_rosbags == by_mcap
     assert by_rosbags["/slung/imu"] >= 3000 and by_rosbags["/slung/motor_cmd"] >= 2999
     import yaml
+
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
-    types = {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in meta["topics_with_message_count"]}
+    types = {
+        t["topic_metadata"]["name"]: t["topic_metadata"]["type"]
+        for t in meta["topics_with_message_count"]
+    }
     assert types["/slung/state"] == "slung_msgs/msg/SlungState"
 
 
@@ -72,25 +94,53 @@ def test_report_rebuilds_from_the_bag(runs, tmp_path):
 
 
 def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
-    assert slung(["run", "thesis_step", "--isolated", "--set", "duration=1.5", "--out", str(tmp_path)]) == 0
+    assert (
+        slung(
+            ["run", "thesis_step", "--isolated", "--set", "duration=1.5", "--out", str(tmp_path)]
+        )
+        == 0
+    )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(1.5)
 
 
 def test_bad_override_fails_cleanly(tmp_path, capsys):
-    assert slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)]) == 1
+    assert (
+        slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)])
+        == 1
+    )
     assert "cable_length" in capsys.readouterr().err
 
 
 def test_a_parameter_no_node_declares_is_an_error_not_silently_ignored(tmp_path, capsys):
-    assert slung(["run", "thesis_step", "--set", "controller.x_kpp=2", "--out", str(tmp_path)]) == 1
+    assert (
+        slung(["run", "thesis_step", "--set", "controller.x_kpp=2", "--out", str(tmp_path)]) == 1
+    )
     assert "x_kpp" in capsys.readouterr().err
 
 
 def test_smc_flies_the_graph_and_reports_chattering(tmp_path):
-    assert slung(["run", "thesis_step", "--set", "controller.mode=smc", "--set", "duration=2",
-                  "--set", "vlp16.enabled=false", "--set", "tracker.enabled=false", "--set", "ekf.enabled=false",
-                  "--out", str(tmp_path)]) == 0
+    assert (
+        slung(
+            [
+                "run",
+                "thesis_step",
+                "--set",
+                "controller.mode=smc",
+                "--set",
+                "duration=2",
+                "--set",
+                "vlp16.enabled=false",
+                "--set",
+                "tracker.enabled=false",
+                "--set",
+                "ekf.enabled=false",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["controller"] == "smc" and summary["missed_steps"] == 0
     variation = summary["chattering"]["torque_total_variation_per_s"]

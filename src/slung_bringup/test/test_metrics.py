@@ -1,4 +1,5 @@
 """Step metrics against responses whose settling time and overshoot are known in closed form."""
+
 from __future__ import annotations
 
 import math
@@ -20,10 +21,14 @@ def test_first_order_response_settles_at_tau_ln_50():
 def test_second_order_overshoot_matches_the_damping_formula():
     zeta, wn = 0.3, 2.0
     t = np.arange(0.0, 30.0, 1e-3)
-    wd = wn * math.sqrt(1 - zeta ** 2)
-    y = 2.0 - 2.0 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
+    wd = wn * math.sqrt(1 - zeta**2)
+    y = 2.0 - 2.0 * np.exp(-zeta * wn * t) * (
+        np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t)
+    )
     m = step_metrics(t, y, 0.0, 2.0, 0.0)
-    assert m.overshoot_pct == pytest.approx(100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta ** 2)), rel=1e-3)
+    assert m.overshoot_pct == pytest.approx(
+        100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=1e-3
+    )
 
 
 def test_a_response_that_never_settles_is_reported_as_none():

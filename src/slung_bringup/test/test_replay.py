@@ -1,4 +1,5 @@
 """Replay: a recorded run through the estimator core offline equals the ekf node's output."""
+
 from __future__ import annotations
 
 import shutil
@@ -28,7 +29,10 @@ def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
     # the node stops with its last 0.15 s of measurements still queued; the replay flushes them
     assert len(offline) >= len(node)
     for a, b in zip(node, offline):
-        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec)
+        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (
+            b.header.stamp.sec,
+            b.header.stamp.nanosec,
+        )
         assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)
         assert np.allclose(a.covariance, b.covariance, rtol=0, atol=1e-9)
     truth_topics = {m.topic for m in read_bag(tmp_path / "bag", ["/slung/state"])}
@@ -36,7 +40,19 @@ def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
 
 
 def test_replay_with_other_parameters_changes_the_estimates(recorded, tmp_path):
-    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--set", "ekf.payload_noise=[1e-3, 1e-3]"]) == 0
+    assert (
+        slung(
+            [
+                "replay",
+                str(recorded),
+                "--out",
+                str(tmp_path),
+                "--set",
+                "ekf.payload_noise=[1e-3, 1e-3]",
+            ]
+        )
+        == 0
+    )
     a, b = estimates(recorded), estimates(tmp_path / "bag")
     assert not np.allclose(a[-1].covariance, b[len(a) - 1].covariance)
 
@@ -80,21 +96,43 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
     offline = estimates(tmp_path / "bag")
     ros = RosHarness()
     try:
-        ros.add(EkfNode(context=ros.context, parameter_overrides=[Parameter("use_sim_time", value=True),
-                                                                  Parameter("lag", value=1.0)]))
+        ros.add(
+            EkfNode(
+                context=ros.context,
+                parameter_overrides=[
+                    Parameter("use_sim_time", value=True),
+                    Parameter("lag", value=1.0),
+                ],
+            )
+        )
         live: list[SlungEstimate] = []
         ros.probe.create_subscription(SlungEstimate, "/slung/estimate", live.append, LOCKSTEP_QOS)
-        player = ros.add(PlayerNode(context=ros.context, parameter_overrides=[
-            Parameter("bag", value=str(recorded)), Parameter("rate", value=1.0), Parameter("start_delay", value=1.0),
-            Parameter("exclude", value=["/slung/estimate", "/slung/payload/relative"])]))
+        player = ros.add(
+            PlayerNode(
+                context=ros.context,
+                parameter_overrides=[
+                    Parameter("bag", value=str(recorded)),
+                    Parameter("rate", value=1.0),
+                    Parameter("start_delay", value=1.0),
+                    Parameter("exclude", value=["/slung/estimate", "/slung/payload/relative"]),
+                ],
+            )
+        )
         assert ros.spin_until(lambda: player.done.done(), 60.0)
         seen = -1
-        while seen != len(live):             # until the node has worked off what it received
+        while seen != len(live):  # until the node has worked off what it received
             seen = len(live)
             ros.spin_for(1.0)
     finally:
         ros.close()
-    assert len(live) > 150              # the last lag (1 s) of a 3 s bag stays queued in the node
+    assert len(live) > 150  # the last lag (1 s) of a 3 s bag stays queued in the node
     for i, (a, b) in enumerate(zip(live, offline)):
-        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (b.header.stamp.sec, b.header.stamp.nanosec), i
-        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9), (i, a.header.stamp, np.abs(np.array(a.state) - b.state).max())
+        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (
+            b.header.stamp.sec,
+            b.header.stamp.nanosec,
+        ), i
+        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9), (
+            i,
+            a.header.stamp,
+            np.abs(np.array(a.state) - b.state).max(),
+        )

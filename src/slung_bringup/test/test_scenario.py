@@ -1,4 +1,5 @@
 """Scenario files and overrides: one name per physical quantity, seeds, clear errors."""
+
 from __future__ import annotations
 
 import pytest
@@ -10,8 +11,16 @@ from slung_bringup.core.scenario import (
     scenario_from_dict,
 )
 
-BASE = {"name": "t", "duration": 2.0, "nodes": {"plant": {"cable_length": 1.0}, "controller": {"mode": "io"},
-                                                 "mixer": {}, "trajectory": {}}}
+BASE = {
+    "name": "t",
+    "duration": 2.0,
+    "nodes": {
+        "plant": {"cable_length": 1.0},
+        "controller": {"mode": "io"},
+        "mixer": {},
+        "trajectory": {},
+    },
+}
 
 
 def test_thesis_step_is_installed_and_reads_as_designed():
@@ -25,20 +34,29 @@ def test_plant_quantities_reach_the_other_nodes_unless_they_set_their_own():
     s = scenario_from_dict(BASE, ["plant.cable_length=1.5"])
     assert s.node_parameters("controller")["cable_length"] == 1.5
     s = scenario_from_dict(BASE, ["plant.cable_length=1.5", "controller.cable_length=1.2"])
-    assert s.node_parameters("controller")["cable_length"] == 1.2       # a deliberately wrong model
+    assert s.node_parameters("controller")["cable_length"] == 1.2  # a deliberately wrong model
     s = scenario_from_dict(BASE, ["cable_length=2.0"])
     assert s.node_parameters("plant")["cable_length"] == 2.0
 
 
 def test_seed_reseeds_every_noise_source_and_duration_reaches_the_plant():
     s = scenario_from_dict(BASE, ["seed=7", "duration=3"])
-    assert s.node_parameters("plant")["seed"] == 7 and s.node_parameters("plant")["duration"] == 3.0
+    assert (
+        s.node_parameters("plant")["seed"] == 7 and s.node_parameters("plant")["duration"] == 3.0
+    )
     assert s.node_parameters("controller")["use_sim_time"] is True
-    assert s.node_parameters("plant")["use_sim_time"] is False        # the plant is the clock
+    assert s.node_parameters("plant")["use_sim_time"] is False  # the plant is the clock
 
 
-@pytest.mark.parametrize("override, message", [("nokey", "key=value"), ("vlp99.x=1", "not in this scenario"),
-                                               ("bogus=1", "neither"), ("duration=-1", "duration")])
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("nokey", "key=value"),
+        ("vlp99.x=1", "not in this scenario"),
+        ("bogus=1", "neither"),
+        ("duration=-1", "duration"),
+    ],
+)
 def test_bad_overrides_say_what_is_wrong(override, message):
     with pytest.raises(ScenarioError, match=message):
         scenario_from_dict(BASE, [override])
@@ -46,7 +64,10 @@ def test_bad_overrides_say_what_is_wrong(override, message):
 
 def test_override_values_are_yaml():
     assert parse_override("controller.mode=fo") == ("controller.mode", "fo")
-    assert parse_override("plant.initial_payload_offset=[0.1, 0.0]") == ("plant.initial_payload_offset", [0.1, 0.0])
+    assert parse_override("plant.initial_payload_offset=[0.1, 0.0]") == (
+        "plant.initial_payload_offset",
+        [0.1, 0.0],
+    )
 
 
 def test_unknown_scenario_lists_the_known_ones():

@@ -1,4 +1,5 @@
-"""``slung tune`` / ``slung compare`` on short flights: the problem is the scenario's, outputs load back."""
+"""``slung tune`` / ``compare`` on short flights: the scenario's problem, outputs load back."""
+
 from __future__ import annotations
 
 import json
@@ -14,7 +15,9 @@ from slung_control.core.gains import DEFAULT_GAINS, TABLE_6_1
 
 
 def test_the_problem_is_the_scenario_the_graph_flies():
-    problem = tuning_problem(load_scenario("thesis_step", ["plant.cable_length=1.4", "controller.x_kp=1.5"]), "fo")
+    problem = tuning_problem(
+        load_scenario("thesis_step", ["plant.cable_length=1.4", "controller.x_kp=1.5"]), "fo"
+    )
     assert problem.plant.params.cable_length == 1.4
     assert problem.controller.mode == "fo" and problem.controller.gains.x.kp == 1.5
     assert problem.controller.gains.y == TABLE_6_1["fo"].y
@@ -35,7 +38,9 @@ def test_online_settling_time_equals_the_reports_step_metrics():
             assert np.isnan(online)
         else:
             assert online == pytest.approx(m.settling_time_s, abs=1e-9)
-    assert np.isfinite(objective.settling_times()[:2]).all()   # x and y settle within 10 s of the step
+    assert np.isfinite(
+        objective.settling_times()[:2]
+    ).all()  # x and y settle within 10 s of the step
 
 
 def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
@@ -48,19 +53,62 @@ def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
 
 def test_tune_writes_a_gains_file_no_worse_than_the_start(tmp_path):
     out = tmp_path / "gains.yaml"
-    code = main(["tune", "--controller", "smc", "--swarm", "6", "--iterations", "2", "--workers", "2",
-                 "--set", "duration=4", "--set", "step_time=1", "--set", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]",
-                 "--out", str(out)])
+    code = main(
+        [
+            "tune",
+            "--controller",
+            "smc",
+            "--swarm",
+            "6",
+            "--iterations",
+            "2",
+            "--workers",
+            "2",
+            "--set",
+            "duration=4",
+            "--set",
+            "step_time=1",
+            "--set",
+            "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     info = json.loads((tmp_path / "tune.json").read_text())
-    assert info["best_cost"] <= info["initial_cost"] and info["iterations"] == 2 and info["swarm_size"] == 6
+    assert (
+        info["best_cost"] <= info["initial_cost"]
+        and info["iterations"] == 2
+        and info["swarm_size"] == 6
+    )
     mode, gains = read_gains_yaml(out)
     assert mode == "smc" and set(gains) == set(DEFAULT_GAINS["smc"].to_flat())
     assert (tmp_path / "convergence.png").stat().st_size > 1000
-    resumed = main(["tune", "--controller", "smc", "--swarm", "6", "--iterations", "2", "--workers", "1",
-                    "--set", "duration=4", "--set", "step_time=1",
-                    "--set", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]", "--out", str(out)])
-    assert resumed == 0 and json.loads((tmp_path / "tune.json").read_text())["history"] == info["history"]
+    resumed = main(
+        [
+            "tune",
+            "--controller",
+            "smc",
+            "--swarm",
+            "6",
+            "--iterations",
+            "2",
+            "--workers",
+            "1",
+            "--set",
+            "duration=4",
+            "--set",
+            "step_time=1",
+            "--set",
+            "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]",
+            "--out",
+            str(out),
+        ]
+    )
+    assert (
+        resumed == 0
+        and json.loads((tmp_path / "tune.json").read_text())["history"] == info["history"]
+    )
 
 
 def test_tune_rejects_an_unknown_override(capsys):

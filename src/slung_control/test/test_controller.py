@@ -1,4 +1,5 @@
 """Cascade controller: the thesis's sign rules, limits, anti-windup and failsafe."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,16 +25,18 @@ def test_table_6_1_defaults():
 
 def test_force_to_command_mapping_signs_follow_equations_6_17_to_6_20():
     c = CascadeController(ControllerConfig(integral_band=0.0))
-    out = c.step((1.0, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)   # target ahead in +x
-    assert out.torque[1] > 0.0 and abs(out.torque[0]) < 1e-12     # +pitch: tilts towards +x
+    out = c.step((1.0, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)  # target ahead in +x
+    assert out.torque[1] > 0.0 and abs(out.torque[0]) < 1e-12  # +pitch: tilts towards +x
     c = CascadeController(ControllerConfig(integral_band=0.0))
-    out = c.step((0.0, 1.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)   # target in +y
-    assert out.torque[0] < 0.0                                     # -roll: tilts towards +y
+    out = c.step((0.0, 1.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)  # target in +y
+    assert out.torque[0] < 0.0  # -roll: tilts towards +y
     c = CascadeController(ControllerConfig(integral_band=0.0))
     out = c.step((0.0, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)
-    assert out.thrust == pytest.approx(1.275 * 9.81)               # hover feed-forward, no error
+    assert out.thrust == pytest.approx(1.275 * 9.81)  # hover feed-forward, no error
     no_ff = CascadeController(ControllerConfig(hover_feedforward=False))
-    assert no_ff.step((0.0, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL).thrust == pytest.approx(0.0, abs=1e-12)
+    assert no_ff.step((0.0, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL).thrust == pytest.approx(
+        0.0, abs=1e-12
+    )
 
 
 def test_attitude_pd_pushes_back_to_level():
@@ -55,14 +58,17 @@ def test_saturation_freezes_the_integrator():
     assert out.force[0] == pytest.approx(0.5)
     assert out.saturated and out.anti_windup
     # nothing accumulated while clipped: only the trapezoid's feed-through of the current sample
-    assert out.i_term[0] == pytest.approx(first.i_term[0]) and out.i_term[0] <= IO_GAINS.x.ki * 5.0 * 1e-3
+    assert (
+        out.i_term[0] == pytest.approx(first.i_term[0])
+        and out.i_term[0] <= IO_GAINS.x.ki * 5.0 * 1e-3
+    )
 
 
 def test_integral_band_limits_integration_to_near_the_setpoint():
     c = CascadeController(ControllerConfig(integral_band=0.05))
     for _ in range(1000):
         far = c.step((1.0, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)
-    assert far.i_term[0] <= IO_GAINS.x.ki * 1.0 * 1e-3             # no accumulation, feed-through only
+    assert far.i_term[0] <= IO_GAINS.x.ki * 1.0 * 1e-3  # no accumulation, feed-through only
     for _ in range(1000):
         near = c.step((0.01, 0.0, 1.0), [0.0, 0.0, 1.0], LEVEL, STILL)
     assert near.i_term[0] == pytest.approx(IO_GAINS.x.ki * 0.01 * 1.0, rel=1e-3)
@@ -82,8 +88,21 @@ def test_io_mode_rejects_fractional_orders():
 
 def test_euler_angles_of_a_known_rotation():
     roll, pitch, yaw = 0.2, -0.3, 0.9
-    cr, sr, cp, sp, cy, sy = (np.cos(roll / 2), np.sin(roll / 2), np.cos(pitch / 2), np.sin(pitch / 2),
-                              np.cos(yaw / 2), np.sin(yaw / 2))
-    q = (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+    cr, sr, cp, sp, cy, sy = (
+        np.cos(roll / 2),
+        np.sin(roll / 2),
+        np.cos(pitch / 2),
+        np.sin(pitch / 2),
+        np.cos(yaw / 2),
+        np.sin(yaw / 2),
+    )
+    q = (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
     assert np.allclose(euler_from_quaternion(*q), (roll, pitch, yaw))
-    assert np.allclose(euler_from_quaternion(*[np.array([v]) for v in q]), [[roll], [pitch], [yaw]])
+    assert np.allclose(
+        euler_from_quaternion(*[np.array([v]) for v in q]), [[roll], [pitch], [yaw]]
+    )

@@ -1,4 +1,5 @@
 """Fractional operators against the thesis's equations and against s^α itself."""
+
 from __future__ import annotations
 
 import math
@@ -32,27 +33,33 @@ def test_oustaloup_matches_equations_5_21_to_5_24():
     alpha, wl, wh, n = 0.37, 1e-3, 1e3, 4
     zeros, poles, gain = oustaloup(alpha, wl, wh, n)
     expected_zeros, expected_poles = [], []
-    for k in range(-n, n + 1):          # written out independently of the implementation
+    for k in range(-n, n + 1):  # written out independently of the implementation
         expected_zeros.append(-wl * (wh / wl) ** ((k + n + 0.5 * (1 - alpha)) / (2 * n + 1)))
         expected_poles.append(-wl * (wh / wl) ** ((k + n + 0.5 * (1 + alpha)) / (2 * n + 1)))
     assert len(zeros) == len(poles) == 2 * n + 1
     assert np.allclose(zeros, expected_zeros, rtol=1e-14)
     assert np.allclose(poles, expected_poles, rtol=1e-14)
-    assert gain == pytest.approx(wh ** alpha, rel=1e-14)
+    assert gain == pytest.approx(wh**alpha, rel=1e-14)
 
 
 def test_oustaloup_order_7_tracks_the_half_derivative():
     zpk = fractional_zpk(0.5, "oustaloup", 1e-3, 1e3, 7)
     mag, _ = errors(zpk, 0.5, W_WIDE)
-    assert mag < 0.5                                                   # dB over [1e-2, 1e2]
+    assert mag < 0.5  # dB over [1e-2, 1e2]
     _, phase = errors(zpk, 0.5, np.logspace(math.log10(0.03), math.log10(30), 301))
-    assert phase < 1.0                                                 # deg over [0.03, 30]
+    assert phase < 1.0  # deg over [0.03, 30]
 
 
 def test_oustaloup_phase_error_near_the_band_edges_is_not_an_order_effect():
-    """Two decades inside the band edges the phase is ~2.8° off whatever N: the missing slope
-    outside [wl, wh] shifts the phase, so a 1° phase bar over [1e-2, 1e2] needs a wider band."""
-    edge = [errors(fractional_zpk(0.5, "oustaloup", 1e-3, 1e3, n), 0.5, np.array([1e-2]))[1] for n in (3, 5, 7, 9)]
+    """Two decades inside the band edges the phase is ~2.8° off whatever N.
+
+    The missing slope outside [wl, wh] shifts the phase, so a 1° phase bar over [1e-2, 1e2] needs a
+    wider band.
+    """
+    edge = [
+        errors(fractional_zpk(0.5, "oustaloup", 1e-3, 1e3, n), 0.5, np.array([1e-2]))[1]
+        for n in (3, 5, 7, 9)
+    ]
     assert all(2.0 < e < 3.5 for e in edge)
     assert max(edge) - min(edge) < 0.5
     wider = errors(fractional_zpk(0.5, "oustaloup", 1e-5, 1e5, 9), 0.5, W_WIDE)[1]
@@ -61,12 +68,18 @@ def test_oustaloup_phase_error_near_the_band_edges_is_not_an_order_effect():
 
 @pytest.mark.parametrize("order", [3, 7])
 def test_oustaloup_beats_cfe_and_matsuda_in_magnitude(order):
-    mags = {m: errors(fractional_zpk(0.5, m, 1e-3, 1e3, order), 0.5, W_WIDE)[0] for m in ("oustaloup", "cfe", "matsuda")}
+    mags = {
+        m: errors(fractional_zpk(0.5, m, 1e-3, 1e3, order), 0.5, W_WIDE)[0]
+        for m in ("oustaloup", "cfe", "matsuda")
+    }
     assert mags["oustaloup"] < mags["cfe"] and mags["oustaloup"] < mags["matsuda"]
 
 
 def test_at_order_3_oustaloup_beats_both_in_phase_too():
-    phases = {m: errors(fractional_zpk(0.5, m, 1e-3, 1e3, 3), 0.5, W_WIDE)[1] for m in ("oustaloup", "cfe", "matsuda")}
+    phases = {
+        m: errors(fractional_zpk(0.5, m, 1e-3, 1e3, 3), 0.5, W_WIDE)[1]
+        for m in ("oustaloup", "cfe", "matsuda")
+    }
     assert phases["oustaloup"] < phases["cfe"] and phases["oustaloup"] < phases["matsuda"]
 
 
@@ -91,7 +104,7 @@ def test_matsuda_interpolates_the_power_law_at_its_sample_frequencies():
     z, p, k = matsuda(alpha, wl, wh, order)
     w = wl * (wh / wl) ** (np.arange(2 * order + 1) / (2 * order))
     values = [np.real(k * np.prod(s - z) / np.prod(s - p)) for s in w]
-    assert np.allclose(values, w ** alpha, rtol=1e-8)
+    assert np.allclose(values, w**alpha, rtol=1e-8)
 
 
 def test_discrete_filter_matches_the_continuous_one_below_a_tenth_of_nyquist():
@@ -111,10 +124,12 @@ def test_integer_orders_are_the_integer_operators():
     assert [identity.step(x) for x in (1.0, -2.0, 3.5)] == [1.0, -2.0, 3.5]
     integrator = FractionalOperator(-1.0, spec)
     out = [integrator.step(1.0) for _ in range(1000)]
-    assert out[-1] == pytest.approx(1.0 - 0.5e-3, rel=1e-9)           # trapezoid: ∫0^1 1 dt, first half-sample
+    assert out[-1] == pytest.approx(
+        1.0 - 0.5e-3, rel=1e-9
+    )  # trapezoid: ∫0^1 1 dt, first half-sample
     derivative = FractionalOperator(1.0, spec)
     ramp = [derivative.step(2.0 * k * 1e-3) for k in range(2000)]
-    assert ramp[-1] == pytest.approx(2.0, rel=1e-6)                    # d/dt of 2t after the filter settles
+    assert ramp[-1] == pytest.approx(2.0, rel=1e-6)  # d/dt of 2t after the filter settles
     assert split_order(1.2246) == (1, pytest.approx(0.2246))
     assert split_order(-0.3326) == (-1, pytest.approx(0.6674))
 

@@ -1,4 +1,5 @@
 """Mixer against the plant's forward matrix and thesis §6.1.2.3's motor rules."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
-"""Controller and mixer nodes in-process: the lockstep stamps, failsafe and rejection of bad input."""
+"""Controller and mixer nodes in-process: lockstep stamps, failsafe, rejection of bad input."""
+
 from __future__ import annotations
 
 import math
@@ -44,13 +45,17 @@ def imu(stamp_ns, qw=1.0):
 
 class ControllerRig:
     def __init__(self, ros: RosHarness, **params):
-        params.setdefault("use_sim_time", True)   # no /clock here: the IMU watchdog stays quiet
+        params.setdefault("use_sim_time", True)  # no /clock here: the IMU watchdog stays quiet
         overrides = [Parameter(k, value=v) for k, v in params.items()]
         self.node = ros.add(ControllerNode(context=ros.context, parameter_overrides=overrides))
         self.wrenches: list[WrenchStamped] = []
         self.status: list[ControllerStatus] = []
-        ros.probe.create_subscription(WrenchStamped, "/slung/wrench_cmd", self.wrenches.append, LOCKSTEP_QOS)
-        ros.probe.create_subscription(ControllerStatus, "/slung/controller/status", self.status.append, LOCKSTEP_QOS)
+        ros.probe.create_subscription(
+            WrenchStamped, "/slung/wrench_cmd", self.wrenches.append, LOCKSTEP_QOS
+        )
+        ros.probe.create_subscription(
+            ControllerStatus, "/slung/controller/status", self.status.append, LOCKSTEP_QOS
+        )
         self.pose = ros.probe.create_publisher(PoseStamped, "/slung/mocap/pose", LOCKSTEP_QOS)
         self.imu = ros.probe.create_publisher(Imu, "/slung/imu", LOCKSTEP_QOS)
         self.setpoint = ros.probe.create_publisher(PoseStamped, "/slung/setpoint", SETPOINT_QOS)
@@ -75,7 +80,7 @@ def test_controller_answers_each_imu_sample_with_a_wrench_of_the_same_stamp(ros)
     for k in range(5):
         wrench = rig.step(k * 1_000_000)
         assert from_time_msg(wrench.header.stamp) == k * 1_000_000
-    assert wrench.wrench.force.z > 1.275 * 9.81                     # below the setpoint: climbs
+    assert wrench.wrench.force.z > 1.275 * 9.81  # below the setpoint: climbs
     assert not rig.status[-1].failsafe and rig.status[-1].mode == "io"
 
 
@@ -83,7 +88,7 @@ def test_stale_pose_gives_failsafe_and_fresh_pose_recovers(ros):
     rig = ControllerRig(ros, status_rate=1000.0, pose_timeout=0.05)
     rig.setpoint.publish(pose(0, z=1.3))
     rig.step(0)
-    stale = rig.step(200_000_000, with_pose=False)                  # pose now 0.2 s old
+    stale = rig.step(200_000_000, with_pose=False)  # pose now 0.2 s old
     assert stale.wrench.force.z == pytest.approx(1.275 * 9.81) and rig.status[-1].failsafe
     assert rig.node.counters["failsafe_entries"] == 1
     rig.step(201_000_000)
@@ -144,6 +149,7 @@ def test_mixer_forwards_the_stamp_and_never_sends_nan(ros):
 
 # --- mode smc and gains files of `slung tune` ---------------------------------------------
 
+
 def test_smc_node_climbs_towards_the_setpoint(ros):
     rig = ControllerRig(ros, mode="smc", status_rate=1000.0)
     rig.setpoint.publish(pose(0, z=1.3))
@@ -156,14 +162,26 @@ def test_smc_node_climbs_towards_the_setpoint(ros):
 def test_params_file_with_tuned_gains_is_loaded(ros, tmp_path):
     gains = dict(SMC_GAINS.to_flat(), x_lam=0.61, attitude_boundary=0.27)
     path = tmp_path / "gains.yaml"
-    path.write_text(yaml.safe_dump({"/**/controller": {"ros__parameters": {"mode": "smc", **gains}}}))
-    node = ros.add(ControllerNode(context=ros.context, cli_args=["--ros-args", "--params-file", str(path)],
-                                  parameter_overrides=[Parameter("use_sim_time", value=True)]))
+    path.write_text(
+        yaml.safe_dump({"/**/controller": {"ros__parameters": {"mode": "smc", **gains}}})
+    )
+    node = ros.add(
+        ControllerNode(
+            context=ros.context,
+            cli_args=["--ros-args", "--params-file", str(path)],
+            parameter_overrides=[Parameter("use_sim_time", value=True)],
+        )
+    )
     assert node.config.mode == "smc"
     assert node.config.gains.x.lam == 0.61 and node.config.gains.attitude_boundary == 0.27
 
 
 def test_negative_boundary_width_stops_the_node_naming_it(ros):
     with pytest.raises(ParameterRangeError, match="attitude_boundary"):
-        ControllerNode(context=ros.context, parameter_overrides=[Parameter("mode", value="smc"),
-                                                                 Parameter("attitude_boundary", value=-0.1)])
+        ControllerNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("mode", value="smc"),
+                Parameter("attitude_boundary", value=-0.1),
+            ],
+        )

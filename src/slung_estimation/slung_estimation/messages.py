@@ -1,4 +1,5 @@
-"""Estimates as ``slung_msgs/SlungEstimate``: one conversion for the node and the offline replay."""
+"""Estimates as ``slung_msgs/SlungEstimate``: one conversion for the node and the replay."""
+
 from __future__ import annotations
 
 from slung_msgs.msg import SlungEstimate
@@ -20,6 +21,9 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
     msg.payload_relative_covariance = rel_cov.ravel().tolist()
     msg.nis = float(e.nis)
     msg.pose_updates_accepted, msg.pose_updates_rejected = c["pose_accepted"], c["pose_rejected"]
-    msg.payload_updates_accepted, msg.payload_updates_rejected = c["payload_accepted"], c["payload_rejected"]
+    msg.payload_updates_accepted, msg.payload_updates_rejected = (
+        c["payload_accepted"],
+        c["payload_rejected"],
+    )
     msg.late_measurements, msg.resets = c["late"], c["resets"]
     return msg

@@ -1,4 +1,5 @@
-"""EKF pieces against independent references: filterpy, the closed-form van Loan, finite differences."""
+"""EKF pieces against independent references: filterpy, closed-form van Loan, differences."""
+
 from __future__ import annotations
 
 from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
@@ -25,9 +26,13 @@ class LinearModel:
 
 def test_van_loan_equals_the_constant_velocity_closed_form():
     dt, q = 0.01, 0.7
-    A, Qk = van_loan(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.array([[q]]), dt)
+    A, Qk = van_loan(
+        np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), np.array([[q]]), dt
+    )
     assert np.allclose(A, [[1.0, dt], [0.0, 1.0]], atol=1e-15)
-    assert np.allclose(Qk, q * np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]]), rtol=1e-10, atol=1e-18)
+    assert np.allclose(
+        Qk, q * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]), rtol=1e-10, atol=1e-18
+    )
 
 
 def test_predict_and_joseph_update_equal_filterpy():
@@ -51,24 +56,37 @@ def test_predict_and_joseph_update_equal_filterpy():
     H = np.hstack([np.eye(3), np.zeros((3, n - 3))])
     R = np.diag([1e-2, 2e-2, 3e-2])
     z = ours.x[:3] + np.array([0.05, -0.02, 0.01])
-    ref.x = ours.x.copy()                          # state propagation is the model's, covariances are compared
+    ref.x = ours.x.copy()  # state propagation is the model's, covariances are compared
     ours.update(z, ours.x[:3], H, R, gate=False)
     ref.update(z, lambda x: H, lambda x: H @ x, R=R)
     assert np.allclose(ours.x, ref.x, rtol=0, atol=1e-9)
     assert np.allclose(ours.P, ref.P, rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("model, x, u", [
-    (SlungModel(SlungParams()), np.array([0.1, -0.2, 1.3, 0.35, 0.05, 0.2, -0.1, 0.05, -0.4, 0.3]),
-     np.array([0.3, -0.2, 12.4, 0.05, -0.02])),
-    (PendulumModel(SlungParams(cable_length=1.71, payload_mass=0.65)), np.array([0.1, 0.6, -0.3, 0.2]),
-     np.array([0.01, -0.02])),
-])
+@pytest.mark.parametrize(
+    "model, x, u",
+    [
+        (
+            SlungModel(SlungParams()),
+            np.array([0.1, -0.2, 1.3, 0.35, 0.05, 0.2, -0.1, 0.05, -0.4, 0.3]),
+            np.array([0.3, -0.2, 12.4, 0.05, -0.02]),
+        ),
+        (
+            PendulumModel(SlungParams(cable_length=1.71, payload_mass=0.65)),
+            np.array([0.1, 0.6, -0.3, 0.2]),
+            np.array([0.01, -0.02]),
+        ),
+    ],
+)
 def test_jacobians_match_finite_differences(model, x, u):
     G, B = model.jacobians(x, u)
     h = 1e-6
-    G_fd = np.column_stack([(model.f(x + h * e, u) - model.f(x - h * e, u)) / (2 * h) for e in np.eye(len(x))])
-    B_fd = np.column_stack([(model.f(x, u + h * e) - model.f(x, u - h * e)) / (2 * h) for e in np.eye(len(u))])
+    G_fd = np.column_stack(
+        [(model.f(x + h * e, u) - model.f(x - h * e, u)) / (2 * h) for e in np.eye(len(x))]
+    )
+    B_fd = np.column_stack(
+        [(model.f(x, u + h * e) - model.f(x, u - h * e)) / (2 * h) for e in np.eye(len(u))]
+    )
     assert np.allclose(G, G_fd, rtol=1e-6, atol=1e-6)
     assert np.allclose(B, B_fd, rtol=1e-6, atol=1e-6)
 
@@ -88,17 +106,27 @@ def test_analytic_jacobians_equal_the_complex_step_of_the_same_dynamics():
 
 def test_models_are_the_plants_dynamics():
     from slung_model import dynamics
+
     params = SlungParams()
-    state = dynamics.initial_state((0.1, 0.2, 1.3), payload_offset=(0.2, -0.1), drone_velocity=(0.1, 0, 0),
-                                   payload_relative_velocity=(0.3, 0.2))
-    # a level drone: 12 N of thrust along z plus an external (0.4, -0.3, 0) N is u = (0.4, -0.3, 12, 0, 0)
-    d, _ = dynamics.state_derivative(state, 12.0, (0.0, 0.0, 0.0), (0.4, -0.3, 0.0), (0.0, 0.0, 0.0), params)
+    state = dynamics.initial_state(
+        (0.1, 0.2, 1.3),
+        payload_offset=(0.2, -0.1),
+        drone_velocity=(0.1, 0, 0),
+        payload_relative_velocity=(0.3, 0.2),
+    )
+    # a level drone: 12 N of thrust along z plus an external (0.4, -0.3, 0) N is u = (0.4, -0.3,
+    # 12, 0, 0)
+    d, _ = dynamics.state_derivative(
+        state, 12.0, (0.0, 0.0, 0.0), (0.4, -0.3, 0.0), (0.0, 0.0, 0.0), params
+    )
     f = SlungModel(params).f(state[:10], np.array([0.4, -0.3, 12.0, 0.0, 0.0]))
     assert np.allclose(f, d[:10], atol=1e-12)
 
 
 def test_gate_rejects_an_outlier_and_the_covariance_stays_positive():
-    f = ExtendedKalmanFilter(LinearModel(np.zeros((2, 2)), np.eye(2)), np.zeros(2), np.eye(2) * 1e-4, np.eye(2) * 1e-6)
+    f = ExtendedKalmanFilter(
+        LinearModel(np.zeros((2, 2)), np.eye(2)), np.zeros(2), np.eye(2) * 1e-4, np.eye(2) * 1e-6
+    )
     H, R = np.eye(2), np.eye(2) * 1e-4
     outlier = f.update(np.array([1.0, 0.0]), f.x, H, R)
     assert not outlier.accepted and outlier.nis > 1000 and np.array_equal(f.x, np.zeros(2))

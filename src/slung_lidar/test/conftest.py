@@ -1,4 +1,5 @@
 """Fixtures of the LiDAR tests."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
 """The k-means tracker against the known box position, and its handling of bad scans."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -11,7 +12,9 @@ from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
 
 
 def detect(cfg: TrackerConfig, drone, payload, rng, sensor=Vlp16Config(), scene=SceneConfig()):
-    return PayloadTracker(cfg).process(as_cloud(cast(PATTERN, static_trajectory(drone, payload), sensor, scene, rng)))
+    return PayloadTracker(cfg).process(
+        as_cloud(cast(PATTERN, static_trajectory(drone, payload), sensor, scene, rng))
+    )
 
 
 @pytest.mark.parametrize("length, drone_z", [(1.71, 2.6), (1.0, 2.0), (1.0, 1.1)])
@@ -29,10 +32,14 @@ def test_centroid_is_within_a_centimetre_over_the_swing(length, drone_z, rng):
 def test_surface_bias_is_half_the_box_height_and_the_correction_removes_it(rng):
     drone, payload = hanging(2.6, 1.71, (0.0, 0.3))
     truth = payload - drone
-    raw = detect(TrackerConfig(cable_length=1.71, surface_bias_correction=False), drone, payload, rng)
+    raw = detect(
+        TrackerConfig(cable_length=1.71, surface_bias_correction=False), drone, payload, rng
+    )
     fixed = detect(TrackerConfig(cable_length=1.71), drone, payload, rng)
     los = truth / np.linalg.norm(truth)
-    assert (truth - raw.centroid) @ los == pytest.approx(0.075, abs=0.005)   # the top face is 7.5 cm nearer
+    assert (truth - raw.centroid) @ los == pytest.approx(
+        0.075, abs=0.005
+    )  # the top face is 7.5 cm nearer
     assert np.linalg.norm(fixed.centroid - truth) < 0.005
 
 
@@ -40,7 +47,14 @@ def test_cable_returns_are_not_taken_for_payload(rng):
     drone, payload = hanging(2.0, 1.0, (0.0, 0.3))
     offset = (0.0, -0.05, -0.05)
     sensor = Vlp16Config(mount_offset=offset)
-    d = detect(TrackerConfig(mount_offset=offset), drone, payload, rng, sensor, SceneConfig(cable_radius=0.01))
+    d = detect(
+        TrackerConfig(mount_offset=offset),
+        drone,
+        payload,
+        rng,
+        sensor,
+        SceneConfig(cable_radius=0.01),
+    )
     assert d.valid and np.linalg.norm(d.centroid - (payload - drone)) < 0.03
 
 
@@ -53,7 +67,9 @@ def test_covariance_is_symmetric_positive_and_largest_along_the_spin_axis(rng):
 
 
 def empty_cloud(n=0):
-    return np.zeros(n, dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("ring", "u2"), ("time", "f4")])
+    return np.zeros(
+        n, dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("ring", "u2"), ("time", "f4")]
+    )
 
 
 def test_bad_scans_are_rejected_with_a_status(rng):
@@ -64,12 +80,27 @@ def test_bad_scans_are_rejected_with_a_status(rng):
     d = t.process(nan)
     assert not d.valid and d.status == tracker.STATUS_NON_FINITE and d.dropped_non_finite == 50
     drone, payload = hanging(2.0, 1.0)
-    scan = as_cloud(cast(PATTERN, static_trajectory(drone, payload), Vlp16Config(), SceneConfig(), rng)).copy()
-    scan["z"][:100] = np.inf                                    # a few bad points: dropped, counted, still tracked
+    scan = as_cloud(
+        cast(PATTERN, static_trajectory(drone, payload), Vlp16Config(), SceneConfig(), rng)
+    ).copy()
+    scan["z"][:100] = np.inf  # a few bad points: dropped, counted, still tracked
     d = t.process(scan)
     assert d.valid and d.dropped_non_finite == 100
-    few = as_cloud(cast(PATTERN, static_trajectory(drone, payload), Vlp16Config(), SceneConfig(box_size=(0.01, 0.01, 0.01)), rng))
-    assert PayloadTracker(TrackerConfig(box_size=(0.01, 0.01, 0.01), min_points=50)).process(few).status == tracker.STATUS_TOO_FEW
+    few = as_cloud(
+        cast(
+            PATTERN,
+            static_trajectory(drone, payload),
+            Vlp16Config(),
+            SceneConfig(box_size=(0.01, 0.01, 0.01)),
+            rng,
+        )
+    )
+    assert (
+        PayloadTracker(TrackerConfig(box_size=(0.01, 0.01, 0.01), min_points=50))
+        .process(few)
+        .status
+        == tracker.STATUS_TOO_FEW
+    )
 
 
 def test_blind_zone_and_beam_fan_losses_are_named(rng):
@@ -78,16 +109,38 @@ def test_blind_zone_and_beam_fan_losses_are_named(rng):
     assert d.status == tracker.STATUS_BLIND_ZONE
     t = PayloadTracker(TrackerConfig())
     edge_drone, edge_payload = hanging(2.0, 1.0, (np.sin(np.radians(14.0)), 0.0))
-    first = t.process(as_cloud(cast(PATTERN, static_trajectory(edge_drone, edge_payload), Vlp16Config(), SceneConfig(), rng)))
+    first = t.process(
+        as_cloud(
+            cast(
+                PATTERN,
+                static_trajectory(edge_drone, edge_payload),
+                Vlp16Config(),
+                SceneConfig(),
+                rng,
+            )
+        )
+    )
     assert first.valid
     out_drone, out_payload = hanging(2.0, 1.0, (np.sin(np.radians(25.0)), 0.0))
-    lost = t.process(as_cloud(cast(PATTERN, static_trajectory(out_drone, out_payload), Vlp16Config(), SceneConfig(), rng)))
+    lost = t.process(
+        as_cloud(
+            cast(
+                PATTERN,
+                static_trajectory(out_drone, out_payload),
+                Vlp16Config(),
+                SceneConfig(),
+                rng,
+            )
+        )
+    )
     assert not lost.valid and lost.status == tracker.STATUS_OUT_OF_FAN
 
 
 def test_same_seed_same_detection(rng):
     drone, payload = hanging(2.0, 1.0, (0.0, 0.2))
-    cloud = as_cloud(cast(PATTERN, static_trajectory(drone, payload), Vlp16Config(), SceneConfig(), rng))
+    cloud = as_cloud(
+        cast(PATTERN, static_trajectory(drone, payload), Vlp16Config(), SceneConfig(), rng)
+    )
     a = PayloadTracker(TrackerConfig(seed=5)).process(cloud)
     b = PayloadTracker(TrackerConfig(seed=5)).process(cloud)
     assert np.array_equal(a.centroid, b.centroid)

@@ -5,6 +5,7 @@ motor 1 back-right, motor 2 front-right, motor 3 back-left, motor 4 front-left; 
 spin clockwise, 2 and 3 counter-clockwise. The plant applies ``M @ u`` and the mixer inverts
 it, so the one matrix below is the single source of both.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -17,11 +18,11 @@ from .parameters import default
 
 @dataclass(frozen=True)
 class QDroneActuation:
-    """Actuator constants: Kf max thrust per motor [N], Kt torque per propeller [N m], arm lengths [m]."""
+    """Actuator constants: Kf thrust per motor [N], Kt torque per propeller [N m], arms [m]."""
 
     kf: float = default("kf")
     kt: float = default("kt")
-    l_roll: float = default("l_roll")    # motor distance along body y (not given by the thesis)
+    l_roll: float = default("l_roll")  # motor distance along body y (not given by the thesis)
     l_pitch: float = default("l_pitch")  # motor distance along body x (not given by the thesis)
 
     def validate(self) -> None:
@@ -36,17 +37,14 @@ class QDroneActuation:
         kf, kt = self.kf, self.kt
         r = kf * self.l_roll / 2.0
         p = kf * self.l_pitch / 2.0
-        return np.array([[kf, kf, kf, kf],
-                         [-r, -r, r, r],
-                         [p, -p, p, -p],
-                         [kt, -kt, -kt, kt]])
+        return np.array([[kf, kf, kf, kf], [-r, -r, r, r], [p, -p, p, -p], [kt, -kt, -kt, kt]])
 
     def wrench_from_throttle(self, throttle: np.ndarray) -> np.ndarray:
         """[F, τx, τy, τz] (N, N m in base_link) from throttles u1..u4 (shape (4,) or (4, N))."""
         return self.matrix() @ np.asarray(throttle, dtype=float)
 
     def throttle_from_wrench(self, wrench: np.ndarray) -> np.ndarray:
-        """u = M⁻¹ [F, τx, τy, τz] (thesis eq. 6.37), unclipped; shape (4,) or (4, N)."""
+        """U = M⁻¹ [F, τx, τy, τz] (thesis eq. 6.37), unclipped; shape (4,) or (4, N)."""
         return np.linalg.solve(self.matrix(), np.asarray(wrench, dtype=float))
 
     def hover_throttle(self, total_mass: float, gravity: float = default("gravity")) -> float:

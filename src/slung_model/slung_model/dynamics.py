@@ -25,6 +25,7 @@ Every function accepts either a 1-D state (one plant: evaluated on Python floats
 several times faster than numpy on 17 scalars) or a 2-D (STATE_SIZE, N) state (N plants: every
 line is a length-N numpy operation). The same lines of physics serve both.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
@@ -45,31 +46,42 @@ GENERALIZED_NAMES = ("xd", "yd", "zd", "xp", "yp")
 
 @dataclass(frozen=True)
 class SlungParams:
-    """Physical constants of the drone + payload (thesis §6.2.1-6.2.2; defaults: ``parameters``)."""
+    """Physical constants of drone + payload (thesis §6.2.1-6.2.2; defaults: ``parameters``)."""
 
-    drone_mass: float = default("drone_mass")        # M [kg]
-    payload_mass: float = default("payload_mass")    # m [kg]
-    cable_length: float = default("cable_length")    # L [m]
-    damping: float = default("damping")              # b [N s/m], Rayleigh, on the relative velocity
-    gravity: float = default("gravity")              # g [m/s²]
-    inertia_x: float = default("inertia_x")          # Ix [kg m²]
-    inertia_y: float = default("inertia_y")          # Iy [kg m²]
-    inertia_z: float = default("inertia_z")          # Iz [kg m²]
-    fixed_drone: bool = False        # pendulum rig (thesis §3.1/§4.3.1): the drone does not move
+    drone_mass: float = default("drone_mass")  # M [kg]
+    payload_mass: float = default("payload_mass")  # m [kg]
+    cable_length: float = default("cable_length")  # L [m]
+    damping: float = default("damping")  # b [N s/m], Rayleigh, on the relative velocity
+    gravity: float = default("gravity")  # g [m/s²]
+    inertia_x: float = default("inertia_x")  # Ix [kg m²]
+    inertia_y: float = default("inertia_y")  # Iy [kg m²]
+    inertia_z: float = default("inertia_z")  # Iz [kg m²]
+    fixed_drone: bool = False  # pendulum rig (thesis §3.1/§4.3.1): the drone does not move
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first parameter that is out of its physical range."""
-        strictly_positive = ("drone_mass", "payload_mass", "cable_length", "gravity",
-                             "inertia_x", "inertia_y", "inertia_z")
+        strictly_positive = (
+            "drone_mass",
+            "payload_mass",
+            "cable_length",
+            "gravity",
+            "inertia_x",
+            "inertia_y",
+            "inertia_z",
+        )
         for name in strictly_positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"parameter '{name}' must be a finite number > 0, got {value!r}")
         if not (math.isfinite(self.damping) and self.damping >= 0.0):
-            raise ValueError(f"parameter 'damping' must be a finite number >= 0, got {self.damping!r}")
+            raise ValueError(
+                f"parameter 'damping' must be a finite number >= 0, got {self.damping!r}"
+            )
         ix, iy, iz = self.inertia_x, self.inertia_y, self.inertia_z
         if ix + iy < iz or iy + iz < ix or iz + ix < iy:
-            raise ValueError("parameters 'inertia_x/y/z' violate the triangle inequality of a rigid body")
+            raise ValueError(
+                "parameters 'inertia_x/y/z' violate the triangle inequality of a rigid body"
+            )
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> "SlungParams":
@@ -93,12 +105,12 @@ def _sqrt_for(state: np.ndarray):
 
 def body_z_axis(qw, qx, qy, qz):
     """Third column of the rotation matrix of the unit quaternion (w, x, y, z)."""
-    return (2.0 * (qx * qz + qw * qy),
-            2.0 * (qy * qz - qw * qx),
-            1.0 - 2.0 * (qx * qx + qy * qy))
+    return (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
 
 
-def translational_acceleration(q, qdot, drone_force, payload_force, params: SlungParams, sqrt=math.sqrt):
+def translational_acceleration(
+    q, qdot, drone_force, payload_force, params: SlungParams, sqrt=math.sqrt
+):
     """Generalized accelerations q̈ and cable tension from thesis eqs. 3.26-3.30.
 
     ``q``, ``qdot``: the five generalized coordinates / velocities (floats or length-N arrays).
@@ -116,14 +128,16 @@ def translational_acceleration(q, qdot, drone_force, payload_force, params: Slun
 
     dx = xp - xd
     dy = yp - yd
-    h = sqrt(params.cable_length * params.cable_length - dx * dx - dy * dy)  # drone height above payload
+    h = sqrt(
+        params.cable_length * params.cable_length - dx * dx - dy * dy
+    )  # drone height above payload
     inv_h = 1.0 / h
     dvx = vxp - vxd
     dvy = vyp - vyd
-    dvz = (dx * dvx + dy * dvy) * inv_h          # żp - żd (thesis eq. 3.21)
-    jx = dx * inv_h                               # J = ∂zp/∂q = (-jx, -jy, 1, jx, jy)
+    dvz = (dx * dvx + dy * dvy) * inv_h  # żp - żd (thesis eq. 3.21)
+    jx = dx * inv_h  # J = ∂zp/∂q = (-jx, -jy, 1, jx, jy)
     jy = dy * inv_h
-    curvature = (dvx * dvx + dvy * dvy + dvz * dvz) * inv_h   # c = J̇ q̇
+    curvature = (dvx * dvx + dvy * dvy + dvz * dvz) * inv_h  # c = J̇ q̇
 
     # Real forces on each body: gravity, Rayleigh damping -∂R/∂v on v_rel = v_p - v_d, inputs.
     drone_fx = drone_force[0] + b * dvx
@@ -132,7 +146,7 @@ def translational_acceleration(q, qdot, drone_force, payload_force, params: Slun
     pay_fx = payload_force[0] - b * dvx
     pay_fy = payload_force[1] - b * dvy
     pay_fz = payload_force[2] - b * dvz - small_m * g
-    pay_fz_eff = pay_fz - small_m * curvature     # the m c J term moved to the right-hand side
+    pay_fz_eff = pay_fz - small_m * curvature  # the m c J term moved to the right-hand side
 
     # Generalized forces r_i = Σ F · ∂r/∂q_i.
     r0 = drone_fx - pay_fz_eff * jx
@@ -155,19 +169,27 @@ def translational_acceleration(q, qdot, drone_force, payload_force, params: Slun
     # Tension: project the payload's constraint force m a_p - F_p on the unit vector to the drone.
     apz = a2 - jx * a0 - jy * a1 + jx * a3 + jy * a4 + curvature
     inv_len = 1.0 / params.cable_length
-    tension = ((small_m * a3 - pay_fx) * (-dx) + (small_m * a4 - pay_fy) * (-dy)
-               + (small_m * apz - pay_fz) * h) * inv_len
+    tension = (
+        (small_m * a3 - pay_fx) * (-dx)
+        + (small_m * a4 - pay_fy) * (-dy)
+        + (small_m * apz - pay_fz) * h
+    ) * inv_len
     return (a0, a1, a2, a3, a4), tension
 
 
 def _inverse_mass_times(r, jx, jy, inv_big_m, inv_small_m, small_m):
-    """(D + m J Jᵀ)⁻¹ r by Sherman-Morrison, J = (−jx, −jy, 1, jx, jy) (as in ``translational_acceleration``)."""
+    """Return (D + m J Jᵀ)⁻¹ r by Sherman-Morrison, J = (−jx, −jy, 1, jx, jy)."""
     r0, r1, r2, r3, r4 = r
     jt_dinv_r = inv_big_m * (r2 - jx * r0 - jy * r1) + inv_small_m * (jx * r3 + jy * r4)
     jt_dinv_j = inv_big_m * (jx * jx + jy * jy + 1.0) + inv_small_m * (jx * jx + jy * jy)
     lam = small_m * jt_dinv_r / (1.0 + small_m * jt_dinv_j)
-    return (inv_big_m * (r0 + jx * lam), inv_big_m * (r1 + jy * lam), inv_big_m * (r2 - lam),
-            inv_small_m * (r3 - jx * lam), inv_small_m * (r4 - jy * lam))
+    return (
+        inv_big_m * (r0 + jx * lam),
+        inv_big_m * (r1 + jy * lam),
+        inv_big_m * (r2 - lam),
+        inv_small_m * (r3 - jx * lam),
+        inv_small_m * (r4 - jy * lam),
+    )
 
 
 def acceleration_jacobian(q, qdot, drone_force, payload_force, params: SlungParams):
@@ -193,32 +215,49 @@ def acceleration_jacobian(q, qdot, drone_force, payload_force, params: SlungPara
     c = (dvx * dvx + dvy * dvy + dvz * dvz) * inv_h
     pfz = payload_force[2] - b * dvz - small_m * params.gravity
     pe = pfz - small_m * c
-    r = (drone_force[0] + b * dvx - pe * jx, drone_force[1] + b * dvy - pe * jy,
-         drone_force[2] + b * dvz - big_m * params.gravity + pe,
-         payload_force[0] - b * dvx + pe * jx, payload_force[1] - b * dvy + pe * jy)
+    r = (
+        drone_force[0] + b * dvx - pe * jx,
+        drone_force[1] + b * dvy - pe * jy,
+        drone_force[2] + b * dvz - big_m * params.gravity + pe,
+        payload_force[0] - b * dvx + pe * jx,
+        payload_force[1] - b * dvy + pe * jy,
+    )
     acc = _inverse_mass_times(r, jx, jy, inv_big_m, inv_small_m, small_m)
     j_dot_a = -jx * acc[0] - jy * acc[1] + acc[2] + jx * acc[3] + jy * acc[4]
 
-    # geometry: ∂jx/∂Δx = (1 + jx²)/h, ∂jx/∂Δy = ∂jy/∂Δx = jx jy/h, ∂jy/∂Δy = (1 + jy²)/h; ∂h/∂Δx = −jx
+    # geometry: ∂jx/∂Δx = (1 + jx²)/h, ∂jx/∂Δy = ∂jy/∂Δx = jx jy/h, ∂jy/∂Δy = (1 + jy²)/h; ∂h/∂Δx =
+    # −jx
     columns = []
     for djx, djy, dh, ddvx, ddvy, dforce in (
-            ((1.0 + jx * jx) * inv_h, jx * jy * inv_h, -jx, 0.0, 0.0, (0.0,) * 5),     # Δx
-            (jx * jy * inv_h, (1.0 + jy * jy) * inv_h, -jy, 0.0, 0.0, (0.0,) * 5),     # Δy
-            (0.0, 0.0, 0.0, 1.0, 0.0, (0.0,) * 5),                                    # Δvx
-            (0.0, 0.0, 0.0, 0.0, 1.0, (0.0,) * 5),                                    # Δvy
-            *((0.0, 0.0, 0.0, 0.0, 0.0, tuple(float(i == k) for i in range(5))) for k in range(5))):
+        ((1.0 + jx * jx) * inv_h, jx * jy * inv_h, -jx, 0.0, 0.0, (0.0,) * 5),  # Δx
+        (jx * jy * inv_h, (1.0 + jy * jy) * inv_h, -jy, 0.0, 0.0, (0.0,) * 5),  # Δy
+        (0.0, 0.0, 0.0, 1.0, 0.0, (0.0,) * 5),  # Δvx
+        (0.0, 0.0, 0.0, 0.0, 1.0, (0.0,) * 5),  # Δvy
+        *((0.0, 0.0, 0.0, 0.0, 0.0, tuple(float(i == k) for i in range(5))) for k in range(5)),
+    ):
         ddvz = djx * dvx + djy * dvy + jx * ddvx + jy * ddvy
         dc = (2.0 * (dvx * ddvx + dvy * ddvy + dvz * ddvz) - c * dh) * inv_h
         dpe = -b * ddvz - small_m * dc
-        dr = (dforce[0] + b * ddvx - dpe * jx - pe * djx, dforce[1] + b * ddvy - dpe * jy - pe * djy,
-              dforce[2] + b * ddvz + dpe,
-              dforce[3] - b * ddvx + dpe * jx + pe * djx, dforce[4] - b * ddvy + dpe * jy + pe * djy)
+        dr = (
+            dforce[0] + b * ddvx - dpe * jx - pe * djx,
+            dforce[1] + b * ddvy - dpe * jy - pe * djy,
+            dforce[2] + b * ddvz + dpe,
+            dforce[3] - b * ddvx + dpe * jx + pe * djx,
+            dforce[4] - b * ddvy + dpe * jy + pe * djy,
+        )
         dj_dot_a = -djx * acc[0] - djy * acc[1] + djx * acc[3] + djy * acc[4]
-        dm_a = (small_m * (-djx * j_dot_a - jx * dj_dot_a), small_m * (-djy * j_dot_a - jy * dj_dot_a),
-                small_m * dj_dot_a, small_m * (djx * j_dot_a + jx * dj_dot_a),
-                small_m * (djy * j_dot_a + jy * dj_dot_a))
-        columns.append(_inverse_mass_times(tuple(a - m_ for a, m_ in zip(dr, dm_a)), jx, jy,
-                                           inv_big_m, inv_small_m, small_m))
+        dm_a = (
+            small_m * (-djx * j_dot_a - jx * dj_dot_a),
+            small_m * (-djy * j_dot_a - jy * dj_dot_a),
+            small_m * dj_dot_a,
+            small_m * (djx * j_dot_a + jx * dj_dot_a),
+            small_m * (djy * j_dot_a + jy * dj_dot_a),
+        )
+        columns.append(
+            _inverse_mass_times(
+                tuple(a - m_ for a, m_ in zip(dr, dm_a)), jx, jy, inv_big_m, inv_small_m, small_m
+            )
+        )
     d_dx, d_dy, d_dvx, d_dvy = columns[:4]
     zero = (0.0,) * 5
     neg = lambda col: tuple(-v for v in col)  # noqa: E731
@@ -228,53 +267,72 @@ def acceleration_jacobian(q, qdot, drone_force, payload_force, params: SlungPara
     return dq, dqdot, dforce
 
 
-def _derivative_rows(s: Sequence[Any], thrust, torque, drone_force_ext, payload_force,
-                     params: SlungParams, sqrt) -> tuple[tuple[Any, ...], Any]:
+def _derivative_rows(
+    s: Sequence[Any], thrust, torque, drone_force_ext, payload_force, params: SlungParams, sqrt
+) -> tuple[tuple[Any, ...], Any]:
     """ẋ as a tuple of rows, and the cable tension, from the rows ``s`` of a state."""
     qw, qx, qy, qz = s[10], s[11], s[12], s[13]
     wx, wy, wz = s[14], s[15], s[16]
     zbx, zby, zbz = body_z_axis(qw, qx, qy, qz)
-    drone_force = (thrust * zbx + drone_force_ext[0],
-                   thrust * zby + drone_force_ext[1],
-                   thrust * zbz + drone_force_ext[2])
-    qdd, tension = translational_acceleration(s[0:5], s[5:10], drone_force, payload_force, params, sqrt)
+    drone_force = (
+        thrust * zbx + drone_force_ext[0],
+        thrust * zby + drone_force_ext[1],
+        thrust * zbz + drone_force_ext[2],
+    )
+    qdd, tension = translational_acceleration(
+        s[0:5], s[5:10], drone_force, payload_force, params, sqrt
+    )
     if params.fixed_drone:
         zero = 0.0 * wx
         dquat: tuple[Any, ...] = (zero, zero, zero, zero)
         domega: tuple[Any, ...] = (zero, zero, zero)
     else:
-        dquat = (-0.5 * (qx * wx + qy * wy + qz * wz),
-                 0.5 * (qw * wx + qy * wz - qz * wy),
-                 0.5 * (qw * wy + qz * wx - qx * wz),
-                 0.5 * (qw * wz + qx * wy - qy * wx))
+        dquat = (
+            -0.5 * (qx * wx + qy * wy + qz * wz),
+            0.5 * (qw * wx + qy * wz - qz * wy),
+            0.5 * (qw * wy + qz * wx - qx * wz),
+            0.5 * (qw * wz + qx * wy - qy * wx),
+        )
         ix, iy, iz = params.inertia_x, params.inertia_y, params.inertia_z
-        domega = ((torque[0] - (iz - iy) * wy * wz) / ix,
-                  (torque[1] - (ix - iz) * wz * wx) / iy,
-                  (torque[2] - (iy - ix) * wx * wy) / iz)
+        domega = (
+            (torque[0] - (iz - iy) * wy * wz) / ix,
+            (torque[1] - (ix - iz) * wz * wx) / iy,
+            (torque[2] - (iy - ix) * wx * wy) / iz,
+        )
     return (*s[5:10], *qdd, *dquat, *domega), tension
 
 
-def state_derivative(state: np.ndarray, thrust, torque, drone_force_ext, payload_force,
-                     params: SlungParams) -> tuple[np.ndarray, Any]:
+def state_derivative(
+    state: np.ndarray, thrust, torque, drone_force_ext, payload_force, params: SlungParams
+) -> tuple[np.ndarray, Any]:
     """ẋ of the full state (module docstring) and the cable tension.
 
     ``thrust`` [N] acts along body z (thesis eq. 6.42); ``torque`` (τx, τy, τz) [N m] in
     base_link (thesis eqs. 6.39-6.41); ``drone_force_ext`` and ``payload_force`` (3 items each)
     in map [N]. In the fixed-drone rig the drone does not move and its attitude is frozen.
     """
-    rows, tension = _derivative_rows(_rows(state), thrust, torque, drone_force_ext, payload_force,
-                                     params, _sqrt_for(state))
+    rows, tension = _derivative_rows(
+        _rows(state), thrust, torque, drone_force_ext, payload_force, params, _sqrt_for(state)
+    )
     return np.array(rows), tension
 
 
-def rk4_step(state: np.ndarray, dt: float, thrust, torque, drone_force_ext, payload_force,
-             params: SlungParams) -> tuple[np.ndarray, Any]:
+def rk4_step(
+    state: np.ndarray,
+    dt: float,
+    thrust,
+    torque,
+    drone_force_ext,
+    payload_force,
+    params: SlungParams,
+) -> tuple[np.ndarray, Any]:
     """One classical Runge-Kutta step with inputs held over ``dt``; renormalizes the quaternion.
 
     Returns the new state and the cable tension at the start of the step. One plant runs on
     Python floats (numpy's per-call cost would dominate 17 scalars); a batch on (17, N) arrays.
     """
     if _is_batch(state):
+
         def derivative(x):
             return state_derivative(x, thrust, torque, drone_force_ext, payload_force, params)
 
@@ -288,7 +346,9 @@ def rk4_step(state: np.ndarray, dt: float, thrust, torque, drone_force_ext, payl
         return new, tension
 
     def derivative_list(x):
-        return _derivative_rows(x, thrust, torque, drone_force_ext, payload_force, params, math.sqrt)
+        return _derivative_rows(
+            x, thrust, torque, drone_force_ext, payload_force, params, math.sqrt
+        )
 
     x0 = state.tolist()
     half = 0.5 * dt
@@ -304,10 +364,10 @@ def rk4_step(state: np.ndarray, dt: float, thrust, torque, drone_force_ext, payl
 
 
 def payload_height_below_drone(state: np.ndarray, params: SlungParams):
-    """h = zd - zp = sqrt(L² - Δx² - Δy²) [m] (thesis eq. 3.20)."""
+    """H = zd - zp = sqrt(L² - Δx² - Δy²) [m] (thesis eq. 3.20)."""
     s = _rows(state)
     dx, dy = s[3] - s[0], s[4] - s[1]
-    return _sqrt_for(state)(params.cable_length ** 2 - dx * dx - dy * dy)
+    return _sqrt_for(state)(params.cable_length**2 - dx * dx - dy * dy)
 
 
 def payload_position(state: np.ndarray, params: SlungParams) -> np.ndarray:
@@ -336,20 +396,31 @@ def mechanical_energy(state: np.ndarray, params: SlungParams):
     zp = payload_position(state, params)[2]
     vd = state[QDOT_SLICE][:3]
     w = state[OMEGA_SLICE]
-    kinetic = 0.5 * params.drone_mass * np.sum(vd * vd, axis=0) + 0.5 * params.payload_mass * np.sum(vp * vp, axis=0)
+    kinetic = 0.5 * params.drone_mass * np.sum(
+        vd * vd, axis=0
+    ) + 0.5 * params.payload_mass * np.sum(vp * vp, axis=0)
     if not params.fixed_drone:
-        kinetic = kinetic + 0.5 * (params.inertia_x * w[0] ** 2 + params.inertia_y * w[1] ** 2
-                                   + params.inertia_z * w[2] ** 2)
+        kinetic = kinetic + 0.5 * (
+            params.inertia_x * w[0] ** 2
+            + params.inertia_y * w[1] ** 2
+            + params.inertia_z * w[2] ** 2
+        )
     potential = params.gravity * (params.drone_mass * state[2] + params.payload_mass * zp)
     if params.fixed_drone:
         potential = potential - params.gravity * params.drone_mass * state[2]
     return kinetic + potential
 
 
-def initial_state(drone_position=(0.0, 0.0, 1.1), payload_offset=(0.0, 0.0), drone_velocity=(0.0, 0.0, 0.0),
-                  payload_relative_velocity=(0.0, 0.0), quaternion=(1.0, 0.0, 0.0, 0.0),
-                  angular_velocity=(0.0, 0.0, 0.0), batch: int | None = None) -> np.ndarray:
-    """A state vector (or a (STATE_SIZE, batch) array of copies) from physical quantities.
+def initial_state(
+    drone_position=(0.0, 0.0, 1.1),
+    payload_offset=(0.0, 0.0),
+    drone_velocity=(0.0, 0.0, 0.0),
+    payload_relative_velocity=(0.0, 0.0),
+    quaternion=(1.0, 0.0, 0.0, 0.0),
+    angular_velocity=(0.0, 0.0, 0.0),
+    batch: int | None = None,
+) -> np.ndarray:
+    """Return a state vector (or (STATE_SIZE, batch) copies) from physical quantities.
 
     ``payload_offset`` is the payload's horizontal position relative to the drone (Δx, Δy) [m];
     ``payload_relative_velocity`` its horizontal velocity relative to the drone [m/s].
@@ -358,9 +429,23 @@ def initial_state(drone_position=(0.0, 0.0, 1.1), payload_offset=(0.0, 0.0), dro
     vx, vy, vz = drone_velocity
     quat = np.asarray(quaternion, dtype=float)
     quat = quat / np.linalg.norm(quat)
-    state = np.array([xd, yd, zd, xd + payload_offset[0], yd + payload_offset[1],
-                      vx, vy, vz, vx + payload_relative_velocity[0], vy + payload_relative_velocity[1],
-                      *quat, *angular_velocity], dtype=float)
+    state = np.array(
+        [
+            xd,
+            yd,
+            zd,
+            xd + payload_offset[0],
+            yd + payload_offset[1],
+            vx,
+            vy,
+            vz,
+            vx + payload_relative_velocity[0],
+            vy + payload_relative_velocity[1],
+            *quat,
+            *angular_velocity,
+        ],
+        dtype=float,
+    )
     if batch is not None:
         state = np.repeat(state[:, None], batch, axis=1)
     return state

@@ -9,6 +9,7 @@ core objects from identical values.
 (thesis §3.3.2, §6.1.2.3, §6.2.1-6.2.2): every node that models a quantity uses its spec, and the
 model's dataclasses (``SlungParams``, ``QDroneActuation``) take their defaults from it.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -29,12 +30,16 @@ class ParamSpec:
     description: str
     low: float | None = None
     high: float | None = None
-    length: int | None = None   # for array parameters: required number of elements
+    length: int | None = None  # for array parameters: required number of elements
 
     def coerce(self, value: Any) -> Any:
         """Return ``value`` converted to the default's type (int → float), or raise."""
         expected = type(self.default)
-        if isinstance(self.default, float) and isinstance(value, int) and not isinstance(value, bool):
+        if (
+            isinstance(self.default, float)
+            and isinstance(value, int)
+            and not isinstance(value, bool)
+        ):
             return float(value)
         if isinstance(self.default, (list, tuple)):
             if not isinstance(value, (list, tuple)) and not hasattr(value, "__len__"):
@@ -44,9 +49,11 @@ class ParamSpec:
                 value = [_as_float(v) for v in value]
             return value
         if not isinstance(value, expected) or (
-                isinstance(value, bool) != isinstance(self.default, bool)):
+            isinstance(value, bool) != isinstance(self.default, bool)
+        ):
             raise ParameterRangeError(
-                f"parameter '{self.name}' must be of type {expected.__name__}, got {value!r}")
+                f"parameter '{self.name}' must be of type {expected.__name__}, got {value!r}"
+            )
         return value
 
     def check(self, value: Any) -> None:
@@ -54,11 +61,13 @@ class ParamSpec:
         if isinstance(self.default, (list, tuple)):
             if self.length is not None and len(value) != self.length:
                 raise ParameterRangeError(
-                    f"parameter '{self.name}' must have {self.length} elements, got {len(value)}")
+                    f"parameter '{self.name}' must have {self.length} elements, got {len(value)}"
+                )
             for item in value:
                 if isinstance(item, float) and not math.isfinite(item):
                     raise ParameterRangeError(
-                        f"parameter '{self.name}' must be finite, got {list(value)}")
+                        f"parameter '{self.name}' must be finite, got {list(value)}"
+                    )
                 self._check_bounds(item, list(value))
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
             if isinstance(value, float) and not math.isfinite(value):
@@ -67,10 +76,12 @@ class ParamSpec:
 
     def _check_bounds(self, item: float, shown: Any) -> None:
         if (self.low is not None and item < self.low) or (
-                self.high is not None and item > self.high):
+            self.high is not None and item > self.high
+        ):
             raise ParameterRangeError(
                 f"parameter '{self.name}' = {shown} is out of range [{self.low}, {self.high}]: "
-                f"{self.description}")
+                f"{self.description}"
+            )
 
 
 def _as_float(value: Any) -> Any:
@@ -79,22 +90,33 @@ def _as_float(value: Any) -> Any:
 
 #: Physical quantities several nodes model: one name, one meaning, one range, one default
 #: everywhere (the plant's value is the one the controller, tracker and EKF use too).
-PHYSICAL_PARAMETERS = {spec.name: spec for spec in (
-    ParamSpec("drone_mass", 1.1, "drone mass M [kg]", 0.01, 100.0),
-    ParamSpec("payload_mass", 0.175, "payload mass m [kg]", 0.001, 100.0),
-    ParamSpec("cable_length", 1.0, "cable length L [m]", 0.05, 20.0),
-    ParamSpec("damping", 0.0073,
-              "Rayleigh dissipation b on the drone-payload relative velocity [N s/m]", 0.0, 10.0),
-    ParamSpec("gravity", 9.81, "gravitational acceleration g [m/s^2]", 0.1, 30.0),
-    ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
-    ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
-    ParamSpec("l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0),
-    ParamSpec("l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)",
-              0.01, 5.0),
-    ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
-    ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
-    ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
-)}
+PHYSICAL_PARAMETERS = {
+    spec.name: spec
+    for spec in (
+        ParamSpec("drone_mass", 1.1, "drone mass M [kg]", 0.01, 100.0),
+        ParamSpec("payload_mass", 0.175, "payload mass m [kg]", 0.001, 100.0),
+        ParamSpec("cable_length", 1.0, "cable length L [m]", 0.05, 20.0),
+        ParamSpec(
+            "damping",
+            0.0073,
+            "Rayleigh dissipation b on the drone-payload relative velocity [N s/m]",
+            0.0,
+            10.0,
+        ),
+        ParamSpec("gravity", 9.81, "gravitational acceleration g [m/s^2]", 0.1, 30.0),
+        ParamSpec("kf", 5.11, "maximum thrust per motor Kf [N]", 0.01, 100.0),
+        ParamSpec("kt", 0.0487, "torque per propeller Kt [N m]", 1e-5, 10.0),
+        ParamSpec(
+            "l_roll", 0.2, "motor centre distance along body y L_roll [m] (assumed)", 0.01, 5.0
+        ),
+        ParamSpec(
+            "l_pitch", 0.2, "motor centre distance along body x L_pitch [m] (assumed)", 0.01, 5.0
+        ),
+        ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
+        ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
+        ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
+    )
+}
 
 
 def physical(*names: str) -> tuple[ParamSpec, ...]:
@@ -107,8 +129,9 @@ def default(name: str) -> Any:
     return PHYSICAL_PARAMETERS[name].default
 
 
-def resolve_parameters(specs: Iterable[ParamSpec], overrides: dict[str, Any],
-                       who: str) -> dict[str, Any]:
+def resolve_parameters(
+    specs: Iterable[ParamSpec], overrides: dict[str, Any], who: str
+) -> dict[str, Any]:
     """Return a node's parameter values without a node: defaults, then checked ``overrides``.
 
     What the offline tools (replay, tuner, report) use to configure the same core objects as

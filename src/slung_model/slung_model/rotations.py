@@ -4,6 +4,7 @@ Quaternions are (w, x, y, z) and rotate body (``base_link``, FLU) vectors into t
 (``map``, ENU); Euler angles are roll, pitch, yaw in the ZYX convention, R = Rz(yaw) Ry(pitch)
 Rx(roll). Functions take one quaternion or, where they say so, a batch.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,14 +16,18 @@ def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product a ⊗ b of (w, x, y, z) quaternions."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
+    return np.array(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
 
 
 def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """Rᵀ v for the rotation (body → world) of the unit quaternion (w, x, y, z); (4,)/(3,) or batches."""
+    """Return Rᵀ v for the rotation (body → world) of a unit quaternion; one or batches."""
     w, x, y, z = quat.tolist() if quat.ndim == 1 else quat
     vx, vy, vz = vector.tolist() if vector.ndim == 1 else vector
     # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
@@ -30,25 +35,38 @@ def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
     cx = uy * vz - uz * vy + w * vx
     cy = uz * vx - ux * vz + w * vy
     cz = ux * vy - uy * vx + w * vz
-    return np.array([vx + 2.0 * (uy * cz - uz * cy), vy + 2.0 * (uz * cx - ux * cz), vz + 2.0 * (ux * cy - uy * cx)])
+    return np.array(
+        [
+            vx + 2.0 * (uy * cz - uz * cy),
+            vy + 2.0 * (uz * cx - ux * cz),
+            vz + 2.0 * (ux * cy - uy * cx),
+        ]
+    )
 
 
 def rotation_matrix(quat: np.ndarray) -> np.ndarray:
     """3×3 rotation matrix (body → world) of a unit quaternion (w, x, y, z)."""
     w, x, y, z = quat
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def rotation_matrices(q: np.ndarray) -> np.ndarray:
     """(N, 3, 3) rotation matrices (body → world) of (N, 4) unit quaternions (w, x, y, z)."""
     w, x, y, z = np.asarray(q, dtype=float).T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1)], axis=1)
-
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=1,
+    )
 
 
 def euler_from_quaternion(qw, qx, qy, qz):
@@ -64,10 +82,16 @@ def euler_from_quaternion(qw, qx, qy, qz):
     return roll, asin(sin_pitch), yaw
 
 
-def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+def quaternion_from_rpy(
+    roll: float, pitch: float, yaw: float
+) -> tuple[float, float, float, float]:
     """(w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )

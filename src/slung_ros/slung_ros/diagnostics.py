@@ -1,4 +1,5 @@
 """One node's health on ``/diagnostics``."""
+
 from __future__ import annotations
 
 from typing import Any
@@ -25,9 +26,13 @@ class Diagnostics:
 
     def publish(self, stamp_ns: int, level: bytes, message: str, values: dict[str, Any]) -> None:
         """Publish ``level`` (OK/WARN/ERROR), a one-line ``message`` and key/value counters."""
-        status = DiagnosticStatus(level=level, name=self._name, message=message,
-                                  hardware_id=self._hardware_id,
-                                  values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()])
+        status = DiagnosticStatus(
+            level=level,
+            name=self._name,
+            message=message,
+            hardware_id=self._hardware_id,
+            values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
+        )
         array = DiagnosticArray(status=[status])
         array.header.stamp = to_time_msg(stamp_ns)
         self._pub.publish(array)

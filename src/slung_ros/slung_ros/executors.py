@@ -1,4 +1,5 @@
 """How every slung executable starts, spins and stops; executables found as ``ros2 run`` does."""
+
 from __future__ import annotations
 
 import os
@@ -14,7 +15,7 @@ from slung_model.parameters import ParameterRangeError
 
 
 def make_executor(context):
-    """rclpy's EventsExecutor (lowest per-message cost) when present, else SingleThreadedExecutor."""
+    """Return rclpy's EventsExecutor (lowest cost per message), else SingleThreadedExecutor."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # pragma: no cover - older rclpy
@@ -43,7 +44,9 @@ def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) ->
         # rclpy does not, so it is only used by the composed runner, which owns its loop)
         rclpy.spin(node)
     except ParameterRangeError as exc:
-        print(f"[ERROR] [{getattr(factory, 'NODE_NAME', factory.__name__)}]: {exc}", file=sys.stderr)
+        print(
+            f"[ERROR] [{getattr(factory, 'NODE_NAME', factory.__name__)}]: {exc}", file=sys.stderr
+        )
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

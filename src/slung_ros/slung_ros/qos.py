@@ -1,4 +1,5 @@
 """QoS profiles of the slung graph, chosen per kind of stream."""
+
 from __future__ import annotations
 
 from rclpy.qos import (
@@ -10,23 +11,45 @@ from rclpy.qos import (
 )
 
 #: Lockstep streams: nothing may be dropped, so reliable with a generous queue.
-LOCKSTEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                          reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+LOCKSTEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=200,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: Subscribers that must see every sample of a 1 kHz stream even when they fall behind for a while
 #: (the EKF's inputs, the recorder): 10 s of history before anything is lost.
-DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                      reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+DEEP_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: Latest-value streams (setpoints, status) where a late joiner wants the last sample.
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                         reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 #: /clock: reliable publisher, compatible with rclpy's best-effort time-source subscription.
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
-DIAGNOSTICS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
+)
+DIAGNOSTICS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
+)
 
 
 def stream_qos(lockstep: bool) -> QoSProfile:
-    """QoS of a sensor stream: reliable in lockstep, sensor-data (best effort) when free-running."""
+    """Return a sensor stream's QoS: reliable in lockstep, sensor-data when free-running."""
     return LOCKSTEP_QOS if lockstep else qos_profile_sensor_data
+
+
 #: Setpoints: reliable, latched, deep enough to hold a whole scenario schedule.
-SETPOINT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+SETPOINT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)

@@ -1,4 +1,5 @@
 """Conversions between ``builtin_interfaces/Time`` and integer nanoseconds."""
+
 from __future__ import annotations
 
 from builtin_interfaces.msg import Time

@@ -3,6 +3,7 @@
 Each harness owns its own rclpy ``Context`` on its own domain id, an executor and a ``probe``
 node for publishing and subscribing, so tests never see each other's traffic.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -47,7 +48,7 @@ class RosHarness:
             self.executor.spin_once(timeout_sec=0.01)
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
-        """Process callbacks until ``predicate()`` holds; False if ``timeout`` (wall s) passed first."""
+        """Process callbacks until ``predicate()`` holds; False if ``timeout`` (wall s) passed."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             if predicate():
@@ -57,7 +58,9 @@ class RosHarness:
 
     def wait_for_match(self, publisher, subscriptions: int = 1, timeout: float = 10.0) -> bool:
         """Wait until ``publisher`` has at least ``subscriptions`` matched subscribers."""
-        return self.spin_until(lambda: publisher.get_subscription_count() >= subscriptions, timeout)
+        return self.spin_until(
+            lambda: publisher.get_subscription_count() >= subscriptions, timeout
+        )
 
     def close(self) -> None:
         """Destroy every node and shut the context down."""

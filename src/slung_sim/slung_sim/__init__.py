@@ -1,1 +1,1 @@
-"""Plant simulator: Lagrangian drone + cable-suspended payload, attitude dynamics, mocap and IMU sensors."""
+"""Plant simulator: drone + cable-suspended payload, attitude dynamics, mocap and IMU."""

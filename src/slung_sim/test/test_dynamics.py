@@ -1,4 +1,5 @@
-"""Plant core against independent physics: conservation, exact pendulum period, equilibria, signs."""
+"""Plant core against independent physics: conservation, exact period, equilibria, signs."""
+
 from __future__ import annotations
 
 import math
@@ -13,7 +14,9 @@ from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams
 from slung_sim.core.plant import PlantConfig, SlungPlant
 
-RIG = SlungParams(payload_mass=0.65, cable_length=1.71, damping=0.0, fixed_drone=True)  # thesis eq. 4.16
+RIG = SlungParams(
+    payload_mass=0.65, cable_length=1.71, damping=0.0, fixed_drone=True
+)  # thesis eq. 4.16
 
 
 def run(plant: SlungPlant, seconds: float, throttle, record=None):
@@ -27,17 +30,23 @@ def run(plant: SlungPlant, seconds: float, throttle, record=None):
 
 
 def upward_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Times where y crosses zero upward, linearly interpolated."""
+    """Return the times where y crosses zero upward, linearly interpolated."""
     idx = np.nonzero((y[:-1] < 0.0) & (y[1:] >= 0.0))[0]
     return t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
 
 
 def test_energy_is_conserved_in_the_fixed_drone_rig_without_damping():
-    plant = SlungPlant(PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.3, 0.65),
-                                                                 payload_relative_velocity=(0.4, 0.0)))
+    plant = SlungPlant(
+        PlantConfig(RIG),
+        dynamics.initial_state(
+            (0, 0, 2.0), payload_offset=(0.3, 0.65), payload_relative_velocity=(0.4, 0.0)
+        ),
+    )
     e0 = plant.energy
     energy = run(plant, 10.0, np.zeros(4), lambda p: p.energy)
-    swing_energy = RIG.payload_mass * RIG.gravity * RIG.cable_length  # scale of the exchanged energy
+    swing_energy = (
+        RIG.payload_mass * RIG.gravity * RIG.cable_length
+    )  # scale of the exchanged energy
     assert np.max(np.abs(energy - e0)) / swing_energy < 1e-6
 
 
@@ -46,20 +55,28 @@ def test_energy_is_conserved_in_free_fall_with_swing_and_zero_thrust():
     # In free fall the payload circles the drone on a great circle at constant relative speed; slow
     # enough that in 10 s it swings from 30° through the bottom to 27° on the other side (it cannot
     # pass the horizontal, where the rigid-cable coordinates end).
-    state = dynamics.initial_state((0, 0, 100.0), payload_offset=(0.4, -0.3), drone_velocity=(0.5, 0.0, 0.0),
-                                   payload_relative_velocity=(-0.08, 0.06), angular_velocity=(0.3, -0.2, 0.5))
+    state = dynamics.initial_state(
+        (0, 0, 100.0),
+        payload_offset=(0.4, -0.3),
+        drone_velocity=(0.5, 0.0, 0.0),
+        payload_relative_velocity=(-0.08, 0.06),
+        angular_velocity=(0.3, -0.2, 0.5),
+    )
     plant = SlungPlant(PlantConfig(params), state)
     e0 = plant.energy
     energy = run(plant, 10.0, np.zeros(4), lambda p: p.energy)
-    # relative to the energy of the swing itself (the part a wrong model would distort), not to the fall
-    relative_speed_sq = 0.08 ** 2 + 0.06 ** 2
+    # relative to the energy of the swing itself (the part a wrong model would distort), not to the
+    # fall
+    relative_speed_sq = 0.08**2 + 0.06**2
     swing_scale = 0.5 * params.payload_mass * relative_speed_sq
     assert np.max(np.abs(energy - e0)) / swing_scale < 1e-6
-    assert plant.drone_position[2] < 100.0 - 0.5 * 9.81 * 10.0 ** 2 * 0.99  # it really fell
+    assert plant.drone_position[2] < 100.0 - 0.5 * 9.81 * 10.0**2 * 0.99  # it really fell
 
 
 def test_rig_swings_with_the_exact_large_amplitude_period():
-    plant = SlungPlant(PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.0, 0.65)))
+    plant = SlungPlant(
+        PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.0, 0.65))
+    )
     trace = run(plant, 22.0, np.zeros(4), lambda p: (p.time, p.state[4]))
     crossings = upward_crossings(trace[:, 0], trace[:, 1])
     measured = np.mean(np.diff(crossings))
@@ -72,19 +89,29 @@ def test_rig_swings_with_the_exact_large_amplitude_period():
 
 
 def test_small_amplitude_period_matches_the_linear_pendulum():
-    plant = SlungPlant(PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.01, 0.0)))
+    plant = SlungPlant(
+        PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.01, 0.0))
+    )
     trace = run(plant, 12.0, np.zeros(4), lambda p: (p.time, p.state[3]))
     measured = np.mean(np.diff(upward_crossings(trace[:, 0], trace[:, 1])))
     assert measured == pytest.approx(2.0 * math.pi * math.sqrt(1.71 / 9.81), rel=1e-4)
 
 
 def test_damping_makes_the_swing_decay_and_the_cable_length_holds():
-    params = SlungParams(payload_mass=0.65, cable_length=1.71, damping=0.0073 * 20, fixed_drone=True)
-    plant = SlungPlant(PlantConfig(params), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.0, 0.65)))
-    record = run(plant, 20.0, np.zeros(4),
-                 lambda p: (p.energy, np.linalg.norm(p.payload_position - p.drone_position), p.swing_angle))
+    params = SlungParams(
+        payload_mass=0.65, cable_length=1.71, damping=0.0073 * 20, fixed_drone=True
+    )
+    plant = SlungPlant(
+        PlantConfig(params), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.0, 0.65))
+    )
+    record = run(
+        plant,
+        20.0,
+        np.zeros(4),
+        lambda p: (p.energy, np.linalg.norm(p.payload_position - p.drone_position), p.swing_angle),
+    )
     energy, length, angle = record.T
-    assert np.all(np.diff(energy) <= 1e-12)                      # dissipation never adds energy
+    assert np.all(np.diff(energy) <= 1e-12)  # dissipation never adds energy
     assert np.max(np.abs(angle[-2000:])) < 0.8 * np.max(np.abs(angle[:2000]))
     assert np.max(np.abs(length - 1.71)) < 1e-9
 
@@ -108,12 +135,16 @@ def test_matches_an_independent_cartesian_constraint_model():
         return np.concatenate([vd, (fd + tension * n) / big_m, vp, (fp - tension * n) / m])
 
     offset = np.array([0.3, -0.2])
-    h = math.sqrt(length ** 2 - offset @ offset)
+    h = math.sqrt(length**2 - offset @ offset)
     rd0, rp0 = np.array([0, 0, 2.0]), np.array([offset[0], offset[1], 2.0 - h])
     vp0 = np.array([0.2, 0.1, (offset @ np.array([0.2, 0.1])) / h])
-    sol = solve_ivp(cartesian, (0, 3.0), np.concatenate([rd0, np.zeros(3), rp0, vp0]), rtol=1e-11, atol=1e-12)
+    sol = solve_ivp(
+        cartesian, (0, 3.0), np.concatenate([rd0, np.zeros(3), rp0, vp0]), rtol=1e-11, atol=1e-12
+    )
 
-    state = dynamics.initial_state((0, 0, 2.0), payload_offset=offset, payload_relative_velocity=(0.2, 0.1))
+    state = dynamics.initial_state(
+        (0, 0, 2.0), payload_offset=offset, payload_relative_velocity=(0.2, 0.1)
+    )
     plant = SlungPlant(PlantConfig(params), state)
     for _ in range(3000):
         plant.step(np.zeros(4), drone_force=force)
@@ -125,9 +156,13 @@ def test_tension_at_rest_is_the_payload_weight_and_the_constraint_force_is_along
     plant = SlungPlant(PlantConfig(), dynamics.initial_state())
     plant.step(np.full(4, QDroneActuation().hover_throttle(1.275)))
     assert plant.tension == pytest.approx(0.175 * 9.81, rel=1e-12)
-    swinging = SlungPlant(PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.0, 0.65)))
+    swinging = SlungPlant(
+        PlantConfig(RIG), dynamics.initial_state((0, 0, 2.0), payload_offset=(0.0, 0.65))
+    )
     # released from rest at angle θ0: T = m g cos θ0
-    assert swinging.tension == pytest.approx(0.65 * 9.81 * math.cos(math.asin(0.65 / 1.71)), rel=1e-12)
+    assert swinging.tension == pytest.approx(
+        0.65 * 9.81 * math.cos(math.asin(0.65 / 1.71)), rel=1e-12
+    )
 
 
 def test_hover_throttle_holds_the_drone_within_a_millimetre():
@@ -139,10 +174,13 @@ def test_hover_throttle_holds_the_drone_within_a_millimetre():
     assert np.max(np.abs(positions - [0.0, 0.0, 1.1])) < 1e-3
 
 
-@pytest.mark.parametrize("axis, motors_faster, moves_towards", [
-    ("roll", (2, 3), (1, -1.0)),   # thesis §6.1.2.3: motors 3, 4 faster -> +roll -> towards -y
-    ("pitch", (0, 2), (0, +1.0)),  # motors 1, 3 faster -> +pitch -> towards +x
-])
+@pytest.mark.parametrize(
+    "axis, motors_faster, moves_towards",
+    [
+        ("roll", (2, 3), (1, -1.0)),  # thesis §6.1.2.3: motors 3, 4 faster -> +roll -> towards -y
+        ("pitch", (0, 2), (0, +1.0)),  # motors 1, 3 faster -> +pitch -> towards +x
+    ],
+)
 def test_torque_signs_move_the_drone_as_the_thesis_says(axis, motors_faster, moves_towards):
     act = QDroneActuation()
     hover = act.hover_throttle(1.275)
@@ -152,13 +190,13 @@ def test_torque_signs_move_the_drone_as_the_thesis_says(axis, motors_faster, mov
     u[others] -= 0.002
     wrench = act.wrench_from_throttle(u)
     index = 1 if axis == "roll" else 2
-    assert wrench[index] > 0.0                                  # it is a positive torque about that axis
+    assert wrench[index] > 0.0  # it is a positive torque about that axis
     plant = SlungPlant(PlantConfig(), dynamics.initial_state())
     run(plant, 0.3, u)
     axis_index, sign = moves_towards
     assert sign * plant.drone_position[axis_index] > 1e-4
     rate = plant.angular_velocity[index - 1]
-    assert rate > 0.0                                           # positive body rate about that axis
+    assert rate > 0.0  # positive body rate about that axis
 
 
 def test_positive_yaw_torque_turns_the_drone_counter_clockwise():
@@ -185,16 +223,21 @@ def test_downward_acceleration_faster_than_g_flags_a_slack_cable():
 def test_zero_thrust_free_fall_keeps_the_cable_taut_only_through_the_swing():
     plant = SlungPlant(PlantConfig(SlungParams(damping=0.0)), dynamics.initial_state())
     plant.step(np.zeros(4))
-    assert abs(plant.tension) < 1e-9            # free fall, no swing: no tension, not flagged slack
+    assert abs(plant.tension) < 1e-9  # free fall, no swing: no tension, not flagged slack
     assert not plant.slack
 
 
 def test_a_batch_steps_exactly_like_single_plants():
     rng = np.random.default_rng(4)
     n = 6
-    states = [dynamics.initial_state(payload_offset=rng.uniform(-0.3, 0.3, 2),
-                                     payload_relative_velocity=rng.uniform(-0.5, 0.5, 2),
-                                     angular_velocity=rng.uniform(-0.5, 0.5, 3)) for _ in range(n)]
+    states = [
+        dynamics.initial_state(
+            payload_offset=rng.uniform(-0.3, 0.3, 2),
+            payload_relative_velocity=rng.uniform(-0.5, 0.5, 2),
+            angular_velocity=rng.uniform(-0.5, 0.5, 3),
+        )
+        for _ in range(n)
+    ]
     throttles = rng.uniform(0.55, 0.68, (4, n))
     batch = SlungPlant(PlantConfig(), np.stack(states, axis=1))
     singles = [SlungPlant(PlantConfig(), s) for s in states]
@@ -215,8 +258,17 @@ def test_bad_inputs_are_rejected_without_touching_the_state():
     assert np.array_equal(plant.state, before) and plant.step_count == 0
 
 
-@pytest.mark.parametrize("field, value", [("cable_length", 0.0), ("cable_length", -1.0), ("drone_mass", -0.1),
-                                          ("payload_mass", 0.0), ("damping", -0.01), ("inertia_x", float("nan"))])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("cable_length", 0.0),
+        ("cable_length", -1.0),
+        ("drone_mass", -0.1),
+        ("payload_mass", 0.0),
+        ("damping", -0.01),
+        ("inertia_x", float("nan")),
+    ],
+)
 def test_out_of_range_parameters_are_named(field, value):
     with pytest.raises(ValueError, match=field):
         SlungParams(**{field: value}).validate()

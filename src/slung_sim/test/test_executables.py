@@ -1,4 +1,5 @@
 """Every slung executable resolves through the ament index as `ros2 run` does, starts and stops."""
+
 from __future__ import annotations
 
 import os
@@ -12,12 +13,22 @@ import pytest
 from slung_ros.executors import resolve_executable
 
 #: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
-EXPECTED = [("slung_sim", "plant"), ("slung_control", "controller"), ("slung_control", "mixer"),
-            ("slung_control", "trajectory"), ("slung_bringup", "recorder"), ("slung_bringup", "slung"),
-            ("slung_lidar", "vlp16"), ("slung_lidar", "tracker"), ("slung_estimation", "ekf"),
-            ("slung_bringup", "player")]
-NOT_NODES = {"slung", "player"}   # the CLI, and the player (needs a bag): checked by their own tests
-
+EXPECTED = [
+    ("slung_sim", "plant"),
+    ("slung_control", "controller"),
+    ("slung_control", "mixer"),
+    ("slung_control", "trajectory"),
+    ("slung_bringup", "recorder"),
+    ("slung_bringup", "slung"),
+    ("slung_lidar", "vlp16"),
+    ("slung_lidar", "tracker"),
+    ("slung_estimation", "ekf"),
+    ("slung_bringup", "player"),
+]
+NOT_NODES = {
+    "slung",
+    "player",
+}  # the CLI, and the player (needs a bag): checked by their own tests
 
 
 def installed_executables():
@@ -25,8 +36,11 @@ def installed_executables():
     for package, prefix in sorted(get_packages_with_prefixes().items()):
         lib = os.path.join(prefix, "lib", package)
         if package.startswith("slung_") and os.path.isdir(lib):
-            found += [(package, name) for name in sorted(os.listdir(lib))
-                      if os.access(os.path.join(lib, name), os.X_OK)]
+            found += [
+                (package, name)
+                for name in sorted(os.listdir(lib))
+                if os.access(os.path.join(lib, name), os.X_OK)
+            ]
     return found
 
 
@@ -44,14 +58,20 @@ def test_resolution_fails_clearly_for_unknown_names():
 def _start(package, executable, *ros_args):
     env = dict(os.environ, ROS_DOMAIN_ID=str(60 + os.getpid() % 30), PYTHONUNBUFFERED="1")
     cmd = [resolve_executable(package, executable), "--ros-args", *ros_args]
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    return subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+    )
 
 
-@pytest.mark.parametrize("package, executable", [e for e in installed_executables() if e[1] not in NOT_NODES])
+@pytest.mark.parametrize(
+    "package, executable", [e for e in installed_executables() if e[1] not in NOT_NODES]
+)
 def test_executable_starts_and_stops_on_sigint(package, executable, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)        # the recorder writes its default bag under the working directory
+    monkeypatch.chdir(tmp_path)  # the recorder writes its default bag under the working directory
     proc = _start(package, executable)
-    seen = _wait_for_line(proc, "ready", timeout=60.0)   # a cold start imports scipy: can take seconds
+    seen = _wait_for_line(
+        proc, "ready", timeout=60.0
+    )  # a cold start imports scipy: can take seconds
     assert proc.poll() is None, "".join(seen)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=15)
@@ -60,7 +80,7 @@ def test_executable_starts_and_stops_on_sigint(package, executable, tmp_path, mo
 
 
 def _wait_for_line(proc, text: str, timeout: float) -> list[str]:
-    """Lines of ``proc``'s output up to the first containing ``text`` (or the timeout / its exit)."""
+    """Return ``proc``'s output lines up to the first containing ``text`` (or timeout, exit)."""
     import selectors
 
     lines: list[str] = []
@@ -95,7 +115,20 @@ def test_out_of_range_parameter_exits_with_a_message_naming_it(name, value):
 
 
 def test_the_cli_answers_help_on_every_subcommand():
-    for args in ([], ["run"], ["report"], ["replay"], ["sweep"], ["bag", "info"], ["bag", "play"], ["approx"]):
-        result = subprocess.run([resolve_executable("slung_bringup", "slung"), *args, "--help"],
-                                capture_output=True, text=True, timeout=60)
+    for args in (
+        [],
+        ["run"],
+        ["report"],
+        ["replay"],
+        ["sweep"],
+        ["bag", "info"],
+        ["bag", "play"],
+        ["approx"],
+    ):
+        result = subprocess.run(
+            [resolve_executable("slung_bringup", "slung"), *args, "--help"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert result.returncode == 0 and "usage: slung" in result.stdout

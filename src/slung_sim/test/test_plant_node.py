@@ -1,4 +1,5 @@
 """The plant node in-process: lockstep handshake, bad commands, parameter ranges."""
+
 from __future__ import annotations
 
 import math
@@ -37,7 +38,9 @@ class Recorder:
     def __init__(self, ros: RosHarness):
         self.clock: list[int] = []
         self.states: list[SlungState] = []
-        ros.probe.create_subscription(Clock, "/clock", lambda m: self.clock.append(from_time_msg(m.clock)), 100)
+        ros.probe.create_subscription(
+            Clock, "/clock", lambda m: self.clock.append(from_time_msg(m.clock)), 100
+        )
         ros.probe.create_subscription(SlungState, "/slung/state", self.states.append, LOCKSTEP_QOS)
         self.commands = ros.probe.create_publisher(MotorCommand, "/slung/motor_cmd", LOCKSTEP_QOS)
 
@@ -47,12 +50,12 @@ def test_clock_advances_only_when_motor_commands_arrive(ros):
     rec = Recorder(ros)
     assert ros.wait_for_match(rec.commands)
     ros.spin_for(0.5)
-    assert plant.sim.plant.step_count == 0 and set(rec.clock) <= {0}   # no command: no progress
+    assert plant.sim.plant.step_count == 0 and set(rec.clock) <= {0}  # no command: no progress
     for k in range(5):
         rec.commands.publish(command(k * 1_000_000))
-        assert ros.spin_until(lambda: plant.sim.plant.step_count == k + 1, 5.0)
+        assert ros.spin_until(lambda k=k: plant.sim.plant.step_count == k + 1, 5.0)
     ros.spin_until(lambda: rec.clock and rec.clock[-1] == 5_000_000, 5.0)
-    assert rec.clock[-1] == 5_000_000                           # 5 commands: exactly 5 ms of sim time
+    assert rec.clock[-1] == 5_000_000  # 5 commands: exactly 5 ms of sim time
     ros.spin_for(0.3)
     assert plant.sim.plant.step_count == 5
     assert plant.counters["missed_steps"] == 0
@@ -64,9 +67,13 @@ def test_stale_and_non_finite_commands_are_rejected_and_counted(ros):
     assert ros.wait_for_match(rec.commands)
     rec.commands.publish(command(0))
     assert ros.spin_until(lambda: plant.sim.plant.step_count == 1)
-    rec.commands.publish(command(0))                                   # stale: for a step already taken
-    rec.commands.publish(command(1_000_000, (0.6, math.nan, 0.6, 0.6)))  # NaN never reaches the motors
-    assert ros.spin_until(lambda: plant.counters["rejected_commands"] == 1 and plant.counters["stale_commands"] == 1)
+    rec.commands.publish(command(0))  # stale: for a step already taken
+    rec.commands.publish(
+        command(1_000_000, (0.6, math.nan, 0.6, 0.6))
+    )  # NaN never reaches the motors
+    assert ros.spin_until(
+        lambda: plant.counters["rejected_commands"] == 1 and plant.counters["stale_commands"] == 1
+    )
     assert plant.sim.plant.step_count == 1
     assert all(math.isfinite(v) for v in plant.sim.plant.state)
 
@@ -81,21 +88,35 @@ def test_a_missing_command_is_counted_and_the_last_one_held(ros):
 
 
 def test_state_message_carries_truth_in_map(ros):
-    plant = make_plant(ros, command_timeout=60.0, initial_drone_position=[1.0, 2.0, 3.0], state_rate=1000.0)
+    plant = make_plant(
+        ros, command_timeout=60.0, initial_drone_position=[1.0, 2.0, 3.0], state_rate=1000.0
+    )
     rec = Recorder(ros)
     assert ros.wait_for_match(rec.commands)
     rec.commands.publish(command(0))
-    assert ros.spin_until(lambda: any(from_time_msg(s.header.stamp) == 1_000_000 for s in rec.states))
+    assert ros.spin_until(
+        lambda: any(from_time_msg(s.header.stamp) == 1_000_000 for s in rec.states)
+    )
     state = [s for s in rec.states if from_time_msg(s.header.stamp) == 1_000_000][0]
     assert state.header.frame_id == "map"
     assert state.drone_position.x == pytest.approx(1.0, abs=1e-4)
-    assert state.payload_position.z == pytest.approx(3.0 - 1.0, abs=1e-4)   # L = 1 m below the drone
+    assert state.payload_position.z == pytest.approx(
+        3.0 - 1.0, abs=1e-4
+    )  # L = 1 m below the drone
     assert state.cable_tension == pytest.approx(0.175 * 9.81, rel=1e-3)
     assert plant.sim.plant.step_count == 1
 
 
-@pytest.mark.parametrize("name, value", [("cable_length", 0.0), ("cable_length", -1.0), ("payload_mass", -0.2),
-                                         ("drone_mass", -1.0), ("control_rate", 0.0)])
+@pytest.mark.parametrize(
+    "name, value",
+    [
+        ("cable_length", 0.0),
+        ("cable_length", -1.0),
+        ("payload_mass", -0.2),
+        ("drone_mass", -1.0),
+        ("control_rate", 0.0),
+    ],
+)
 def test_out_of_range_parameter_stops_the_node_naming_it(ros, name, value):
     with pytest.raises(ParameterRangeError, match=name):
         PlantNode(context=ros.context, parameter_overrides=[Parameter(name, value=value)])
@@ -103,4 +124,7 @@ def test_out_of_range_parameter_stops_the_node_naming_it(ros, name, value):
 
 def test_inconsistent_initial_offset_is_named(ros):
     with pytest.raises(ParameterRangeError, match="initial_payload_offset"):
-        PlantNode(context=ros.context, parameter_overrides=[Parameter("initial_payload_offset", value=[2.0, 0.0])])
+        PlantNode(
+            context=ros.context,
+            parameter_overrides=[Parameter("initial_payload_offset", value=[2.0, 0.0])],
+        )

@@ -1,4 +1,5 @@
 """Mocap and IMU models: rate, transport delay, noise level, specific force, reproducibility."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -28,8 +29,8 @@ def test_mocap_is_100_hz_delayed_10_ms_with_1_mm_noise():
     _, mocap, _ = fly(20.0, SensorConfig(seed=3))
     released_at = np.array([t for t, _ in mocap])
     stamps = np.array([s.stamp_ns for _, s in mocap])
-    assert np.all(np.diff(stamps) == 10_000_000)                 # 100 Hz
-    assert np.all(released_at - stamps == 10_000_000)            # published 10 ms after it was valid
+    assert np.all(np.diff(stamps) == 10_000_000)  # 100 Hz
+    assert np.all(released_at - stamps == 10_000_000)  # published 10 ms after it was valid
     errors = np.array([s.position - [0.0, 0.0, 1.1] for _, s in mocap])
     assert errors.std(axis=0) == pytest.approx([0.001] * 3, rel=0.1)
     assert np.abs(errors.mean(axis=0)).max() < 3 * 0.001 / np.sqrt(len(errors)) * 2
@@ -62,6 +63,7 @@ def test_quaternion_perturbation_is_a_rotation_of_the_given_angle():
 
 def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
     from slung_model.rotations import rotate_into_body
+
     rng = np.random.default_rng(2)
     for _ in range(20):
         q = rng.normal(size=4)
@@ -72,6 +74,7 @@ def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
 
 def test_batched_rotation_matrices_equal_the_single_ones():
     from slung_model.rotations import rotation_matrices
+
     q = np.random.default_rng(3).normal(size=(7, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     assert np.allclose(rotation_matrices(q), [rotation_matrix(row) for row in q], atol=1e-15)

@@ -10,6 +10,7 @@ trailing axis, the PSO swarm): a batch is N independent loops that share the sen
 gust draws. ``feedback_delay_steps`` holds every sensor output back that many control periods
 (the 10 ms feedback delay of the flight tests, thesis §6.3).
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -28,7 +29,9 @@ from slung_sim.core.simulation import StepOutputs, VehicleSimulation
 class LoopObserver(Protocol):
     """Called once per control step, before the plant advances (state at t_k)."""
 
-    def observe(self, loop: "ClosedLoop", command: ControllerOutput, throttle: np.ndarray) -> None: ...
+    def observe(
+        self, loop: "ClosedLoop", command: ControllerOutput, throttle: np.ndarray
+    ) -> None: ...
 
 
 @dataclass
@@ -77,10 +80,18 @@ def _rows(a: np.ndarray) -> Any:
 class ClosedLoop:
     """One vehicle, or a batch, flown by a controller through the mixer, in lockstep."""
 
-    def __init__(self, sim: VehicleSimulation, controller: Any, mixer: Mixer, trajectory: StepTrajectory,
-                 feedback_delay_steps: int = 0):
+    def __init__(
+        self,
+        sim: VehicleSimulation,
+        controller: Any,
+        mixer: Mixer,
+        trajectory: StepTrajectory,
+        feedback_delay_steps: int = 0,
+    ):
         if not (isinstance(feedback_delay_steps, int) and feedback_delay_steps >= 0):
-            raise ValueError(f"feedback_delay_steps must be an integer >= 0, got {feedback_delay_steps!r}")
+            raise ValueError(
+                f"feedback_delay_steps must be an integer >= 0, got {feedback_delay_steps!r}"
+            )
         self.sim, self.controller, self.mixer, self.trajectory = sim, controller, mixer, trajectory
         self.batch = bool(sim.plant.batch_shape)
         self.pose = None
@@ -88,14 +99,14 @@ class ClosedLoop:
         self.delay = feedback_delay_steps
 
     def _feedback(self, out: StepOutputs) -> StepOutputs | None:
-        """The sensor data the controller sees now: ``out`` from ``delay`` steps ago."""
+        """Return the sensor data the controller sees now: ``out`` from ``delay`` steps ago."""
         if not self.delay:
             return out
         self._delayed.append(out)
         return self._delayed.popleft() if len(self._delayed) > self.delay else None
 
     def control(self, out: StepOutputs) -> tuple[ControllerOutput, np.ndarray]:
-        """Controller + mixer for the sensor data of one step; returns the output and throttles."""
+        """Run controller + mixer on one step's sensor data; return the output and throttles."""
         seen = self._feedback(out)
         if seen is not None and seen.mocap:
             self.pose = seen.mocap[-1]
@@ -104,14 +115,20 @@ class ClosedLoop:
         if self.pose is None or seen is None:
             cmd = self.controller.failsafe(_rows(imu.orientation), _rows(imu.angular_velocity))
         else:
-            cmd = self.controller.step((wp.x, wp.y, wp.z), _rows(self.pose.position),
-                                       _rows(imu.orientation), _rows(imu.angular_velocity))
+            cmd = self.controller.step(
+                (wp.x, wp.y, wp.z),
+                _rows(self.pose.position),
+                _rows(imu.orientation),
+                _rows(imu.angular_velocity),
+            )
         wrench = cmd.wrench
         if self.batch:  # a diverged particle's non-finite command must not stop the swarm
             wrench = np.where(np.isfinite(wrench), wrench, 0.0)
         return cmd, self.mixer.mix(wrench).throttle
 
-    def run(self, duration: float, observers: list[LoopObserver] | None = None) -> list[LoopObserver]:
+    def run(
+        self, duration: float, observers: list[LoopObserver] | None = None
+    ) -> list[LoopObserver]:
         """Fly for ``duration`` sim seconds, calling every observer at each step; returns them."""
         observers = observers if observers is not None else [LoopRecord()]
         out = self.sim.outputs

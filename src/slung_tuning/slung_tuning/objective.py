@@ -8,6 +8,7 @@ sums run over the control-rate samples of the drone's attitude against the desir
 (thesis §6.1.2: the attitude set-points are zero). One accumulator serves a single run (floats)
 and a swarm (arrays with a batch axis).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -42,12 +43,14 @@ class StepObjective:
         self.half_width = targets.band * np.abs(self.target - self.initial)
         if np.any(self.half_width <= 0.0):
             raise ValueError("every axis of the objective needs a non-zero step")
-        self.last_outside: np.ndarray | None = None    # (3,) or (3, N): time of the last sample outside
+        self.last_outside: np.ndarray | None = (
+            None  # (3,) or (3, N): time of the last sample outside
+        )
         self.outside_now: np.ndarray | None = None
         self.attitude_sse: np.ndarray | None = None
         self.max_swing = None
         self.dt = None
-        self._step_time = self._target = self._half_width = None   # shaped like a state column
+        self._step_time = self._target = self._half_width = None  # shaped like a state column
 
     def observe(self, loop, command, throttle) -> None:
         """Account for the state at this step."""
@@ -56,8 +59,9 @@ class StepObjective:
         position = np.asarray(p.payload_position)
         if self.last_outside is None:
             shape = (3, 1) if position.ndim == 2 else (3,)
-            self._step_time, self._target, self._half_width = (v.reshape(shape) for v in
-                                                               (self.step_time, self.target, self.half_width))
+            self._step_time, self._target, self._half_width = (
+                v.reshape(shape) for v in (self.step_time, self.target, self.half_width)
+            )
             self.last_outside = np.full(position.shape, -np.inf)
             self.attitude_sse = np.zeros(position.shape)
             self.max_swing = np.zeros(position.shape[1:])
@@ -77,9 +81,13 @@ class StepObjective:
         return np.where(self.outside_now, np.nan, settled)
 
     def cost(self, failed=False) -> np.ndarray | float:
-        """eq. 6.46; an unsettled axis counts twice its remaining time, a diverged run ``FAILED_COST``."""
+        """Return eq. 6.46; an unsettled axis counts twice its time left, a failure FAILED_COST."""
         shape = self.last_outside.shape[:1] + (1,) * (self.last_outside.ndim - 1)
-        penalty = 2.0 * (self.duration - self.step_time.reshape(shape)) * np.ones(self.last_outside.shape)
+        penalty = (
+            2.0
+            * (self.duration - self.step_time.reshape(shape))
+            * np.ones(self.last_outside.shape)
+        )
         settling = self.settling_times()
         settling = np.where(np.isnan(settling), penalty, settling)
         total = settling.sum(axis=0) + self.attitude_sse.sum(axis=0)
@@ -97,4 +105,7 @@ def chattering(torque: np.ndarray, dt: float, limit: float) -> dict[str, list[fl
     seconds = max(len(torque) - 1, 1) * dt
     variation = np.abs(np.diff(torque, axis=0)).sum(axis=0) / seconds
     at_limit = (np.abs(torque) >= limit * (1.0 - 1e-9)).mean(axis=0)
-    return {"torque_total_variation_per_s": variation.tolist(), "torque_at_limit_share": at_limit.tolist()}
+    return {
+        "torque_total_variation_per_s": variation.tolist(),
+        "torque_at_limit_share": at_limit.tolist(),
+    }

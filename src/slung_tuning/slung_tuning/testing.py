@@ -1,4 +1,5 @@
 """Test helpers (ROS-free): the thesis_step closed loop as a ``TuningProblem`` without bringup."""
+
 from __future__ import annotations
 
 from slung_control.core.controller import ControllerConfig
@@ -11,12 +12,25 @@ from slung_sim.core.simulation import SensorConfig
 from .tuning import TuningProblem, step_targets
 
 
-def thesis_step_problem(mode: str = "io", duration: float = 30.0, step_time: float = 5.0, seed: int = 0,
-                        step: float = 1.0) -> TuningProblem:
+def thesis_step_problem(
+    mode: str = "io",
+    duration: float = 30.0,
+    step_time: float = 5.0,
+    seed: int = 0,
+    step: float = 1.0,
+) -> TuningProblem:
     """thesis_step (REFERENCE.md) with the default plant and sensors, ``mode``'s default gains."""
-    trajectory = StepTrajectory([Waypoint(0.0, 0.0, 0.0, 1.3), Waypoint(step_time, step, step, 1.3)])
+    trajectory = StepTrajectory(
+        [Waypoint(0.0, 0.0, 0.0, 1.3), Waypoint(step_time, step, step, 1.3)]
+    )
     state = dynamics.initial_state((0.0, 0.0, 1.1))
     plant = PlantConfig()
-    return TuningProblem(plant, state, SensorConfig(seed=seed), trajectory, duration,
-                         ControllerConfig(mode=mode, gains=DEFAULT_GAINS[mode]),
-                         step_targets(trajectory, state, plant.params))
+    return TuningProblem(
+        plant,
+        state,
+        SensorConfig(seed=seed),
+        trajectory,
+        duration,
+        ControllerConfig(mode=mode, gains=DEFAULT_GAINS[mode]),
+        step_targets(trajectory, state, plant.params),
+    )

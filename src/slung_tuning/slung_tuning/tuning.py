@@ -1,10 +1,11 @@
-"""The PSO tuning problem of thesis §6.2.2: a whole swarm flown as one batched closed loop, ROS-free.
+"""The PSO problem of thesis §6.2.2: a whole swarm flown as one batched closed loop, ROS-free.
 
 A particle is a vector of flat gain names (``GainSet.tunable_names``: 15 IO, 24 FO; 20 SMC). The
 swarm is one ``ClosedLoop`` over a batch of N vehicles: the same plant, operators, controllers and
 mixer the nodes run, with one column per particle (no per-particle Python loop). ``evaluate_one``
 flies one particle on the single-vehicle float path (the nodes' path); the two agree to round-off.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -40,22 +41,34 @@ class TuningProblem:
     wind: WindConfig | None = None
 
     def config_for(self, flat: dict[str, Any]) -> ControllerConfig:
-        """The controller configuration with ``flat`` gains (floats, or arrays for a swarm)."""
+        """Return the controller configuration with ``flat`` gains (floats, arrays for a swarm)."""
         return replace(self.controller, gains=from_flat(self.controller.gains, flat))
 
     def with_controller(self, controller: ControllerConfig) -> "TuningProblem":
-        """The same scenario flown by another controller."""
+        """Return the same scenario flown by another controller."""
         return replace(self, controller=controller)
 
     def loop(self, flat: dict[str, Any], batch: int | None = None) -> ClosedLoop:
-        """A closed loop with ``flat`` gains; ``batch`` columns for a swarm, None for one vehicle."""
-        state = self.initial_state if batch is None else np.repeat(self.initial_state[:, None], batch, axis=1)
-        sim = VehicleSimulation(self.plant, state, self.sensors, wind=self.wind, hold_failed=batch is not None)
+        """Return a closed loop with ``flat`` gains; ``batch`` columns (a swarm) or None (one)."""
+        state = (
+            self.initial_state
+            if batch is None
+            else np.repeat(self.initial_state[:, None], batch, axis=1)
+        )
+        sim = VehicleSimulation(
+            self.plant, state, self.sensors, wind=self.wind, hold_failed=batch is not None
+        )
         controller = make_controller(self.config_for(flat))
-        return ClosedLoop(sim, controller, Mixer(self.plant.actuation), self.trajectory, self.feedback_delay_steps)
+        return ClosedLoop(
+            sim,
+            controller,
+            Mixer(self.plant.actuation),
+            self.trajectory,
+            self.feedback_delay_steps,
+        )
 
     def evaluate(self, names: list[str], positions: np.ndarray) -> np.ndarray:
-        """eq. 6.46 for every row of ``positions`` (N, len(names)), as one batched simulation."""
+        """Eq. 6.46 for every row of ``positions`` (N, len(names)), as one batched simulation."""
         positions = np.atleast_2d(np.asarray(positions, dtype=float))
         flat = {name: positions[:, j].copy() for j, name in enumerate(names)}
         loop = self.loop(flat, batch=len(positions))
@@ -64,7 +77,7 @@ class TuningProblem:
         return np.asarray(objective.cost(loop.sim.plant.failed), dtype=float)
 
     def evaluate_one(self, names: list[str], position: np.ndarray) -> float:
-        """eq. 6.46 for one particle on the single-vehicle float path."""
+        """Eq. 6.46 for one particle on the single-vehicle float path."""
         flat = {name: float(v) for name, v in zip(names, position)}
         objective = StepObjective(self.targets, self.duration)
         try:
@@ -73,24 +86,39 @@ class TuningProblem:
             return float(objective.cost(True))
         return float(objective.cost())
 
-    def simulate(self, flat: dict[str, float] | None = None, record_every: int = 10) -> tuple[LoopRecord, StepObjective]:
+    def simulate(
+        self, flat: dict[str, float] | None = None, record_every: int = 10
+    ) -> tuple[LoopRecord, StepObjective]:
         """One vehicle flown for the whole duration; its record and objective (for reports)."""
-        record, objective = LoopRecord(every=record_every), StepObjective(self.targets, self.duration)
+        record, objective = (
+            LoopRecord(every=record_every),
+            StepObjective(self.targets, self.duration),
+        )
         self.loop(flat or {}).run(self.duration, [record, objective])
         return record, objective
 
 
-def step_targets(trajectory: StepTrajectory, initial_state: np.ndarray, params: dynamics.SlungParams,
-                 band: float = 0.02) -> StepTargets:
-    """The payload's steps in a step trajectory: initial payload position, final setpoint (z − L),
-    and for each axis the time of the last waypoint that changes it."""
+def step_targets(
+    trajectory: StepTrajectory,
+    initial_state: np.ndarray,
+    params: dynamics.SlungParams,
+    band: float = 0.02,
+) -> StepTargets:
+    """Return the payload's steps in a step trajectory.
+
+    Initial payload position, final setpoint (z − L), and for each axis the time of the last
+    waypoint that changes it.
+    """
     start = dynamics.payload_position(np.asarray(initial_state, dtype=float), params)
     final = trajectory.waypoints[-1]
     target = (final.x, final.y, final.z - params.cable_length)
     times = []
     for axis in ("x", "y", "z"):
-        changes = [w.time for prev, w in zip(trajectory.waypoints, trajectory.waypoints[1:])
-                   if getattr(prev, axis) != getattr(w, axis)]
+        changes = [
+            w.time
+            for prev, w in zip(trajectory.waypoints, trajectory.waypoints[1:])
+            if getattr(prev, axis) != getattr(w, axis)
+        ]
         times.append(changes[-1] if changes else trajectory.waypoints[0].time)
     return StepTargets(tuple(float(v) for v in start), target, tuple(times), band)
 
@@ -123,7 +151,10 @@ class SwarmEvaluator:
         self._pool = None
         if workers > 1:
             import multiprocessing
-            self._pool = multiprocessing.get_context("fork").Pool(workers, _worker_init, (problem, names))
+
+            self._pool = multiprocessing.get_context("fork").Pool(
+                workers, _worker_init, (problem, names)
+            )
         self.evaluations = 0
 
     def __call__(self, positions: np.ndarray) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""The IO and FO cascades fly the plant: climb to the setpoint and carry the payload to the step."""
+"""The IO and FO cascades fly the plant: climb, and carry the payload to the step."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,8 +16,15 @@ from slung_tuning.closed_loop import ClosedLoop
 
 
 def fly(mode: str, seconds: float, trajectory: StepTrajectory):
-    sim = VehicleSimulation(PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.1)), SensorConfig(seed=4))
-    loop = ClosedLoop(sim, CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode])), Mixer(), trajectory)
+    sim = VehicleSimulation(
+        PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.1)), SensorConfig(seed=4)
+    )
+    loop = ClosedLoop(
+        sim,
+        CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode])),
+        Mixer(),
+        trajectory,
+    )
     return loop.run(seconds)[0].arrays()
 
 

@@ -1,4 +1,5 @@
-"""The PSO core against pyswarms on Rosenbrock and Rastrigin, its seeding and its checkpoint resume."""
+"""The PSO core against pyswarms on Rosenbrock and Rastrigin, its seeding, checkpoint resume."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,7 +9,8 @@ import pytest
 from slung_tuning.pso import ParticleSwarm, PsoConfig, SwarmState
 
 DIM, SWARM, ITERATIONS, SEEDS = 10, 100, 500, range(12)
-#: Clerc-Kennedy coefficients for both libraries, and pyswarms' default (periodic) boundary handling.
+#: Clerc-Kennedy coefficients for both libraries, and pyswarms' default (periodic) boundary
+#: handling.
 W, C = 0.7298, 1.49618
 
 
@@ -17,24 +19,35 @@ def rosenbrock(x):
 
 
 def rastrigin(x):
-    return 10.0 * x.shape[1] + np.sum(x ** 2 - 10.0 * np.cos(2.0 * np.pi * x), axis=1)
+    return 10.0 * x.shape[1] + np.sum(x**2 - 10.0 * np.cos(2.0 * np.pi * x), axis=1)
 
 
 def ours(f, bound, seed, boundary="periodic"):
-    config = PsoConfig(swarm_size=SWARM, max_iterations=ITERATIONS, stall_iterations=ITERATIONS, seed=seed,
-                       boundary=boundary)
+    config = PsoConfig(
+        swarm_size=SWARM,
+        max_iterations=ITERATIONS,
+        stall_iterations=ITERATIONS,
+        seed=seed,
+        boundary=boundary,
+    )
     return ParticleSwarm(-bound * np.ones(DIM), bound * np.ones(DIM), config).run(f).best_cost
 
 
 def theirs(f, bound, seed):
-    np.random.seed(seed)   # pyswarms has no seed argument (REFERENCE.md)
-    optimizer = pyswarms.single.GlobalBestPSO(n_particles=SWARM, dimensions=DIM, options={"c1": C, "c2": C, "w": W},
-                                              bounds=(-bound * np.ones(DIM), bound * np.ones(DIM)))
+    np.random.seed(seed)  # pyswarms has no seed argument (REFERENCE.md)
+    optimizer = pyswarms.single.GlobalBestPSO(
+        n_particles=SWARM,
+        dimensions=DIM,
+        options={"c1": C, "c2": C, "w": W},
+        bounds=(-bound * np.ones(DIM), bound * np.ones(DIM)),
+    )
     cost, _ = optimizer.optimize(f, iters=ITERATIONS, verbose=False)
     return cost
 
 
-@pytest.mark.parametrize("f, bound", [(rosenbrock, 5.0), (rastrigin, 5.12)], ids=["rosenbrock", "rastrigin"])
+@pytest.mark.parametrize(
+    "f, bound", [(rosenbrock, 5.0), (rastrigin, 5.12)], ids=["rosenbrock", "rastrigin"]
+)
 def test_reaches_the_known_minimum_as_close_as_pyswarms_with_the_same_budget(f, bound):
     mine = np.median([ours(f, bound, s) for s in SEEDS])
     reference = np.median([theirs(f, bound, s) for s in SEEDS])
@@ -42,7 +55,7 @@ def test_reaches_the_known_minimum_as_close_as_pyswarms_with_the_same_budget(f, 
     # ~1 apart, so "as close" allows one basin; Rosenbrock's valley is continuous: 25 %.
     slack = 1.0 if f is rastrigin else 0.25 * reference
     assert mine <= reference + slack, (mine, reference)
-    assert mine < (3.0 if f is rastrigin else 5.0)     # far below a random point's cost (~1e2 .. 1e5)
+    assert mine < (3.0 if f is rastrigin else 5.0)  # far below a random point's cost (~1e2 .. 1e5)
 
 
 def test_reflecting_bounds_stay_inside_and_still_minimize():
@@ -51,12 +64,16 @@ def test_reflecting_bounds_stay_inside_and_still_minimize():
 
     def shifted_sphere(x):
         seen.append(x.copy())
-        return np.sum((x - np.array([1.0, 0.5])) ** 2, axis=1)   # minimum on the lower x bound
+        return np.sum((x - np.array([1.0, 0.5])) ** 2, axis=1)  # minimum on the lower x bound
 
-    result = ParticleSwarm(lower, upper, PsoConfig(swarm_size=20, max_iterations=80, seed=2)).run(shifted_sphere)
+    result = ParticleSwarm(lower, upper, PsoConfig(swarm_size=20, max_iterations=80, seed=2)).run(
+        shifted_sphere
+    )
     everything = np.concatenate(seen)
     assert np.all(everything >= lower) and np.all(everything <= upper)
-    np.testing.assert_allclose(result.best, [1.0, 0.5], atol=1e-2)   # the stall rule stops at 1e-3 in cost
+    np.testing.assert_allclose(
+        result.best, [1.0, 0.5], atol=1e-2
+    )  # the stall rule stops at 1e-3 in cost
 
 
 def test_same_seed_same_run_and_a_resumed_run_equals_the_uninterrupted_one(tmp_path):
@@ -71,7 +88,9 @@ def test_same_seed_same_run_and_a_resumed_run_equals_the_uninterrupted_one(tmp_p
     assert SwarmState.load(checkpoint).iteration == 6
     resumed = ParticleSwarm(*bounds, config).run(rosenbrock, checkpoint)
     assert resumed.history == full.history and np.array_equal(resumed.best, full.best)
-    other = ParticleSwarm(*bounds, PsoConfig(swarm_size=12, max_iterations=15, seed=8)).run(rosenbrock)
+    other = ParticleSwarm(*bounds, PsoConfig(swarm_size=12, max_iterations=15, seed=8)).run(
+        rosenbrock
+    )
     assert other.history != full.history
 
 
@@ -84,10 +103,11 @@ def test_thesis_stop_rule_and_the_start_particle():
 
     result = ParticleSwarm(np.zeros(3), np.ones(3), PsoConfig(max_iterations=100)).run(flat)
     assert result.iterations == 20 and "20 iterations" in result.reason
-    assert calls[0] == 30                                   # min(100, 10 * 3)
+    assert calls[0] == 30  # min(100, 10 * 3)
     start = np.array([0.2, 0.4, 0.6])
-    result = ParticleSwarm(np.zeros(3), np.ones(3), PsoConfig(max_iterations=1), initial=start).run(
-        lambda x: np.sum((x - start) ** 2, axis=1))
+    result = ParticleSwarm(
+        np.zeros(3), np.ones(3), PsoConfig(max_iterations=1), initial=start
+    ).run(lambda x: np.sum((x - start) ** 2, axis=1))
     assert result.best_cost == 0.0 and np.array_equal(result.best, start)
 
 

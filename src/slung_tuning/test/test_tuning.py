@@ -1,4 +1,5 @@
-"""The batched closed loop of the tuner against single runs, the SMC's chattering, gusts and delay."""
+"""The tuner's batched closed loop against single runs; SMC chattering, gusts, delay."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -45,16 +46,18 @@ def test_batched_swarm_equals_single_runs(mode):
     batch, singles, _ = fly_batch_and_singles(problem, names, particles)
     for i, single in enumerate(singles):
         np.testing.assert_allclose(batch[:, :, i], single, rtol=0, atol=1e-9)
-        assert np.abs(single[-1] - single[0]).max() > 0.05   # the vehicle really moved
+        assert np.abs(single[-1] - single[0]).max() > 0.05  # the vehicle really moved
     costs = problem.evaluate(names, particles)
-    np.testing.assert_allclose(costs, [problem.evaluate_one(names, p) for p in particles], rtol=1e-9)
+    np.testing.assert_allclose(
+        costs, [problem.evaluate_one(names, p) for p in particles], rtol=1e-9
+    )
 
 
 def test_a_diverging_particle_is_flagged_and_leaves_the_others_alone():
     problem = thesis_step_problem("io", duration=3.0, step_time=0.5)
     names, start = start_vector("io")
     particles = np.stack([start, start.copy()])
-    particles[1, names.index("roll_kp")] = -5.0      # positive attitude feedback: it tumbles
+    particles[1, names.index("roll_kp")] = -5.0  # positive attitude feedback: it tumbles
     particles[1, names.index("pitch_kp")] = -5.0
     batch, singles, loop = fly_batch_and_singles_allow_failure(problem, names, particles)
     assert loop.sim.plant.failed.tolist() == [False, True]
@@ -70,7 +73,9 @@ def fly_batch_and_singles_allow_failure(problem, names, particles):
     loop = problem.loop(flat, batch=len(particles))
     loop.run(problem.duration, [record])
     single = LoopRecord(every=1)
-    problem.loop({n: float(v) for n, v in zip(names, particles[0])}).run(problem.duration, [single])
+    problem.loop({n: float(v) for n, v in zip(names, particles[0])}).run(
+        problem.duration, [single]
+    )
     return np.asarray(record.payload), np.asarray(single.payload), loop
 
 
@@ -78,34 +83,52 @@ def test_smc_sign_law_chatters_and_the_boundary_layer_removes_it():
     problem = thesis_step_problem("smc", duration=12.0, step_time=2.0)
     base = DEFAULT_GAINS["smc"].to_flat()
     variation = {}
-    for label, widths in (("sign", {"position_boundary": 0.0, "attitude_boundary": 0.0}), ("layer", {})):
+    for label, widths in (
+        ("sign", {"position_boundary": 0.0, "attitude_boundary": 0.0}),
+        ("layer", {}),
+    ):
         record, objective = problem.simulate(dict(base, **widths), record_every=1)
-        c = chattering(np.asarray(record.torque), problem.plant.dt, problem.controller.torque_limit)
+        c = chattering(
+            np.asarray(record.torque), problem.plant.dt, problem.controller.torque_limit
+        )
         variation[label] = np.asarray(c["torque_total_variation_per_s"])
         if label == "layer":
             assert np.all(np.isfinite(objective.settling_times()[:2]))  # x and y settle
     assert variation["sign"].sum() > 3.0 * variation["layer"].sum()
-    assert variation["sign"][2] > 10.0 * variation["layer"][2]          # yaw: the surface is reached and held
+    assert (
+        variation["sign"][2] > 10.0 * variation["layer"][2]
+    )  # yaw: the surface is reached and held
 
 
 def test_saturation_with_zero_width_is_the_sign_function():
-    assert saturation(0.3, 0.0) == 1.0 and saturation(-1e-9, 0.0) == -1.0 and saturation(0.0, 0.0) == 0.0
+    assert (
+        saturation(0.3, 0.0) == 1.0
+        and saturation(-1e-9, 0.0) == -1.0
+        and saturation(0.0, 0.0) == 0.0
+    )
     assert saturation(0.05, 0.1) == 0.5
-    np.testing.assert_array_equal(saturation(np.array([-2.0, 0.05, 3.0]), np.array([1.0, 0.1, 0.0])),
-                                  [-1.0, 0.5, 1.0])
+    np.testing.assert_array_equal(
+        saturation(np.array([-2.0, 0.05, 3.0]), np.array([1.0, 0.1, 0.0])), [-1.0, 0.5, 1.0]
+    )
 
 
 def test_dryden_turbulence_has_the_stationary_sigma_and_correlation_time():
-    config = WindConfig(sigma_horizontal=1.5, sigma_vertical=0.5, length_scale=4.0, airspeed=2.0,
-                        drone_drag=0.1, seed=3)
+    config = WindConfig(
+        sigma_horizontal=1.5,
+        sigma_vertical=0.5,
+        length_scale=4.0,
+        airspeed=2.0,
+        drone_drag=0.1,
+        seed=3,
+    )
     wind = DrydenWind(config, dt=0.05)
     samples = []
-    for _ in range(400_000):   # 10 000 correlation times: σ to ~1 %
+    for _ in range(400_000):  # 10 000 correlation times: σ to ~1 %
         samples.append(wind.turbulence.copy())
         wind.advance()
     w = np.asarray(samples)
     np.testing.assert_allclose(w.std(axis=0), [1.5, 1.5, 0.5], rtol=0.04)
-    lag = int(round(config.length_scale / config.airspeed / 0.05))    # one time constant L/V
+    lag = int(round(config.length_scale / config.airspeed / 0.05))  # one time constant L/V
     correlation = np.mean(w[:-lag, 0] * w[lag:, 0]) / np.mean(w[:, 0] ** 2)
     assert correlation == pytest.approx(np.exp(-1.0), abs=0.05)
     drone_f, payload_f = wind.forces(np.zeros(3), np.zeros(3))
@@ -117,7 +140,7 @@ def test_feedback_delay_shows_the_controller_data_that_many_steps_old():
     problem = thesis_step_problem("io", duration=0.1, step_time=0.05)
     delayed = replace(problem, feedback_delay_steps=10).loop({})
     seen = []
-    for k in range(30):
+    for _ in range(30):
         out = delayed.sim.outputs
         feedback = delayed._feedback(out)
         seen.append(None if feedback is None else feedback.time_ns)

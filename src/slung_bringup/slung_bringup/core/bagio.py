@@ -4,6 +4,7 @@ Standard types come from rosbags' ROS 2 Jazzy store; ``slung_msgs`` types are pa
 installed ``.msg`` files (the ament index's share directory), so the definitions embedded in a
 bag are the real ones.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -59,10 +60,17 @@ class QosSpec:
     def to_rosbags(self) -> Qos:
         """As rosbags' ``Qos``."""
         never = QosTime(sec=2147483647, nsec=4294967295)
-        return Qos(QosHistory.KEEP_LAST, self.depth,
-                   QosReliability.RELIABLE if self.reliable else QosReliability.BEST_EFFORT,
-                   QosDurability.TRANSIENT_LOCAL if self.transient_local else QosDurability.VOLATILE,
-                   never, never, QosLiveliness.AUTOMATIC, never, False)
+        return Qos(
+            QosHistory.KEEP_LAST,
+            self.depth,
+            QosReliability.RELIABLE if self.reliable else QosReliability.BEST_EFFORT,
+            QosDurability.TRANSIENT_LOCAL if self.transient_local else QosDurability.VOLATILE,
+            never,
+            never,
+            QosLiveliness.AUTOMATIC,
+            never,
+            False,
+        )
 
 
 class BagWriter:
@@ -83,8 +91,9 @@ class BagWriter:
 
     def add_topic(self, topic: str, msgtype: str, qos: QosSpec = QosSpec()) -> None:
         """Register ``topic`` of ``msgtype`` (``pkg/msg/Type``)."""
-        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=typestore(),
-                                                               offered_qos_profiles=[qos.to_rosbags()])
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=typestore(), offered_qos_profiles=[qos.to_rosbags()]
+        )
         self.counts[topic] = 0
 
     def write(self, topic: str, stamp_ns: int, cdr: bytes) -> None:
@@ -115,15 +124,19 @@ class BagMessage:
 
 
 def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterator[BagMessage]:
-    """Decoded messages of a rosbag2 bag in log-time order (optionally only ``topics``)."""
+    """Yield the decoded messages of a rosbag2 bag in log-time order (optionally ``topics``)."""
     from rosbags.rosbag2 import Reader
 
     store = typestore()
     with Reader(pathlib.Path(path)) as reader:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
         for connection, timestamp, raw in reader.messages(connections=connections):
-            yield BagMessage(connection.topic, connection.msgtype, timestamp,
-                             store.deserialize_cdr(raw, connection.msgtype))
+            yield BagMessage(
+                connection.topic,
+                connection.msgtype,
+                timestamp,
+                store.deserialize_cdr(raw, connection.msgtype),
+            )
 
 
 def read_raw(bag: pathlib.Path):
@@ -136,13 +149,15 @@ def read_raw(bag: pathlib.Path):
                 yield connection.topic, connection.msgtype, timestamp, raw
         return
     except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
-        print(f"{bag} cannot be read as a whole ({exc}); reading what the MCAP stream holds",
-              file=sys.stderr)
+        print(
+            f"{bag} cannot be read as a whole ({exc}); reading what the MCAP stream holds",
+            file=sys.stderr,
+        )
     yield from _stream_mcap(bag)
 
 
 def _stream_mcap(bag: pathlib.Path):
-    """Records of the MCAP file read front to back, up to the first damaged one."""
+    """Yield the records of the MCAP file front to back, up to the first damaged one."""
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
@@ -159,9 +174,13 @@ def _stream_mcap(bag: pathlib.Path):
                     channels[record.id] = (record.topic, record.schema_id)
                 elif isinstance(record, Message) and record.channel_id in channels:
                     topic, schema_id = channels[record.channel_id]
-                    rows.append((topic, schemas.get(schema_id, ""), record.log_time, bytes(record.data)))
+                    rows.append(
+                        (topic, schemas.get(schema_id, ""), record.log_time, bytes(record.data))
+                    )
         except Exception as exc:  # noqa: BLE001 - truncated: keep what came before the damage
-            print(f"stream ends early ({type(exc).__name__}: {exc}); {len(rows)} messages recovered",
-                  file=sys.stderr)
+            print(
+                f"stream ends early ({type(exc).__name__}: {exc}); {len(rows)} messages recovered",
+                file=sys.stderr,
+            )
     rows.sort(key=lambda r: r[2])
     yield from rows

@@ -5,6 +5,7 @@ A scenario names its nodes and their parameters. Physical quantities that severa
 section sets it explicitly (a deliberately wrong model). ``seed`` reseeds every noise source:
 each node with a ``seed`` parameter gets ``seed + its offset``.
 """
+
 from __future__ import annotations
 
 import copy
@@ -25,8 +26,20 @@ NODES: dict[str, tuple[str, str, str]] = {
     "ekf": ("slung_estimation", "ekf", "slung_estimation.nodes.ekf:EkfNode"),
 }
 SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
-SHARED_QUANTITIES = ("cable_length", "drone_mass", "payload_mass", "gravity", "kf", "kt", "l_roll", "l_pitch",
-                     "inertia_x", "inertia_y", "inertia_z", "control_rate")
+SHARED_QUANTITIES = (
+    "cable_length",
+    "drone_mass",
+    "payload_mass",
+    "gravity",
+    "kf",
+    "kt",
+    "l_roll",
+    "l_pitch",
+    "inertia_x",
+    "inertia_y",
+    "inertia_z",
+    "control_rate",
+)
 TOP_LEVEL = ("duration", "seed", "description", "step_time", "name")
 
 
@@ -39,7 +52,7 @@ INJECTED = set(SHARED_QUANTITIES) | {"seed", "duration", "use_sim_time"}
 
 
 def check_known(node: str, given: dict[str, Any], declared) -> None:
-    """Raise ``ScenarioError`` for a parameter ``node`` does not declare (ROS would ignore it silently)."""
+    """Raise ``ScenarioError`` for a parameter ``node`` does not declare (ROS would ignore it)."""
     unknown = sorted(k for k in given if k not in declared and k not in INJECTED)
     if unknown:
         raise ScenarioError(f"node '{node}' has no parameter(s) {', '.join(unknown)}")
@@ -72,7 +85,7 @@ class Scenario:
 
     @property
     def lockstep(self) -> bool:
-        """Whether the plant runs in lockstep (else free-running: sensor streams are best effort)."""
+        """Whether the plant runs in lockstep (else free-running: sensor streams best effort)."""
         return bool(self.nodes.get("plant", {}).get("lockstep", True))
 
     @property
@@ -84,8 +97,10 @@ class Scenario:
 
 
 def share_dirs(package: str, *parts: str) -> list[pathlib.Path]:
-    """``share/<package>/<parts>`` of the installed package (ament index), then the source tree's
-    ``src/<package>/<parts>`` (a checkout used without ``make build``)."""
+    """Return ``share/<package>/<parts>`` (ament index), then ``src/<package>/<parts>``.
+
+    The source tree's copy serves a checkout used without ``make build``.
+    """
     dirs = []
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -152,7 +167,9 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     return scenario_from_dict(data, overrides or [], default_name=path.stem)
 
 
-def scenario_from_dict(data: dict, overrides: list[str], default_name: str = "scenario") -> Scenario:
+def scenario_from_dict(
+    data: dict, overrides: list[str], default_name: str = "scenario"
+) -> Scenario:
     """Validate a scenario mapping and apply overrides."""
     data = copy.deepcopy(data)
     nodes = data.get("nodes") or {}
@@ -167,8 +184,10 @@ def scenario_from_dict(data: dict, overrides: list[str], default_name: str = "sc
         if "." in key:
             node, param = key.split(".", 1)
             if node not in nodes:
-                raise ScenarioError(f"override '{text}': node '{node}' is not in this scenario "
-                                    f"(nodes: {', '.join(nodes)})")
+                raise ScenarioError(
+                    f"override '{text}': node '{node}' is not in this scenario "
+                    f"(nodes: {', '.join(nodes)})"
+                )
             nodes[node][param] = value
         elif key in TOP_LEVEL:
             data[key] = value
@@ -176,10 +195,12 @@ def scenario_from_dict(data: dict, overrides: list[str], default_name: str = "sc
             for params in nodes.values():
                 params[key] = value
         else:
-            raise ScenarioError(f"override '{text}': '{key}' is neither <node>.<parameter>, a shared quantity "
-                                f"({', '.join(SHARED_QUANTITIES)}) nor one of {', '.join(TOP_LEVEL)}")
+            raise ScenarioError(
+                f"override '{text}': '{key}' is neither <node>.<parameter>, a shared quantity "
+                f"({', '.join(SHARED_QUANTITIES)}) nor one of {', '.join(TOP_LEVEL)}"
+            )
     for name in [n for n, params in nodes.items() if params.pop("enabled", True) is False]:
-        del nodes[name]                       # `--set vlp16.enabled=false` leaves a node out
+        del nodes[name]  # `--set vlp16.enabled=false` leaves a node out
     try:
         duration = float(data.get("duration", 10.0))
         seed = int(data.get("seed", 0))
@@ -188,5 +209,11 @@ def scenario_from_dict(data: dict, overrides: list[str], default_name: str = "sc
         raise ScenarioError(f"'duration', 'seed' and 'step_time' must be numbers: {exc}") from exc
     if not duration > 0:
         raise ScenarioError(f"'duration' must be > 0, got {duration}")
-    return Scenario(name=str(data.get("name", default_name)), duration=duration, seed=seed,
-                    description=str(data.get("description", "")), step_time=step_time, nodes=nodes)
+    return Scenario(
+        name=str(data.get("name", default_name)),
+        duration=duration,
+        seed=seed,
+        description=str(data.get("description", "")),
+        step_time=step_time,
+        nodes=nodes,
+    )

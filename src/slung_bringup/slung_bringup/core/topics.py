@@ -1,4 +1,5 @@
 """The topics of the node graph (DESIGN.md §5) and how each is recorded. ROS-free."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -8,7 +9,7 @@ from .bagio import QosSpec
 
 @dataclass(frozen=True)
 class TopicSpec:
-    """A recorded topic: name (relative names follow the namespace), type, QoS it is offered with."""
+    """A recorded topic: name (relative: follows the namespace), type, the QoS offered."""
 
     name: str
     msgtype: str
@@ -22,7 +23,9 @@ GRAPH_TOPICS = (
     TopicSpec("slung/state", "slung_msgs/msg/SlungState"),
     TopicSpec("slung/mocap/pose", "geometry_msgs/msg/PoseStamped"),
     TopicSpec("slung/imu", "sensor_msgs/msg/Imu"),
-    TopicSpec("slung/setpoint", "geometry_msgs/msg/PoseStamped", QosSpec(transient_local=True, depth=100)),
+    TopicSpec(
+        "slung/setpoint", "geometry_msgs/msg/PoseStamped", QosSpec(transient_local=True, depth=100)
+    ),
     TopicSpec("slung/wrench_cmd", "geometry_msgs/msg/WrenchStamped"),
     TopicSpec("slung/motor_cmd", "slung_msgs/msg/MotorCommand"),
     TopicSpec("slung/controller/status", "slung_msgs/msg/ControllerStatus"),
@@ -35,7 +38,7 @@ GRAPH_TOPICS = (
 
 
 def import_message_class(msgtype: str):
-    """The Python message class of ``pkg/msg/Type`` (the rosidl layout ``pkg.msg.Type``)."""
+    """Return the Python message class of ``pkg/msg/Type`` (rosidl layout ``pkg.msg.Type``)."""
     import importlib
 
     parts = msgtype.split("/")

@@ -1,9 +1,10 @@
-"""``slung_bringup player`` (and ``slung bag play BAG``): publishes a bag on its topics with /clock.
+"""``slung_bringup player`` (``slung bag play BAG``): a bag on its topics, with /clock.
 
 Messages go out raw (the recorded CDR), in log-time order, at ``rate`` × the recorded speed;
 ``/clock`` follows the log time, so nodes with ``use_sim_time`` (the ``ekf`` node itself) run on
 the bag's time. ``exclude`` leaves topics out (e.g. the recorded estimates when re-estimating).
 """
+
 from __future__ import annotations
 
 import pathlib
@@ -28,7 +29,13 @@ PLAYER_PARAMETERS = (
     ParamSpec("rate", 1.0, "playback speed relative to the recording", 0.01, 100.0),
     ParamSpec("exclude", [""], "topics not to publish"),
     ParamSpec("clock", True, "publish /clock from the log time"),
-    ParamSpec("start_delay", 1.0, "wall seconds to wait for subscribers before the first message", 0.0, 60.0),
+    ParamSpec(
+        "start_delay",
+        1.0,
+        "wall seconds to wait for subscribers before the first message",
+        0.0,
+        60.0,
+    ),
 )
 
 
@@ -36,24 +43,33 @@ class PlayerNode(Node):
     """Bag → publishers (one per topic, the recorded type, reliable with a deep queue)."""
 
     NODE_NAME = "player"
-    MAX_PER_TICK = 50     # messages per 1 ms tick at most
+    MAX_PER_TICK = 50  # messages per 1 ms tick at most
 
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, PLAYER_PARAMETERS)
         bag = pathlib.Path(p["bag"])
         if not p["bag"] or not bag.exists():
-            raise ParameterRangeError(f"parameter 'bag' must name an existing bag, got '{p['bag']}'")
+            raise ParameterRangeError(
+                f"parameter 'bag' must name an existing bag, got '{p['bag']}'"
+            )
         exclude = set(p["exclude"]) - {""}
         self._messages = [m for m in read_raw(bag) if m[0] not in exclude and m[0] != "/clock"]
         latched = {t.name.lstrip("/") for t in GRAPH_TOPICS if t.qos.transient_local}
         self._pubs = {}
         for topic, msgtype, _, _ in self._messages:
             if topic not in self._pubs:
-                qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL if topic.lstrip("/") in latched
-                                 else DurabilityPolicy.VOLATILE)
-                self._pubs[topic] = self.create_publisher(import_message_class(msgtype), topic, qos)
+                qos = QoSProfile(
+                    history=HistoryPolicy.KEEP_LAST,
+                    depth=1000,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL
+                    if topic.lstrip("/") in latched
+                    else DurabilityPolicy.VOLATILE,
+                )
+                self._pubs[topic] = self.create_publisher(
+                    import_message_class(msgtype), topic, qos
+                )
         self._clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS) if p["clock"] else None
         self._rate = p["rate"]
         self._next = 0
@@ -62,8 +78,10 @@ class PlayerNode(Node):
         self.done = Future()
         self.published = 0
         self._timer = self.create_timer(0.001, self._tick)
-        self.get_logger().info(f"player ready: {len(self._messages)} messages on {len(self._pubs)} topics "
-                               f"from {bag}, rate {self._rate}")
+        self.get_logger().info(
+            f"player ready: {len(self._messages)} messages on {len(self._pubs)} topics "
+            f"from {bag}, rate {self._rate}"
+        )
 
     def _tick(self) -> None:
         elapsed = time.monotonic() - self._t0_wall
@@ -72,7 +90,11 @@ class PlayerNode(Node):
         due = self._t0_log + int(elapsed * self._rate * 1e9)
         last_log = None
         budget = self.MAX_PER_TICK
-        while self._next < len(self._messages) and self._messages[self._next][2] <= due and budget > 0:
+        while (
+            self._next < len(self._messages)
+            and self._messages[self._next][2] <= due
+            and budget > 0
+        ):
             budget -= 1
             topic, _, log_ns, raw = self._messages[self._next]
             if self._clock_pub is not None and log_ns != last_log:

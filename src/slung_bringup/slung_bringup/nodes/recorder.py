@@ -1,9 +1,11 @@
 """``slung_bringup recorder``: records topics raw (CDR) into a rosbag2 MCAP bag with rosbags.
 
-Parameters ``topics`` and ``types`` list what to record (defaults: the whole graph of DESIGN.md §5);
+Parameters ``topics`` and ``types`` list what to record (defaults: the whole graph of DESIGN.md
+§5);
 relative names follow the node's namespace. The bag is closed cleanly on SIGINT/SIGTERM; if the
 process is killed, every completed chunk is already on disk (``BagWriter``).
 """
+
 from __future__ import annotations
 
 import datetime
@@ -22,8 +24,12 @@ from ..core.topics import GRAPH_TOPICS, import_message_class
 RECORDER_PARAMETERS = (
     ParamSpec("output", "", "bag directory to create (default bags/slung-<date-time>)"),
     ParamSpec("topics", [t.name for t in GRAPH_TOPICS], "topics to record"),
-    ParamSpec("types", [t.msgtype for t in GRAPH_TOPICS], "their types, pkg/msg/Type, one per topic"),
-    ParamSpec("reliable", True, "subscribe reliably (lockstep); false matches best-effort publishers too"),
+    ParamSpec(
+        "types", [t.msgtype for t in GRAPH_TOPICS], "their types, pkg/msg/Type, one per topic"
+    ),
+    ParamSpec(
+        "reliable", True, "subscribe reliably (lockstep); false matches best-effort publishers too"
+    ),
 )
 
 
@@ -46,14 +52,22 @@ class RecorderNode(Node):
             try:
                 cls = import_message_class(msgtype)
             except (ImportError, AttributeError, ValueError) as exc:
-                raise ParameterRangeError(f"parameter 'types': cannot import '{msgtype}': {exc}") from exc
+                raise ParameterRangeError(
+                    f"parameter 'types': cannot import '{msgtype}': {exc}"
+                ) from exc
             resolved = self.resolve_topic_name(name)
             offered = known.get(name, QosSpec(depth=200))
             self.writer.add_topic(resolved, msgtype, offered)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(offered.depth, 10000),
-                             reliability=ReliabilityPolicy.RELIABLE if p["reliable"] else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if offered.transient_local
-                             else DurabilityPolicy.VOLATILE)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=max(offered.depth, 10000),
+                reliability=ReliabilityPolicy.RELIABLE
+                if p["reliable"]
+                else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL
+                if offered.transient_local
+                else DurabilityPolicy.VOLATILE,
+            )
             self.create_subscription(cls, resolved, self._callback(resolved), qos, raw=True)
         self.get_logger().info(f"recorder ready: {len(p['topics'])} topics -> {self.path}")
 
@@ -63,13 +77,16 @@ class RecorderNode(Node):
         def on_message(data: bytes) -> None:
             if self.writer is not None:
                 self.writer.write(topic, clock.now().nanoseconds, data)
+
         return on_message
 
     def close(self) -> None:
         """Finish the bag (idempotent)."""
         if self.writer is not None:
             self.writer.close()
-            self.get_logger().info(f"bag closed: {self.path} ({sum(self.writer.counts.values())} messages)")
+            self.get_logger().info(
+                f"bag closed: {self.path} ({sum(self.writer.counts.values())} messages)"
+            )
             self.writer = None
 
     def destroy_node(self) -> None:

@@ -3,6 +3,7 @@
 The nodes declare these tables; the tuner and the other offline tools resolve the same tables
 (``slung_model.parameters.resolve_parameters``) and call the same factories.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -20,24 +21,79 @@ from .trajectory import StepTrajectory
 MODE_PARAMETER = ParamSpec("mode", "io", f"controller law: {', '.join(MODES)}")
 
 CONTROLLER_PARAMETERS = (
-    ParamSpec("approximation", "oustaloup", f"fractional operator approximation: {', '.join(APPROXIMATIONS)}"),
-    ParamSpec("approximation_order", 5, "N of Oustaloup (2N+1 pairs) / degree of CFE and Matsuda", 1, 20),
-    ParamSpec("band_low", 1e-3, "lower band edge of the fractional approximation [rad/s]", 1e-6, 1e2),
-    ParamSpec("band_high", 1e3, "upper band edge of the fractional approximation [rad/s]", 1.0, 1e5),
+    ParamSpec(
+        "approximation",
+        "oustaloup",
+        f"fractional operator approximation: {', '.join(APPROXIMATIONS)}",
+    ),
+    ParamSpec(
+        "approximation_order", 5, "N of Oustaloup (2N+1 pairs) / degree of CFE and Matsuda", 1, 20
+    ),
+    ParamSpec(
+        "band_low", 1e-3, "lower band edge of the fractional approximation [rad/s]", 1e-6, 1e2
+    ),
+    ParamSpec(
+        "band_high", 1e3, "upper band edge of the fractional approximation [rad/s]", 1.0, 1e5
+    ),
     ParamSpec("discretization", "tustin", "discretization of the operators: tustin | matched"),
-    ParamSpec("derivative_filter_tc", 0.01, "T_v of the filtered derivative s/(T_v s+1), thesis eq. 6.7 [s]", 1e-4, 1.0),
-    ParamSpec("derivative_on", "measurement", "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)"),
-    ParamSpec("integral_band", 0.05, "x and y integrate only while |position error| < band [m]; 0 = always (z always integrates)", 0.0, 100.0),
+    ParamSpec(
+        "derivative_filter_tc",
+        0.01,
+        "T_v of the filtered derivative s/(T_v s+1), thesis eq. 6.7 [s]",
+        1e-4,
+        1.0,
+    ),
+    ParamSpec(
+        "derivative_on",
+        "measurement",
+        "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)",
+    ),
+    ParamSpec(
+        "integral_band",
+        0.05,
+        "x and y integrate only while |position error| < band [m]; 0 = always (z always "
+        "integrates)",
+        0.0,
+        100.0,
+    ),
     ParamSpec("hover_feedforward", True, "add (M+m) g to the thrust command"),
-    *physical("drone_mass", "payload_mass", "gravity", "kf", "l_roll", "l_pitch", "inertia_x", "inertia_y", "inertia_z"),
+    *physical(
+        "drone_mass",
+        "payload_mass",
+        "gravity",
+        "kf",
+        "l_roll",
+        "l_pitch",
+        "inertia_x",
+        "inertia_y",
+        "inertia_z",
+    ),
     ParamSpec("max_tilt", 0.35, "SMC: limit of the roll and pitch references [rad]", 0.01, 1.5),
     ParamSpec("force_limit_xy", 10.0, "limit of the x and y position forces [N]", 0.01, 1000.0),
     ParamSpec("torque_limit", 1.0, "limit of each torque command [N m]", 0.001, 100.0),
-    ParamSpec("control_rate", 1000.0, "control rate the operators are discretized for [Hz]", 10.0, 10000.0),
-    ParamSpec("pose_timeout", 0.1, "failsafe when the pose is older than this [sim s]", 0.001, 60.0),
-    ParamSpec("imu_timeout", 0.1, "failsafe when no IMU sample came for this long [sim s]", 0.001, 60.0),
-    ParamSpec("lockstep", True, "wait for a setpoint before the first command (deterministic start)"),
-    ParamSpec("status_rate", 100.0, "rate of slung/controller/status [Hz] (1000 = every control step)", 1.0, 10000.0),
+    ParamSpec(
+        "control_rate",
+        1000.0,
+        "control rate the operators are discretized for [Hz]",
+        10.0,
+        10000.0,
+    ),
+    ParamSpec(
+        "pose_timeout", 0.1, "failsafe when the pose is older than this [sim s]", 0.001, 60.0
+    ),
+    ParamSpec(
+        "imu_timeout", 0.1, "failsafe when no IMU sample came for this long [sim s]", 0.001, 60.0
+    ),
+    ParamSpec(
+        "lockstep", True, "wait for a setpoint before the first command (deterministic start)"
+    ),
+    ParamSpec(
+        "status_rate",
+        100.0,
+        "rate of slung/controller/status [Hz] (1000 = every control step)",
+        1.0,
+        10000.0,
+    ),
 )
 
 
@@ -48,27 +104,48 @@ def gain_parameters(mode: str) -> list[ParamSpec]:
     for name, value in DEFAULT_GAINS[mode].to_flat().items():
         kind = name.rsplit("_", 1)[1]
         high = 2.0 if kind in ("xi", "zeta") else 100.0 if kind == "boundary" else 1e4
-        specs.append(ParamSpec(name, value, f"gain {name} ({source}, {mode.upper()} default)", 0.0, high))
+        specs.append(
+            ParamSpec(name, value, f"gain {name} ({source}, {mode.upper()} default)", 0.0, high)
+        )
     return specs
 
 
 def build_config(p: dict) -> ControllerConfig:
-    """The core controller configuration from parameter values."""
-    spec = OperatorSpec(method=p["approximation"], wl=p["band_low"], wh=p["band_high"],
-                        order=p["approximation_order"], dt=1.0 / p["control_rate"],
-                        derivative_tc=p["derivative_filter_tc"], discretization=p["discretization"])
+    """Return the core controller configuration of parameter values."""
+    spec = OperatorSpec(
+        method=p["approximation"],
+        wl=p["band_low"],
+        wh=p["band_high"],
+        order=p["approximation_order"],
+        dt=1.0 / p["control_rate"],
+        derivative_tc=p["derivative_filter_tc"],
+        discretization=p["discretization"],
+    )
     if p["approximation"] not in APPROXIMATIONS:
-        raise ParameterRangeError(f"parameter 'approximation' must be one of {APPROXIMATIONS}, got '{p['approximation']}'")
+        raise ParameterRangeError(
+            f"parameter 'approximation' must be one of {APPROXIMATIONS}, got "
+            f"'{p['approximation']}'"
+        )
     if not p["band_low"] < p["band_high"]:
         raise ParameterRangeError("parameter 'band_low' must be below 'band_high'")
     gains = from_flat(DEFAULT_GAINS[p["mode"]], p)
-    config = ControllerConfig(mode=p["mode"], gains=gains, operator=spec,
-                              total_mass=p["drone_mass"] + p["payload_mass"], gravity=p["gravity"],
-                              hover_feedforward=p["hover_feedforward"], l_roll=p["l_roll"], l_pitch=p["l_pitch"],
-                              force_limit_xy=p["force_limit_xy"], thrust_max=4.0 * p["kf"],
-                              torque_limit=p["torque_limit"], derivative_on=p["derivative_on"],
-                              integral_band=p["integral_band"],
-                              inertia=(p["inertia_x"], p["inertia_y"], p["inertia_z"]), max_tilt=p["max_tilt"])
+    config = ControllerConfig(
+        mode=p["mode"],
+        gains=gains,
+        operator=spec,
+        total_mass=p["drone_mass"] + p["payload_mass"],
+        gravity=p["gravity"],
+        hover_feedforward=p["hover_feedforward"],
+        l_roll=p["l_roll"],
+        l_pitch=p["l_pitch"],
+        force_limit_xy=p["force_limit_xy"],
+        thrust_max=4.0 * p["kf"],
+        torque_limit=p["torque_limit"],
+        derivative_on=p["derivative_on"],
+        integral_band=p["integral_band"],
+        inertia=(p["inertia_x"], p["inertia_y"], p["inertia_z"]),
+        max_tilt=p["max_tilt"],
+    )
     try:
         config.validate()
         make_controller(config)
@@ -84,9 +161,7 @@ def controller_parameters(mode: str) -> list[ParamSpec]:
     return list(CONTROLLER_PARAMETERS) + gain_parameters(mode)
 
 
-MIXER_PARAMETERS = (
-    *physical("kf", "kt", "l_roll", "l_pitch"),
-)
+MIXER_PARAMETERS = (*physical("kf", "kt", "l_roll", "l_pitch"),)
 
 
 def build_mixer(p: dict[str, Any]) -> Mixer:
@@ -98,9 +173,20 @@ def build_mixer(p: dict[str, Any]) -> Mixer:
 
 
 TRAJECTORY_PARAMETERS = (
-    ParamSpec("waypoints", [0.0, 0.0, 0.0, 1.3], "flat list t x y z (s, m in map), one group per waypoint",
-              -1e6, 1e6),
-    ParamSpec("heartbeat_rate", 1.0, "re-publication rate of the active setpoint [Hz, sim time]", 0.01, 100.0),
+    ParamSpec(
+        "waypoints",
+        [0.0, 0.0, 0.0, 1.3],
+        "flat list t x y z (s, m in map), one group per waypoint",
+        -1e6,
+        1e6,
+    ),
+    ParamSpec(
+        "heartbeat_rate",
+        1.0,
+        "re-publication rate of the active setpoint [Hz, sim time]",
+        0.01,
+        100.0,
+    ),
 )
 
 

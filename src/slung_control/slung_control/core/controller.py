@@ -13,6 +13,7 @@ Force to command (eqs. 6.17-6.20): thrust = F_z (+ hover feed-forward (M+m)g), �
 
 Inputs and outputs are floats (one controller) or arrays with a trailing batch axis (the tuner).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -27,9 +28,19 @@ from .law import MODES, ControllerConfig, ControllerOutput, any_of, clip  # noqa
 from .smc import SlidingModeController
 
 
-def position_force(gains: PositionGains, low: float, high: float, integral_band: float, error, integral, derivative):
-    """Thesis eqs. 6.11-6.16 for one axis from its operators' outputs, with conditional-integration
-    anti-windup: (force, p, i, d, integrator frozen, force clipped)."""
+def position_force(
+    gains: PositionGains,
+    low: float,
+    high: float,
+    integral_band: float,
+    error,
+    integral,
+    derivative,
+):
+    """Return thesis eqs. 6.11-6.16 for one axis from its operators' outputs.
+
+    With conditional-integration anti-windup: (force, p, i, d, integrator frozen, clipped).
+    """
     p = gains.kp * error
     i = gains.ki * integral
     d = gains.kd * derivative
@@ -41,8 +52,11 @@ def position_force(gains: PositionGains, low: float, high: float, integral_band:
             freeze = freeze | (np.abs(error) >= integral_band)
         clipped = (unclipped > high) | (unclipped < low)
     else:
-        freeze = (unclipped > high and error > 0) or (unclipped < low and error < 0) \
+        freeze = (
+            (unclipped > high and error > 0)
+            or (unclipped < low and error < 0)
             or (integral_band > 0.0 and abs(error) >= integral_band)
+        )
         clipped = not (low <= unclipped <= high)
     return force, p, i, d, freeze, clipped
 
@@ -60,12 +74,14 @@ class CascadeController:
         self.derivative_on_error = c.derivative_on == "error"
         self.position_gains = (c.gains.x, c.gains.y, c.gains.z)
         self.limits = ((-lim, lim), (-lim, lim), (z_low, z_high))
-        self.integral_bands = (c.integral_band, c.integral_band, 0.0)   # z always integrates
+        self.integral_bands = (c.integral_band, c.integral_band, 0.0)  # z always integrates
         self.attitude_gains = (c.gains.roll, c.gains.pitch, c.gains.yaw)
         # operators 0-2: s^−ξ of the position errors; 3-5: s^ζ of the D inputs; 6-8: s^(ζ−1) of −ω
-        self.bank = OperatorBank([FractionalOperator(-g.xi, c.operator) for g in self.position_gains]
-                                 + [FractionalOperator(g.zeta, c.operator) for g in self.position_gains]
-                                 + [FractionalOperator(g.zeta - 1.0, c.operator) for g in self.attitude_gains])
+        self.bank = OperatorBank(
+            [FractionalOperator(-g.xi, c.operator) for g in self.position_gains]
+            + [FractionalOperator(g.zeta, c.operator) for g in self.position_gains]
+            + [FractionalOperator(g.zeta - 1.0, c.operator) for g in self.attitude_gains]
+        )
         self._primed = False
 
     def reset(self, like: Any = 0.0) -> None:
@@ -76,7 +92,9 @@ class CascadeController:
     def _attitude(self, quaternion, rate_outputs):
         """τ of the attitude PDs to zero attitude (eqs. 6.27-6.32), and the attitude error."""
         errors = tuple(-a for a in euler_from_quaternion(*quaternion))
-        torque = tuple(g.kp * e + g.kd * r for g, e, r in zip(self.attitude_gains, errors, rate_outputs))
+        torque = tuple(
+            g.kp * e + g.kd * r for g, e, r in zip(self.attitude_gains, errors, rate_outputs)
+        )
         return torque, errors
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
@@ -89,9 +107,12 @@ class CascadeController:
                 self.bank.prime(3 + k, d)
             self._primed = True
         outputs, pending = self.bank.evaluate([*errors, *d_inputs, *(-w for w in body_rates)])
-        results = [position_force(g, low, high, band, e, outputs[k], outputs[3 + k])
-                   for k, (g, (low, high), band, e) in enumerate(zip(self.position_gains, self.limits,
-                                                                     self.integral_bands, errors))]
+        results = [
+            position_force(g, low, high, band, e, outputs[k], outputs[3 + k])
+            for k, (g, (low, high), band, e) in enumerate(
+                zip(self.position_gains, self.limits, self.integral_bands, errors)
+            )
+        ]
         self.bank.commit(pending, [r[4] for r in results] + [False] * 6)
         fx, fy, fz = (r[0] for r in results)
         thrust = fz + (c.hover_thrust if c.hover_feedforward else 0.0)
@@ -100,11 +121,23 @@ class CascadeController:
         raw_torque = tuple(a + b for a, b in zip(att_torque, tau_pos))
         torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in raw_torque)
         thrust_clipped = clip(thrust, 0.0, c.thrust_max)
-        saturated = any_of([thrust_clipped != thrust] + [t != r for t, r in zip(torque, raw_torque)]
-                            + [r[5] for r in results])
-        return ControllerOutput(thrust_clipped, torque, (fx, fy, fz), errors, att_error,
-                                tuple(r[1] for r in results), tuple(r[2] for r in results),
-                                tuple(r[3] for r in results), saturated, any_of([r[4] for r in results]))
+        saturated = any_of(
+            [thrust_clipped != thrust]
+            + [t != r for t, r in zip(torque, raw_torque)]
+            + [r[5] for r in results]
+        )
+        return ControllerOutput(
+            thrust_clipped,
+            torque,
+            (fx, fy, fz),
+            errors,
+            att_error,
+            tuple(r[1] for r in results),
+            tuple(r[2] for r in results),
+            tuple(r[3] for r in results),
+            saturated,
+            any_of([r[4] for r in results]),
+        )
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust; position loops untouched (their states are kept)."""
@@ -116,8 +149,19 @@ class CascadeController:
         torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in torque)
         zero = 0.0 * torque[0]
         zeros = (zero, zero, zero)
-        return ControllerOutput(c.hover_thrust + zero, torque, zeros, zeros, att_error, zeros, zeros, zeros,
-                                False, False, failsafe=True)
+        return ControllerOutput(
+            c.hover_thrust + zero,
+            torque,
+            zeros,
+            zeros,
+            att_error,
+            zeros,
+            zeros,
+            zeros,
+            False,
+            False,
+            failsafe=True,
+        )
 
 
 def make_controller(config: ControllerConfig) -> CascadeController | SlidingModeController:

@@ -1,4 +1,4 @@
-"""Rational approximations of the fractional operator s^α and their discrete filters (thesis ch. 5).
+"""Rational approximations of the fractional operator s^α, their discrete filters (thesis ch. 5).
 
 Continuous approximations, each returned as ``(zeros, poles, gain)`` in rad/s, so that
 H(s) = gain · Π(s − zᵢ) / Π(s − pᵢ):
@@ -17,6 +17,7 @@ runs as a cascade of second-order sections. Integer parts are exact: 1/s is the 
 integrator, s is the filtered derivative s/(T_v s + 1) of thesis eq. 6.7. A stateful ``step``
 takes a float or an array (a batch dimension) alike.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -37,18 +38,20 @@ def oustaloup(alpha: float, wl: float, wh: float, n: int) -> Zpk:
     """
     _check_band(wl, wh)
     if not -1.0 < alpha < 1.0:
-        raise ValueError(f"Oustaloup's filter needs -1 < alpha < 1 (split the integer part), got {alpha}")
+        raise ValueError(
+            f"Oustaloup's filter needs -1 < alpha < 1 (split the integer part), got {alpha}"
+        )
     if n < 0 or int(n) != n:
         raise ValueError(f"n must be a non-negative integer, got {n}")
     k = np.arange(-n, n + 1, dtype=float)
     ratio = wh / wl
     zero_freqs = wl * ratio ** ((k + n + 0.5 * (1.0 - alpha)) / (2 * n + 1))
     pole_freqs = wl * ratio ** ((k + n + 0.5 * (1.0 + alpha)) / (2 * n + 1))
-    return -zero_freqs, -pole_freqs, float(wh ** alpha)
+    return -zero_freqs, -pole_freqs, float(wh**alpha)
 
 
 def _cfe_terms(alpha: float, count: int) -> tuple[list[float], list[float]]:
-    """Partial numerators a_k (times x) and denominators b_k of (1+x)^α = 1 + a₁x/(b₁ + a₂x/(b₂ + ...))."""
+    """Return a_k (times x) and b_k of (1+x)^α = 1 + a₁x/(b₁ + a₂x/(b₂ + ...))."""
     nums, dens = [], []
     for k in range(1, count + 1):
         if k == 1:
@@ -61,10 +64,12 @@ def _cfe_terms(alpha: float, count: int) -> tuple[list[float], list[float]]:
     return nums, dens
 
 
-def _continued_fraction(head: np.poly1d, nums: list[np.poly1d], dens: list[np.poly1d]) -> tuple[np.poly1d, np.poly1d]:
+def _continued_fraction(
+    head: np.poly1d, nums: list[np.poly1d], dens: list[np.poly1d]
+) -> tuple[np.poly1d, np.poly1d]:
     """P/Q of head + nums[0]/(dens[0] + nums[1]/(dens[1] + ...)) by the fundamental recurrences."""
-    p_prev, q_prev = np.poly1d([1.0]), np.poly1d([0.0])   # A₋₁, B₋₁
-    p, q = head, np.poly1d([1.0])                          # A₀, B₀
+    p_prev, q_prev = np.poly1d([1.0]), np.poly1d([0.0])  # A₋₁, B₋₁
+    p, q = head, np.poly1d([1.0])  # A₀, B₀
     for a, b in zip(nums, dens):
         p, p_prev = b * p + a * p_prev, p
         q, q_prev = b * q + a * q_prev, q
@@ -82,7 +87,9 @@ def cfe(alpha: float, order: int) -> Zpk:
         raise ValueError(f"order must be >= 1, got {order}")
     x = np.poly1d([1.0, -1.0])
     nums, dens = _cfe_terms(alpha, 2 * order)
-    num, den = _continued_fraction(np.poly1d([1.0]), [a * x for a in nums], [np.poly1d([b]) for b in dens])
+    num, den = _continued_fraction(
+        np.poly1d([1.0]), [a * x for a in nums], [np.poly1d([b]) for b in dens]
+    )
     return _zpk_from_polys(num, den)
 
 
@@ -97,11 +104,13 @@ def matsuda(alpha: float, wl: float, wh: float, order: int) -> Zpk:
         raise ValueError(f"order must be >= 1, got {order}")
     count = 2 * order + 1
     w = wl * (wh / wl) ** (np.arange(count) / (count - 1))
-    d = w ** alpha
+    d = w**alpha
     a = np.empty(count)
     a[0] = d[0]
     for k in range(1, count):
-        d = np.where(np.arange(count) >= k, (w - w[k - 1]) / (d - a[k - 1] + (np.arange(count) < k)), d)
+        d = np.where(
+            np.arange(count) >= k, (w - w[k - 1]) / (d - a[k - 1] + (np.arange(count) < k)), d
+        )
         a[k] = d[k]
     nums = [np.poly1d([1.0, -w[k]]) for k in range(count - 1)]
     dens = [np.poly1d([a[k]]) for k in range(1, count)]
@@ -117,8 +126,9 @@ def _check_band(wl: float, wh: float) -> None:
 APPROXIMATIONS = ("oustaloup", "cfe", "matsuda")
 
 
-def fractional_zpk(alpha: float, method: str = "oustaloup", wl: float = 1e-3, wh: float = 1e3,
-                   order: int = 7) -> Zpk:
+def fractional_zpk(
+    alpha: float, method: str = "oustaloup", wl: float = 1e-3, wh: float = 1e3, order: int = 7
+) -> Zpk:
     """Continuous approximation of s^f for the fractional part 0 ≤ f < 1 (no integer part).
 
     ``order`` is N for Oustaloup (2N+1 zero/pole pairs, the thesis's and FOMCON's convention)
@@ -144,27 +154,29 @@ def split_order(alpha: float) -> tuple[int, float]:
 
 @dataclass(frozen=True)
 class OperatorSpec:
-    """How s^α is realized: approximation, band, order, sampling period, derivative filter, discretization."""
+    """How s^α is realized: approximation, band, order, period, D filter, discretization."""
 
     method: str = "oustaloup"
-    wl: float = 1e-3            # rad/s
-    wh: float = 1e3             # rad/s
-    order: int = 5             # N for Oustaloup (FOMCON's default), degree for CFE / Matsuda
-    dt: float = 1e-3            # s
-    derivative_tc: float = 0.01  # T_v of the filtered derivative s/(T_v s + 1) (thesis eq. 6.7) [s]
+    wl: float = 1e-3  # rad/s
+    wh: float = 1e3  # rad/s
+    order: int = 5  # N for Oustaloup (FOMCON's default), degree for CFE / Matsuda
+    dt: float = 1e-3  # s
+    derivative_tc: float = (
+        0.01  # T_v of the filtered derivative s/(T_v s + 1) (thesis eq. 6.7) [s]
+    )
     discretization: str = "tustin"
 
 
 def continuous_zpk(alpha: float, spec: OperatorSpec) -> Zpk:
-    """The whole continuous operator: integer part (exact) times the fractional approximation."""
+    """Return the continuous operator: integer part (exact) times the fractional approximation."""
     integer, fraction = split_order(alpha)
     zeros, poles, gain = fractional_zpk(fraction, spec.method, spec.wl, spec.wh, spec.order)
     zeros, poles = list(zeros), list(poles)
-    if integer > 0:      # (s / (T_v s + 1))^k
+    if integer > 0:  # (s / (T_v s + 1))^k
         zeros += [0.0] * integer
         poles += [-1.0 / spec.derivative_tc] * integer
-        gain /= spec.derivative_tc ** integer
-    elif integer < 0:    # (1/s)^k
+        gain /= spec.derivative_tc**integer
+    elif integer < 0:  # (1/s)^k
         poles += [0.0] * (-integer)
     return np.array(zeros, dtype=complex), np.array(poles, dtype=complex), gain
 
@@ -186,7 +198,7 @@ def discretize(zpk: Zpk, dt: float, method: str = "tustin") -> np.ndarray:
 
 
 def _dc_or_unit_gain_ratio(zc, pc, zd, pd, dt) -> float:
-    """Gain factor making the matched-pole-zero filter match the continuous one at ω = 1/(10 dt)."""
+    """Return the gain matching the matched-pole-zero filter to the continuous one at 1/(10 dt)."""
     w = 0.1 / dt
     _, hc = signal.freqs_zpk(zc, pc, 1.0, [w])
     _, hd = signal.freqz_zpk(zd, pd, 1.0, [w * dt])
@@ -202,7 +214,7 @@ def batch_sos(alphas: np.ndarray, spec: OperatorSpec) -> np.ndarray:
     sections = max(len(v) for v in cache.values())
     out = np.tile(np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0]), (len(alphas), sections, 1))
     for i, a in enumerate(alphas.tolist()):
-        out[i, :len(cache[a])] = cache[a]
+        out[i, : len(cache[a])] = cache[a]
     return out
 
 
@@ -223,11 +235,15 @@ class FractionalOperator:
         if np.ndim(alpha) == 0:
             self.sos = discretize(continuous_zpk(float(alpha), spec), spec.dt, spec.discretization)
             sos = self.sos / self.sos[:, 3:4]
-            self._coeffs = [tuple(float(c) for c in (row[0], row[1], row[2], row[4], row[5])) for row in sos]
+            self._coeffs = [
+                tuple(float(c) for c in (row[0], row[1], row[2], row[4], row[5])) for row in sos
+            ]
         else:
             self.sos = batch_sos(np.asarray(alpha, dtype=float), spec)
             sos = self.sos / self.sos[:, :, 3:4]
-            self._coeffs = [tuple(sos[:, k, j].copy() for j in (0, 1, 2, 4, 5)) for k in range(sos.shape[1])]
+            self._coeffs = [
+                tuple(sos[:, k, j].copy() for j in (0, 1, 2, 4, 5)) for k in range(sos.shape[1])
+            ]
         self.reset()
 
     def reset(self, value: Any = 0.0) -> None:
@@ -236,8 +252,9 @@ class FractionalOperator:
         self._state = [(zero, zero) for _ in self._coeffs]
 
     def prime(self, x0: Any, where: np.ndarray | None = None) -> None:
-        """Set the state as if the input had been ``x0`` forever (no start-up transient); with
-        ``where`` (a batch mask) only those columns.
+        """Set the state as if the input had been ``x0`` forever (no start-up transient).
+
+        With ``where`` (a batch mask) only those columns.
 
         Needs a finite DC gain in every section; an integrator (a pole at z = 1) cannot be primed.
         """
@@ -247,7 +264,7 @@ class FractionalOperator:
         for b0, b1, b2, a1, a2 in self._coeffs:
             den = 1.0 + a1 + a2
             singular = np.abs(den) < 1e-12
-            if where is not None:   # other columns (an integrator, say) are left as they are
+            if where is not None:  # other columns (an integrator, say) are left as they are
                 singular = singular & where
                 den = np.where(where, den, 1.0)
             if np.any(singular):
@@ -256,19 +273,27 @@ class FractionalOperator:
             state.append(((b1 + b2) * x - (a1 + a2) * y, b2 * x - a2 * y))
             x = y
         if where is not None:
-            state = [(np.where(where, new[0], old[0]), np.where(where, new[1], old[1]))
-                     for old, new in zip(previous, state)]
+            state = [
+                (np.where(where, new[0], old[0]), np.where(where, new[1], old[1]))
+                for old, new in zip(previous, state)
+            ]
         self._state = state
 
     @classmethod
     def stack(cls, operators: list["FractionalOperator"], n: int) -> "FractionalOperator":
-        """One operator over (k·N,) arrays running k operators on N columns each: their sections
-        (padded with unit sections) and states laid end to end, the arithmetic per element unchanged."""
+        """Return one operator over (k·N,) arrays running k operators on N columns each.
+
+        Their sections (padded with unit sections) and states laid end to end, the arithmetic per
+        element
+        unchanged.
+        """
         unit = (1.0, 0.0, 0.0, 0.0, 0.0)
         sections = max(len(op._coeffs) for op in operators)
 
         def column(values):
-            return np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
+            return np.concatenate(
+                [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values]
+            )
 
         stacked = cls.__new__(cls)
         stacked.alpha = [op.alpha for op in operators]
@@ -280,7 +305,9 @@ class FractionalOperator:
             rows = [op._coeffs[k] if k < len(op._coeffs) else unit for op in operators]
             states = [op._state[k] if k < len(op._state) else (0.0, 0.0) for op in operators]
             stacked._coeffs.append(tuple(column([r[j] for r in rows]) for j in range(5)))
-            stacked._state.append((column([st[0] for st in states]), column([st[1] for st in states])))
+            stacked._state.append(
+                (column([st[0] for st in states]), column([st[1] for st in states]))
+            )
         return stacked
 
     @property
@@ -317,8 +344,10 @@ class FractionalOperator:
         if freeze is False or freeze is None:
             self._state = pending
         elif isinstance(freeze, np.ndarray):
-            self._state = [(np.where(freeze, old[0], new[0]), np.where(freeze, old[1], new[1]))
-                           for old, new in zip(self._state, pending)]
+            self._state = [
+                (np.where(freeze, old[0], new[0]), np.where(freeze, old[1], new[1]))
+                for old, new in zip(self._state, pending)
+            ]
         elif not freeze:
             self._state = pending
 
@@ -354,7 +383,7 @@ class OperatorBank:
         return self._stacked
 
     def _column(self, values) -> np.ndarray:
-        """The k inputs (length-N arrays or scalars) laid end to end."""
+        """Return the k inputs (length-N arrays or scalars) laid end to end."""
         n = self._n
         if all(type(v) is np.ndarray and v.shape == (n,) for v in values):  # noqa: E721
             return np.concatenate(values)
@@ -388,7 +417,7 @@ class OperatorBank:
             return outputs, pending
         y, pending = stacked.evaluate(self._column(inputs))
         n = self._n
-        return [y[i * n:(i + 1) * n] for i in range(len(self.operators))], pending
+        return [y[i * n : (i + 1) * n] for i in range(len(self.operators))], pending
 
     def commit(self, pending: Any, freeze: list) -> None:
         """Apply ``pending`` except where an operator's ``freeze`` (bool or mask) is true."""
@@ -402,5 +431,5 @@ class OperatorBank:
                 continue
             if mask is None:
                 mask = np.zeros(len(self.operators) * n, dtype=bool)
-            mask[i * n:(i + 1) * n] = f
+            mask[i * n : (i + 1) * n] = f
         self._stacked.commit(pending, False if mask is None else mask)

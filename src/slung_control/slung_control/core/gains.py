@@ -5,6 +5,7 @@ flat names ``<axis>_<gain>`` are the controller node's parameter names, the tune
 the keys of a gains YAML. Gains may be floats (one controller) or arrays (one value per batch
 column, the tuner).
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, is_dataclass, replace
@@ -27,19 +28,25 @@ def to_flat(gains: Any) -> dict[str, Any]:
 
 
 def from_flat(base: T, flat: dict[str, Any]) -> T:
-    """``base`` with every flat entry present in ``flat`` replacing its value (arrays kept as arrays)."""
+    """Return ``base`` with each entry present in ``flat`` replaced (arrays kept as arrays)."""
+
     def value(v):
         return v if hasattr(v, "shape") else float(v)
+
     updated = {}
     for f in fields(base):
         current = getattr(base, f.name)
         if is_dataclass(current):
-            changes = {g.name: value(flat[f"{f.name}_{g.name}"]) for g in fields(current)
-                       if f"{f.name}_{g.name}" in flat}
+            changes = {
+                g.name: value(flat[f"{f.name}_{g.name}"])
+                for g in fields(current)
+                if f"{f.name}_{g.name}" in flat
+            }
             updated[f.name] = replace(current, **changes)
         elif f.name in flat:
             updated[f.name] = value(flat[f.name])
     return replace(base, **updated)
+
 
 POSITION_AXES = ("x", "y", "z")
 ATTITUDE_AXES = ("roll", "pitch", "yaw")
@@ -82,14 +89,16 @@ class GainSet:
 
     @classmethod
     def from_flat(cls, flat: dict[str, float], base: "GainSet") -> "GainSet":
-        """``base`` with every ``<axis>_<gain>`` entry of ``flat`` replacing its value."""
+        """Return ``base`` with every ``<axis>_<gain>`` entry of ``flat`` replacing its value."""
         return from_flat(base, flat)
 
     def tunable_names(self, mode: str) -> list[str]:
         """Flat names PSO tunes: 15 for IO (orders fixed at 1), 24 for FO (thesis §6.2.2)."""
         names = []
         for axis in POSITION_AXES:
-            names += [f"{axis}_kp", f"{axis}_ki", f"{axis}_kd"] + ([f"{axis}_xi", f"{axis}_zeta"] if mode == "fo" else [])
+            names += [f"{axis}_kp", f"{axis}_ki", f"{axis}_kd"] + (
+                [f"{axis}_xi", f"{axis}_zeta"] if mode == "fo" else []
+            )
         for axis in ATTITUDE_AXES:
             names += [f"{axis}_kp", f"{axis}_kd"] + ([f"{axis}_zeta"] if mode == "fo" else [])
         return names
@@ -97,27 +106,34 @@ class GainSet:
 
 #: Table 6.1, PSO-tuned integer-order gains.
 IO_GAINS = GainSet(
-    x=PositionGains(1.1304, 0.0015, 2.7938), y=PositionGains(1.8656, 0.0085, 3.9026),
+    x=PositionGains(1.1304, 0.0015, 2.7938),
+    y=PositionGains(1.8656, 0.0085, 3.9026),
     z=PositionGains(49.7706, 5.8050, 14.8683),
-    roll=AttitudeGains(1.9775, 0.4359), pitch=AttitudeGains(1.9931, 0.2759), yaw=AttitudeGains(0.6598, 0.2866))
+    roll=AttitudeGains(1.9775, 0.4359),
+    pitch=AttitudeGains(1.9931, 0.2759),
+    yaw=AttitudeGains(0.6598, 0.2866),
+)
 
 #: Table 6.1, PSO-tuned fractional-order gains.
 FO_GAINS = GainSet(
-    x=PositionGains(1.9620, 0.0113, 3.7783, 0.3326, 1.0108), y=PositionGains(2.3385, 0.0072, 4.1551, 1.2246, 1.0212),
+    x=PositionGains(1.9620, 0.0113, 3.7783, 0.3326, 1.0108),
+    y=PositionGains(2.3385, 0.0072, 4.1551, 1.2246, 1.0212),
     z=PositionGains(48.4369, 26.3941, 48.4726, 0.9115, 0.5715),
-    roll=AttitudeGains(1.5186, 0.4170, 0.9867), pitch=AttitudeGains(1.8250, 0.2152, 1.4381),
-    yaw=AttitudeGains(0.8969, 0.0978, 0.9004))
+    roll=AttitudeGains(1.5186, 0.4170, 0.9867),
+    pitch=AttitudeGains(1.8250, 0.2152, 1.4381),
+    yaw=AttitudeGains(0.8969, 0.0978, 0.9004),
+)
 
 TABLE_6_1 = {"io": IO_GAINS, "fo": FO_GAINS}
 
 
 @dataclass(frozen=True)
 class SlidingAxisGains:
-    """One sliding surface s = ė + λ e with the reaching law ṡ = −η s − k sat(s/φ) (see ``smc``)."""
+    """One sliding surface s = ė + λ e, reaching law ṡ = −η s − k sat(s/φ) (see ``smc``)."""
 
-    lam: float     # λ, slope of the surface [1/s]
-    eta: float     # η, proportional reaching rate [1/s]
-    k: float       # switching gain [m/s² or rad/s²]
+    lam: float  # λ, slope of the surface [1/s]
+    eta: float  # η, proportional reaching rate [1/s]
+    k: float  # switching gain [m/s² or rad/s²]
 
 
 @dataclass(frozen=True)
@@ -130,8 +146,8 @@ class SmcGainSet:
     roll: SlidingAxisGains
     pitch: SlidingAxisGains
     yaw: SlidingAxisGains
-    position_boundary: float = 0.3   # φ of the position surfaces [m/s]; 0 = sign law
-    attitude_boundary: float = 0.5   # φ of the attitude surfaces [rad/s]; 0 = sign law
+    position_boundary: float = 0.3  # φ of the position surfaces [m/s]; 0 = sign law
+    attitude_boundary: float = 0.5  # φ of the attitude surfaces [rad/s]; 0 = sign law
 
     def to_flat(self) -> dict[str, float]:
         """Flat parameter names (``x_lam``, ..., ``attitude_boundary``)."""
@@ -142,11 +158,18 @@ class SmcGainSet:
         return list(self.to_flat())
 
 
-#: Hand-set starting point of the SMC (not in the thesis, which gives no SMC gains); the tuner improves it.
+#: Hand-set starting point of the SMC (not in the thesis, which gives no SMC gains); the tuner
+#: improves it.
 SMC_GAINS = SmcGainSet(
-    x=SlidingAxisGains(0.8, 0.5, 0.3), y=SlidingAxisGains(0.8, 0.5, 0.3), z=SlidingAxisGains(2.0, 2.0, 1.0),
-    roll=SlidingAxisGains(8.0, 10.0, 5.0), pitch=SlidingAxisGains(8.0, 10.0, 5.0), yaw=SlidingAxisGains(4.0, 5.0, 2.0),
-    position_boundary=0.3, attitude_boundary=0.5)
+    x=SlidingAxisGains(0.8, 0.5, 0.3),
+    y=SlidingAxisGains(0.8, 0.5, 0.3),
+    z=SlidingAxisGains(2.0, 2.0, 1.0),
+    roll=SlidingAxisGains(8.0, 10.0, 5.0),
+    pitch=SlidingAxisGains(8.0, 10.0, 5.0),
+    yaw=SlidingAxisGains(4.0, 5.0, 2.0),
+    position_boundary=0.3,
+    attitude_boundary=0.5,
+)
 
 #: Default gains of each controller mode.
 DEFAULT_GAINS: dict[str, Any] = {"io": IO_GAINS, "fo": FO_GAINS, "smc": SMC_GAINS}

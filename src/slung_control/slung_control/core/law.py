@@ -4,6 +4,7 @@ The cascade (``controller``) and the sliding-mode controller (``smc``) both impo
 and nothing of each other. Values are floats (one controller) or arrays with a trailing batch
 axis (the tuner).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -29,37 +30,59 @@ class ControllerConfig:
     operator: OperatorSpec = field(default_factory=OperatorSpec)
     total_mass: float = default("drone_mass") + default("payload_mass")  # M + m [kg], feed-forward
     gravity: float = default("gravity")
-    hover_feedforward: bool = True     # add (M+m)g to the thrust command
-    l_roll: float = default("l_roll")    # [m], eq. 6.18
+    hover_feedforward: bool = True  # add (M+m)g to the thrust command
+    l_roll: float = default("l_roll")  # [m], eq. 6.18
     l_pitch: float = default("l_pitch")  # [m], eq. 6.19
-    force_limit_xy: float = 10.0       # |F_x|, |F_y| limit [N]
+    force_limit_xy: float = 10.0  # |F_x|, |F_y| limit [N]
     thrust_max: float = 4 * default("kf")  # 4 Kf [N]
-    torque_limit: float = 1.0          # |τ| limit per axis [N m]
+    torque_limit: float = 1.0  # |τ| limit per axis [N m]
     derivative_on: str = "measurement"  # or "error"
-    integral_band: float = 0.05        # x, y integrate only while |e| < band [m]; 0 = always (literal thesis)
-    inertia: tuple[float, float, float] = (default("inertia_x"), default("inertia_y"),
-                                           default("inertia_z"))  # Ix, Iy, Iz [kg m²] (SMC's model)
-    max_tilt: float = 0.35             # attitude reference limit of the SMC [rad]
+    integral_band: float = (
+        0.05  # x, y integrate only while |e| < band [m]; 0 = always (literal thesis)
+    )
+    inertia: tuple[float, float, float] = (
+        default("inertia_x"),
+        default("inertia_y"),
+        default("inertia_z"),
+    )  # Ix, Iy, Iz [kg m²] (SMC's model)
+    max_tilt: float = 0.35  # attitude reference limit of the SMC [rad]
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first inconsistent setting."""
         if self.mode not in MODES:
             raise ValueError(f"parameter 'mode' must be one of {MODES}, got '{self.mode}'")
         if self.derivative_on not in ("measurement", "error"):
-            raise ValueError(f"parameter 'derivative_on' must be 'measurement' or 'error', got '{self.derivative_on}'")
-        for name in ("total_mass", "gravity", "l_roll", "l_pitch", "force_limit_xy", "thrust_max", "torque_limit",
-                     "max_tilt"):
+            raise ValueError(
+                "parameter 'derivative_on' must be 'measurement' or 'error', got "
+                f"'{self.derivative_on}'"
+            )
+        for name in (
+            "total_mass",
+            "gravity",
+            "l_roll",
+            "l_pitch",
+            "force_limit_xy",
+            "thrust_max",
+            "torque_limit",
+            "max_tilt",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"parameter '{name}' must be a finite number > 0, got {value}")
         if not all(math.isfinite(i) and i > 0.0 for i in self.inertia):
-            raise ValueError(f"parameters 'inertia_x/y/z' must be finite numbers > 0, got {self.inertia}")
+            raise ValueError(
+                f"parameters 'inertia_x/y/z' must be finite numbers > 0, got {self.inertia}"
+            )
         if (self.mode == "smc") != isinstance(self.gains, SmcGainSet):
-            raise ValueError(f"mode '{self.mode}' needs {'SMC' if self.mode == 'smc' else 'PID/PD'} gains")
+            raise ValueError(
+                f"mode '{self.mode}' needs {'SMC' if self.mode == 'smc' else 'PID/PD'} gains"
+            )
         if self.mode == "io":
             for axis in ("x", "y", "z", "roll", "pitch", "yaw"):
                 g = getattr(self.gains, axis)
-                if np.any(np.asarray(g.zeta) != 1.0) or np.any(np.asarray(getattr(g, "xi", 1.0)) != 1.0):
+                if np.any(np.asarray(g.zeta) != 1.0) or np.any(
+                    np.asarray(getattr(g, "xi", 1.0)) != 1.0
+                ):
                     raise ValueError(f"parameter '{axis}_zeta'/'{axis}_xi' must be 1 in mode 'io'")
 
     @property
@@ -95,7 +118,6 @@ def clip(x, low, high):
     if isinstance(x, np.ndarray):
         return np.minimum(np.maximum(x, low), high)
     return min(max(x, low), high)
-
 
 
 def any_of(flags: list) -> Any:

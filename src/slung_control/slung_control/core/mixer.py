@@ -3,6 +3,7 @@
 The matrix M is the plant's own actuation model (``slung_model.actuation``), so the mixer is
 the exact inverse of what the plant applies.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -5,12 +5,14 @@ The thesis gives no SMC equations; this is the law implemented (a classic model-
 Position, per map axis i ∈ {x, y, z}, with e = p_ref − p and ė = −v (constant setpoints; v from
 the filtered derivative s/(T_v s + 1) of the measured position, thesis eq. 6.7):
 
-    s = ė + λ e,   reaching law  ṡ = −η s − k sat(s/φ)   (Gao & Hung's constant-plus-proportional rate)
+    s = ė + λ e,   reaching law  ṡ = −η s − k sat(s/φ)   (Gao & Hung's constant-plus-proportional
+    rate)
 
 which, for the translational model (M+m) p̈ = F (thesis §3.2 with the payload taken as rigidly
 attached), gives the commanded acceleration a_i = η s + k sat(s/φ) − λ v. The thrust is
 (M+m)(g + a_z)/(cos φ cos θ); a_x and a_y become the attitude references (yaw-rotated, limited to
-``max_tilt``): pitch_ref = atan(a_fwd/(g + a_z)), roll_ref = atan(−a_left cos(pitch_ref)/(g + a_z)).
+``max_tilt``): pitch_ref = atan(a_fwd/(g + a_z)), roll_ref = atan(−a_left cos(pitch_ref)/(g +
+a_z)).
 
 Attitude, per body axis with e = θ_ref − θ and ė = −ω (the reference's own rate is left out: it
 would differentiate the measurement noise twice through the position loop):
@@ -23,6 +25,7 @@ sat(s/φ) = clip(s/φ, −1, 1); a width φ = 0 is the discontinuous sign law of
 which chatters at the control rate (thesis §6.4.1); φ > 0 is the boundary layer that removes it.
 Inputs may be floats or arrays with a trailing batch axis (the tuner), gains likewise.
 """
+
 from __future__ import annotations
 
 import math
@@ -86,25 +89,49 @@ class SlidingModeController:
         roll, pitch, yaw = euler_from_quaternion(*quaternion)
         references, tilt_clipped = self._attitude_references(accel, yaw)
         thrust, thrust_clipped = self._thrust(accel[2], roll, pitch)
-        torque, raw_torque, att_errors = self._attitude_torque(references, (roll, pitch, yaw), body_rates)
+        torque, raw_torque, att_errors = self._attitude_torque(
+            references, (roll, pitch, yaw), body_rates
+        )
         m = c.total_mass
-        saturated = any_of([thrust_clipped, tilt_clipped] + [t != r for t, r in zip(torque, raw_torque)])
+        saturated = any_of(
+            [thrust_clipped, tilt_clipped] + [t != r for t, r in zip(torque, raw_torque)]
+        )
         zero = 0.0 * thrust
-        return ControllerOutput(thrust, torque, tuple(m * a for a in accel), errors, att_errors,
-                                tuple(m * a for a in equivalent), (zero, zero, zero),
-                                tuple(m * a for a in switching), saturated, False * saturated)
+        return ControllerOutput(
+            thrust,
+            torque,
+            tuple(m * a for a in accel),
+            errors,
+            att_errors,
+            tuple(m * a for a in equivalent),
+            (zero, zero, zero),
+            tuple(m * a for a in switching),
+            saturated,
+            False * saturated,
+        )
 
     def _attitude_references(self, accel, yaw):
         """Roll/pitch references for the horizontal accelerations (yaw reference zero)."""
         c = self.config
-        cos_yaw, sin_yaw = (np.cos(yaw), np.sin(yaw)) if isinstance(yaw, np.ndarray) else (math.cos(yaw), math.sin(yaw))
+        cos_yaw, sin_yaw = (
+            (np.cos(yaw), np.sin(yaw))
+            if isinstance(yaw, np.ndarray)
+            else (math.cos(yaw), math.sin(yaw))
+        )
         forward = cos_yaw * accel[0] + sin_yaw * accel[1]
         left = -sin_yaw * accel[0] + cos_yaw * accel[1]
         vertical = clip(c.gravity + accel[2], 0.1 * c.gravity, 3.0 * c.gravity)
-        atan = np.arctan if isinstance(forward, np.ndarray) or isinstance(vertical, np.ndarray) else math.atan
+        atan = (
+            np.arctan
+            if isinstance(forward, np.ndarray) or isinstance(vertical, np.ndarray)
+            else math.atan
+        )
         pitch_ref = atan(forward / vertical)
-        roll_ref = atan(-left * (np.cos(pitch_ref) if isinstance(pitch_ref, np.ndarray) else math.cos(pitch_ref))
-                        / vertical)
+        roll_ref = atan(
+            -left
+            * (np.cos(pitch_ref) if isinstance(pitch_ref, np.ndarray) else math.cos(pitch_ref))
+            / vertical
+        )
         limited = tuple(clip(r, -c.max_tilt, c.max_tilt) for r in (roll_ref, pitch_ref))
         clipped = any_of([limited[0] != roll_ref, limited[1] != pitch_ref])
         return (limited[0], limited[1], 0.0 * roll_ref), clipped
@@ -124,8 +151,9 @@ class SlidingModeController:
         wx, wy, wz = body_rates
         gyroscopic = ((iz - iy) * wy * wz, (ix - iz) * wz * wx, (iy - ix) * wx * wy)
         raw, errors = [], []
-        for k, (axis_gains, ref, angle, rate) in enumerate(zip((g.roll, g.pitch, g.yaw), references, angles,
-                                                               body_rates)):
+        for k, (axis_gains, ref, angle, rate) in enumerate(
+            zip((g.roll, g.pitch, g.yaw), references, angles, body_rates)
+        ):
             e = ref - angle
             e_dot = -rate
             surface = e_dot + axis_gains.lam * e
@@ -142,5 +170,16 @@ class SlidingModeController:
         zero = 0.0 * angles[0]
         torque, _, att_errors = self._attitude_torque((zero, zero, zero), angles, body_rates)
         zeros = (zero, zero, zero)
-        return ControllerOutput(c.hover_thrust + zero, torque, zeros, zeros, att_errors, zeros, zeros, zeros,
-                                False, False, failsafe=True)
+        return ControllerOutput(
+            c.hover_thrust + zero,
+            torque,
+            zeros,
+            zeros,
+            att_errors,
+            zeros,
+            zeros,
+            zeros,
+            False,
+            False,
+            failsafe=True,
+        )

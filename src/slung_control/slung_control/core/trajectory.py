@@ -1,4 +1,5 @@
 """Setpoint schedules for scenarios, ROS-free: piecewise-constant steps in sim time."""
+
 from __future__ import annotations
 
 import bisect
@@ -28,7 +29,9 @@ class StepTrajectory:
             if not all(math.isfinite(v) for v in (w.time, w.x, w.y, w.z, w.yaw)):
                 raise ValueError(f"parameter 'waypoints' has a non-finite entry {w}")
         if ordered[0].time > 0.0:
-            ordered.insert(0, Waypoint(0.0, ordered[0].x, ordered[0].y, ordered[0].z, ordered[0].yaw))
+            ordered.insert(
+                0, Waypoint(0.0, ordered[0].x, ordered[0].y, ordered[0].z, ordered[0].yaw)
+            )
         self.waypoints = ordered
         self._times = [w.time for w in ordered]
 
@@ -40,5 +43,7 @@ class StepTrajectory:
     def from_flat(cls, flat: list[float]) -> "StepTrajectory":
         """From [t0, x0, y0, z0, t1, x1, y1, z1, ...] (the node parameter's layout)."""
         if len(flat) % 4 or not flat:
-            raise ValueError(f"parameter 'waypoints' must hold groups of 4 numbers (t x y z), got {len(flat)}")
-        return cls([Waypoint(*flat[i:i + 4]) for i in range(0, len(flat), 4)])
+            raise ValueError(
+                f"parameter 'waypoints' must hold groups of 4 numbers (t x y z), got {len(flat)}"
+            )
+        return cls([Waypoint(*flat[i : i + 4]) for i in range(0, len(flat), 4)])

@@ -1,4 +1,4 @@
-"""``slung_control controller``: position PID + attitude PD cascade (thesis §6.1.2), IO or FO, or SMC.
+"""``slung_control controller``: position PID + attitude PD cascade (thesis §6.1.2) or SMC.
 
 ``mode`` io | fo: the cascade with Table 6.1's gains as defaults; smc: the sliding-mode controller
 of ``slung_control.core.smc`` (its status reports the equivalent part as p_term, the switching
@@ -11,10 +11,12 @@ triggers one control step: the wrench goes out on ``slung/wrench_cmd`` stamped w
 (the lockstep key), the internals on ``slung/controller/status``.
 
 A pose older than ``pose_timeout`` (sim s) relative to the IMU sample, or no pose yet, puts the
-controller in failsafe (level attitude, hover thrust, diagnostic WARN); it recovers with fresh data.
+controller in failsafe (level attitude, hover thrust, diagnostic WARN); it recovers with fresh
+data.
 An IMU silent for ``imu_timeout`` gives failsafe commands from a sim-time timer.
 Non-finite or malformed messages are rejected and counted.
 """
+
 from __future__ import annotations
 
 import bisect
@@ -60,21 +62,39 @@ class ControllerNode(Node):
         self._status_every_ns = int(1e9 / self.p["status_rate"])
         self._next_status_ns = 0
         self._next_diag_ns = 0
-        self.counters = {"commands": 0, "failsafe_commands": 0, "failsafe_entries": 0, "rejected_pose": 0,
-                         "rejected_imu": 0, "rejected_setpoint": 0, "saturated_commands": 0, "waiting_for_setpoint": 0}
+        self.counters = {
+            "commands": 0,
+            "failsafe_commands": 0,
+            "failsafe_entries": 0,
+            "rejected_pose": 0,
+            "rejected_imu": 0,
+            "rejected_setpoint": 0,
+            "saturated_commands": 0,
+            "waiting_for_setpoint": 0,
+        }
         lockstep = self.p["lockstep"]
         self._wrench_msg = WrenchStamped()
         self._wrench_msg.header.frame_id = "base_link"
-        self._wrench_pub = self.create_publisher(WrenchStamped, "slung/wrench_cmd", stream_qos(True))
-        self._status_pub = self.create_publisher(ControllerStatus, "slung/controller/status", stream_qos(True))
+        self._wrench_pub = self.create_publisher(
+            WrenchStamped, "slung/wrench_cmd", stream_qos(True)
+        )
+        self._status_pub = self.create_publisher(
+            ControllerStatus, "slung/controller/status", stream_qos(True)
+        )
         self._diag = Diagnostics(self)
-        # poses first: created first, so a pose and an IMU sample ready together are taken in that order
-        self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, stream_qos(lockstep))
+        # poses first: created first, so a pose and an IMU sample ready together are taken in that
+        # order
+        self.create_subscription(
+            PoseStamped, "slung/mocap/pose", self._on_pose, stream_qos(lockstep)
+        )
         self.create_subscription(PoseStamped, "slung/setpoint", self._on_setpoint, SETPOINT_QOS)
         self.create_subscription(Imu, "slung/imu", self._on_imu, stream_qos(lockstep))
         self.create_timer(self.p["imu_timeout"], self._on_watchdog)
-        self.get_logger().info(f"controller ready: mode {mode}, {self.p['approximation']} N={self.p['approximation_order']}, "
-                               f"hover feed-forward {'on' if self.p['hover_feedforward'] else 'off'}")
+        self.get_logger().info(
+            f"controller ready: mode {mode}, {self.p['approximation']} "
+            f"N={self.p['approximation_order']}, "
+            f"hover feed-forward {'on' if self.p['hover_feedforward'] else 'off'}"
+        )
 
     # Inputs ------------------------------------------------------------------------------
     def _on_pose(self, msg: PoseStamped) -> None:
@@ -96,7 +116,7 @@ class ControllerNode(Node):
         stamp = from_time_msg(msg.header.stamp)
         index = bisect.bisect_left(self._setpoint_times, stamp)
         if index < len(self._setpoint_times) and self._setpoint_times[index] == stamp:
-            self._setpoints[index] = (p.x, p.y, p.z)          # a re-publication (heartbeat)
+            self._setpoints[index] = (p.x, p.y, p.z)  # a re-publication (heartbeat)
         else:
             self._setpoint_times.insert(index, stamp)
             self._setpoints.insert(index, (p.x, p.y, p.z))
@@ -107,9 +127,15 @@ class ControllerNode(Node):
 
     def _on_imu(self, msg: Imu) -> None:
         q, w = msg.orientation, msg.angular_velocity
-        if not _finite(q.w, q.x, q.y, q.z, w.x, w.y, w.z) or abs(q.w ** 2 + q.x ** 2 + q.y ** 2 + q.z ** 2 - 1.0) > 1e-3:
+        if (
+            not _finite(q.w, q.x, q.y, q.z, w.x, w.y, w.z)
+            or abs(q.w**2 + q.x**2 + q.y**2 + q.z**2 - 1.0) > 1e-3
+        ):
             self.counters["rejected_imu"] += 1
-            self.get_logger().warn("rejected IMU sample: non-finite or non-unit orientation", throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                "rejected IMU sample: non-finite or non-unit orientation",
+                throttle_duration_sec=1.0,
+            )
             return
         stamp = from_time_msg(msg.header.stamp)
         self._last_imu_ns = stamp
@@ -119,7 +145,9 @@ class ControllerNode(Node):
         if setpoint is None and self.p["lockstep"]:
             self.counters["waiting_for_setpoint"] += 1
             return
-        pose_fresh = self._pose is not None and stamp - self._pose[0] <= self.p["pose_timeout"] * 1e9
+        pose_fresh = (
+            self._pose is not None and stamp - self._pose[0] <= self.p["pose_timeout"] * 1e9
+        )
         if pose_fresh and setpoint is not None:
             out = self.controller.step(setpoint, self._pose[1], quat, rates)
         else:
@@ -136,8 +164,10 @@ class ControllerNode(Node):
     def _publish(self, stamp_ns: int, out: ControllerOutput, imu_stale: bool = False) -> None:
         if out.failsafe and not self._in_failsafe:
             self.counters["failsafe_entries"] += 1
-            self.get_logger().warn(f"failsafe at t={stamp_ns * 1e-9:.3f} s: "
-                                   f"{'IMU' if imu_stale else 'pose'} stale or missing; level attitude, hover thrust")
+            self.get_logger().warn(
+                f"failsafe at t={stamp_ns * 1e-9:.3f} s: "
+                f"{'IMU' if imu_stale else 'pose'} stale or missing; level attitude, hover thrust"
+            )
         elif self._in_failsafe and not out.failsafe:
             self.get_logger().info(f"failsafe cleared at t={stamp_ns * 1e-9:.3f} s")
         self._in_failsafe = out.failsafe
@@ -145,7 +175,7 @@ class ControllerNode(Node):
         self.counters["failsafe_commands"] += int(out.failsafe)
         self.counters["saturated_commands"] += int(bool(out.saturated))
         stamp = to_time_msg(stamp_ns)
-        wrench = self._wrench_msg          # reused: publish() serializes immediately
+        wrench = self._wrench_msg  # reused: publish() serializes immediately
         wrench.header.stamp = stamp
         wrench.wrench.force.z = float(out.thrust)
         t = wrench.wrench.torque
@@ -158,17 +188,32 @@ class ControllerNode(Node):
             self._next_diag_ns = stamp_ns + 1_000_000_000
             c = self.counters
             level = Diagnostics.WARN if out.failsafe else Diagnostics.OK
-            text = "failsafe: level attitude, hover thrust" if out.failsafe else f"mode {self.p['mode']}"
+            text = (
+                "failsafe: level attitude, hover thrust"
+                if out.failsafe
+                else f"mode {self.p['mode']}"
+            )
             self._diag.publish(stamp_ns, level, text, c)
 
     def _status(self, stamp, out: ControllerOutput) -> ControllerStatus:
-        msg = ControllerStatus(mode=self.p["mode"], failsafe=bool(out.failsafe), thrust_command=float(out.thrust),
-                               saturated=bool(out.saturated), anti_windup_active=bool(out.anti_windup))
+        msg = ControllerStatus(
+            mode=self.p["mode"],
+            failsafe=bool(out.failsafe),
+            thrust_command=float(out.thrust),
+            saturated=bool(out.saturated),
+            anti_windup_active=bool(out.anti_windup),
+        )
         msg.header.stamp = stamp
         msg.header.frame_id = "map"
-        for field, values in (("position_error", out.position_error), ("attitude_error", out.attitude_error),
-                              ("force_command", out.force), ("torque_command", out.torque),
-                              ("p_term", out.p_term), ("i_term", out.i_term), ("d_term", out.d_term)):
+        for field, values in (
+            ("position_error", out.position_error),
+            ("attitude_error", out.attitude_error),
+            ("force_command", out.force),
+            ("torque_command", out.torque),
+            ("p_term", out.p_term),
+            ("i_term", out.i_term),
+            ("d_term", out.d_term),
+        ):
             v = getattr(msg, field)
             v.x, v.y, v.z = (float(x) for x in values)
         return msg

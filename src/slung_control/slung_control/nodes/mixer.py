@@ -5,6 +5,7 @@ publishes ``slung/motor_cmd`` (MotorCommand, same stamp: the lockstep key) with 
 [0, 1] and the ``saturated`` flag. A non-finite wrench is rejected, counted and never reaches the
 motors.
 """
+
 from __future__ import annotations
 
 from geometry_msgs.msg import WrenchStamped
@@ -35,7 +36,9 @@ class MixerNode(Node):
         self._pub = self.create_publisher(MotorCommand, "slung/motor_cmd", stream_qos(True))
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
-        self.create_subscription(WrenchStamped, "slung/wrench_cmd", self._on_wrench, stream_qos(True))
+        self.create_subscription(
+            WrenchStamped, "slung/wrench_cmd", self._on_wrench, stream_qos(True)
+        )
         self.get_logger().info("mixer ready: QDrone matrix, throttles clipped to [0, 1]")
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
@@ -45,13 +48,17 @@ class MixerNode(Node):
             result = self.mixer.mix([w.force.z, w.torque.x, w.torque.y, w.torque.z])
         except ValueError as exc:
             self.counters["rejected"] += 1
-            self.get_logger().error(f"rejected wrench command at t={stamp_ns * 1e-9:.3f} s: {exc}",
-                                    throttle_duration_sec=1.0)
-            self._diag.publish(stamp_ns, Diagnostics.ERROR, "rejected a non-finite wrench command", self.counters)
+            self.get_logger().error(
+                f"rejected wrench command at t={stamp_ns * 1e-9:.3f} s: {exc}",
+                throttle_duration_sec=1.0,
+            )
+            self._diag.publish(
+                stamp_ns, Diagnostics.ERROR, "rejected a non-finite wrench command", self.counters
+            )
             return
         self.counters["commands"] += 1
         self.counters["saturated"] += int(result.saturated)
-        out = self._command                # reused: publish() serializes immediately
+        out = self._command  # reused: publish() serializes immediately
         out.throttle = result.throttle
         out.saturated = bool(result.saturated)
         out.header.stamp = msg.header.stamp

@@ -5,6 +5,7 @@ The whole schedule is published at start on a latched (transient-local) topic, s
 controller knows every setpoint before it is due and a lockstep run is deterministic; the active
 waypoint is re-published at ``heartbeat_rate`` for late joiners and tools.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,7 +37,9 @@ class TrajectoryNode(Node):
         for waypoint in self.trajectory.waypoints:
             self._pub.publish(self._message(waypoint))
         self.create_timer(1.0 / p["heartbeat_rate"], self._on_heartbeat)
-        self.get_logger().info(f"trajectory ready: {len(self.trajectory.waypoints)} waypoints published")
+        self.get_logger().info(
+            f"trajectory ready: {len(self.trajectory.waypoints)} waypoints published"
+        )
 
     def _message(self, w: Waypoint) -> PoseStamped:
         msg = PoseStamped()
@@ -50,8 +53,12 @@ class TrajectoryNode(Node):
         now = self.get_clock().now().nanoseconds
         active = self.trajectory.at(now * 1e-9)
         self._pub.publish(self._message(active))
-        self._diag.publish(now, Diagnostics.OK, f"setpoint ({active.x:.2f}, {active.y:.2f}, {active.z:.2f})",
-                           {"waypoints": len(self.trajectory.waypoints), "active_since_s": active.time})
+        self._diag.publish(
+            now,
+            Diagnostics.OK,
+            f"setpoint ({active.x:.2f}, {active.y:.2f}, {active.z:.2f})",
+            {"waypoints": len(self.trajectory.waypoints), "active_since_s": active.time},
+        )
 
 
 def main(args=None) -> int:

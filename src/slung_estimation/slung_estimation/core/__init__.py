@@ -1,1 +1,1 @@
-"""ROS-free core of slung_estimation: EKF models, van Loan discretization, the asynchronous estimator."""
+"""ROS-free core of slung_estimation: EKF models, van Loan, the asynchronous estimator."""

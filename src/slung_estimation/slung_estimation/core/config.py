@@ -3,6 +3,7 @@
 The ``ekf`` node declares ``EKF_PARAMETERS``; ``slung replay`` resolves the same table and calls
 the same ``front_end``, which is why a replay reproduces the node's estimates.
 """
+
 from __future__ import annotations
 
 from slung_model.dynamics import SlungParams
@@ -12,30 +13,81 @@ from .estimator import EstimatorConfig, EstimatorFrontEnd, PendulumConfig
 
 EKF_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
-    ParamSpec("input_noise", list(EstimatorConfig.input_noise),
-              "W: variance of the force inputs Fdx Fdy Fdz Fpx Fpy [N^2] (thesis eq. 4.34)", 0.0, 1e3, 5),
-    ParamSpec("pose_noise", list(EstimatorConfig.pose_noise), "R of the drone position [m^2] (eq. 4.32)", 1e-12, 1.0, 3),
-    ParamSpec("payload_noise", list(EstimatorConfig.payload_noise), "R of the payload x, y relative position [m^2] (eq. 4.32)", 1e-12, 1.0, 2),
-    ParamSpec("lag", EstimatorConfig.lag, "measurements wait this long for older ones [s]", 0.0, 5.0),
+    ParamSpec(
+        "input_noise",
+        list(EstimatorConfig.input_noise),
+        "W: variance of the force inputs Fdx Fdy Fdz Fpx Fpy [N^2] (thesis eq. 4.34)",
+        0.0,
+        1e3,
+        5,
+    ),
+    ParamSpec(
+        "pose_noise",
+        list(EstimatorConfig.pose_noise),
+        "R of the drone position [m^2] (eq. 4.32)",
+        1e-12,
+        1.0,
+        3,
+    ),
+    ParamSpec(
+        "payload_noise",
+        list(EstimatorConfig.payload_noise),
+        "R of the payload x, y relative position [m^2] (eq. 4.32)",
+        1e-12,
+        1.0,
+        2,
+    ),
+    ParamSpec(
+        "lag", EstimatorConfig.lag, "measurements wait this long for older ones [s]", 0.0, 5.0
+    ),
     ParamSpec("max_step", EstimatorConfig.max_step, "longest prediction step [s]", 1e-4, 0.1),
-    ParamSpec("gate_probability", EstimatorConfig.gate_probability, "chi-square gate of the innovations", 0.5, 1.0),
+    ParamSpec(
+        "gate_probability",
+        EstimatorConfig.gate_probability,
+        "chi-square gate of the innovations",
+        0.5,
+        1.0,
+    ),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
-    ParamSpec("model", "slung", "slung: 10-state drone + payload (eq. 4.28); pendulum: 4-state rig (eq. 4.17)"),
+    ParamSpec(
+        "model",
+        "slung",
+        "slung: 10-state drone + payload (eq. 4.28); pendulum: 4-state rig (eq. 4.17)",
+    ),
 )
 
 
 def front_end(p: dict) -> EstimatorFrontEnd:
-    """The estimator front end the parameters ask for (node and replay)."""
+    """Return the estimator front end the parameters ask for (node and replay)."""
     if p["model"] not in ("slung", "pendulum"):
-        raise ParameterRangeError(f"parameter 'model' must be 'slung' or 'pendulum', got '{p['model']}'")
+        raise ParameterRangeError(
+            f"parameter 'model' must be 'slung' or 'pendulum', got '{p['model']}'"
+        )
     config = estimator_config(p)
-    pendulum = PendulumConfig(config.params, gate_probability=p["gate_probability"]) if p["model"] == "pendulum" else None
+    pendulum = (
+        PendulumConfig(config.params, gate_probability=p["gate_probability"])
+        if p["model"] == "pendulum"
+        else None
+    )
     return EstimatorFrontEnd(config, pendulum=pendulum)
 
 
 def estimator_config(p: dict) -> EstimatorConfig:
-    """The core configuration from the node's parameter values (node and replay)."""
-    params = SlungParams(drone_mass=p["drone_mass"], payload_mass=p["payload_mass"],
-                         cable_length=p["cable_length"], damping=p["damping"], gravity=p["gravity"])
-    return EstimatorConfig(params, p["kf"], tuple(p["input_noise"]), tuple(p["pose_noise"]),
-                           tuple(p["payload_noise"]), p["max_step"], p["lag"], p["gate_probability"])
+    """Return the core configuration of the node's parameter values (node and replay)."""
+    params = SlungParams(
+        drone_mass=p["drone_mass"],
+        payload_mass=p["payload_mass"],
+        cable_length=p["cable_length"],
+        damping=p["damping"],
+        gravity=p["gravity"],
+    )
+    return EstimatorConfig(
+        params,
+        p["kf"],
+        tuple(p["input_noise"]),
+        tuple(p["pose_noise"]),
+        tuple(p["payload_noise"]),
+        p["max_step"],
+        p["lag"],
+        p["gate_probability"],
+    )

@@ -1,4 +1,5 @@
 """Discrete EKF of thesis §4.2: van Loan discretization, Joseph-form update, gating. ROS-free."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -10,7 +11,9 @@ from scipy.stats import chi2
 from .models import rk4
 
 
-def van_loan(G: np.ndarray, B: np.ndarray, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def van_loan(
+    G: np.ndarray, B: np.ndarray, Q: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """A_k and Q_k of thesis eqs. 4.7-4.9 for ẋ = G x + B (u + w), E[w wᵀ] = Q δ(t).
 
     E = [[−G, B Q Bᵀ], [0, Gᵀ]] Δt, C = expm(E); A_k = (lower-right of C)ᵀ,
@@ -40,8 +43,14 @@ class UpdateResult:
 class ExtendedKalmanFilter:
     """State, covariance, and the two EKF steps; keeps P symmetric positive definite."""
 
-    def __init__(self, model, x0: np.ndarray, P0: np.ndarray, input_noise: np.ndarray,
-                 gate_probability: float = 0.9999):
+    def __init__(
+        self,
+        model,
+        x0: np.ndarray,
+        P0: np.ndarray,
+        input_noise: np.ndarray,
+        gate_probability: float = 0.9999,
+    ):
         self.model = model
         self.x = np.array(x0, dtype=float)
         self.P = np.array(P0, dtype=float)
@@ -57,7 +66,9 @@ class ExtendedKalmanFilter:
         self.P = A @ self.P @ A.T + Qk
         self.P = 0.5 * (self.P + self.P.T)
 
-    def update(self, z: np.ndarray, hx: np.ndarray, H: np.ndarray, R: np.ndarray, gate: bool = True) -> UpdateResult:
+    def update(
+        self, z: np.ndarray, hx: np.ndarray, H: np.ndarray, R: np.ndarray, gate: bool = True
+    ) -> UpdateResult:
         """Measurement update (eqs. 4.11-4.13, Joseph form) with a χ² innovation gate."""
         y = np.asarray(z, dtype=float) - hx
         S = H @ self.P @ H.T + R

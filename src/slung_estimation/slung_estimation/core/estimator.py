@@ -8,6 +8,7 @@ filter is propagated to the stamp with the inputs that were valid in between and
 A measurement older than the filter when it comes out of the queue is counted as late. A filter
 whose state or covariance stops being finite / positive definite is reset and counted.
 """
+
 from __future__ import annotations
 
 import bisect
@@ -35,13 +36,13 @@ class EstimatorConfig:
 
     params: SlungParams = field(default_factory=SlungParams)
     kf: float = default("kf")
-    input_noise: tuple[float, ...] = (4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2)   # W, N²
-    pose_noise: tuple[float, float, float] = (1e-6, 1e-6, 1e-6)                  # R drone, m²
-    payload_noise: tuple[float, float] = (8e-5, 9e-6)                            # R payload x, y, m²
-    max_step: float = 0.005            # s, longest single prediction step
-    lag: float = 0.15                  # s, how long measurements wait for older ones
-    gate_probability: float = 0.9999   # χ² gate
-    initial_sigma: tuple[float, float] = (0.05, 0.2)   # m, m/s
+    input_noise: tuple[float, ...] = (4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2)  # W, N²
+    pose_noise: tuple[float, float, float] = (1e-6, 1e-6, 1e-6)  # R drone, m²
+    payload_noise: tuple[float, float] = (8e-5, 9e-6)  # R payload x, y, m²
+    max_step: float = 0.005  # s, longest single prediction step
+    lag: float = 0.15  # s, how long measurements wait for older ones
+    gate_probability: float = 0.9999  # χ² gate
+    initial_sigma: tuple[float, float] = (0.05, 0.2)  # m, m/s
 
 
 @dataclass
@@ -61,9 +62,10 @@ class SlungEstimator:
     def __init__(self, config: EstimatorConfig, x0: np.ndarray, t0_ns: int = 0):
         self.config = config
         pos, vel = config.initial_sigma
-        P0 = np.diag([pos ** 2] * 5 + [vel ** 2] * 5)
-        self.filter = ExtendedKalmanFilter(SlungModel(config.params), x0, P0, np.diag(config.input_noise),
-                                           config.gate_probability)
+        P0 = np.diag([pos**2] * 5 + [vel**2] * 5)
+        self.filter = ExtendedKalmanFilter(
+            SlungModel(config.params), x0, P0, np.diag(config.input_noise), config.gate_probability
+        )
         self.time_ns = t0_ns
         self._input_times: list[int] = []
         self._inputs: list[np.ndarray] = []
@@ -71,13 +73,20 @@ class SlungEstimator:
         self._order = itertools.count()
         self._newest_ns = t0_ns
         self._newest_input_ns: int | None = None
-        self.counters = {"pose_accepted": 0, "pose_rejected": 0, "payload_accepted": 0, "payload_rejected": 0,
-                         "late": 0, "resets": 0, "rejected_inputs": 0}
+        self.counters = {
+            "pose_accepted": 0,
+            "pose_rejected": 0,
+            "payload_accepted": 0,
+            "payload_rejected": 0,
+            "late": 0,
+            "resets": 0,
+            "rejected_inputs": 0,
+        }
         self.last_nis = float("nan")
 
     # Inputs ------------------------------------------------------------------------------
     def add_input(self, stamp_ns: int, throttle, quaternion) -> bool:
-        """u = [Kf Σu · R(q) e3, 0, 0] (thrust along body z, no known payload force) from ``stamp_ns``."""
+        """Queue U = [Kf Σu R(q) e3, 0, 0] (thrust on body z, no payload force) at ``stamp_ns``."""
         throttle = np.asarray(throttle, dtype=float)
         quaternion = np.asarray(quaternion, dtype=float)
         if not (np.all(np.isfinite(throttle)) and np.all(np.isfinite(quaternion))):
@@ -88,7 +97,9 @@ class SlungEstimator:
         index = bisect.bisect_right(self._input_times, stamp_ns)
         self._input_times.insert(index, stamp_ns)
         self._inputs.insert(index, np.array([force[0], force[1], force[2], 0.0, 0.0]))
-        self._newest_input_ns = stamp_ns if self._newest_input_ns is None else max(self._newest_input_ns, stamp_ns)
+        self._newest_input_ns = (
+            stamp_ns if self._newest_input_ns is None else max(self._newest_input_ns, stamp_ns)
+        )
         return True
 
     def add_pose(self, stamp_ns: int, position) -> None:
@@ -108,8 +119,11 @@ class SlungEstimator:
 
     @property
     def horizon_ns(self) -> int:
-        """Measurements up to here are applied. Propagation needs the inputs, so once inputs come
-        the horizon follows the newest input (not a measurement that outran them), less ``lag``."""
+        """Return the time up to which measurements are applied.
+
+        Propagation needs the inputs, so once inputs come the horizon follows the newest input (not
+        a measurement that outran them), less ``lag``.
+        """
         newest = self._newest_input_ns if self._newest_input_ns is not None else self._newest_ns
         return newest - int(self.config.lag * 1e9)
 
@@ -131,7 +145,9 @@ class SlungEstimator:
             if not self.filter.healthy():
                 self.counters["resets"] += 1
                 self.filter.reset()
-            out.append(Estimate(stamp, self.filter.x.copy(), self.filter.P.copy(), result.nis, kind))
+            out.append(
+                Estimate(stamp, self.filter.x.copy(), self.filter.P.copy(), result.nis, kind)
+            )
         self._forget_inputs()
         return out
 
@@ -139,10 +155,12 @@ class SlungEstimator:
         x = self.filter.x
         if kind == "pose":
             return self.filter.update(z, x[0:3], H_POSE, np.diag(self.config.pose_noise))
-        return self.filter.update(z, np.array([x[3] - x[0], x[4] - x[1]]), H_PAYLOAD, np.diag(self.config.payload_noise))
+        return self.filter.update(
+            z, np.array([x[3] - x[0], x[4] - x[1]]), H_PAYLOAD, np.diag(self.config.payload_noise)
+        )
 
     def _propagate(self, stamp_ns: int) -> None:
-        """Predict from the filter time to ``stamp_ns`` in steps ≤ max_step, each with the mean input."""
+        """Predict from the filter time to ``stamp_ns`` in steps ≤ max_step with the mean input."""
         step_ns = int(self.config.max_step * 1e9)
         while self.time_ns < stamp_ns:
             end = min(stamp_ns, self.time_ns + step_ns)
@@ -173,43 +191,55 @@ class SlungEstimator:
             del self._inputs[:keep]
 
 
-
 def payload_relative(estimate: Estimate, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
-    """Payload − drone (3-D, world-aligned) of an estimate and its 3×3 covariance (z from the cable)."""
+    """Return payload − drone (world-aligned) of an estimate and its 3×3 covariance."""
     x, P = estimate.x, estimate.P
     dx, dy = x[3] - x[0], x[4] - x[1]
-    h = np.sqrt(max(cable_length ** 2 - dx * dx - dy * dy, 1e-12))
+    h = np.sqrt(max(cable_length**2 - dx * dx - dy * dy, 1e-12))
     J = np.zeros((3, 10))
     J[0, 3], J[0, 0], J[1, 4], J[1, 1] = 1.0, -1.0, 1.0, -1.0
-    J[2, :] = (dx * J[0] + dy * J[1]) / h        # d(−h) = (dx ddx + dy ddy) / h
+    J[2, :] = (dx * J[0] + dy * J[1]) / h  # d(−h) = (dx ddx + dy ddy) / h
     return np.array([dx, dy, -h]), J @ P @ J.T
 
 
 class EstimatorFrontEnd:
-    """What the ``ekf`` node does with each message, without ROS: the node and ``slung replay``
-    both call these, so a bag replayed offline gives the node's estimates.
+    """What the ``ekf`` node does with each message, without ROS.
+
+    The node and ``slung replay`` both call these, so a bag replayed offline gives the node's
+    estimates.
 
     The first drone pose initializes the filter (payload hanging straight below, at rest); IMU
     attitudes are kept for a few seconds to turn throttles into world forces and base_link
     detections into world-aligned offsets at their stamps.
     """
 
-    def __init__(self, config: EstimatorConfig, attitude_memory: int = 2000, pendulum: "PendulumConfig | None" = None):
+    def __init__(
+        self,
+        config: EstimatorConfig,
+        attitude_memory: int = 2000,
+        pendulum: "PendulumConfig | None" = None,
+    ):
         self.config = config
-        self.pendulum_config = pendulum      # the fixed-drone rig: the 4-state filter on detections only
+        self.pendulum_config = (
+            pendulum  # the fixed-drone rig: the 4-state filter on detections only
+        )
         self.pendulum: PendulumEstimator | None = None
         self._drone = np.full(3, np.nan)
         self.estimator: SlungEstimator | None = None
         self._imu_times: list[int] = []
         self._imu_quats: list[np.ndarray] = []
         self._memory = attitude_memory
-        self._pending_motor: list[tuple[int, np.ndarray]] = []    # waiting for the IMU of their stamp
+        self._pending_motor: list[
+            tuple[int, np.ndarray]
+        ] = []  # waiting for the IMU of their stamp
         self._pending_detections: list[tuple[int, np.ndarray]] = []
-        self._early_inputs: list[tuple[int, np.ndarray, np.ndarray]] = []   # before the filter exists
+        self._early_inputs: list[
+            tuple[int, np.ndarray, np.ndarray]
+        ] = []  # before the filter exists
         self.counters = {"rejected_detections": 0, "invalid_detections": 0, "rejected_imu": 0}
 
     def attitude_at(self, stamp_ns: int) -> np.ndarray | None:
-        """The latest IMU attitude at or before ``stamp_ns`` (the oldest kept if none)."""
+        """Return the latest IMU attitude at or before ``stamp_ns`` (the oldest kept if none)."""
         if not self._imu_times:
             return None
         i = bisect.bisect_right(self._imu_times, stamp_ns) - 1
@@ -229,7 +259,7 @@ class EstimatorFrontEnd:
         self._release_motor()
 
     def on_motor(self, stamp_ns: int, throttle) -> None:
-        """A motor command: one input of the filter, once the attitude at its stamp is known.
+        """Take a motor command: one input of the filter, once the attitude at its stamp is known.
 
         Waiting for the IMU sample of the same stamp makes the input independent of the order in
         which the two topics happen to arrive (live, played back or replayed).
@@ -245,7 +275,9 @@ class EstimatorFrontEnd:
             ready = [d for d in self._pending_detections if d[0] <= newest]
             self._pending_detections = [d for d in self._pending_detections if d[0] > newest]
             for stamp, c in ready:
-                self.estimator.add_payload(stamp, (rotation_matrix(self.attitude_at(stamp)) @ c)[:2])
+                self.estimator.add_payload(
+                    stamp, (rotation_matrix(self.attitude_at(stamp)) @ c)[:2]
+                )
         ready = [m for m in self._pending_motor if m[0] <= newest]
         self._pending_motor = [m for m in self._pending_motor if m[0] > newest]
         for stamp, throttle in ready:
@@ -256,7 +288,7 @@ class EstimatorFrontEnd:
                 self.estimator.add_input(stamp, throttle, quat)
 
     def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
-        """A drone position: initializes the filter, else is queued; returns what got processed."""
+        """Take a drone position: initialize the filter or queue it; return what got processed."""
         z = np.asarray(position, dtype=float)
         if self.pendulum_config is not None:
             if np.all(np.isfinite(z)):
@@ -274,8 +306,10 @@ class EstimatorFrontEnd:
         return self.estimator.process()
 
     def on_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
-        """A tracker detection (base_link centroid): rotated to world axes and queued (or, on the
-        rig, applied at once by the pendulum filter, whose estimates are returned)."""
+        """Take a tracker detection (base_link centroid): rotate it to world axes and queue it.
+
+        On the rig it is applied at once by the pendulum filter, whose estimates are returned).
+        """
         if self.pendulum_config is not None:
             return self._pendulum_detection(stamp_ns, valid, centroid_base)
         if self.estimator is None:
@@ -300,15 +334,17 @@ class EstimatorFrontEnd:
         quat = self.attitude_at(stamp_ns)
         rel = (rotation_matrix(quat) @ c) if quat is not None else c
         if self.pendulum is None:
-            self.pendulum = PendulumEstimator(self.pendulum_config, np.array([rel[0], rel[1], 0.0, 0.0]), stamp_ns)
+            self.pendulum = PendulumEstimator(
+                self.pendulum_config, np.array([rel[0], rel[1], 0.0, 0.0]), stamp_ns
+            )
         e = self.pendulum.add_detection(stamp_ns, rel[:2])
         return [] if e is None else [self._as_slung_estimate(e)]
 
     def _as_slung_estimate(self, e: Estimate) -> Estimate:
-        """The 4-state estimate in the 10-state layout: the drone is the (fixed) mocap position."""
+        """Return the 4-state estimate in the 10-state layout (the drone at its fixed position)."""
         drone = np.where(np.isfinite(self._drone), self._drone, 0.0)
         x = np.array([*drone, drone[0] + e.x[0], drone[1] + e.x[1], 0.0, 0.0, 0.0, e.x[2], e.x[3]])
-        P = np.eye(10) * 1e-6                      # drone: known to the mocap's millimetre, at rest
+        P = np.eye(10) * 1e-6  # drone: known to the mocap's millimetre, at rest
         idx = [3, 4, 8, 9]
         P[np.ix_(idx, idx)] = e.P
         return Estimate(e.stamp_ns, x, P, e.nis, "payload")
@@ -328,21 +364,26 @@ class PendulumConfig:
     """The fixed-drone rig's filter (thesis §4.3.1.2): Q and R of eqs. 4.22 and 4.24."""
 
     params: SlungParams = field(default_factory=SlungParams)
-    input_noise: tuple[float, float] = (9e-2, 9e-2)        # N² on the payload forces (eq. 4.22)
-    payload_noise: tuple[float, float] = (1e-2, 2.5e-3)    # m², LiDAR x, y (eq. 4.24)
+    input_noise: tuple[float, float] = (9e-2, 9e-2)  # N² on the payload forces (eq. 4.22)
+    payload_noise: tuple[float, float] = (1e-2, 2.5e-3)  # m², LiDAR x, y (eq. 4.24)
     max_step: float = 0.005
     gate_probability: float = 0.9999
 
 
 class PendulumEstimator:
-    """4-state EKF of thesis eq. 4.17 on LiDAR detections only (payload relative to the fixed drone)."""
+    """4-state EKF of thesis eq. 4.17 on LiDAR detections only (payload relative to the rig)."""
 
     def __init__(self, config: PendulumConfig, x0: np.ndarray, t0_ns: int):
         from .models import PendulumModel
 
         self.config = config
-        self.filter = ExtendedKalmanFilter(PendulumModel(config.params), x0, np.diag([0.05 ** 2] * 2 + [0.5 ** 2] * 2),
-                                           np.diag(config.input_noise), config.gate_probability)
+        self.filter = ExtendedKalmanFilter(
+            PendulumModel(config.params),
+            x0,
+            np.diag([0.05**2] * 2 + [0.5**2] * 2),
+            np.diag(config.input_noise),
+            config.gate_probability,
+        )
         self.time_ns = t0_ns
         self.counters = {"payload_accepted": 0, "payload_rejected": 0, "late": 0, "resets": 0}
         self.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
@@ -358,9 +399,13 @@ class PendulumEstimator:
             end = min(stamp_ns, self.time_ns + step_ns)
             self.filter.predict(np.zeros(2), (end - self.time_ns) * 1e-9)
             self.time_ns = end
-        result = self.filter.update(z, self.filter.x[:2], self.H, np.diag(self.config.payload_noise))
+        result = self.filter.update(
+            z, self.filter.x[:2], self.H, np.diag(self.config.payload_noise)
+        )
         self.counters["payload_accepted" if result.accepted else "payload_rejected"] += 1
         if not self.filter.healthy():
             self.counters["resets"] += 1
             self.filter.reset()
-        return Estimate(stamp_ns, self.filter.x.copy(), self.filter.P.copy(), result.nis, "payload")
+        return Estimate(
+            stamp_ns, self.filter.x.copy(), self.filter.P.copy(), result.nis, "payload"
+        )

@@ -11,6 +11,7 @@ Jacobians G = ∂f/∂x and B = ∂f/∂u (eqs. 4.5-4.6) are the plant's analyti
 f + i h ∂f/∂x_j + O(h²), exact to round-off, all columns in one vectorized evaluation of the
 element-wise dynamics on complex arrays — serves the pendulum model and checks the analytic one.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -39,18 +40,22 @@ class SlungModel:
         """
         if x.ndim == 1 and not np.iscomplexobj(x) and not np.iscomplexobj(u):
             xs, us = x.tolist(), np.asarray(u, dtype=float).tolist()
-            qdd, _ = translational_acceleration(xs[0:5], xs[5:10], us[0:3], (us[3], us[4], 0.0), self.params,
-                                                sqrt=math.sqrt)
+            qdd, _ = translational_acceleration(
+                xs[0:5], xs[5:10], us[0:3], (us[3], us[4], 0.0), self.params, sqrt=math.sqrt
+            )
             return np.array(xs[5:10] + list(qdd))
         zero = 0.0 * x[0]
-        qdd, _ = translational_acceleration(x[0:5], x[5:10], (u[0], u[1], u[2]), (u[3], u[4], zero),
-                                            self.params, sqrt=np.sqrt)
+        qdd, _ = translational_acceleration(
+            x[0:5], x[5:10], (u[0], u[1], u[2]), (u[3], u[4], zero), self.params, sqrt=np.sqrt
+        )
         return np.array([x[5], x[6], x[7], x[8], x[9], *qdd])
 
     def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """G = ∂f/∂x (10×10) and B = ∂f/∂u (10×5) at (x, u), analytic."""
         xs, us = np.asarray(x, dtype=float).tolist(), np.asarray(u, dtype=float).tolist()
-        dq, dqdot, dforce = acceleration_jacobian(xs[0:5], xs[5:10], us[0:3], (us[3], us[4], 0.0), self.params)
+        dq, dqdot, dforce = acceleration_jacobian(
+            xs[0:5], xs[5:10], us[0:3], (us[3], us[4], 0.0), self.params
+        )
         G = np.zeros((10, 10))
         G[0:5, 5:10] = np.eye(5)
         G[5:10, 0:5] = dq
@@ -71,8 +76,14 @@ class PendulumModel:
     def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """ẋ for [xp yp vxp vyp] and payload forces [Fpx Fpy]."""
         zero = 0.0 * x[0]
-        qdd, _ = translational_acceleration((zero, zero, zero, x[0], x[1]), (zero, zero, zero, x[2], x[3]),
-                                            (zero, zero, zero), (u[0], u[1], zero), self.params, sqrt=np.sqrt)
+        qdd, _ = translational_acceleration(
+            (zero, zero, zero, x[0], x[1]),
+            (zero, zero, zero, x[2], x[3]),
+            (zero, zero, zero),
+            (u[0], u[1], zero),
+            self.params,
+            sqrt=np.sqrt,
+        )
         return np.array([x[2], x[3], qdd[3], qdd[4]])
 
     def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -7,6 +7,7 @@ eq. 4.29) and ``slung/payload/detection`` (LiDAR centroid in base_link). Publish
 world-aligned axes, frame ``map``) at each processed measurement, and ``/diagnostics``.
 Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core).
 """
+
 from __future__ import annotations
 
 from geometry_msgs.msg import PointStamped, PoseStamped
@@ -26,7 +27,7 @@ from ..messages import estimate_message
 
 
 class EkfNode(Node):
-    """Messages → ``EstimatorFrontEnd`` (the same object ``slung replay`` drives) → SlungEstimate."""
+    """Messages → ``EstimatorFrontEnd`` (what ``slung replay`` drives too) → SlungEstimate."""
 
     NODE_NAME = "ekf"
 
@@ -37,14 +38,20 @@ class EkfNode(Node):
         self.counters = {"estimates": 0}
         qos = DEEP_QOS if p["lockstep"] else stream_qos(False)
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
-        self._rel_pub = self.create_publisher(PointStamped, "slung/payload/relative", stream_qos(True))
+        self._rel_pub = self.create_publisher(
+            PointStamped, "slung/payload/relative", stream_qos(True)
+        )
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
         self.create_subscription(Imu, "slung/imu", self._on_imu, qos)
         self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
         self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor, DEEP_QOS)
-        self.create_subscription(PayloadDetection, "slung/payload/detection", self._on_detection, DEEP_QOS)
-        self.get_logger().info(f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s")
+        self.create_subscription(
+            PayloadDetection, "slung/payload/detection", self._on_detection, DEEP_QOS
+        )
+        self.get_logger().info(
+            f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s"
+        )
 
     def _on_imu(self, msg: Imu) -> None:
         q = msg.orientation
@@ -59,7 +66,9 @@ class EkfNode(Node):
 
     def _on_detection(self, msg: PayloadDetection) -> None:
         c = msg.centroid
-        self._publish(self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z)))
+        self._publish(
+            self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z))
+        )
 
     def _publish(self, estimates) -> None:
         est = self.front.counter_source
@@ -68,15 +77,25 @@ class EkfNode(Node):
             self._pub.publish(msg)
             point = PointStamped()
             point.header = msg.header
-            point.point.x, point.point.y, point.point.z = msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z
+            point.point.x, point.point.y, point.point.z = (
+                msg.payload_relative.x,
+                msg.payload_relative.y,
+                msg.payload_relative.z,
+            )
             self._rel_pub.publish(point)
             self.counters["estimates"] += 1
             if e.stamp_ns >= self._next_diag_ns:
                 self._next_diag_ns = e.stamp_ns + 1_000_000_000
                 c = est.counters
-                bad = c["resets"] or c["late"] or c.get("pose_rejected", 0) or c["payload_rejected"]
-                self._diag.publish(e.stamp_ns, Diagnostics.WARN if bad else Diagnostics.OK,
-                                   f"nis {e.nis:.2f}", dict(c, **self.front.counters, **self.counters))
+                bad = (
+                    c["resets"] or c["late"] or c.get("pose_rejected", 0) or c["payload_rejected"]
+                )
+                self._diag.publish(
+                    e.stamp_ns,
+                    Diagnostics.WARN if bad else Diagnostics.OK,
+                    f"nis {e.nis:.2f}",
+                    dict(c, **self.front.counters, **self.counters),
+                )
 
 
 def main(args=None) -> int:

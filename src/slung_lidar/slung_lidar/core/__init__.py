@@ -1,1 +1,1 @@
-"""ROS-free core of slung_lidar: the VLP-16 model, ray casting, point-cloud layout and the tracker."""
+"""ROS-free core of slung_lidar: the VLP-16 model, ray casting, cloud layout, the tracker."""

@@ -3,6 +3,7 @@
 The nodes declare these tables; offline tools resolve them (``slung_model.parameters``) and
 call the same factories.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -13,12 +14,21 @@ from .tracker import PayloadTracker, TrackerConfig
 from .vlp16 import SceneConfig, Vlp16Config
 
 VLP16_PARAMETERS = (
-    ParamSpec("rpm", 600.0, "head speed [rpm]; 600 rpm = 10 Hz scans, 0.2° azimuth step", 300.0, 1200.0),
+    ParamSpec(
+        "rpm", 600.0, "head speed [rpm]; 600 rpm = 10 Hz scans, 0.2° azimuth step", 300.0, 1200.0
+    ),
     ParamSpec("range_noise", 0.015, "range noise 1 sigma [m]", 0.0, 1.0),
     ParamSpec("min_range", 0.5, "blind zone: no return closer than this [m]", 0.0, 10.0),
     ParamSpec("max_range", 100.0, "maximum range [m]", 1.0, 200.0),
     ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
-    ParamSpec("box_size", [0.2, 0.2, 0.15], "payload box size x, y, z (z along the cable) [m]", 0.01, 5.0, 3),
+    ParamSpec(
+        "box_size",
+        [0.2, 0.2, 0.15],
+        "payload box size x, y, z (z along the cable) [m]",
+        0.01,
+        5.0,
+        3,
+    ),
     ParamSpec("cable_radius", 0.003, "cable radius [m]", 0.0, 0.1),
     ParamSpec("ground_z", 0.0, "height of the ground plane in map [m]", -100.0, 100.0),
     ParamSpec("seed", 1, "seed of the range noise", 0, 2**31 - 1),
@@ -28,8 +38,9 @@ VLP16_PARAMETERS = (
 
 def build_sensor(p: dict[str, Any]) -> tuple[Vlp16Config, SceneConfig]:
     """Return the sensor and the scene it sees from ``VLP16_PARAMETERS`` values."""
-    sensor = Vlp16Config(p["rpm"], p["range_noise"], p["min_range"], p["max_range"],
-                         tuple(p["mount_offset"]))
+    sensor = Vlp16Config(
+        p["rpm"], p["range_noise"], p["min_range"], p["max_range"], tuple(p["mount_offset"])
+    )
     scene = SceneConfig(tuple(p["box_size"]), p["cable_radius"], p["ground_z"])
     try:
         sensor.validate()
@@ -44,9 +55,21 @@ TRACKER_PARAMETERS = (
     ParamSpec("box_size", [0.2, 0.2, 0.15], "payload box size x, y, z [m]", 0.01, 5.0, 3),
     ParamSpec("min_points", 10, "fewest payload returns for a valid detection", 3, 100000),
     ParamSpec("clusters", 2, "k of k-means (>= 2)", 2, 10),
-    ParamSpec("ground_margin", 0.1, "with a mounting offset: returns beyond L + offset + half diagonal + this are ground [m]", 0.0, 10.0),
-    ParamSpec("cable_margin", 0.05, "returns nearer than the top face less this are cable [m]", 0.0, 10.0),
-    ParamSpec("surface_bias_correction", True, "move the centroid of the seen top face back to the box centre"),
+    ParamSpec(
+        "ground_margin",
+        0.1,
+        "with a mounting offset: returns beyond L + offset + half diagonal + this are ground [m]",
+        0.0,
+        10.0,
+    ),
+    ParamSpec(
+        "cable_margin", 0.05, "returns nearer than the top face less this are cable [m]", 0.0, 10.0
+    ),
+    ParamSpec(
+        "surface_bias_correction",
+        True,
+        "move the centroid of the seen top face back to the box centre",
+    ),
     ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
     ParamSpec("min_range", 0.5, "the sensor's blind zone [m]", 0.0, 10.0),
     ParamSpec("range_noise", 0.015, "the sensor's range noise 1 sigma [m]", 0.0, 1.0),
@@ -58,10 +81,20 @@ TRACKER_PARAMETERS = (
 
 def build_tracker(p: dict[str, Any]) -> PayloadTracker:
     """Return the payload tracker of ``TRACKER_PARAMETERS`` values."""
-    config = TrackerConfig(p["cable_length"], tuple(p["box_size"]), p["min_points"], p["clusters"],
-                           p["ground_margin"], p["cable_margin"], p["surface_bias_correction"],
-                           tuple(p["mount_offset"]), p["min_range"], p["range_noise"], p["rpm"],
-                           p["seed"])
+    config = TrackerConfig(
+        p["cable_length"],
+        tuple(p["box_size"]),
+        p["min_points"],
+        p["clusters"],
+        p["ground_margin"],
+        p["cable_margin"],
+        p["surface_bias_correction"],
+        tuple(p["mount_offset"]),
+        p["min_range"],
+        p["range_noise"],
+        p["rpm"],
+        p["seed"],
+    )
     try:
         return PayloadTracker(config)
     except ValueError as exc:

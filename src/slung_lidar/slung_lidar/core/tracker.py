@@ -17,6 +17,7 @@
 5. The covariance comes from the beam geometry: ring quantization along the spin axis
    ((r·2°)²/12 per ring seen), azimuth quantization across, range noise over √N along the beam.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -55,7 +56,10 @@ class TrackerConfig:
         if not self.cable_length > 0.0:
             raise ValueError(f"parameter 'cable_length' must be > 0, got {self.cable_length}")
         if self.clusters < 2:
-            raise ValueError(f"parameter 'clusters' must be >= 2 (cable/noise apart from the payload), got {self.clusters}")
+            raise ValueError(
+                "parameter 'clusters' must be >= 2 (cable/noise apart from the payload), got "
+                f"{self.clusters}"
+            )
         if self.min_points < 3:
             raise ValueError(f"parameter 'min_points' must be >= 3, got {self.min_points}")
 
@@ -67,7 +71,7 @@ class TrackerConfig:
 
 @dataclass
 class Detection:
-    """Result for one scan; ``centroid`` and ``covariance`` are in base_link and only meaningful if valid."""
+    """Result for one scan; ``centroid``, ``covariance`` in base_link, meaningful only if valid."""
 
     valid: bool
     status: int
@@ -76,12 +80,12 @@ class Detection:
     covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
     num_points: int = 0
     num_clusters: int = 0
-    time_offset: float = 0.0       # s from scan start: mean firing time of the payload points
+    time_offset: float = 0.0  # s from scan start: mean firing time of the payload points
     dropped_non_finite: int = 0
 
 
 class PayloadTracker:
-    """Stateful only in its random generator and the last good elevation (to name out-of-fan losses)."""
+    """Stateful only in its random generator and the last good elevation (names fan losses)."""
 
     def __init__(self, config: TrackerConfig):
         config.validate()
@@ -98,7 +102,12 @@ class PayloadTracker:
         finite = np.all(np.isfinite(xyz), axis=1)
         dropped = int(np.count_nonzero(~finite))
         if not finite.any():
-            return Detection(False, STATUS_NON_FINITE, f"all {dropped} points non-finite", dropped_non_finite=dropped)
+            return Detection(
+                False,
+                STATUS_NON_FINITE,
+                f"all {dropped} points non-finite",
+                dropped_non_finite=dropped,
+            )
         xyz, sub = xyz[finite], cloud[finite]
         rng_lidar = np.linalg.norm(xyz, axis=1)
         near, far = self.range_window()
@@ -107,12 +116,17 @@ class PayloadTracker:
             return self._lost(int(np.count_nonzero(keep)), dropped)
         pts = xyz[keep] @ R_BASE_LIDAR.T + np.asarray(c.mount_offset)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore")              # "one of the clusters is empty" is fine here
+            warnings.simplefilter("ignore")  # "one of the clusters is empty" is fine here
             _, labels = kmeans2(pts, c.clusters, minit="++", seed=self.rng)
         payload, in_payload = self._payload_points(pts, labels)
         if len(payload) < c.min_points:
-            return Detection(False, STATUS_NO_CLUSTER, f"largest cluster has {len(payload)} points",
-                             num_clusters=c.clusters, dropped_non_finite=dropped)
+            return Detection(
+                False,
+                STATUS_NO_CLUSTER,
+                f"largest cluster has {len(payload)} points",
+                num_clusters=c.clusters,
+                dropped_non_finite=dropped,
+            )
         centroid = payload.mean(axis=0)
         line_of_sight = centroid / np.linalg.norm(centroid)
         if c.surface_bias_correction:
@@ -121,13 +135,23 @@ class PayloadTracker:
         rings = len(np.unique(sub["ring"][keep][in_payload])) if "ring" in names else 1
         times = sub["time"][keep][in_payload] if "time" in names else np.zeros(1)
         self._last_elevation_deg = elevation_deg_of(centroid, c.mount_offset)
-        return Detection(True, STATUS_OK, "", centroid, self._covariance(centroid, len(payload), rings),
-                         len(payload), c.clusters, float(np.mean(times)), dropped)
+        return Detection(
+            True,
+            STATUS_OK,
+            "",
+            centroid,
+            self._covariance(centroid, len(payload), rings),
+            len(payload),
+            c.clusters,
+            float(np.mean(times)),
+            dropped,
+        )
 
     def range_window(self) -> tuple[float, float]:
         """Ranges [m] where payload returns can be (step 2 of the module docstring).
 
-        A sensor at the cable attachment sees only the box's top face, L − h/2 away along the cable,
+        A sensor at the cable attachment sees only the box's top face, L − h/2 away along the
+        cable,
         so the window closes just past that face (ground under a low-flying drone stays out); a
         mounting offset exposes side faces, and the window then reaches L + half the diagonal.
         """
@@ -137,26 +161,50 @@ class PayloadTracker:
         face = c.cable_length - 0.5 * c.box_size[2]
         near = face - offset - noise - c.cable_margin
         if offset < 1e-6:
-            far = math.sqrt(face ** 2 + (0.5 * c.box_size[0]) ** 2 + (0.5 * c.box_size[1]) ** 2) + noise + c.cable_margin
+            far = (
+                math.sqrt(face**2 + (0.5 * c.box_size[0]) ** 2 + (0.5 * c.box_size[1]) ** 2)
+                + noise
+                + c.cable_margin
+            )
         else:
             far = c.cable_length + offset + c.half_diagonal + noise + c.ground_margin
         return near, far
 
-    def _payload_points(self, pts: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The payload's points: of the compact, populated clusters (ground reaching into the range
-        window is spread far wider than the box) the one nearest the range of the top face, merged
-        with the clusters whose means lie inside the box around it, trimmed to the box."""
+    def _payload_points(
+        self, pts: np.ndarray, labels: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Return the payload's points.
+
+        Of the compact, populated clusters (ground reaching into the range window is spread far
+        wider than the box) the one nearest the range of the top face, merged
+        with the clusters whose means lie inside the box around it, trimmed to the box.
+        """
         c = self.config
         counts = np.bincount(labels, minlength=c.clusters)
-        means = np.array([pts[labels == k].mean(axis=0) if counts[k] else np.full(3, np.inf)
-                          for k in range(c.clusters)])
-        spread = np.array([np.percentile(np.linalg.norm(pts[labels == k] - means[k], axis=1), 90) if counts[k]
-                           else np.inf for k in range(c.clusters)])
+        means = np.array(
+            [
+                pts[labels == k].mean(axis=0) if counts[k] else np.full(3, np.inf)
+                for k in range(c.clusters)
+            ]
+        )
+        spread = np.array(
+            [
+                np.percentile(np.linalg.norm(pts[labels == k] - means[k], axis=1), 90)
+                if counts[k]
+                else np.inf
+                for k in range(c.clusters)
+            ]
+        )
         # the seen top face lies L - h/2 from the attachment point; ground lies farther
         face_range = c.cable_length - 0.5 * c.box_size[2]
-        mismatch = np.abs(np.linalg.norm(np.where(np.isfinite(means), means, 0.0), axis=1) - face_range)
-        candidate = (spread <= 1.5 * c.half_diagonal) & (counts >= max(3, c.min_points // 2)) \
+        mismatch = np.abs(
+            np.linalg.norm(np.where(np.isfinite(means), means, 0.0), axis=1) - face_range
+        )
+        candidate = (
+            (spread <= 1.5 * c.half_diagonal)
+            & (counts >= max(3, c.min_points // 2))
             & (mismatch <= c.half_diagonal)
+        )
         if not candidate.any():
             return pts[:0], np.zeros(len(pts), dtype=bool)
         seed = int(np.argmin(np.where(candidate, mismatch, np.inf)))
@@ -169,13 +217,25 @@ class PayloadTracker:
     def _lost(self, points: int, dropped: int) -> Detection:
         c = self.config
         if c.cable_length + c.half_diagonal < c.min_range:
-            return Detection(False, STATUS_BLIND_ZONE, f"payload at {c.cable_length} m is inside the "
-                             f"{c.min_range} m blind zone", dropped_non_finite=dropped)
+            return Detection(
+                False,
+                STATUS_BLIND_ZONE,
+                f"payload at {c.cable_length} m is inside the {c.min_range} m blind zone",
+                dropped_non_finite=dropped,
+            )
         if self._last_elevation_deg is not None and abs(self._last_elevation_deg) > 12.0:
-            return Detection(False, STATUS_OUT_OF_FAN, f"payload left the ±15° beam fan (last seen at "
-                             f"{self._last_elevation_deg:.1f}°)", dropped_non_finite=dropped)
-        return Detection(False, STATUS_TOO_FEW, f"{points} points near the cable length, need {c.min_points}",
-                         dropped_non_finite=dropped)
+            return Detection(
+                False,
+                STATUS_OUT_OF_FAN,
+                f"payload left the ±15° beam fan (last seen at {self._last_elevation_deg:.1f}°)",
+                dropped_non_finite=dropped,
+            )
+        return Detection(
+            False,
+            STATUS_TOO_FEW,
+            f"{points} points near the cable length, need {c.min_points}",
+            dropped_non_finite=dropped,
+        )
 
     def _covariance(self, centroid: np.ndarray, n: int, rings: int) -> np.ndarray:
         """Beam-geometry covariance in base_link (module docstring, step 5)."""
@@ -183,8 +243,10 @@ class PayloadTracker:
         r = float(np.linalg.norm(centroid))
         azimuth_step = c.rpm / 60.0 * 2.0 * math.pi * FIRING_CYCLE_S
         var_spin = (r * RING_SPACING_RAD) ** 2 / (12.0 * max(rings, 1))
-        var_across = (r * azimuth_step) ** 2 / 12.0 + c.range_noise ** 2 / n
-        var_along = c.range_noise ** 2 / n + (0.01 * c.box_size[2]) ** 2   # + the bias model (tilted box)
+        var_across = (r * azimuth_step) ** 2 / 12.0 + c.range_noise**2 / n
+        var_along = (
+            c.range_noise**2 / n + (0.01 * c.box_size[2]) ** 2
+        )  # + the bias model (tilted box)
         los = centroid / r
         spin = np.array([1.0, 0.0, 0.0])
         spin = spin - (spin @ los) * los
@@ -192,4 +254,3 @@ class PayloadTracker:
         across = np.cross(los, spin)
         basis = np.stack([spin, across, los], axis=1)
         return basis @ np.diag([var_spin, var_across, var_along]) @ basis.T
-

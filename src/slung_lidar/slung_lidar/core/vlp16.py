@@ -14,6 +14,7 @@ The scene is the payload box (its z axis along the cable, towards the drone), th
 cylinder) and the ground plane z = 0 of ``map``. Every firing column is cast from the drone pose
 interpolated at its own firing time, so a moving payload is smeared as in a real sweep.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,13 +25,28 @@ import numpy as np
 from slung_model.rotations import rotation_matrices
 
 #: Elevation [deg] of laser id 0..15, which is also the firing order (VLP-16 manual).
-ELEVATIONS_DEG = (-15.0, 1.0, -13.0, 3.0, -11.0, 5.0, -9.0, 7.0, -7.0, 9.0, -5.0, 11.0, -3.0, 13.0, -1.0, 15.0)
+ELEVATIONS_DEG = (
+    -15.0,
+    1.0,
+    -13.0,
+    3.0,
+    -11.0,
+    5.0,
+    -9.0,
+    7.0,
+    -7.0,
+    9.0,
+    -5.0,
+    11.0,
+    -3.0,
+    13.0,
+    -1.0,
+    15.0,
+)
 FIRING_CYCLE_S = 55.296e-6
 LASER_SPACING_S = 2.304e-6
 #: lidar_link axes expressed in base_link (columns): x_l = −z_b, y_l = y_b, z_l = x_b.
-R_BASE_LIDAR = np.array([[0.0, 0.0, 1.0],
-                         [0.0, 1.0, 0.0],
-                         [-1.0, 0.0, 0.0]])
+R_BASE_LIDAR = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 
 HIT_NONE, HIT_GROUND, HIT_BOX, HIT_CABLE = 0, 1, 2, 3
 INTENSITY = {HIT_GROUND: 15.0, HIT_BOX: 90.0, HIT_CABLE: 40.0}
@@ -41,10 +57,10 @@ class Vlp16Config:
     """Sensor parameters."""
 
     rpm: float = 600.0
-    range_noise: float = 0.015            # m, 1σ along the beam
-    min_range: float = 0.5                # m, blind zone
-    max_range: float = 100.0              # m
-    mount_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)   # m, lidar origin in base_link
+    range_noise: float = 0.015  # m, 1σ along the beam
+    min_range: float = 0.5  # m, blind zone
+    max_range: float = 100.0  # m
+    mount_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, lidar origin in base_link
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
@@ -65,45 +81,59 @@ class Vlp16Config:
 class SceneConfig:
     """What the beams can hit."""
 
-    box_size: tuple[float, float, float] = (0.2, 0.2, 0.15)   # m, payload box x, y, z (z along the cable)
-    cable_radius: float = 0.003                                 # m
-    ground_z: float = 0.0                                       # m, height of the ground plane in map
+    box_size: tuple[float, float, float] = (
+        0.2,
+        0.2,
+        0.15,
+    )  # m, payload box x, y, z (z along the cable)
+    cable_radius: float = 0.003  # m
+    ground_z: float = 0.0  # m, height of the ground plane in map
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
         if not all(0.0 < s < 5.0 for s in self.box_size):
-            raise ValueError(f"parameter 'box_size' must hold 3 sizes in (0, 5) m, got {self.box_size}")
+            raise ValueError(
+                f"parameter 'box_size' must hold 3 sizes in (0, 5) m, got {self.box_size}"
+            )
         if not 0.0 <= self.cable_radius < 0.1:
-            raise ValueError(f"parameter 'cable_radius' must be in [0, 0.1) m, got {self.cable_radius}")
+            raise ValueError(
+                f"parameter 'cable_radius' must be in [0, 0.1) m, got {self.cable_radius}"
+            )
 
 
 @dataclass(frozen=True)
 class ScanPattern:
     """Firing times and beam directions of one revolution (C columns × 16 lasers)."""
 
-    column_time: np.ndarray    # (C,) s from scan start
-    time: np.ndarray           # (C, 16) s from scan start
-    ring: np.ndarray           # (16,) ring index 0..15 from bottom to top (velodyne driver)
-    direction: np.ndarray      # (C, 16, 3) unit vectors in lidar_link
+    column_time: np.ndarray  # (C,) s from scan start
+    time: np.ndarray  # (C, 16) s from scan start
+    ring: np.ndarray  # (16,) ring index 0..15 from bottom to top (velodyne driver)
+    direction: np.ndarray  # (C, 16, 3) unit vectors in lidar_link
     azimuth_step_deg: float
 
 
 def scan_pattern(rpm: float) -> ScanPattern:
-    """The VLP-16's firing pattern for one revolution at ``rpm``."""
+    """Return the VLP-16's firing pattern for one revolution at ``rpm``."""
     columns = int(round(60.0 / rpm / FIRING_CYCLE_S))
     column_time = np.arange(columns) * FIRING_CYCLE_S
     time = column_time[:, None] + np.arange(16)[None, :] * LASER_SPACING_S
     deg_per_s = rpm / 60.0 * 360.0
     azimuth = np.radians(time * deg_per_s)
     elevation = np.radians(np.array(ELEVATIONS_DEG))[None, :]
-    direction = np.stack([np.cos(elevation) * np.sin(azimuth), np.cos(elevation) * np.cos(azimuth),
-                          np.broadcast_to(np.sin(elevation), azimuth.shape)], axis=-1)
-    ring = np.argsort(np.argsort(ELEVATIONS_DEG)).astype(np.uint16)   # rank of the elevation
+    direction = np.stack(
+        [
+            np.cos(elevation) * np.sin(azimuth),
+            np.cos(elevation) * np.cos(azimuth),
+            np.broadcast_to(np.sin(elevation), azimuth.shape),
+        ],
+        axis=-1,
+    )
+    ring = np.argsort(np.argsort(ELEVATIONS_DEG)).astype(np.uint16)  # rank of the elevation
     return ScanPattern(column_time, time, ring, direction, deg_per_s * FIRING_CYCLE_S)
 
 
 def box_rotations(drone: np.ndarray, payload: np.ndarray) -> np.ndarray:
-    """(N, 3, 3): box z along the cable (payload → drone), box x the world x made orthogonal to it."""
+    """Return (N, 3, 3): box z along the cable (payload → drone), box x ⟂ it from world x."""
     up = drone - payload
     up /= np.linalg.norm(up, axis=1, keepdims=True)
     ref = np.broadcast_to(np.array([1.0, 0.0, 0.0]), up.shape)
@@ -117,29 +147,36 @@ def box_rotations(drone: np.ndarray, payload: np.ndarray) -> np.ndarray:
 class ScanTrajectory:
     """Drone pose and payload position at every firing column (interpolated by the caller)."""
 
-    drone_position: np.ndarray     # (C, 3) map
-    drone_rotation: np.ndarray     # (C, 3, 3) base_link → map
-    payload_position: np.ndarray   # (C, 3) map
+    drone_position: np.ndarray  # (C, 3) map
+    drone_rotation: np.ndarray  # (C, 3, 3) base_link → map
+    payload_position: np.ndarray  # (C, 3) map
 
 
 @dataclass
 class Scan:
     """One revolution's returns (only rays that hit something inside the range limits)."""
 
-    points: np.ndarray       # (M, 3) float32 in lidar_link
-    intensity: np.ndarray    # (M,) float32
-    ring: np.ndarray         # (M,) uint16
-    time: np.ndarray         # (M,) float32, s from scan start
-    hit: np.ndarray          # (M,) what was hit (HIT_*), for tests and diagnostics; not published
+    points: np.ndarray  # (M, 3) float32 in lidar_link
+    intensity: np.ndarray  # (M,) float32
+    ring: np.ndarray  # (M,) uint16
+    time: np.ndarray  # (M,) float32, s from scan start
+    hit: np.ndarray  # (M,) what was hit (HIT_*), for tests and diagnostics; not published
 
 
-def cast(pattern: ScanPattern, trajectory: ScanTrajectory, sensor: Vlp16Config, scene: SceneConfig,
-         rng: np.random.Generator) -> Scan:
+def cast(
+    pattern: ScanPattern,
+    trajectory: ScanTrajectory,
+    sensor: Vlp16Config,
+    scene: SceneConfig,
+    rng: np.random.Generator,
+) -> Scan:
     """Ray-cast one revolution against box, cable and ground; one batched computation."""
-    rot_wl = trajectory.drone_rotation @ R_BASE_LIDAR                          # (C, 3, 3)
-    origin = trajectory.drone_position + trajectory.drone_rotation @ np.asarray(sensor.mount_offset)
-    d = pattern.direction @ rot_wl.transpose(0, 2, 1)                           # (C, 16, 3) map
-    o = origin[:, None, :]                                                       # (C, 1, 3)
+    rot_wl = trajectory.drone_rotation @ R_BASE_LIDAR  # (C, 3, 3)
+    origin = trajectory.drone_position + trajectory.drone_rotation @ np.asarray(
+        sensor.mount_offset
+    )
+    d = pattern.direction @ rot_wl.transpose(0, 2, 1)  # (C, 16, 3) map
+    o = origin[:, None, :]  # (C, 1, 3)
     best = np.full(d.shape[:2], np.inf)
     kind = np.zeros(d.shape[:2], dtype=np.uint8)
 
@@ -156,37 +193,53 @@ def cast(pattern: ScanPattern, trajectory: ScanTrajectory, sensor: Vlp16Config, 
         distance_to_payload = np.linalg.norm(to_payload, axis=1)
         cos_to_payload = (d @ (to_payload / distance_to_payload[:, None])[:, :, None])[..., 0]
         reach = np.linalg.norm(np.asarray(scene.box_size)) * 0.5 + scene.cable_radius
-        cos_limit = np.cos(np.minimum(np.arcsin(np.minimum(reach / distance_to_payload, 1.0)) + 0.02, np.pi))
+        cos_limit = np.cos(
+            np.minimum(np.arcsin(np.minimum(reach / distance_to_payload, 1.0)) + 0.02, np.pi)
+        )
         near_box = cos_to_payload >= cos_limit[:, None]
         if near_box.any():
             keep(_where(near_box, _box_hits(o, d, trajectory, scene, near_box)), HIT_BOX)
         if scene.cable_radius > 0.0:
-            # a return from the cable at range >= min_range comes from a ray within this angle of it
+            # a return from the cable at range >= min_range comes from a ray within this angle of
+            # it
             offset = float(np.linalg.norm(sensor.mount_offset)) + scene.cable_radius + 0.01
             cable_angle = np.arcsin(min(1.0, offset / max(sensor.min_range, 0.05)))
-            toward_cable = cos_to_payload >= np.cos(np.minimum(np.arccos(cos_limit) + cable_angle, np.pi))[:, None]
+            toward_cable = (
+                cos_to_payload
+                >= np.cos(np.minimum(np.arccos(cos_limit) + cable_angle, np.pi))[:, None]
+            )
             if toward_cable.any():
-                keep(_where(toward_cable, _cable_hits(o, d, trajectory, scene, toward_cable)), HIT_CABLE)
+                keep(
+                    _where(toward_cable, _cable_hits(o, d, trajectory, scene, toward_cable)),
+                    HIT_CABLE,
+                )
     distance = best + rng.normal(0.0, sensor.range_noise, best.shape)
     valid = np.isfinite(best) & (distance >= sensor.min_range) & (distance <= sensor.max_range)
     points = distance[valid][:, None] * pattern.direction[valid]
     hits = kind[valid]
-    intensity = np.array([0.0, INTENSITY[HIT_GROUND], INTENSITY[HIT_BOX], INTENSITY[HIT_CABLE]], dtype=np.float32)
-    return Scan(points.astype(np.float32), intensity[hits],
-                np.broadcast_to(pattern.ring, best.shape)[valid], pattern.time[valid].astype(np.float32), hits)
+    intensity = np.array(
+        [0.0, INTENSITY[HIT_GROUND], INTENSITY[HIT_BOX], INTENSITY[HIT_CABLE]], dtype=np.float32
+    )
+    return Scan(
+        points.astype(np.float32),
+        intensity[hits],
+        np.broadcast_to(pattern.ring, best.shape)[valid],
+        pattern.time[valid].astype(np.float32),
+        hits,
+    )
 
 
 def _where(mask: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """A full (C, 16) array holding ``values`` at ``mask`` and inf elsewhere."""
+    """Return a (C, 16) array holding ``values`` at ``mask`` and inf elsewhere."""
     out = np.full(mask.shape, np.inf)
     out[mask] = values
     return out
 
 
 def _box_hits(o, d, traj: ScanTrajectory, scene: SceneConfig, mask: np.ndarray) -> np.ndarray:
-    """Entry distance of the ``mask``ed rays into the payload box (slab method in the box frame)."""
+    """Return the entry distance of ``mask``ed rays into the box (slab method, box frame)."""
     column = np.nonzero(mask)[0]
-    rot = box_rotations(traj.drone_position, traj.payload_position)[column]     # (K, 3, 3) box → map
+    rot = box_rotations(traj.drone_position, traj.payload_position)[column]  # (K, 3, 3) box → map
     half = 0.5 * np.asarray(scene.box_size)
     ob = np.einsum("kji,kj->ki", rot, o[column, 0, :] - traj.payload_position[column])
     db = np.einsum("kji,kj->ki", rot, d[mask])
@@ -207,14 +260,14 @@ def _cable_hits(o, d, traj: ScanTrajectory, scene: SceneConfig, mask: np.ndarray
     top = traj.payload_position[column] + rot[:, :, 2] * (0.5 * scene.box_size[2])
     axis = traj.drone_position[column] - top
     length = np.linalg.norm(axis, axis=1)
-    u = axis / length[:, None]                                                    # (K, 3)
-    w = o[column, 0, :] - top                                                     # (K, 3)
+    u = axis / length[:, None]  # (K, 3)
+    w = o[column, 0, :] - top  # (K, 3)
     d = d[mask]
     d_perp = d - np.sum(d * u, axis=-1, keepdims=True) * u
     w_perp = w - np.sum(w * u, axis=-1, keepdims=True) * u
     a = np.sum(d_perp * d_perp, axis=-1)
     b = 2.0 * np.sum(d_perp * w_perp, axis=-1)
-    c = np.sum(w_perp * w_perp, axis=-1) - scene.cable_radius ** 2
+    c = np.sum(w_perp * w_perp, axis=-1) - scene.cable_radius**2
     disc = b * b - 4.0 * a * c
     t = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
     along = np.sum((w + t[..., None] * d) * u, axis=-1)
@@ -222,11 +275,20 @@ def _cable_hits(o, d, traj: ScanTrajectory, scene: SceneConfig, mask: np.ndarray
     return np.where(ok, t, np.inf)
 
 
-def interpolate_trajectory(stamps: np.ndarray, drone: np.ndarray, quaternions: np.ndarray, payload: np.ndarray,
-                           times: np.ndarray) -> ScanTrajectory:
+def interpolate_trajectory(
+    stamps: np.ndarray,
+    drone: np.ndarray,
+    quaternions: np.ndarray,
+    payload: np.ndarray,
+    times: np.ndarray,
+) -> ScanTrajectory:
     """Linear interpolation of positions and normalized-linear of quaternions at ``times``."""
+
     def lerp(values):
-        return np.stack([np.interp(times, stamps, values[:, i]) for i in range(values.shape[1])], axis=1)
+        return np.stack(
+            [np.interp(times, stamps, values[:, i]) for i in range(values.shape[1])], axis=1
+        )
+
     q = lerp(quaternions)
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     return ScanTrajectory(lerp(drone), rotation_matrices(q), lerp(payload))

@@ -5,6 +5,7 @@ frame base_link, stamped at the mean firing time of the payload returns). A malf
 NaN points, too few payload points, a payload in the blind zone or out of the beam fan give
 ``valid=false`` with a status and a counter, never a crash and never a made-up centroid.
 """
+
 from __future__ import annotations
 
 from rclpy.node import Node
@@ -31,17 +32,29 @@ class TrackerNode(Node):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, TRACKER_PARAMETERS)
         self.tracker = build_tracker(p)
-        self.counters = {"frames": 0, "valid": 0, "invalid": 0, "malformed": 0, "non_finite_points": 0}
-        self._pub = self.create_publisher(PayloadDetection, "slung/payload/detection", stream_qos(True))
+        self.counters = {
+            "frames": 0,
+            "valid": 0,
+            "invalid": 0,
+            "malformed": 0,
+            "non_finite_points": 0,
+        }
+        self._pub = self.create_publisher(
+            PayloadDetection, "slung/payload/detection", stream_qos(True)
+        )
         self._diag = Diagnostics(self)
-        self.create_subscription(PointCloud2, "slung/lidar/points", self._on_cloud, stream_qos(p["lockstep"]))
+        self.create_subscription(
+            PointCloud2, "slung/lidar/points", self._on_cloud, stream_qos(p["lockstep"])
+        )
         self.get_logger().info(f"tracker ready: L={p['cable_length']} m, k={p['clusters']}")
 
     def _on_cloud(self, msg: PointCloud2) -> None:
         stamp_ns = from_time_msg(msg.header.stamp)
         fields = [cloud.FieldSpec(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
         try:
-            points = cloud.unpack(bytes(msg.data), fields, msg.point_step, msg.width, msg.height, msg.is_bigendian)
+            points = cloud.unpack(
+                bytes(msg.data), fields, msg.point_step, msg.width, msg.height, msg.is_bigendian
+            )
             detection = self.tracker.process(points)
         except cloud.CloudFormatError as exc:
             self.counters["malformed"] += 1
@@ -50,13 +63,20 @@ class TrackerNode(Node):
         self.counters["valid" if detection.valid else "invalid"] += 1
         self.counters["non_finite_points"] += detection.dropped_non_finite
         if not detection.valid:
-            self.get_logger().warn(f"no detection at t={stamp_ns * 1e-9:.2f} s: {detection.detail}",
-                                   throttle_duration_sec=2.0)
+            self.get_logger().warn(
+                f"no detection at t={stamp_ns * 1e-9:.2f} s: {detection.detail}",
+                throttle_duration_sec=2.0,
+            )
         self._publish(stamp_ns, detection)
 
     def _publish(self, scan_ns: int, d: Detection) -> None:
-        out = PayloadDetection(valid=d.valid, status=d.status, detail=d.detail, num_points=d.num_points,
-                               num_clusters=d.num_clusters)
+        out = PayloadDetection(
+            valid=d.valid,
+            status=d.status,
+            detail=d.detail,
+            num_points=d.num_points,
+            num_clusters=d.num_clusters,
+        )
         out.header.stamp = to_time_msg(scan_ns + int(round(d.time_offset * 1e9)))
         out.header.frame_id = "base_link"
         if d.valid:

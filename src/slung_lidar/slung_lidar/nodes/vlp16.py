@@ -6,6 +6,7 @@ Subscribes ``slung/state`` (truth) and, once the states cover a whole revolution
 with the scan's start; ``time`` per point from that start). Scans follow sim time only, so a
 lockstep run gives the same clouds on any machine.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -41,16 +42,34 @@ class Vlp16Node(Node):
         self._next_start_ns: int | None = None
         self._states: deque = deque(maxlen=1000)
         self.counters = {"scans": 0, "points": 0, "rejected_states": 0}
-        self._fields = [PointField(name=n, offset=o, datatype=d, count=1) for n, o, d in cloud.FIELDS]
-        self._pub = self.create_publisher(PointCloud2, "slung/lidar/points", stream_qos(p["lockstep"]))
+        self._fields = [
+            PointField(name=n, offset=o, datatype=d, count=1) for n, o, d in cloud.FIELDS
+        ]
+        self._pub = self.create_publisher(
+            PointCloud2, "slung/lidar/points", stream_qos(p["lockstep"])
+        )
         self._diag = Diagnostics(self)
         self.create_subscription(SlungState, "slung/state", self._on_state, stream_qos(True))
-        self.get_logger().info(f"vlp16 ready: {self.sensor.rpm:.0f} rpm, {len(self.pattern.column_time)} columns, "
-                               f"blind zone {self.sensor.min_range} m")
+        self.get_logger().info(
+            f"vlp16 ready: {self.sensor.rpm:.0f} rpm, {len(self.pattern.column_time)} columns, "
+            f"blind zone {self.sensor.min_range} m"
+        )
 
     def _on_state(self, msg: SlungState) -> None:
         d, q, pl = msg.drone_position, msg.drone_orientation, msg.payload_position
-        row = (from_time_msg(msg.header.stamp), d.x, d.y, d.z, q.w, q.x, q.y, q.z, pl.x, pl.y, pl.z)
+        row = (
+            from_time_msg(msg.header.stamp),
+            d.x,
+            d.y,
+            d.z,
+            q.w,
+            q.x,
+            q.y,
+            q.z,
+            pl.x,
+            pl.y,
+            pl.z,
+        )
         if not np.all(np.isfinite(row[1:])):
             self.counters["rejected_states"] += 1
             return
@@ -66,18 +85,30 @@ class Vlp16Node(Node):
     def _scan(self, start_ns: int) -> None:
         states = np.array(self._states)
         t = (states[:, 0] - start_ns) * 1e-9
-        traj = interpolate_trajectory(t, states[:, 1:4], states[:, 4:8], states[:, 8:11], self.pattern.column_time)
+        traj = interpolate_trajectory(
+            t, states[:, 1:4], states[:, 4:8], states[:, 8:11], self.pattern.column_time
+        )
         scan = cast(self.pattern, traj, self.sensor, self.scene, self.rng)
         data = cloud.pack(scan.points, scan.intensity, scan.ring, scan.time)
-        msg = PointCloud2(height=1, width=len(scan.points), fields=self._fields, is_bigendian=False,
-                          point_step=cloud.POINT_DTYPE.itemsize, row_step=len(data), data=data, is_dense=True)
+        msg = PointCloud2(
+            height=1,
+            width=len(scan.points),
+            fields=self._fields,
+            is_bigendian=False,
+            point_step=cloud.POINT_DTYPE.itemsize,
+            row_step=len(data),
+            data=data,
+            is_dense=True,
+        )
         msg.header.stamp = to_time_msg(start_ns)
         msg.header.frame_id = "lidar_link"
         self._pub.publish(msg)
         self.counters["scans"] += 1
         self.counters["points"] = len(scan.points)
         if self.counters["scans"] % 10 == 1:
-            self._diag.publish(start_ns, Diagnostics.OK, f"{len(scan.points)} points per scan", self.counters)
+            self._diag.publish(
+                start_ns, Diagnostics.OK, f"{len(scan.points)} points per scan", self.counters
+            )
 
 
 def main(args=None) -> int:

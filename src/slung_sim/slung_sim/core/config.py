@@ -3,6 +3,7 @@
 The plant node declares ``PLANT_PARAMETERS`` and the offline tools (tuner, compare, sweep)
 resolve the same table; both call ``build_simulation``, so one set of values gives one plant.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,60 +21,198 @@ from .wind import WindConfig
 WIND_SEED_OFFSET = 7919
 
 PLANT_PARAMETERS = (
-    *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf", "kt", "l_roll", "l_pitch"),
+    *physical(
+        "drone_mass",
+        "payload_mass",
+        "cable_length",
+        "damping",
+        "gravity",
+        "kf",
+        "kt",
+        "l_roll",
+        "l_pitch",
+    ),
     *physical("inertia_x", "inertia_y", "inertia_z"),
-    ParamSpec("fixed_drone", False, "pendulum rig: the drone is held fixed, only the payload swings"),
+    ParamSpec(
+        "fixed_drone", False, "pendulum rig: the drone is held fixed, only the payload swings"
+    ),
     ParamSpec("control_rate", 1000.0, "control / plant step rate [Hz]", 10.0, 10000.0),
     ParamSpec("substeps", 1, "RK4 steps per control period", 1, 100),
     ParamSpec("lockstep", True, "advance only on the motor command for the current step"),
-    ParamSpec("command_timeout", 2.0, "lockstep: wall seconds to wait for a command before holding the last", 0.001, 600.0),
+    ParamSpec(
+        "command_timeout",
+        2.0,
+        "lockstep: wall seconds to wait for a command before holding the last",
+        0.001,
+        600.0,
+    ),
     ParamSpec("real_time_factor", 1.0, "free-running: sim seconds per wall second", 0.01, 1000.0),
     ParamSpec("duration", 0.0, "stop advancing at this sim time [s]; 0 runs forever", 0.0, 1e7),
-    ParamSpec("state_rate", 100.0, "rate of slung/state [Hz] (a divisor of control_rate)", 1.0, 10000.0),
+    ParamSpec(
+        "state_rate", 100.0, "rate of slung/state [Hz] (a divisor of control_rate)", 1.0, 10000.0
+    ),
     ParamSpec("mocap_rate", SensorConfig.mocap_rate, "motion capture rate [Hz]", 1.0, 1000.0),
-    ParamSpec("mocap_delay", SensorConfig.mocap_delay, "motion capture transport delay [s]", 0.0, 1.0),
-    ParamSpec("mocap_position_noise", SensorConfig.mocap_position_noise, "motion capture position noise 1 sigma [m]", 0.0, 1.0),
-    ParamSpec("mocap_orientation_noise", SensorConfig.mocap_orientation_noise, "motion capture orientation noise 1 sigma [rad]", 0.0, 1.0),
-    ParamSpec("imu_orientation_noise", SensorConfig.imu_orientation_noise, "IMU attitude noise 1 sigma [rad]", 0.0, 1.0),
-    ParamSpec("imu_gyro_noise", SensorConfig.imu_gyro_noise, "IMU rate noise 1 sigma [rad/s]", 0.0, 10.0),
-    ParamSpec("imu_accel_noise", SensorConfig.imu_accel_noise, "IMU accelerometer noise 1 sigma [m/s^2]", 0.0, 100.0),
+    ParamSpec(
+        "mocap_delay", SensorConfig.mocap_delay, "motion capture transport delay [s]", 0.0, 1.0
+    ),
+    ParamSpec(
+        "mocap_position_noise",
+        SensorConfig.mocap_position_noise,
+        "motion capture position noise 1 sigma [m]",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "mocap_orientation_noise",
+        SensorConfig.mocap_orientation_noise,
+        "motion capture orientation noise 1 sigma [rad]",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "imu_orientation_noise",
+        SensorConfig.imu_orientation_noise,
+        "IMU attitude noise 1 sigma [rad]",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "imu_gyro_noise", SensorConfig.imu_gyro_noise, "IMU rate noise 1 sigma [rad/s]", 0.0, 10.0
+    ),
+    ParamSpec(
+        "imu_accel_noise",
+        SensorConfig.imu_accel_noise,
+        "IMU accelerometer noise 1 sigma [m/s^2]",
+        0.0,
+        100.0,
+    ),
     ParamSpec("seed", 0, "seed of every noise stream of the plant", 0, 2**31 - 1),
-    ParamSpec("initial_drone_position", [0.0, 0.0, 1.1], "initial drone position in map [m]", -1e4, 1e4, 3),
-    ParamSpec("initial_payload_offset", [0.0, 0.0], "initial payload x, y relative to the drone [m]", -20.0, 20.0, 2),
-    ParamSpec("initial_payload_velocity", [0.0, 0.0], "initial payload x, y velocity relative to the drone [m/s]", -100.0, 100.0, 2),
-    ParamSpec("initial_attitude", [0.0, 0.0, 0.0], "initial roll, pitch, yaw (ZYX) [rad]", -math.pi, math.pi, 3),
-    ParamSpec("payload_force", [0.0, 0.0, 0.0], "constant direct force on the payload in map [N]", -1e3, 1e3, 3),
-    ParamSpec("drone_force", [0.0, 0.0, 0.0], "constant external force on the drone in map [N]", -1e3, 1e3, 3),
+    ParamSpec(
+        "initial_drone_position",
+        [0.0, 0.0, 1.1],
+        "initial drone position in map [m]",
+        -1e4,
+        1e4,
+        3,
+    ),
+    ParamSpec(
+        "initial_payload_offset",
+        [0.0, 0.0],
+        "initial payload x, y relative to the drone [m]",
+        -20.0,
+        20.0,
+        2,
+    ),
+    ParamSpec(
+        "initial_payload_velocity",
+        [0.0, 0.0],
+        "initial payload x, y velocity relative to the drone [m/s]",
+        -100.0,
+        100.0,
+        2,
+    ),
+    ParamSpec(
+        "initial_attitude",
+        [0.0, 0.0, 0.0],
+        "initial roll, pitch, yaw (ZYX) [rad]",
+        -math.pi,
+        math.pi,
+        3,
+    ),
+    ParamSpec(
+        "payload_force",
+        [0.0, 0.0, 0.0],
+        "constant direct force on the payload in map [N]",
+        -1e3,
+        1e3,
+        3,
+    ),
+    ParamSpec(
+        "drone_force",
+        [0.0, 0.0, 0.0],
+        "constant external force on the drone in map [N]",
+        -1e3,
+        1e3,
+        3,
+    ),
     ParamSpec("wind_mean", [0.0, 0.0, 0.0], "mean wind in map [m/s]", -50.0, 50.0, 3),
     ParamSpec("wind_sigma_horizontal", 0.0, "Dryden turbulence sigma in x, y [m/s]", 0.0, 20.0),
     ParamSpec("wind_sigma_vertical", 0.0, "Dryden turbulence sigma in z [m/s]", 0.0, 20.0),
     ParamSpec("wind_length_scale", 5.0, "Dryden scale length L [m]", 0.1, 1000.0),
-    ParamSpec("wind_airspeed", 2.0, "Dryden frozen-turbulence reference speed V [m/s]", 0.1, 100.0),
-    ParamSpec("wind_drone_drag", 0.0, "linear drag of the drone on the relative air velocity [N s/m] (0: no wind)", 0.0, 100.0),
-    ParamSpec("wind_payload_drag", 0.0, "linear drag of the payload on the relative air velocity [N s/m]", 0.0, 100.0),
+    ParamSpec(
+        "wind_airspeed", 2.0, "Dryden frozen-turbulence reference speed V [m/s]", 0.1, 100.0
+    ),
+    ParamSpec(
+        "wind_drone_drag",
+        0.0,
+        "linear drag of the drone on the relative air velocity [N s/m] (0: no wind)",
+        0.0,
+        100.0,
+    ),
+    ParamSpec(
+        "wind_payload_drag",
+        0.0,
+        "linear drag of the payload on the relative air velocity [N s/m]",
+        0.0,
+        100.0,
+    ),
 )
 
 
 def build_simulation(p: dict) -> VehicleSimulation:
-    """The core simulation from the node's parameter values; ``ParameterRangeError`` if inconsistent."""
-    params = SlungParams(drone_mass=p["drone_mass"], payload_mass=p["payload_mass"], cable_length=p["cable_length"],
-                         damping=p["damping"], gravity=p["gravity"], inertia_x=p["inertia_x"],
-                         inertia_y=p["inertia_y"], inertia_z=p["inertia_z"], fixed_drone=p["fixed_drone"])
-    config = PlantConfig(params, QDroneActuation(p["kf"], p["kt"], p["l_roll"], p["l_pitch"]),
-                         dt=1.0 / p["control_rate"], substeps=p["substeps"])
+    """Return the core simulation of parameter values; ``ParameterRangeError`` if inconsistent."""
+    params = SlungParams(
+        drone_mass=p["drone_mass"],
+        payload_mass=p["payload_mass"],
+        cable_length=p["cable_length"],
+        damping=p["damping"],
+        gravity=p["gravity"],
+        inertia_x=p["inertia_x"],
+        inertia_y=p["inertia_y"],
+        inertia_z=p["inertia_z"],
+        fixed_drone=p["fixed_drone"],
+    )
+    config = PlantConfig(
+        params,
+        QDroneActuation(p["kf"], p["kt"], p["l_roll"], p["l_pitch"]),
+        dt=1.0 / p["control_rate"],
+        substeps=p["substeps"],
+    )
     offset = p["initial_payload_offset"]
     if math.hypot(*offset) >= 0.99 * p["cable_length"]:
-        raise ParameterRangeError(f"parameter 'initial_payload_offset' = {offset} must be shorter than "
-                                  f"'cable_length' = {p['cable_length']} m")
-    state = initial_state(p["initial_drone_position"], offset,
-                          payload_relative_velocity=p["initial_payload_velocity"],
-                          quaternion=quaternion_from_rpy(*p["initial_attitude"]))
-    sensors = SensorConfig(p["mocap_rate"], p["mocap_delay"], p["mocap_position_noise"], p["mocap_orientation_noise"],
-                           p["imu_orientation_noise"], p["imu_gyro_noise"], p["imu_accel_noise"], p["seed"])
-    wind = WindConfig(tuple(p["wind_mean"]), p["wind_sigma_horizontal"], p["wind_sigma_vertical"],
-                      p["wind_length_scale"], p["wind_airspeed"], p["wind_drone_drag"], p["wind_payload_drag"],
-                      seed=p["seed"] + WIND_SEED_OFFSET)
+        raise ParameterRangeError(
+            f"parameter 'initial_payload_offset' = {offset} must be shorter than "
+            f"'cable_length' = {p['cable_length']} m"
+        )
+    state = initial_state(
+        p["initial_drone_position"],
+        offset,
+        payload_relative_velocity=p["initial_payload_velocity"],
+        quaternion=quaternion_from_rpy(*p["initial_attitude"]),
+    )
+    sensors = SensorConfig(
+        p["mocap_rate"],
+        p["mocap_delay"],
+        p["mocap_position_noise"],
+        p["mocap_orientation_noise"],
+        p["imu_orientation_noise"],
+        p["imu_gyro_noise"],
+        p["imu_accel_noise"],
+        p["seed"],
+    )
+    wind = WindConfig(
+        tuple(p["wind_mean"]),
+        p["wind_sigma_horizontal"],
+        p["wind_sigma_vertical"],
+        p["wind_length_scale"],
+        p["wind_airspeed"],
+        p["wind_drone_drag"],
+        p["wind_payload_drag"],
+        seed=p["seed"] + WIND_SEED_OFFSET,
+    )
     try:
-        return VehicleSimulation(config, state, sensors, p["payload_force"], p["drone_force"], wind)
+        return VehicleSimulation(
+            config, state, sensors, p["payload_force"], p["drone_force"], wind
+        )
     except ValueError as exc:
         raise ParameterRangeError(str(exc)) from exc

@@ -4,6 +4,7 @@ One ``SlungPlant`` is one vehicle (1-D state) or a batch of N vehicles stepped t
 (state of shape (STATE_SIZE, N), throttles of shape (4, N)); the tuner uses the batch form,
 the plant node the single form. Time is kept in integer nanoseconds so that stamps never drift.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -20,7 +21,7 @@ SLACK_TENSION_N = -1e-6
 
 
 class PlantModelError(RuntimeError):
-    """The rigid-cable model left its domain (cable horizontal or above the drone, or non-finite state)."""
+    """The rigid-cable model left its domain (cable horizontal or above the drone, or NaN)."""
 
 
 @dataclass
@@ -29,8 +30,8 @@ class PlantConfig:
 
     params: SlungParams = field(default_factory=SlungParams)
     actuation: QDroneActuation = field(default_factory=QDroneActuation)
-    dt: float = 1e-3          # control period [s]; one ``step`` advances this much
-    substeps: int = 1         # RK4 steps per control period
+    dt: float = 1e-3  # control period [s]; one ``step`` advances this much
+    substeps: int = 1  # RK4 steps per control period
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
@@ -39,21 +40,28 @@ class PlantConfig:
         if not (self.dt > 0.0 and self.dt <= 0.1):
             raise ValueError(f"parameter 'dt' must be in (0, 0.1] s, got {self.dt!r}")
         if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 100):
-            raise ValueError(f"parameter 'substeps' must be an integer in [1, 100], got {self.substeps!r}")
+            raise ValueError(
+                f"parameter 'substeps' must be an integer in [1, 100], got {self.substeps!r}"
+            )
 
 
 class SlungPlant:
     """Drone + payload integrated with RK4; thrust and torques from throttles (thesis eq. 6.38)."""
 
     def __init__(self, config: PlantConfig, state: np.ndarray, hold_failed: bool = False):
-        """``hold_failed`` (batches only): a vehicle that leaves the model's domain is frozen at its
+        """Start the plant at ``state`` (one vehicle, or a batch (17, N)).
+
+        ``hold_failed`` (batches only): a vehicle that leaves the model's domain is frozen at its
         last valid state and flagged in ``failed`` instead of raising for the whole batch (the
-        tuner's unstable particles)."""
+        tuner's unstable particles).
+        """
         config.validate()
         self.config = config
         self.state = np.array(state, dtype=float)
         if self.state.shape[0] != dynamics.STATE_SIZE or self.state.ndim not in (1, 2):
-            raise ValueError(f"state must have shape ({dynamics.STATE_SIZE},) or ({dynamics.STATE_SIZE}, N)")
+            raise ValueError(
+                f"state must have shape ({dynamics.STATE_SIZE},) or ({dynamics.STATE_SIZE}, N)"
+            )
         self._mix = config.actuation.matrix()
         self._mix_rows = self._mix.tolist()
         self._dt_ns = int(round(config.dt * 1e9))
@@ -93,9 +101,13 @@ class SlungPlant:
         ``PlantModelError`` when the rigid-cable model leaves its domain.
         """
         if self.batch_shape:
-            thrust, torque, drone_f, payload_f, u = self._batch_inputs(throttle, drone_force, payload_force)
+            thrust, torque, drone_f, payload_f, u = self._batch_inputs(
+                throttle, drone_force, payload_force
+            )
         else:
-            thrust, torque, drone_f, payload_f, u = self._single_inputs(throttle, drone_force, payload_force)
+            thrust, torque, drone_f, payload_f, u = self._single_inputs(
+                throttle, drone_force, payload_force
+            )
         previous = self.state
         try:
             if self.batch_shape:
@@ -104,8 +116,12 @@ class SlungPlant:
             else:
                 state = self._integrate(previous, thrust, torque, drone_f, payload_f)
         except ValueError as exc:  # math.sqrt of a negative number: the cable passed horizontal
-            raise PlantModelError(f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}") from exc
-        if self.hold_failed:  # failed columns go back to their last valid state: nothing left to check
+            raise PlantModelError(
+                f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}"
+            ) from exc
+        if (
+            self.hold_failed
+        ):  # failed columns go back to their last valid state: nothing left to check
             bad = self._invalid_columns(state) | self.failed
             if bad.any():
                 state[:, bad] = previous[:, bad]
@@ -121,34 +137,44 @@ class SlungPlant:
         """``substeps`` RK4 steps over one control period."""
         h = self.config.dt / self.config.substeps
         for _ in range(self.config.substeps):
-            state, _ = dynamics.rk4_step(state, h, thrust, torque, drone_f, payload_f, self.config.params)
+            state, _ = dynamics.rk4_step(
+                state, h, thrust, torque, drone_f, payload_f, self.config.params
+            )
         return state
 
     def _batch_inputs(self, throttle, drone_force, payload_force):
         u = np.asarray(throttle, dtype=float)
         drone_f = np.asarray(drone_force, dtype=float).reshape(3, -1)
         payload_f = np.asarray(payload_force, dtype=float).reshape(3, -1)
-        if not (np.isfinite(u).all() and np.isfinite(drone_f).all() and np.isfinite(payload_f).all()):
+        if not (
+            np.isfinite(u).all() and np.isfinite(drone_f).all() and np.isfinite(payload_f).all()
+        ):
             raise ValueError("non-finite throttle or external force rejected by the plant")
         u = np.minimum(np.maximum(u, 0.0), 1.0)
         wrench = self._mix @ u
         return wrench[0], wrench[1:4], drone_f, payload_f, u
 
     def _single_inputs(self, throttle, drone_force, payload_force):
-        """The same conversion on Python floats (numpy's per-call cost dominates 4 numbers)."""
-        u, drone_f, payload_f = (v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
-                                 for v in (throttle, drone_force, payload_force))
+        """Convert the same on Python floats (numpy's per-call cost dominates 4 numbers)."""
+        u, drone_f, payload_f = (
+            v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
+            for v in (throttle, drone_force, payload_force)
+        )
         if len(u) != 4 or not math.isfinite(sum(u) + sum(drone_f) + sum(payload_f)):
             raise ValueError("non-finite throttle or external force rejected by the plant")
         u = [min(max(v, 0.0), 1.0) for v in u]
-        thrust, tx, ty, tz = (r[0] * u[0] + r[1] * u[1] + r[2] * u[2] + r[3] * u[3] for r in self._mix_rows)
+        thrust, tx, ty, tz = (
+            r[0] * u[0] + r[1] * u[1] + r[2] * u[2] + r[3] * u[3] for r in self._mix_rows
+        )
         return thrust, (tx, ty, tz), drone_f, payload_f, np.array(u)
 
     def _invalid_columns(self, state: np.ndarray) -> np.ndarray:
         """Batch columns with a non-finite state or the payload at or above the drone."""
         dx, dy = state[3] - state[0], state[4] - state[1]
         with np.errstate(invalid="ignore", over="ignore"):
-            return ~np.isfinite(state).all(axis=0) | ~(self.config.params.cable_length ** 2 - dx * dx - dy * dy > 0.0)
+            return ~np.isfinite(state).all(axis=0) | ~(
+                self.config.params.cable_length**2 - dx * dx - dy * dy > 0.0
+            )
 
     def _check_state(self) -> None:
         s = self.state
@@ -156,7 +182,7 @@ class SlungPlant:
         if not finite:
             raise PlantModelError(f"non-finite plant state at t={self.time:.3f} s")
         dx, dy = s[3] - s[0], s[4] - s[1]
-        if np.any(self.config.params.cable_length ** 2 - dx * dx - dy * dy <= 0.0):
+        if np.any(self.config.params.cable_length**2 - dx * dx - dy * dy <= 0.0):
             raise PlantModelError(f"payload at or above the drone at t={self.time:.3f} s")
 
     def _update_outputs(self, thrust, drone_force, payload_force) -> None:
@@ -166,7 +192,13 @@ class SlungPlant:
         zb = dynamics.body_z_axis(*s[10:14])
         force = [thrust * zb[i] + drone_force[i] for i in range(3)]
         qdd, tension = dynamics.translational_acceleration(
-            s[0:5], s[5:10], force, payload_force, self.config.params, sqrt=np.sqrt if batch else math.sqrt)
+            s[0:5],
+            s[5:10],
+            force,
+            payload_force,
+            self.config.params,
+            sqrt=np.sqrt if batch else math.sqrt,
+        )
         self.drone_acceleration = np.array(qdd[:3])
         self.tension = tension
         self.slack = tension < SLACK_TENSION_N

@@ -8,6 +8,7 @@ particles are compared on equal terms.
 Stamps are integer nanoseconds of sim time at which the data was *valid*; the motion capture
 releases a sample only ``delay`` after that (transport delay, thesis §6.1.1: ≈ 10 ms).
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -25,7 +26,7 @@ def sensor_generators(seed: int, count: int) -> list[np.random.Generator]:
 
 
 def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
-    """quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``.
+    """Quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``.
 
     ``quat`` is (4,) or a batch (4, N); the one rotation error applies to every column.
     """
@@ -34,14 +35,16 @@ def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarr
     if angle < 1e-12:
         return np.array(quat, dtype=float)
     k = math.sin(angle / 2.0) / angle
-    out = quaternion_multiply(np.asarray(quat, dtype=float), (math.cos(angle / 2.0), k * nx, k * ny, k * nz))
+    out = quaternion_multiply(
+        np.asarray(quat, dtype=float), (math.cos(angle / 2.0), k * nx, k * ny, k * nz)
+    )
     if out.ndim == 1:
         return out / math.sqrt(float(out @ out))
     return out / np.sqrt(np.sum(out * out, axis=0))
 
 
 def _as_column(noise: np.ndarray, like: np.ndarray) -> np.ndarray:
-    """A (3,) noise vector shaped to add to ``like`` ((3,) or a batch (3, N))."""
+    """Return a (3,) noise vector shaped to add to ``like`` ((3,) or a batch (3, N))."""
     return noise if np.ndim(like) == 1 else noise[:, None]
 
 
@@ -57,14 +60,22 @@ class MocapSample:
 class MotionCapture:
     """Vicon-like pose sensor: ``rate_hz`` samples, Gaussian noise, fixed transport delay."""
 
-    def __init__(self, rate_hz: float = 100.0, delay_s: float = 0.01, position_noise_m: float = 0.001,
-                 orientation_noise_rad: float = 0.001, rng: np.random.Generator | None = None):
+    def __init__(
+        self,
+        rate_hz: float = 100.0,
+        delay_s: float = 0.01,
+        position_noise_m: float = 0.001,
+        orientation_noise_rad: float = 0.001,
+        rng: np.random.Generator | None = None,
+    ):
         if not rate_hz > 0.0:
             raise ValueError(f"parameter 'mocap_rate' must be > 0, got {rate_hz!r}")
         if not delay_s >= 0.0:
             raise ValueError(f"parameter 'mocap_delay' must be >= 0, got {delay_s!r}")
         if not (position_noise_m >= 0.0 and orientation_noise_rad >= 0.0):
-            raise ValueError("parameters 'mocap_position_noise' and 'mocap_orientation_noise' must be >= 0")
+            raise ValueError(
+                "parameters 'mocap_position_noise' and 'mocap_orientation_noise' must be >= 0"
+            )
         self.period_ns = int(round(1e9 / rate_hz))
         self.delay_ns = int(round(delay_s * 1e9))
         self.position_noise = position_noise_m
@@ -77,12 +88,18 @@ class MotionCapture:
         if time_ns % self.period_ns:
             return
         position = np.asarray(position, dtype=float)
-        noisy_position = position + _as_column(self.rng.normal(0.0, self.position_noise, 3), position)
-        noisy_orientation = perturb_quaternion(orientation, self.rng.normal(0.0, self.orientation_noise, 3))
-        self._pending.append((time_ns + self.delay_ns, MocapSample(time_ns, noisy_position, noisy_orientation)))
+        noisy_position = position + _as_column(
+            self.rng.normal(0.0, self.position_noise, 3), position
+        )
+        noisy_orientation = perturb_quaternion(
+            orientation, self.rng.normal(0.0, self.orientation_noise, 3)
+        )
+        self._pending.append(
+            (time_ns + self.delay_ns, MocapSample(time_ns, noisy_position, noisy_orientation))
+        )
 
     def release(self, time_ns: int) -> list[MocapSample]:
-        """Samples whose transport delay has elapsed by ``time_ns``, oldest first."""
+        """Return the samples whose transport delay has elapsed by ``time_ns``, oldest first."""
         out = []
         while self._pending and self._pending[0][0] <= time_ns:
             out.append(self._pending.popleft()[1])
@@ -106,11 +123,20 @@ class Imu:
     give, just fewer calls), since the IMU is sampled at the control rate.
     """
 
-    def __init__(self, orientation_noise_rad: float = 0.002, gyro_noise_rad_s: float = 0.005,
-                 accel_noise_m_s2: float = 0.05, gravity: float = 9.81, rng: np.random.Generator | None = None,
-                 block: int = 1000):
-        for name, value in (("imu_orientation_noise", orientation_noise_rad), ("imu_gyro_noise", gyro_noise_rad_s),
-                            ("imu_accel_noise", accel_noise_m_s2)):
+    def __init__(
+        self,
+        orientation_noise_rad: float = 0.002,
+        gyro_noise_rad_s: float = 0.005,
+        accel_noise_m_s2: float = 0.05,
+        gravity: float = 9.81,
+        rng: np.random.Generator | None = None,
+        block: int = 1000,
+    ):
+        for name, value in (
+            ("imu_orientation_noise", orientation_noise_rad),
+            ("imu_gyro_noise", gyro_noise_rad_s),
+            ("imu_accel_noise", accel_noise_m_s2),
+        ):
             if not value >= 0.0:
                 raise ValueError(f"parameter '{name}' must be >= 0, got {value!r}")
         self.orientation_noise = orientation_noise_rad
@@ -130,16 +156,23 @@ class Imu:
         self._next += 1
         return row
 
-    def sample(self, time_ns: int, orientation: np.ndarray, angular_velocity: np.ndarray,
-               acceleration_world: np.ndarray) -> ImuSample:
-        """Noisy reading at ``time_ns``; the accelerometer measures Rᵀ (a − g) with g = (0, 0, −g)."""
+    def sample(
+        self,
+        time_ns: int,
+        orientation: np.ndarray,
+        angular_velocity: np.ndarray,
+        acceleration_world: np.ndarray,
+    ) -> ImuSample:
+        """Return the noisy reading at ``time_ns``; accelerometer: Rᵀ (a − g), g = (0, 0, −g)."""
         noise = self._draw()
         omega = np.asarray(angular_velocity, dtype=float)
-        a = np.asarray(acceleration_world, dtype=float) + _as_column(np.array([0.0, 0.0, self.gravity]), omega)
+        a = np.asarray(acceleration_world, dtype=float) + _as_column(
+            np.array([0.0, 0.0, self.gravity]), omega
+        )
         specific_force = rotate_into_body(orientation, a)
-        return ImuSample(time_ns,
-                         perturb_quaternion(orientation, self.orientation_noise * noise[0:3]),
-                         omega + self.gyro_noise * _as_column(noise[3:6], omega),
-                         specific_force + self.accel_noise * _as_column(noise[6:9], omega))
-
-
+        return ImuSample(
+            time_ns,
+            perturb_quaternion(orientation, self.orientation_noise * noise[0:3]),
+            omega + self.gyro_noise * _as_column(noise[3:6], omega),
+            specific_force + self.accel_noise * _as_column(noise[6:9], omega),
+        )

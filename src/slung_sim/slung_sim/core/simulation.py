@@ -1,4 +1,5 @@
 """One simulated vehicle with its sensors: what the plant node publishes each step, ROS-free."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -14,13 +15,13 @@ from .wind import DrydenWind, WindConfig
 class SensorConfig:
     """Noise and timing of the drone's sensors (thesis §6.1.1); the plant node's defaults."""
 
-    mocap_rate: float = 100.0                 # Hz
-    mocap_delay: float = 0.01                 # s
-    mocap_position_noise: float = 0.001       # m (1σ)
-    mocap_orientation_noise: float = 0.001    # rad (1σ)
-    imu_orientation_noise: float = 0.002      # rad (1σ)
-    imu_gyro_noise: float = 0.005             # rad/s (1σ)
-    imu_accel_noise: float = 0.05             # m/s² (1σ)
+    mocap_rate: float = 100.0  # Hz
+    mocap_delay: float = 0.01  # s
+    mocap_position_noise: float = 0.001  # m (1σ)
+    mocap_orientation_noise: float = 0.001  # rad (1σ)
+    imu_orientation_noise: float = 0.002  # rad (1σ)
+    imu_gyro_noise: float = 0.005  # rad/s (1σ)
+    imu_accel_noise: float = 0.05  # m/s² (1σ)
     seed: int = 0
 
 
@@ -39,18 +40,35 @@ class VehicleSimulation:
     One vehicle, or a batch (state (17, N)) whose vehicles all see the same sensor noise draws.
     """
 
-    def __init__(self, config: PlantConfig, state: np.ndarray, sensors: SensorConfig | None = None,
-                 payload_force=(0.0, 0.0, 0.0), drone_force=(0.0, 0.0, 0.0), wind: WindConfig | None = None,
-                 hold_failed: bool = False):
+    def __init__(
+        self,
+        config: PlantConfig,
+        state: np.ndarray,
+        sensors: SensorConfig | None = None,
+        payload_force=(0.0, 0.0, 0.0),
+        drone_force=(0.0, 0.0, 0.0),
+        wind: WindConfig | None = None,
+        hold_failed: bool = False,
+    ):
         self.sensors = sensors or SensorConfig()
         self.plant = SlungPlant(config, state, hold_failed=hold_failed)
         self.wind = DrydenWind(wind, config.dt) if wind is not None and wind.active else None
         mocap_rng, imu_rng = sensor_generators(self.sensors.seed, 2)
         s = self.sensors
-        self.mocap = MotionCapture(s.mocap_rate, s.mocap_delay, s.mocap_position_noise,
-                                   s.mocap_orientation_noise, mocap_rng)
-        self.imu = Imu(s.imu_orientation_noise, s.imu_gyro_noise, s.imu_accel_noise,
-                       config.params.gravity, imu_rng)
+        self.mocap = MotionCapture(
+            s.mocap_rate,
+            s.mocap_delay,
+            s.mocap_position_noise,
+            s.mocap_orientation_noise,
+            mocap_rng,
+        )
+        self.imu = Imu(
+            s.imu_orientation_noise,
+            s.imu_gyro_noise,
+            s.imu_accel_noise,
+            config.params.gravity,
+            imu_rng,
+        )
         self.payload_force = np.asarray(payload_force, dtype=float)
         self.drone_force = np.asarray(drone_force, dtype=float)
         self._outputs = self._measure()
@@ -66,8 +84,12 @@ class VehicleSimulation:
         if self.wind is not None:
             p = self.plant
             drone_drag, payload_drag = self.wind.forces(p.drone_velocity, p.payload_velocity)
-            drone_force = drone_drag + (drone_force if drone_drag.ndim == 1 else drone_force[:, None])
-            payload_force = payload_drag + (payload_force if payload_drag.ndim == 1 else payload_force[:, None])
+            drone_force = drone_drag + (
+                drone_force if drone_drag.ndim == 1 else drone_force[:, None]
+            )
+            payload_force = payload_drag + (
+                payload_force if payload_drag.ndim == 1 else payload_force[:, None]
+            )
             self.wind.advance()
         self.plant.step(throttle, drone_force, payload_force)
         self._outputs = self._measure()
@@ -77,5 +99,8 @@ class VehicleSimulation:
         p = self.plant
         t = p.time_ns
         self.mocap.observe(t, p.drone_position, p.quaternion)
-        return StepOutputs(t, self.imu.sample(t, p.quaternion, p.angular_velocity, p.drone_acceleration),
-                           self.mocap.release(t))
+        return StepOutputs(
+            t,
+            self.imu.sample(t, p.quaternion, p.angular_velocity, p.drone_acceleration),
+            self.mocap.release(t),
+        )

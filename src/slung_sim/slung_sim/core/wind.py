@@ -9,6 +9,7 @@ drone has none of its own, so the frozen-turbulence speed is a parameter). The a
 F = c (w − v) — the downwash-like gusts that pushed the payload around in the flight tests.
 Seeded; one gust realization is shared by every vehicle of a batch (common random numbers).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -21,13 +22,13 @@ import numpy as np
 class WindConfig:
     """Mean wind, Dryden turbulence and drag coefficients; all zero is calm air."""
 
-    mean: tuple[float, float, float] = (0.0, 0.0, 0.0)   # mean wind in map [m/s]
-    sigma_horizontal: float = 0.0     # σ of the x, y turbulence [m/s]
-    sigma_vertical: float = 0.0       # σ of the z turbulence [m/s]
-    length_scale: float = 5.0         # Dryden scale length L [m]
-    airspeed: float = 2.0             # frozen-turbulence reference speed V [m/s]
-    drone_drag: float = 0.0           # c of the drone [N s/m]
-    payload_drag: float = 0.0         # c of the payload [N s/m]
+    mean: tuple[float, float, float] = (0.0, 0.0, 0.0)  # mean wind in map [m/s]
+    sigma_horizontal: float = 0.0  # σ of the x, y turbulence [m/s]
+    sigma_vertical: float = 0.0  # σ of the z turbulence [m/s]
+    length_scale: float = 5.0  # Dryden scale length L [m]
+    airspeed: float = 2.0  # frozen-turbulence reference speed V [m/s]
+    drone_drag: float = 0.0  # c of the drone [N s/m]
+    payload_drag: float = 0.0  # c of the payload [N s/m]
     seed: int = 0
 
     def validate(self) -> None:
@@ -35,11 +36,15 @@ class WindConfig:
         for name in ("sigma_horizontal", "sigma_vertical", "drone_drag", "payload_drag"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"parameter 'wind_{name}' must be a finite number >= 0, got {value!r}")
+                raise ValueError(
+                    f"parameter 'wind_{name}' must be a finite number >= 0, got {value!r}"
+                )
         for name in ("length_scale", "airspeed"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"parameter 'wind_{name}' must be a finite number > 0, got {value!r}")
+                raise ValueError(
+                    f"parameter 'wind_{name}' must be a finite number > 0, got {value!r}"
+                )
         if len(self.mean) != 3 or not all(math.isfinite(v) for v in self.mean):
             raise ValueError(f"parameter 'wind_mean' must be 3 finite numbers, got {self.mean!r}")
 
@@ -56,9 +61,13 @@ class DrydenWind:
         config.validate()
         self.config = config
         self.decay = math.exp(-config.airspeed * dt / config.length_scale)
-        self.sigma = np.array([config.sigma_horizontal, config.sigma_horizontal, config.sigma_vertical])
+        self.sigma = np.array(
+            [config.sigma_horizontal, config.sigma_horizontal, config.sigma_vertical]
+        )
         self.rng = np.random.default_rng(config.seed)
-        self.turbulence = self.sigma * self.rng.standard_normal(3)   # start in the stationary distribution
+        self.turbulence = self.sigma * self.rng.standard_normal(
+            3
+        )  # start in the stationary distribution
         self.mean = np.asarray(config.mean, dtype=float)
 
     @property
@@ -68,11 +77,16 @@ class DrydenWind:
 
     def advance(self) -> None:
         """One step of the exactly discretized shaping filters."""
-        self.turbulence = (self.decay * self.turbulence
-                           + self.sigma * math.sqrt(1.0 - self.decay ** 2) * self.rng.standard_normal(3))
+        self.turbulence = self.decay * self.turbulence + self.sigma * math.sqrt(
+            1.0 - self.decay**2
+        ) * self.rng.standard_normal(3)
 
-    def forces(self, drone_velocity: np.ndarray, payload_velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def forces(
+        self, drone_velocity: np.ndarray, payload_velocity: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Drag on drone and payload [N] for their velocities ((3,) or (3, N))."""
         w = self.air_velocity if np.ndim(drone_velocity) == 1 else self.air_velocity[:, None]
-        return (self.config.drone_drag * (w - drone_velocity),
-                self.config.payload_drag * (w - payload_velocity))
+        return (
+            self.config.drone_drag * (w - drone_velocity),
+            self.config.payload_drag * (w - payload_velocity),
+        )

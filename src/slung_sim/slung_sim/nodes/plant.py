@@ -8,6 +8,7 @@ When it steps is the scheduler's business (``scheduling``): lockstep (default) o
 for the current step, or free-running at ``real_time_factor``. Parameters and the core simulation
 they build are in ``slung_sim.core.config``.
 """
+
 from __future__ import annotations
 
 from geometry_msgs.msg import PoseStamped
@@ -50,33 +51,52 @@ class PlantNode(Node):
         self._pose_pub = self.create_publisher(PoseStamped, "slung/mocap/pose", qos)
         self._imu_pub = self.create_publisher(Imu, "slung/imu", qos)
         self._diag = Diagnostics(self)
-        self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor_command,
-                                 stream_qos(True))
+        self.create_subscription(
+            MotorCommand, "slung/motor_cmd", self._on_motor_command, stream_qos(True)
+        )
         self._throttle = np.zeros(4)
-        self._counters = {"steps": 0, "stale_commands": 0, "rejected_commands": 0,
-                          "cable_slack_steps": 0, "model_errors": 0}
+        self._counters = {
+            "steps": 0,
+            "stale_commands": 0,
+            "rejected_commands": 0,
+            "cable_slack_steps": 0,
+            "model_errors": 0,
+        }
         self._failed = False
-        self.done = Future()    # completed when the plant reaches its duration or stops on an error
+        self.done = Future()  # completed when the plant reaches its duration or stops on an error
         self._make_messages()
         if self._lockstep:
             self._scheduler = LockstepScheduler(
-                self, self.p["command_timeout"], self._advance, self._finished,
-                lambda: self._publish_outputs(self.sim.outputs))
+                self,
+                self.p["command_timeout"],
+                self._advance,
+                self._finished,
+                lambda: self._publish_outputs(self.sim.outputs),
+            )
         else:
             self._scheduler = FreeRunningScheduler(
-                self, rate, self.p["real_time_factor"], self._advance, self._finished,
-                lambda: self.sim.plant.time_ns)
+                self,
+                rate,
+                self.p["real_time_factor"],
+                self._advance,
+                self._finished,
+                lambda: self.sim.plant.time_ns,
+            )
         self._publish_outputs(self.sim.outputs)
         self.get_logger().info(
             f"plant ready: {'lockstep' if self._lockstep else 'free-running'}, {rate:.0f} Hz, "
             f"L={self.p['cable_length']} m, "
-            f"{'fixed drone (pendulum rig)' if self.p['fixed_drone'] else 'free flight'}")
+            f"{'fixed drone (pendulum rig)' if self.p['fixed_drone'] else 'free flight'}"
+        )
 
     @property
     def counters(self) -> dict[str, int]:
         """Steps, missed lockstep steps, rejected and stale commands, slack steps, overruns."""
-        return dict(self._counters, missed_steps=getattr(self._scheduler, "missed", 0),
-                    overruns=getattr(self._scheduler, "overruns", 0))
+        return dict(
+            self._counters,
+            missed_steps=getattr(self._scheduler, "missed", 0),
+            overruns=getattr(self._scheduler, "overruns", 0),
+        )
 
     # Inputs ------------------------------------------------------------------------------
     def _on_motor_command(self, msg: MotorCommand) -> None:
@@ -85,7 +105,8 @@ class PlantNode(Node):
             self._counters["rejected_commands"] += 1
             self.get_logger().warn(
                 f"rejected motor command with non-finite throttle {list(msg.throttle)}",
-                throttle_duration_sec=1.0)
+                throttle_duration_sec=1.0,
+            )
             return
         if from_time_msg(msg.header.stamp) < self.sim.plant.time_ns:
             self._counters["stale_commands"] += 1
@@ -119,7 +140,8 @@ class PlantNode(Node):
             self.get_logger().warn(
                 f"cable slack at t={self.sim.plant.time:.3f} s (tension "
                 f"{self.sim.plant.tension:.3f} N): rigid-cable model invalid",
-                throttle_duration_sec=1.0)
+                throttle_duration_sec=1.0,
+            )
         self._publish_outputs(outputs)
         if self._finished():
             self.get_logger().info(f"reached duration {self.p['duration']} s of sim time")
@@ -144,7 +166,9 @@ class PlantNode(Node):
         for sample in out.mocap:
             pose = self._pose_msg
             pose.header.stamp = to_time_msg(sample.stamp_ns)
-            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = sample.position.tolist()
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
+                sample.position.tolist()
+            )
             o = pose.pose.orientation
             o.w, o.x, o.y, o.z = sample.orientation.tolist()
             self._pose_pub.publish(pose)
@@ -159,16 +183,16 @@ class PlantNode(Node):
             self._publish_diagnostics()
 
     def _make_messages(self) -> None:
-        """The reusable outgoing messages, with their constant fields filled in."""
+        """Build the reusable outgoing messages, with their constant fields filled in."""
         s = self.sim.sensors
         self._clock_msg = Clock()
         self._pose_msg = PoseStamped()
         self._pose_msg.header.frame_id = "map"
         imu = Imu()
         imu.header.frame_id = "base_link"
-        imu.orientation_covariance = _diagonal(s.imu_orientation_noise ** 2)
-        imu.angular_velocity_covariance = _diagonal(s.imu_gyro_noise ** 2)
-        imu.linear_acceleration_covariance = _diagonal(s.imu_accel_noise ** 2)
+        imu.orientation_covariance = _diagonal(s.imu_orientation_noise**2)
+        imu.angular_velocity_covariance = _diagonal(s.imu_gyro_noise**2)
+        imu.linear_acceleration_covariance = _diagonal(s.imu_accel_noise**2)
         self._imu_msg = imu
         self._state_msg = SlungState()
         self._state_msg.header.frame_id = "map"
@@ -197,12 +221,21 @@ class PlantNode(Node):
         if self._failed:
             level, text = Diagnostics.ERROR, "plant stopped: rigid-cable model left its domain"
         elif c["missed_steps"] or c["cable_slack_steps"] or c["rejected_commands"]:
-            level, text = Diagnostics.WARN, (f"missed_steps={c['missed_steps']} cable_slack_steps="
-                                             f"{c['cable_slack_steps']} rejected_commands={c['rejected_commands']}")
+            level, text = (
+                Diagnostics.WARN,
+                (
+                    f"missed_steps={c['missed_steps']} cable_slack_steps="
+                    f"{c['cable_slack_steps']} rejected_commands={c['rejected_commands']}"
+                ),
+            )
         else:
             level, text = Diagnostics.OK, "stepping"
-        values = dict(c, sim_time_s=f"{self.sim.plant.time:.3f}", cable_tension_n=f"{float(self.sim.plant.tension):.4f}",
-                      mode="lockstep" if self._lockstep else "free-running")
+        values = dict(
+            c,
+            sim_time_s=f"{self.sim.plant.time:.3f}",
+            cable_tension_n=f"{float(self.sim.plant.tension):.4f}",
+            mode="lockstep" if self._lockstep else "free-running",
+        )
         self._diag.publish(self.sim.plant.time_ns, level, text, values)
 
 

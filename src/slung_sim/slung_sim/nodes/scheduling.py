@@ -4,6 +4,7 @@ Both schedulers own a wall timer of the node and call back into it: ``advance()`
 plant once, ``finished()`` tells whether it reached its end, ``republish()`` re-sends the current
 outputs. The node itself only converts messages and counts.
 """
+
 from __future__ import annotations
 
 import time
@@ -20,8 +21,14 @@ class LockstepScheduler:
     current outputs are re-published at that period, so subscribers that joined late are served.
     """
 
-    def __init__(self, node: Node, timeout: float, advance: Callable[[], None],
-                 finished: Callable[[], bool], republish: Callable[[], None]):
+    def __init__(
+        self,
+        node: Node,
+        timeout: float,
+        advance: Callable[[], None],
+        finished: Callable[[], bool],
+        republish: Callable[[], None],
+    ):
         self._timeout = timeout
         self._advance = advance
         self._finished = finished
@@ -53,7 +60,9 @@ class LockstepScheduler:
         self.missed += 1
         self._node.get_logger().warn(
             f"no motor command within {self._timeout} s: holding the last one "
-            f"(missed_steps={self.missed})", throttle_duration_sec=1.0)
+            f"(missed_steps={self.missed})",
+            throttle_duration_sec=1.0,
+        )
         self._step()
 
     def stop(self) -> None:
@@ -68,9 +77,15 @@ class FreeRunningScheduler:
     re-based instead of piling up a backlog that would starve every other callback (``overruns``).
     """
 
-    def __init__(self, node: Node, rate: float, real_time_factor: float,
-                 advance: Callable[[], None], finished: Callable[[], bool],
-                 now_ns: Callable[[], int]):
+    def __init__(
+        self,
+        node: Node,
+        rate: float,
+        real_time_factor: float,
+        advance: Callable[[], None],
+        finished: Callable[[], bool],
+        now_ns: Callable[[], int],
+    ):
         self._rtf = real_time_factor
         self._advance = advance
         self._finished = finished
@@ -82,7 +97,7 @@ class FreeRunningScheduler:
         self._timer = node.create_timer(0.001, self._on_tick)
 
     def on_command(self) -> None:
-        """A command only replaces the held throttle; time drives the steps."""
+        """Do nothing: a command only replaces the held throttle, time drives the steps."""
 
     def _on_tick(self) -> None:
         due_ns = self._sim_at_wall_start + (time.monotonic() - self._wall_start) * self._rtf * 1e9

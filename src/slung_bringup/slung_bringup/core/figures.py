@@ -1,0 +1,119 @@
+"""The figures of a run (thesis figs. 4.8-4.10, 4.21-4.24, 6.9-6.12) as PNG files (Agg)."""
+
+from __future__ import annotations
+
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402 - after choosing the non-interactive backend
+import numpy as np  # noqa: E402
+
+from .metrics import enu_z_to_thesis_z  # noqa: E402
+from .series import AXES, RunSeries  # noqa: E402
+from .summary import payload_steps  # noqa: E402
+
+
+def plot_run(
+    series: RunSeries, out: pathlib.Path, label: str, step_time: float
+) -> list[pathlib.Path]:
+    """Draw thesis figs. 6.9 (drone), 6.10/6.11 (payload x/y, 2 % band), 6.12 (swing)."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    sp = series.setpoint_at(series.t) if series.setpoints else None
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, axis in enumerate(AXES):
+        axes[i].plot(series.t, series.drone[:, i], label=f"drone {axis}")
+        if sp is not None:
+            axes[i].plot(series.t, sp[:, i], "k--", lw=1, label="setpoint")
+        axes[i].set_ylabel(f"{axis} [m]" + (" (ENU, up)" if axis == "z" else ""))
+        axes[i].grid(True)
+        axes[i].legend(loc="lower right")
+    axes[-1].set_xlabel("sim time [s]")
+    fig.suptitle(f"Drone position ({label}), cf. thesis fig. 6.9")
+    files.append(_save(fig, out / "drone_position.png"))
+    files += plot_tracking(series, out, label)
+    files += plot_estimation(series, out, label)
+    steps = payload_steps(series, step_time)
+    for i, axis in enumerate(("x", "y")):
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ax.plot(series.t, series.payload[:, i], label=f"payload {axis}")
+        if steps[axis]:
+            initial, target, start = steps[axis]
+            band = 0.02 * abs(target - initial)
+            ax.axhspan(target - band, target + band, color="g", alpha=0.2, label="2 % band")
+            ax.axvline(start, color="k", lw=0.5)
+        (
+            ax.set_xlabel("sim time [s]"),
+            ax.set_ylabel(f"payload {axis} [m] (map)"),
+            ax.grid(True),
+            ax.legend(),
+        )
+        ax.set_title(
+            f"Payload {axis} ({label}), cf. thesis fig. {'6.10' if axis == 'x' else '6.11'}"
+        )
+        files.append(_save(fig, out / f"payload_{axis}.png"))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(series.t, np.degrees(series.swing))
+    ax.set_xlabel("sim time [s]"), ax.set_ylabel("swing angle [deg]"), ax.grid(True)
+    ax.set_title(f"Payload swing ({label}), cf. thesis fig. 6.12")
+    files.append(_save(fig, out / "swing_angle.png"))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(series.t, enu_z_to_thesis_z(series.drone[:, 2]), label="drone z")
+    ax.plot(series.t, enu_z_to_thesis_z(series.payload[:, 2]), label="payload z")
+    (
+        ax.set_xlabel("sim time [s]"),
+        ax.set_ylabel("z [m], positive DOWN (thesis convention)"),
+        ax.grid(True),
+    )
+    ax.legend(), ax.set_title(f"Heights in the thesis's z-down convention ({label})")
+    files.append(_save(fig, out / "z_thesis_convention.png"))
+    return files
+
+
+def plot_tracking(series: RunSeries, out: pathlib.Path, label: str) -> list[pathlib.Path]:
+    """Draw thesis figs. 4.8-4.10: LiDAR centroid against the truth, per axis, in base_link."""
+    det = series.detections
+    valid = det[det[:, 2] > 0.5] if len(det) else det
+    if len(valid) == 0:
+        return []
+    truth = series.payload_in_base_link(series.t)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, axis in enumerate(AXES):
+        axes[i].plot(series.t, truth[:, i], "k-", lw=1, label="truth")
+        axes[i].plot(valid[:, 0], valid[:, 3 + i], ".", ms=3, label="LiDAR centroid")
+        axes[i].set_ylabel(f"{axis} [m] (base_link)"), axes[i].grid(True)
+    axes[0].legend(loc="upper right"), axes[-1].set_xlabel("sim time [s]")
+    fig.suptitle(
+        f"Payload relative to the drone: LiDAR vs truth ({label}), cf. thesis figs. 4.8-4.10"
+    )
+    return [_save(fig, out / "lidar_centroid.png")]
+
+
+def plot_estimation(series: RunSeries, out: pathlib.Path, label: str) -> list[pathlib.Path]:
+    """Draw thesis figs. 4.21-4.24: the EKF's payload − drone error inside its ±1σ band."""
+    est = series.estimates.within(series.t[0], series.t[-1])
+    if not len(est):
+        return []
+    err = est.relative - series.relative_truth(est.t)
+    sigma = np.sqrt(np.diagonal(est.relative_covariance, axis1=1, axis2=2))
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for i, axis in enumerate(AXES):
+        axes[i].fill_between(
+            est.t, -sigma[:, i] * 100, sigma[:, i] * 100, color="0.85", label="±1σ (EKF)"
+        )
+        axes[i].plot(est.t, err[:, i] * 100, lw=0.8, label="error")
+        axes[i].set_ylabel(f"{axis} [cm]")
+        axes[i].grid(True)
+    axes[0].legend(loc="upper right")
+    axes[-1].set_xlabel("sim time [s]")
+    fig.suptitle(f"EKF payload − drone error with ±1σ ({label}), cf. thesis figs. 4.21-4.24")
+    return [_save(fig, out / "ekf_error.png")]
+
+
+def _save(fig, path: pathlib.Path) -> pathlib.Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

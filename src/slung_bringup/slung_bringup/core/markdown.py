@@ -1,0 +1,133 @@
+"""``report.md`` of a run: our metrics beside the thesis's tables, then the figures."""
+
+from __future__ import annotations
+
+import pathlib
+
+from .series import AXES
+from .thesis import H1_BOUNDS_M, TABLE_4_1, TABLE_7_1
+
+
+def _fmt(value, unit="", digits=2) -> str:
+    if value is None:
+        return "—"
+    return f"{value:.{digits}f}{unit}"
+
+
+def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "") -> str:
+    """Return ``report.md``: our metrics side by side with Table 7.1, then the figures."""
+    mode = summary.get("controller") or "?"
+    ref = TABLE_7_1.get(mode, {})
+    p = summary["payload"]
+    rows = [
+        (
+            "payload x settling time (2 %)",
+            _fmt(p["x"]["settling_time_s"], " s"),
+            _fmt(ref.get("x", {}).get("settling_time_s"), " s"),
+        ),
+        (
+            "payload x overshoot",
+            _fmt(p["x"]["overshoot_pct"], " %"),
+            _fmt(ref.get("x", {}).get("overshoot_pct"), " %"),
+        ),
+        (
+            "payload y settling time (2 %)",
+            _fmt(p["y"]["settling_time_s"], " s"),
+            _fmt(ref.get("y", {}).get("settling_time_s"), " s"),
+        ),
+        (
+            "payload y overshoot",
+            _fmt(p["y"]["overshoot_pct"], " %"),
+            _fmt(ref.get("y", {}).get("overshoot_pct"), " %"),
+        ),
+        (
+            "payload x / y steady-state error",
+            f"{_fmt(p['x']['steady_state_error_m'], ' m', 4)} / "
+            f"{_fmt(p['y']['steady_state_error_m'], ' m', 4)}",
+            _fmt(ref.get("steady_state_error_m"), " m"),
+        ),
+        ("payload z settling time (2 % of the climb)", _fmt(p["z"]["settling_time_s"], " s"), "—"),
+        (
+            "max swing",
+            _fmt(summary["max_swing_deg"], "°", 1),
+            _fmt(ref.get("max_swing_deg"), "°", 1),
+        ),
+    ]
+    lines = [
+        f"# {summary.get('scenario')} — controller {mode.upper()}",
+        "",
+        f"Sim time {summary['sim_time_s']:.2f} s, wall {_fmt(summary['wall_time_s'], ' s')}, "
+        f"real-time factor {_fmt(summary['real_time_factor'])}, missed lockstep steps "
+        f"{summary['missed_steps']}, cable-slack events {summary['cable_slack_events']}, seed "
+        f"{summary.get('seed')}.",
+        "",
+        "| metric | this run | thesis Table 7.1 |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    sse = summary["attitude_sse"]
+    lines += [
+        "",
+        f"Attitude SSE (Σ e² at 1 kHz, eqs. 6.50-6.52): roll {sse['roll']:.3g}, pitch "
+        f"{sse['pitch']:.3g}, "
+        f"yaw {sse['yaw']:.3g} rad².",
+        "",
+    ]
+    lines += tracker_table(summary.get("tracker") or {})
+    lines += estimation_table(summary.get("estimation") or {})
+    if notes:
+        lines += [notes, ""]
+    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+def tracker_table(tracker: dict) -> list[str]:
+    """Return the centroid error statistics beside Table 4.1 (empty when no tracker ran)."""
+    errors = tracker.get("centroid_error")
+    if not errors:
+        return []
+    lines = [
+        f"LiDAR tracker: {tracker['frames']} scans, {tracker['valid']} valid, "
+        f"{tracker['invalid']} invalid, "
+        f"mean latency {tracker['mean_latency_ms']:.1f} ms (sim time, payload hits to detection).",
+        "",
+        "| centroid error (base_link) | mean [m] | variance [m²] | std [mm] | skewness | thesis "
+        "Table 4.1 mean / variance |",
+        "|---|---|---|---|---|---|",
+    ]
+    for axis in AXES:
+        e = errors[axis]
+        ref = TABLE_4_1.get(axis)
+        ref_text = f"{ref['mean_m']:.3g} / {ref['var_m2']:.3g}" if ref else "—"
+        skew_text = f"{e['skewness']:.2f}" if e["skewness"] is not None else "—"
+        lines.append(
+            f"| {axis} | {e['mean_m']:.2e} | {e['var_m2']:.2e} | {e['std_m'] * 1e3:.1f} | "
+            f"{skew_text} | {ref_text} |"
+        )
+    return lines + [""]
+
+
+def estimation_table(estimation: dict) -> list[str]:
+    """Return the EKF accuracy beside hypothesis H1."""
+    rms = estimation.get("payload_rel_rms_m")
+    if not rms:
+        return []
+    mx, drone = estimation["payload_rel_max_m"], estimation["drone_rms_m"]
+    lines = [
+        f"EKF: {estimation['estimates']} estimates; NEES inside its 95 % bound for "
+        f"{estimation['nees_in_95_pct']:.1f} % of them.",
+        "",
+        "| EKF error | RMS [cm] | max [cm] | thesis H1 ±1σ bound [cm] |",
+        "|---|---|---|---|",
+    ]
+    for axis in AXES:
+        lines.append(
+            f"| payload − drone {axis} | {rms[axis] * 100:.2f} | {mx[axis] * 100:.2f} | "
+            f"{H1_BOUNDS_M['payload_rel'][axis] * 100:.1f} |"
+        )
+    lines.append(
+        f"| drone x / y / z | {drone['x'] * 100:.2f} / {drone['y'] * 100:.2f} / "
+        f"{drone['z'] * 100:.2f} | | "
+        f"{H1_BOUNDS_M['drone'] * 100:.1f} |"
+    )
+    return lines + [""]

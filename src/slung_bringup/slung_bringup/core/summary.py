@@ -1,0 +1,191 @@
+"""The ``summary.json`` of a run: step response, swing, attitude SSE, tracker, EKF, chattering.
+
+ROS-free; computed from a ``RunSeries`` (``series.load_series``) only.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+from typing import Any
+
+import numpy as np
+from scipy.stats import chi2, skew
+
+from slung_tuning.objective import chattering
+
+from .metrics import attitude_sse, step_metrics
+from .series import AXES, RunSeries
+
+
+def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str, Any] | None:
+    """Return the torque commands' total variation per second and share at the limit."""
+    if len(series.torque) < 3:
+        return None
+    dt = float(np.median(np.diff(series.torque[:, 0])))
+    c = chattering(series.torque[:, 1:4], dt, torque_limit)
+    names = ("roll", "pitch", "yaw")
+    return {
+        "torque_total_variation_per_s": dict(zip(names, c["torque_total_variation_per_s"])),
+        "torque_at_limit_share": dict(zip(names, c["torque_at_limit_share"])),
+        "torque_limit_nm": torque_limit,
+    }
+
+
+def estimation_summary(series: RunSeries) -> dict[str, Any]:
+    """Return the RMS and max errors of payload − drone and of the drone, and NEES consistency."""
+    est = series.estimates.within(series.t[0], series.t[-1])
+    if not len(est):
+        return {
+            "payload_rel_rms_m": None,
+            "payload_rel_max_m": None,
+            "drone_rms_m": None,
+            "nees_in_95_pct": None,
+        }
+    truth = series.truth_state(est.t)
+    rel_err = est.relative - series.relative_truth(est.t)
+    drone_err = est.x[:, :3] - truth[:, :3]
+    nees = np.array(
+        [(x - xt) @ np.linalg.solve(P, x - xt) for x, P, xt in zip(est.x, est.P, truth)]
+    )
+    return {
+        "payload_rel_rms_m": _per_axis(np.sqrt(np.mean(rel_err**2, axis=0))),
+        "payload_rel_max_m": _per_axis(np.max(np.abs(rel_err), axis=0)),
+        "drone_rms_m": _per_axis(np.sqrt(np.mean(drone_err**2, axis=0))),
+        "nees_in_95_pct": float(100.0 * np.mean(nees <= chi2.ppf(0.95, 10))),
+        "estimates": int(len(est)),
+    }
+
+
+def _per_axis(values: np.ndarray) -> dict[str, float]:
+    return {axis: float(values[i]) for i, axis in enumerate(AXES)}
+
+
+def tracker_summary(series: RunSeries) -> dict[str, Any]:
+    """Return frames, validity, latency and centroid error (detection − truth, base_link)."""
+    det = series.detections
+    if len(det) == 0:
+        return {
+            "frames": None,
+            "valid": None,
+            "invalid": None,
+            "mean_latency_ms": None,
+            "centroid_error": None,
+        }
+    valid = det[det[:, 2] > 0.5]
+    inside = valid[(valid[:, 0] >= series.t[0]) & (valid[:, 0] <= series.t[-1])]
+    errors = (
+        inside[:, 3:6] - series.payload_in_base_link(inside[:, 0])
+        if len(inside)
+        else np.zeros((0, 3))
+    )
+    stats = (
+        {
+            axis: {
+                "mean_m": float(np.mean(errors[:, i])),
+                "var_m2": float(np.var(errors[:, i])),
+                "std_m": float(np.std(errors[:, i])),
+                "skewness": float(skew(errors[:, i])) if len(errors) > 2 else None,
+            }
+            for i, axis in enumerate(AXES)
+        }
+        if len(errors)
+        else None
+    )
+    return {
+        "frames": int(len(det)),
+        "valid": int(len(valid)),
+        "invalid": int(len(det) - len(valid)),
+        "mean_latency_ms": float(np.mean(det[:, 1] - det[:, 0]) * 1e3),
+        "centroid_error": stats,
+    }
+
+
+def payload_steps(
+    series: RunSeries, step_time: float
+) -> dict[str, tuple[float, float, float] | None]:
+    """Return (initial, target, step time) of the payload per axis, from the setpoint schedule."""
+    cable = float(np.median(np.linalg.norm(series.payload - series.drone, axis=1)))
+    steps: dict[str, tuple[float, float, float] | None] = {axis: None for axis in AXES}
+    if not series.setpoints:  # no trajectory (the pendulum rig): no step response
+        return steps
+    final = series.setpoints[-1][1]
+    for i, axis in enumerate(AXES):
+        target = final[i] - (cable if axis == "z" else 0.0)
+        initial = series.payload[0, i]
+        if abs(target - initial) < 1e-3:
+            steps[axis] = None
+            continue
+        changes = [
+            t
+            for (t, v), (_, prev) in zip(series.setpoints[1:], series.setpoints[:-1])
+            if v[i] != prev[i]
+        ]
+        start = (
+            changes[-1] if changes else (series.setpoints[0][0] if series.setpoints else step_time)
+        )
+        steps[axis] = (initial, target, start)
+    return steps
+
+
+def summarize(
+    series: RunSeries, step_time: float = 5.0, extra: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Return the ``summary.json`` mapping (its keys are documented in docs/architecture.md)."""
+    meta = series.metadata
+    plant = series.diagnostics.get("plant", {})
+    payload = {}
+    for axis, step in payload_steps(series, step_time).items():
+        payload[axis] = {
+            "settling_time_s": None,
+            "overshoot_pct": None,
+            "steady_state_error_m": None,
+        }
+        if step is not None and series.t[-1] > step[2]:
+            payload[axis] = step_metrics(
+                series.t, series.payload[:, AXES.index(axis)], *step
+            ).as_dict()
+    rate = (len(series.t) - 1) / (series.t[-1] - series.t[0]) if len(series.t) > 1 else 1.0
+    slack_events = int(np.sum(series.slack[1:] & ~series.slack[:-1]) + int(series.slack[0]))
+    sim_time = float(series.t[-1])
+    wall = float(meta["wall_time_s"]) if "wall_time_s" in meta else None
+    summary = {
+        "scenario": meta.get("scenario"),
+        "controller": meta.get("controller"),
+        "sim_time_s": sim_time,
+        "wall_time_s": wall,
+        "real_time_factor": sim_time / wall if wall else None,
+        "missed_steps": int(plant["missed_steps"]) if "missed_steps" in plant else None,
+        "payload": payload,
+        "max_swing_deg": float(np.degrees(np.max(np.abs(series.swing)))),
+        "attitude_sse": {
+            name: attitude_sse(series.rpy[:, i], rate)
+            for i, name in enumerate(("roll", "pitch", "yaw"))
+        },
+        "estimation": estimation_summary(series),
+        "tracker": tracker_summary(series),
+        "chattering": chattering_summary(series),
+        "cable_slack_events": slack_events,
+        "cable_slack_steps": int(plant["cable_slack_steps"])
+        if "cable_slack_steps" in plant
+        else None,
+        "min_cable_tension_n": float(np.min(series.tension)),
+        "seed": int(meta["seed"]) if "seed" in meta else None,
+        "bag": meta.get("bag"),
+    }
+    summary.update(extra or {})
+    return summary
+
+
+def write_summary(path: pathlib.Path, summary: dict) -> None:
+    """Write ``summary`` as JSON with NaN turned into null."""
+
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        return v
+
+    path.write_text(json.dumps(clean(summary), indent=2, sort_keys=False) + "\n")
