@@ -8,7 +8,7 @@ VENV_STAMP := $(VENV)/.slung-installed
 BUILD_STAMP := install/.slung-built
 # Run a command in the workspace environment (venv + ROS prefix + install overlay).
 IN_ENV := source tools/env.sh &&
-# A sourced /opt/ros/jazzy takes the place of the PyPI wheels (DESIGN.md §3).
+# A sourced /opt/ros/jazzy takes the place of the PyPI wheels (docs/setup.md).
 ifeq ($(ROS_DISTRO),jazzy)
 ROS_REQUIREMENTS :=
 else
@@ -65,7 +65,8 @@ bench: $(BUILD_STAMP)
 	$(IN_ENV) python bench/tune.py
 
 lint: $(VENV_STAMP)
-	$(IN_ENV) python -m compileall -q src bench tools
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 clean:
 	rm -rf build install log

@@ -1,5 +1,5 @@
 # Source me (bash): the slung environment for this workspace.
-# Uses a sourced /opt/ros/jazzy if there is one, else the ROS 2 wheels in .venv (DESIGN.md §3).
+# Uses a sourced /opt/ros/jazzy if there is one, else the ROS 2 wheels in .venv (docs/setup.md).
 _slung_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export VIRTUAL_ENV="$_slung_root/.venv"
 export PATH="$VIRTUAL_ENV/bin:$PATH"

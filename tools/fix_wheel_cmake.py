@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Repair the CMake exports of the ROS 2 PyPI wheels (DESIGN.md §3).
+"""Repair the CMake exports of the ROS 2 PyPI wheels (docs/setup.md).
 
 The wheels' exported CMake targets name the Python include directory and the numpy include
 directory of the machine that built them (``/opt/python/cpXY-cpXY/...``). CMake refuses a

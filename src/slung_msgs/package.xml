@@ -3,7 +3,7 @@
 <package format="3">
   <name>slung_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the slung drone + cable-suspended payload system (DESIGN.md §5).</description>
+  <description>Interfaces of the slung drone + cable-suspended payload system.</description>
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 

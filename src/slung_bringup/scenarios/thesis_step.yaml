@@ -1,4 +1,4 @@
-# Our reconstruction of thesis fig. 6.8 (REFERENCE.md "The thesis_step scenario"):
+# Our reconstruction of thesis fig. 6.8 (docs/thesis-reference.md, "The thesis_step scenario"):
 # drone at rest at (0, 0, 1.1) m ENU with the payload hanging 1.0 m below it; z setpoint 1.3 m
 # from t = 0 (the climb); x and y step from 0 to 1.0 m at t = 5 s; 30 s at 1 kHz, lockstep.
 name: thesis_step

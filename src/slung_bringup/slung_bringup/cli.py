@@ -1,4 +1,4 @@
-"""``slung``: the command line of the workspace (DESIGN.md §6 "Bringup").
+"""``slung``: the command line of the workspace (docs/architecture.md, "Command line").
 
 slung run SCENARIO [--out DIR] [--set key=value ...] [--composed | --isolated]
 slung report BAG [--out DIR]

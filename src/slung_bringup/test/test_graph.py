@@ -4,12 +4,25 @@ from __future__ import annotations
 
 import json
 
+import matplotlib.image
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+import numpy as np
 import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
+
+
+def stamp(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def assert_figure(path, shape):
+    """Check that a PNG has ``shape`` (rows, columns) pixels and is not blank."""
+    image = matplotlib.image.imread(path)
+    assert image.shape[:2] == shape
+    assert (image[..., :3].std(axis=(0, 1)) > 0.01).all()
 
 
 @pytest.fixture(scope="module")
@@ -37,18 +50,16 @@ def test_the_drone_climbs_and_holds(runs):
         summary["tracker"]["frames"] >= 29
         and summary["tracker"]["valid"] == summary["tracker"]["frames"]
     )
-    for key in (
-        "scenario",
-        "controller",
-        "real_time_factor",
-        "max_swing_deg",
-        "attitude_sse",
-        "estimation",
-        "tracker",
-        "cable_slack_events",
-        "bag",
-    ):
-        assert key in summary
+    # the summary's counts and identity agree with the bag itself, read independently of it
+    counts = {}
+    for item in read_bag(runs[0] / "bag"):
+        counts[item.topic] = counts.get(item.topic, 0) + 1
+    assert summary["tracker"]["frames"] == counts["/slung/payload/detection"]
+    assert summary["estimation"]["estimates"] == counts["/slung/estimate"]
+    assert summary["scenario"] == "thesis_step" and summary["controller"] == "io"
+    assert summary["seed"] == 3 and summary["cable_slack_events"] == 0
+    assert summary["bag"] == str(runs[0] / "bag")
+    assert 0.0 < summary["max_swing_deg"] < 5.0  # a 0.2 m climb barely swings the payload
 
 
 def test_bag_reads_back_completely_with_rosbags_and_mcap_ros2(runs):
@@ -90,7 +101,7 @@ def test_report_rebuilds_from_the_bag(runs, tmp_path):
     rebuilt = json.loads((tmp_path / "summary.json").read_text())
     assert rebuilt == original
     assert (tmp_path / "report.md").read_text().count("thesis Table 7.1") == 1
-    assert (tmp_path / "payload_x.png").stat().st_size > 1000
+    assert_figure(tmp_path / "payload_x.png", (360, 720))
 
 
 def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
@@ -143,5 +154,20 @@ def test_smc_flies_the_graph_and_reports_chattering(tmp_path):
     )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["controller"] == "smc" and summary["missed_steps"] == 0
+    # total variation per second of the torque commands, recomputed from the bag's wrench_cmd
+    torque = np.array(
+        [
+            (
+                stamp(m.msg.header),
+                m.msg.wrench.torque.x,
+                m.msg.wrench.torque.y,
+                m.msg.wrench.torque.z,
+            )
+            for m in read_bag(tmp_path / "bag", ["/slung/wrench_cmd"])
+        ]
+    )
+    torque = torque[np.argsort(torque[:, 0], kind="stable")]
+    expected = np.abs(np.diff(torque[:, 1:], axis=0)).sum(axis=0) / (torque[-1, 0] - torque[0, 0])
     variation = summary["chattering"]["torque_total_variation_per_s"]
-    assert set(variation) == {"roll", "pitch", "yaw"} and all(v >= 0.0 for v in variation.values())
+    assert [variation[a] for a in ("roll", "pitch", "yaw")] == pytest.approx(expected, rel=0.01)
+    assert min(expected) > 0.0

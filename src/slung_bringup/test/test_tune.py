@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import matplotlib.image
 import numpy as np
 import pytest
 
@@ -12,6 +13,8 @@ from slung_bringup.core.metrics import step_metrics
 from slung_bringup.core.scenario import load_scenario
 from slung_bringup.tune import load_bounds, read_gains_yaml, tuning_problem
 from slung_control.core.gains import DEFAULT_GAINS, TABLE_6_1
+
+SHORT = ["duration=4", "step_time=1", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]"]
 
 
 def test_the_problem_is_the_scenario_the_graph_flies():
@@ -51,7 +54,7 @@ def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
         assert all(lo <= start[n] <= hi for n, lo, hi in zip(names, lower, upper)), mode
 
 
-def test_tune_writes_a_gains_file_no_worse_than_the_start(tmp_path):
+def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
     out = tmp_path / "gains.yaml"
     code = main(
         [
@@ -76,14 +79,18 @@ def test_tune_writes_a_gains_file_no_worse_than_the_start(tmp_path):
     )
     assert code == 0
     info = json.loads((tmp_path / "tune.json").read_text())
-    assert (
-        info["best_cost"] <= info["initial_cost"]
-        and info["iterations"] == 2
-        and info["swarm_size"] == 6
-    )
+    assert info["iterations"] == 2 and info["swarm_size"] == 6
     mode, gains = read_gains_yaml(out)
     assert mode == "smc" and set(gains) == set(DEFAULT_GAINS["smc"].to_flat())
-    assert (tmp_path / "convergence.png").stat().st_size > 1000
+    # the written gains, flown again on their own, cost what the tuner reported for its best
+    problem = tuning_problem(load_scenario("thesis_step", SHORT), "smc")
+    names = sorted(gains)
+    flown = problem.evaluate_one(names, np.array([gains[n] for n in names]))
+    assert flown == pytest.approx(info["best_cost"], rel=1e-9)
+    assert info["history"][-1] == pytest.approx(info["best_cost"], rel=1e-12)
+    assert info["best_cost"] < info["initial_cost"]  # this seed improves on the start in 2 steps
+    image = matplotlib.image.imread(tmp_path / "convergence.png")
+    assert (image[..., :3].std(axis=(0, 1)) > 0.01).all()
     resumed = main(
         [
             "tune",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from slung_model.frames import MAP_FRAME
 from slung_msgs.msg import SlungEstimate
 from slung_ros.stamps import to_time_msg
 
@@ -12,7 +13,7 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
     """SlungEstimate of one processed estimate."""
     msg = SlungEstimate()
     msg.header.stamp = to_time_msg(e.stamp_ns)
-    msg.header.frame_id = "map"
+    msg.header.frame_id = MAP_FRAME
     msg.state = e.x.tolist()
     msg.covariance = e.P.ravel().tolist()
     rel, rel_cov = payload_relative(e, est.config.params.cable_length)

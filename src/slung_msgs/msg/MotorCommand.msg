@@ -3,7 +3,7 @@
 # header.frame_id: base_link.
 std_msgs/Header header
 
-# u1..u4 in the QDrone motor order, dimensionless in [0, 1]; motor i thrust = Kf * u_i (Kf = 5.11 N).
+# u1..u4 in the QDrone motor order, dimensionless in [0, 1]; motor i thrust = Kf * u_i (Kf: parameter kf).
 float64[4] throttle
 
 # True when the mixer clipped at least one throttle to [0, 1].

@@ -12,7 +12,7 @@ import pytest
 
 from slung_ros.executors import resolve_executable
 
-#: The executables of DESIGN.md §5 that exist so far (the list grows with the packages).
+#: The executables of docs/architecture.md.
 EXPECTED = [
     ("slung_sim", "plant"),
     ("slung_control", "controller"),

@@ -19,7 +19,7 @@ def thesis_step_problem(
     seed: int = 0,
     step: float = 1.0,
 ) -> TuningProblem:
-    """thesis_step (REFERENCE.md) with the default plant and sensors, ``mode``'s default gains."""
+    """Return thesis_step (docs/thesis-reference.md): default plant, sensors and gains."""
     trajectory = StepTrajectory(
         [Waypoint(0.0, 0.0, 0.0, 1.3), Waypoint(step_time, step, step, 1.3)]
     )

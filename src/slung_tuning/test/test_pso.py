@@ -34,7 +34,7 @@ def ours(f, bound, seed, boundary="periodic"):
 
 
 def theirs(f, bound, seed):
-    np.random.seed(seed)  # pyswarms has no seed argument (REFERENCE.md)
+    np.random.seed(seed)  # pyswarms has no seed argument
     optimizer = pyswarms.single.GlobalBestPSO(
         n_particles=SWARM,
         dimensions=DIM,

@@ -1,4 +1,4 @@
-"""The topics of the node graph (DESIGN.md §5) and how each is recorded. ROS-free."""
+"""The topics of the node graph (docs/architecture.md) and how each is recorded, ROS-free."""
 
 from __future__ import annotations
 

@@ -1,9 +1,8 @@
 """``slung_bringup recorder``: records topics raw (CDR) into a rosbag2 MCAP bag with rosbags.
 
-Parameters ``topics`` and ``types`` list what to record (defaults: the whole graph of DESIGN.md
-§5);
-relative names follow the node's namespace. The bag is closed cleanly on SIGINT/SIGTERM; if the
-process is killed, every completed chunk is already on disk (``BagWriter``).
+Parameters ``topics`` and ``types`` list what to record (defaults: the whole graph, see
+docs/architecture.md); relative names follow the node's namespace. The bag is closed cleanly on
+SIGINT/SIGTERM; if the process is killed, every completed chunk is already on disk (``BagWriter``).
 """
 
 from __future__ import annotations

@@ -26,6 +26,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
+from slung_model.frames import BASE_FRAME, MAP_FRAME
 from slung_msgs.msg import ControllerStatus
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -74,7 +75,7 @@ class ControllerNode(Node):
         }
         lockstep = self.p["lockstep"]
         self._wrench_msg = WrenchStamped()
-        self._wrench_msg.header.frame_id = "base_link"
+        self._wrench_msg.header.frame_id = BASE_FRAME
         self._wrench_pub = self.create_publisher(
             WrenchStamped, "slung/wrench_cmd", stream_qos(True)
         )
@@ -204,7 +205,7 @@ class ControllerNode(Node):
             anti_windup_active=bool(out.anti_windup),
         )
         msg.header.stamp = stamp
-        msg.header.frame_id = "map"
+        msg.header.frame_id = MAP_FRAME
         for field, values in (
             ("position_error", out.position_error),
             ("attitude_error", out.attitude_error),

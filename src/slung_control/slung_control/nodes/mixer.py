@@ -11,6 +11,7 @@ from __future__ import annotations
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 
+from slung_model.frames import BASE_FRAME
 from slung_msgs.msg import MotorCommand
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -32,7 +33,7 @@ class MixerNode(Node):
         self.mixer = build_mixer(p)
         self.counters = {"commands": 0, "saturated": 0, "rejected": 0}
         self._command = MotorCommand()
-        self._command.header.frame_id = "base_link"
+        self._command.header.frame_id = BASE_FRAME
         self._pub = self.create_publisher(MotorCommand, "slung/motor_cmd", stream_qos(True))
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0

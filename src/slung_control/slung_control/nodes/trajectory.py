@@ -13,6 +13,7 @@ import math
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 
+from slung_model.frames import MAP_FRAME
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.parameters import declare_parameters
@@ -44,7 +45,7 @@ class TrajectoryNode(Node):
     def _message(self, w: Waypoint) -> PoseStamped:
         msg = PoseStamped()
         msg.header.stamp = to_time_msg(int(round(w.time * 1e9)))
-        msg.header.frame_id = "map"
+        msg.header.frame_id = MAP_FRAME
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = w.x, w.y, w.z
         msg.pose.orientation.w, msg.pose.orientation.z = math.cos(w.yaw / 2), math.sin(w.yaw / 2)
         return msg

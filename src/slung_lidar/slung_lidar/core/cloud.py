@@ -1,7 +1,7 @@
 """The velodyne driver's PointCloud2 point layout as a numpy structured dtype, ROS-free.
 
 x, y, z, intensity: float32 at offsets 0, 4, 8, 12; ring: uint16 at 16; time: float32 at 18
-(seconds from the start of the scan); point_step 22 (REFERENCE.md "VLP-16").
+(seconds from the start of the scan); point_step 22 (docs/thesis-reference.md, "VLP-16").
 """
 
 from __future__ import annotations

@@ -1,14 +1,15 @@
 """A Velodyne VLP-16 looking at the slung payload (thesis §4.1.1), ROS-free and vectorized.
 
-Scan pattern (REFERENCE.md "VLP-16"): 16 lasers at −15…+15° in the real firing order, one firing
-cycle every 55.296 µs with 2.304 µs between lasers; the head turns at ``rpm`` (300-1200), so the
-azimuth step is rpm/60 · 360° · 55.296 µs (0.2° at 600 rpm, 1808 columns, 28.9k rays per turn).
+Scan pattern (docs/thesis-reference.md, "VLP-16"): 16 lasers at −15…+15° in the real firing order,
+one firing cycle every 55.296 µs with 2.304 µs between lasers; the head turns at ``rpm``
+(300-1200), so the azimuth step is rpm/60 · 360° · 55.296 µs (0.2° at 600 rpm, 1808 columns, 28.9k
+rays per turn).
 Point coordinates follow the Velodyne convention in ``lidar_link``:
 x = r cos ω sin α, y = r cos ω cos α, z = r sin ω (ω elevation, α azimuth, spin axis z).
 
-Mounting (thesis §4.1.1, DESIGN.md §4): the spin axis is the drone's x axis, so the beams fan
-out along x and sweep the y-z plane; lidar_link → base_link is x_l = −z_b, y_l = y_b, z_l = x_b,
-at ``mount_offset`` from the drone origin.
+Mounting (thesis §4.1.1, docs/architecture.md "Frames"): the spin axis is the drone's x axis, so
+the beams fan out along x and sweep the y-z plane; lidar_link → base_link is x_l = −z_b, y_l = y_b,
+z_l = x_b, at ``mount_offset`` from the drone origin.
 
 The scene is the payload box (its z axis along the cable, towards the drone), the cable (a thin
 cylinder) and the ground plane z = 0 of ``map``. Every firing column is cast from the drone pose
@@ -22,6 +23,7 @@ import math
 
 import numpy as np
 
+from slung_model.frames import R_BASE_LIDAR  # noqa: F401 - the mount, public here too
 from slung_model.rotations import rotation_matrices
 
 #: Elevation [deg] of laser id 0..15, which is also the firing order (VLP-16 manual).
@@ -45,8 +47,6 @@ ELEVATIONS_DEG = (
 )
 FIRING_CYCLE_S = 55.296e-6
 LASER_SPACING_S = 2.304e-6
-#: lidar_link axes expressed in base_link (columns): x_l = −z_b, y_l = y_b, z_l = x_b.
-R_BASE_LIDAR = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 
 HIT_NONE, HIT_GROUND, HIT_BOX, HIT_CABLE = 0, 1, 2, 3
 INTENSITY = {HIT_GROUND: 15.0, HIT_BOX: 90.0, HIT_CABLE: 40.0}

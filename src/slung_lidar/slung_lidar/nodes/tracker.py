@@ -11,6 +11,7 @@ from __future__ import annotations
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
+from slung_model.frames import BASE_FRAME
 from slung_msgs.msg import PayloadDetection
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -78,7 +79,7 @@ class TrackerNode(Node):
             num_clusters=d.num_clusters,
         )
         out.header.stamp = to_time_msg(scan_ns + int(round(d.time_offset * 1e9)))
-        out.header.frame_id = "base_link"
+        out.header.frame_id = BASE_FRAME
         if d.valid:
             out.centroid.x, out.centroid.y, out.centroid.z = (float(v) for v in d.centroid)
             out.covariance = d.covariance.ravel().tolist()

@@ -15,6 +15,7 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2, PointField
 
+from slung_model.frames import LIDAR_FRAME
 from slung_msgs.msg import SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -101,7 +102,7 @@ class Vlp16Node(Node):
             is_dense=True,
         )
         msg.header.stamp = to_time_msg(start_ns)
-        msg.header.frame_id = "lidar_link"
+        msg.header.frame_id = LIDAR_FRAME
         self._pub.publish(msg)
         self.counters["scans"] += 1
         self.counters["points"] = len(scan.points)

@@ -18,6 +18,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 
+from slung_model.frames import BASE_FRAME, MAP_FRAME
 from slung_msgs.msg import MotorCommand, SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -187,15 +188,15 @@ class PlantNode(Node):
         s = self.sim.sensors
         self._clock_msg = Clock()
         self._pose_msg = PoseStamped()
-        self._pose_msg.header.frame_id = "map"
+        self._pose_msg.header.frame_id = MAP_FRAME
         imu = Imu()
-        imu.header.frame_id = "base_link"
+        imu.header.frame_id = BASE_FRAME
         imu.orientation_covariance = _diagonal(s.imu_orientation_noise**2)
         imu.angular_velocity_covariance = _diagonal(s.imu_gyro_noise**2)
         imu.linear_acceleration_covariance = _diagonal(s.imu_accel_noise**2)
         self._imu_msg = imu
         self._state_msg = SlungState()
-        self._state_msg.header.frame_id = "map"
+        self._state_msg.header.frame_id = MAP_FRAME
 
     def _state_message(self, stamp) -> SlungState:
         plant = self.sim.plant
