@@ -54,9 +54,10 @@ def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
         assert all(lo <= start[n] <= hi for n, lo, hi in zip(names, lower, upper)), mode
 
 
-def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
-    out = tmp_path / "gains.yaml"
-    code = main(
+def tune_smc(out, workers: int) -> int:
+    """Run ``slung tune`` for the SMC on the SHORT flight: 6 particles, 2 iterations."""
+    overrides = [arg for setting in SHORT for arg in ("--set", setting)]
+    return main(
         [
             "tune",
             "--controller",
@@ -66,17 +67,17 @@ def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
             "--iterations",
             "2",
             "--workers",
-            "2",
-            "--set",
-            "duration=4",
-            "--set",
-            "step_time=1",
-            "--set",
-            "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]",
+            str(workers),
+            *overrides,
             "--out",
             str(out),
         ]
     )
+
+
+def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
+    out = tmp_path / "gains.yaml"
+    code = tune_smc(out, workers=2)
     assert code == 0
     info = json.loads((tmp_path / "tune.json").read_text())
     assert info["iterations"] == 2 and info["swarm_size"] == 6
@@ -91,27 +92,7 @@ def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
     assert info["best_cost"] < info["initial_cost"]  # this seed improves on the start in 2 steps
     image = matplotlib.image.imread(tmp_path / "convergence.png")
     assert (image[..., :3].std(axis=(0, 1)) > 0.01).all()
-    resumed = main(
-        [
-            "tune",
-            "--controller",
-            "smc",
-            "--swarm",
-            "6",
-            "--iterations",
-            "2",
-            "--workers",
-            "1",
-            "--set",
-            "duration=4",
-            "--set",
-            "step_time=1",
-            "--set",
-            "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]",
-            "--out",
-            str(out),
-        ]
-    )
+    resumed = tune_smc(out, workers=1)
     assert (
         resumed == 0
         and json.loads((tmp_path / "tune.json").read_text())["history"] == info["history"]
