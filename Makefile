@@ -42,8 +42,8 @@ $(BUILD_STAMP): $(VENV_STAMP) $(SRC_FILES) colcon.meta
 DEMO_OUT ?= bags/demo
 
 demo: $(BUILD_STAMP)
-	./slung run thesis_step --set controller.mode=io --out $(DEMO_OUT)/thesis_step-io
-	./slung run thesis_step --set controller.mode=fo --out $(DEMO_OUT)/thesis_step-fo
+	./slung run thesis_step --set controller.mode=io --out $(DEMO_OUT)/thesis_step-io --force
+	./slung run thesis_step --set controller.mode=fo --out $(DEMO_OUT)/thesis_step-fo --force
 	./slung approx --out $(DEMO_OUT)/approx > /dev/null
 	$(IN_ENV) python tools/demo.py $(DEMO_OUT)/pendulum_rig
 	@echo

@@ -13,6 +13,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>slung_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -23,6 +24,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>slung_control</exec_depend>
   <exec_depend>slung_estimation</exec_depend>
+  <exec_depend>slung_lidar</exec_depend>
   <exec_depend>slung_model</exec_depend>
   <exec_depend>slung_ros</exec_depend>
   <exec_depend>slung_sim</exec_depend>

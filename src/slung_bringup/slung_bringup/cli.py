@@ -31,52 +31,79 @@ def _scenario_or_none(args: argparse.Namespace, command: str):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Run a scenario, record it, write summary.json, report.md and figures."""
+    """Run a scenario, record it, write summary.json, report.md and figures.
+
+    Everything is validated before anything is written; the run is recorded into a staging
+    directory beside ``--out`` and moved there only when it has ended, so a refused or failed run
+    leaves an earlier run in ``--out`` as it was, and an earlier run is replaced only with
+    ``--force``. SIGINT, SIGTERM and SIGHUP end the run cleanly: the bag is finished, the summary
+    says ``interrupted``, and the exit code is 128 + the signal's number.
+    """
+    from slung_model.parameters import ParameterRangeError
+
+    from .core.configuration import configuration_yaml, resolve_run
     from .core.thesis import DIFFERENCES_NOTE
     from .graph import annotate_bag, run_composed, run_isolated
+    from .outputs import RunDirectory
 
     scenario = _scenario_or_none(args, "run")
     if scenario is None:
         return 2
-    out = pathlib.Path(args.out or f"bags/{scenario.name}-{scenario.controller_mode}")
-    bag = out / "bag"
-    if bag.exists():
-        shutil.rmtree(bag)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        configuration = resolve_run(scenario)
+    except (ParameterRangeError, ScenarioError) as exc:
+        print(f"slung run: {exc}", file=sys.stderr)
+        return 2
+    target = RunDirectory(
+        pathlib.Path(args.out or f"bags/{scenario.name}-{scenario.controller_mode}")
+    )
+    if target.holds_run() and not args.force:
+        print(
+            f"slung run: {target.path} holds a run already; pass --force to replace it",
+            file=sys.stderr,
+        )
+        return 2
     mode = "isolated" if args.isolated else "composed"
     print(
         f"slung run: {scenario.name} ({scenario.description}), controller "
-        f"{scenario.controller_mode}, "
-        f"{scenario.duration:.1f} s, {mode}, seed {scenario.seed} -> {out}"
+        f"{scenario.controller_mode}, {scenario.duration:.1f} s, {mode}, seed {scenario.seed} "
+        f"-> {target.path}"
     )
     runner = run_isolated if args.isolated else run_composed
-    from slung_model.parameters import ParameterRangeError
-
+    staging = target.staging()
     try:
-        outcome = runner(scenario, bag, args.domain_id or _default_domain_id())
-    except (RuntimeError, ParameterRangeError, ScenarioError) as exc:
+        outcome = runner(
+            scenario,
+            staging / "bag",
+            args.domain_id or _default_domain_id(),
+            configuration_yaml(configuration),
+        )
+    except (RuntimeError, ParameterRangeError, ScenarioError, LookupError) as exc:
         print(f"slung run: {exc}", file=sys.stderr)
+        target.discard(staging)
         return 1
     annotate_bag(
-        bag,
+        staging / "bag",
         {
             "scenario": scenario.name,
             "controller": scenario.controller_mode,
             "seed": scenario.seed,
             "wall_time_s": f"{outcome.wall_time_s:.3f}",
-            "bag": str(bag),
+            "bag": str(target.path / "bag"),
             "graph": mode,
+            "interrupted": str(outcome.interrupted).lower(),
         },
     )
-    code = write_outputs(
-        bag, out, scenario.step_time, DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
-    )
+    notes = DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
+    code = write_outputs(staging / "bag", staging, scenario.step_time, notes)
+    target.replace_with(staging)
     if outcome.interrupted:
         print(
-            "slung run: interrupted; the bag holds everything up to the interruption",
+            f"slung run: interrupted by signal {outcome.signal}; the bag holds everything up "
+            f"to the interruption",
             file=sys.stderr,
         )
-        return 130
+        return 128 + outcome.signal
     return code
 
 
@@ -354,6 +381,9 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         help="ROS_DOMAIN_ID for the run (default: from the pid)",
+    )
+    run.add_argument(
+        "--force", action="store_true", help="replace a run already in --out (default: refuse)"
     )
     run.set_defaults(func=cmd_run)
     report = sub.add_parser(

@@ -192,6 +192,7 @@ def run_graph(scenario: Scenario, out: pathlib.Path, modes: tuple[str, ...]) -> 
             scenario.name,
             "--out",
             str(run_dir),
+            "--force",
         ]
         for s in sets:
             cmd += ["--set", s]

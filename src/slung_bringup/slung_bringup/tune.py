@@ -12,7 +12,6 @@ from dataclasses import dataclass, replace
 import pathlib
 import sys
 import time
-from typing import Any
 
 import numpy as np
 import yaml
@@ -24,13 +23,14 @@ from slung_control.core.config import (
     controller_parameters,
 )
 from slung_control.core.gains import DEFAULT_GAINS
-from slung_model.parameters import ParamSpec, resolve_parameters
+from slung_model.parameters import ParamSpec
 from slung_sim.core.config import PLANT_PARAMETERS, build_simulation
 from slung_sim.core.wind import WindConfig
 from slung_tuning.pso import ParticleSwarm, PsoConfig, PsoResult, SwarmState
 from slung_tuning.tuning import SwarmEvaluator, TuningProblem, step_targets
 
-from .core.scenario import Scenario, check_known, share_dirs
+from .core.configuration import node_values
+from .core.scenario import Scenario, share_dirs
 
 
 def _bounds_file() -> pathlib.Path:
@@ -55,15 +55,6 @@ def load_bounds(
     lower = np.array([float(table[n][0]) for n in names])
     upper = np.array([float(table[n][1]) for n in names])
     return names, lower, upper
-
-
-def node_values(
-    own: dict[str, Any], specs: tuple[ParamSpec, ...] | list[ParamSpec], who: str
-) -> dict[str, Any]:
-    """Return a node's parameter values as it would declare them; unknown names raise."""
-    names = {s.name for s in specs}
-    check_known(who, own, names)
-    return resolve_parameters(specs, {k: v for k, v in own.items() if k in names}, who)
 
 
 def tuning_problem(

@@ -118,14 +118,14 @@ def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
 def test_bad_override_fails_cleanly(tmp_path, capsys):
     assert (
         slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)])
-        == 1
+        == 2
     )
     assert "cable_length" in capsys.readouterr().err
 
 
 def test_a_parameter_no_node_declares_is_an_error_not_silently_ignored(tmp_path, capsys):
     assert (
-        slung(["run", "thesis_step", "--set", "controller.x_kpp=2", "--out", str(tmp_path)]) == 1
+        slung(["run", "thesis_step", "--set", "controller.x_kpp=2", "--out", str(tmp_path)]) == 2
     )
     assert "x_kpp" in capsys.readouterr().err
 

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from slung_model.parameters import ParameterRangeError
 
@@ -19,8 +24,6 @@ def make_executor(context):
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
         return SingleThreadedExecutor(context=context)
     # EventsExecutor calls faulthandler.enable(), which needs a real stderr (not a captured one)
     captured, sys.stderr = sys.stderr, sys.__stderr__
@@ -30,33 +33,126 @@ def make_executor(context):
         sys.stderr = captured
 
 
+#: The signals that end a run cleanly, as Ctrl-C does.
+ENDING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class SignalWatch:
+    """The ending signals received while ``watching_signals`` is active, first one first."""
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+
+    @property
+    def signum(self) -> int | None:
+        """The first signal received, or None."""
+        return self.received[0] if self.received else None
+
+    @property
+    def exit_code(self) -> int:
+        """The shell's convention for a process ended by that signal: 128 + its number."""
+        return 128 + (self.signum or 0)
+
+    def __bool__(self) -> bool:
+        return bool(self.received)
+
+
+@contextlib.contextmanager
+def watching_signals() -> Iterator[SignalWatch]:
+    """Note SIGINT, SIGTERM and SIGHUP instead of dying; the code that spins checks the watch.
+
+    rclpy's own handlers must be off (``SignalHandlerOptions.NO``). The handler only records the
+    signal: raising from it could land inside a callback the C++ executor is running. The code
+    that owns the executor returns to Python at least every ``poll_s`` (``spin_until_done``),
+    sees the signal and ends the run its own way (stop the plant, close the bag, summarize).
+    """
+    watch = SignalWatch()
+
+    def handler(signum, _frame) -> None:
+        watch.received.append(signum)
+
+    previous = {s: signal.signal(s, handler) for s in ENDING_SIGNALS}
+    try:
+        yield watch
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
+def spin_until_done(
+    executor,
+    node: Node,
+    done: Future | None,
+    watch: SignalWatch,
+    on_signal: Callable[[], None] | None = None,
+    on_tick: Callable[[], None] | None = None,
+    poll_s: float = 0.2,
+) -> None:
+    """Spin until ``done`` completes (forever if None) or a signal is watched.
+
+    A steady-clock timer on ``node`` looks at the watch every ``poll_s`` from inside the
+    executor (a busy EventsExecutor does not return on a timeout, so Python could not look
+    between spins); on a signal it calls ``on_signal`` once (e.g. stop the plant) and ends the
+    spin. ``on_tick`` runs at every look (progress).
+    """
+    stop = Future()
+
+    def look() -> None:
+        if on_tick is not None:
+            on_tick()
+        if watch and not stop.done():
+            if on_signal is not None:
+                on_signal()
+            stop.set_result(watch.signum)
+
+    def finish(_future=None) -> None:
+        if not stop.done():
+            stop.set_result(None)
+
+    if done is not None:
+        done.add_done_callback(finish)
+    timer = node.create_timer(poll_s, look, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    try:
+        while not (watch or stop.done()):
+            # with a finite timeout: this EventsExecutor never dispatches on an unbounded one
+            executor.spin_until_future_complete(stop, timeout_sec=1.0)
+    finally:
+        node.destroy_timer(timer)
+
+
 def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) -> int:
     """Entry point body of every executable: init, build the node, spin, shut down cleanly.
 
+    The node spins on ``make_executor``'s executor (``wall_timers`` nodes on the standard one).
     A ``ParameterRangeError`` while building the node stops it at start with the message and
-    exit code 2. Ctrl-C and external shutdown end it with exit code 0.
+    exit code 2. SIGINT, SIGTERM and SIGHUP end it cleanly (its ``destroy_node`` runs) with exit
+    code 0, and so does a node whose ``done`` future completes while ``exit_when_done`` is set
+    (the plant at the end of its duration).
     """
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = factory()
-        # the standard executor: it ends cleanly on SIGINT/SIGTERM (the EventsExecutor of this
-        # rclpy does not, so it is only used by the composed runner, which owns its loop)
-        rclpy.spin(node)
-    except ParameterRangeError as exc:
-        print(
-            f"[ERROR] [{getattr(factory, 'NODE_NAME', factory.__name__)}]: {exc}", file=sys.stderr
-        )
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
+    with watching_signals() as watch:
         try:
-            rclpy.try_shutdown()
-        except Exception:  # noqa: BLE001 - the signal handler may have shut the context down meanwhile
+            node = factory()
+            if getattr(node, "wall_timers", False):
+                executor = SingleThreadedExecutor(context=node.context)
+            else:
+                executor = make_executor(node.context)
+            executor.add_node(node)
+            done = getattr(node, "done", None) if getattr(node, "exit_when_done", False) else None
+            spin_until_done(executor, node, done, watch)
+        except ParameterRangeError as exc:
+            name = getattr(factory, "NODE_NAME", factory.__name__)
+            print(f"[ERROR] [{name}]: {exc}", file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, ExternalShutdownException):  # e.g. rclpy.shutdown() elsewhere
             pass
+        finally:
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return 0
 
 

@@ -132,3 +132,51 @@ def test_the_cli_answers_help_on_every_subcommand():
             timeout=60,
         )
         assert result.returncode == 0 and "usage: slung" in result.stdout
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_and_sighup_end_a_node_as_sigint_does(sig, tmp_path):
+    bag = tmp_path / "bag"
+    proc = _start("slung_bringup", "recorder", "-p", f"output:={bag}")
+    seen = _wait_for_line(proc, "ready", timeout=60.0)
+    assert proc.poll() is None, "".join(seen)
+    proc.send_signal(sig)
+    out, _ = proc.communicate(timeout=15)
+    assert proc.returncode == 0, "".join(seen) + out
+    assert "bag closed" in out  # destroy_node ran: the bag is finished
+    assert (bag / "metadata.yaml").exists()
+
+
+def test_the_plant_alone_exits_with_0_at_its_duration():
+    proc = _start(
+        "slung_sim",
+        "plant",
+        "-p",
+        "lockstep:=false",
+        "-p",
+        "duration:=0.5",
+        "-p",
+        "real_time_factor:=2.0",
+    )
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out
+    assert "reached duration 0.5 s" in out
+
+
+def test_keep_alive_keeps_the_plant_up_after_its_duration():
+    proc = _start(
+        "slung_sim",
+        "plant",
+        "-p",
+        "lockstep:=false",
+        "-p",
+        "duration:=0.2",
+        "-p",
+        "keep_alive:=true",
+    )
+    seen = "".join(_wait_for_line(proc, "reached duration", timeout=60.0))
+    time.sleep(1.0)
+    assert proc.poll() is None, seen  # still up a second after its duration
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=15)
+    assert proc.returncode == 0, seen + out

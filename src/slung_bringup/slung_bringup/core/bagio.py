@@ -106,6 +106,10 @@ class BagWriter:
             storage.bio.flush()
             self._chunks_flushed = chunks
 
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Store ``key: value`` in the ``custom_data`` of metadata.yaml (written at close)."""
+        self._writer.set_custom_data(key, value)
+
     def close(self) -> None:
         """Finish the file: summary, footer and metadata.yaml."""
         if self._writer is not None:

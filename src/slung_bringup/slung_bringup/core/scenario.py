@@ -80,6 +80,8 @@ class Scenario:
             own["seed"] = int(self.seed) + SEED_OFFSETS[node]
         if node == "plant":
             own["duration"] = float(self.duration)
+            # the run's recorder (and the VLP-16) must see the first state: hold the first step
+            own.setdefault("wait_for_subscribers", 1 + ("vlp16" in self.nodes))
         own["use_sim_time"] = node != "plant"
         return own
 

@@ -172,6 +172,9 @@ def summarize(
         else None,
         "min_cable_tension_n": float(np.min(series.tension)),
         "seed": int(meta["seed"]) if "seed" in meta else None,
+        "status": plant.get("stop_reason"),
+        "status_detail": plant.get("stop_detail"),
+        "interrupted": meta.get("interrupted") == "true" if "interrupted" in meta else None,
         "bag": meta.get("bag"),
     }
     summary.update(extra or {})

@@ -46,3 +46,10 @@ def import_message_class(msgtype: str):
         raise ValueError(f"message type must read 'pkg/msg/Type', got '{msgtype}'")
     module = importlib.import_module(f"{parts[0]}.{parts[1]}")
     return getattr(module, parts[2])
+
+
+#: Where a bag keeps its run's configuration (``configuration.py``): metadata.yaml's
+#: ``custom_data`` key and a latched topic.
+CUSTOM_DATA_KEY = "slung_configuration"
+PARAMETERS_TOPIC = "/slung/parameters"
+PARAMETERS_TYPE = "std_msgs/msg/String"

@@ -12,13 +12,22 @@ import pathlib
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
 
 from slung_model.parameters import ParameterRangeError, ParamSpec
 from slung_ros.executors import run_node
 from slung_ros.parameters import declare_parameters
+from slung_ros.qos import LATCHED_QOS
 
 from ..core.bagio import BagWriter, QosSpec
-from ..core.topics import GRAPH_TOPICS, import_message_class
+from ..core.topics import (
+    CUSTOM_DATA_KEY,
+    GRAPH_TOPICS,
+    PARAMETERS_TOPIC,
+    PARAMETERS_TYPE,
+    import_message_class,
+)
 
 RECORDER_PARAMETERS = (
     ParamSpec("output", "", "bag directory to create (default bags/slung-<date-time>)"),
@@ -28,6 +37,11 @@ RECORDER_PARAMETERS = (
     ),
     ParamSpec(
         "reliable", True, "subscribe reliably (lockstep); false matches best-effort publishers too"
+    ),
+    ParamSpec(
+        "configuration",
+        "",
+        "the run's configuration (YAML): recorded on /slung/parameters and in metadata.yaml",
     ),
 )
 
@@ -68,7 +82,18 @@ class RecorderNode(Node):
                 else DurabilityPolicy.VOLATILE,
             )
             self.create_subscription(cls, resolved, self._callback(resolved), qos, raw=True)
+        if p["configuration"]:
+            self._record_configuration(p["configuration"])
         self.get_logger().info(f"recorder ready: {len(p['topics'])} topics -> {self.path}")
+
+    def _record_configuration(self, text: str) -> None:
+        """Keep the run's configuration in the bag (first message, custom_data) and latch it."""
+        message = String(data=text)
+        self.writer.add_topic(PARAMETERS_TOPIC, PARAMETERS_TYPE, QosSpec(True, True, 1))
+        self.writer.write(PARAMETERS_TOPIC, 0, serialize_message(message))
+        self.writer.set_custom_data(CUSTOM_DATA_KEY, text)
+        self._parameters_pub = self.create_publisher(String, PARAMETERS_TOPIC, LATCHED_QOS)
+        self._parameters_pub.publish(message)
 
     def _callback(self, topic: str):
         clock = self.get_clock()

@@ -48,6 +48,14 @@ PLANT_PARAMETERS = (
     ),
     ParamSpec("real_time_factor", 1.0, "free-running: sim seconds per wall second", 0.01, 1000.0),
     ParamSpec("duration", 0.0, "stop advancing at this sim time [s]; 0 runs forever", 0.0, 1e7),
+    ParamSpec("keep_alive", False, "stay up after reaching duration (default: exit with 0)"),
+    ParamSpec(
+        "wait_for_subscribers",
+        0,
+        "lockstep: hold the first step until slung/state has this many subscribers (a recorder)",
+        0,
+        100,
+    ),
     ParamSpec(
         "state_rate", 100.0, "rate of slung/state [Hz] (a divisor of control_rate)", 1.0, 10000.0
     ),

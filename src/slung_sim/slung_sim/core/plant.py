@@ -21,7 +21,15 @@ SLACK_TENSION_N = -1e-6
 
 
 class PlantModelError(RuntimeError):
-    """The rigid-cable model left its domain (cable horizontal or above the drone, or NaN)."""
+    """The model left its domain (cable horizontal or above the drone, or NaN)."""
+
+    reason = "model_error"
+
+
+class PlantCrash(PlantModelError):
+    """The drone touched the ground: the run ends as a crash."""
+
+    reason = "crashed"
 
 
 @dataclass

@@ -63,8 +63,10 @@ class PlantNode(Node):
             "cable_slack_steps": 0,
             "model_errors": 0,
         }
-        self._failed = False
+        self._stop: tuple[str, str] | None = None  # (reason, detail) once the plant has ended
         self.done = Future()  # completed when the plant reaches its duration or stops on an error
+        self.exit_when_done = not self.p["keep_alive"]  # run_node: the process ends with it
+        self.wall_timers = not self._lockstep  # free-running steps on a 1 ms wall timer
         self._make_messages()
         if self._lockstep:
             self._scheduler = LockstepScheduler(
@@ -73,6 +75,9 @@ class PlantNode(Node):
                 self._advance,
                 self._finished,
                 lambda: self._publish_outputs(self.sim.outputs),
+                ready=lambda: (
+                    self._state_pub.get_subscription_count() >= self.p["wait_for_subscribers"]
+                ),
             )
         else:
             self._scheduler = FreeRunningScheduler(
@@ -122,7 +127,9 @@ class PlantNode(Node):
         return self._finished()
 
     def _finished(self) -> bool:
-        return self._failed or (self._end_ns > 0 and self.sim.plant.time_ns >= self._end_ns)
+        return self._stop is not None or (
+            self._end_ns > 0 and self.sim.plant.time_ns >= self._end_ns
+        )
 
     def _advance(self) -> None:
         if self._finished():
@@ -130,10 +137,9 @@ class PlantNode(Node):
         try:
             outputs = self.sim.step(self._throttle)
         except PlantModelError as exc:
-            self._failed = True
             self._counters["model_errors"] += 1
             self.get_logger().error(f"plant stopped: {exc}")
-            self._end("model_error")
+            self._end(exc.reason, str(exc))
             return
         self._counters["steps"] += 1
         self._counters["cable_slack_steps"] = int(self.sim.plant.slack_count)
@@ -146,13 +152,27 @@ class PlantNode(Node):
         self._publish_outputs(outputs)
         if self._finished():
             self.get_logger().info(f"reached duration {self.p['duration']} s of sim time")
-            self._end("duration")
+            self._end("completed", f"reached duration {self.p['duration']} s")
 
-    def _end(self, why: str) -> None:
+    def stop(self, reason: str = "interrupted", detail: str = "") -> None:
+        """Stop stepping now (the runner's interruption); ``done`` completes with ``reason``."""
+        if not self.done.done():
+            detail = f"{detail} at t={self.sim.plant.time:.3f} s".strip()
+            self.get_logger().info(f"plant stopped ({reason}): {detail}")
+            self._end(reason, detail)
+
+    def destroy_node(self) -> None:
+        """Report how the run ended (a signal, if nothing else ended it), then go."""
+        if self.context.ok():
+            self.stop("interrupted", "by a signal")
+        super().destroy_node()
+
+    def _end(self, reason: str, detail: str) -> None:
         """No more stepping: diagnostics out, the scheduler stopped, ``done`` completed."""
+        self._stop = (reason, detail)
         self._publish_diagnostics()
         self._scheduler.stop()
-        self.done.set_result(why)
+        self.done.set_result(reason)
 
     # Outputs -----------------------------------------------------------------------------
     def _publish_outputs(self, out: StepOutputs) -> None:
@@ -219,8 +239,9 @@ class PlantNode(Node):
 
     def _publish_diagnostics(self) -> None:
         c = self.counters
-        if self._failed:
-            level, text = Diagnostics.ERROR, "plant stopped: rigid-cable model left its domain"
+        reason, detail = self._stop or ("running", "")
+        if reason in ("model_error", "crashed"):
+            level, text = Diagnostics.ERROR, f"plant stopped ({reason}): {detail}"
         elif c["missed_steps"] or c["cable_slack_steps"] or c["rejected_commands"]:
             level, text = (
                 Diagnostics.WARN,
@@ -236,6 +257,8 @@ class PlantNode(Node):
             sim_time_s=f"{self.sim.plant.time:.3f}",
             cable_tension_n=f"{float(self.sim.plant.tension):.4f}",
             mode="lockstep" if self._lockstep else "free-running",
+            stop_reason=reason,
+            stop_detail=detail,
         )
         self._diag.publish(self.sim.plant.time_ns, level, text, values)
 

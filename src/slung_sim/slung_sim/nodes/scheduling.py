@@ -28,6 +28,7 @@ class LockstepScheduler:
         advance: Callable[[], None],
         finished: Callable[[], bool],
         republish: Callable[[], None],
+        ready: Callable[[], bool] | None = None,
     ):
         self._timeout = timeout
         self._advance = advance
@@ -38,11 +39,23 @@ class LockstepScheduler:
         self.missed = 0
         self._last_advance_wall = time.monotonic()
         self._timer = node.create_timer(timeout, self._on_timeout)
+        self._ready = ready
+        self._gate = None  # polls ``ready`` while the first command waits for it
 
     def on_command(self) -> None:
-        """Advance now: the command for the current step has arrived."""
+        """Advance now: the command for the current step has arrived (held until ``ready``)."""
+        if not self.seen_command and self._ready is not None and not self._ready():
+            if self._gate is None:
+                self._gate = self._node.create_timer(0.01, self._on_gate)
+            return
         self.seen_command = True
         self._step()
+
+    def _on_gate(self) -> None:
+        if self._ready():
+            self._node.destroy_timer(self._gate)
+            self._gate = None
+            self.on_command()
 
     def _step(self) -> None:
         self._last_advance_wall = time.monotonic()
