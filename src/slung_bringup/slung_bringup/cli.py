@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import os
 import pathlib
-import shutil
 import sys
 
 from .core.scenario import ScenarioError, load_scenario
@@ -151,43 +150,74 @@ def cmd_report(args: argparse.Namespace) -> int:
     out = pathlib.Path(args.out) if args.out else bag.parent
     out.mkdir(parents=True, exist_ok=True)
     try:
-        return write_outputs(bag, out, args.step_time)
+        return write_outputs(bag, out, _step_time(args.step_time, bag))
     except ValueError as exc:
         print(f"slung report: {exc}", file=sys.stderr)
         return 2
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    """Replay a bag's sensor topics through the estimator core; new bag + summary."""
+    """Replay a bag's sensor topics through the estimator core; new bag + summary.
+
+    The estimator is configured as the recorded run was (the bag's configuration), ``--set`` on
+    top; ``--remap FROM:=TO`` renames the bag's topics as they are read.
+    """
     from .core.scenario import parse_override
-    from .replay import replay
+    from .outputs import RunDirectory
+    from .replay import parse_remap, replay
 
     bag = pathlib.Path(args.bag)
     if not bag.exists():
         print(f"slung replay: {bag} does not exist", file=sys.stderr)
         return 2
-    overrides = {}
+    overrides: dict[str, dict] = {"ekf": {}, "tracker": {}}
     for text in args.set:
         key, value = parse_override(text)
         node, _, name = key.partition(".")
-        if node != "ekf" or not name:
-            print(f"slung replay: override '{text}' must name ekf.<parameter>", file=sys.stderr)
+        if node not in overrides or not name:
+            print(
+                f"slung replay: override '{text}' must name ekf.<parameter> or "
+                "tracker.<parameter>",
+                file=sys.stderr,
+            )
             return 2
-        overrides[name] = value
-    out = pathlib.Path(args.out or f"{bag.parent}/replay")
-    if (out / "bag").exists():
-        shutil.rmtree(out / "bag")
-    out.mkdir(parents=True, exist_ok=True)
+        overrides[node][name] = value
     try:
-        counts = replay(bag, out / "bag", overrides)
+        remap = parse_remap(args.remap)
+    except ValueError as exc:
+        print(f"slung replay: {exc}", file=sys.stderr)
+        return 2
+    target = RunDirectory(pathlib.Path(args.out or f"{bag.parent}/replay"))
+    if target.holds_run() and not args.force:
+        print(
+            f"slung replay: {target.path} holds a run already; pass --force to replace it",
+            file=sys.stderr,
+        )
+        return 2
+    staging = target.staging()
+    try:
+        counts = replay(bag, staging / "bag", overrides["ekf"], remap, overrides["tracker"])
     except (ValueError, FileNotFoundError) as exc:
         print(f"slung replay: {exc}", file=sys.stderr)
+        target.discard(staging)
         return 2
     print(
         f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> "
-        f"{out / 'bag'}"
+        f"{target.path / 'bag'}"
     )
-    return write_outputs(out / "bag", out, args.step_time)
+    code = write_outputs(staging / "bag", staging, _step_time(args.step_time, bag))
+    target.replace_with(staging)
+    return code
+
+
+def _step_time(given: float | None, bag: pathlib.Path) -> float:
+    """Return the x/y step time: ``given``, else the recorded scenario's, else 5 s."""
+    from .core.configuration import bag_configuration
+
+    if given is not None:
+        return given
+    recorded = bag_configuration(bag) or {}
+    return float(recorded.get("scenario", {}).get("step_time", 5.0))
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -391,7 +421,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     report.add_argument("bag")
     report.add_argument("--out", help="output directory (default: the bag's parent)")
-    report.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
+    report.add_argument(
+        "--step-time",
+        type=float,
+        default=None,
+        help="time of the x/y step [s] (default: the recorded scenario's)",
+    )
     report.set_defaults(func=cmd_report)
     rep = sub.add_parser(
         "replay", help="replay a bag's sensors through the estimator core (offline)"
@@ -401,7 +436,20 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--set", action="append", default=[], metavar="ekf.NAME=VALUE", help="estimator parameter"
     )
-    rep.add_argument("--step-time", type=float, default=5.0, help="time of the x/y step [s]")
+    rep.add_argument(
+        "--step-time",
+        type=float,
+        default=None,
+        help="time of the x/y step [s] (default: the recorded scenario's)",
+    )
+    rep.add_argument(
+        "--remap",
+        action="append",
+        default=[],
+        metavar="FROM:=TO",
+        help="rename a topic of the bag (e.g. /velodyne_points:=/slung/lidar/points)",
+    )
+    rep.add_argument("--force", action="store_true", help="replace a run already in --out")
     rep.set_defaults(func=cmd_replay)
     sweep = sub.add_parser(
         "sweep", help="cable-length study: qdrone_tracking for several L, error against L"

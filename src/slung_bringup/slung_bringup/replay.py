@@ -1,27 +1,40 @@
 """``slung replay BAG``: the recorded sensor topics through the estimator core, offline (no DDS).
 
 The bag's IMU, motor commands, drone poses and payload detections are fed, in log-time order, to
-the same ``EstimatorFrontEnd`` the ``ekf`` node uses, with the node's parameters (defaults, then
-``--set ekf.<name>=value``). A new bag holds every original topic except the old estimates, plus
-the new ``slung/estimate`` and ``slung/payload/relative``; its summary compares them with the
-recorded truth. A bag that cannot be read whole is read as far as it goes, with a warning.
+the same ``EstimatorFrontEnd`` the ``ekf`` node uses. Its parameters come from the run's
+configuration recorded in the bag (``core.configuration``), then ``--set ekf.<name>=value`` on
+top; a bag recorded elsewhere, without that record, gets the node's defaults and a warning.
+``remap`` renames topics as they are read (a mocap's pose topic → ``/slung/mocap/pose``); a bag
+with point clouds but no detections (a real VLP-16 driver's ``/velodyne_points`` remapped to
+``/slung/lidar/points``) is tracked first by the tracker core with the recorded (or default)
+tracker parameters. A new bag holds every original topic except the old estimates and
+configuration, plus the new estimates, relative positions (and detections) and configuration;
+its summary compares them with the recorded truth. A bag that cannot be read whole is read as far
+as it goes, with a warning.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import pathlib
+import sys
 from typing import Any
 
 from geometry_msgs.msg import PointStamped
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import String
 
 from slung_estimation.core.config import EKF_PARAMETERS, front_end
 from slung_estimation.core.estimator import EstimatorFrontEnd
 from slung_estimation.messages import estimate_message
+from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
+from slung_lidar.messages import detect, detection_message
 from slung_model.parameters import resolve_parameters
 
-from .core.bagio import BagWriter, QosSpec, read_raw, typestore
-from .core.topics import GRAPH_TOPICS
+from .core.bagio import BagWriter, QosSpec, bag_topics, read_raw, typestore
+from .core.configuration import bag_configuration, configuration_yaml, differences
+from .core.topics import CUSTOM_DATA_KEY, GRAPH_TOPICS, PARAMETERS_TOPIC, PARAMETERS_TYPE
 
 SENSOR_TYPES = (
     "sensor_msgs/msg/Imu",
@@ -29,32 +42,119 @@ SENSOR_TYPES = (
     "geometry_msgs/msg/PoseStamped",
     "slung_msgs/msg/PayloadDetection",
 )
-REPLACED = ("/slung/estimate", "/slung/payload/relative")
+DETECTION_TOPIC = "/slung/payload/detection"
+CLOUD_TOPIC = "/slung/lidar/points"
+REPLACED = ("/slung/estimate", "/slung/payload/relative", PARAMETERS_TOPIC)
 
 
-def ekf_parameters(overrides: dict[str, Any]) -> dict[str, Any]:
-    """Return the ekf node's parameter values: defaults, then checked ``overrides``."""
-    return resolve_parameters(EKF_PARAMETERS, overrides, "ekf")
+@dataclass
+class ReplayPlan:
+    """How a bag is replayed: the parameters taken and where they came from."""
+
+    ekf: dict[str, Any]
+    tracker: dict[str, Any] | None  # set when the bag's clouds are tracked anew
+    configuration: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
 
-def replay(bag: pathlib.Path, out_bag: pathlib.Path, overrides: dict[str, Any]) -> dict[str, int]:
-    """Run the estimator over ``bag`` and write ``out_bag``; returns message counts."""
+def parse_remap(texts: list[str]) -> dict[str, str]:
+    """Return ``{FROM: TO}`` of ``FROM:=TO`` texts (ROS's remapping syntax); ValueError if bad."""
+    remap = {}
+    for text in texts:
+        source, sep, target = text.partition(":=")
+        if not sep or not source or not target:
+            raise ValueError(f"remap '{text}' must read FROM:=TO")
+        remap["/" + source.lstrip("/")] = "/" + target.lstrip("/")
+    return remap
+
+
+def plan_replay(
+    bag: pathlib.Path,
+    overrides: dict[str, Any],
+    remap: dict[str, str],
+    tracker_overrides: dict[str, Any] | None = None,
+) -> ReplayPlan:
+    """Return the parameters a replay of ``bag`` uses: the recorded ones, overrides on top."""
+    tracker_overrides = tracker_overrides or {}
+    recorded = bag_configuration(bag)
+    notes = []
+    if recorded is None:
+        recorded = {"nodes": {}}
+        notes.append(
+            f"warning: {bag} carries no run configuration: the ekf (and tracker) defaults are "
+            f"used ({', '.join(f'{s.name}={s.default}' for s in EKF_PARAMETERS)})"
+        )
+    nodes = recorded.setdefault("nodes", {})
+    ekf = resolve_parameters(EKF_PARAMETERS, {**nodes.get("ekf", {}), **overrides}, "ekf")
+    taken = differences(nodes.get("ekf", {}), EKF_PARAMETERS)
+    if taken:
+        notes.append(f"ekf parameters from the bag: {_listed(taken)}")
+    if overrides:
+        notes.append(f"ekf parameters from --set: {_listed(overrides)}")
+    topics = {remap.get(t, t): msgtype for t, msgtype in bag_topics(bag).items()}
+    tracker = None
+    if DETECTION_TOPIC not in topics and topics.get(CLOUD_TOPIC) == "sensor_msgs/msg/PointCloud2":
+        tracker = resolve_parameters(
+            TRACKER_PARAMETERS, {**nodes.get("tracker", {}), **tracker_overrides}, "tracker"
+        )
+        notes.append(f"no detections in the bag: tracking {CLOUD_TOPIC} anew")
+    nodes["ekf"] = ekf
+    if tracker is not None:
+        nodes["tracker"] = tracker
+    return ReplayPlan(ekf, tracker, recorded, notes)
+
+
+def _listed(values: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in sorted(values.items()))
+
+
+def replay(
+    bag: pathlib.Path,
+    out_bag: pathlib.Path,
+    overrides: dict[str, Any],
+    remap: dict[str, str] | None = None,
+    tracker_overrides: dict[str, Any] | None = None,
+) -> dict[str, int]:
+    """Run the estimator over ``bag`` and write ``out_bag``; returns message counts.
+
+    ``overrides`` are ekf parameters, ``tracker_overrides`` the tracker's (when clouds are
+    tracked anew).
+    """
+    remap = remap or {}
+    plan = plan_replay(bag, dict(overrides), remap, tracker_overrides)
+    for note in plan.notes:
+        print(f"slung replay: {note}", file=sys.stderr)
     store = typestore()
-    front = front_end(ekf_parameters(dict(overrides)))
+    front = front_end(plan.ekf)
+    tracker = build_tracker(plan.tracker) if plan.tracker is not None else None
     writer = BagWriter(out_bag)
     known = {t.name.lstrip("/"): t.qos for t in GRAPH_TOPICS}
-    counts = {"in": 0, "estimates": 0}
+    counts = {"in": 0, "estimates": 0, "detections": 0}
     try:
+        text = configuration_yaml(plan.configuration)
+        writer.add_topic(PARAMETERS_TOPIC, PARAMETERS_TYPE, QosSpec(True, True, 1))
+        writer.write(PARAMETERS_TOPIC, 0, serialize_message(String(data=text)))
+        writer.set_custom_data(CUSTOM_DATA_KEY, text)
         writer.add_topic("/slung/estimate", "slung_msgs/msg/SlungEstimate")
         writer.add_topic("/slung/payload/relative", "geometry_msgs/msg/PointStamped")
+        if tracker is not None:
+            writer.add_topic(DETECTION_TOPIC, "slung_msgs/msg/PayloadDetection")
         for topic, msgtype, log_ns, raw in read_raw(bag):
+            topic = remap.get(topic, topic)
             counts["in"] += 1
             if topic in REPLACED:
                 continue
             if topic not in writer.counts:
                 writer.add_topic(topic, msgtype, known.get(topic.lstrip("/"), QosSpec(depth=200)))
             writer.write(topic, log_ns, raw)
-            if msgtype in SENSOR_TYPES and (
+            if tracker is not None and topic == CLOUD_TOPIC:
+                stamp, detection, _ = detect(tracker, deserialize_message(raw, PointCloud2))
+                message = detection_message(stamp, detection)
+                writer.write(DETECTION_TOPIC, log_ns, serialize_message(message))
+                counts["detections"] += 1
+                estimates = feed(front, "slung_msgs/msg/PayloadDetection", message)
+                counts["estimates"] += write_estimates(writer, front, estimates)
+            elif msgtype in SENSOR_TYPES and (
                 msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")
             ):
                 estimates = feed(front, msgtype, store.deserialize_cdr(raw, msgtype))

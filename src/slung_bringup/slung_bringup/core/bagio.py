@@ -143,6 +143,17 @@ def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterat
             )
 
 
+def bag_topics(bag: str | os.PathLike) -> dict[str, str]:
+    """Return ``{topic: type}`` of a bag (from its MCAP channels if metadata.yaml is damaged)."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(pathlib.Path(bag)) as reader:
+            return {c.topic: c.msgtype for c in reader.connections}
+    except Exception:  # noqa: BLE001 - a damaged bag: the stream still names its channels
+        return {topic: msgtype for topic, msgtype, _, _ in _stream_mcap(pathlib.Path(bag))}
+
+
 def read_raw(bag: pathlib.Path):
     """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order."""
     from rosbags.rosbag2 import Reader

@@ -11,17 +11,15 @@ from __future__ import annotations
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
-from slung_model.frames import BASE_FRAME
 from slung_msgs.msg import PayloadDetection
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
-from slung_ros.stamps import from_time_msg, to_time_msg
 
-from ..core import cloud
 from ..core.config import TRACKER_PARAMETERS, build_tracker
-from ..core.tracker import STATUS_MALFORMED, STATUS_OK, Detection
+from ..core.tracker import STATUS_OK
+from ..messages import detect, detection_message
 
 
 class TrackerNode(Node):
@@ -50,16 +48,8 @@ class TrackerNode(Node):
         self.get_logger().info(f"tracker ready: L={p['cable_length']} m, k={p['clusters']}")
 
     def _on_cloud(self, msg: PointCloud2) -> None:
-        stamp_ns = from_time_msg(msg.header.stamp)
-        fields = [cloud.FieldSpec(f.name, f.offset, f.datatype, f.count) for f in msg.fields]
-        try:
-            points = cloud.unpack(
-                bytes(msg.data), fields, msg.point_step, msg.width, msg.height, msg.is_bigendian
-            )
-            detection = self.tracker.process(points)
-        except cloud.CloudFormatError as exc:
-            self.counters["malformed"] += 1
-            detection = Detection(False, STATUS_MALFORMED, str(exc))
+        stamp_ns, detection, malformed = detect(self.tracker, msg)
+        self.counters["malformed"] += int(malformed)
         self.counters["frames"] += 1
         self.counters["valid" if detection.valid else "invalid"] += 1
         self.counters["non_finite_points"] += detection.dropped_non_finite
@@ -68,25 +58,10 @@ class TrackerNode(Node):
                 f"no detection at t={stamp_ns * 1e-9:.2f} s: {detection.detail}",
                 throttle_duration_sec=2.0,
             )
-        self._publish(stamp_ns, detection)
-
-    def _publish(self, scan_ns: int, d: Detection) -> None:
-        out = PayloadDetection(
-            valid=d.valid,
-            status=d.status,
-            detail=d.detail,
-            num_points=d.num_points,
-            num_clusters=d.num_clusters,
-        )
-        out.header.stamp = to_time_msg(scan_ns + int(round(d.time_offset * 1e9)))
-        out.header.frame_id = BASE_FRAME
-        if d.valid:
-            out.centroid.x, out.centroid.y, out.centroid.z = (float(v) for v in d.centroid)
-            out.covariance = d.covariance.ravel().tolist()
-        self._pub.publish(out)
+        self._pub.publish(detection_message(stamp_ns, detection))
         if self.counters["frames"] % 10 == 1:
-            level = Diagnostics.OK if d.status == STATUS_OK else Diagnostics.WARN
-            self._diag.publish(scan_ns, level, d.detail or "tracking", self.counters)
+            level = Diagnostics.OK if detection.status == STATUS_OK else Diagnostics.WARN
+            self._diag.publish(stamp_ns, level, detection.detail or "tracking", self.counters)
 
 
 def main(args=None) -> int:
