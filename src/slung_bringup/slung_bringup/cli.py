@@ -232,6 +232,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bag_reindex(args: argparse.Namespace) -> int:
+    """Make a bag whose recorder was killed readable again (complete MCAP, metadata.yaml)."""
+    from .core.bagio import reindex
+    from .core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
+
+    bag = pathlib.Path(args.bag)
+    if not bag.is_dir():
+        print(f"slung bag reindex: {bag} is not a bag directory", file=sys.stderr)
+        return 2
+    try:
+        count = reindex(bag, CUSTOM_DATA_KEY, PARAMETERS_TOPIC)
+    except (FileNotFoundError, ValueError, KeyError) as exc:
+        print(f"slung bag reindex: {exc}", file=sys.stderr)
+        return 2
+    print(f"slung bag reindex: {count} messages recovered into {bag} (metadata.yaml rebuilt)")
+    return 0
+
+
 def cmd_bag_info(args: argparse.Namespace) -> int:
     """Topics, types, counts and duration of a bag."""
     from rosbags.rosbag2 import Reader
@@ -463,6 +481,11 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.set_defaults(func=cmd_sweep)
     bag = sub.add_parser("bag", help="bag tools")
     bag_sub = bag.add_subparsers(dest="bag_command", required=True)
+    reindex = bag_sub.add_parser(
+        "reindex", help="rebuild a bag whose recorder was killed (as ros2 bag reindex)"
+    )
+    reindex.add_argument("bag")
+    reindex.set_defaults(func=cmd_bag_reindex)
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")
     info.add_argument("bag")
     info.set_defaults(func=cmd_bag_info)

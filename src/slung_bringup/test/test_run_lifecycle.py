@@ -175,3 +175,32 @@ def test_force_replaces_the_run_and_keeps_other_files(earlier_run):
     assert summary["bag"] == str(earlier_run / "bag")
     assert not (earlier_run / "stale.png").exists()
     assert (earlier_run / "notes.txt").read_text() == "mine, not the run's\n"
+
+
+def test_reindex_recovers_a_bag_whose_run_was_killed_with_sigkill(tmp_path):
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+
+    from slung_bringup.core.configuration import bag_configuration
+
+    out = tmp_path / "run"
+    proc = start_run(out)
+    wait_until_flying(out, proc)
+    time.sleep(1.0)
+    proc.kill()  # SIGKILL: no handler runs, the MCAP has no summary and no footer
+    proc.wait()
+    (bag,) = tmp_path.glob(".run.staging-*/bag")
+    assert not (bag / "metadata.yaml").exists()
+    with pytest.raises(Exception):  # noqa: B017 - whatever rosbags raises, it cannot read it
+        Reader(bag).open()
+    assert slung(["bag", "reindex", str(bag)]) == 0
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert reader.message_count == sum(counts.values()) > 1000
+    assert counts["/slung/parameters"] == 1
+    assert bag_configuration(bag)["scenario"]["name"] == "thesis_step"
+    with open(next(bag.glob("*.mcap")), "rb") as f:  # a complete MCAP for mcap's reader too
+        summary = make_reader(f).get_summary()
+    assert summary.statistics.message_count == sum(counts.values())
+    states = [m.msg for m in read_bag(bag, ["/slung/state"])]
+    assert len(states) == counts["/slung/state"] and states[-1].header.stamp.sec >= 1

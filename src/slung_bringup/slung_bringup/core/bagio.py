@@ -10,7 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 import os
 import pathlib
+import shutil
 import sys
+import tempfile
 from typing import Any, Iterator
 
 from rosbags.interfaces import (
@@ -89,7 +91,7 @@ class BagWriter:
         self._chunks_flushed = 0
         self.counts: dict[str, int] = {}
 
-    def add_topic(self, topic: str, msgtype: str, qos: QosSpec = QosSpec()) -> None:
+    def add_topic(self, topic: str, msgtype: str, qos: QosSpec = QosSpec()) -> None:  # noqa: B008
         """Register ``topic`` of ``msgtype`` (``pkg/msg/Type``)."""
         self._connections[topic] = self._writer.add_connection(
             topic, msgtype, typestore=typestore(), offered_qos_profiles=[qos.to_rosbags()]
@@ -172,7 +174,19 @@ def read_raw(bag: pathlib.Path):
 
 
 def _stream_mcap(bag: pathlib.Path):
-    """Yield the records of the MCAP file front to back, up to the first damaged one."""
+    """Yield the messages of the MCAP file read front to back, up to the first damaged record.
+
+    Rows are (topic, msgtype, log_time_ns, raw CDR), in log-time order.
+    """
+    for topic, msgtype, log_time, data, _ in _stream_records(bag):
+        yield topic, msgtype, log_time, data
+
+
+def _stream_records(bag: pathlib.Path) -> list[tuple[str, str, int, bytes, QosSpec]]:
+    """Return what an MCAP file holds up to its first damaged record, sorted by log time.
+
+    Rows are (topic, msgtype, log_time_ns, raw CDR, the QoS its channel was offered with).
+    """
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
@@ -186,11 +200,18 @@ def _stream_mcap(bag: pathlib.Path):
                 if isinstance(record, Schema):
                     schemas[record.id] = record.name
                 elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, record.schema_id)
+                    qos = _qos_of(record.metadata.get("offered_qos_profiles", ""))
+                    channels[record.id] = (record.topic, record.schema_id, qos)
                 elif isinstance(record, Message) and record.channel_id in channels:
-                    topic, schema_id = channels[record.channel_id]
+                    topic, schema_id, qos = channels[record.channel_id]
                     rows.append(
-                        (topic, schemas.get(schema_id, ""), record.log_time, bytes(record.data))
+                        (
+                            topic,
+                            schemas.get(schema_id, ""),
+                            record.log_time,
+                            bytes(record.data),
+                            qos,
+                        )
                     )
         except Exception as exc:  # noqa: BLE001 - truncated: keep what came before the damage
             print(
@@ -198,4 +219,51 @@ def _stream_mcap(bag: pathlib.Path):
                 file=sys.stderr,
             )
     rows.sort(key=lambda r: r[2])
-    yield from rows
+    return rows
+
+
+def _qos_of(profiles_yaml: str) -> QosSpec:
+    """Return the QosSpec of a rosbag2 ``offered_qos_profiles`` YAML text (default if empty)."""
+    import yaml
+
+    profiles = yaml.safe_load(profiles_yaml) if profiles_yaml else None
+    if not profiles:
+        return QosSpec()
+    first = profiles[0]
+    return QosSpec(
+        reliable=str(first.get("reliability", "reliable")) == "reliable",
+        transient_local=str(first.get("durability", "volatile")) == "transient_local",
+        depth=int(first.get("depth", 10)),
+    )
+
+
+def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -> int:
+    """Rebuild a bag whose writer was killed: a complete MCAP and its ``metadata.yaml``.
+
+    As ``ros2 bag reindex`` does, the bag is made readable again; because a killed MCAP also
+    lacks its summary and footer, everything the file holds up to its last complete record is
+    written anew into a complete file that replaces it (same topics, types and QoS). The run's
+    configuration, if the bag recorded one on ``configuration_topic``, goes back into
+    ``custom_data``. Returns the number of messages recovered.
+    """
+    bag = pathlib.Path(bag)
+    rows = _stream_records(bag)
+    work = pathlib.Path(tempfile.mkdtemp(prefix=f".{bag.name}.reindex-", dir=bag.parent))
+    rebuilt = work / bag.name  # the same name: the same file names inside metadata.yaml
+    writer = BagWriter(rebuilt)
+    try:
+        for topic, msgtype, log_time, data, qos in rows:
+            if topic not in writer.counts:
+                writer.add_topic(topic, msgtype, qos)
+            writer.write(topic, log_time, data)
+            if topic == configuration_topic:
+                text = typestore().deserialize_cdr(data, msgtype).data
+                writer.set_custom_data(custom_data_key, text)
+    finally:
+        writer.close()
+    for old in bag.iterdir():
+        old.unlink()
+    for new in rebuilt.iterdir():
+        os.replace(new, bag / new.name)
+    shutil.rmtree(work)
+    return len(rows)
