@@ -271,9 +271,7 @@ def _derivative_rows(
     s: Sequence[Any], thrust, torque, drone_force_ext, payload_force, params: SlungParams, sqrt
 ) -> tuple[tuple[Any, ...], Any]:
     """ẋ as a tuple of rows, and the cable tension, from the rows ``s`` of a state."""
-    qw, qx, qy, qz = s[10], s[11], s[12], s[13]
-    wx, wy, wz = s[14], s[15], s[16]
-    zbx, zby, zbz = body_z_axis(qw, qx, qy, qz)
+    zbx, zby, zbz = body_z_axis(s[10], s[11], s[12], s[13])
     drone_force = (
         thrust * zbx + drone_force_ext[0],
         thrust * zby + drone_force_ext[1],
@@ -282,6 +280,18 @@ def _derivative_rows(
     qdd, tension = translational_acceleration(
         s[0:5], s[5:10], drone_force, payload_force, params, sqrt
     )
+    dquat, domega = attitude_derivative(s, torque, params)
+    return (*s[5:10], *qdd, *dquat, *domega), tension
+
+
+def attitude_derivative(s: Sequence[Any], torque, params: SlungParams):
+    """Return (q̇, ω̇): the quaternion kinematics and Euler's equations (thesis eqs. 6.39-6.41).
+
+    ``s`` holds the state rows (10..13 quaternion, 14..16 body rates); the drone held fixed (the
+    rig) does not turn.
+    """
+    qw, qx, qy, qz = s[10], s[11], s[12], s[13]
+    wx, wy, wz = s[14], s[15], s[16]
     if params.fixed_drone:
         zero = 0.0 * wx
         dquat: tuple[Any, ...] = (zero, zero, zero, zero)
@@ -299,7 +309,7 @@ def _derivative_rows(
             (torque[1] - (ix - iz) * wz * wx) / iy,
             (torque[2] - (iy - ix) * wx * wy) / iz,
         )
-    return (*s[5:10], *qdd, *dquat, *domega), tension
+    return dquat, domega
 
 
 def state_derivative(

@@ -115,6 +115,15 @@ PHYSICAL_PARAMETERS = {
         ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
         ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
         ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
+        ParamSpec("ground_height", 0.0, "height of the ground plane in map [m]", -100.0, 100.0),
+        ParamSpec(
+            "box_size",
+            [0.2, 0.2, 0.15],
+            "payload box size x, y, z (z along the cable) [m]",
+            0.01,
+            5.0,
+            3,
+        ),
     )
 }
 

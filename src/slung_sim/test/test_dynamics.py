@@ -12,6 +12,7 @@ from scipy.special import ellipk
 from slung_model import dynamics
 from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams
+from slung_sim.core.cable import Ground
 from slung_sim.core.plant import PlantConfig, SlungPlant
 
 RIG = SlungParams(
@@ -62,7 +63,7 @@ def test_energy_is_conserved_in_free_fall_with_swing_and_zero_thrust():
         payload_relative_velocity=(-0.08, 0.06),
         angular_velocity=(0.3, -0.2, 0.5),
     )
-    plant = SlungPlant(PlantConfig(params), state)
+    plant = SlungPlant(PlantConfig(params, ground=Ground(enabled=False)), state)  # 490 m fall
     e0 = plant.energy
     energy = run(plant, 10.0, np.zeros(4), lambda p: p.energy)
     # relative to the energy of the swing itself (the part a wrong model would distort), not to the
@@ -209,12 +210,12 @@ def test_positive_yaw_torque_turns_the_drone_counter_clockwise():
     assert plant.angular_velocity[2] > 0.0
 
 
-def test_downward_acceleration_faster_than_g_flags_a_slack_cable():
+def test_thrust_pushing_the_drone_down_faster_than_g_slackens_the_cable():
     upside_down = (0.0, 1.0, 0.0, 0.0)  # 180° about x: thrust points down
-    plant = SlungPlant(PlantConfig(), dynamics.initial_state(quaternion=upside_down))
+    plant = SlungPlant(PlantConfig(), dynamics.initial_state((0, 0, 3.0), quaternion=upside_down))
     assert not plant.slack
     plant.step(np.full(4, 0.3))
-    assert plant.slack and plant.tension < 0.0
+    assert plant.slack and plant.tension == 0.0  # the cable carries nothing now
     assert plant.drone_acceleration[2] < -9.81
     run(plant, 0.01, np.full(4, 0.3))
     assert plant.slack_count == 11

@@ -157,6 +157,8 @@ def test_the_plant_alone_exits_with_0_at_its_duration():
         "duration:=0.5",
         "-p",
         "real_time_factor:=2.0",
+        "-p",
+        "fixed_drone:=true",
     )
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, out
@@ -173,6 +175,8 @@ def test_keep_alive_keeps_the_plant_up_after_its_duration():
         "duration:=0.2",
         "-p",
         "keep_alive:=true",
+        "-p",
+        "fixed_drone:=true",
     )
     seen = "".join(_wait_for_line(proc, "reached duration", timeout=60.0))
     time.sleep(1.0)

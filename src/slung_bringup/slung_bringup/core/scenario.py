@@ -39,6 +39,8 @@ SHARED_QUANTITIES = (
     "inertia_y",
     "inertia_z",
     "control_rate",
+    "ground_height",
+    "box_size",
 )
 TOP_LEVEL = ("duration", "seed", "description", "step_time", "name")
 

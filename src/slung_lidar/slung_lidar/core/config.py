@@ -21,16 +21,9 @@ VLP16_PARAMETERS = (
     ParamSpec("min_range", 0.5, "blind zone: no return closer than this [m]", 0.0, 10.0),
     ParamSpec("max_range", 100.0, "maximum range [m]", 1.0, 200.0),
     ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
-    ParamSpec(
-        "box_size",
-        [0.2, 0.2, 0.15],
-        "payload box size x, y, z (z along the cable) [m]",
-        0.01,
-        5.0,
-        3,
-    ),
+    *physical("box_size"),
     ParamSpec("cable_radius", 0.003, "cable radius [m]", 0.0, 0.1),
-    ParamSpec("ground_z", 0.0, "height of the ground plane in map [m]", -100.0, 100.0),
+    *physical("ground_height"),
     ParamSpec("seed", 1, "seed of the range noise", 0, 2**31 - 1),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
 )
@@ -41,7 +34,7 @@ def build_sensor(p: dict[str, Any]) -> tuple[Vlp16Config, SceneConfig]:
     sensor = Vlp16Config(
         p["rpm"], p["range_noise"], p["min_range"], p["max_range"], tuple(p["mount_offset"])
     )
-    scene = SceneConfig(tuple(p["box_size"]), p["cable_radius"], p["ground_z"])
+    scene = SceneConfig(tuple(p["box_size"]), p["cable_radius"], p["ground_height"])
     try:
         sensor.validate()
         scene.validate()
@@ -52,7 +45,7 @@ def build_sensor(p: dict[str, Any]) -> tuple[Vlp16Config, SceneConfig]:
 
 TRACKER_PARAMETERS = (
     *physical("cable_length"),
-    ParamSpec("box_size", [0.2, 0.2, 0.15], "payload box size x, y, z [m]", 0.01, 5.0, 3),
+    *physical("box_size"),
     ParamSpec("min_points", 10, "fewest payload returns for a valid detection", 3, 100000),
     ParamSpec("clusters", 2, "k of k-means (>= 2)", 2, 10),
     ParamSpec(

@@ -13,6 +13,7 @@ from slung_model.dynamics import SlungParams, initial_state
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_model.rotations import quaternion_from_rpy
 
+from .cable import Ground
 from .plant import PlantConfig
 from .simulation import SensorConfig, VehicleSimulation
 from .wind import WindConfig
@@ -32,7 +33,16 @@ PLANT_PARAMETERS = (
         "l_roll",
         "l_pitch",
     ),
-    *physical("inertia_x", "inertia_y", "inertia_z"),
+    *physical("inertia_x", "inertia_y", "inertia_z", "ground_height", "box_size"),
+    ParamSpec("ground_contact", True, "the payload rests on the ground, the drone crashes on it"),
+    ParamSpec("ground_friction", Ground.friction, "Coulomb friction payload-ground", 0.0, 5.0),
+    ParamSpec(
+        "cable_restitution",
+        Ground.restitution,
+        "restitution of the cable's jerk when it becomes taut again (0: inelastic)",
+        0.0,
+        1.0,
+    ),
     ParamSpec(
         "fixed_drone", False, "pendulum rig: the drone is held fixed, only the payload swings"
     ),
@@ -180,11 +190,19 @@ def build_simulation(p: dict) -> VehicleSimulation:
         inertia_z=p["inertia_z"],
         fixed_drone=p["fixed_drone"],
     )
+    ground = Ground(
+        height=p["ground_height"],
+        contact_height=0.5 * p["box_size"][2],
+        friction=p["ground_friction"],
+        restitution=p["cable_restitution"],
+        enabled=p["ground_contact"],
+    )
     config = PlantConfig(
         params,
         QDroneActuation(p["kf"], p["kt"], p["l_roll"], p["l_pitch"]),
         dt=1.0 / p["control_rate"],
         substeps=p["substeps"],
+        ground=ground,
     )
     offset = p["initial_payload_offset"]
     if math.hypot(*offset) >= 0.99 * p["cable_length"]:

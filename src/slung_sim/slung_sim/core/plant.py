@@ -16,6 +16,9 @@ from slung_model import dynamics
 from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams
 
+from . import cable
+from .cable import Ground
+
 #: A tension below this (N) flags the cable as slack; the margin only hides round-off at zero.
 SLACK_TENSION_N = -1e-6
 
@@ -40,11 +43,13 @@ class PlantConfig:
     actuation: QDroneActuation = field(default_factory=QDroneActuation)
     dt: float = 1e-3  # control period [s]; one ``step`` advances this much
     substeps: int = 1  # RK4 steps per control period
+    ground: Ground = field(default_factory=Ground)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
         self.params.validate()
         self.actuation.validate()
+        self.ground.validate()
         if not (self.dt > 0.0 and self.dt <= 0.1):
             raise ValueError(f"parameter 'dt' must be in (0, 0.1] s, got {self.dt!r}")
         if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 100):
@@ -54,7 +59,15 @@ class PlantConfig:
 
 
 class SlungPlant:
-    """Drone + payload integrated with RK4; thrust and torques from throttles (thesis eq. 6.38)."""
+    """Drone + payload integrated with RK4; thrust and torques from throttles (thesis eq. 6.38).
+
+    The cable is taut (the rigid-cable model of ``slung_model.dynamics``) or slack (both bodies
+    free, ``cable``); the payload rests on the ground rather than passing through it; the drone
+    reaching the ground raises ``PlantCrash``. A vehicle whose cable is slack keeps its free
+    state (payload height and vertical velocity added) in ``_free``, keyed by its batch column
+    (None for one vehicle); the batch steps those columns one by one with the same code as one
+    vehicle, so a batch stays equal to single plants.
+    """
 
     def __init__(self, config: PlantConfig, state: np.ndarray, hold_failed: bool = False):
         """Start the plant at ``state`` (one vehicle, or a batch (17, N)).
@@ -82,9 +95,33 @@ class SlungPlant:
         self.tension = zeros.copy() if self.batch_shape else 0.0
         self.slack = np.zeros(self.batch_shape, dtype=bool) if self.batch_shape else False
         self.slack_count = np.zeros(self.batch_shape, dtype=int) if self.batch_shape else 0
+        self._free: dict[int | None, list[float]] = {}
         self._check_state()
+        self._start_on_the_ground()
         zero = np.zeros((3, 1)) if self.batch_shape else [0.0, 0.0, 0.0]
         self._update_outputs(0.0, zero, zero)
+
+    def _columns(self) -> list[int | None]:
+        return list(range(self.batch_shape[0])) if self.batch_shape else [None]
+
+    def _column(self, state: np.ndarray, c: int | None) -> list[float]:
+        return (state if c is None else state[:, c]).tolist()
+
+    def _start_on_the_ground(self) -> None:
+        """Start a payload that would hang below the ground resting on it, the cable slack."""
+        floor = self.config.ground.payload_floor
+        params = self.config.params
+        for c in self._columns():
+            s = self._column(self.state, c)
+            if float(dynamics.payload_position(np.asarray(s), params)[2]) >= floor:
+                continue
+            free = s + [floor, 0.0]  # closer to the drone than L: the cable is slack
+            free[8] = free[9] = 0.0  # the payload at rest on the ground
+            self._free[c] = free
+        if np.any(self._crashed_columns(self.state)):
+            raise ValueError(
+                "parameter 'initial_drone_position' puts the drone at or below 'ground_height'"
+            )
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -105,41 +142,105 @@ class SlungPlant:
         """Advance one control period with throttles u1..u4 (held), external forces in map [N].
 
         Throttles must be finite; they are clipped to the physical range [0, 1].
-        Raises ``ValueError`` for non-finite inputs (the state is left untouched) and
-        ``PlantModelError`` when the rigid-cable model leaves its domain.
+        Raises ``ValueError`` for non-finite inputs (the state is left untouched),
+        ``PlantModelError`` when the model leaves its domain and ``PlantCrash`` when the drone
+        reaches the ground.
         """
-        if self.batch_shape:
-            thrust, torque, drone_f, payload_f, u = self._batch_inputs(
-                throttle, drone_force, payload_force
-            )
-        else:
-            thrust, torque, drone_f, payload_f, u = self._single_inputs(
-                throttle, drone_force, payload_force
-            )
+        batch = bool(self.batch_shape)
+        inputs = (self._batch_inputs if batch else self._single_inputs)(
+            throttle, drone_force, payload_force
+        )
+        thrust, torque, drone_f, payload_f, u = inputs
         previous = self.state
-        try:
-            if self.batch_shape:
-                with np.errstate(invalid="ignore", over="ignore"):  # NaN columns are found below
-                    state = self._integrate(previous, thrust, torque, drone_f, payload_f)
-            else:
-                state = self._integrate(previous, thrust, torque, drone_f, payload_f)
-        except ValueError as exc:  # math.sqrt of a negative number: the cable passed horizontal
-            raise PlantModelError(
-                f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}"
-            ) from exc
-        if (
-            self.hold_failed
-        ):  # failed columns go back to their last valid state: nothing left to check
-            bad = self._invalid_columns(state) | self.failed
+        state = previous.copy()
+        taut = [c for c in self._columns() if c not in self._free]
+        if taut:
+            state = self._integrate_taut(previous, thrust, torque, drone_f, payload_f)
+        for c in list(self._free):
+            self._step_free(state, c, self._inputs_of(inputs, c))
+        if not self.hold_failed:
+            self._check_drone_above_ground(state)  # before committing: the last state is kept
+        if self.hold_failed:  # failed columns go back to their last valid state: nothing to check
+            bad = self._invalid_columns(state) | self.failed | self._crashed_columns(state)
             if bad.any():
                 state[:, bad] = previous[:, bad]
+                for c in np.flatnonzero(bad):
+                    self._free.pop(int(c), None)
                 self.failed = bad
         self.state = state
         self.throttle = u
         self.step_count += 1
         if not self.hold_failed:
             self._check_state()
-        self._update_outputs(thrust, drone_f, payload_f)
+        self._update_outputs(thrust, drone_f, payload_f, taut, inputs)
+
+    def _integrate_taut(self, state, thrust, torque, drone_f, payload_f):
+        try:
+            if self.batch_shape:
+                with np.errstate(invalid="ignore", over="ignore"):  # NaN columns are found below
+                    return self._integrate(state, thrust, torque, drone_f, payload_f)
+            return self._integrate(state, thrust, torque, drone_f, payload_f)
+        except ValueError as exc:  # math.sqrt of a negative number: the cable passed horizontal
+            raise PlantModelError(
+                f"rigid-cable model left its domain at t={self.time:.3f} s: {exc}"
+            ) from exc
+
+    def _inputs_of(self, inputs, c: int | None):
+        """Return (thrust, torque, drone force, payload force) of column ``c`` as floats."""
+        thrust, torque, drone_f, payload_f, _ = inputs
+        if c is None:
+            return thrust, tuple(torque), list(drone_f), list(payload_f)
+        return (
+            float(thrust[c]),
+            tuple(float(t[c]) for t in torque),
+            [float(v) for v in np.broadcast_to(drone_f, (3, self.batch_shape[0]))[:, c]],
+            [float(v) for v in np.broadcast_to(payload_f, (3, self.batch_shape[0]))[:, c]],
+        )
+
+    def _store(self, state: np.ndarray, c: int | None, rows: list[float]) -> None:
+        if c is None:
+            state[:] = rows
+        else:
+            state[:, c] = rows
+
+    def _step_free(self, state: np.ndarray, c: int | None, inputs) -> None:
+        """One control period of a slack cable (column ``c``); taut again when it jerks."""
+        thrust, torque, drone_f, payload_f = inputs
+        params, ground = self.config.params, self.config.ground
+        h = self.config.dt / self.config.substeps
+        s = self._free[c]
+        for _ in range(self.config.substeps):
+            s = cable.free_rk4_step(s, h, thrust, torque, drone_f, payload_f, params)
+            cable.rest_on_ground(s, ground, h, payload_f, params)
+        if math.dist(s[0:3], (s[3], s[4], s[cable.ZP])) >= params.cable_length:
+            radial = cable.jerk(s, params, ground.restitution)
+            cable.rest_on_ground(s, ground, 0.0, payload_f, params)
+            if abs(radial) < 1e-9 and s[cable.ZP] < s[2]:
+                del self._free[c]
+                self._store(state, c, cable.taut_state(s))
+                return
+        self._free[c] = s
+        self._store(state, c, cable.taut_state(s))
+
+    def _go_slack(self, c: int | None, payload_force) -> None:
+        """Column ``c``'s cable goes slack (it would push, or the payload reached the ground)."""
+        params, ground = self.config.params, self.config.ground
+        free = cable.free_state(self._column(self.state, c), params)
+        cable.rest_on_ground(free, ground, self.config.dt, payload_force, params)
+        self._free[c] = free
+
+    def _crashed_columns(self, state: np.ndarray) -> np.ndarray:
+        ground = self.config.ground
+        if not ground.enabled or self.config.params.fixed_drone:
+            return np.zeros(self.batch_shape, dtype=bool)
+        return state[2] <= ground.height
+
+    def _check_drone_above_ground(self, state: np.ndarray) -> None:
+        if np.any(self._crashed_columns(state)):
+            raise PlantCrash(
+                f"the drone reached the ground (z <= {self.config.ground.height} m) at "
+                f"t={self.time:.3f} s"
+            )
 
     def _integrate(self, state, thrust, torque, drone_f, payload_f):
         """``substeps`` RK4 steps over one control period."""
@@ -193,8 +294,12 @@ class SlungPlant:
         if np.any(self.config.params.cable_length**2 - dx * dx - dy * dy <= 0.0):
             raise PlantModelError(f"payload at or above the drone at t={self.time:.3f} s")
 
-    def _update_outputs(self, thrust, drone_force, payload_force) -> None:
-        """Drone acceleration, cable tension and slack flag at the current state and held input."""
+    def _update_outputs(self, thrust, drone_force, payload_force, taut=(), inputs=None) -> None:
+        """Drone acceleration, cable tension and slack flag at the current state and held input.
+
+        The columns in ``taut`` were taut during the step: one whose cable would now push, or
+        whose payload reached the ground, goes slack here.
+        """
         batch = bool(self.batch_shape)
         s = self.state if batch else self.state.tolist()
         zb = dynamics.body_z_axis(*s[10:14])
@@ -209,8 +314,37 @@ class SlungPlant:
         )
         self.drone_acceleration = np.array(qdd[:3])
         self.tension = tension
-        self.slack = tension < SLACK_TENSION_N
+        if taut:
+            zp = s[2] - dynamics.payload_height_below_drone(self.state, self.config.params)
+            leaving = (tension < SLACK_TENSION_N) | (zp < self.config.ground.payload_floor)
+            if not batch:
+                going = [None] if leaving else []
+            else:
+                was_taut = np.zeros(self.batch_shape, dtype=bool)
+                was_taut[taut] = True
+                going = [int(c) for c in np.flatnonzero(leaving & was_taut & ~self.failed)]
+            for c in going:
+                self._go_slack(c, self._inputs_of(inputs, c)[3])
+        for c, free in self._free.items():
+            self._free_outputs(c, free, self._inputs_of(inputs, c) if inputs else None)
+        self.slack = np.zeros(self.batch_shape, dtype=bool) if batch else False
+        for c in self._free:
+            if batch:
+                self.slack[c] = True
+            else:
+                self.slack = True
         self.slack_count = self.slack_count + self.slack
+
+    def _free_outputs(self, c: int | None, free: list[float], inputs) -> None:
+        """No tension; the drone's acceleration of the free flight."""
+        thrust, torque, drone_f, payload_f = inputs or (0.0, (0.0, 0.0, 0.0), [0.0] * 3, [0.0] * 3)
+        rates = cable.free_derivative(free, thrust, torque, drone_f, payload_f, self.config.params)
+        if c is None:
+            self.drone_acceleration = np.array(rates[5:8])
+            self.tension = 0.0
+        else:
+            self.drone_acceleration[:, c] = rates[5:8]
+            self.tension[c] = 0.0
 
     # Convenience views -------------------------------------------------------------------
     @property
@@ -233,22 +367,44 @@ class SlungPlant:
         """Body rates (FLU) [rad/s]."""
         return self.state[dynamics.OMEGA_SLICE]
 
+    def _with_free(self, taut_values: np.ndarray, rows) -> np.ndarray:
+        """Return ``taut_values`` with the slack columns' values from their free states."""
+        if not self._free:
+            return taut_values
+        values = np.array(taut_values, dtype=float)
+        for c, free in self._free.items():
+            picked = [f(free) if callable(f) else free[f] for f in rows]
+            if c is None:
+                values = np.array(picked, dtype=float) if values.ndim else np.float64(picked[0])
+            else:
+                values[..., c] = picked if values.ndim > 1 else picked[0]
+        return values
+
     @property
     def payload_position(self) -> np.ndarray:
         """(xp, yp, zp) in map [m]."""
-        return dynamics.payload_position(self.state, self.config.params)
+        taut = dynamics.payload_position(self.state, self.config.params)
+        return self._with_free(taut, (3, 4, cable.ZP))
 
     @property
     def payload_velocity(self) -> np.ndarray:
         """Payload velocity in map [m/s]."""
-        return dynamics.payload_velocity(self.state, self.config.params)
+        taut = dynamics.payload_velocity(self.state, self.config.params)
+        return self._with_free(taut, (8, 9, cable.VZP))
 
     @property
     def swing_angle(self):
-        """Cable angle from the downward vertical [rad]."""
-        return dynamics.swing_angle(self.state, self.config.params)
+        """Angle of the drone → payload line from the downward vertical [rad]."""
+        taut = dynamics.swing_angle(self.state, self.config.params)
+        return self._with_free(taut, (_free_swing,))
 
     @property
     def energy(self):
         """Total mechanical energy [J]."""
-        return dynamics.mechanical_energy(self.state, self.config.params)
+        taut = dynamics.mechanical_energy(self.state, self.config.params)
+        return self._with_free(taut, (lambda free: cable.free_energy(free, self.config.params),))
+
+
+def _free_swing(free: list[float]) -> float:
+    dx, dy, dz = cable.payload_relative(free)
+    return math.atan2(math.hypot(dx, dy), -dz)

@@ -144,9 +144,8 @@ class PlantNode(Node):
         self._counters["steps"] += 1
         self._counters["cable_slack_steps"] = int(self.sim.plant.slack_count)
         if self.sim.plant.slack:
-            self.get_logger().warn(
-                f"cable slack at t={self.sim.plant.time:.3f} s (tension "
-                f"{self.sim.plant.tension:.3f} N): rigid-cable model invalid",
+            self.get_logger().info(
+                f"cable slack at t={self.sim.plant.time:.3f} s: both bodies fly free",
                 throttle_duration_sec=1.0,
             )
         self._publish_outputs(outputs)
