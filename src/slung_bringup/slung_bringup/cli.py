@@ -40,7 +40,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     """
     from slung_model.parameters import ParameterRangeError
 
-    from .core.configuration import configuration_yaml, resolve_run
+    from .core.configuration import resolve_run
     from .core.thesis import DIFFERENCES_NOTE
     from .graph import annotate_bag, run_composed, run_isolated
     from .outputs import RunDirectory
@@ -75,7 +75,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             scenario,
             staging / "bag",
             args.domain_id or _default_domain_id(),
-            configuration_yaml(configuration),
+            configuration,
         )
     except (RuntimeError, ParameterRangeError, ScenarioError, LookupError) as exc:
         print(f"slung run: {exc}", file=sys.stderr)

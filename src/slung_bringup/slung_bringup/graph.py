@@ -32,6 +32,7 @@ from slung_ros.executors import (
     watching_signals,
 )
 
+from .core.configuration import configuration_yaml, resolve_run
 from .core.scenario import NODES, Scenario, ScenarioError, check_known
 from .nodes.recorder import RecorderNode
 
@@ -80,9 +81,14 @@ def annotate_bag(bag: pathlib.Path, data: dict) -> None:
     path.write_text(yaml.safe_dump(meta, sort_keys=False))
 
 
-def _checked_node(name: str, scenario: Scenario, context):
-    """Return the scenario's node ``name``; ``ScenarioError`` for parameters it lacks."""
-    params = scenario.node_parameters(name)
+def node_parameters(configuration: dict, name: str) -> dict:
+    """Return the values node ``name`` is started with: the resolved ones, and its clock."""
+    return {**configuration["nodes"][name], "use_sim_time": name != "plant"}
+
+
+def _checked_node(name: str, configuration: dict, context):
+    """Return node ``name`` of the run; ``ScenarioError`` for parameters it lacks."""
+    params = node_parameters(configuration, name)
     node = _node_class(name)(context=context, parameter_overrides=_overrides(params))
     try:
         check_known(name, params, {k for k in params if node.has_parameter(k)})
@@ -93,13 +99,15 @@ def _checked_node(name: str, scenario: Scenario, context):
 
 
 def run_composed(
-    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: str = ""
+    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: dict | None = None
 ) -> RunOutcome:
     """All nodes in this process on one executor; returns when the plant reached the duration.
 
     SIGINT, SIGTERM and SIGHUP stop the plant; what is in flight still reaches the recorder,
-    which then closes the bag. ``configuration`` (YAML) is recorded with the run.
+    which then closes the bag. ``configuration`` (``resolve_run``'s, resolved here if None) is
+    what the nodes are started with, and it is recorded with the run.
     """
+    configuration = configuration or resolve_run(scenario)
     context = Context()
     rclpy.init(
         context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO
@@ -121,18 +129,18 @@ def run_composed(
                         "output": str(bag),
                         "use_sim_time": True,
                         "reliable": scenario.lockstep,
-                        "configuration": configuration,
+                        "configuration": configuration_yaml(configuration),
                     }
                 ),
             )
             nodes.append(recorder)
             for name in scenario.nodes:
                 if name != "plant":
-                    nodes.append(_checked_node(name, scenario, context))
+                    nodes.append(_checked_node(name, configuration, context))
             for node in nodes:
                 executor.add_node(node)
             _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
-            plant = _checked_node("plant", scenario, context)
+            plant = _checked_node("plant", configuration, context)
             nodes.append(plant)
             executor.add_node(plant)
             start = time.monotonic()
@@ -207,13 +215,14 @@ class _Children:
 
 
 def run_isolated(
-    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: str = ""
+    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: dict | None = None
 ) -> RunOutcome:
     """Run one process per node, from its ament-index executable, with a params file.
 
     The run ends when the plant process exits (it does at its duration) or on SIGINT, SIGTERM
     or SIGHUP, which reach every child as SIGINT; no child outlives the run.
     """
+    configuration = configuration or resolve_run(scenario)
     context = Context()
     rclpy.init(
         context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO
@@ -236,16 +245,16 @@ def run_isolated(
                 "output": str(bag.resolve()),
                 "use_sim_time": True,
                 "reliable": scenario.lockstep,
-                "configuration": configuration,
+                "configuration": configuration_yaml(configuration),
             }
             children.start("recorder", recorder, ("slung_bringup", "recorder"))
             others = [n for n in scenario.nodes if n != "plant"]
             for name in others:
-                children.start(name, scenario.node_parameters(name))
+                children.start(name, node_parameters(configuration, name))
             _wait_for_nodes(probe, probe_executor, {"recorder", *others}, children, watch)
             _spin_for(probe_executor, 1.0)  # discovery of every endpoint between them
             if not watch:
-                plant = children.start("plant", scenario.node_parameters("plant"))
+                plant = children.start("plant", node_parameters(configuration, "plant"))
                 start_wall = time.monotonic()
                 while plant.poll() is None and not watch:
                     probe_executor.spin_once(timeout_sec=0.1)

@@ -33,6 +33,7 @@ def plot_run(
     axes[-1].set_xlabel("sim time [s]")
     fig.suptitle(f"Drone position ({label}), cf. thesis fig. 6.9")
     files.append(_save(fig, out / "drone_position.png"))
+    files.append(plot_heights_and_tension(series, out, label))
     files += plot_tracking(series, out, label)
     files += plot_estimation(series, out, label)
     steps = payload_steps(series, step_time)
@@ -70,6 +71,34 @@ def plot_run(
     ax.legend(), ax.set_title(f"Heights in the thesis's z-down convention ({label})")
     files.append(_save(fig, out / "z_thesis_convention.png"))
     return files
+
+
+def plot_heights_and_tension(series: RunSeries, out: pathlib.Path, label: str) -> pathlib.Path:
+    """Draw the heights of drone and payload over the ground, the cable tension, slack shaded."""
+    ground = float(series.plant_parameter("ground_height"))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    top.plot(series.t, series.drone[:, 2] - ground, label="drone")
+    top.plot(series.t, series.payload[:, 2] - ground, label="payload (box centre)")
+    top.axhline(0.0, color="saddlebrown", lw=1.5, label="ground")
+    top.set_ylabel("height above ground [m]")
+    bottom.plot(series.t, series.tension, color="k", lw=0.8)
+    bottom.set_ylabel("cable tension [N]")
+    bottom.set_xlabel("sim time [s]")
+    for ax in (top, bottom):
+        ax.fill_between(
+            series.t,
+            0,
+            1,
+            where=series.slack,
+            color="orange",
+            alpha=0.3,
+            transform=ax.get_xaxis_transform(),
+            label="cable slack",
+        )
+        ax.grid(True)
+    top.legend(loc="lower right")
+    fig.suptitle(f"Heights and cable tension ({label})")
+    return _save(fig, out / "heights_tension.png")
 
 
 def plot_tracking(series: RunSeries, out: pathlib.Path, label: str) -> list[pathlib.Path]:

@@ -56,6 +56,7 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
     lines = [
         f"# {summary.get('scenario')} — controller {mode.upper()}",
         "",
+        *status_lines(summary),
         f"Sim time {summary['sim_time_s']:.2f} s, wall {_fmt(summary['wall_time_s'], ' s')}, "
         f"real-time factor {_fmt(summary['real_time_factor'])}, missed lockstep steps "
         f"{summary['missed_steps']}, cable-slack events {summary['cable_slack_events']}, seed "
@@ -73,6 +74,7 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
         f"yaw {sse['yaw']:.3g} rad².",
         "",
     ]
+    lines += ground_lines(summary)
     lines += tracker_table(summary.get("tracker") or {})
     lines += estimation_table(summary.get("estimation") or {})
     if notes:
@@ -131,3 +133,35 @@ def estimation_table(estimation: dict) -> list[str]:
         f"{H1_BOUNDS_M['drone'] * 100:.1f} |"
     )
     return lines + [""]
+
+
+def status_lines(summary: dict) -> list[str]:
+    """Return how the run ended, loudly when it did not complete."""
+    status = summary.get("status")
+    if status in (None, "completed"):
+        return []
+    detail = summary.get("status_detail") or ""
+    return [f"**The run ended early: {status}** ({detail}). Its metrics cover what was flown.", ""]
+
+
+def ground_lines(summary: dict) -> list[str]:
+    """Return the payload's clearance, ground strikes and the georeferencing error."""
+    ground = summary.get("ground")
+    if not ground:
+        return []
+    lines = [
+        f"Payload box above the ground: min {ground['payload_clearance_min_m']:.3f} m, mean "
+        f"{ground['payload_clearance_mean_m']:.3f} m; ground strikes {ground['ground_strikes']}, "
+        f"{ground['ground_contact_s']:.2f} s on the ground.",
+        "",
+    ]
+    geo = summary.get("georeferencing")
+    if geo:
+        rms = geo["rms_m"]
+        lines += [
+            f"Georeferencing (EKF payload position in map − truth, {geo['estimates']} estimates "
+            f"after the start): RMS x / y / z {rms['x'] * 100:.2f} / {rms['y'] * 100:.2f} / "
+            f"{rms['z'] * 100:.2f} cm, largest horizontal {geo['max_horizontal_m'] * 100:.2f} cm.",
+            "",
+        ]
+    return lines

@@ -12,9 +12,11 @@ import pathlib
 import numpy as np
 import yaml
 
+from slung_model.parameters import default
 from slung_model.rotations import euler_from_quaternion, rotation_matrices
 
 from .bagio import read_bag
+from .topics import PARAMETERS_TOPIC
 
 AXES = ("x", "y", "z")
 
@@ -77,6 +79,13 @@ class RunSeries:
     estimates: EstimateSeries = field(default_factory=EstimateSeries.empty)
     # stamp, τx, τy, τz of each wrench command
     torque: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    # the run's configuration (``configuration.resolve_run``), empty for a bag recorded elsewhere
+    configuration: dict = field(default_factory=dict)
+
+    def plant_parameter(self, name: str):
+        """Return the plant's value of ``name`` in this run (the shared default if unrecorded)."""
+        plant = self.configuration.get("nodes", {}).get("plant", {})
+        return plant[name] if name in plant else default(name)
 
     def _lerp(self, t: np.ndarray, values: np.ndarray) -> np.ndarray:
         return np.stack(
@@ -153,9 +162,12 @@ def _estimates(rows: list) -> EstimateSeries:
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints, detections, estimates and last diagnostics from ``bag``."""
     rows, setpoints, diagnostics, detections, estimates, torques = [], {}, {}, [], [], []
+    configuration = {}
     for item in read_bag(bag, None):
         m = item.msg
-        if item.msgtype == "geometry_msgs/msg/WrenchStamped":
+        if item.topic == PARAMETERS_TOPIC:
+            configuration = yaml.safe_load(m.data) or {}
+        elif item.msgtype == "geometry_msgs/msg/WrenchStamped":
             torques.append((_stamp(m.header), *_vector(m.wrench.torque)))
         elif item.msgtype == "slung_msgs/msg/SlungEstimate":
             estimates.append(
@@ -201,6 +213,7 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
         velocity=data[:, 14:20],
         estimates=_estimates(estimates),
         torque=np.array(sorted(torques)) if torques else np.zeros((0, 4)),
+        configuration=configuration,
     )
 
 

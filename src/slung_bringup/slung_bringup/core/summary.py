@@ -62,6 +62,44 @@ def _per_axis(values: np.ndarray) -> dict[str, float]:
     return {axis: float(values[i]) for i, axis in enumerate(AXES)}
 
 
+def ground_summary(series: RunSeries) -> dict[str, Any]:
+    """Return the payload box's clearance above the ground (min, mean) and its ground strikes.
+
+    Clearance is the height of the box's bottom above the plane; a strike is the box reaching it
+    (within 1 mm) after having been off it; ``ground_contact_s`` is the time spent on it.
+    """
+    ground = float(series.plant_parameter("ground_height"))
+    half_box = 0.5 * float(series.plant_parameter("box_size")[2])
+    clearance = series.payload[:, 2] - half_box - ground
+    contact = clearance < 1e-3
+    strikes = int(np.sum(contact[1:] & ~contact[:-1]))
+    dt = float(np.median(np.diff(series.t))) if len(series.t) > 1 else 0.0
+    return {
+        "payload_clearance_min_m": float(np.min(clearance)),
+        "payload_clearance_mean_m": float(np.mean(clearance)),
+        "ground_strikes": strikes,
+        "ground_contact_s": float(np.count_nonzero(contact) * dt),
+    }
+
+
+def georeferencing_summary(series: RunSeries, start: float) -> dict[str, Any] | None:
+    """Return the error of the EKF's payload position in map against the truth, after ``start``.
+
+    What georeferences the radar data: drone estimate + estimated payload − drone, per axis RMS
+    and the largest horizontal error.
+    """
+    est = series.estimates.within(max(series.t[0], start), series.t[-1])
+    if not len(est):
+        return None
+    truth = np.stack([np.interp(est.t, series.t, series.payload[:, i]) for i in range(3)], axis=1)
+    error = est.x[:, :3] + est.relative - truth
+    return {
+        "rms_m": _per_axis(np.sqrt(np.mean(error**2, axis=0))),
+        "max_horizontal_m": float(np.max(np.hypot(error[:, 0], error[:, 1]))),
+        "estimates": int(len(est)),
+    }
+
+
 def tracker_summary(series: RunSeries) -> dict[str, Any]:
     """Return frames, validity, latency and centroid error (detection − truth, base_link)."""
     det = series.detections
@@ -167,6 +205,8 @@ def summarize(
         "tracker": tracker_summary(series),
         "chattering": chattering_summary(series),
         "cable_slack_events": slack_events,
+        "ground": ground_summary(series),
+        "georeferencing": georeferencing_summary(series, step_time),
         "cable_slack_steps": int(plant["cable_slack_steps"])
         if "cable_slack_steps" in plant
         else None,
