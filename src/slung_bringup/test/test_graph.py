@@ -12,6 +12,7 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
+from slung_bringup.testing import WITHOUT_SENSING
 
 
 def stamp(header) -> float:
@@ -140,12 +141,7 @@ def test_smc_flies_the_graph_and_reports_chattering(tmp_path):
                 "controller.mode=smc",
                 "--set",
                 "duration=2",
-                "--set",
-                "vlp16.enabled=false",
-                "--set",
-                "tracker.enabled=false",
-                "--set",
-                "ekf.enabled=false",
+                *WITHOUT_SENSING,
                 "--out",
                 str(tmp_path),
             ]

@@ -15,6 +15,7 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.series import load_series
+from slung_bringup.testing import WITHOUT_SENSING
 
 
 def test_liftoff_stays_put_while_slack_then_lifts_and_hangs_l_below(tmp_path):
@@ -45,12 +46,7 @@ def test_a_drone_flown_into_the_ground_ends_the_run_as_a_crash(tmp_path):
                 down,
                 "--set",
                 "duration=8",
-                "--set",
-                "vlp16.enabled=false",
-                "--set",
-                "tracker.enabled=false",
-                "--set",
-                "ekf.enabled=false",
+                *WITHOUT_SENSING,
                 "--out",
                 str(tmp_path),
             ]

@@ -9,6 +9,7 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
+from slung_bringup.testing import assert_same_estimates, estimates
 
 
 @pytest.fixture(scope="module")
@@ -18,23 +19,9 @@ def recorded(tmp_path_factory):
     return out / "bag"
 
 
-def estimates(bag):
-    return [m.msg for m in read_bag(bag, ["/slung/estimate"])]
-
-
 def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
     assert slung(["replay", str(recorded), "--out", str(tmp_path)]) == 0
-    node, offline = estimates(recorded), estimates(tmp_path / "bag")
-    assert len(node) > 250
-    # the node stops with its last 0.15 s of measurements still queued; the replay flushes them
-    assert len(offline) >= len(node)
-    for a, b in zip(node, offline):
-        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (
-            b.header.stamp.sec,
-            b.header.stamp.nanosec,
-        )
-        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)
-        assert np.allclose(a.covariance, b.covariance, rtol=0, atol=1e-9)
+    assert_same_estimates(estimates(recorded), estimates(tmp_path / "bag"))
     truth_topics = {m.topic for m in read_bag(tmp_path / "bag", ["/slung/state"])}
     assert truth_topics == {"/slung/state"}
 

@@ -16,6 +16,7 @@ import yaml
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import BagWriter, read_bag, read_raw
 from slung_bringup.core.configuration import bag_configuration
+from slung_bringup.testing import assert_same_estimates, estimates
 
 NON_DEFAULT = [
     "--set",
@@ -38,21 +39,6 @@ def recorded(tmp_path_factory):
     out = tmp_path_factory.mktemp("nondefault")
     assert slung(["run", "thesis_step", *NON_DEFAULT, "--out", str(out)]) == 0
     return out / "bag"
-
-
-def estimates(bag):
-    return [m.msg for m in read_bag(bag, ["/slung/estimate"])]
-
-
-def assert_same_estimates(node, offline):
-    assert len(node) > 250 and len(offline) >= len(node)
-    for a, b in zip(node, offline):
-        assert (a.header.stamp.sec, a.header.stamp.nanosec) == (
-            b.header.stamp.sec,
-            b.header.stamp.nanosec,
-        )
-        assert np.allclose(a.state, b.state, rtol=0, atol=1e-9)
-        assert np.allclose(a.covariance, b.covariance, rtol=0, atol=1e-9)
 
 
 def test_the_bag_holds_every_nodes_resolved_parameters(recorded):

@@ -20,15 +20,9 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
+from slung_bringup.testing import WITHOUT_SENSING
 
-FAST = [
-    "--set",
-    "vlp16.enabled=false",
-    "--set",
-    "tracker.enabled=false",
-    "--set",
-    "ekf.enabled=false",
-]
+FAST = WITHOUT_SENSING
 
 
 def children_of(pid: int) -> list[int]:
