@@ -118,6 +118,7 @@ class SlungPlant:
             free = s + [floor, 0.0]  # closer to the drone than L: the cable is slack
             free[8] = free[9] = 0.0  # the payload at rest on the ground
             self._free[c] = free
+            self._store(self.state, c, cable.taut_state(free))
         if np.any(self._crashed_columns(self.state)):
             raise ValueError(
                 "parameter 'initial_drone_position' puts the drone at or below 'ground_height'"
@@ -152,10 +153,12 @@ class SlungPlant:
         )
         thrust, torque, drone_f, payload_f, u = inputs
         previous = self.state
-        state = previous.copy()
-        taut = [c for c in self._columns() if c not in self._free]
-        if taut:
+        taut = [c for c in self._columns() if c not in self._free] if self._free else None
+        if taut is None or taut:
             state = self._integrate_taut(previous, thrust, torque, drone_f, payload_f)
+            taut = taut if taut is not None else self._columns()
+        else:
+            state = previous.copy()
         for c in list(self._free):
             self._step_free(state, c, self._inputs_of(inputs, c))
         if not self.hold_failed:
@@ -236,7 +239,16 @@ class SlungPlant:
         return state[2] <= ground.height
 
     def _check_drone_above_ground(self, state: np.ndarray) -> None:
-        if np.any(self._crashed_columns(state)):
+        ground = self.config.ground
+        if self.batch_shape:
+            crashed = bool(np.any(self._crashed_columns(state)))
+        else:
+            crashed = (
+                ground.enabled
+                and not self.config.params.fixed_drone
+                and (float(state[2]) <= ground.height)
+            )
+        if crashed:
             raise PlantCrash(
                 f"the drone reached the ground (z <= {self.config.ground.height} m) at "
                 f"t={self.time:.3f} s"
@@ -315,7 +327,9 @@ class SlungPlant:
         self.drone_acceleration = np.array(qdd[:3])
         self.tension = tension
         if taut:
-            zp = s[2] - dynamics.payload_height_below_drone(self.state, self.config.params)
+            length = self.config.params.cable_length
+            dx, dy = s[3] - s[0], s[4] - s[1]
+            zp = s[2] - (np.sqrt if batch else math.sqrt)(length * length - dx * dx - dy * dy)
             leaving = (tension < SLACK_TENSION_N) | (zp < self.config.ground.payload_floor)
             if not batch:
                 going = [None] if leaving else []
