@@ -63,6 +63,7 @@ bench: $(BUILD_STAMP)
 	$(IN_ENV) python bench/lidar.py
 	$(IN_ENV) python bench/ekf.py
 	$(IN_ENV) python bench/tune.py
+	$(IN_ENV) python bench/transport.py
 
 lint: $(VENV_STAMP)
 	$(VENV)/bin/ruff check .
