@@ -116,6 +116,21 @@ def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(1.5)
 
 
+def test_composed_and_isolated_give_the_same_summary_for_the_same_seed(tmp_path):
+    """Lockstep makes the numbers independent of how the nodes are spread over processes."""
+    summaries = []
+    for layout in ("--composed", "--isolated"):
+        out = tmp_path / layout.strip("-")
+        args = ["run", "thesis_step", layout, "--set", "duration=2", "--set", "seed=4"]
+        assert slung([*args, *WITHOUT_SENSING, "--out", str(out)]) == 0
+        summary = json.loads((out / "summary.json").read_text())
+        for volatile in ("wall_time_s", "real_time_factor", "bag"):
+            summary.pop(volatile)
+        summaries.append(summary)
+    assert summaries[0] == summaries[1]
+    assert summaries[0]["sim_time_s"] == pytest.approx(2.0)
+
+
 def test_bad_override_fails_cleanly(tmp_path, capsys):
     assert (
         slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)])
