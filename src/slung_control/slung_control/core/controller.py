@@ -148,20 +148,7 @@ class CascadeController:
         torque, att_error = self._attitude(quaternion, outputs[6:9])
         torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in torque)
         zero = 0.0 * torque[0]
-        zeros = (zero, zero, zero)
-        return ControllerOutput(
-            c.hover_thrust + zero,
-            torque,
-            zeros,
-            zeros,
-            att_error,
-            zeros,
-            zeros,
-            zeros,
-            False,
-            False,
-            failsafe=True,
-        )
+        return ControllerOutput.level_hover(c.hover_thrust, torque, att_error, zero)
 
 
 def make_controller(config: ControllerConfig) -> CascadeController | SlidingModeController:

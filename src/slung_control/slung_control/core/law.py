@@ -107,6 +107,24 @@ class ControllerOutput:
     anti_windup: Any
     failsafe: bool = False
 
+    @classmethod
+    def level_hover(cls, hover_thrust, torque, attitude_error, zero) -> ControllerOutput:
+        """Return the failsafe command: hover thrust, the levelling torques, no position terms."""
+        zeros = (zero, zero, zero)
+        return cls(
+            hover_thrust + zero,
+            torque,
+            zeros,
+            zeros,
+            attitude_error,
+            zeros,
+            zeros,
+            zeros,
+            False,
+            False,
+            failsafe=True,
+        )
+
     @property
     def wrench(self) -> np.ndarray:
         """[F, τx, τy, τz] for the mixer (shape (4,) or (4, N))."""

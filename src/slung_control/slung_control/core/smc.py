@@ -169,17 +169,4 @@ class SlidingModeController:
         angles = euler_from_quaternion(*quaternion)
         zero = 0.0 * angles[0]
         torque, _, att_errors = self._attitude_torque((zero, zero, zero), angles, body_rates)
-        zeros = (zero, zero, zero)
-        return ControllerOutput(
-            c.hover_thrust + zero,
-            torque,
-            zeros,
-            zeros,
-            att_errors,
-            zeros,
-            zeros,
-            zeros,
-            False,
-            False,
-            failsafe=True,
-        )
+        return ControllerOutput.level_hover(c.hover_thrust, torque, att_errors, zero)

@@ -74,13 +74,7 @@ def front_end(p: dict) -> EstimatorFrontEnd:
 
 def estimator_config(p: dict) -> EstimatorConfig:
     """Return the core configuration of the node's parameter values (node and replay)."""
-    params = SlungParams(
-        drone_mass=p["drone_mass"],
-        payload_mass=p["payload_mass"],
-        cable_length=p["cable_length"],
-        damping=p["damping"],
-        gravity=p["gravity"],
-    )
+    params = SlungParams.from_mapping(p)  # the model's quantities the node has
     return EstimatorConfig(
         params,
         p["kf"],

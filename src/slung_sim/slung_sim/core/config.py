@@ -179,17 +179,7 @@ PLANT_PARAMETERS = (
 
 def build_simulation(p: dict) -> VehicleSimulation:
     """Return the core simulation of parameter values; ``ParameterRangeError`` if inconsistent."""
-    params = SlungParams(
-        drone_mass=p["drone_mass"],
-        payload_mass=p["payload_mass"],
-        cable_length=p["cable_length"],
-        damping=p["damping"],
-        gravity=p["gravity"],
-        inertia_x=p["inertia_x"],
-        inertia_y=p["inertia_y"],
-        inertia_z=p["inertia_z"],
-        fixed_drone=p["fixed_drone"],
-    )
+    params = SlungParams.from_mapping(p)
     ground = Ground(
         height=p["ground_height"],
         contact_height=0.5 * p["box_size"][2],
