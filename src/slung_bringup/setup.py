@@ -27,6 +27,7 @@ setup(
             "slung = slung_bringup.cli:main",
             "recorder = slung_bringup.nodes.recorder:main",
             "player = slung_bringup.nodes.player:main",
+            "container = slung_bringup.container:main",
         ],
     },
 )

@@ -1,6 +1,6 @@
 """``slung``: the command line of the workspace (docs/architecture.md, "Command line").
 
-slung run SCENARIO [--out DIR] [--set key=value ...] [--composed | --isolated]
+slung run SCENARIO [--out DIR] [--set key=value ...] [--composed | --split | --isolated]
 slung report BAG [--out DIR]
 slung bag info BAG
 slung approx [--out DIR]
@@ -42,7 +42,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from .core.configuration import resolve_run
     from .core.thesis import DIFFERENCES_NOTE
-    from .graph import annotate_bag, run_composed, run_isolated
+    from .graph import annotate_bag, default_layout, run_graph
     from .outputs import RunDirectory
 
     scenario = _scenario_or_none(args, "run")
@@ -62,16 +62,16 @@ def cmd_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    mode = "isolated" if args.isolated else "composed"
+    mode = args.layout or default_layout(scenario)
     print(
         f"slung run: {scenario.name} ({scenario.description}), controller "
         f"{scenario.controller_mode}, {scenario.duration:.1f} s, {mode}, seed {scenario.seed} "
         f"-> {target.path}"
     )
-    runner = run_isolated if args.isolated else run_composed
     staging = target.staging()
     try:
-        outcome = runner(
+        outcome = run_graph(
+            mode,
             scenario,
             staging / "bag",
             args.domain_id or _default_domain_id(),
@@ -419,10 +419,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     group = run.add_mutually_exclusive_group()
     group.add_argument(
-        "--composed", action="store_true", help="all nodes in one process, one executor (default)"
+        "--composed",
+        dest="layout",
+        action="store_const",
+        const="composed",
+        help="all nodes in one process, one executor (default without sensing nodes)",
     )
     group.add_argument(
-        "--isolated", action="store_true", help="one process per node, resolved like ros2 run"
+        "--split",
+        dest="layout",
+        action="store_const",
+        const="split",
+        help="the lockstep loop in one process, sensing, estimation and recording in another "
+        "(default with sensing nodes)",
+    )
+    group.add_argument(
+        "--isolated",
+        dest="layout",
+        action="store_const",
+        const="isolated",
+        help="one process per node, resolved like ros2 run",
     )
     run.add_argument(
         "--domain-id",

@@ -1,13 +1,17 @@
-"""Run a scenario's node graph in lockstep and record it.
+"""Run a scenario's node graph in lockstep and record it, in one of three layouts.
 
-Composed (one process, one executor) or isolated (one process per node, each resolved through the
-ament index as ``ros2 run`` does).
+- ``composed``: every node and the recorder in this process, on one executor;
+- ``split``: the lockstep loop (``LOOP_NODES``) here, the sensing chain, the estimator and the
+  recorder in one ``container`` process beside it, so that two cores work;
+- ``isolated``: one process per node, each resolved through the ament index as ``ros2 run`` does.
+
+Lockstep makes the layout invisible in the results: the same seed gives the same summary.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-import importlib
 import os
 import pathlib
 import shutil
@@ -28,13 +32,24 @@ import yaml
 from slung_ros.executors import (
     make_executor,
     resolve_executable,
+    single_threaded_blas,
     spin_until_done,
     watching_signals,
+    wind_down,
 )
 
+from .container import node_class
 from .core.configuration import configuration_yaml, resolve_run
-from .core.scenario import NODES, Scenario, ScenarioError, check_known
-from .nodes.recorder import RecorderNode
+from .core.scenario import CLOCK_READERS, NODES, Scenario, ScenarioError, check_known
+
+#: The lockstep path (plant → controller → mixer → plant) and the setpoints it follows.
+LOOP_NODES = ("plant", "controller", "mixer", "trajectory")
+LAYOUTS = ("composed", "split", "isolated")
+
+
+def default_layout(scenario: Scenario) -> str:
+    """``split`` when the scenario has nodes off the lockstep path, else ``composed``."""
+    return "split" if any(n not in LOOP_NODES for n in scenario.nodes) else "composed"
 
 
 @dataclass
@@ -51,10 +66,9 @@ class RunOutcome:
         """Whether a signal ended the run before its duration."""
         return self.signal is not None
 
-
-def _node_class(name: str):
-    module, cls = NODES[name][2].split(":")
-    return getattr(importlib.import_module(module), cls)
+    def at(self, bag: pathlib.Path) -> RunOutcome:
+        """Return this outcome, recorded into ``bag``."""
+        return dataclasses.replace(self, bag=bag)
 
 
 def _overrides(params: dict) -> list[Parameter]:
@@ -83,19 +97,41 @@ def annotate_bag(bag: pathlib.Path, data: dict) -> None:
 
 def node_parameters(configuration: dict, name: str) -> dict:
     """Return the values node ``name`` is started with: the resolved ones, and its clock."""
-    return {**configuration["nodes"][name], "use_sim_time": name != "plant"}
+    return {**configuration["nodes"][name], "use_sim_time": name in CLOCK_READERS}
 
 
 def _checked_node(name: str, configuration: dict, context):
     """Return node ``name`` of the run; ``ScenarioError`` for parameters it lacks."""
     params = node_parameters(configuration, name)
-    node = _node_class(name)(context=context, parameter_overrides=_overrides(params))
+    node = node_class(name)(context=context, parameter_overrides=_overrides(params))
     try:
         check_known(name, params, {k for k in params if node.has_parameter(k)})
     except ScenarioError:
         node.destroy_node()
         raise
     return node
+
+
+def recorder_parameters(scenario: Scenario, bag: pathlib.Path, configuration: dict) -> dict:
+    """Return the recorder's parameters for a run into ``bag``."""
+    return {
+        "output": str(bag.resolve()),
+        "use_sim_time": True,
+        "reliable": scenario.lockstep,
+        "configuration": configuration_yaml(configuration),
+    }
+
+
+def run_graph(
+    layout: str,
+    scenario: Scenario,
+    bag: pathlib.Path,
+    domain_id: int,
+    configuration: dict | None = None,
+) -> RunOutcome:
+    """Run ``scenario`` in ``layout`` (``LAYOUTS``) into ``bag``."""
+    runners = {"composed": run_composed, "split": run_split, "isolated": run_isolated}
+    return runners[layout](scenario, bag, domain_id, configuration)
 
 
 def run_composed(
@@ -108,6 +144,58 @@ def run_composed(
     what the nodes are started with, and it is recorded with the run.
     """
     configuration = configuration or resolve_run(scenario)
+    return _run_here(
+        scenario,
+        configuration,
+        domain_id,
+        ["recorder", *scenario.nodes],
+        recorder_parameters(scenario, bag, configuration),
+    ).at(bag)
+
+
+def run_split(
+    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: dict | None = None
+) -> RunOutcome:
+    """Run the lockstep loop in this process, the other nodes and the recorder in a container.
+
+    The container starts first and the plant only once its nodes are up; at the end the plant
+    stops first, then the container drains what is in flight into the bag and closes it.
+    """
+    configuration = configuration or resolve_run(scenario)
+    there = [n for n in scenario.nodes if n not in LOOP_NODES]
+    sections = {n: node_parameters(configuration, n) for n in there}
+    sections["recorder"] = recorder_parameters(scenario, bag, configuration)
+    children = _Children(domain_id)
+    try:
+        children.start_container(sections)
+        outcome = _run_here(
+            scenario,
+            configuration,
+            domain_id,
+            [n for n in scenario.nodes if n in LOOP_NODES],
+            None,
+            children,
+        )
+        children.stop()
+        children.check()
+    finally:
+        children.close()
+    return outcome.at(bag)
+
+
+def _run_here(
+    scenario: Scenario,
+    configuration: dict,
+    domain_id: int,
+    names: list[str],
+    recorder: dict | None,
+    children: _Children | None = None,
+) -> RunOutcome:
+    """Spin ``names`` (the plant last) in this process until the plant is done or a signal.
+
+    With ``children``, their nodes must be up before the plant starts.
+    """
+    single_threaded_blas()
     context = Context()
     rclpy.init(
         context=context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO
@@ -122,24 +210,27 @@ def run_composed(
     nodes = []
     with watching_signals() as watch:
         try:
-            recorder = RecorderNode(
-                context=context,
-                parameter_overrides=_overrides(
-                    {
-                        "output": str(bag),
-                        "use_sim_time": True,
-                        "reliable": scenario.lockstep,
-                        "configuration": configuration_yaml(configuration),
-                    }
-                ),
-            )
-            nodes.append(recorder)
-            for name in scenario.nodes:
-                if name != "plant":
-                    nodes.append(_checked_node(name, configuration, context))
-            for node in nodes:
+            probe = rclpy.create_node("slung_run", context=context)
+            nodes.append(probe)
+            executor.add_node(probe)
+            for name in names:
+                if name == "recorder":
+                    node = node_class(name)(
+                        context=context, parameter_overrides=_overrides(recorder)
+                    )
+                elif name != "plant":
+                    node = _checked_node(name, configuration, context)
+                else:
+                    continue
+                nodes.append(node)
                 executor.add_node(node)
-            _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
+            if children is not None:
+                _wait_for_nodes(probe, executor, children.expected, children, watch)
+                _spin_for(executor, 1.0)  # discovery of every endpoint between the processes
+            else:
+                _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
+            if watch:
+                return RunOutcome(pathlib.Path(), 0.0, 0.0, watch.signum)
             plant = _checked_node("plant", configuration, context)
             nodes.append(plant)
             executor.add_node(plant)
@@ -159,15 +250,16 @@ def run_composed(
             )
             wall = time.monotonic() - start
             sim = plant.sim.plant.time
-            _spin_for(executor, 0.3)  # drain what is in flight to the recorder
+            _spin_for(executor, 0.3)  # what is in flight reaches the nodes here
+            wind_down(executor, nodes)
         finally:
             for node in reversed(nodes):
-                node.destroy_node()  # the recorder closes its bag here
+                node.destroy_node()  # a recorder closes its bag here
             executor.shutdown()
             rclpy.try_shutdown(context=context)
     if sys.stderr.isatty():
         sys.stderr.write("\n")
-    return RunOutcome(bag, wall, sim, watch.signum)
+    return RunOutcome(pathlib.Path(), wall, sim, watch.signum)
 
 
 def _spin_for(executor, seconds: float) -> None:
@@ -176,35 +268,65 @@ def _spin_for(executor, seconds: float) -> None:
         executor.spin_once(timeout_sec=0.02)
 
 
+def _as_child() -> None:
+    """Prepare a node process before exec: its own process group, SIGINT when the runner dies.
+
+    A terminal's Ctrl-C then reaches the runner only, which stops the children in order; a runner
+    killed outright still takes its children with it (Linux's PR_SET_PDEATHSIG).
+    """
+    os.setpgid(0, 0)
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGINT)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: children outlive a killed runner
+        pass
+
+
 class _Children:
-    """The node processes of an isolated run: started from the ament index, stopped together."""
+    """The node processes of a run: started from the ament index, stopped together."""
 
     def __init__(self, domain_id: int):
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
         self.workdir = pathlib.Path(tempfile.mkdtemp(prefix="slung-run-"))
         self.procs: list[tuple[str, subprocess.Popen]] = []
+        self.expected: set[str] = set()  # the node names the children bring up
+        self._stopped = False
         self._logs: list = []
 
     def start(self, name: str, params: dict, package_executable=None) -> subprocess.Popen:
         """Start node ``name`` (``NODES``) with ``params`` in a params file."""
         package, executable = package_executable or NODES[name][:2]
-        params_file = self.workdir / f"{name}.yaml"
-        params_file.write_text(yaml.safe_dump({name: {"ros__parameters": params}}))
-        log = open(self.workdir / f"{name}.log", "w")
+        return self._popen(name, [resolve_executable(package, executable)], {name: params})
+
+    def start_container(self, sections: dict[str, dict]) -> subprocess.Popen:
+        """Start one ``container`` process with the nodes of ``sections`` (name → params)."""
+        executable = resolve_executable("slung_bringup", "container")
+        return self._popen("container", [executable, *sections], sections)
+
+    def _popen(self, label: str, command: list[str], sections: dict) -> subprocess.Popen:
+        params_file = self.workdir / f"{label}.yaml"
+        params_file.write_text(
+            yaml.safe_dump({name: {"ros__parameters": p} for name, p in sections.items()})
+        )
+        log = open(self.workdir / f"{label}.log", "w")
         self._logs.append(log)
-        cmd = [
-            resolve_executable(package, executable),
-            "--ros-args",
-            "--params-file",
-            str(params_file),
-        ]
-        proc = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT)
-        self.procs.append((name, proc))
+        cmd = [*command, "--ros-args", "--params-file", str(params_file)]
+        proc = subprocess.Popen(
+            cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=_as_child
+        )
+        self.procs.append((label, proc))
+        self.expected |= set(sections)
         return proc
 
     def check(self) -> None:
         """Raise if a node died; the plant ending with exit code 0 is the end of the run."""
-        _check_alive(self.procs, self.workdir)
+        _check_alive(self.procs, self.workdir, self._stopped)
+
+    def stop(self) -> None:
+        """SIGINT to every child (the plant first), each waited for."""
+        _stop_children(self.procs)
+        self._stopped = True
 
     def close(self) -> None:
         """Stop every child, close the logs, remove the work directory."""
@@ -241,17 +363,12 @@ def run_isolated(
     start_wall = time.monotonic()
     with watching_signals() as watch:
         try:
-            recorder = {
-                "output": str(bag.resolve()),
-                "use_sim_time": True,
-                "reliable": scenario.lockstep,
-                "configuration": configuration_yaml(configuration),
-            }
+            recorder = recorder_parameters(scenario, bag, configuration)
             children.start("recorder", recorder, ("slung_bringup", "recorder"))
             others = [n for n in scenario.nodes if n != "plant"]
             for name in others:
                 children.start(name, node_parameters(configuration, name))
-            _wait_for_nodes(probe, probe_executor, {"recorder", *others}, children, watch)
+            _wait_for_nodes(probe, probe_executor, children.expected, children, watch)
             _spin_for(probe_executor, 1.0)  # discovery of every endpoint between them
             if not watch:
                 plant = children.start("plant", node_parameters(configuration, "plant"))
@@ -283,18 +400,32 @@ def _wait_for_nodes(probe, executor, expected: set[str], children: _Children, wa
             raise RuntimeError(f"nodes did not come up: missing {missing}")
 
 
-def _stop_children(procs: list[tuple[str, subprocess.Popen]]) -> None:
-    """SIGINT to the plant first (its last diagnostics reach the recorder), then to the rest.
+#: The order in which an isolated run's processes stop: along the data flow, so that each one
+#: has taken and passed on all it got before the next one is told to stop.
+STOP_ORDER = (
+    ("plant",),
+    ("controller", "mixer", "trajectory"),
+    ("vlp16",),
+    ("tracker",),
+    ("ekf",),
+    ("recorder", "container"),
+)
 
-    Each is waited for; one that hangs for 20 s is killed.
+
+def _stop_children(procs: list[tuple[str, subprocess.Popen]]) -> None:
+    """SIGINT in waves along ``STOP_ORDER``, each waited for (the recorder last).
+
+    One that hangs for 20 s is killed; a process of a name not in the order stops with the
+    second wave.
     """
-    plant_first = sorted(procs, key=lambda item: item[0] != "plant")
-    for i, (name, proc) in enumerate(plant_first):
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        if name == "plant" or i == len(plant_first) - 1:
-            for _, waited in plant_first[: i + 1]:
-                _wait_or_kill(waited)
+    known = {name for wave in STOP_ORDER for name in wave}
+    for i, wave in enumerate(STOP_ORDER):
+        procs_now = [p for n, p in procs if n in wave or (i == 1 and n not in known)]
+        for proc in procs_now:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for proc in procs_now:
+            _wait_or_kill(proc)
 
 
 def _wait_or_kill(proc: subprocess.Popen) -> None:
@@ -305,10 +436,13 @@ def _wait_or_kill(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def _check_alive(procs, workdir: pathlib.Path) -> None:
-    """Raise if a node died; the plant ending with exit code 0 is the end of the run."""
+def _check_alive(procs, workdir: pathlib.Path, stopped: bool = False) -> None:
+    """Raise if a node died; the plant ending with exit code 0 is the end of the run.
+
+    Once ``stopped``, only a non-zero exit code is a failure.
+    """
     for name, proc in procs:
         code = proc.poll()
-        if code is not None and not (name == "plant" and code == 0):
+        if code is not None and (code != 0 or not (stopped or name == "plant")):
             log = (workdir / f"{name}.log").read_text()[-2000:]
             raise RuntimeError(f"node '{name}' exited with code {code}:\n{log}")

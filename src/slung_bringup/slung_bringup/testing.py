@@ -17,6 +17,19 @@ WITHOUT_SENSING = [
 ]
 
 
+#: Summary keys that depend on the machine and the layout, not on the seed: the wall time, and
+#: the detection latency, which in lockstep counts how far the sensing chain ran behind the loop.
+VOLATILE_KEYS = ("wall_time_s", "real_time_factor", "bag")
+
+
+def comparable(summary: dict) -> dict:
+    """``summary`` without what may differ between two runs of the same seed."""
+    out = {k: v for k, v in summary.items() if k not in VOLATILE_KEYS}
+    if isinstance(out.get("tracker"), dict):
+        out["tracker"] = {k: v for k, v in out["tracker"].items() if k != "mean_latency_ms"}
+    return out
+
+
 def estimates(bag) -> list:
     """Return the SlungEstimate messages of a bag."""
     return [m.msg for m in read_bag(bag, ["/slung/estimate"])]
@@ -25,8 +38,8 @@ def estimates(bag) -> list:
 def assert_same_estimates(node: list, offline: list, minimum: int = 250) -> None:
     """Check that ``offline`` repeats ``node`` (stamps, states, covariances to 1e-9).
 
-    The node stops with its last lag of measurements still queued; the replay flushes them, so
-    it may hold more.
+    Both flush what they still hold at the end (the node when the run winds down), so the
+    offline stream holds at least the node's.
     """
     assert len(node) > minimum and len(offline) >= len(node)
     for a, b in zip(node, offline):

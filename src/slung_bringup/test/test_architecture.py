@@ -55,6 +55,7 @@ ROSDEP_KEYS = {
     "pytest": "python3-pytest",
     "filterpy": "python3-filterpy",
     "pyswarms": "python3-pyswarms",
+    "threadpoolctl": "python3-threadpoolctl",
 }
 
 

@@ -12,7 +12,12 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
-from slung_bringup.testing import WITHOUT_SENSING
+from slung_bringup.testing import (
+    WITHOUT_SENSING,
+    assert_same_estimates,
+    comparable,
+    estimates,
+)
 
 
 def stamp(header) -> float:
@@ -90,9 +95,7 @@ def test_bag_reads_back_completely_with_rosbags_and_mcap_ros2(runs):
 
 
 def test_same_seed_same_summary(runs):
-    a, b = (json.loads((r / "summary.json").read_text()) for r in runs)
-    for volatile in ("wall_time_s", "real_time_factor", "bag"):
-        a.pop(volatile), b.pop(volatile)
+    a, b = (comparable(json.loads((r / "summary.json").read_text())) for r in runs)
     assert a == b
 
 
@@ -116,19 +119,26 @@ def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(1.5)
 
 
-def test_composed_and_isolated_give_the_same_summary_for_the_same_seed(tmp_path):
-    """Lockstep makes the numbers independent of how the nodes are spread over processes."""
-    summaries = []
-    for layout in ("--composed", "--isolated"):
-        out = tmp_path / layout.strip("-")
-        args = ["run", "thesis_step", layout, "--set", "duration=2", "--set", "seed=4"]
-        assert slung([*args, *WITHOUT_SENSING, "--out", str(out)]) == 0
-        summary = json.loads((out / "summary.json").read_text())
-        for volatile in ("wall_time_s", "real_time_factor", "bag"):
-            summary.pop(volatile)
-        summaries.append(summary)
-    assert summaries[0] == summaries[1]
-    assert summaries[0]["sim_time_s"] == pytest.approx(2.0)
+def test_every_layout_gives_the_same_summary_and_estimates_for_the_same_seed(tmp_path):
+    """Lockstep makes the numbers independent of how the nodes are spread over processes.
+
+    The whole graph, sensing chain and EKF included, composed, split (loop | sensing +
+    recording) and isolated: the same summary, and the same estimates to 1e-9.
+    """
+    summaries, streams = [], []
+    for layout in ("composed", "split", "isolated"):
+        out = tmp_path / layout
+        args = ["run", "thesis_step", f"--{layout}", "--set", "duration=3", "--set", "seed=4"]
+        assert slung([*args, "--out", str(out)]) == 0
+        summaries.append(comparable(json.loads((out / "summary.json").read_text())))
+        streams.append(estimates(out / "bag"))
+    assert summaries[0]["sim_time_s"] == pytest.approx(3.0)
+    assert summaries[0]["tracker"]["valid"] >= 29
+    assert summaries[1] == summaries[0]
+    assert summaries[2] == summaries[0]
+    assert_same_estimates(streams[0], streams[1], minimum=250)
+    assert_same_estimates(streams[0], streams[2], minimum=250)
+    assert len(streams[1]) == len(streams[2]) == len(streams[0])
 
 
 def test_bad_override_fails_cleanly(tmp_path, capsys):

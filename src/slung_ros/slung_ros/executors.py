@@ -6,15 +6,18 @@ import contextlib
 import os
 import signal
 import sys
+import time
 from typing import Callable, Iterator, Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
+from threadpoolctl import threadpool_limits
 
 from slung_model.parameters import ParameterRangeError
 
@@ -31,6 +34,16 @@ def make_executor(context):
         return EventsExecutor(context=context)
     finally:
         sys.stderr = captured
+
+
+def single_threaded_blas() -> None:
+    """Limit BLAS/LAPACK to one thread in this process (a node process; the graph runner).
+
+    A node's linear algebra is small (the EKF's 20 × 20 exponential): OpenBLAS's worker threads
+    gain nothing on it and, spinning while they wait for work, take the core the rest of the graph
+    needs (measured: ``slung run thesis_step`` split 27.2 s wall with them, 16.2 s without).
+    """
+    threadpool_limits(limits=1, user_api="blas")
 
 
 #: The signals that end a run cleanly, as Ctrl-C does.
@@ -129,20 +142,34 @@ def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) ->
     code 0, and so does a node whose ``done`` future completes while ``exit_when_done`` is set
     (the plant at the end of its duration).
     """
+    return run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[..., Node]], args: Sequence[str] | None = None) -> int:
+    """``run_node`` for several nodes composed on one executor (a component container).
+
+    Each node takes its own section of a ``--params-file`` by its name. After a signal the
+    nodes are wound down by ``wind_down``, so what was in flight when the run ended is kept.
+    """
+    single_threaded_blas()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = executor = None
+    nodes: list[Node] = []
+    executor = None
     with watching_signals() as watch:
         try:
-            node = factory()
-            if getattr(node, "wall_timers", False):
-                executor = SingleThreadedExecutor(context=node.context)
+            nodes.extend(factory() for factory in factories)
+            if any(getattr(node, "wall_timers", False) for node in nodes):
+                executor = SingleThreadedExecutor(context=nodes[0].context)
             else:
-                executor = make_executor(node.context)
-            executor.add_node(node)
-            done = getattr(node, "done", None) if getattr(node, "exit_when_done", False) else None
-            spin_until_done(executor, node, done, watch)
+                executor = make_executor(nodes[0].context)
+            for node in nodes:
+                executor.add_node(node)
+            ending = [n for n in nodes if getattr(n, "exit_when_done", False)]
+            done = getattr(ending[0], "done", None) if ending else None
+            spin_until_done(executor, nodes[0], done, watch)
+            wind_down(executor, nodes)
         except ParameterRangeError as exc:
-            name = getattr(factory, "NODE_NAME", factory.__name__)
+            name = getattr(factories[len(nodes)], "NODE_NAME", "node")
             print(f"[ERROR] [{name}]: {exc}", file=sys.stderr)
             return 2
         except (KeyboardInterrupt, ExternalShutdownException):  # e.g. rclpy.shutdown() elsewhere
@@ -150,10 +177,78 @@ def run_node(factory: Callable[..., Node], args: Sequence[str] | None = None) ->
         finally:
             if executor is not None:
                 executor.shutdown()
-            if node is not None:
+            for node in reversed(nodes):
                 node.destroy_node()
             rclpy.try_shutdown()
     return 0
+
+
+class QuietClock:
+    """When a node last got a message: the runner drains such a node until it has been quiet.
+
+    A node that passes data on (VLP-16, tracker, EKF, recorder) keeps one as ``quiet`` and
+    ``tick()``s it in its callbacks.
+    """
+
+    def __init__(self) -> None:
+        self._last = time.monotonic()
+
+    def tick(self) -> None:
+        """Note that a message came in now."""
+        self._last = time.monotonic()
+
+    @property
+    def quiet_s(self) -> float:
+        """Wall seconds since the last message."""
+        return time.monotonic() - self._last
+
+
+#: How long a draining node must have seen no message, and the longest a drain may take [s].
+DRAIN_QUIET_S = 0.3
+DRAIN_MAX_S = 10.0
+
+
+def wind_down(executor, nodes: Sequence[Node]) -> None:
+    """End a run without losing what is in flight: drain, ``finish()``, drain, wait for acks.
+
+    Nodes with a ``quiet`` clock (``QuietClock``) first take every message still coming; nodes
+    with a ``finish()`` then publish what they still hold (the EKF its queued measurements); that
+    reaches the readers in this process (the second drain) and in others (every reliable sample
+    acknowledged) before the nodes go.
+    """
+    drain(executor, nodes)
+    finishing = [n for n in nodes if hasattr(n, "finish")]
+    for node in finishing:
+        node.finish()
+    if finishing:
+        drain(executor, nodes)
+    wait_for_acks(nodes)
+
+
+def wait_for_acks(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
+    """Wait until every reliable sample the ``nodes`` published is acknowledged by its readers."""
+    deadline = time.monotonic() + timeout_s
+    for node in nodes:
+        for publisher in node.publishers:
+            left = max(0.0, deadline - time.monotonic())
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+
+
+def drain(executor, nodes: Sequence[Node]) -> None:
+    """Spin until every node with a ``quiet`` clock has been quiet for ``DRAIN_QUIET_S``.
+
+    Quiet since the drain began, too: what was published just before it is taken.
+    """
+    draining = [n.quiet for n in nodes if isinstance(getattr(n, "quiet", None), QuietClock)]
+    if not draining:
+        return
+    never = Future()
+    start = time.monotonic()
+    while time.monotonic() < start + DRAIN_MAX_S:
+        quiet = min(min(n.quiet_s for n in draining), time.monotonic() - start)
+        if quiet >= DRAIN_QUIET_S:  # nothing came for that long, counted from the start too
+            return
+        executor.spin_until_future_complete(never, timeout_sec=0.05)
 
 
 def resolve_executable(package: str, executable: str) -> str:

@@ -24,11 +24,13 @@ EXPECTED = [
     ("slung_lidar", "tracker"),
     ("slung_estimation", "ekf"),
     ("slung_bringup", "player"),
+    ("slung_bringup", "container"),
 ]
 NOT_NODES = {
     "slung",
     "player",
-}  # the CLI, and the player (needs a bag): checked by their own tests
+    "container",
+}  # the CLI, the player (needs a bag), the container (needs nodes): checked by their own tests
 
 
 def installed_executables():
@@ -55,9 +57,9 @@ def test_resolution_fails_clearly_for_unknown_names():
         resolve_executable("slung_sim", "no_such_exe")
 
 
-def _start(package, executable, *ros_args):
+def _start(package, executable, *ros_args, args=()):
     env = dict(os.environ, ROS_DOMAIN_ID=str(60 + os.getpid() % 30), PYTHONUNBUFFERED="1")
-    cmd = [resolve_executable(package, executable), "--ros-args", *ros_args]
+    cmd = [resolve_executable(package, executable), *args, "--ros-args", *ros_args]
     return subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
     )
@@ -104,6 +106,31 @@ def test_params_file_is_read(tmp_path):
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=15)
     assert "L=1.5 m" in seen + out and "fixed drone" in seen + out
+
+
+def test_container_composes_nodes_each_with_its_params_file_section(tmp_path):
+    params = tmp_path / "container.yaml"
+    params.write_text(
+        "tracker:\n  ros__parameters:\n    cable_length: 1.7\n"
+        f"recorder:\n  ros__parameters:\n    output: {tmp_path / 'bag'}\n"
+    )
+    proc = _start(
+        "slung_bringup", "container", "--params-file", str(params), args=["tracker", "recorder"]
+    )
+    seen = _wait_for_line(proc, "recorder ready", timeout=60.0)
+    assert proc.poll() is None, "".join(seen)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=15)
+    text = "".join(seen) + out
+    assert proc.returncode == 0, text
+    assert "tracker ready: L=1.7 m" in text and "bag closed" in text
+    assert (tmp_path / "bag" / "metadata.yaml").exists()
+
+
+def test_container_refuses_an_unknown_node_name():
+    proc = _start("slung_bringup", "container", args=["tracker", "no_such_node"])
+    out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 2 and "no_such_node" in out
 
 
 @pytest.mark.parametrize("name, value", [("cable_length", "-1.0"), ("payload_mass", "-0.5")])

@@ -26,6 +26,11 @@ NODES: dict[str, tuple[str, str, str]] = {
     "ekf": ("slung_estimation", "ekf", "slung_estimation.nodes.ekf:EkfNode"),
 }
 SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
+#: The nodes that read their clock (sim-time timers, ``now()``) and so run with ``use_sim_time``.
+#: The others work on message stamps alone; sparing them /clock (a Python callback per node at
+#: every 1 kHz step) is a fifth of the split graph's wall time. The recorder, which stamps the
+#: bag with its sim-time clock, is a reader too. ``test_architecture`` checks the list.
+CLOCK_READERS = ("controller", "trajectory", "recorder")
 SHARED_QUANTITIES = (
     "cable_length",
     "drone_mass",
@@ -84,7 +89,7 @@ class Scenario:
             own["duration"] = float(self.duration)
             # the run's recorder (and the VLP-16) must see the first state: hold the first step
             own.setdefault("wait_for_subscribers", 1 + ("vlp16" in self.nodes))
-        own["use_sim_time"] = node != "plant"
+        own["use_sim_time"] = node in CLOCK_READERS
         return own
 
     @property

@@ -101,7 +101,12 @@ def georeferencing_summary(series: RunSeries, start: float) -> dict[str, Any] | 
 
 
 def tracker_summary(series: RunSeries) -> dict[str, Any]:
-    """Return frames, validity, latency and centroid error (detection − truth, base_link)."""
+    """Return frames, validity, latency and centroid error (detection − truth, base_link).
+
+    The latency is the sim time from a detection's stamp to its recording: the scan (~75 ms)
+    and, in lockstep, however far the sensing chain ran behind the loop, which depends on the
+    machine and the layout as the wall time does.
+    """
     det = series.detections
     if len(det) == 0:
         return {

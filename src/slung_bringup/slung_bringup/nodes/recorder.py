@@ -16,7 +16,7 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from slung_model.parameters import ParameterRangeError, ParamSpec
-from slung_ros.executors import run_node
+from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import LATCHED_QOS
 
@@ -60,6 +60,7 @@ class RecorderNode(Node):
         self.path = pathlib.Path(output)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(self.path)
+        self.quiet = QuietClock()  # the runner drains the recorder until nothing comes
         known = {t.name: t.qos for t in GRAPH_TOPICS}
         for name, msgtype in zip(p["topics"], p["types"]):
             try:
@@ -99,6 +100,7 @@ class RecorderNode(Node):
         clock = self.get_clock()
 
         def on_message(data: bytes) -> None:
+            self.quiet.tick()
             if self.writer is not None:
                 self.writer.write(topic, clock.now().nanoseconds, data)
 

@@ -42,6 +42,14 @@ EKF_PARAMETERS = (
     ),
     ParamSpec("max_step", EstimatorConfig.max_step, "longest prediction step [s]", 1e-4, 0.1),
     ParamSpec(
+        "detection_timeout",
+        EstimatorConfig.detection_timeout,
+        "lockstep: measurements wait for their scan's LiDAR detection while the newest input is "
+        "at most this much newer than the last one [s]; 0: no wait (free-running: never)",
+        0.0,
+        60.0,
+    ),
+    ParamSpec(
         "gate_probability",
         EstimatorConfig.gate_probability,
         "chi-square gate of the innovations",
@@ -84,4 +92,5 @@ def estimator_config(p: dict) -> EstimatorConfig:
         p["max_step"],
         p["lag"],
         p["gate_probability"],
+        detection_timeout=p["detection_timeout"] if p["lockstep"] else 0.0,
     )

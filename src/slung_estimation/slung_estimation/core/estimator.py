@@ -43,6 +43,10 @@ class EstimatorConfig:
     lag: float = 0.15  # s, how long measurements wait for older ones
     gate_probability: float = 0.9999  # χ² gate
     initial_sigma: tuple[float, float] = (0.05, 0.2)  # m, m/s
+    # s; measurements wait for the LiDAR detection of their scan while the newest input is at most
+    # this much newer than the last detection (lockstep: makes the estimates independent of how
+    # far the LiDAR chain lags); 0 waits for nothing (live sensors: the lag alone)
+    detection_timeout: float = 5.0
 
 
 @dataclass
@@ -73,6 +77,7 @@ class SlungEstimator:
         self._order = itertools.count()
         self._newest_ns = t0_ns
         self._newest_input_ns: int | None = None
+        self._last_scan_ns = t0_ns  # stamp of the newest LiDAR detection, valid or not
         self.counters = {
             "pose_accepted": 0,
             "pose_rejected": 0,
@@ -110,6 +115,10 @@ class SlungEstimator:
         """Queue a payload − drone (x, y) measurement, world-aligned, valid at ``stamp_ns``."""
         self._push(stamp_ns, "payload", np.asarray(relative_world_xy, dtype=float))
 
+    def note_scan(self, stamp_ns: int) -> None:
+        """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
+        self._last_scan_ns = max(self._last_scan_ns, stamp_ns)
+
     def _push(self, stamp_ns: int, kind: str, z: np.ndarray) -> None:
         if not np.all(np.isfinite(z)):
             self.counters[f"{kind}_rejected"] += 1
@@ -122,10 +131,17 @@ class SlungEstimator:
         """Return the time up to which measurements are applied.
 
         Propagation needs the inputs, so once inputs come the horizon follows the newest input (not
-        a measurement that outran them), less ``lag``.
+        a measurement that outran them), less ``lag``. With ``detection_timeout`` it stays at the
+        last LiDAR detection until the next one comes, unless the inputs ran ``detection_timeout``
+        past it (no LiDAR, or a dead one): a detection, however late it comes within that time,
+        is then never late.
         """
         newest = self._newest_input_ns if self._newest_input_ns is not None else self._newest_ns
-        return newest - int(self.config.lag * 1e9)
+        horizon = newest - int(self.config.lag * 1e9)
+        timeout_ns = int(self.config.detection_timeout * 1e9)
+        if timeout_ns > 0 and newest - self._last_scan_ns <= timeout_ns:
+            horizon = min(horizon, self._last_scan_ns)
+        return horizon
 
     # Processing --------------------------------------------------------------------------
     def process(self, flush: bool = False) -> list[Estimate]:
@@ -278,6 +294,7 @@ class EstimatorFrontEnd:
                 self.estimator.add_payload(
                     stamp, (rotation_matrix(self.attitude_at(stamp)) @ c)[:2]
                 )
+                self.estimator.note_scan(stamp)
         ready = [m for m in self._pending_motor if m[0] <= newest]
         self._pending_motor = [m for m in self._pending_motor if m[0] > newest]
         for stamp, throttle in ready:
@@ -314,12 +331,10 @@ class EstimatorFrontEnd:
             return self._pendulum_detection(stamp_ns, valid, centroid_base)
         if self.estimator is None:
             return []
-        if not valid:
-            self.counters["invalid_detections"] += 1
-            return []
         c = np.asarray(centroid_base, dtype=float)
-        if not np.all(np.isfinite(c)):
-            self.counters["rejected_detections"] += 1
+        if not valid or not np.all(np.isfinite(c)):
+            self.counters["invalid_detections" if not valid else "rejected_detections"] += 1
+            self.estimator.note_scan(stamp_ns)  # the scan came, without a measurement
             return []
         # rotated with the attitude at its stamp once that IMU sample is here (any arrival order)
         self._pending_detections.append((stamp_ns, c))

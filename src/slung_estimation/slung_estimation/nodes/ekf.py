@@ -5,7 +5,9 @@ world forces and detections into world-aligned offsets), ``slung/motor_cmd`` (th
 eq. 4.29) and ``slung/payload/detection`` (LiDAR centroid in base_link). Publishes
 ``slung/estimate`` (SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone,
 world-aligned axes, frame ``map``) at each processed measurement, and ``/diagnostics``.
-Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core).
+Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core); at
+the end of a run (SIGINT, or the runner's wind-down) the ones still queued are applied and
+published too.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from sensor_msgs.msg import Imu
 
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
-from slung_ros.executors import run_node
+from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import DEEP_QOS, stream_qos
 from slung_ros.stamps import from_time_msg
@@ -43,6 +45,7 @@ class EkfNode(Node):
         )
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
+        self.quiet = QuietClock()  # the runner drains the EKF until nothing comes
         self.create_subscription(Imu, "slung/imu", self._on_imu, qos)
         self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
         self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor, DEEP_QOS)
@@ -53,18 +56,26 @@ class EkfNode(Node):
             f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s"
         )
 
+    def finish(self) -> None:
+        """Publish the estimates of every measurement still queued (the end of a run)."""
+        self._publish(self.front.flush())
+
     def _on_imu(self, msg: Imu) -> None:
+        self.quiet.tick()
         q = msg.orientation
         self.front.on_imu(from_time_msg(msg.header.stamp), (q.w, q.x, q.y, q.z))
 
     def _on_motor(self, msg: MotorCommand) -> None:
+        self.quiet.tick()
         self.front.on_motor(from_time_msg(msg.header.stamp), np.asarray(msg.throttle))
 
     def _on_pose(self, msg: PoseStamped) -> None:
+        self.quiet.tick()
         p = msg.pose.position
         self._publish(self.front.on_pose(from_time_msg(msg.header.stamp), (p.x, p.y, p.z)))
 
     def _on_detection(self, msg: PayloadDetection) -> None:
+        self.quiet.tick()
         c = msg.centroid
         self._publish(
             self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z))

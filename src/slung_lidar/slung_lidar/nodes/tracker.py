@@ -13,7 +13,7 @@ from sensor_msgs.msg import PointCloud2
 
 from slung_msgs.msg import PayloadDetection
 from slung_ros.diagnostics import Diagnostics
-from slung_ros.executors import run_node
+from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
 
@@ -42,12 +42,14 @@ class TrackerNode(Node):
             PayloadDetection, "slung/payload/detection", stream_qos(True)
         )
         self._diag = Diagnostics(self)
+        self.quiet = QuietClock()  # the runner drains the tracker until nothing comes
         self.create_subscription(
             PointCloud2, "slung/lidar/points", self._on_cloud, stream_qos(p["lockstep"])
         )
         self.get_logger().info(f"tracker ready: L={p['cable_length']} m, k={p['clusters']}")
 
     def _on_cloud(self, msg: PointCloud2) -> None:
+        self.quiet.tick()
         stamp_ns, detection, malformed = detect(self.tracker, msg)
         self.counters["malformed"] += int(malformed)
         self.counters["frames"] += 1

@@ -18,7 +18,7 @@ from sensor_msgs.msg import PointCloud2, PointField
 from slung_model.frames import LIDAR_FRAME
 from slung_msgs.msg import SlungState
 from slung_ros.diagnostics import Diagnostics
-from slung_ros.executors import run_node
+from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
 from slung_ros.stamps import from_time_msg, to_time_msg
@@ -50,6 +50,7 @@ class Vlp16Node(Node):
             PointCloud2, "slung/lidar/points", stream_qos(p["lockstep"])
         )
         self._diag = Diagnostics(self)
+        self.quiet = QuietClock()  # the runner drains the VLP-16 until nothing comes
         self.create_subscription(SlungState, "slung/state", self._on_state, stream_qos(True))
         self.get_logger().info(
             f"vlp16 ready: {self.sensor.rpm:.0f} rpm, {len(self.pattern.column_time)} columns, "
@@ -57,6 +58,7 @@ class Vlp16Node(Node):
         )
 
     def _on_state(self, msg: SlungState) -> None:
+        self.quiet.tick()
         d, q, pl = msg.drone_position, msg.drone_orientation, msg.payload_position
         row = (
             from_time_msg(msg.header.stamp),

@@ -69,6 +69,14 @@ PLANT_PARAMETERS = (
     ParamSpec(
         "state_rate", 100.0, "rate of slung/state [Hz] (a divisor of control_rate)", 1.0, 10000.0
     ),
+    ParamSpec(
+        "clock_rate",
+        100.0,
+        "rate of /clock [Hz] (a divisor of control_rate; Gazebo's pub_clock_frequency): the "
+        "resolution of sim-time timers and of the recorder's log times; message stamps are exact",
+        1.0,
+        10000.0,
+    ),
     ParamSpec("mocap_rate", SensorConfig.mocap_rate, "motion capture rate [Hz]", 1.0, 1000.0),
     ParamSpec(
         "mocap_delay", SensorConfig.mocap_delay, "motion capture transport delay [s]", 0.0, 1.0

@@ -1,6 +1,7 @@
 """``slung_sim plant``: the drone + payload plant as a ROS 2 node (thesis §3.2, §6.2.1).
 
-Publishes ``/clock`` every step, ``slung/state`` (truth), ``slung/mocap/pose``, ``slung/imu`` and
+Publishes ``/clock`` (at ``clock_rate``, and at the last step),
+``slung/state`` (truth), ``slung/mocap/pose``, ``slung/imu`` and
 ``/diagnostics``; subscribes ``slung/motor_cmd``. Names are relative so that a namespace or a
 remap moves them (``/slung/...`` in the root namespace).
 
@@ -43,6 +44,7 @@ class PlantNode(Node):
         self.sim = build_simulation(self.p)
         rate = self.p["control_rate"]
         self._state_every = max(1, int(round(rate / self.p["state_rate"])))
+        self._clock_every = max(1, int(round(rate / self.p["clock_rate"])))
         self._diag_every = max(1, int(round(rate)))
         self._end_ns = int(round(self.p["duration"] * 1e9))
         self._lockstep = self.p["lockstep"]
@@ -178,9 +180,10 @@ class PlantNode(Node):
         # Messages are built once and refilled: rclpy serializes at publish(), so reuse is safe
         # and saves most of the per-step cost of constructing nested message objects.
         stamp = to_time_msg(out.time_ns)
-        self._clock_msg.clock = stamp
-        self._clock_pub.publish(self._clock_msg)
         step = self.sim.plant.step_count
+        if step % self._clock_every == 0 or self._finished():
+            self._clock_msg.clock = stamp
+            self._clock_pub.publish(self._clock_msg)
         if step % self._state_every == 0:
             self._state_pub.publish(self._state_message(stamp))
         for sample in out.mocap:

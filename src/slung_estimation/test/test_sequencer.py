@@ -1,0 +1,91 @@
+"""The EKF front end's sequencing: estimates independent of how late the LiDAR chain delivers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slung_estimation.core.estimator import EstimatorConfig, EstimatorFrontEnd
+from slung_model.dynamics import SlungParams
+
+MS = 1_000_000
+
+
+def _stream(detection_delay_ms: int) -> list[tuple[int, str, object]]:
+    """3 s of hover: IMU and motor at 1 kHz, pose at 100 Hz, detections at 10 Hz.
+
+    Returns (arrival order key, kind, payload) sorted by arrival: every message arrives at its
+    stamp, except detections, which arrive ``detection_delay_ms`` after theirs.
+    """
+    params = SlungParams()
+    hover = (params.drone_mass + params.payload_mass) * params.gravity / (4 * EstimatorConfig.kf)
+    rng = np.random.default_rng(0)
+    events = []
+    for k in range(3000):
+        t = k * MS
+        events.append((t, 0, "imu", (t, (1.0, 0.0, 0.0, 0.0))))
+        events.append((t, 1, "motor", (t, np.full(4, hover))))
+        if k % 10 == 0:
+            events.append((t, 2, "pose", (t, rng.normal(0.0, 1e-3, 3) + [0.0, 0.0, 1.3])))
+        if k % 100 == 50:
+            centroid = (rng.normal(0.0, 5e-3), rng.normal(0.0, 5e-3), -params.cable_length)
+            events.append((t + detection_delay_ms * MS, 3, "detection", (t, True, centroid)))
+    return sorted(events, key=lambda e: (e[0], e[1]))
+
+
+def _run(detection_delay_ms: int, detection_timeout: float) -> tuple[list, dict]:
+    front = EstimatorFrontEnd(EstimatorConfig(detection_timeout=detection_timeout))
+    out = []
+    for _, _, kind, args in _stream(detection_delay_ms):
+        if kind == "imu":
+            front.on_imu(*args)
+        elif kind == "motor":
+            front.on_motor(*args)
+        elif kind == "pose":
+            out += front.on_pose(*args)
+        else:
+            out += front.on_detection(*args)
+    out += front.flush()
+    return out, front.estimator.counters
+
+
+def _same(a: list, b: list) -> bool:
+    return len(a) == len(b) and all(
+        x.stamp_ns == y.stamp_ns and np.allclose(x.x, y.x, atol=1e-12, rtol=0)
+        for x, y in zip(a, b)
+    )
+
+
+def test_waiting_for_detections_makes_a_late_lidar_chain_invisible():
+    prompt, prompt_counts = _run(80, detection_timeout=5.0)
+    late, late_counts = _run(1500, detection_timeout=5.0)  # ten times the lag
+    assert prompt_counts["payload_accepted"] == late_counts["payload_accepted"] == 30
+    assert late_counts["late"] == 0
+    assert _same(prompt, late)
+
+
+def test_without_the_wait_the_lag_alone_drops_late_detections():
+    prompt, prompt_counts = _run(80, detection_timeout=0.0)  # within the 0.15 s lag
+    late, late_counts = _run(1500, detection_timeout=0.0)
+    assert prompt_counts["late"] == 0 and prompt_counts["payload_accepted"] == 30
+    # late: every detection older than the newest input (2.999 s) less the lag when it came
+    assert late_counts["late"] == 28 and late_counts["payload_accepted"] == 2
+    assert not _same(prompt, late)
+    # the wait changes nothing when the detections are prompt
+    assert _same(prompt, _run(80, detection_timeout=5.0)[0])
+
+
+def test_a_dead_lidar_stalls_the_estimates_no_longer_than_the_timeout():
+    front = EstimatorFrontEnd(EstimatorConfig(detection_timeout=0.5))
+    hover = np.full(4, 0.5)
+    stamps = []
+    for k in range(2000):
+        t = k * MS
+        front.on_imu(t, (1.0, 0.0, 0.0, 0.0))
+        front.on_motor(t, hover)
+        if k % 10 == 0:
+            stamps += [(t, e.stamp_ns) for e in front.on_pose(t, (0.0, 0.0, 1.3))]
+    assert stamps, "estimates came once the inputs ran past the timeout"
+    first_arrival = stamps[0][0]
+    assert 0.5e9 < first_arrival <= 0.5e9 + 20 * MS  # held for the timeout, then released
+    later = [a - s for a, s in stamps if a > first_arrival]
+    assert later and max(later) <= 0.15e9 + 10 * MS  # from then on only the lag
