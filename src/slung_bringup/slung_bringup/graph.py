@@ -10,7 +10,9 @@ Lockstep makes the layout invisible in the results: the same seed gives the same
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import functools
 from dataclasses import dataclass
 import os
 import pathlib
@@ -168,19 +170,31 @@ def run_split(
     children = _Children(domain_id)
     try:
         children.start_container(sections)
-        outcome = _run_here(
-            scenario,
-            configuration,
-            domain_id,
-            [n for n in scenario.nodes if n in LOOP_NODES],
-            None,
-            children,
-        )
+        with _on_cores(children.cores[0]):  # the loop's threads, DDS's included, on its core
+            outcome = _run_here(
+                scenario,
+                configuration,
+                domain_id,
+                [n for n in scenario.nodes if n in LOOP_NODES],
+                None,
+                children,
+            )
         children.stop()
         children.check()
     finally:
         children.close()
     return outcome.at(bag)
+
+
+@contextlib.contextmanager
+def _on_cores(cores: set[int]):
+    """Run this process (and the threads it starts meanwhile) on ``cores``, then as before."""
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, cores)
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, before)
 
 
 def _run_here(
@@ -268,13 +282,28 @@ def _spin_for(executor, seconds: float) -> None:
         executor.spin_once(timeout_sec=0.02)
 
 
-def _as_child() -> None:
+def core_sets() -> tuple[set[int], set[int]]:
+    """Return (the lockstep loop's core, the other cores) of the cores this process may use.
+
+    The loop's hops are sequential, so its processes share one core: a hop's wake-up then stays
+    on that core instead of crossing to another (on this 2-vCPU VM a cross-core wake-up is what
+    made the isolated loop 1.4 ms a step; pinned: 1.0 ms). The sensing chain, the estimator and
+    the recorder take the others. With one core, both are that core.
+    """
+    cores = sorted(os.sched_getaffinity(0))
+    return ({cores[0]}, set(cores[1:]) or {cores[0]})
+
+
+def _as_child(cores: set[int] | None = None) -> None:
     """Prepare a node process before exec: its own process group, SIGINT when the runner dies.
 
     A terminal's Ctrl-C then reaches the runner only, which stops the children in order; a runner
-    killed outright still takes its children with it (Linux's PR_SET_PDEATHSIG).
+    killed outright still takes its children with it (Linux's PR_SET_PDEATHSIG). ``cores``: the
+    CPUs it may run on (``core_sets``).
     """
     os.setpgid(0, 0)
+    if cores:
+        os.sched_setaffinity(0, cores)
     try:
         import ctypes
 
@@ -286,8 +315,9 @@ def _as_child() -> None:
 class _Children:
     """The node processes of a run: started from the ament index, stopped together."""
 
-    def __init__(self, domain_id: int):
+    def __init__(self, domain_id: int, pin: bool = True):
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1")
+        self.cores = core_sets() if pin else None
         self.workdir = pathlib.Path(tempfile.mkdtemp(prefix="slung-run-"))
         self.procs: list[tuple[str, subprocess.Popen]] = []
         self.expected: set[str] = set()  # the node names the children bring up
@@ -312,8 +342,13 @@ class _Children:
         log = open(self.workdir / f"{label}.log", "w")
         self._logs.append(log)
         cmd = [*command, "--ros-args", "--params-file", str(params_file)]
+        cores = None if self.cores is None else self.cores[label not in LOOP_NODES]
         proc = subprocess.Popen(
-            cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT, preexec_fn=_as_child
+            cmd,
+            env=self.env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            preexec_fn=functools.partial(_as_child, cores),
         )
         self.procs.append((label, proc))
         self.expected |= set(sections)

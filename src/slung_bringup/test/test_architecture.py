@@ -210,3 +210,22 @@ def test_ruff_finds_nothing():
         timeout=300,
     )
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]
+
+
+def test_only_the_clock_readers_read_a_clock():
+    """Nodes run without /clock unless in CLOCK_READERS: none of the others may need one."""
+    from slung_bringup.core.scenario import CLOCK_READERS, NODES
+
+    readers = {}
+    for name, (package, _, target) in NODES.items():
+        path = SRC / package / (target.split(":")[0].replace(".", "/") + ".py")
+        calls = {
+            node.func.attr
+            for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+        }
+        readers[name] = bool(calls & {"create_timer", "get_clock", "create_rate"})
+    # the plant is the clock: its timers run on wall time
+    assert {n for n, reads in readers.items() if reads} - {"plant"} == set(CLOCK_READERS) - {
+        "recorder"
+    }
