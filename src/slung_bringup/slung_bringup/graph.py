@@ -116,11 +116,15 @@ def _checked_node(name: str, configuration: dict, context):
 
 def recorder_parameters(scenario: Scenario, bag: pathlib.Path, configuration: dict) -> dict:
     """Return the recorder's parameters for a run into ``bag``."""
+    plant = configuration["nodes"].get("plant", {})
+    model = configuration["nodes"].get("ekf", plant)  # the estimate's ellipsoid: the EKF's L
     return {
         "output": str(bag.resolve()),
         "use_sim_time": True,
         "reliable": scenario.lockstep,
         "configuration": configuration_yaml(configuration),
+        **{k: plant[k] for k in ("box_size",) if k in plant},
+        **{k: model[k] for k in ("cable_length",) if k in model},
     }
 
 

@@ -30,10 +30,11 @@ from slung_estimation.core.estimator import EstimatorFrontEnd
 from slung_estimation.messages import estimate_message
 from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
 from slung_lidar.messages import detect, detection_message
-from slung_model.parameters import resolve_parameters
+from slung_model.parameters import default, resolve_parameters
 
 from .core.bagio import BagWriter, QosSpec, bag_topics, read_raw, typestore
 from .core.configuration import bag_configuration, configuration_yaml, differences
+from .core.scene import MARKERS_TOPIC, TF_STATIC_TOPIC, TF_TOPIC, SceneWriter, source_kind
 from .core.topics import CUSTOM_DATA_KEY, GRAPH_TOPICS, PARAMETERS_TOPIC, PARAMETERS_TYPE
 
 SENSOR_TYPES = (
@@ -44,7 +45,14 @@ SENSOR_TYPES = (
 )
 DETECTION_TOPIC = "/slung/payload/detection"
 CLOUD_TOPIC = "/slung/lidar/points"
-REPLACED = ("/slung/estimate", "/slung/payload/relative", PARAMETERS_TOPIC)
+REPLACED = (
+    "/slung/estimate",
+    "/slung/payload/relative",
+    PARAMETERS_TOPIC,
+    TF_TOPIC,
+    TF_STATIC_TOPIC,
+    MARKERS_TOPIC,
+)
 
 
 @dataclass
@@ -135,6 +143,7 @@ def replay(
         writer.add_topic(PARAMETERS_TOPIC, PARAMETERS_TYPE, QosSpec(True, True, 1))
         writer.write(PARAMETERS_TOPIC, 0, serialize_message(String(data=text)))
         writer.set_custom_data(CUSTOM_DATA_KEY, text)
+        scene = scene_writer(writer, plan.configuration, plan.ekf)
         writer.add_topic("/slung/estimate", "slung_msgs/msg/SlungEstimate")
         writer.add_topic("/slung/payload/relative", "geometry_msgs/msg/PointStamped")
         if tracker is not None:
@@ -147,19 +156,22 @@ def replay(
             if topic not in writer.counts:
                 writer.add_topic(topic, msgtype, known.get(topic.lstrip("/"), QosSpec(depth=200)))
             writer.write(topic, log_ns, raw)
+            kind = source_kind(topic)
+            if kind in ("state", "setpoint"):
+                scene.take(kind, log_ns, store.deserialize_cdr(raw, msgtype))
             if tracker is not None and topic == CLOUD_TOPIC:
                 stamp, detection, _ = detect(tracker, deserialize_message(raw, PointCloud2))
                 message = detection_message(stamp, detection)
                 writer.write(DETECTION_TOPIC, log_ns, serialize_message(message))
                 counts["detections"] += 1
                 estimates = feed(front, "slung_msgs/msg/PayloadDetection", message)
-                counts["estimates"] += write_estimates(writer, front, estimates)
+                counts["estimates"] += write_estimates(writer, front, estimates, scene)
             elif msgtype in SENSOR_TYPES and (
                 msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")
             ):
                 estimates = feed(front, msgtype, store.deserialize_cdr(raw, msgtype))
-                counts["estimates"] += write_estimates(writer, front, estimates)
-        counts["estimates"] += write_estimates(writer, front, front.flush())
+                counts["estimates"] += write_estimates(writer, front, estimates, scene)
+        counts["estimates"] += write_estimates(writer, front, front.flush(), scene)
     finally:
         writer.close()
     return counts
@@ -182,11 +194,22 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
     return []
 
 
-def write_estimates(writer: BagWriter, front: EstimatorFrontEnd, estimates) -> int:
-    """Serialize estimates exactly as the node publishes them."""
+def scene_writer(writer: BagWriter, configuration: dict, ekf: dict) -> SceneWriter:
+    """Return the scene of the replayed bag: the plant's box, the replayed EKF's cable."""
+    plant = configuration.get("nodes", {}).get("plant", {})
+    box = plant.get("box_size", default("box_size"))
+    return SceneWriter(writer, box, ekf["cable_length"])
+
+
+def write_estimates(
+    writer: BagWriter, front: EstimatorFrontEnd, estimates, scene: SceneWriter | None = None
+) -> int:
+    """Serialize estimates exactly as the node publishes them (and show them in ``scene``)."""
     for e in estimates:
         msg = estimate_message(e, front.counter_source)
         writer.write("/slung/estimate", e.stamp_ns, serialize_message(msg))
+        if scene is not None:
+            scene.take("estimate", e.stamp_ns, msg)
         point = PointStamped()
         point.header = msg.header
         point.point.x, point.point.y, point.point.z = (

@@ -90,6 +90,7 @@ class BagWriter:
         self._connections: dict[str, Any] = {}
         self._chunks_flushed = 0
         self.counts: dict[str, int] = {}
+        self.custom_data: dict[str, str] = {}
 
     def add_topic(self, topic: str, msgtype: str, qos: QosSpec = QosSpec()) -> None:  # noqa: B008
         """Register ``topic`` of ``msgtype`` (``pkg/msg/Type``)."""
@@ -111,6 +112,7 @@ class BagWriter:
     def set_custom_data(self, key: str, value: str) -> None:
         """Store ``key: value`` in the ``custom_data`` of metadata.yaml (written at close)."""
         self._writer.set_custom_data(key, value)
+        self.custom_data[key] = value
 
     def close(self) -> None:
         """Finish the file: summary, footer and metadata.yaml."""
@@ -237,6 +239,21 @@ def _qos_of(profiles_yaml: str) -> QosSpec:
     )
 
 
+def _scene_model(writer: BagWriter, custom_data_key: str) -> tuple:
+    """Return (box size, cable length) of the bag being rebuilt: its configuration's, if any."""
+    import yaml
+
+    from slung_model.parameters import default
+
+    text = writer.custom_data.get(custom_data_key, "")
+    nodes = (yaml.safe_load(text) or {}).get("nodes", {}) if text else {}
+    plant, ekf = nodes.get("plant", {}), nodes.get("ekf", nodes.get("plant", {}))
+    return (
+        plant.get("box_size", default("box_size")),
+        ekf.get("cable_length", default("cable_length")),
+    )
+
+
 def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -> int:
     """Rebuild a bag whose writer was killed: a complete MCAP and its ``metadata.yaml``.
 
@@ -244,13 +261,18 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
     lacks its summary and footer, everything the file holds up to its last complete record is
     written anew into a complete file that replaces it (same topics, types and QoS). The run's
     configuration, if the bag recorded one on ``configuration_topic``, goes back into
-    ``custom_data``. Returns the number of messages recovered.
+    ``custom_data``. A bag without ``/tf`` gets its scene (``scene.SceneWriter``) from its
+    states. Returns the number of messages recovered.
     """
+    from .scene import TF_TOPIC, SceneWriter, source_kind  # scene builds on this module
+
     bag = pathlib.Path(bag)
     rows = _stream_records(bag)
+    with_scene = not any(row[0] == TF_TOPIC for row in rows)
     work = pathlib.Path(tempfile.mkdtemp(prefix=f".{bag.name}.reindex-", dir=bag.parent))
     rebuilt = work / bag.name  # the same name: the same file names inside metadata.yaml
     writer = BagWriter(rebuilt)
+    scene = None
     try:
         for topic, msgtype, log_time, data, qos in rows:
             if topic not in writer.counts:
@@ -259,6 +281,11 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
             if topic == configuration_topic:
                 text = typestore().deserialize_cdr(data, msgtype).data
                 writer.set_custom_data(custom_data_key, text)
+            kind = source_kind(topic) if with_scene else None
+            if kind is not None:
+                if scene is None:
+                    scene = SceneWriter(writer, *_scene_model(writer, custom_data_key))
+                scene.take(kind, log_time, typestore().deserialize_cdr(data, msgtype))
     finally:
         writer.close()
     for old in bag.iterdir():

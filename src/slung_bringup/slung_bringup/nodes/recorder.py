@@ -15,12 +15,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from slung_model.parameters import ParameterRangeError, ParamSpec
+from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import LATCHED_QOS
 
-from ..core.bagio import BagWriter, QosSpec
+from ..core.bagio import BagWriter, QosSpec, typestore
+from ..core.scene import SceneWriter, source_kind
 from ..core.topics import (
     CUSTOM_DATA_KEY,
     GRAPH_TOPICS,
@@ -38,6 +39,13 @@ RECORDER_PARAMETERS = (
     ParamSpec(
         "reliable", True, "subscribe reliably (lockstep); false matches best-effort publishers too"
     ),
+    ParamSpec(
+        "scene",
+        True,
+        "also record /tf, /tf_static and /slung/scene/markers, computed from the state, setpoint "
+        "and estimate streams",
+    ),
+    *physical("box_size", "cable_length"),
     ParamSpec(
         "configuration",
         "",
@@ -61,6 +69,9 @@ class RecorderNode(Node):
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(self.path)
         self.quiet = QuietClock()  # the runner drains the recorder until nothing comes
+        self.scene = (
+            SceneWriter(self.writer, p["box_size"], p["cable_length"]) if p["scene"] else None
+        )
         known = {t.name: t.qos for t in GRAPH_TOPICS}
         for name, msgtype in zip(p["topics"], p["types"]):
             try:
@@ -82,7 +93,10 @@ class RecorderNode(Node):
                 if offered.transient_local
                 else DurabilityPolicy.VOLATILE,
             )
-            self.create_subscription(cls, resolved, self._callback(resolved), qos, raw=True)
+            kind = source_kind(resolved) if self.scene is not None else None
+            self.create_subscription(
+                cls, resolved, self._callback(resolved, msgtype, kind), qos, raw=True
+            )
         if p["configuration"]:
             self._record_configuration(p["configuration"])
         self.get_logger().info(f"recorder ready: {len(p['topics'])} topics -> {self.path}")
@@ -96,13 +110,17 @@ class RecorderNode(Node):
         self._parameters_pub = self.create_publisher(String, PARAMETERS_TOPIC, LATCHED_QOS)
         self._parameters_pub.publish(message)
 
-    def _callback(self, topic: str):
+    def _callback(self, topic: str, msgtype: str, scene_kind: str | None):
         clock = self.get_clock()
+        store = typestore()
 
         def on_message(data: bytes) -> None:
             self.quiet.tick()
             if self.writer is not None:
-                self.writer.write(topic, clock.now().nanoseconds, data)
+                now = clock.now().nanoseconds
+                self.writer.write(topic, now, data)
+                if scene_kind is not None:
+                    self.scene.take(scene_kind, now, store.deserialize_cdr(data, msgtype))
 
         return on_message
 

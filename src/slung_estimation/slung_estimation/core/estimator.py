@@ -209,12 +209,25 @@ class SlungEstimator:
 
 def payload_relative(estimate: Estimate, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
     """Return payload − drone (world-aligned) of an estimate and its 3×3 covariance."""
-    x, P = estimate.x, estimate.P
+    return payload_relative_covariance(estimate.x, estimate.P, cable_length)
+
+
+def payload_relative_covariance(
+    x: np.ndarray, P: np.ndarray, cable_length: float, absolute: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return payload − drone (world-aligned) of state ``x`` and its 3×3 covariance.
+
+    The vertical offset is −h = −√(L² − Δx² − Δy²) (the taut cable of eq. 4.28's model), its
+    variance by first order. With ``absolute`` the covariance is that of the payload's own
+    position (drone position + offset, their correlation included).
+    """
     dx, dy = x[3] - x[0], x[4] - x[1]
     h = np.sqrt(max(cable_length**2 - dx * dx - dy * dy, 1e-12))
     J = np.zeros((3, 10))
     J[0, 3], J[0, 0], J[1, 4], J[1, 1] = 1.0, -1.0, 1.0, -1.0
     J[2, :] = (dx * J[0] + dy * J[1]) / h  # d(−h) = (dx ddx + dy ddy) / h
+    if absolute:
+        J[:, 0:3] += np.eye(3)
     return np.array([dx, dy, -h]), J @ P @ J.T
 
 

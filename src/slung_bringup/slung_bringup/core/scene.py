@@ -1,0 +1,289 @@
+"""The 3-D scene of a run: frame transforms and markers from its state and estimate streams.
+
+ROS-free. ``scene_of`` turns what the graph publishes (truth ``SlungState``, the setpoint, the
+EKF's ``SlungEstimate``) into ``Transform`` and ``Marker`` values: ``map → base_link`` (the drone)
+and ``map → payload`` at the state rate, the static ``base_link → lidar_link`` (the VLP-16 mount,
+REP-105), and markers for the payload box, the cable, the setpoint and the estimated payload with
+its 1σ ellipsoid. ``SceneWriter`` puts them into a bag as ``tf2_msgs/msg/TFMessage`` on ``/tf``
+and ``/tf_static`` and ``visualization_msgs/msg/MarkerArray`` on ``/slung/scene/markers``, with
+their real type definitions (rosbags' Jazzy store; no tf2_msgs wheel exists); the live view turns
+the same values into Foxglove's schemas. Messages may be rclpy's or rosbags' (same field names).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from slung_estimation.core.estimator import payload_relative_covariance
+from slung_model.frames import BASE_FRAME, LIDAR_FRAME, MAP_FRAME, R_BASE_LIDAR
+
+from .bagio import BagWriter, QosSpec, typestore
+
+PAYLOAD_FRAME = "payload"
+TF_TOPIC, TF_STATIC_TOPIC = "/tf", "/tf_static"
+MARKERS_TOPIC = "/slung/scene/markers"
+TF_TYPE = "tf2_msgs/msg/TFMessage"
+MARKERS_TYPE = "visualization_msgs/msg/MarkerArray"
+#: What the scene is computed from: topic names relative to the graph's namespace.
+SOURCES = {"slung/state": "state", "slung/setpoint": "setpoint", "slung/estimate": "estimate"}
+
+
+def source_kind(topic: str) -> str | None:
+    """Return state | setpoint | estimate for a topic the scene reads (any namespace), or None."""
+    for name, kind in SOURCES.items():
+        if topic.lstrip("/") == name or topic.endswith("/" + name):
+            return kind
+    return None
+
+
+@dataclass(frozen=True)
+class Transform:
+    """``child`` in ``parent``: translation [m] and rotation (w, x, y, z), at ``stamp_ns``."""
+
+    parent: str
+    child: str
+    stamp_ns: int
+    translation: tuple[float, float, float]
+    rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A shape in ``map``: ``kind`` cube | sphere | lines, a pose, a size, an RGBA colour."""
+
+    name: str
+    kind: str
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    points: tuple[tuple[float, float, float], ...] = field(default_factory=tuple)
+
+
+def _xyz(v) -> tuple[float, float, float]:
+    return (float(v.x), float(v.y), float(v.z))
+
+
+def _stamp_ns(msg) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def quaternion_of_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Return the unit quaternion (w, x, y, z) of the rotation matrix ``R`` (Shepperd's method)."""
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
+    return (float(w), float(x), float(y), float(z))
+
+
+def static_transforms() -> list[Transform]:
+    """Return the fixed transforms: the VLP-16 at the drone origin (``R_BASE_LIDAR``)."""
+    return [
+        Transform(BASE_FRAME, LIDAR_FRAME, 0, (0.0, 0.0, 0.0), quaternion_of_matrix(R_BASE_LIDAR))
+    ]
+
+
+def state_transforms(state) -> list[Transform]:
+    """Return ``map → base_link`` and ``map → payload`` of one ``SlungState``."""
+    stamp = _stamp_ns(state)
+    q = state.drone_orientation
+    return [
+        Transform(MAP_FRAME, BASE_FRAME, stamp, _xyz(state.drone_position), (q.w, q.x, q.y, q.z)),
+        Transform(MAP_FRAME, PAYLOAD_FRAME, stamp, _xyz(state.payload_position)),
+    ]
+
+
+def ellipsoid(mean: np.ndarray, covariance: np.ndarray) -> tuple[tuple, tuple]:
+    """Return the (rotation, diameters) of the 1σ ellipsoid of ``covariance`` (3 × 3)."""
+    variances, axes = np.linalg.eigh(0.5 * (covariance + covariance.T))
+    if np.linalg.det(axes) < 0:
+        axes[:, 0] = -axes[:, 0]
+    return quaternion_of_matrix(axes), tuple(float(2.0 * np.sqrt(max(v, 0.0))) for v in variances)
+
+
+def estimate_marker(estimate, cable_length: float) -> Marker:
+    """Return the estimated payload (map) as its 1σ ellipsoid (thesis eq. 4.28 state)."""
+    x = np.asarray(estimate.state, dtype=float)
+    P = np.asarray(estimate.covariance, dtype=float).reshape(10, 10)
+    relative, cov = payload_relative_covariance(x, P, cable_length, absolute=True)
+    rotation, diameters = ellipsoid(relative, cov)
+    position = tuple(float(v) for v in (x[0:3] + relative))
+    return Marker("estimate", "sphere", position, rotation, diameters, (0.2, 0.5, 1.0, 0.5))
+
+
+def state_markers(state, box_size) -> list[Marker]:
+    """Return the payload box and the cable (red while slack) of one ``SlungState``."""
+    drone, payload = _xyz(state.drone_position), _xyz(state.payload_position)
+    cable_color = (1.0, 0.2, 0.2, 1.0) if state.cable_slack else (0.8, 0.8, 0.8, 1.0)
+    return [
+        Marker(
+            "payload",
+            "cube",
+            payload,
+            scale=tuple(float(b) for b in box_size),
+            color=(0.6, 0.4, 0.2, 1.0),
+        ),
+        Marker(
+            "cable", "lines", scale=(0.01, 0.01, 0.01), color=cable_color, points=(drone, payload)
+        ),
+    ]
+
+
+def setpoint_marker(setpoint) -> Marker:
+    """Return the position setpoint as a small green sphere."""
+    return Marker(
+        "setpoint",
+        "sphere",
+        _xyz(setpoint.pose.position),
+        scale=(0.06,) * 3,
+        color=(0.1, 0.9, 0.2, 0.8),
+    )
+
+
+class SceneState:
+    """The latest state, setpoint and estimate of a run; its markers are built when asked for."""
+
+    def __init__(self, box_size, cable_length: float):
+        self.box_size = tuple(box_size)  # x, y, z [m]
+        self.cable_length = cable_length
+        self._state = self._setpoint = self._estimate = None
+
+    def on_state(self, state) -> list[Transform]:
+        """Take a state; return its transforms."""
+        self._state = state
+        return state_transforms(state)
+
+    def on_setpoint(self, setpoint) -> None:
+        """Take a setpoint (the marker shows the newest one received)."""
+        self._setpoint = setpoint
+
+    def on_estimate(self, estimate) -> None:
+        """Take an estimate."""
+        self._estimate = estimate
+
+    def markers(self) -> list[Marker]:
+        """Return the markers of what came last: box and cable, setpoint, estimate."""
+        out = [] if self._state is None else state_markers(self._state, self.box_size)
+        if self._setpoint is not None:
+            out.append(setpoint_marker(self._setpoint))
+        if self._estimate is not None:
+            out.append(estimate_marker(self._estimate, self.cable_length))
+        return out
+
+
+# ROS messages (rosbags dataclasses, serialized to CDR) -------------------------------------
+def _time(stamp_ns: int):
+    T = typestore().types["builtin_interfaces/msg/Time"]
+    return T(sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000))
+
+
+def _header(stamp_ns: int, frame: str):
+    return typestore().types["std_msgs/msg/Header"](stamp=_time(stamp_ns), frame_id=frame)
+
+
+def _vector(types, name: str, values):
+    return types[f"geometry_msgs/msg/{name}"](*[float(v) for v in values])
+
+
+def tf_message_cdr(transforms: list[Transform]) -> bytes:
+    """Return the CDR of a ``tf2_msgs/msg/TFMessage`` holding ``transforms``."""
+    store = typestore()
+    t = store.types
+    stamped = [
+        t["geometry_msgs/msg/TransformStamped"](
+            header=_header(tr.stamp_ns, tr.parent),
+            child_frame_id=tr.child,
+            transform=t["geometry_msgs/msg/Transform"](
+                translation=_vector(t, "Vector3", tr.translation),
+                rotation=t["geometry_msgs/msg/Quaternion"](
+                    x=tr.rotation[1], y=tr.rotation[2], z=tr.rotation[3], w=tr.rotation[0]
+                ),
+            ),
+        )
+        for tr in transforms
+    ]
+    return bytes(store.serialize_cdr(t[TF_TYPE](transforms=stamped), TF_TYPE))
+
+
+_MARKER_KIND = {"cube": 1, "sphere": 2, "lines": 5}  # Marker.CUBE, SPHERE, LINE_LIST
+
+
+def marker_array_cdr(markers: list[Marker], stamp_ns: int) -> bytes:
+    """Return the CDR of a ``visualization_msgs/msg/MarkerArray`` of ``markers`` (in map)."""
+    store = typestore()
+    t = store.types
+    empty = np.zeros(0, dtype=np.uint8)
+    out = []
+    for i, m in enumerate(markers):
+        out.append(
+            t["visualization_msgs/msg/Marker"](
+                header=_header(stamp_ns, MAP_FRAME),
+                ns="slung",
+                id=i,
+                type=_MARKER_KIND[m.kind],
+                action=0,
+                pose=t["geometry_msgs/msg/Pose"](
+                    position=_vector(t, "Point", m.position),
+                    orientation=t["geometry_msgs/msg/Quaternion"](
+                        x=m.rotation[1], y=m.rotation[2], z=m.rotation[3], w=m.rotation[0]
+                    ),
+                ),
+                scale=_vector(t, "Vector3", m.scale),
+                color=t["std_msgs/msg/ColorRGBA"](*[float(c) for c in m.color]),
+                lifetime=t["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
+                frame_locked=False,
+                points=[_vector(t, "Point", p) for p in m.points],
+                colors=[],
+                texture_resource="",
+                texture=t["sensor_msgs/msg/CompressedImage"](
+                    header=_header(0, ""), format="", data=empty
+                ),
+                uv_coordinates=[],
+                text=m.name,
+                mesh_resource="",
+                mesh_file=t["visualization_msgs/msg/MeshFile"](filename="", data=empty),
+                mesh_use_embedded_materials=False,
+            )
+        )
+    array = t[MARKERS_TYPE](markers=out)
+    return bytes(store.serialize_cdr(array, MARKERS_TYPE))
+
+
+class SceneWriter:
+    """Writes a run's scene into a bag as it reads the state, setpoint and estimate streams.
+
+    ``/tf_static`` once (latched), ``/tf`` at every state, the markers every ``marker_period_s``
+    of sim time. The recorder, the replay and the reindex use it, so every bag they write has it.
+    """
+
+    def __init__(
+        self,
+        writer: BagWriter,
+        box_size: float,
+        cable_length: float,
+        marker_period_s: float = 0.05,
+    ):
+        self.writer = writer
+        self.scene = SceneState(box_size, cable_length)
+        self._period_ns = int(marker_period_s * 1e9)
+        self._next_markers_ns = 0
+        writer.add_topic(TF_STATIC_TOPIC, TF_TYPE, QosSpec(True, True, 1))
+        writer.add_topic(TF_TOPIC, TF_TYPE, QosSpec(depth=100))
+        writer.add_topic(MARKERS_TOPIC, MARKERS_TYPE, QosSpec(depth=10))
+        writer.write(TF_STATIC_TOPIC, 0, tf_message_cdr(static_transforms()))
+
+    def take(self, kind: str | None, log_ns: int, msg) -> None:
+        """Take a decoded message of ``kind`` (``source_kind``; None is ignored)."""
+        if kind == "state":
+            self.writer.write(TF_TOPIC, log_ns, tf_message_cdr(self.scene.on_state(msg)))
+            stamp = _stamp_ns(msg)
+            if stamp >= self._next_markers_ns:
+                self._next_markers_ns = stamp + self._period_ns
+                markers = self.scene.markers()
+                self.writer.write(MARKERS_TOPIC, log_ns, marker_array_cdr(markers, stamp))
+        elif kind == "setpoint":
+            self.scene.on_setpoint(msg)
+        elif kind == "estimate":
+            self.scene.on_estimate(msg)
