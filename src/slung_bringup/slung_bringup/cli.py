@@ -94,7 +94,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         },
     )
     notes = DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
-    code = write_outputs(staging / "bag", staging, scenario.step_time, notes)
+    code = write_outputs(staging / "bag", staging, scenario.step_time, notes, args.animation)
     target.replace_with(staging)
     if outcome.interrupted:
         print(
@@ -106,8 +106,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     return code
 
 
-def write_outputs(bag: pathlib.Path, out: pathlib.Path, step_time: float, notes: str = "") -> int:
-    """summary.json, report.md and figures of a bag into ``out``; prints where they are."""
+def write_outputs(
+    bag: pathlib.Path,
+    out: pathlib.Path,
+    step_time: float,
+    notes: str = "",
+    animate: bool = True,
+) -> int:
+    """summary.json, report.md, figures and (``animate``) animation.gif of a bag into ``out``."""
+    from .core.animation import animate_run
     from .core.figures import plot_run
     from .core.markdown import report_markdown
     from .core.series import load_series
@@ -116,9 +123,11 @@ def write_outputs(bag: pathlib.Path, out: pathlib.Path, step_time: float, notes:
     series = load_series(bag)
     summary = summarize(series, step_time)
     write_summary(out / "summary.json", summary)
-    figures = plot_run(
-        series, out, f"{summary.get('scenario')}, {summary.get('controller')}", step_time
-    )
+    title = f"{summary.get('scenario')}, {summary.get('controller')}"
+    figures = plot_run(series, out, title, step_time)
+    movie = out / "animation.gif"
+    if animate and animate_run(bag, series, movie, title):
+        figures = [movie, *figures]
     (out / "report.md").write_text(report_markdown(summary, figures, notes))
     p = summary["payload"]
     print(
@@ -150,7 +159,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     out = pathlib.Path(args.out) if args.out else bag.parent
     out.mkdir(parents=True, exist_ok=True)
     try:
-        return write_outputs(bag, out, _step_time(args.step_time, bag))
+        return write_outputs(bag, out, _step_time(args.step_time, bag), animate=args.animation)
     except ValueError as exc:
         print(f"slung report: {exc}", file=sys.stderr)
         return 2
@@ -205,7 +214,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
         f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> "
         f"{target.path / 'bag'}"
     )
-    code = write_outputs(staging / "bag", staging, _step_time(args.step_time, bag))
+    code = write_outputs(
+        staging / "bag", staging, _step_time(args.step_time, bag), animate=args.animation
+    )
     target.replace_with(staging)
     return code
 
@@ -398,6 +409,15 @@ def cmd_approx(args: argparse.Namespace) -> int:
     return 0
 
 
+def _animation_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--no-animation",
+        dest="animation",
+        action="store_false",
+        help="skip animation.gif (it takes ~0.3 s per second of sim)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``slung``."""
     parser = argparse.ArgumentParser(
@@ -449,6 +469,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--force", action="store_true", help="replace a run already in --out (default: refuse)"
     )
+    _animation_flag(run)
     run.set_defaults(func=cmd_run)
     report = sub.add_parser(
         "report", help="rebuild summary.json, report.md and figures from a bag"
@@ -461,6 +482,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="time of the x/y step [s] (default: the recorded scenario's)",
     )
+    _animation_flag(report)
     report.set_defaults(func=cmd_report)
     rep = sub.add_parser(
         "replay", help="replay a bag's sensors through the estimator core (offline)"
@@ -484,6 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="rename a topic of the bag (e.g. /velodyne_points:=/slung/lidar/points)",
     )
     rep.add_argument("--force", action="store_true", help="replace a run already in --out")
+    _animation_flag(rep)
     rep.set_defaults(func=cmd_replay)
     sweep = sub.add_parser(
         "sweep", help="cable-length study: qdrone_tracking for several L, error against L"
