@@ -56,6 +56,9 @@ ROSDEP_KEYS = {
     "filterpy": "python3-filterpy",
     "pyswarms": "python3-pyswarms",
     "threadpoolctl": "python3-threadpoolctl",
+    "PIL": "python3-pil",
+    "foxglove": "python3-foxglove-sdk",
+    "websockets": "python3-websockets",
 }
 
 

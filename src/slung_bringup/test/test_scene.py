@@ -124,3 +124,15 @@ def test_reindex_gives_a_bag_without_tf_its_scene(run, tmp_path):
     with AnyReader([bare]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts["/tf"] == counts["/slung/state"] and counts["/tf_static"] == 1
+
+
+def test_the_report_links_an_animation_of_the_whole_run(run):
+    from PIL import Image
+
+    out = run.parent
+    assert "![animation](animation.gif)" in (out / "report.md").read_text()
+    with Image.open(out / "animation.gif") as movie:
+        assert movie.n_frames == 11  # 2 s of sim, a frame every 0.2 s, both ends
+        movie.seek(movie.n_frames - 1)
+        frame = np.asarray(movie.convert("RGB"), dtype=float)
+    assert frame.std() > 5  # drawn, not blank
