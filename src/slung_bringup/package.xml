@@ -7,6 +7,7 @@
   <maintainer email="slung-dev@example.com">slung developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>python3-foxglove-sdk</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <!-- message packages of the recorded topics, imported by type name (core/topics.py) -->
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -30,6 +31,7 @@
   <exec_depend>slung_sim</exec_depend>
   <exec_depend>slung_tuning</exec_depend>
 
+  <test_depend>python3-websockets</test_depend>
   <test_depend>python3-pil</test_depend>
   <test_depend>python3-mcap-ros2</test_depend>
   <test_depend>python3-pytest</test_depend>

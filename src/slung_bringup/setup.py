@@ -28,6 +28,7 @@ setup(
             "recorder = slung_bringup.nodes.recorder:main",
             "player = slung_bringup.nodes.player:main",
             "container = slung_bringup.container:main",
+            "live = slung_bringup.nodes.live:main",
         ],
     },
 )

@@ -76,6 +76,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             staging / "bag",
             args.domain_id or _default_domain_id(),
             configuration,
+            {"host": args.live_host, "port": args.live_port} if args.live else None,
         )
     except (RuntimeError, ParameterRangeError, ScenarioError, LookupError) as exc:
         print(f"slung run: {exc}", file=sys.stderr)
@@ -470,6 +471,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="replace a run already in --out (default: refuse)"
     )
     _animation_flag(run)
+    run.add_argument(
+        "--live",
+        action="store_true",
+        help="serve the run over the Foxglove WebSocket protocol (open it in Foxglove)",
+    )
+    run.add_argument("--live-host", default="127.0.0.1", help="address of the live view")
+    run.add_argument("--live-port", type=int, default=8765, help="port of the live view")
     run.set_defaults(func=cmd_run)
     report = sub.add_parser(
         "report", help="rebuild summary.json, report.md and figures from a bag"

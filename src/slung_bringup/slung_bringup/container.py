@@ -18,13 +18,16 @@ from slung_ros.executors import run_nodes
 
 from .core.scenario import NODES
 
-#: The recorder is not a scenario node, but it composes like one.
-RECORDER = ("slung_bringup", "recorder", "slung_bringup.nodes.recorder:RecorderNode")
+#: The runner's own nodes: not scenario nodes, but they compose like them.
+RUNNER_NODES = {
+    "recorder": ("slung_bringup", "recorder", "slung_bringup.nodes.recorder:RecorderNode"),
+    "live": ("slung_bringup", "live", "slung_bringup.nodes.live:LiveViewNode"),
+}
 
 
 def node_class(name: str):
-    """Return the node class of ``name`` (a scenario node of ``NODES`` or ``recorder``)."""
-    module, cls = (RECORDER if name == "recorder" else NODES[name])[2].split(":")
+    """Return the node class of ``name`` (a scenario node of ``NODES`` or a runner node)."""
+    module, cls = {**NODES, **RUNNER_NODES}[name][2].split(":")
     return getattr(importlib.import_module(module), cls)
 
 
@@ -32,11 +35,12 @@ def main(args=None) -> int:
     """Compose the nodes named before ``--ros-args``; exit 2 on an unknown name."""
     argv = list(sys.argv if args is None else args)
     names = remove_ros_args(argv)[1:]
-    unknown = [n for n in names if n != "recorder" and n not in NODES]
+    unknown = [n for n in names if n not in RUNNER_NODES and n not in NODES]
     if not names or unknown:
+        known = ", ".join([*RUNNER_NODES, *NODES])
         print(
-            f"usage: container NODE... --ros-args --params-file FILE (nodes: recorder, "
-            f"{', '.join(NODES)}){'; unknown: ' + ', '.join(unknown) if unknown else ''}",
+            f"usage: container NODE... --ros-args --params-file FILE (nodes: {known})"
+            f"{'; unknown: ' + ', '.join(unknown) if unknown else ''}",
             file=sys.stderr,
         )
         return 2

@@ -40,7 +40,7 @@ from slung_ros.executors import (
     wind_down,
 )
 
-from .container import node_class
+from .container import RUNNER_NODES, node_class
 from .core.configuration import configuration_yaml, resolve_run
 from .core.scenario import CLOCK_READERS, NODES, Scenario, ScenarioError, check_known
 
@@ -114,18 +114,35 @@ def _checked_node(name: str, configuration: dict, context):
     return node
 
 
-def recorder_parameters(scenario: Scenario, bag: pathlib.Path, configuration: dict) -> dict:
-    """Return the recorder's parameters for a run into ``bag``."""
+def _scene_model(configuration: dict) -> dict:
+    """Return the box size (the plant's) and cable length (the EKF's) the scene is drawn with."""
     plant = configuration["nodes"].get("plant", {})
     model = configuration["nodes"].get("ekf", plant)  # the estimate's ellipsoid: the EKF's L
     return {
-        "output": str(bag.resolve()),
-        "use_sim_time": True,
-        "reliable": scenario.lockstep,
-        "configuration": configuration_yaml(configuration),
         **{k: plant[k] for k in ("box_size",) if k in plant},
         **{k: model[k] for k in ("cable_length",) if k in model},
     }
+
+
+def runner_nodes(
+    scenario: Scenario, bag: pathlib.Path, configuration: dict, live: dict | None = None
+) -> dict[str, dict]:
+    """Return the runner's own nodes and their parameters: the recorder, and the live view.
+
+    ``live`` (host, port) adds the Foxglove live view (``nodes.live``).
+    """
+    nodes = {
+        "recorder": {
+            "output": str(bag.resolve()),
+            "use_sim_time": True,
+            "reliable": scenario.lockstep,
+            "configuration": configuration_yaml(configuration),
+            **_scene_model(configuration),
+        }
+    }
+    if live is not None:
+        nodes["live"] = {**live, **_scene_model(configuration)}
+    return nodes
 
 
 def run_graph(
@@ -134,14 +151,19 @@ def run_graph(
     bag: pathlib.Path,
     domain_id: int,
     configuration: dict | None = None,
+    live: dict | None = None,
 ) -> RunOutcome:
-    """Run ``scenario`` in ``layout`` (``LAYOUTS``) into ``bag``."""
+    """Run ``scenario`` in ``layout`` (``LAYOUTS``) into ``bag`` (``live``: see runner_nodes)."""
     runners = {"composed": run_composed, "split": run_split, "isolated": run_isolated}
-    return runners[layout](scenario, bag, domain_id, configuration)
+    return runners[layout](scenario, bag, domain_id, configuration, live)
 
 
 def run_composed(
-    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: dict | None = None
+    scenario: Scenario,
+    bag: pathlib.Path,
+    domain_id: int,
+    configuration: dict | None = None,
+    live: dict | None = None,
 ) -> RunOutcome:
     """All nodes in this process on one executor; returns when the plant reached the duration.
 
@@ -154,13 +176,17 @@ def run_composed(
         scenario,
         configuration,
         domain_id,
-        ["recorder", *scenario.nodes],
-        recorder_parameters(scenario, bag, configuration),
+        list(scenario.nodes),
+        runner_nodes(scenario, bag, configuration, live),
     ).at(bag)
 
 
 def run_split(
-    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: dict | None = None
+    scenario: Scenario,
+    bag: pathlib.Path,
+    domain_id: int,
+    configuration: dict | None = None,
+    live: dict | None = None,
 ) -> RunOutcome:
     """Run the lockstep loop in this process, the other nodes and the recorder in a container.
 
@@ -170,7 +196,7 @@ def run_split(
     configuration = configuration or resolve_run(scenario)
     there = [n for n in scenario.nodes if n not in LOOP_NODES]
     sections = {n: node_parameters(configuration, n) for n in there}
-    sections["recorder"] = recorder_parameters(scenario, bag, configuration)
+    sections.update(runner_nodes(scenario, bag, configuration, live))
     children = _Children(domain_id)
     try:
         children.start_container(sections)
@@ -180,7 +206,7 @@ def run_split(
                 configuration,
                 domain_id,
                 [n for n in scenario.nodes if n in LOOP_NODES],
-                None,
+                {},
                 children,
             )
         children.stop()
@@ -206,12 +232,13 @@ def _run_here(
     configuration: dict,
     domain_id: int,
     names: list[str],
-    recorder: dict | None,
+    extras: dict[str, dict],
     children: _Children | None = None,
 ) -> RunOutcome:
     """Spin ``names`` (the plant last) in this process until the plant is done or a signal.
 
-    With ``children``, their nodes must be up before the plant starts.
+    ``extras``: runner nodes to spin here too, with their parameters (``runner_nodes``). With
+    ``children``, their nodes must be up before the plant starts.
     """
     single_threaded_blas()
     context = Context()
@@ -231,16 +258,12 @@ def _run_here(
             probe = rclpy.create_node("slung_run", context=context)
             nodes.append(probe)
             executor.add_node(probe)
-            for name in names:
-                if name == "recorder":
-                    node = node_class(name)(
-                        context=context, parameter_overrides=_overrides(recorder)
-                    )
-                elif name != "plant":
-                    node = _checked_node(name, configuration, context)
-                else:
-                    continue
-                nodes.append(node)
+            for name, params in extras.items():
+                nodes.append(
+                    node_class(name)(context=context, parameter_overrides=_overrides(params))
+                )
+            nodes.extend(_checked_node(n, configuration, context) for n in names if n != "plant")
+            for node in nodes[1:]:
                 executor.add_node(node)
             if children is not None:
                 _wait_for_nodes(probe, executor, children.expected, children, watch)
@@ -316,6 +339,13 @@ def _as_child(cores: set[int] | None = None) -> None:
         pass
 
 
+class _PlainDumper(yaml.SafeDumper):
+    """YAML without anchors and aliases: rcl's params-file parser refuses them."""
+
+    def ignore_aliases(self, data) -> bool:
+        return True
+
+
 class _Children:
     """The node processes of a run: started from the ament index, stopped together."""
 
@@ -340,9 +370,8 @@ class _Children:
 
     def _popen(self, label: str, command: list[str], sections: dict) -> subprocess.Popen:
         params_file = self.workdir / f"{label}.yaml"
-        params_file.write_text(
-            yaml.safe_dump({name: {"ros__parameters": p} for name, p in sections.items()})
-        )
+        sections = {name: {"ros__parameters": p} for name, p in sections.items()}
+        params_file.write_text(yaml.dump(sections, Dumper=_PlainDumper))
         log = open(self.workdir / f"{label}.log", "w")
         self._logs.append(log)
         cmd = [*command, "--ros-args", "--params-file", str(params_file)]
@@ -376,7 +405,11 @@ class _Children:
 
 
 def run_isolated(
-    scenario: Scenario, bag: pathlib.Path, domain_id: int, configuration: dict | None = None
+    scenario: Scenario,
+    bag: pathlib.Path,
+    domain_id: int,
+    configuration: dict | None = None,
+    live: dict | None = None,
 ) -> RunOutcome:
     """Run one process per node, from its ament-index executable, with a params file.
 
@@ -402,8 +435,8 @@ def run_isolated(
     start_wall = time.monotonic()
     with watching_signals() as watch:
         try:
-            recorder = recorder_parameters(scenario, bag, configuration)
-            children.start("recorder", recorder, ("slung_bringup", "recorder"))
+            for name, params in runner_nodes(scenario, bag, configuration, live).items():
+                children.start(name, params, RUNNER_NODES[name][:2])
             others = [n for n in scenario.nodes if n != "plant"]
             for name in others:
                 children.start(name, node_parameters(configuration, name))
@@ -447,6 +480,7 @@ STOP_ORDER = (
     ("vlp16",),
     ("tracker",),
     ("ekf",),
+    ("live",),
     ("recorder", "container"),
 )
 
