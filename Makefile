@@ -64,6 +64,8 @@ bench: $(BUILD_STAMP)
 	$(IN_ENV) python bench/ekf.py
 	$(IN_ENV) python bench/tune.py
 	$(IN_ENV) python bench/transport.py
+	$(IN_ENV) python bench/graph.py
+	$(IN_ENV) python bench/live.py
 
 lint: $(VENV_STAMP)
 	$(VENV)/bin/ruff check .
