@@ -46,7 +46,7 @@ class Recorder:
 
 
 def test_clock_advances_only_when_motor_commands_arrive(ros):
-    plant = make_plant(ros, command_timeout=60.0)
+    plant = make_plant(ros, command_timeout=60.0, clock_rate=1000.0)
     rec = Recorder(ros)
     assert ros.wait_for_match(rec.commands)
     ros.spin_for(0.5)
@@ -59,6 +59,18 @@ def test_clock_advances_only_when_motor_commands_arrive(ros):
     ros.spin_for(0.3)
     assert plant.sim.plant.step_count == 5
     assert plant.counters["missed_steps"] == 0
+
+
+def test_clock_goes_out_at_its_rate_and_at_the_last_step(ros):
+    plant = make_plant(ros, command_timeout=60.0, clock_rate=100.0, duration=0.025)
+    rec = Recorder(ros)
+    assert ros.wait_for_match(rec.commands)
+    for k in range(25):
+        rec.commands.publish(command(k * 1_000_000))
+        assert ros.spin_until(lambda k=k: plant.sim.plant.step_count == k + 1, 5.0)
+    ros.spin_until(lambda: rec.clock and rec.clock[-1] == 25_000_000, 5.0)
+    # 100 Hz, then the last step (t = 0 went out before the probe may have matched)
+    assert [c for c in rec.clock if c > 0] == [10_000_000, 20_000_000, 25_000_000]
 
 
 def test_stale_and_non_finite_commands_are_rejected_and_counted(ros):

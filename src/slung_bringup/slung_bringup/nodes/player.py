@@ -54,10 +54,18 @@ class PlayerNode(Node):
                 f"parameter 'bag' must name an existing bag, got '{p['bag']}'"
             )
         exclude = set(p["exclude"]) - {""}
-        self._messages = [m for m in read_raw(bag) if m[0] not in exclude and m[0] != "/clock"]
+        messages = [m for m in read_raw(bag) if m[0] not in exclude and m[0] != "/clock"]
         latched = {t.name.lstrip("/") for t in GRAPH_TOPICS if t.qos.transient_local}
         self._pubs = {}
-        for topic, msgtype, _, _ in self._messages:
+        unplayable: dict[str, str] = {}
+        for topic, msgtype, _, _ in messages:
+            if topic in self._pubs or topic in unplayable:
+                continue
+            try:
+                cls = import_message_class(msgtype)
+            except (ImportError, AttributeError) as exc:
+                unplayable[topic] = f"{msgtype} ({exc})"
+                continue
             if topic not in self._pubs:
                 qos = QoSProfile(
                     history=HistoryPolicy.KEEP_LAST,
@@ -67,9 +75,13 @@ class PlayerNode(Node):
                     if topic.lstrip("/") in latched
                     else DurabilityPolicy.VOLATILE,
                 )
-                self._pubs[topic] = self.create_publisher(
-                    import_message_class(msgtype), topic, qos
-                )
+                self._pubs[topic] = self.create_publisher(cls, topic, qos)
+        if unplayable:  # e.g. /tf: no tf2_msgs Python package comes with the ROS wheels
+            self.get_logger().warn(
+                "not played, no Python message type here: "
+                + ", ".join(f"{t}: {why}" for t, why in unplayable.items())
+            )
+        self._messages = [m for m in messages if m[0] in self._pubs]
         self._clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS) if p["clock"] else None
         self._rate = p["rate"]
         self._next = 0

@@ -90,7 +90,7 @@ class PlantNode(Node):
                 self._finished,
                 lambda: self.sim.plant.time_ns,
             )
-        self._publish_outputs(self.sim.outputs)
+            self._publish_outputs(self.sim.outputs)  # lockstep: the scheduler, once ready
         self.get_logger().info(
             f"plant ready: {'lockstep' if self._lockstep else 'free-running'}, {rate:.0f} Hz, "
             f"L={self.p['cable_length']} m, "

@@ -16,9 +16,12 @@ from rclpy.node import Node
 class LockstepScheduler:
     """Advance on the motor command for the current step; hold the last one after a timeout.
 
-    If no command arrives within ``timeout`` wall seconds after the first one was seen, the plant
-    advances with the last command held and ``missed`` counts it. Before the first command the
-    current outputs are re-published at that period, so subscribers that joined late are served.
+    The current outputs go out first once ``ready()`` holds (the run's recorder and VLP-16 see
+    ``slung/state``), so every subscriber that was waited for gets the first step's messages
+    exactly once, whatever the order in which the processes came up. If no command arrives
+    within ``timeout`` wall seconds after the first one was seen, the plant advances with the
+    last command held and ``missed`` counts it. Before the first command the current outputs
+    are re-published at that period, so subscribers that joined late are served.
     """
 
     def __init__(
@@ -40,29 +43,35 @@ class LockstepScheduler:
         self._last_advance_wall = time.monotonic()
         self._timer = node.create_timer(timeout, self._on_timeout)
         self._ready = ready
-        self._gate = None  # polls ``ready`` while the first command waits for it
+        self._held = False  # a command came before the first outputs went out
+        # polls ``ready`` until the first outputs may go out (from the executor: the node that
+        # owns this scheduler is complete by then)
+        self._gate = node.create_timer(0.01, self._on_gate)
 
     def on_command(self) -> None:
         """Advance now: the command for the current step has arrived (held until ``ready``)."""
-        if not self.seen_command and self._ready is not None and not self._ready():
-            if self._gate is None:
-                self._gate = self._node.create_timer(0.01, self._on_gate)
+        if self._gate is not None:
+            self._held = True
             return
         self.seen_command = True
         self._step()
 
     def _on_gate(self) -> None:
-        if self._ready():
+        if self._ready is None or self._ready():
             self._node.destroy_timer(self._gate)
             self._gate = None
-            self.on_command()
+            self._republish()
+            self._last_advance_wall = time.monotonic()
+            if self._held:
+                self._held = False
+                self.on_command()
 
     def _step(self) -> None:
         self._last_advance_wall = time.monotonic()
         self._advance()
 
     def _on_timeout(self) -> None:
-        if time.monotonic() - self._last_advance_wall < self._timeout:
+        if self._gate is not None or time.monotonic() - self._last_advance_wall < self._timeout:
             return
         if not self.seen_command:
             self._republish()
