@@ -10,10 +10,13 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
-#: Lockstep streams: nothing may be dropped, so reliable with a generous queue.
+#: Lockstep streams: nothing may be dropped, so reliable with a queue deep enough for a reader
+#: in another process (the recorder, the EKF) to fall 10 s of a 1 kHz stream behind: a reliable
+#: KEEP_LAST writer drops its oldest unacknowledged sample when its history is full (seen with
+#: depth 200: a busy sensing process lost 13 % of the IMU samples of a 30 s run).
 LOCKSTEP_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=200,
+    depth=10000,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )

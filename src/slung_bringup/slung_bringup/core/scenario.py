@@ -89,6 +89,9 @@ class Scenario:
             own["duration"] = float(self.duration)
             # the run's recorder (and the VLP-16) must see the first state: hold the first step
             own.setdefault("wait_for_subscribers", 1 + ("vlp16" in self.nodes))
+            # ... and the recorder may not fall behind more than this (nothing lost, the
+            # sensing chain's latency bounded in sim time)
+            own.setdefault("max_lead", 0.5)
         own["use_sim_time"] = node in CLOCK_READERS
         return own
 

@@ -13,12 +13,13 @@ import pathlib
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
-from std_msgs.msg import String
+from std_msgs.msg import Header, String
 
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
-from slung_ros.qos import LATCHED_QOS
+from slung_ros.qos import LATCHED_QOS, LOCKSTEP_QOS
+from slung_ros.stamps import to_time_msg
 
 from ..core.bagio import BagWriter, QosSpec, typestore
 from ..core.scene import SceneWriter, source_kind
@@ -69,6 +70,8 @@ class RecorderNode(Node):
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(self.path)
         self.quiet = QuietClock()  # the runner drains the recorder until nothing comes
+        # the newest state recorded: a lockstep plant with max_lead stays within reach of it
+        self._progress = self.create_publisher(Header, "slung/recorder/progress", LOCKSTEP_QOS)
         self.scene = (
             SceneWriter(self.writer, p["box_size"], p["cable_length"]) if p["scene"] else None
         )
@@ -113,14 +116,22 @@ class RecorderNode(Node):
     def _callback(self, topic: str, msgtype: str, scene_kind: str | None):
         clock = self.get_clock()
         store = typestore()
+        is_state = topic == self.resolve_topic_name("slung/state")
 
         def on_message(data: bytes) -> None:
             self.quiet.tick()
             if self.writer is not None:
                 now = clock.now().nanoseconds
                 self.writer.write(topic, now, data)
-                if scene_kind is not None:
-                    self.scene.take(scene_kind, now, store.deserialize_cdr(data, msgtype))
+                if scene_kind is not None or (is_state and self.scene is None):
+                    msg = store.deserialize_cdr(data, msgtype)
+                    if scene_kind is not None:
+                        self.scene.take(scene_kind, now, msg)
+                    if is_state:
+                        stamp = msg.header.stamp
+                        self._progress.publish(
+                            Header(stamp=to_time_msg(stamp.sec * 1_000_000_000 + stamp.nanosec))
+                        )
 
         return on_message
 

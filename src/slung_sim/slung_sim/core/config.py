@@ -60,6 +60,15 @@ PLANT_PARAMETERS = (
     ParamSpec("duration", 0.0, "stop advancing at this sim time [s]; 0 runs forever", 0.0, 1e7),
     ParamSpec("keep_alive", False, "stay up after reaching duration (default: exit with 0)"),
     ParamSpec(
+        "max_lead",
+        0.0,
+        "lockstep: stay at most this far [sim s] ahead of the newest state the recorder reports "
+        "on slung/recorder/progress, so a recorder in another process never falls behind by "
+        "more than that; 0: do not wait",
+        0.0,
+        60.0,
+    ),
+    ParamSpec(
         "wait_for_subscribers",
         0,
         "lockstep: hold the first step until slung/state has this many subscribers (a recorder)",

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
+from std_msgs.msg import Header
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
 from slung_msgs.msg import MotorCommand, SlungState
@@ -80,7 +81,13 @@ class PlantNode(Node):
                 ready=lambda: (
                     self._state_pub.get_subscription_count() >= self.p["wait_for_subscribers"]
                 ),
+                may_advance=self._within_lead if self.p["max_lead"] > 0 else None,
             )
+            if self.p["max_lead"] > 0:
+                self._recorded_ns = 0
+                self.create_subscription(
+                    Header, "slung/recorder/progress", self._on_progress, stream_qos(True)
+                )
         else:
             self._scheduler = FreeRunningScheduler(
                 self,
@@ -107,6 +114,14 @@ class PlantNode(Node):
         )
 
     # Inputs ------------------------------------------------------------------------------
+    def _within_lead(self) -> bool:
+        """Whether the next step stays within ``max_lead`` of what the recorder has recorded."""
+        return self.sim.plant.time_ns - self._recorded_ns < self.p["max_lead"] * 1e9
+
+    def _on_progress(self, msg: Header) -> None:
+        self._recorded_ns = max(self._recorded_ns, from_time_msg(msg.stamp))
+        self._scheduler.on_progress()
+
     def _on_motor_command(self, msg: MotorCommand) -> None:
         throttle = np.asarray(msg.throttle, dtype=float)
         if throttle.shape != (4,) or not np.all(np.isfinite(throttle)):

@@ -32,7 +32,11 @@ class LockstepScheduler:
         finished: Callable[[], bool],
         republish: Callable[[], None],
         ready: Callable[[], bool] | None = None,
+        may_advance: Callable[[], bool] | None = None,
     ):
+        self._may_advance = may_advance
+        self._waiting = False  # a command is here, the step waits for the recorder
+        self.held_steps = 0  # steps that had to wait for the recorder
         self._timeout = timeout
         self._advance = advance
         self._finished = finished
@@ -54,7 +58,17 @@ class LockstepScheduler:
             self._held = True
             return
         self.seen_command = True
+        if self._may_advance is not None and not self._may_advance():
+            self._waiting = True
+            self.held_steps += 1
+            return
         self._step()
+
+    def on_progress(self) -> None:
+        """Take the step that waited for the recorder, if it may go now."""
+        if self._waiting and self._may_advance():
+            self._waiting = False
+            self._step()
 
     def _on_gate(self) -> None:
         if self._ready is None or self._ready():
@@ -71,7 +85,11 @@ class LockstepScheduler:
         self._advance()
 
     def _on_timeout(self) -> None:
-        if self._gate is not None or time.monotonic() - self._last_advance_wall < self._timeout:
+        if (
+            self._gate is not None
+            or self._waiting
+            or time.monotonic() - self._last_advance_wall < self._timeout
+        ):
             return
         if not self.seen_command:
             self._republish()
