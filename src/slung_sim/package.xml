@@ -15,6 +15,7 @@
   <exec_depend>slung_model</exec_depend>
   <exec_depend>slung_msgs</exec_depend>
   <exec_depend>slung_ros</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
 
   <test_depend>ament_index_python</test_depend>
   <test_depend>python3-pytest</test_depend>
