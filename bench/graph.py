@@ -188,17 +188,9 @@ def run_graph(layout: str, *extra: str) -> dict:
     return json.loads((out / "summary.json").read_text())
 
 
-WITHOUT_LIDAR = (
-    "--set",
-    "vlp16.enabled=false",
-    "--set",
-    "tracker.enabled=false",
-    "--set",
-    "ekf.enabled=false",
-)
-
-
 def main() -> int:
+    from slung_bringup.testing import WITHOUT_SENSING
+
     floors = {
         "in-process ring": ring_floor(with_recorder=False, in_process=True),
         "ring of processes": ring_floor(with_recorder=False, in_process=False),
@@ -213,7 +205,7 @@ def main() -> int:
         ("split (whole graph; the default)", run_graph("split"), "in-process ring"),
         (
             "isolated, without the LiDAR chain",
-            run_graph("isolated", *WITHOUT_LIDAR),
+            run_graph("isolated", *WITHOUT_SENSING),
             "ring of processes + recorder process",
         ),
     )

@@ -415,7 +415,7 @@ def _animation_flag(parser: argparse.ArgumentParser) -> None:
         "--no-animation",
         dest="animation",
         action="store_false",
-        help="skip animation.gif (it takes ~0.3 s per second of sim)",
+        help="skip animation.gif (quicker for short runs)",
     )
 
 

@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from .core.bagio import read_bag
+
+
+def slung_command(*args: str) -> list[str]:
+    """Return the command line that runs ``slung ARGS`` in this interpreter (a child process)."""
+    return [sys.executable, "-m", "slung_bringup.cli", *args]
+
 
 #: ``--set`` arguments that leave the sensing chain (VLP-16, tracker, EKF) out of a run.
 WITHOUT_SENSING = [

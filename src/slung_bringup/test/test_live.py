@@ -8,9 +8,10 @@ import os
 import socket
 import struct
 import subprocess
-import sys
 
 from websockets.asyncio.client import connect
+
+from slung_bringup.testing import slung_command
 
 SUBPROTOCOL = "foxglove.sdk.v1"  # foxglove-sdk 0.30: the successor of foxglove.websocket.v1
 MESSAGE_DATA = 0x01  # binary opcode of the protocol's message data
@@ -64,10 +65,7 @@ async def _first_message(
 
 def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(tmp_path):
     port = _free_port()
-    cmd = [
-        sys.executable,
-        "-m",
-        "slung_bringup.cli",
+    cmd = slung_command(
         "run",
         "thesis_step",
         "--set",
@@ -78,7 +76,7 @@ def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(t
         "--no-animation",
         "--out",
         str(tmp_path / "run"),
-    ]
+    )
     run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=os.environ)
     try:
         channels, metrics = asyncio.run(

@@ -13,14 +13,13 @@ import os
 import pathlib
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
-from slung_bringup.testing import WITHOUT_SENSING
+from slung_bringup.testing import WITHOUT_SENSING, slung_command
 
 FAST = WITHOUT_SENSING
 
@@ -48,19 +47,9 @@ def alive(pid: int) -> bool:
 
 
 def start_run(out: pathlib.Path, *extra: str) -> subprocess.Popen:
-    cmd = [
-        sys.executable,
-        "-m",
-        "slung_bringup.cli",
-        "run",
-        "thesis_step",
-        "--set",
-        "duration=60",
-        *FAST,
-        "--out",
-        str(out),
-        *extra,
-    ]
+    cmd = slung_command(
+        "run", "thesis_step", "--set", "duration=60", *FAST, "--out", str(out), *extra
+    )
     return subprocess.Popen(
         cmd,
         stdout=subprocess.PIPE,

@@ -27,9 +27,9 @@ NODES: dict[str, tuple[str, str, str]] = {
 }
 SEED_OFFSETS = {"plant": 0, "vlp16": 1, "tracker": 2, "ekf": 3}
 #: The nodes that read their clock (sim-time timers, ``now()``) and so run with ``use_sim_time``.
-#: The others work on message stamps alone; sparing them /clock (a Python callback per node at
-#: every 1 kHz step) is a fifth of the split graph's wall time. The recorder, which stamps the
-#: bag with its sim-time clock, is a reader too. ``test_architecture`` checks the list.
+#: The others work on message stamps alone, so they are spared /clock (in rclpy a Python callback
+#: per subscribing node at every tick). The recorder, which stamps the bag with its sim-time
+#: clock, is a reader too. ``test_architecture`` checks the list.
 CLOCK_READERS = ("controller", "trajectory", "recorder")
 SHARED_QUANTITIES = (
     "cable_length",

@@ -123,7 +123,7 @@ class RecorderNode(Node):
             if self.writer is not None:
                 now = clock.now().nanoseconds
                 self.writer.write(topic, now, data)
-                if scene_kind is not None or (is_state and self.scene is None):
+                if scene_kind is not None or is_state:
                     msg = store.deserialize_cdr(data, msgtype)
                     if scene_kind is not None:
                         self.scene.take(scene_kind, now, msg)
