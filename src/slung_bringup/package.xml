@@ -31,6 +31,7 @@
   <exec_depend>slung_sim</exec_depend>
   <exec_depend>slung_tuning</exec_depend>
 
+  <test_depend>python3-distributed</test_depend>
   <test_depend>python3-websockets</test_depend>
   <test_depend>python3-pil</test_depend>
   <test_depend>python3-mcap-ros2</test_depend>

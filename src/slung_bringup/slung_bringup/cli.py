@@ -234,12 +234,21 @@ def _step_time(given: float | None, bag: pathlib.Path) -> float:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run the cable-length study: qdrone_tracking per length, RMS error against L."""
+    from slung_tuning.cluster import dask_client
+
     from .sweep import run_sweep
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"slung sweep: cable lengths {args.lengths} m, {args.duration} s each -> {out}")
-    run_sweep(args.lengths, out, args.duration, args.domain_id or _default_domain_id())
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            run_sweep(
+                args.lengths, out, args.duration, client, args.domain_id or _default_domain_id()
+            )
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"slung sweep: {exc}", file=sys.stderr)
+        return 1
     print(f"  wrote {out / 'sweep.json'} and {out / 'sweep.png'}")
     return 0
 
@@ -316,6 +325,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
     """Tune one controller by PSO on a scenario; write gains YAML, convergence plot, tune.json."""
     import json
 
+    from slung_tuning.cluster import dask_client, describe
+
     from .tune import convergence_plot, default_config, tune, tuning_problem, write_gains_yaml
 
     scenario = _scenario_or_none(args, "tune")
@@ -338,8 +349,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
         f"checkpoint {checkpoint}" + (" (resuming)" if checkpoint.exists() else "")
     )
     try:
-        outcome = tune(problem, args.controller, config, args.workers, checkpoint, args.bounds)
-    except ValueError as exc:
+        with dask_client(args.scheduler, args.workers) as client:
+            outcome = tune(problem, args.controller, config, client, checkpoint, args.bounds)
+            cluster = describe(client)
+    except (ValueError, OSError) as exc:
         print(f"slung tune: {exc}", file=sys.stderr)
         return 2
     r = outcome.result
@@ -365,7 +378,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
         "history": r.history,
         "wall_time_s": outcome.wall_time_s,
         "evaluations": outcome.evaluations,
-        "workers": args.workers,
+        "cluster": cluster,
         "gains": outcome.gains,
     }
     out.with_name("tune.json").write_text(json.dumps(info, indent=2))
@@ -380,22 +393,34 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Tune IO, FO and SMC with one objective and seed, fly them three ways, write compare.md."""
+    from slung_tuning.cluster import dask_client
+
     from .compare import run_compare
 
     scenario = _scenario_or_none(args, "compare")
     if scenario is None:
         return 2
+    if args.seeds < 1:
+        print("slung compare: --seeds must be >= 1", file=sys.stderr)
+        return 2
     out = pathlib.Path(args.out)
-    run_compare(
-        scenario,
-        out,
-        args.iterations,
-        args.swarm,
-        args.seed,
-        args.workers,
-        graph=not args.no_graph,
-        modes=tuple(args.controllers),
-    )
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            run_compare(
+                scenario,
+                out,
+                args.iterations,
+                args.swarm,
+                list(range(args.seed, args.seed + args.seeds)),
+                client,
+                graph=not args.no_graph,
+                modes=tuple(args.controllers),
+                base_domain=args.domain_id or _default_domain_id(),
+                overrides=tuple(args.set),
+            )
+    except (ValueError, OSError) as exc:
+        print(f"slung compare: {exc}", file=sys.stderr)
+        return 1
     print(f"slung compare: wrote {out / 'compare.md'}, {out / 'compare.json'} and figures")
     return 0
 
@@ -408,6 +433,22 @@ def cmd_approx(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     print(write_approx_report(out, alpha=args.alpha))
     return 0
+
+
+def _cluster_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers`` / ``--scheduler``: where the study's Dask tasks run."""
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="worker processes of the embedded Dask LocalCluster (default: one per core)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run on this Dask cluster (dask scheduler + dask worker) instead of a local one",
+    )
 
 
 def _animation_flag(parser: argparse.ArgumentParser) -> None:
@@ -524,7 +565,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--duration", type=float, default=40.0, help="sim seconds per run")
     sweep.add_argument("--out", default="bags/sweep", help="output directory")
-    sweep.add_argument("--domain-id", type=int, default=None)
+    sweep.add_argument(
+        "--domain-id", type=int, default=None, help="first ROS domain (one per run)"
+    )
+    _cluster_options(sweep)
     sweep.set_defaults(func=cmd_sweep)
     bag = sub.add_parser("bag", help="bag tools")
     bag_sub = bag.add_subparsers(dest="bag_command", required=True)
@@ -564,9 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument(
         "--checkpoint", help="checkpoint file, resumed if present (default next to --out)"
     )
-    tune.add_argument(
-        "--workers", type=int, default=2, help="processes, each flying one batch of the swarm"
-    )
+    _cluster_options(tune)
     tune.add_argument(
         "--bounds", help="bounds YAML (default: slung_tuning's config/tuning_bounds.yaml)"
     )
@@ -582,13 +624,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--controllers", nargs="+", choices=("io", "fo", "smc"), default=["io", "fo", "smc"]
     )
     compare.add_argument(
-        "--iterations", type=int, default=30, help="PSO iteration cap per controller"
+        "--iterations",
+        type=int,
+        default=300,
+        help="safety cap on PSO iterations per tuning (the stall rule stops them)",
     )
     compare.add_argument(
         "--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))"
     )
-    compare.add_argument("--seed", type=int, default=0)
-    compare.add_argument("--workers", type=int, default=2)
+    compare.add_argument("--seed", type=int, default=0, help="first seed")
+    compare.add_argument(
+        "--seeds", type=int, default=3, help="tunings per controller: seeds --seed, --seed+1, ..."
+    )
+    compare.add_argument(
+        "--domain-id", type=int, default=None, help="first ROS domain of the graph runs"
+    )
+    _cluster_options(compare)
     compare.add_argument("--out", default="bags/compare")
     compare.add_argument(
         "--no-graph", action="store_true", help="skip the slung run flights of the tuned gains"

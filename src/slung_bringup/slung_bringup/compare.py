@@ -1,32 +1,39 @@
-"""``slung compare``: tune IO, FO and SMC with one objective and seed, fly, report (thesis ch. 6).
+"""``slung compare``: tune IO, FO and SMC with one objective over several seeds, fly, report.
 
-For each controller: PSO on the scenario (``slung tune``'s code, checkpointed), then flights of the
-start gains (Table 6.1; our hand-set SMC) and of the tuned gains through the core closed loop
-under three conditions — nominal, a 10 ms feedback delay on top of the motion capture's own
-10 ms (thesis §6.3: the flight tests' delay), and Dryden gusts on drone and payload — and,
-unless ``graph=False``, the tuned gains through the ROS graph (``slung run``) for bags and the
-per-run reports. Everything lands in one directory with ``compare.md`` and ``compare.json``.
+Thesis ch. 6. For each controller and seed: PSO on the scenario (``slung tune``'s code,
+checkpointed) until the thesis's stall rule, the iteration cap only as a safety. Then, as Dask
+tasks, flights of the start gains (Table 6.1; our hand-set SMC) and of every tuned gain set
+through the core closed loop under three conditions — nominal, a 10 ms feedback delay on top of
+the motion capture's own 10 ms (thesis §6.3: the flight tests' delay), and Dryden gusts on drone
+and payload — and, unless ``graph=False``, each controller's representative gains (its seed of
+lowest cost) through the ROS graph (``slung run``) for bags and the per-run reports. The report
+gives the median and spread over seeds, and calls one controller better than another only when
+the spread separates them. Everything lands in one directory with ``compare.md`` and
+``compare.json`` (``runs``: one entry per tuning).
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 import json
+import math
 import pathlib
-import subprocess
-import sys
+import time
 from typing import Any
 
 import numpy as np
 
 from slung_control.core.gains import TABLE_6_1
 from slung_sim.core.wind import WindConfig
+from slung_tuning.cluster import describe
 from slung_tuning.objective import chattering
+from slung_tuning.pso import PsoConfig
 from slung_tuning.tuning import TuningProblem
 
 from .core.metrics import step_metrics
 from .core.scenario import Scenario
 from .core.thesis import TABLE_7_1
+from .graph_tasks import GraphJob, run_graph_jobs
 from .tune import (
     TuneOutcome,
     convergence_plot,
@@ -69,9 +76,12 @@ def condition_problem(problem: TuningProblem, condition: str) -> TuningProblem:
 
 
 def flight_metrics(
-    problem: TuningProblem, gains: dict[str, float]
-) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """Fly ``gains`` once; return step metrics, swing, drift, objective, chattering, series."""
+    problem: TuningProblem, gains: dict[str, float], with_series: bool = True
+) -> tuple[dict[str, Any], dict[str, np.ndarray] | None]:
+    """Fly ``gains`` once; return step metrics, swing, drift, objective, chattering, series.
+
+    A Dask task of ``run_compare``; ``with_series=False`` leaves the time series on the worker.
+    """
     record, objective = problem.simulate(gains, record_every=1)
     a = record.arrays()
     t, payload, drone, setpoint = a["time"], a["payload"], a["drone"], a["setpoint"]
@@ -96,7 +106,90 @@ def flight_metrics(
     metrics["chattering"] = chattering(
         a["torque"], problem.plant.dt, problem.controller.torque_limit
     )
-    return metrics, a
+    return metrics, (a if with_series else None)
+
+
+#: The per-run figures ``compare.md`` aggregates over seeds (all: lower is better).
+HEADLINE = (
+    "cost",
+    "settling_x_s",
+    "settling_y_s",
+    "overshoot_x_pct",
+    "overshoot_y_pct",
+    "max_swing_deg",
+    "attitude_sse",
+)
+
+
+def headline(metrics: dict[str, Any]) -> dict[str, float | None]:
+    """Return the ``HEADLINE`` figures of one flight (settling None: never in the 2 % band)."""
+    return {
+        "cost": metrics["cost"],
+        "settling_x_s": metrics["x"]["settling_time_s"],
+        "settling_y_s": metrics["y"]["settling_time_s"],
+        "overshoot_x_pct": metrics["x"]["overshoot_pct"],
+        "overshoot_y_pct": metrics["y"]["overshoot_pct"],
+        "max_swing_deg": metrics["max_swing_deg"],
+        "attitude_sse": float(sum(metrics["attitude_sse"])),
+    }
+
+
+def spread(values: list[float | None]) -> dict[str, float | None]:
+    """Median, min and max over seeds; a never-settled run (None) counts as the worst."""
+    finite = [math.inf if v is None else float(v) for v in values]
+    stats = {
+        "median": float(np.median(finite)),
+        "min": min(finite),
+        "max": max(finite),
+        "n": len(finite),
+    }
+    return {k: (None if isinstance(v, float) and math.isinf(v) else v) for k, v in stats.items()}
+
+
+def aggregate(runs: list[dict[str, Any]], modes) -> dict[str, Any]:
+    """Per controller and condition, the ``spread`` of every ``HEADLINE`` figure over seeds."""
+    return {
+        mode: {
+            condition: {
+                key: spread(
+                    [r["conditions"][condition][key] for r in runs if r["controller"] == mode]
+                )
+                for key in HEADLINE
+            }
+            for condition in CONDITIONS
+        }
+        for mode in modes
+    }
+
+
+def better_beyond_spread(a: list[float | None], b: list[float | None]) -> str:
+    """Return ``"a"`` if every seed of a beats every seed of b, ``"b"`` if reversed, or overlap."""
+    worst = [math.inf if v is None else v for v in a], [math.inf if v is None else v for v in b]
+    if max(worst[0]) < min(worst[1]):
+        return "a"
+    if max(worst[1]) < min(worst[0]):
+        return "b"
+    return "overlap"
+
+
+def fo_versus_io(runs: list[dict[str, Any]]) -> dict[str, dict[str, str]]:
+    """Per condition and figure: ``"FO"``, ``"IO"`` (better on every seed) or ``"overlap"``."""
+    labels = {"a": "FO", "b": "IO", "overlap": "overlap"}
+    verdict = {}
+    for condition in CONDITIONS:
+        values = {
+            m: [r["conditions"][condition] for r in runs if r["controller"] == m]
+            for m in ("fo", "io")
+        }
+        verdict[condition] = {
+            key: labels[
+                better_beyond_spread(
+                    [v[key] for v in values["fo"]], [v[key] for v in values["io"]]
+                )
+            ]
+            for key in HEADLINE
+        }
+    return verdict
 
 
 def run_compare(
@@ -104,110 +197,160 @@ def run_compare(
     out: pathlib.Path,
     iterations: int,
     swarm: int | None,
-    seed: int,
-    workers: int,
+    seeds: list[int],
+    client,
     graph: bool = True,
     modes: tuple[str, ...] = MODES,
+    base_domain: int = 1,
+    overrides: tuple[str, ...] = (),
 ) -> dict[str, Any]:
-    """Tune, fly and report; returns the ``compare.json`` mapping."""
+    """Tune every controller for every seed, fly, report; returns the ``compare.json`` mapping."""
+    started = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    outcomes: dict[str, TuneOutcome] = {}
-    problems: dict[str, TuningProblem] = {}
+    problems = {mode: tuning_problem(scenario, mode) for mode in modes}
+    outcomes = tune_all(problems, out, iterations, swarm, seeds, client)
+    chosen = {m: min(seeds, key=lambda s: outcomes[(m, s)].result.best_cost) for m in modes}
     for mode in modes:
-        problems[mode] = tuning_problem(scenario, mode)
-        print(f"slung compare: tuning {mode} ...", flush=True)
-        outcomes[mode] = tune(
-            problems[mode],
-            mode,
-            default_config(iterations, swarm, seed),
-            workers,
-            out / f"tune-{mode}.checkpoint.json",
-        )
-        o = outcomes[mode]
         write_gains_yaml(
             out / f"gains-{mode}.yaml",
             mode,
-            o.gains,
-            f"slung compare --seed {seed}: cost {o.result.best_cost:.4f} (start "
-            f"{o.initial_cost:.4f}), "
-            f"{o.result.iterations} iterations, {o.result.reason}",
+            outcomes[(mode, chosen[mode])].gains,
+            gains_comment(outcomes[(mode, chosen[mode])], chosen[mode]),
         )
-    convergence_plot({m: o.result.history for m, o in outcomes.items()}, out / "convergence.png")
-    flights: dict[str, Any] = {}
-    series: dict[tuple[str, str, str], dict[str, np.ndarray]] = {}
-    for mode in modes:
-        start = problems[mode].controller.gains.to_flat()
-        flights[mode] = {}
-        for label, gains in (("start", start), ("tuned", outcomes[mode].gains)):
-            flights[mode][label] = {}
-            for condition in CONDITIONS:
-                metrics, a = flight_metrics(condition_problem(problems[mode], condition), gains)
-                flights[mode][label][condition] = metrics
-                series[(mode, label, condition)] = a
-    graph_runs = run_graph(scenario, out, modes) if graph else {}
+    convergence_plot(
+        {f"{m.upper()} seed {s}": o.result.history for (m, s), o in outcomes.items()},
+        out / "convergence.png",
+    )
+    flights, series = fly_all(problems, outcomes, chosen, client)
+    runs = [
+        run_entry(mode, seed, outcomes[(mode, seed)], flights[(mode, seed)])
+        for mode in modes
+        for seed in seeds
+    ]
     summary = {
         "scenario": scenario.name,
-        "seed": seed,
+        "seeds": list(seeds),
         "iterations_cap": iterations,
-        "tuning": {
-            m: {
-                "names": o.names,
-                "initial_cost": o.initial_cost,
-                "best_cost": o.result.best_cost,
-                "iterations": o.result.iterations,
-                "stop_reason": o.result.reason,
-                "wall_time_s": o.wall_time_s,
-                "evaluations": o.evaluations,
-                "gains": o.gains,
-                "history": o.result.history,
-            }
-            for m, o in outcomes.items()
+        "stall_rule": {
+            "iterations": PsoConfig().stall_iterations,
+            "tolerance": PsoConfig().tolerance,
         },
-        "flights": flights,
-        "graph_runs": graph_runs,
+        "cluster": describe(client),
+        "runs": runs,
+        "aggregate": aggregate(runs, modes),
+        "fo_versus_io": fo_versus_io(runs) if {"io", "fo"} <= set(modes) else None,
+        "representative_seed": chosen,
+        "start_flights": {m: flights[(m, None)] for m in modes},
+        "graph_runs": graph_check(scenario, out, modes, client, base_domain, overrides)
+        if graph
+        else {},
         "conditions": {
             "delay_10ms": f"+{FEEDBACK_DELAY_STEPS} ms on every sensor (pose and IMU), on top "
             "of the motion capture's 10 ms",
             "gust": GUST.__dict__,
         },
     }
+    summary["wall_time_s"] = time.perf_counter() - started
     (out / "compare.json").write_text(json.dumps(summary, indent=2, default=float))
     plot_compare(series, out, modes, problems)
     (out / "compare.md").write_text(compare_markdown(summary, modes))
     return summary
 
 
-def run_graph(scenario: Scenario, out: pathlib.Path, modes: tuple[str, ...]) -> dict[str, Any]:
-    """Run ``slung run`` with each tuned gain set (bags, summaries, per-run reports)."""
-    runs = {}
+def tune_all(
+    problems, out, iterations, swarm, seeds, client
+) -> dict[tuple[str, int], TuneOutcome]:
+    """PSO for every (controller, seed), each checkpointed so a stopped compare resumes."""
+    outcomes = {}
+    for mode, problem in problems.items():
+        for seed in seeds:
+            print(f"slung compare: tuning {mode}, seed {seed} ...", flush=True)
+            outcomes[(mode, seed)] = tune(
+                problem,
+                mode,
+                default_config(iterations, swarm, seed),
+                client,
+                out / f"tune-{mode}-seed{seed}.checkpoint.json",
+            )
+    return outcomes
+
+
+def gains_comment(outcome: TuneOutcome, seed: int) -> str:
+    """Return the header of a compare's gains file: where the gains come from."""
+    r = outcome.result
+    return (
+        f"slung compare, seed {seed} (the best of the compare's seeds): cost {r.best_cost:.4f} "
+        f"(start {outcome.initial_cost:.4f}), {r.iterations} iterations, {r.reason}"
+    )
+
+
+def fly_all(problems, outcomes, chosen, client):
+    """Fly start and tuned gains under every condition as Dask tasks.
+
+    Returns the metrics per (controller, seed) — seed None: the start gains — and the time
+    series of the start and the representative (best) seed's flights, for the figures.
+    """
+    jobs = {}
+    for mode, problem in problems.items():
+        seeds = [None] + [s for (m, s) in outcomes if m == mode]
+        for seed in seeds:
+            gains = (
+                problem.controller.gains.to_flat()
+                if seed is None
+                else outcomes[(mode, seed)].gains
+            )
+            for condition in CONDITIONS:
+                keep = seed == chosen[mode]
+                jobs[(mode, seed, condition)] = client.submit(
+                    flight_metrics, condition_problem(problem, condition), gains, keep, pure=False
+                )
+    done = dict(zip(jobs, client.gather(list(jobs.values()))))
+    flights: dict[tuple[str, int | None], dict[str, Any]] = {}
+    series = {}
+    for (mode, seed, condition), (metrics, arrays) in done.items():
+        flights.setdefault((mode, seed), {})[condition] = metrics
+        if arrays is not None:
+            series[(mode, "tuned", condition)] = arrays
+    return flights, series
+
+
+def run_entry(mode: str, seed: int, outcome: TuneOutcome, flights: dict[str, Any]) -> dict:
+    """One tuning of ``compare.json``'s ``runs``: how it stopped and what its gains fly."""
+    r = outcome.result
+    return {
+        "controller": mode,
+        "seed": seed,
+        "iterations": r.iterations,
+        "stopped_by": r.stopped_by,
+        "stop_reason": r.reason,
+        "initial_cost": outcome.initial_cost,
+        **headline(flights["nominal"]),
+        "wall_time_s": outcome.wall_time_s,
+        "evaluations": outcome.evaluations,
+        "history": r.history,
+        "gains": outcome.gains,
+        "conditions": {c: headline(flights[c]) for c in CONDITIONS},
+        "flights": flights,
+    }
+
+
+def graph_check(
+    scenario: Scenario,
+    out: pathlib.Path,
+    modes: tuple[str, ...],
+    client,
+    base_domain: int,
+    overrides: tuple[str, ...] = (),
+) -> dict[str, Any]:
+    """``slung run`` with each controller's representative gains, as Dask tasks (own domains)."""
+    jobs = []
     for mode in modes:
         _, gains = read_gains_yaml(out / f"gains-{mode}.yaml")
-        run_dir = out / f"run-{mode}"
-        sets = [f"controller.mode={mode}"] + [f"controller.{k}={v!r}" for k, v in gains.items()]
-        cmd = [
-            sys.executable,
-            "-m",
-            "slung_bringup.cli",
-            "run",
-            scenario.name,
-            "--out",
-            str(run_dir),
-            "--force",
-        ]
-        for s in sets:
-            cmd += ["--set", s]
-        print(
-            f"slung compare: slung run {scenario.name} with the tuned {mode} gains -> {run_dir}",
-            flush=True,
-        )
-        done = subprocess.run(cmd, check=False)
-        summary_file = run_dir / "summary.json"
-        runs[mode] = (
-            json.loads(summary_file.read_text())
-            if done.returncode == 0 and summary_file.exists()
-            else {"error": f"slung run exited with {done.returncode}"}
-        )
-    return runs
+        sets = [*overrides, f"controller.mode={mode}"]
+        sets += [f"controller.{k}={v!r}" for k, v in gains.items()]
+        jobs.append(GraphJob(scenario.name, str(out / f"run-{mode}"), tuple(sets)))
+        print(f"slung compare: slung run {scenario.name} with the {mode} gains -> run-{mode}")
+    return dict(zip(modes, run_graph_jobs(client, jobs, base_domain)))
 
 
 def plot_compare(series, out: pathlib.Path, modes, problems) -> None:
@@ -293,52 +436,168 @@ def _fmt(v, digits=2, unit=""):
     return "—" if v is None else f"{v:.{digits}f}{unit}"
 
 
+def _spread_cell(stats: dict[str, Any], digits: int) -> str:
+    """``median [min–max]``; a never-settled value shows as ``never``."""
+
+    def one(v):
+        return "never" if v is None else f"{v:.{digits}f}"
+
+    if stats["n"] == 1:
+        return one(stats["median"])
+    return f"{one(stats['median'])} [{one(stats['min'])}–{one(stats['max'])}]"
+
+
+HEADLINE_LABELS = {
+    "cost": ("cost", 2),
+    "settling_x_s": ("settling x [s]", 2),
+    "settling_y_s": ("settling y [s]", 2),
+    "overshoot_x_pct": ("overshoot x [%]", 1),
+    "overshoot_y_pct": ("overshoot y [%]", 1),
+    "max_swing_deg": ("max swing [°]", 1),
+    "attitude_sse": ("attitude SSE", 2),
+}
+
+
 def compare_markdown(summary: dict[str, Any], modes) -> str:
     """Return the comparison report (Markdown)."""
+    sections = (
+        _header_section,
+        _tuning_section,
+        _spread_section,
+        _verdict_section,
+        _gains_section,
+        _table_7_1_section,
+        _robustness_section,
+        _chattering_section,
+        _graph_section,
+    )
+    lines: list[str] = []
+    for section in sections:
+        lines += section(summary, modes)
+    lines += [
+        "Figures (representative seed per controller): `convergence.png` (every tuning), "
+        "`drone_position.png` (figs. 6.9/6.17), `payload_x.png` (6.10/6.18), `payload_y.png` "
+        "(6.11/6.19), `swing_angle.png` (6.12), `robustness_x.png`, `torque_roll.png` (6.23).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _representative(summary, mode) -> dict[str, Any]:
+    seed = summary["representative_seed"][mode]
+    return next(r for r in summary["runs"] if r["controller"] == mode and r["seed"] == seed)
+
+
+def _header_section(summary, modes) -> list[str]:
+    c, stall = summary["cluster"], summary["stall_rule"]
+    return [
+        f"# Controller comparison on `{summary['scenario']}`, seeds "
+        f"{', '.join(map(str, summary['seeds']))}",
+        "",
+        "Produced by `slung compare` (see README); every number below comes from that run. "
+        f"Each controller is tuned once per seed until the thesis's stall rule (best cost "
+        f"changed < {stall['tolerance']:g} relative over {stall['iterations']} iterations) or "
+        f"the safety cap of {summary['iterations_cap']} iterations. Wall time "
+        f"{summary['wall_time_s'] / 60:.1f} min on {c['workers']} Dask worker(s), "
+        f"{c['threads']} thread(s) ({c['machine']}).",
+        "",
+    ]
+
+
+def _tuning_section(summary, modes) -> list[str]:
     lines = [
-        f"# Controller comparison on `{summary['scenario']}` (seed {summary['seed']})",
+        "## Tuning runs (PSO, objective eq. 6.46)",
         "",
-        "Produced by `slung compare` (see README); every number below comes from that run.",
-        "",
-        "## Tuning (PSO, objective eq. 6.46)",
-        "",
-        "| controller | variables | start cost | tuned cost | iterations | stop | wall time |",
+        "| controller | seed | iterations | stopped by | start cost | tuned cost | wall time |",
         "|---|---|---|---|---|---|---|",
     ]
-    for m in modes:
-        t = summary["tuning"][m]
+    for r in summary["runs"]:
         lines.append(
-            f"| {m.upper()} | {len(t['names'])} | {t['initial_cost']:.3f} | {t['best_cost']:.3f} "
-            "| "
-            f"{t['iterations']} | {t['stop_reason']} | {t['wall_time_s'] / 60:.1f} min |"
+            f"| {r['controller'].upper()} | {r['seed']} | {r['iterations']} | {r['stopped_by']} "
+            f"| {r['initial_cost']:.3f} | {r['cost']:.3f} | {r['wall_time_s'] / 60:.1f} min |"
         )
-    lines += [
+    return lines + [
         "",
-        "The start gains (Table 6.1 for IO/FO, our hand-set SMC gains) are one particle of the "
-        "initial "
-        "swarm, so the tuned cost can only be lower or equal.",
+        "The start gains (Table 6.1 for IO/FO, our hand-set SMC gains) are one particle of every "
+        "initial swarm, so a tuned cost is never above its start cost.",
         "",
-        "## Table 6.1 beside our tuned gains",
+    ]
+
+
+def _spread_section(summary, modes) -> list[str]:
+    n = len(summary["seeds"])
+    lines = [
+        f"## Tuned controllers over {n} seed(s): median [min–max]",
+        "",
+        "| controller | condition | " + " | ".join(v[0] for v in HEADLINE_LABELS.values()) + " |",
+        "|---|---|" + "---|" * len(HEADLINE_LABELS),
+    ]
+    for mode in modes:
+        for condition in CONDITIONS:
+            stats = summary["aggregate"][mode][condition]
+            cells = [_spread_cell(stats[k], d) for k, (_, d) in HEADLINE_LABELS.items()]
+            lines.append(f"| {mode.upper()} | {condition} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def _verdict_section(summary, modes) -> list[str]:
+    verdict = summary.get("fo_versus_io")
+    if not verdict:
+        return []
+    lines = [
+        "## Does FO beat IO?",
+        "",
+        "A controller is called better on a figure only when its worst seed beats the other's "
+        "best seed; otherwise the spread over seeds overlaps and there is no verdict.",
+        "",
+        "| condition | " + " | ".join(v[0] for v in HEADLINE_LABELS.values()) + " |",
+        "|---|" + "---|" * len(HEADLINE_LABELS),
+    ]
+    for condition in CONDITIONS:
+        cells = [verdict[condition][k] for k in HEADLINE_LABELS]
+        lines.append(f"| {condition} | " + " | ".join(cells) + " |")
+    cost = [verdict[c]["cost"] for c in CONDITIONS]
+    if all(v == "FO" for v in cost):
+        text = "FO beats IO on the objective under every condition, beyond the seeds' spread."
+    elif all(v == "IO" for v in cost):
+        text = "IO beats FO on the objective under every condition, beyond the seeds' spread."
+    else:
+        text = (
+            "On the objective: "
+            + ", ".join(f"{c} {v}" for c, v in zip(CONDITIONS, cost))
+            + " (overlap: the seeds' spread does not separate them)."
+        )
+    return lines + ["", text, ""]
+
+
+def _gains_section(summary, modes) -> list[str]:
+    lines = [
+        "## Table 6.1 beside our tuned gains (representative seed: the lowest cost)",
         "",
         "| gain | IO thesis | IO tuned | FO thesis | FO tuned |",
         "|---|---|---|---|---|",
     ]
     tables = {m: TABLE_6_1[m].to_flat() for m in ("io", "fo")}
+    tuned = {m: _representative(summary, m)["gains"] if m in modes else {} for m in ("io", "fo")}
     for name in tables["fo"]:
         cells = []
         for m in ("io", "fo"):
-            tuned = summary["tuning"].get(m, {}).get("gains", {})
-            cells += [f"{tables[m][name]:.4f}", f"{tuned[name]:.4f}" if name in tuned else "—"]
+            value = tuned[m].get(name)
+            cells += [f"{tables[m][name]:.4f}", "—" if value is None else f"{value:.4f}"]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    if "smc" in summary["tuning"]:
+    if "smc" in modes:
+        gains = _representative(summary, "smc")["gains"]
         lines += [
             "",
             "SMC gains (thesis gives none): "
-            + ", ".join(f"{k} {v:.3f}" for k, v in summary["tuning"]["smc"]["gains"].items()),
-            "",
+            + ", ".join(f"{k} {v:.3f}" for k, v in gains.items()),
         ]
-    lines += [
-        "## Table 7.1 beside ours (payload, core closed loop, nominal)",
+    return lines + [""]
+
+
+def _table_7_1_section(summary, modes) -> list[str]:
+    lines = [
+        "## Table 7.1 beside ours (payload, core closed loop, nominal, representative seed)",
         "",
         "| controller | gains | settling x | overshoot x | settling y | overshoot y | SSE x / y | "
         "max swing |",
@@ -352,32 +611,37 @@ def compare_markdown(summary: dict[str, Any], modes) -> str:
             f"{ref['y']['settling_time_s']:.2f} s | {ref['y']['overshoot_pct']:.2f} % | 0 m | "
             f"{_fmt(ref['max_swing_deg'], 1, '°')} |"
         )
-        for label in ("start", "tuned"):
-            f = summary["flights"][m][label]["nominal"]
+        flights = {
+            "start": summary["start_flights"][m]["nominal"],
+            "tuned": _representative(summary, m)["flights"]["nominal"],
+        }
+        for label, f in flights.items():
             lines.append(
                 f"| {m.upper()} | {label} | {_fmt(f['x']['settling_time_s'], 2, ' s')} | "
                 f"{f['x']['overshoot_pct']:.2f} % | {_fmt(f['y']['settling_time_s'], 2, ' s')} | "
                 f"{f['y']['overshoot_pct']:.2f} % | {f['x']['steady_state_error_m'] * 1000:.1f} / "
                 f"{f['y']['steady_state_error_m'] * 1000:.1f} mm | {f['max_swing_deg']:.1f}° |"
             )
-    lines += [
-        "",
-        "## Robustness (tuned gains; thesis §6.3: flight-test drift IO ±20 cm, FO ±10 cm)",
+    return lines + [""]
+
+
+def _robustness_section(summary, modes) -> list[str]:
+    lines = [
+        "## Robustness (representative seed; thesis §6.3: flight-test drift IO ±20 cm, FO ±10 cm)",
         "",
         f"Drift: largest |drone − setpoint| in x / y over the last {HOLD_WINDOW_S:.0f} s (the "
-        "hold). "
-        "`delay_10ms`: "
+        "hold). `delay_10ms`: "
         + summary["conditions"]["delay_10ms"]
-        + "; `gust`: Dryden turbulence (σ 1.0 / 0.5 m/s, "
-        "L 5 m, V 2 m/s) with drag 0.3 / 0.2 N s/m on drone / payload, seed 11.",
+        + "; `gust`: Dryden turbulence (σ 1.0 / 0.5 m/s, L 5 m, V 2 m/s) with drag 0.3 / 0.2 "
+        "N s/m on drone / payload, seed 11.",
         "",
-        "| controller | condition | cost | settling x / y | drift x / y | max swing | hold swing "
-        "|",
+        "| controller | condition | cost | settling x / y | drift x / y | max swing "
+        "| hold swing |",
         "|---|---|---|---|---|---|---|",
     ]
     for m in modes:
         for condition in CONDITIONS:
-            f = summary["flights"][m]["tuned"][condition]
+            f = _representative(summary, m)["flights"][condition]
             lines.append(
                 f"| {m.upper()} | {condition} | {f['cost']:.2f} | "
                 f"{_fmt(f['x']['settling_time_s'], 2)} / "
@@ -385,46 +649,43 @@ def compare_markdown(summary: dict[str, Any], modes) -> str:
                 f"±{f['drift_m']['y'] * 100:.1f} cm | {f['max_swing_deg']:.1f}° | "
                 f"{f['hold_swing_deg']:.1f}° |"
             )
-    lines += [
-        "",
-        "## Chattering (nominal, tuned; total variation of τ per second, share at the torque "
-        "limit)",
+    return lines + [""]
+
+
+def _chattering_section(summary, modes) -> list[str]:
+    lines = [
+        "## Chattering (nominal, representative seed; total variation of τ per second, share at "
+        "the torque limit)",
         "",
         "| controller | TV τx / τy / τz [N m/s] | at limit |",
         "|---|---|---|",
     ]
     for m in modes:
-        c = summary["flights"][m]["tuned"]["nominal"]["chattering"]
+        c = _representative(summary, m)["flights"]["nominal"]["chattering"]
         tv = " / ".join(f"{v:.2f}" for v in c["torque_total_variation_per_s"])
         lim = " / ".join(f"{v * 100:.1f} %" for v in c["torque_at_limit_share"])
         lines.append(f"| {m.upper()} | {tv} | {lim} |")
-    if summary.get("graph_runs"):
-        lines += [
-            "",
-            "## The tuned gains through the ROS graph (`slung run`, bags in `run-<mode>/`)",
-            "",
-            "| controller | settling x | settling y | overshoot x / y | max swing | missed steps "
-            "|",
-            "|---|---|---|---|---|---|",
-        ]
-        for m, s in summary["graph_runs"].items():
-            if "error" in s:
-                lines.append(f"| {m.upper()} | {s['error']} | | | | |")
-                continue
-            p = s["payload"]
-            lines.append(
-                f"| {m.upper()} | {_fmt(p['x']['settling_time_s'], 2, ' s')} | "
-                f"{_fmt(p['y']['settling_time_s'], 2, ' s')} | {_fmt(p['x']['overshoot_pct'], 2)} "
-                "/ "
-                f"{_fmt(p['y']['overshoot_pct'], 2)} % | {s['max_swing_deg']:.1f}° | "
-                f"{s['missed_steps']} |"
-            )
-    lines += [
+    return lines + [""]
+
+
+def _graph_section(summary, modes) -> list[str]:
+    if not summary.get("graph_runs"):
+        return []
+    lines = [
+        "## The representative gains through the ROS graph (`slung run`, bags in `run-<mode>/`)",
         "",
-        "Figures: `convergence.png`, `drone_position.png` (figs. 6.9/6.17), `payload_x.png` "
-        "(6.10/6.18), "
-        "`payload_y.png` (6.11/6.19), `swing_angle.png` (6.12), `robustness_x.png`, "
-        "`torque_roll.png` (6.23).",
-        "",
+        "| controller | settling x | settling y | overshoot x / y | max swing | missed steps |",
+        "|---|---|---|---|---|---|",
     ]
-    return "\n".join(lines)
+    for m, s in summary["graph_runs"].items():
+        if "error" in s:
+            lines.append(f"| {m.upper()} | {s['error']} | | | | |")
+            continue
+        p = s["payload"]
+        lines.append(
+            f"| {m.upper()} | {_fmt(p['x']['settling_time_s'], 2, ' s')} | "
+            f"{_fmt(p['y']['settling_time_s'], 2, ' s')} | {_fmt(p['x']['overshoot_pct'], 2)} / "
+            f"{_fmt(p['y']['overshoot_pct'], 2)} % | {s['max_swing_deg']:.1f}° | "
+            f"{s['missed_steps']} |"
+        )
+    return lines + [""]

@@ -321,7 +321,7 @@ def core_sets() -> tuple[set[int], set[int]]:
     return ({cores[0]}, set(cores[1:]) or {cores[0]})
 
 
-def _as_child(cores: set[int] | None = None) -> None:
+def as_child_process(cores: set[int] | None = None) -> None:
     """Prepare a node process before exec: its own process group, SIGINT when the runner dies.
 
     A terminal's Ctrl-C then reaches the runner only, which stops the children in order; a runner
@@ -381,7 +381,7 @@ class _Children:
             env=self.env,
             stdout=log,
             stderr=subprocess.STDOUT,
-            preexec_fn=functools.partial(_as_child, cores),
+            preexec_fn=functools.partial(as_child_process, cores),
         )
         self.procs.append((label, proc))
         self.expected |= set(sections)

@@ -12,44 +12,37 @@ import json
 import math
 import pathlib
 
-from .core.scenario import load_scenario
-from .core.series import load_series
-from .core.summary import summarize
-from .graph import annotate_bag, run_composed
+from .graph_tasks import GraphJob, run_graph_jobs
 
 BOX_HEIGHT = 0.15
 
 
+def length_job(length: float, out: pathlib.Path, duration: float) -> GraphJob:
+    """Return the ``slung run`` of one cable length: hover L + 0.4 m up, step 0.5 m in x, y."""
+    z = length + 0.4
+    waypoints = [0.0, 0.0, 0.0, z, 5.0, 0.5, 0.0, z, 15.0, 0.5, 0.5, z, 25.0, 0.0, 0.0, z]
+    return GraphJob(
+        "qdrone_tracking",
+        str(out / f"L{length:.2f}"),
+        (
+            f"cable_length={length}",
+            f"duration={duration}",
+            f"plant.initial_drone_position=[0.0, 0.0, {z}]",
+            f"trajectory.waypoints={waypoints}",
+        ),
+        ("--no-animation",),
+    )
+
+
 def run_sweep(
-    lengths: list[float], out: pathlib.Path, duration: float, domain_id: int
+    lengths: list[float], out: pathlib.Path, duration: float, client, base_domain: int
 ) -> list[dict]:
-    """One run per length; returns the rows written to ``out/sweep.json``."""
+    """One graph run per length, as tasks on ``client``; returns the rows of ``sweep.json``."""
+    jobs = [length_job(length, out, duration) for length in lengths]
     rows = []
-    for length in lengths:
-        z = length + 0.4
-        waypoints = [0.0, 0.0, 0.0, z, 5.0, 0.5, 0.0, z, 15.0, 0.5, 0.5, z, 25.0, 0.0, 0.0, z]
-        scenario = load_scenario(
-            "qdrone_tracking",
-            [
-                f"cable_length={length}",
-                f"duration={duration}",
-                f"plant.initial_drone_position=[0.0, 0.0, {z}]",
-                f"trajectory.waypoints={waypoints}",
-            ],
-        )
-        bag = out / f"L{length:.2f}" / "bag"
-        bag.parent.mkdir(parents=True, exist_ok=True)
-        outcome = run_composed(scenario, bag, domain_id)
-        annotate_bag(
-            bag,
-            {
-                "scenario": scenario.name,
-                "controller": scenario.controller_mode,
-                "wall_time_s": f"{outcome.wall_time_s:.3f}",
-                "bag": str(bag),
-            },
-        )
-        summary = summarize(load_series(bag), scenario.step_time)
+    for length, summary in zip(lengths, run_graph_jobs(client, jobs, base_domain)):
+        if "error" in summary:
+            raise RuntimeError(f"the run of L = {length:.2f} m failed: {summary['error']}")
         row = {
             "cable_length_m": length,
             "estimation": summary["estimation"],

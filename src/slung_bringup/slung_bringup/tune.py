@@ -2,8 +2,9 @@
 
 The scenario's plant, controller and trajectory parameters are resolved exactly as the nodes
 resolve them (defaults, then the scenario's values), and turned into the same core objects, so
-the tuner flies what ``slung run`` flies — minus ROS. The swarm is one batched ``ClosedLoop``
-(``slung_tuning.tuning``); the optimizer is ``slung_tuning.pso``.
+the tuner flies what ``slung run`` flies — minus ROS. The swarm is flown in batched ``ClosedLoop``
+blocks (``slung_tuning.tuning``), one Dask task per block (``slung_tuning.cluster``); the
+optimizer is ``slung_tuning.pso``.
 """
 
 from __future__ import annotations
@@ -26,8 +27,9 @@ from slung_control.core.gains import DEFAULT_GAINS
 from slung_model.parameters import ParamSpec
 from slung_sim.core.config import PLANT_PARAMETERS, build_simulation
 from slung_sim.core.wind import WindConfig
+from slung_tuning.cluster import SwarmEvaluator
 from slung_tuning.pso import ParticleSwarm, PsoConfig, PsoResult, SwarmState
-from slung_tuning.tuning import SwarmEvaluator, TuningProblem, step_targets
+from slung_tuning.tuning import TuningProblem, step_targets
 
 from .core.configuration import node_values
 from .core.scenario import Scenario, share_dirs
@@ -106,45 +108,60 @@ def tune(
     problem: TuningProblem,
     mode: str,
     config: PsoConfig,
-    workers: int = 2,
+    client,
     checkpoint: pathlib.Path | None = None,
     bounds: str | pathlib.Path | None = None,
     quiet: bool = False,
 ) -> TuneOutcome:
-    """Run PSO on ``problem``; the default gains (Table 6.1) are one initial particle."""
+    """Run PSO on ``problem`` with ``client``'s cluster; the default gains are one particle."""
     names, lower, upper = load_bounds(mode, bounds)
     start_flat = problem.controller.gains.to_flat()
     initial = np.array([start_flat[n] for n in names])
     swarm = ParticleSwarm(lower, upper, config, initial=initial)
     started = time.perf_counter()
     bar = ProgressBar(config.max_iterations, quiet)
-    with SwarmEvaluator(problem, names, workers) as evaluate:
-        result = swarm.run(evaluate, checkpoint, bar.update)
-        evaluations = evaluate.evaluations
+    evaluate = SwarmEvaluator(problem, names, client)
+    result = swarm.run(evaluate, checkpoint, bar.update)
     bar.close()
     initial_cost = problem.evaluate_one(names, initial)
     gains = dict(start_flat)
     gains.update({n: float(v) for n, v in zip(names, result.best)})
     return TuneOutcome(
-        mode, names, result, initial_cost, gains, time.perf_counter() - started, evaluations
+        mode,
+        names,
+        result,
+        initial_cost,
+        gains,
+        time.perf_counter() - started,
+        evaluate.evaluations,
     )
 
 
 class ProgressBar:
-    """One line on stderr: iteration, best cost, elapsed and estimated remaining time."""
+    """One line on stderr: iteration, best cost, elapsed and estimated remaining time.
+
+    The estimate is the pace of this session's iterations (a resumed run's earlier ones are not
+    counted) times the iterations left to the cap; the stall rule may stop it sooner.
+    """
 
     def __init__(self, total: int, quiet: bool = False, width: int = 30):
         self.total, self.quiet, self.width = total, quiet, width
         self.started = time.perf_counter()
+        self.first: int | None = None
+        self.paced_from = self.started
 
     def update(self, state: SwarmState) -> None:
         """Redraw for the state after an iteration."""
         if self.quiet:
             return
         done = state.iteration
-        elapsed = time.perf_counter() - self.started
+        now = time.perf_counter()
+        if self.first is None:
+            self.first, self.paced_from = done, now
+        elapsed = now - self.started
         filled = int(self.width * done / max(self.total, 1))
-        eta = elapsed / done * (self.total - done) if done else float("nan")
+        ran = done - self.first
+        eta = (now - self.paced_from) / ran * (self.total - done) if ran else float("nan")
         sys.stderr.write(
             f"\r  [{'#' * filled}{'.' * (self.width - filled)}] iteration {done}/{self.total} "
             f"best cost {state.best_cost:.4f}  {elapsed:6.0f} s elapsed, <= {eta:5.0f} s left "

@@ -59,6 +59,7 @@ ROSDEP_KEYS = {
     "PIL": "python3-pil",
     "foxglove": "python3-foxglove-sdk",
     "websockets": "python3-websockets",
+    "distributed": "python3-distributed",
 }
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from slung_bringup.cli import main
+from slung_bringup.compare import better_beyond_spread
 from slung_bringup.core.metrics import step_metrics
 from slung_bringup.core.scenario import load_scenario
 from slung_bringup.tune import load_bounds, read_gains_yaml, tuning_problem
@@ -54,7 +55,7 @@ def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
         assert all(lo <= start[n] <= hi for n, lo, hi in zip(names, lower, upper)), mode
 
 
-def tune_smc(out, workers: int) -> int:
+def tune_smc(out, *cluster: str) -> int:
     """Run ``slung tune`` for the SMC on the SHORT flight: 6 particles, 2 iterations."""
     overrides = [arg for setting in SHORT for arg in ("--set", setting)]
     return main(
@@ -66,8 +67,7 @@ def tune_smc(out, workers: int) -> int:
             "6",
             "--iterations",
             "2",
-            "--workers",
-            str(workers),
+            *cluster,
             *overrides,
             "--out",
             str(out),
@@ -77,7 +77,7 @@ def tune_smc(out, workers: int) -> int:
 
 def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
     out = tmp_path / "gains.yaml"
-    code = tune_smc(out, workers=2)
+    code = tune_smc(out, "--workers", "2")
     assert code == 0
     info = json.loads((tmp_path / "tune.json").read_text())
     assert info["iterations"] == 2 and info["swarm_size"] == 6
@@ -92,7 +92,7 @@ def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
     assert info["best_cost"] < info["initial_cost"]  # this seed improves on the start in 2 steps
     image = matplotlib.image.imread(tmp_path / "convergence.png")
     assert (image[..., :3].std(axis=(0, 1)) > 0.01).all()
-    resumed = tune_smc(out, workers=1)
+    resumed = tune_smc(out, "--workers", "1")
     assert (
         resumed == 0
         and json.loads((tmp_path / "tune.json").read_text())["history"] == info["history"]
@@ -102,3 +102,73 @@ def test_tune_writes_the_gains_of_its_best_cost(tmp_path):
 def test_tune_rejects_an_unknown_override(capsys):
     assert main(["tune", "--controller", "io", "--set", "controller.no_such_gain=1"]) == 2
     assert "no_such_gain" in capsys.readouterr().err
+
+
+def test_better_beyond_spread_needs_every_seed_to_win():
+    assert better_beyond_spread([1.0, 2.0], [3.0, 4.0]) == "a"
+    assert better_beyond_spread([3.0, 4.0], [1.0, 2.0]) == "b"
+    assert better_beyond_spread([1.0, 3.0], [2.0, 4.0]) == "overlap"
+    assert better_beyond_spread([1.0, None], [2.0, 3.0]) == "overlap"  # never settled: worst
+    assert better_beyond_spread([2.0, 3.0], [None, None]) == "a"
+
+
+def test_compare_over_seeds_lists_every_tuning_and_flies_what_it_reports(tmp_path):
+    overrides = [arg for setting in SHORT for arg in ("--set", setting)]
+    code = main(
+        [
+            "compare",
+            "--controllers",
+            "io",
+            "fo",
+            "--seeds",
+            "2",
+            "--seed",
+            "4",
+            "--swarm",
+            "3",
+            "--iterations",
+            "1",
+            "--no-graph",
+            "--workers",
+            "2",
+            *overrides,
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    summary = json.loads((tmp_path / "compare.json").read_text())
+    runs = summary["runs"]
+    assert [(r["controller"], r["seed"]) for r in runs] == [
+        ("io", 4),
+        ("io", 5),
+        ("fo", 4),
+        ("fo", 5),
+    ]
+    for r in runs:
+        assert r["stopped_by"] == "cap" and r["iterations"] == 1  # 1 < the 20-iteration stall
+        assert r["cost"] == pytest.approx(min(r["history"]), rel=1e-12)
+        assert r["cost"] <= r["initial_cost"]
+        problem = tuning_problem(load_scenario("thesis_step", SHORT), r["controller"])
+        names = sorted(r["gains"])
+        flown = problem.evaluate_one(names, np.array([r["gains"][n] for n in names]))
+        assert flown == pytest.approx(r["cost"], rel=1e-9)
+        assert r["settling_x_s"] == r["flights"]["nominal"]["x"]["settling_time_s"]
+    for mode in ("io", "fo"):
+        costs = [r["cost"] for r in runs if r["controller"] == mode]
+        stats = summary["aggregate"][mode]["nominal"]["cost"]
+        assert (stats["min"], stats["max"]) == (min(costs), max(costs))
+        best = min((r for r in runs if r["controller"] == mode), key=lambda r: r["cost"])
+        assert summary["representative_seed"][mode] == best["seed"]
+        assert read_gains_yaml(tmp_path / f"gains-{mode}.yaml")[1] == pytest.approx(best["gains"])
+    io_costs = [r["cost"] for r in runs if r["controller"] == "io"]
+    fo_costs = [r["cost"] for r in runs if r["controller"] == "fo"]
+    expected = (
+        "FO"
+        if max(fo_costs) < min(io_costs)
+        else "IO"
+        if max(io_costs) < min(fo_costs)
+        else "overlap"
+    )
+    assert summary["fo_versus_io"]["nominal"]["cost"] == expected
+    assert "seeds 4, 5" in (tmp_path / "compare.md").read_text()

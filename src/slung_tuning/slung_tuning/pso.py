@@ -107,13 +107,18 @@ class SwarmState:
 
 @dataclass(frozen=True)
 class PsoResult:
-    """Best position and cost, iterations run, why it stopped and the best cost per iteration."""
+    """Best position and cost, iterations run, why it stopped and the best cost per iteration.
+
+    ``stopped_by`` is ``"stall"`` (the thesis's rule) or ``"cap"`` (the iteration cap); ``reason``
+    says it in words.
+    """
 
     best: np.ndarray
     best_cost: float
     iterations: int
     reason: str
     history: list[float]
+    stopped_by: str = "cap"
 
 
 class ParticleSwarm:
@@ -201,19 +206,29 @@ class ParticleSwarm:
             rng.bit_generator.state,
         )
 
-    def stop_reason(self, state: SwarmState) -> str | None:
-        """Why to stop now, or None."""
+    def stop_rule(self, state: SwarmState) -> tuple[str, str] | None:
+        """Which rule stops the run now (``"stall"`` or ``"cap"``) and why in words, or None.
+
+        The stall rule is checked first: a run that stalls on its last allowed iteration stopped
+        by the thesis's rule, not by the cap.
+        """
         c = self.config
-        if state.iteration >= c.max_iterations:
-            return f"iteration cap ({c.max_iterations})"
         if len(state.history) > c.stall_iterations:
             old, new = state.history[-1 - c.stall_iterations], state.history[-1]
             if abs(old - new) <= c.tolerance * max(1.0, abs(new)):
                 return (
+                    "stall",
                     f"best cost changed < {c.tolerance:g} (relative) over "
-                    f"{c.stall_iterations} iterations"
+                    f"{c.stall_iterations} iterations",
                 )
+        if state.iteration >= c.max_iterations:
+            return "cap", f"iteration cap ({c.max_iterations})"
         return None
+
+    def stop_reason(self, state: SwarmState) -> str | None:
+        """Why to stop now in words, or None."""
+        rule = self.stop_rule(state)
+        return None if rule is None else rule[1]
 
     def run(
         self,
@@ -235,13 +250,16 @@ class ParticleSwarm:
                 state.save(checkpoint)
         if progress:
             progress(state)
-        while (reason := self.stop_reason(state)) is None:
+        while (rule := self.stop_rule(state)) is None:
             state = self.iterate(state, objective)
             if checkpoint is not None:
                 state.save(checkpoint)
             if progress:
                 progress(state)
-        return PsoResult(state.best, state.best_cost, state.iteration, reason, state.history)
+        stopped_by, reason = rule
+        return PsoResult(
+            state.best, state.best_cost, state.iteration, reason, state.history, stopped_by
+        )
 
     def _keep_inside(
         self, positions: np.ndarray, velocities: np.ndarray

@@ -103,12 +103,14 @@ def test_thesis_stop_rule_and_the_start_particle():
 
     result = ParticleSwarm(np.zeros(3), np.ones(3), PsoConfig(max_iterations=100)).run(flat)
     assert result.iterations == 20 and "20 iterations" in result.reason
+    assert result.stopped_by == "stall"
     assert calls[0] == 30  # min(100, 10 * 3)
     start = np.array([0.2, 0.4, 0.6])
     result = ParticleSwarm(
         np.zeros(3), np.ones(3), PsoConfig(max_iterations=1), initial=start
     ).run(lambda x: np.sum((x - start) ** 2, axis=1))
     assert result.best_cost == 0.0 and np.array_equal(result.best, start)
+    assert result.stopped_by == "cap" and result.iterations == 1
 
 
 def test_bad_configuration_is_rejected_with_its_name():
