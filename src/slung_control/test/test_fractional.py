@@ -16,6 +16,7 @@ from slung_control.core.fractional import (
     fractional_zpk,
     matsuda,
     oustaloup,
+    oustaloup_tustin_sos,
     split_order,
 )
 
@@ -154,3 +155,32 @@ def test_prime_removes_the_start_up_transient():
     op.prime(1.1)
     first = [op.step(1.1) for _ in range(5)]
     assert np.allclose(first, op.dc_gain * 1.1, rtol=1e-9)
+
+
+def test_closed_form_sections_realize_scipys_tustin_oustaloup_design():
+    # the swarm's closed form (eqs. 5.22-5.24 mapped root by root) against scipy's own chain,
+    # continuous_zpk -> bilinear_zpk -> zpk2sos, on orders across integer boundaries and signs
+    spec = OperatorSpec()
+    alphas = np.array([-1.5, -1.0, -0.7, -0.3, 0.0, 0.3, 0.5, 1.0, 1.2, 1.8, 2.0, 2.6])
+    batch = oustaloup_tustin_sos(alphas, spec)
+    impulse = np.zeros(5000)
+    impulse[0] = 1.0
+    w = np.logspace(-4, np.log10(0.5 * np.pi), 200)  # rad/sample, below Tustin's zero at -1
+    for alpha, sections in zip(alphas, batch):
+        zeros, poles, gain = continuous_zpk(alpha, spec)
+        zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, 1.0 / spec.dt)
+        reference = signal.zpk2sos(zd, pd, kd, pairing="nearest") if len(pd) else None
+        if reference is None:
+            assert np.allclose(sections, [[1.0, 0, 0, 1.0, 0, 0]] * len(sections))
+            continue
+        y, y_ref = signal.sosfilt(sections, impulse), signal.sosfilt(reference, impulse)
+        assert np.max(np.abs(y - y_ref)) <= 1e-9 * np.max(np.abs(y_ref)), alpha
+        _, h = signal.sosfreqz(sections, w)
+        _, h_zpk = signal.freqz_zpk(zd, pd, kd, w)
+        np.testing.assert_allclose(h, h_zpk, rtol=1e-5)
+    # each column of the batch is the design of its order alone, apart from unit sections
+    for alpha, sections in zip(alphas, batch):
+        alone = oustaloup_tustin_sos(np.array([alpha]), spec)[0]
+        unit = np.all(sections == [1.0, 0, 0, 1.0, 0, 0], axis=1)
+        kept = sections[~unit]
+        assert np.array_equal(kept, alone[~np.all(alone == [1.0, 0, 0, 1.0, 0, 0], axis=1)])

@@ -205,17 +205,109 @@ def _dc_or_unit_gain_ratio(zc, pc, zd, pd, dt) -> float:
     return float(abs(hc[0]) / abs(hd[0]))
 
 
+def closed_form(spec: OperatorSpec) -> bool:
+    """Whether ``spec`` is designed by ``oustaloup_tustin_sos`` (Oustaloup with Tustin)."""
+    return spec.method == "oustaloup" and spec.discretization == "tustin"
+
+
+def design_sos(alpha: float, spec: OperatorSpec) -> np.ndarray:
+    """Sections of one operator s^α: the closed form where it applies, else ``discretize``.
+
+    One design for the node's operator and the tuner's batch column of the same order, so the
+    two compute the same numbers.
+    """
+    if closed_form(spec):
+        return oustaloup_tustin_sos(np.array([alpha]), spec)[0]
+    return discretize(continuous_zpk(alpha, spec), spec.dt, spec.discretization)
+
+
 def batch_sos(alphas: np.ndarray, spec: OperatorSpec) -> np.ndarray:
-    """(N, S, 6) sections for N orders, padded with unit sections to the longest cascade."""
+    """(N, S, 6) sections for N orders, padded with unit sections to the longest cascade.
+
+    Oustaloup with Tustin (the thesis's operators, the tuner's every particle) is designed for
+    all N at once in closed form (``oustaloup_tustin_sos``); the other approximations one
+    distinct order at a time through ``discretize``.
+    """
+    alphas = np.asarray(alphas, dtype=float)
+    if closed_form(spec):
+        return oustaloup_tustin_sos(alphas, spec)
     cache: dict[float, np.ndarray] = {}
     for a in alphas.tolist():
         if a not in cache:
             cache[a] = discretize(continuous_zpk(a, spec), spec.dt, spec.discretization)
     sections = max(len(v) for v in cache.values())
-    out = np.tile(np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0]), (len(alphas), sections, 1))
+    out = np.tile(UNIT_SECTION, (len(alphas), sections, 1))
     for i, a in enumerate(alphas.tolist()):
         out[i, : len(cache[a])] = cache[a]
     return out
+
+
+UNIT_SECTION = np.array([1.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+
+
+def _tustin_root(s_root: np.ndarray, dt: float) -> np.ndarray:
+    """Return z = (1 + s·dt/2) / (1 − s·dt/2), a real s-plane root's image under Tustin."""
+    return (1.0 + 0.5 * dt * s_root) / (1.0 - 0.5 * dt * s_root)
+
+
+def _even(roots: np.ndarray) -> np.ndarray:
+    """``roots`` (N, m) with a root at z = 0 appended when m is odd (a first-order section)."""
+    if roots.shape[1] % 2 == 0:
+        return roots
+    return np.concatenate([roots, np.zeros((len(roots), 1))], axis=1)
+
+
+def oustaloup_tustin_sos(alphas: np.ndarray, spec: OperatorSpec) -> np.ndarray:
+    """(N, S, 6) Tustin sections of s^α = s^k · s^f (eq. 5.25) for N orders, vectorized.
+
+    The fractional part's 2n+1 real zero/pole pairs come straight from eqs. 5.22-5.24 (zero
+    ω'_i, pole ω_i, gain wh^f; none when no column has a fractional part, unit sections for a
+    column without one in a batch that has); the integer part adds k pairs (zero 0, pole −1/T_v)
+    for k > 0 or |k| pairs (pole 0, Tustin's zero at z = −1) for k < 0. Every root is real, so
+    each maps on its own (``_tustin_root``) and the discrete gain is K·Π(2/dt − z)/Π(2/dt − p),
+    as ``scipy.signal.bilinear_zpk`` computes it. Pairs i and i+1 (neighbours in frequency)
+    share a section, the integer part's pairs get sections of their own (so a differentiator's
+    zero at z = 1 stays exact), and the gain goes on a column's first section that is not a
+    unit: a batch column is its order's design alone plus exact unit sections, so it computes
+    the same numbers. The same transfer function as ``discretize(continuous_zpk(α))``, checked
+    against it in tests.
+    """
+    alphas = np.asarray(alphas, dtype=float)
+    n, dt, fs2 = spec.order, spec.dt, 2.0 / spec.dt
+    _check_band(spec.wl, spec.wh)
+    integer = np.floor(alphas + 1e-12)
+    fraction = alphas - integer
+    fraction = np.where(np.abs(fraction) < 1e-12, 0.0, fraction)
+    # no fractional part in any column (integer orders: IO): no fractional pairs at all
+    k = np.arange(-n, n + 1, dtype=float)[None, :] if np.any(fraction) else np.empty((1, 0))
+    ratio = spec.wh / spec.wl
+    f = fraction[:, None]
+    zeros_s = -spec.wl * ratio ** ((k + n + 0.5 * (1.0 - f)) / (2 * n + 1))
+    poles_s = -spec.wl * ratio ** ((k + n + 0.5 * (1.0 + f)) / (2 * n + 1))
+    gain = spec.wh**fraction * np.prod((fs2 - zeros_s) / (fs2 - poles_s), axis=1)
+    integer_column = (fraction == 0.0)[:, None]  # its fractional pairs cancel: make them units
+    order = integer.astype(int)
+    extra = int(np.max(np.abs(order))) if len(order) else 0
+    idx = np.arange(extra)[None, :]
+    derivative = (order[:, None] > idx).astype(float)  # zero at s = 0, pole at −1/T_v
+    integral = (-order[:, None] > idx).astype(float)  # pole at s = 0, Tustin zero at z = −1
+    pole_tv = _tustin_root(np.array(-1.0 / spec.derivative_tc), dt)
+    tv_gain = fs2 / (fs2 + 1.0 / spec.derivative_tc) / spec.derivative_tc  # per derivative pair
+    gain = gain * tv_gain ** np.maximum(order, 0) * (0.5 * dt) ** np.maximum(-order, 0)
+    zd_frac = np.where(integer_column, 0.0, _tustin_root(zeros_s, dt))
+    pd_frac = np.where(integer_column, 0.0, _tustin_root(poles_s, dt))
+    zd = np.concatenate([_even(zd_frac), _even(derivative - integral)], axis=1)
+    pd = np.concatenate([_even(pd_frac), _even(derivative * pole_tv + integral)], axis=1)
+    if zd.shape[1] == 0:  # s^0: the gain alone, one section
+        zd = pd = np.zeros((len(alphas), 2))
+    z1, z2, p1, p2 = zd[:, 0::2], zd[:, 1::2], pd[:, 0::2], pd[:, 1::2]
+    one = np.ones_like(z1)
+    sos = np.stack([one, -(z1 + z2), z1 * z2, one, -(p1 + p2), p1 * p2], axis=2)
+    # the gain on each column's first section that is not a unit, as its order alone has it
+    unit = (z1 == 0.0) & (z2 == 0.0) & (p1 == 0.0) & (p2 == 0.0)
+    first = np.argmax(~unit, axis=1)
+    sos[np.arange(len(alphas)), first, :3] *= gain[:, None]
+    return sos
 
 
 class FractionalOperator:
@@ -233,7 +325,7 @@ class FractionalOperator:
         self.alpha = alpha
         self.spec = spec
         if np.ndim(alpha) == 0:
-            self.sos = discretize(continuous_zpk(float(alpha), spec), spec.dt, spec.discretization)
+            self.sos = design_sos(float(alpha), spec)
             sos = self.sos / self.sos[:, 3:4]
             self._coeffs = [
                 tuple(float(c) for c in (row[0], row[1], row[2], row[4], row[5])) for row in sos
