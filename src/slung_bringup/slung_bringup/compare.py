@@ -14,6 +14,7 @@ the spread separates them. Everything lands in one directory with ``compare.md``
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 import json
 import math
@@ -25,7 +26,7 @@ import numpy as np
 
 from slung_control.core.gains import TABLE_6_1
 from slung_sim.core.wind import WindConfig
-from slung_tuning.cluster import describe
+from slung_tuning.cluster import cluster_threads, describe
 from slung_tuning.objective import chattering
 from slung_tuning.pso import PsoConfig
 from slung_tuning.tuning import TuningProblem
@@ -258,21 +259,39 @@ def run_compare(
 
 
 def tune_all(
-    problems, out, iterations, swarm, seeds, client
+    problems: dict[str, TuningProblem],
+    out: pathlib.Path,
+    iterations: int,
+    swarm: int | None,
+    seeds: list[int],
+    client,
 ) -> dict[tuple[str, int], TuneOutcome]:
-    """PSO for every (controller, seed), each checkpointed so a stopped compare resumes."""
-    outcomes = {}
-    for mode, problem in problems.items():
-        for seed in seeds:
-            print(f"slung compare: tuning {mode}, seed {seed} ...", flush=True)
-            outcomes[(mode, seed)] = tune(
-                problem,
-                mode,
-                default_config(iterations, swarm, seed),
-                client,
-                out / f"tune-{mode}-seed{seed}.checkpoint.json",
-            )
-    return outcomes
+    """PSO for every (controller, seed), side by side, each checkpointed (a stopped run resumes).
+
+    A swarm step costs about the same for 50 particles as for 100 (numpy's per-call cost, not
+    the arithmetic, sets it), so the cluster's threads go to separate tunings first, and only
+    the threads left over split a swarm.
+    """
+    jobs = [(mode, seed) for mode in problems for seed in seeds]
+    threads = cluster_threads(client)
+    side_by_side = min(threads, len(jobs))
+    blocks = max(1, threads // side_by_side)
+
+    def one(job: tuple[str, int]) -> TuneOutcome:
+        mode, seed = job
+        return tune(
+            problems[mode],
+            mode,
+            default_config(iterations, swarm, seed),
+            client,
+            out / f"tune-{mode}-seed{seed}.checkpoint.json",
+            blocks=blocks,
+            label=f"{mode} seed {seed}",
+        )
+
+    print(f"slung compare: {len(jobs)} tunings, {side_by_side} at a time", flush=True)
+    with ThreadPoolExecutor(side_by_side) as pool:
+        return dict(zip(jobs, pool.map(one, jobs)))
 
 
 def gains_comment(outcome: TuneOutcome, seed: int) -> str:

@@ -112,25 +112,31 @@ def tune(
     checkpoint: pathlib.Path | None = None,
     bounds: str | pathlib.Path | None = None,
     quiet: bool = False,
+    blocks: int | None = None,
+    label: str = "",
 ) -> TuneOutcome:
-    """Run PSO on ``problem`` with ``client``'s cluster; the default gains are one particle."""
+    """Run PSO on ``problem`` with ``client``'s cluster; the default gains are one particle.
+
+    ``blocks``: tasks per swarm evaluation (default: the cluster's threads). ``label``: the
+    progress is then one line per iteration with that prefix, for tunings that run side by side.
+    """
     names, lower, upper = load_bounds(mode, bounds)
     start_flat = problem.controller.gains.to_flat()
     initial = np.array([start_flat[n] for n in names])
     swarm = ParticleSwarm(lower, upper, config, initial=initial)
     started = time.perf_counter()
-    bar = ProgressBar(config.max_iterations, quiet)
-    evaluate = SwarmEvaluator(problem, names, client)
+    initial_cost = client.submit(problem.evaluate_one, names, initial, pure=False)
+    bar = ProgressBar(config.max_iterations, quiet, label=label)
+    evaluate = SwarmEvaluator(problem, names, client, blocks)
     result = swarm.run(evaluate, checkpoint, bar.update)
     bar.close()
-    initial_cost = problem.evaluate_one(names, initial)
     gains = dict(start_flat)
     gains.update({n: float(v) for n, v in zip(names, result.best)})
     return TuneOutcome(
         mode,
         names,
         result,
-        initial_cost,
+        float(initial_cost.result()),
         gains,
         time.perf_counter() - started,
         evaluate.evaluations,
@@ -138,14 +144,15 @@ def tune(
 
 
 class ProgressBar:
-    """One line on stderr: iteration, best cost, elapsed and estimated remaining time.
+    """Iteration, best cost, elapsed and estimated remaining time on stderr.
 
-    The estimate is the pace of this session's iterations (a resumed run's earlier ones are not
+    One redrawn line, or with a ``label`` one line per iteration (several tunings at once). The
+    estimate is the pace of this session's iterations (a resumed run's earlier ones are not
     counted) times the iterations left to the cap; the stall rule may stop it sooner.
     """
 
-    def __init__(self, total: int, quiet: bool = False, width: int = 30):
-        self.total, self.quiet, self.width = total, quiet, width
+    def __init__(self, total: int, quiet: bool = False, width: int = 30, label: str = ""):
+        self.total, self.quiet, self.width, self.label = total, quiet, width, label
         self.started = time.perf_counter()
         self.first: int | None = None
         self.paced_from = self.started
@@ -159,18 +166,22 @@ class ProgressBar:
         if self.first is None:
             self.first, self.paced_from = done, now
         elapsed = now - self.started
-        filled = int(self.width * done / max(self.total, 1))
         ran = done - self.first
         eta = (now - self.paced_from) / ran * (self.total - done) if ran else float("nan")
-        sys.stderr.write(
-            f"\r  [{'#' * filled}{'.' * (self.width - filled)}] iteration {done}/{self.total} "
-            f"best cost {state.best_cost:.4f}  {elapsed:6.0f} s elapsed, <= {eta:5.0f} s left "
+        text = (
+            f"iteration {done}/{self.total} best cost {state.best_cost:.4f}  {elapsed:6.0f} s "
+            f"elapsed, <= {eta:5.0f} s left"
         )
+        if self.label:
+            sys.stderr.write(f"  {self.label}: {text}\n")
+        else:
+            filled = int(self.width * done / max(self.total, 1))
+            sys.stderr.write(f"\r  [{'#' * filled}{'.' * (self.width - filled)}] {text} ")
         sys.stderr.flush()
 
     def close(self) -> None:
         """End the line."""
-        if not self.quiet:
+        if not self.quiet and not self.label:
             sys.stderr.write("\n")
 
 

@@ -147,7 +147,7 @@ def test_compare_over_seeds_lists_every_tuning_and_flies_what_it_reports(tmp_pat
     ]
     for r in runs:
         assert r["stopped_by"] == "cap" and r["iterations"] == 1  # 1 < the 20-iteration stall
-        assert r["cost"] == pytest.approx(min(r["history"]), rel=1e-12)
+        assert r["cost"] == pytest.approx(min(r["history"]), rel=1e-9)  # float path vs batch
         assert r["cost"] <= r["initial_cost"]
         problem = tuning_problem(load_scenario("thesis_step", SHORT), r["controller"])
         names = sorted(r["gains"])
