@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -184,3 +185,26 @@ def test_closed_form_sections_realize_scipys_tustin_oustaloup_design():
         unit = np.all(sections == [1.0, 0, 0, 1.0, 0, 0], axis=1)
         kept = sections[~unit]
         assert np.array_equal(kept, alone[~np.all(alone == [1.0, 0, 0, 1.0, 0, 0], axis=1)])
+
+
+def test_a_derivative_with_dc_zero_gives_nothing_for_a_constant():
+    # Oustaloup's s^a alone is flat below wl at its DC gain K * prod(w'_k / w_k) = wl^a (eqs.
+    # 5.22-5.24 multiplied out): a held altitude of 1.3 m gives a D output of wl^a * 1.3
+    # (to 1e-3: a section's 1 + a1 + a2 = (1 - p1)(1 - p2) with p within 1e-6 of z = 1 keeps
+    # about four digits in double precision, whoever computes the sections)
+    spec = OperatorSpec()
+    thesis = FractionalOperator(0.5715, spec)
+    assert thesis.dc_gain == pytest.approx(spec.wl**0.5715, rel=1e-3)
+    exact = FractionalOperator(0.5715, replace(spec, dc_zero=True))
+    assert exact.dc_gain == 0.0
+    for op in (thesis, exact):
+        op.prime(1.3)
+    held = [(thesis.step(1.3), exact.step(1.3)) for _ in range(100)]
+    assert held[-1][0] == pytest.approx(spec.wl**0.5715 * 1.3, rel=1e-3)
+    assert max(abs(e) for _, e in held) < 1e-9  # round-off of the primed state, not a bias
+    # ... and it is still s^0.5715 in the band, as the thesis's split is, up to where the filtered
+    # derivative's T_v corner (1 / 0.01 s = 100 rad/s) starts to lag
+    w = np.logspace(-1, 0.5, 21)
+    ideal = (1j * w) ** 0.5715
+    for op in (thesis, exact):
+        np.testing.assert_allclose(op.frequency_response(w), ideal, rtol=0.05)

@@ -49,6 +49,12 @@ CONTROLLER_PARAMETERS = (
         "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)",
     ),
     ParamSpec(
+        "derivative_dc_zero",
+        ControllerConfig.derivative_dc_zero,
+        "position D orders 0 < zeta < 1 realized as s * s^(zeta-1), no D output for a constant "
+        "position (false: the thesis's s^zeta alone, flat at band_low^zeta below band_low)",
+    ),
+    ParamSpec(
         "integral_band",
         0.05,
         "x and y integrate only while |position error| < band [m]; 0 = always (z always "
@@ -142,6 +148,7 @@ def build_config(p: dict) -> ControllerConfig:
         thrust_max=4.0 * p["kf"],
         torque_limit=p["torque_limit"],
         derivative_on=p["derivative_on"],
+        derivative_dc_zero=p["derivative_dc_zero"],
         integral_band=p["integral_band"],
         inertia=(p["inertia_x"], p["inertia_y"], p["inertia_z"]),
         max_tilt=p["max_tilt"],

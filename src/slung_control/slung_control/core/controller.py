@@ -16,6 +16,7 @@ Inputs and outputs are floats (one controller) or arrays with a trailing batch a
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -77,9 +78,10 @@ class CascadeController:
         self.integral_bands = (c.integral_band, c.integral_band, 0.0)  # z always integrates
         self.attitude_gains = (c.gains.roll, c.gains.pitch, c.gains.yaw)
         # operators 0-2: s^−ξ of the position errors; 3-5: s^ζ of the D inputs; 6-8: s^(ζ−1) of −ω
+        derivative = replace(c.operator, dc_zero=c.derivative_dc_zero)
         self.bank = OperatorBank(
             [FractionalOperator(-g.xi, c.operator) for g in self.position_gains]
-            + [FractionalOperator(g.zeta, c.operator) for g in self.position_gains]
+            + [FractionalOperator(g.zeta, derivative) for g in self.position_gains]
             + [FractionalOperator(g.zeta - 1.0, c.operator) for g in self.attitude_gains]
         )
         self._primed = False

@@ -145,11 +145,18 @@ def fractional_zpk(
     raise ValueError(f"unknown approximation '{method}', expected one of {APPROXIMATIONS}")
 
 
-def split_order(alpha: float) -> tuple[int, float]:
-    """(floor(α), α − floor(α)) of thesis eq. 5.25; near-integers snap to the integer."""
+def split_order(alpha: float, dc_zero: bool = False) -> tuple[int, float]:
+    """(floor(α), α − floor(α)) of thesis eq. 5.25; near-integers snap to the integer.
+
+    ``dc_zero``: an order 0 < α < 1 splits as (1, α − 1), s^α = s · s^(α−1), so the operator has
+    an exact zero at s = 0 (``OperatorSpec.dc_zero``).
+    """
     integer = math.floor(alpha + 1e-12)
     fraction = alpha - integer
-    return integer, (0.0 if abs(fraction) < 1e-12 else fraction)
+    fraction = 0.0 if abs(fraction) < 1e-12 else fraction
+    if dc_zero and integer == 0 and fraction > 0.0:
+        return 1, fraction - 1.0
+    return integer, fraction
 
 
 @dataclass(frozen=True)
@@ -165,11 +172,16 @@ class OperatorSpec:
         0.01  # T_v of the filtered derivative s/(T_v s + 1) (thesis eq. 6.7) [s]
     )
     discretization: str = "tustin"
+    #: realize 0 < α < 1 as s/(T_v s + 1) · s^(α−1), the filtered derivative of eq. 6.7 times a
+    #: fractional integral: a constant input then gives exactly zero output, as a derivative
+    #: must (Oustaloup's s^α alone is flat at wl^α below wl: on a measured position that is a
+    #: constant force: a tuned FO z loop's ζ = 0.51, kd = 36 at 1.3 m altitude gives 1.4 N)
+    dc_zero: bool = False
 
 
 def continuous_zpk(alpha: float, spec: OperatorSpec) -> Zpk:
     """Return the continuous operator: integer part (exact) times the fractional approximation."""
-    integer, fraction = split_order(alpha)
+    integer, fraction = split_order(alpha, spec.dc_zero)
     zeros, poles, gain = fractional_zpk(fraction, spec.method, spec.wl, spec.wh, spec.order)
     zeros, poles = list(zeros), list(poles)
     if integer > 0:  # (s / (T_v s + 1))^k
@@ -278,6 +290,12 @@ def oustaloup_tustin_sos(alphas: np.ndarray, spec: OperatorSpec) -> np.ndarray:
     integer = np.floor(alphas + 1e-12)
     fraction = alphas - integer
     fraction = np.where(np.abs(fraction) < 1e-12, 0.0, fraction)
+    if spec.dc_zero:  # s^α = s · s^(α−1) for 0 < α < 1 (``split_order``)
+        moved = (integer == 0.0) & (fraction > 0.0)
+        integer, fraction = (
+            np.where(moved, 1.0, integer),
+            np.where(moved, fraction - 1.0, fraction),
+        )
     # no fractional part in any column (integer orders: IO): no fractional pairs at all
     k = np.arange(-n, n + 1, dtype=float)[None, :] if np.any(fraction) else np.empty((1, 0))
     ratio = spec.wh / spec.wl

@@ -37,6 +37,9 @@ class ControllerConfig:
     thrust_max: float = 4 * default("kf")  # 4 Kf [N]
     torque_limit: float = 1.0  # |τ| limit per axis [N m]
     derivative_on: str = "measurement"  # or "error"
+    #: position D orders 0 < ζ < 1 as s · s^(ζ−1): no D output for a constant position
+    #: (``OperatorSpec.dc_zero``); False: the thesis's literal split s^0 · s^ζ
+    derivative_dc_zero: bool = True
     integral_band: float = (
         0.05  # x, y integrate only while |e| < band [m]; 0 = always (literal thesis)
     )
