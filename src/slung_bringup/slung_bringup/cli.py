@@ -425,6 +425,44 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_tune_ekf(args: argparse.Namespace) -> int:
+    """Fit the EKF's input noise W to bags by NEES consistency; write a params file and JSON."""
+    import json
+
+    from .tune_ekf import TARGET_PCT, tune_ekf
+
+    bags = [pathlib.Path(b) for b in args.bags + args.test]
+    missing = [str(b) for b in bags if not b.is_dir()]
+    if missing:
+        print(f"slung tune-ekf: not a bag directory: {', '.join(missing)}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        report = tune_ekf(
+            [pathlib.Path(b) for b in args.bags], [pathlib.Path(b) for b in args.test], out
+        )
+    except (ValueError, KeyError) as exc:
+        print(f"slung tune-ekf: {exc}", file=sys.stderr)
+        return 1
+    out.with_suffix(".json").write_text(json.dumps(report, indent=2))
+    print(
+        f"slung tune-ekf: W = {report['scale']:.4g} x the bags' W "
+        f"({', '.join(f'{w:.3g}' for w in report['input_noise'])} N^2), NEES target "
+        f"{TARGET_PCT:g} %"
+    )
+    which = "held-out" if report["held_out"] else "training (no --test given)"
+    for r in report["runs"]:
+        b, f = r["base"], r["fitted"]
+        print(
+            f"  {which} {r['bag']}: NEES in 95 % bound {b['nees_in_95_pct']:.1f} % -> "
+            f"{f['nees_in_95_pct']:.1f} %; payload x RMS {f['rms_m']['x'] * 100:.2f} cm, mean "
+            f"sigma {b['mean_sigma_m']['x'] * 100:.2f} -> {f['mean_sigma_m']['x'] * 100:.2f} cm"
+        )
+    print(f"  wrote {out} (ekf --params-file) and {out.with_suffix('.json')}")
+    return 0
+
+
 def cmd_approx(args: argparse.Namespace) -> int:
     """Bode comparison of Oustaloup, CFE and Matsuda for s^0.5 (thesis figs. 5.4 / 5.5)."""
     from slung_bringup.approx import write_approx_report
@@ -648,6 +686,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
     )
     compare.set_defaults(func=cmd_compare)
+    tune_ekf = sub.add_parser(
+        "tune-ekf", help="fit the EKF's input noise W to recorded runs (NEES consistency)"
+    )
+    tune_ekf.add_argument("bags", nargs="+", help="training bags (runs with truth)")
+    tune_ekf.add_argument(
+        "--test", action="append", default=[], metavar="BAG", help="held-out bag to report on"
+    )
+    tune_ekf.add_argument(
+        "--out", default="bags/tune-ekf/ekf_noise.yaml", help="ekf parameters file to write"
+    )
+    tune_ekf.set_defaults(func=cmd_tune_ekf)
     approx = sub.add_parser(
         "approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)"
     )

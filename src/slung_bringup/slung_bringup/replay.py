@@ -166,15 +166,20 @@ def replay(
                 counts["detections"] += 1
                 estimates = feed(front, "slung_msgs/msg/PayloadDetection", message)
                 counts["estimates"] += write_estimates(writer, front, estimates, scene)
-            elif msgtype in SENSOR_TYPES and (
-                msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")
-            ):
+            elif is_estimator_input(topic, msgtype):
                 estimates = feed(front, msgtype, store.deserialize_cdr(raw, msgtype))
                 counts["estimates"] += write_estimates(writer, front, estimates, scene)
         counts["estimates"] += write_estimates(writer, front, front.flush(), scene)
     finally:
         writer.close()
     return counts
+
+
+def is_estimator_input(topic: str, msgtype: str) -> bool:
+    """Whether the ekf node takes this topic: IMU, motor commands, the mocap pose, detections."""
+    return msgtype in SENSOR_TYPES and (
+        msgtype != "geometry_msgs/msg/PoseStamped" or topic.endswith("mocap/pose")
+    )
 
 
 def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:

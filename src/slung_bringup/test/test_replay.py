@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 
 import numpy as np
 import pytest
+import yaml
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
@@ -123,3 +125,53 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
             a.header.stamp,
             np.abs(np.array(a.state) - b.state).max(),
         )
+
+
+def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded, tmp_path):
+    held_out = tmp_path / "other"
+    assert (
+        slung(
+            [
+                "run",
+                "thesis_step",
+                "--set",
+                "duration=3",
+                "--set",
+                "seed=7",
+                "--no-animation",
+                "--out",
+                str(held_out),
+            ]
+        )
+        == 0
+    )
+    out = tmp_path / "ekf_noise.yaml"
+    assert (
+        slung(["tune-ekf", str(recorded), "--test", str(held_out / "bag"), "--out", str(out)]) == 0
+    )
+    report = json.loads(out.with_suffix(".json").read_text())
+    [run] = report["runs"]
+    base, fitted = run["base"]["nees_in_95_pct"], run["fitted"]["nees_in_95_pct"]
+    assert base > 99.0  # the thesis's W: the covariance far larger than the error
+    assert abs(fitted - 95.0) < abs(base - 95.0) and 90.0 <= fitted <= 99.0
+    # the written file, given to slung replay, flies what the report says (another code path:
+    # the replay's bag and summary, not the fit's in-memory estimates)
+    noise = yaml.safe_load(out.read_text())["/**/ekf"]["ros__parameters"]["input_noise"]
+    assert noise == pytest.approx([report["scale"] * w for w in report["base_input_noise"]])
+    replayed = tmp_path / "replayed"
+    assert (
+        slung(
+            [
+                "replay",
+                str(held_out / "bag"),
+                "--out",
+                str(replayed),
+                "--no-animation",
+                "--set",
+                f"ekf.input_noise={noise}",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads((replayed / "summary.json").read_text())
+    assert summary["estimation"]["nees_in_95_pct"] == pytest.approx(fitted, abs=0.5)

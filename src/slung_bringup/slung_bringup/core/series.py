@@ -146,7 +146,8 @@ def _state_row(m) -> tuple[float, ...]:
     )
 
 
-def _estimates(rows: list) -> EstimateSeries:
+def estimate_series(rows: list) -> EstimateSeries:
+    """Return the series of (t, x, P, relative, relative covariance) rows, in stamp order."""
     if not rows:
         return EstimateSeries.empty()
     rows = sorted(rows, key=lambda e: e[0])
@@ -211,7 +212,7 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
         metadata=bag_metadata(bag),
         detections=np.array(sorted(detections)) if detections else np.zeros((0, 6)),
         velocity=data[:, 14:20],
-        estimates=_estimates(estimates),
+        estimates=estimate_series(estimates),
         torque=np.array(sorted(torques)) if torques else np.zeros((0, 4)),
         configuration=configuration,
     )

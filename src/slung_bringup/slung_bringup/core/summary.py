@@ -16,7 +16,7 @@ from scipy.stats import chi2, skew
 from slung_tuning.objective import chattering
 
 from .metrics import attitude_sse, step_metrics
-from .series import AXES, RunSeries
+from .series import AXES, EstimateSeries, RunSeries
 
 
 def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str, Any] | None:
@@ -33,6 +33,18 @@ def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str
     }
 
 
+#: The χ²(10) bound 95 % of a consistent 10-state filter's NEES stay inside.
+NEES_BOUND_95 = float(chi2.ppf(0.95, 10))
+
+
+def nees_values(est: EstimateSeries, series: RunSeries) -> np.ndarray:
+    """Return eᵀ P⁻¹ e per estimate, e = estimate − the recorded truth at its stamp."""
+    truth = series.truth_state(est.t)
+    return np.array(
+        [(x - xt) @ np.linalg.solve(P, x - xt) for x, P, xt in zip(est.x, est.P, truth)]
+    )
+
+
 def estimation_summary(series: RunSeries) -> dict[str, Any]:
     """Return the RMS and max errors of payload − drone and of the drone, and NEES consistency."""
     est = series.estimates.within(series.t[0], series.t[-1])
@@ -46,14 +58,12 @@ def estimation_summary(series: RunSeries) -> dict[str, Any]:
     truth = series.truth_state(est.t)
     rel_err = est.relative - series.relative_truth(est.t)
     drone_err = est.x[:, :3] - truth[:, :3]
-    nees = np.array(
-        [(x - xt) @ np.linalg.solve(P, x - xt) for x, P, xt in zip(est.x, est.P, truth)]
-    )
+    nees = nees_values(est, series)
     return {
         "payload_rel_rms_m": _per_axis(np.sqrt(np.mean(rel_err**2, axis=0))),
         "payload_rel_max_m": _per_axis(np.max(np.abs(rel_err), axis=0)),
         "drone_rms_m": _per_axis(np.sqrt(np.mean(drone_err**2, axis=0))),
-        "nees_in_95_pct": float(100.0 * np.mean(nees <= chi2.ppf(0.95, 10))),
+        "nees_in_95_pct": float(100.0 * np.mean(nees <= NEES_BOUND_95)),
         "estimates": int(len(est)),
     }
 
