@@ -7,7 +7,8 @@ mixer, objective) for ``DURATION`` sim seconds, in this process, in this run:
 run
   (the fastest way the core flies one vehicle);
 - batched: ``TuningProblem.evaluate`` on all particles at once (one column per particle).
-The ratio is per particle. Also shown: one particle through the batch path (a batch of 1). The wall
+The ratio is per particle. Also shown: one particle through the batch path (a batch of 1), and
+the FO swarm's operator design, scipy's chain per order against the closed form. The wall
 time of a full tuning is measured by ``slung tune`` itself (tune.json, README).
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/tune.py [duration]``.
@@ -20,6 +21,12 @@ import time
 
 import numpy as np
 
+from slung_control.core.fractional import (
+    OperatorSpec,
+    continuous_zpk,
+    discretize,
+    oustaloup_tustin_sos,
+)
 from slung_control.core.gains import DEFAULT_GAINS
 from slung_tuning.testing import thesis_step_problem
 
@@ -63,6 +70,23 @@ def main() -> None:
             f"{per[100] * 1e3:.1f} ms | {single / per[100]:.1f}x | {per[300] * 1e3:.1f} ms | "
             f"{single / per[300]:.1f}x |"
         )
+
+    design()
+
+
+def design() -> None:
+    """Time the FO swarm's operator design: scipy's chain per order, the closed form at once."""
+    spec = OperatorSpec()
+    alphas = np.random.default_rng(1).uniform(-1.9, 1.9, 900)  # nine operators x 100 particles
+    chain = seconds(
+        lambda: [discretize(continuous_zpk(a, spec), spec.dt, spec.discretization) for a in alphas]
+    )
+    closed = min(seconds(lambda: oustaloup_tustin_sos(alphas, spec)) for _ in range(5))
+    print(
+        f"\nOustaloup + Tustin design of 900 orders (an FO swarm of 100): scipy bilinear_zpk + "
+        f"zpk2sos one by one {chain * 1e3:.1f} ms, closed form at once {closed * 1e3:.2f} ms "
+        f"({chain / closed:.0f}x)"
+    )
 
 
 if __name__ == "__main__":
