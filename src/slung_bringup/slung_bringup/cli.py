@@ -253,6 +253,25 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_robustness(args: argparse.Namespace) -> int:
+    """Fly the EKF over the envelope of model error and wind, thesis filter and ours."""
+    from slung_tuning.cluster import dask_client
+
+    from .robustness import run_robustness
+
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"slung robustness: thesis_step, {args.duration:g} s per case and filter -> {out}")
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            run_robustness(out, args.duration, client, args.domain_id or _default_domain_id())
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"slung robustness: {exc}", file=sys.stderr)
+        return 1
+    print((out / "robustness.md").read_text())
+    return 0
+
+
 def cmd_bag_reindex(args: argparse.Namespace) -> int:
     """Make a bag whose recorder was killed readable again (complete MCAP, metadata.yaml)."""
     from .core.bagio import reindex
@@ -686,6 +705,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
     )
     compare.set_defaults(func=cmd_compare)
+    robust = sub.add_parser(
+        "robustness", help="the EKF over mass, damping and wind errors: thesis filter and ours"
+    )
+    robust.add_argument("--duration", type=float, default=10.0, help="sim seconds per run")
+    robust.add_argument("--out", default="bags/robustness", help="output directory")
+    robust.add_argument(
+        "--domain-id", type=int, default=None, help="first ROS domain (one per run)"
+    )
+    _cluster_options(robust)
+    robust.set_defaults(func=cmd_robustness)
     tune_ekf = sub.add_parser(
         "tune-ekf", help="fit the EKF's input noise W to recorded runs (NEES consistency)"
     )

@@ -65,7 +65,7 @@ def estimates_with(run: RecordedRun, input_noise: list[float]):
     rows = []
     for e in estimates:
         relative, covariance = payload_relative_covariance(e.x, e.P, length)
-        rows.append((e.stamp_ns * 1e-9, e.x, e.P, relative, covariance))
+        rows.append((e.stamp_ns * 1e-9, e.x[:10], e.P[:10, :10], relative, covariance))
     return estimate_series(rows)
 
 

@@ -11,6 +11,7 @@ import yaml
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
+from slung_bringup.robustness import FILTERS, RMS_TARGET_M, Case, filter_overrides
 from slung_bringup.testing import assert_same_estimates, estimates
 
 
@@ -175,3 +176,39 @@ def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded
     )
     summary = json.loads((replayed / "summary.json").read_text())
     assert summary["estimation"]["nees_in_95_pct"] == pytest.approx(fitted, abs=0.5)
+
+
+def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_filter_fails(
+    tmp_path,
+):
+    # the envelope's heavy, windy corner: payload 25 % heavier, damping 5x, 2 m/s wind with
+    # gusts of 1 m/s and drag on both bodies; the EKF is told the nominal model
+    corner = Case(1.25, 5.0, 2.0, 1.0)
+    results = {}
+    for name in FILTERS:
+        out = tmp_path / name
+        sets = ["duration=8", *corner.overrides(), *filter_overrides(name)]
+        args = [a for s in sets for a in ("--set", s)]
+        assert slung(["run", "thesis_step", "--no-animation", "--out", str(out), *args]) == 0
+        results[name] = json.loads((out / "summary.json").read_text())["estimation"]
+    ours, thesis = results["outdoor"], results["thesis"]
+    for axis, target in RMS_TARGET_M.items():
+        assert ours["payload_rel_rms_m"][axis] <= target, (axis, ours)
+    assert 90.0 <= ours["nees_in_95_pct"] <= 99.0  # consistent: its σ matches its error
+    assert thesis["nees_in_95_pct"] < 60.0  # overconfident: the model error is not in its P
+    # the augmented filter replays as the node ran it
+    assert (
+        slung(
+            [
+                "replay",
+                str(tmp_path / "outdoor" / "bag"),
+                "--out",
+                str(tmp_path / "re"),
+                "--no-animation",
+            ]
+        )
+        == 0
+    )
+    assert_same_estimates(
+        estimates(tmp_path / "outdoor" / "bag"), estimates(tmp_path / "re" / "bag")
+    )

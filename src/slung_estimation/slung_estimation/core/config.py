@@ -11,6 +11,17 @@ from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 
 from .estimator import EstimatorConfig, EstimatorFrontEnd, PendulumConfig
 
+MODELS = ("slung", "disturbance", "pendulum")
+#: the augmented filter's random walks of the unknown forces [N²/s] (drone x y z, payload x y)
+DISTURBANCE_NOISE = (0.07, 0.07, 0.07, 0.014, 0.014)
+#: Parameters of the filter for flights the model does not describe (README, *Estimation*): the
+#: augmented model, and W fitted by ``slung tune-ekf`` on nominal runs (5.5e-5 × eq. 4.34's W):
+#: the disturbance states, not W, carry the wind and the model error.
+OUTDOOR = {
+    "model": "disturbance",
+    "input_noise": [2.7e-07, 2.7e-07, 2.7e-07, 8.0e-07, 8.0e-07],
+}
+
 EKF_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
     ParamSpec(
@@ -60,16 +71,34 @@ EKF_PARAMETERS = (
     ParamSpec(
         "model",
         "slung",
-        "slung: 10-state drone + payload (eq. 4.28); pendulum: 4-state rig (eq. 4.17)",
+        "slung: 10-state drone + payload (eq. 4.28); disturbance: those 10 states plus the "
+        "unknown forces on drone and payload (15, wind and model error); pendulum: 4-state rig "
+        "(eq. 4.17)",
+    ),
+    ParamSpec(
+        "disturbance_noise",
+        list(DISTURBANCE_NOISE),
+        "model disturbance: random-walk spectral density of the unknown forces Fdx Fdy Fdz Fpx "
+        "Fpy [N^2/s]",
+        1e-9,
+        1e3,
+        5,
+    ),
+    ParamSpec(
+        "disturbance_sigma",
+        EstimatorConfig.disturbance_sigma,
+        "model disturbance: initial sigma of the unknown forces [N]",
+        1e-6,
+        100.0,
     ),
 )
 
 
 def front_end(p: dict) -> EstimatorFrontEnd:
     """Return the estimator front end the parameters ask for (node and replay)."""
-    if p["model"] not in ("slung", "pendulum"):
+    if p["model"] not in MODELS:
         raise ParameterRangeError(
-            f"parameter 'model' must be 'slung' or 'pendulum', got '{p['model']}'"
+            f"parameter 'model' must be one of {', '.join(MODELS)}, got '{p['model']}'"
         )
     config = estimator_config(p)
     pendulum = (
@@ -93,4 +122,6 @@ def estimator_config(p: dict) -> EstimatorConfig:
         p["lag"],
         p["gate_probability"],
         detection_timeout=p["detection_timeout"] if p["lockstep"] else 0.0,
+        disturbance_noise=tuple(p["disturbance_noise"]) if p["model"] == "disturbance" else (),
+        disturbance_sigma=p["disturbance_sigma"],
     )

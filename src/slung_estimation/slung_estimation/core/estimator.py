@@ -23,7 +23,7 @@ from slung_model.parameters import default
 from slung_model.rotations import rotation_matrix
 
 from .ekf import ExtendedKalmanFilter
-from .models import SlungModel
+from .models import DisturbanceModel, SlungModel
 
 H_POSE = np.hstack([np.eye(3), np.zeros((3, 7))])
 H_PAYLOAD = np.zeros((2, 10))
@@ -47,6 +47,10 @@ class EstimatorConfig:
     # this much newer than the last detection (lockstep: makes the estimates independent of how
     # far the LiDAR chain lags); 0 waits for nothing (live sensors: the lag alone)
     detection_timeout: float = 5.0
+    # augmented filter (``DisturbanceModel``): spectral densities of the random walks of the
+    # unknown forces Fdx Fdy Fdz Fpx Fpy [N²/s]; empty: the thesis's 10-state filter
+    disturbance_noise: tuple[float, ...] = ()
+    disturbance_sigma: float = 1.0  # N, initial σ of the unknown forces
 
 
 @dataclass
@@ -66,9 +70,17 @@ class SlungEstimator:
     def __init__(self, config: EstimatorConfig, x0: np.ndarray, t0_ns: int = 0):
         self.config = config
         pos, vel = config.initial_sigma
-        P0 = np.diag([pos**2] * 5 + [vel**2] * 5)
+        variances = [pos**2] * 5 + [vel**2] * 5
+        noise = list(config.input_noise)
+        model: SlungModel | DisturbanceModel = SlungModel(config.params)
+        if config.disturbance_noise:
+            model = DisturbanceModel(config.params)
+            variances += [config.disturbance_sigma**2] * 5
+            noise += list(config.disturbance_noise)
+            x0 = np.concatenate([np.asarray(x0, dtype=float)[:10], np.zeros(5)])
+        self.h_pose, self.h_payload = _padded(H_POSE, model), _padded(H_PAYLOAD, model)
         self.filter = ExtendedKalmanFilter(
-            SlungModel(config.params), x0, P0, np.diag(config.input_noise), config.gate_probability
+            model, x0, np.diag(variances), np.diag(noise), config.gate_probability
         )
         self.time_ns = t0_ns
         self._input_times: list[int] = []
@@ -170,9 +182,12 @@ class SlungEstimator:
     def _update(self, kind: str, z: np.ndarray):
         x = self.filter.x
         if kind == "pose":
-            return self.filter.update(z, x[0:3], H_POSE, np.diag(self.config.pose_noise))
+            return self.filter.update(z, x[0:3], self.h_pose, np.diag(self.config.pose_noise))
         return self.filter.update(
-            z, np.array([x[3] - x[0], x[4] - x[1]]), H_PAYLOAD, np.diag(self.config.payload_noise)
+            z,
+            np.array([x[3] - x[0], x[4] - x[1]]),
+            self.h_payload,
+            np.diag(self.config.payload_noise),
         )
 
     def _propagate(self, stamp_ns: int) -> None:
@@ -207,6 +222,11 @@ class SlungEstimator:
             del self._inputs[:keep]
 
 
+def _padded(H: np.ndarray, model) -> np.ndarray:
+    """``H`` of the 10 states with zero columns for a model's further states."""
+    return np.hstack([H, np.zeros((len(H), model.n_states - H.shape[1]))])
+
+
 def payload_relative(estimate: Estimate, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
     """Return payload − drone (world-aligned) of an estimate and its 3×3 covariance."""
     return payload_relative_covariance(estimate.x, estimate.P, cable_length)
@@ -221,6 +241,7 @@ def payload_relative_covariance(
     variance by first order. With ``absolute`` the covariance is that of the payload's own
     position (drone position + offset, their correlation included).
     """
+    P = P[:10, :10]  # the 10 states of eq. 4.28 (an augmented filter has more)
     dx, dy = x[3] - x[0], x[4] - x[1]
     h = np.sqrt(max(cable_length**2 - dx * dx - dy * dy, 1e-12))
     J = np.zeros((3, 10))

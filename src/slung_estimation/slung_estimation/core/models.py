@@ -2,6 +2,8 @@
 
 * ``SlungModel``: thesis eq. 4.28, x = [xd yd zd xp yp vxd vyd vzd vxp vyp], inputs
   u = [Fdx Fdy Fdz Fpx Fpy] (eq. 4.29: forces on drone and payload in map, gravity in the model).
+* ``DisturbanceModel``: the 10 states plus the unknown forces on drone and payload as random
+  walks (15 states), for flights the model does not describe (wind, wrong mass or damping).
 * ``PendulumModel``: thesis eq. 4.17, x = [xp yp vxp vyp] with the drone fixed at the origin;
   inputs u = [Fpx Fpy].
 
@@ -63,6 +65,40 @@ class SlungModel:
         B = np.zeros((10, 5))
         B[5:10] = dforce
         return G, B
+
+
+class DisturbanceModel:
+    """The 10-state model with the unknown external forces as states (an augmented EKF).
+
+    x = [the 10 states of eq. 4.28, dFdx dFdy dFdz dFpx dFpy]: forces on drone and payload that
+    the model does not know — wind drag, the weight of a wrong payload mass, a wrong damping —
+    modelled as random walks ḋ = w_d and added to the inputs, ẋ[0:10] = f(x[0:10], u + d)
+    (the disturbance-observer form of an EKF). ``jacobians`` returns G (15×15) and the noise
+    matrix Γ (15×10) of the noise [w_u (the thesis's W, entering like u), w_d]; the estimate of
+    d is a measurement of the wind's force on each body.
+    """
+
+    n_states, n_inputs = 15, 5
+
+    def __init__(self, params: SlungParams):
+        self.base = SlungModel(params)
+        self.params = self.base.params
+
+    def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """ẋ of the 15 states for inputs (5,): the 10-state dynamics under u + d; d held."""
+        return np.concatenate([self.base.f(x[:10], np.asarray(u, dtype=float) + x[10:]), ZERO5])
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """G = ∂f/∂x (15×15) and the noise matrix Γ (15×10) at (x, u)."""
+        G, B = self.base.jacobians(x[:10], np.asarray(u, dtype=float) + x[10:])
+        G_aug = np.zeros((15, 15))
+        G_aug[:10, :10], G_aug[:10, 10:] = G, B
+        noise = np.zeros((15, 10))
+        noise[:10, :5], noise[10:, 5:] = B, np.eye(5)
+        return G_aug, noise
+
+
+ZERO5 = np.zeros(5)
 
 
 class PendulumModel:
