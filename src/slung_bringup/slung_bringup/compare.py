@@ -307,7 +307,8 @@ def fly_all(problems, outcomes, chosen, client):
     """Fly start and tuned gains under every condition as Dask tasks.
 
     Returns the metrics per (controller, seed) — seed None: the start gains — and the time
-    series of the start and the representative (best) seed's flights, for the figures.
+    series of the representative (best) seed's flights, for the figures (the others' stay on
+    the workers).
     """
     jobs = {}
     for mode, problem in problems.items():
