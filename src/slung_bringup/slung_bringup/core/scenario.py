@@ -89,6 +89,11 @@ class Scenario:
             own["duration"] = float(self.duration)
             # the run's recorder (and the VLP-16) must see the first state: hold the first step
             own.setdefault("wait_for_subscribers", 1 + ("vlp16" in self.nodes))
+            # ... and every reader of the poses (the recorder, controller, EKF) has matched
+            own.setdefault(
+                "wait_for_pose_subscribers",
+                1 + ("controller" in self.nodes) + ("ekf" in self.nodes),
+            )
             # ... and the recorder may not fall behind more than this (nothing lost, the
             # sensing chain's latency bounded in sim time)
             own.setdefault("max_lead", 0.5)

@@ -69,6 +69,14 @@ PLANT_PARAMETERS = (
         60.0,
     ),
     ParamSpec(
+        "wait_for_pose_subscribers",
+        0,
+        "lockstep: hold the first step until slung/mocap/pose has this many subscribers "
+        "(controller, recorder, ekf: an EKF matched late would miss the first poses)",
+        0,
+        100,
+    ),
+    ParamSpec(
         "wait_for_subscribers",
         0,
         "lockstep: hold the first step until slung/state has this many subscribers (a recorder)",
