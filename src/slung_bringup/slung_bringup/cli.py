@@ -232,44 +232,47 @@ def _step_time(given: float | None, bag: pathlib.Path) -> float:
     return float(recorded.get("scenario", {}).get("step_time", 5.0))
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run the cable-length study: qdrone_tracking per length, RMS error against L."""
+def _cluster_study(args: argparse.Namespace, command: str, study) -> int:
+    """Run ``study(client, first_domain)`` on the Dask cluster of ``args``; 1 after an error."""
     from slung_tuning.cluster import dask_client
 
+    try:
+        with dask_client(args.scheduler, args.workers) as client:
+            study(client, args.domain_id or _default_domain_id())
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"slung {command}: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run the cable-length study: qdrone_tracking per length, RMS error against L."""
     from .sweep import run_sweep
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"slung sweep: cable lengths {args.lengths} m, {args.duration} s each -> {out}")
-    try:
-        with dask_client(args.scheduler, args.workers) as client:
-            run_sweep(
-                args.lengths, out, args.duration, client, args.domain_id or _default_domain_id()
-            )
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"slung sweep: {exc}", file=sys.stderr)
-        return 1
-    print(f"  wrote {out / 'sweep.json'} and {out / 'sweep.png'}")
-    return 0
+    code = _cluster_study(
+        args, "sweep", lambda c, d: run_sweep(args.lengths, out, args.duration, c, d)
+    )
+    if code == 0:
+        print(f"  wrote {out / 'sweep.json'} and {out / 'sweep.png'}")
+    return code
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     """Fly the EKF over the envelope of model error and wind, thesis filter and ours."""
-    from slung_tuning.cluster import dask_client
-
     from .robustness import run_robustness
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"slung robustness: thesis_step, {args.duration:g} s per case and filter -> {out}")
-    try:
-        with dask_client(args.scheduler, args.workers) as client:
-            run_robustness(out, args.duration, client, args.domain_id or _default_domain_id())
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"slung robustness: {exc}", file=sys.stderr)
-        return 1
-    print((out / "robustness.md").read_text())
-    return 0
+    code = _cluster_study(
+        args, "robustness", lambda c, d: run_robustness(out, args.duration, c, d)
+    )
+    if code == 0:
+        print((out / "robustness.md").read_text())
+    return code
 
 
 def cmd_bag_reindex(args: argparse.Namespace) -> int:

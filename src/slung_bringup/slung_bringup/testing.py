@@ -14,6 +14,15 @@ def slung_command(*args: str) -> list[str]:
     return [sys.executable, "-m", "slung_bringup.cli", *args]
 
 
+#: A short step flight for tuning tests: 4 s, the x/y step at 1 s.
+SHORT_STEP = ["duration=4", "step_time=1", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]"]
+
+
+def set_arguments(settings: list[str]) -> list[str]:
+    """Return ``--set S`` for every setting S (the CLI's scenario overrides)."""
+    return [arg for setting in settings for arg in ("--set", setting)]
+
+
 #: ``--set`` arguments that leave the sensing chain (VLP-16, tracker, EKF) out of a run.
 WITHOUT_SENSING = [
     "--set",

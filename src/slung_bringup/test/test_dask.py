@@ -23,11 +23,11 @@ from slung_bringup.cli import main
 from slung_bringup.core.bagio import read_bag
 from slung_bringup.core.scenario import load_scenario
 from slung_bringup.graph_tasks import GraphJob, domain_ids, run_graph_jobs
-from slung_bringup.testing import WITHOUT_SENSING, comparable
+from slung_bringup.testing import SHORT_STEP, WITHOUT_SENSING, comparable, set_arguments
 from slung_bringup.tune import load_bounds, tuning_problem
 from slung_tuning.cluster import SwarmEvaluator, dask_client
 
-SHORT = ["duration=4", "step_time=1", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]"]
+SHORT = SHORT_STEP
 
 
 def _start(module: str, *args: str) -> subprocess.Popen:
@@ -76,7 +76,7 @@ def scheduler(tmp_path_factory):
 
 
 def _tune(out: pathlib.Path, *cluster: str) -> dict:
-    overrides = [arg for setting in SHORT for arg in ("--set", setting)]
+    overrides = set_arguments(SHORT)
     code = main(
         [
             "tune",

@@ -12,10 +12,11 @@ from slung_bringup.cli import main
 from slung_bringup.compare import better_beyond_spread
 from slung_bringup.core.metrics import step_metrics
 from slung_bringup.core.scenario import load_scenario
+from slung_bringup.testing import SHORT_STEP, set_arguments
 from slung_bringup.tune import load_bounds, read_gains_yaml, tuning_problem
 from slung_control.core.gains import DEFAULT_GAINS, TABLE_6_1
 
-SHORT = ["duration=4", "step_time=1", "trajectory.waypoints=[0,0,0,1.3,1,0.5,0.5,1.3]"]
+SHORT = SHORT_STEP
 
 
 def test_the_problem_is_the_scenario_the_graph_flies():
@@ -57,7 +58,7 @@ def test_bounds_cover_the_tunable_gains_and_hold_the_start_gains():
 
 def tune_smc(out, *cluster: str) -> int:
     """Run ``slung tune`` for the SMC on the SHORT flight: 6 particles, 2 iterations."""
-    overrides = [arg for setting in SHORT for arg in ("--set", setting)]
+    overrides = set_arguments(SHORT)
     return main(
         [
             "tune",
@@ -113,7 +114,7 @@ def test_better_beyond_spread_needs_every_seed_to_win():
 
 
 def test_compare_over_seeds_lists_every_tuning_and_flies_what_it_reports(tmp_path):
-    overrides = [arg for setting in SHORT for arg in ("--set", setting)]
+    overrides = set_arguments(SHORT)
     code = main(
         [
             "compare",
