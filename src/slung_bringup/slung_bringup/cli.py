@@ -166,13 +166,28 @@ def cmd_report(args: argparse.Namespace) -> int:
         return 2
 
 
+def node_overrides(sets: list[str], nodes: tuple[str, ...], who: str) -> dict | None:
+    """Return ``--set NODE.NAME=VALUE`` per node of ``nodes``; None (message printed) if bad."""
+    from .core.scenario import parse_override
+
+    overrides: dict[str, dict] = {node: {} for node in nodes}
+    for text in sets:
+        key, value = parse_override(text)
+        node, _, name = key.partition(".")
+        if node not in overrides or not name:
+            names = " or ".join(f"{n}.<parameter>" for n in nodes)
+            print(f"slung {who}: override '{text}' must name {names}", file=sys.stderr)
+            return None
+        overrides[node][name] = value
+    return overrides
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a bag's sensor topics through the estimator core; new bag + summary.
 
     The estimator is configured as the recorded run was (the bag's configuration), ``--set`` on
     top; ``--remap FROM:=TO`` renames the bag's topics as they are read.
     """
-    from .core.scenario import parse_override
     from .outputs import RunDirectory
     from .replay import parse_remap, replay
 
@@ -180,18 +195,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     if not bag.exists():
         print(f"slung replay: {bag} does not exist", file=sys.stderr)
         return 2
-    overrides: dict[str, dict] = {"ekf": {}, "tracker": {}}
-    for text in args.set:
-        key, value = parse_override(text)
-        node, _, name = key.partition(".")
-        if node not in overrides or not name:
-            print(
-                f"slung replay: override '{text}' must name ekf.<parameter> or "
-                "tracker.<parameter>",
-                file=sys.stderr,
-            )
-            return 2
-        overrides[node][name] = value
+    overrides = node_overrides(args.set, ("ekf", "tracker"), "replay")
+    if overrides is None:
+        return 2
     try:
         remap = parse_remap(args.remap)
     except ValueError as exc:
@@ -458,11 +464,17 @@ def cmd_tune_ekf(args: argparse.Namespace) -> int:
     if missing:
         print(f"slung tune-ekf: not a bag directory: {', '.join(missing)}", file=sys.stderr)
         return 2
+    overrides = node_overrides(args.set, ("ekf",), "tune-ekf")
+    if overrides is None:
+        return 2
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     try:
         report = tune_ekf(
-            [pathlib.Path(b) for b in args.bags], [pathlib.Path(b) for b in args.test], out
+            [pathlib.Path(b) for b in args.bags],
+            [pathlib.Path(b) for b in args.test],
+            out,
+            overrides=overrides["ekf"],
         )
     except (ValueError, KeyError) as exc:
         print(f"slung tune-ekf: {exc}", file=sys.stderr)
@@ -719,7 +731,8 @@ def build_parser() -> argparse.ArgumentParser:
     _cluster_options(robust)
     robust.set_defaults(func=cmd_robustness)
     tune_ekf = sub.add_parser(
-        "tune-ekf", help="fit the EKF's input noise W to recorded runs (NEES consistency)"
+        "tune-ekf",
+        help="fit the EKF's noise to recorded runs: R measured, W by NEES consistency",
     )
     tune_ekf.add_argument("bags", nargs="+", help="training bags (runs with truth)")
     tune_ekf.add_argument(
@@ -727,6 +740,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tune_ekf.add_argument(
         "--out", default="bags/tune-ekf/ekf_noise.yaml", help="ekf parameters file to write"
+    )
+    tune_ekf.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="ekf.NAME=VALUE",
+        help="the filter to fit (e.g. ekf.model=disturbance); kept in the parameters file",
     )
     tune_ekf.set_defaults(func=cmd_tune_ekf)
     approx = sub.add_parser(

@@ -1,8 +1,9 @@
 """``slung robustness``: the EKF over an envelope of model error and wind, thesis filter and ours.
 
 The envelope: payload mass off by ±25 %, cable damping off by ×0.2 / ×5, and calm air or a 2 m/s
-mean wind (along x) with Dryden gusts of σ 1 m/s (0.5 m/s vertical) and linear drag on both bodies
-(0.3 / 0.2 N s/m) — its eight corners and its centre (nominal mass and damping, 1 m/s wind, σ
+mean wind (along x) with Dryden gusts of σ 1 m/s (0.5 m/s vertical), rotor drag on the drone
+(linear, 0.3 N s/m) and pressure drag on the payload box (½ ρ C_d A |r| r, C_d 1.05 of a cube face
+on its side face) — its eight corners and its centre (nominal mass and damping, 1 m/s wind, σ
 0.5 m/s). The plant flies the true values; the EKF is told the nominal ones. Each case is flown
 twice through the whole graph (``slung run thesis_step``, one Dask task each, own ROS domain):
 with the thesis's 10-state filter and W (eq. 4.34), and with ``OUTDOOR`` (the augmented filter
@@ -26,7 +27,20 @@ from .graph_tasks import GraphJob, run_graph_jobs
 RMS_TARGET_M = {"x": 0.010, "y": 0.008, "z": 0.003}
 NEES_BAND_PCT = (93.0, 97.0)
 FILTERS = {"thesis": {}, "outdoor": OUTDOOR}
-WIND_DRAG = {"wind_drone_drag": 0.3, "wind_payload_drag": 0.2}
+#: the drone's rotor drag [N s/m] (linear in the airspeed)
+DRONE_DRAG = 0.3
+#: pressure drag coefficient of a box face-on to the flow (a cube: 1.05; Hoerner, Fluid-Dynamic
+#: Drag)
+BOX_DRAG_COEFFICIENT = 1.05
+
+
+def wind_drag() -> dict[str, float]:
+    """Return the plant's drag parameters: rotor drag, the box's side face (y z) C_d A."""
+    _, width, height = default("box_size")
+    return {
+        "wind_drone_drag": DRONE_DRAG,
+        "wind_payload_drag_area": BOX_DRAG_COEFFICIENT * width * height,
+    }
 
 
 @dataclass(frozen=True)
@@ -58,7 +72,7 @@ class Case:
                 f"plant.wind_sigma_horizontal={self.gust!r}",
                 f"plant.wind_sigma_vertical={self.gust / 2!r}",
             ]
-            sets += [f"plant.{k}={v!r}" for k, v in WIND_DRAG.items()]
+            sets += [f"plant.{k}={v!r}" for k, v in wind_drag().items()]
         return sets
 
 

@@ -1,4 +1,4 @@
-"""``slung tune-ekf BAG...``: the EKF's input noise W fitted to recorded runs, by NEES consistency.
+"""``slung tune-ekf BAG...``: the EKF's noise fitted to recorded runs: R measured, W by NEES.
 
 W (thesis eq. 4.34, ``ekf.input_noise``) is the variance of the unmodelled forces on drone and
 payload; with too large a W the covariance P is larger than the error, with too small a W smaller.
@@ -6,7 +6,11 @@ A consistent filter has the normalized estimation error squared NEES = eᵀP⁻�
 truth, 10 states) inside the χ²(10) 95 % bound for about 95 % of its estimates. The fit keeps
 the ratios of the five inputs of the given W and scales them by one factor s: the share inside the
 bound grows with s, so a bisection on log s finds the s whose share over the training bags is the
-target (95 %). The bags are replayed through the same ``front_end`` as ``slung replay`` and the
+target (95 %). R (eq. 4.32: ``pose_noise``, ``payload_noise``) needs no search: each sensor's
+error against the recorded truth is in the bags, so R is its mean square per axis (a bias
+included: the filter can only treat it as noise), inflated for the errors' correlation in time
+(``measured_noise``). W is fitted with that R, since the share
+depends on both. The bags are replayed through the same ``front_end`` as ``slung replay`` and the
 ``ekf`` node, with every other parameter as recorded; held-out bags (``--test``) report how the
 fitted W does on runs it has not seen, beside the W it started from. The result is a parameters
 file the ``ekf`` node loads (``--ros-args --params-file``).
@@ -14,6 +18,7 @@ file the ``ekf`` node loads (``--ros-args --params-file``).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 import math
 import pathlib
@@ -22,8 +27,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from slung_estimation.core.config import front_end
+from slung_estimation.core.config import EKF_PARAMETERS, front_end
 from slung_estimation.core.estimator import payload_relative_covariance
+from slung_model.rotations import rotation_matrix
 
 from .core.bagio import read_raw, typestore
 from .core.series import RunSeries, estimate_series, load_series
@@ -43,20 +49,86 @@ class RecordedRun:
     ekf: dict[str, Any]
 
 
-def load_run(bag: pathlib.Path) -> RecordedRun:
-    """Decode the estimator inputs and the truth of ``bag``."""
+def load_run(bag: pathlib.Path, overrides: dict | None = None) -> RecordedRun:
+    """Decode the estimator inputs and the truth of ``bag``; its ekf parameters + ``overrides``."""
     store = typestore()
     messages = [
         (msgtype, store.deserialize_cdr(raw, msgtype))
         for topic, msgtype, _, raw in read_raw(bag)
         if is_estimator_input(topic, msgtype)
     ]
-    return RecordedRun(str(bag), messages, load_series(bag), plan_replay(bag, {}, {}).ekf)
+    ekf = plan_replay(bag, dict(overrides or {}), {}).ekf
+    return RecordedRun(str(bag), messages, load_series(bag), ekf)
 
 
-def estimates_with(run: RecordedRun, input_noise: list[float]):
-    """Replay ``run`` through a fresh front end with ``input_noise``; its ``EstimateSeries``."""
-    front = front_end({**run.ekf, "input_noise": list(input_noise)})
+def sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
+    """Return each sensor's errors against the truth: mocap pose (n, 3), detection x, y (n, 2).
+
+    A detection (``base_link``) is turned to world axes with the IMU attitude at its stamp, as
+    the front end does; invalid detections carry no measurement and are left out.
+    """
+    imu_times, imu_quats, poses, detections = [], [], [], []
+    for msgtype, m in run.messages:
+        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if msgtype == "sensor_msgs/msg/Imu":
+            q = m.orientation
+            imu_times.append(stamp)
+            imu_quats.append((q.w, q.x, q.y, q.z))
+        elif msgtype == "geometry_msgs/msg/PoseStamped":
+            p = m.pose.position
+            poses.append((stamp * 1e-9, p.x, p.y, p.z))
+        elif msgtype == "slung_msgs/msg/PayloadDetection" and m.valid:
+            c = m.centroid
+            detections.append((stamp, (c.x, c.y, c.z)))
+    order = np.argsort(imu_times)
+    imu_times = [imu_times[i] for i in order]
+    imu_quats = [imu_quats[i] for i in order]
+    pose = np.array(poses).reshape(-1, 4)
+    series = run.series
+    inside = (pose[:, 0] >= series.t[0]) & (pose[:, 0] <= series.t[-1])
+    pose = pose[inside]
+    pose_error = pose[:, 1:] - series.truth_state(pose[:, 0])[:, :3]
+    rows, stamps = [], []
+    for stamp, c in detections:
+        if not imu_times or not series.t[0] <= stamp * 1e-9 <= series.t[-1]:
+            continue
+        i = max(bisect.bisect_right(imu_times, stamp) - 1, 0)
+        rows.append((rotation_matrix(np.array(imu_quats[i])) @ np.array(c))[:2])
+        stamps.append(stamp * 1e-9)
+    relative = np.array(rows).reshape(-1, 2)
+    truth = series.relative_truth(np.array(stamps))[:, :2] if stamps else np.zeros((0, 2))
+    return {"pose": pose_error, "payload": relative - truth}
+
+
+def measured_noise(runs: list[RecordedRun]) -> dict[str, list[float]]:
+    """Return R of the pose and of the detections from their errors over ``runs``.
+
+    Per axis, the mean square error (a bias included) times (1 + ρ) / (1 − ρ), ρ the errors'
+    lag-one correlation (in [0, 0.9]): a filter that trusts its model averages many
+    measurements, and N errors of correlation ρ carry the information of N (1 − ρ) / (1 + ρ)
+    independent ones (the variance of their mean grows by that factor). Each value is kept
+    inside its parameter's range (a perfect simulated sensor gives 0).
+    """
+    ranges = {spec.name: (spec.low, spec.high) for spec in EKF_PARAMETERS}
+    noise = {}
+    for sensor, name in (("pose", "pose_noise"), ("payload", "payload_noise")):
+        per_run = [sensor_errors(run)[sensor] for run in runs]
+        errors = np.vstack(per_run)
+        if len(errors) < 2:
+            raise ValueError(f"no {sensor} measurements inside the truth's time span")
+        low, high = ranges[name]
+        square = np.mean(errors**2, axis=0)
+        lagged = sum(np.sum(e[1:] * e[:-1], axis=0) for e in per_run if len(e) > 1)
+        pairs = sum(max(len(e) - 1, 0) for e in per_run)
+        rho = np.clip(lagged / pairs / np.maximum(square, 1e-300), 0.0, 0.9)
+        inflated = square * (1.0 + rho) / (1.0 - rho)
+        noise[name] = [float(np.clip(v, low, high)) for v in inflated]
+    return noise
+
+
+def estimates_with(run: RecordedRun, input_noise: list[float], noise: dict | None = None):
+    """Replay ``run`` through a fresh front end with ``input_noise`` (and R ``noise``)."""
+    front = front_end({**run.ekf, **(noise or {}), "input_noise": list(input_noise)})
     estimates = []
     for msgtype, message in run.messages:
         estimates += feed(front, msgtype, message)
@@ -69,9 +141,11 @@ def estimates_with(run: RecordedRun, input_noise: list[float]):
     return estimate_series(rows)
 
 
-def consistency(run: RecordedRun, input_noise: list[float]) -> dict[str, Any]:
+def consistency(
+    run: RecordedRun, input_noise: list[float], noise: dict | None = None
+) -> dict[str, Any]:
     """NEES share in the 95 % bound, mean NEES, payload − drone RMS error and mean σ (x, y)."""
-    est = estimates_with(run, input_noise)
+    est = estimates_with(run, input_noise, noise)
     est = est.within(run.series.t[0], run.series.t[-1])
     nees = nees_values(est, run.series)
     error = est.relative - run.series.relative_truth(est.t)
@@ -85,11 +159,13 @@ def consistency(run: RecordedRun, input_noise: list[float]) -> dict[str, Any]:
     }
 
 
-def pooled_share(runs: list[RecordedRun], input_noise: list[float]) -> float:
+def pooled_share(
+    runs: list[RecordedRun], input_noise: list[float], noise: dict | None = None
+) -> float:
     """Return the share of NEES inside the bound over every estimate of ``runs`` [%]."""
     inside = total = 0
     for run in runs:
-        c = consistency(run, input_noise)
+        c = consistency(run, input_noise, noise)
         inside += c["nees_in_95_pct"] * c["estimates"] / 100.0
         total += c["estimates"]
     return 100.0 * inside / max(total, 1)
@@ -101,6 +177,7 @@ def fit_scale(
     target: float = TARGET_PCT,
     bounds: tuple[float, float] = (1e-8, 10.0),
     steps: int = 16,
+    noise: dict | None = None,
 ) -> tuple[float, list[tuple[float, float]]]:
     """Bisect log s in ``bounds`` for the share ``target``; returns s and the (s, share) tried.
 
@@ -111,7 +188,7 @@ def fit_scale(
     tried = []
     for _ in range(steps):
         middle = 0.5 * (low + high)
-        share = pooled_share(runs, [math.exp(middle) * w for w in base])
+        share = pooled_share(runs, [math.exp(middle) * w for w in base], noise)
         tried.append((math.exp(middle), share))
         if share < target:
             low = middle
@@ -120,41 +197,62 @@ def fit_scale(
     return math.exp(0.5 * (low + high)), tried
 
 
-def write_noise_yaml(path: pathlib.Path, input_noise: list[float], comment: str) -> None:
+def write_noise_yaml(
+    path: pathlib.Path, input_noise: list[float], params: dict, comment: str
+) -> None:
     """Write a ``--params-file`` for the ekf node (any namespace: ``/**/ekf``)."""
     header = "".join(f"# {line}\n" for line in comment.splitlines())
-    params = {"input_noise": [float(w) for w in input_noise]}
+    params = {**params, "input_noise": [float(w) for w in input_noise]}
     path.write_text(
         header + yaml.safe_dump({"/**/ekf": {"ros__parameters": params}}, sort_keys=False)
     )
 
 
 def tune_ekf(
-    train: list[pathlib.Path], test: list[pathlib.Path], out: pathlib.Path, steps: int = 16
+    train: list[pathlib.Path],
+    test: list[pathlib.Path],
+    out: pathlib.Path,
+    steps: int = 16,
+    overrides: dict | None = None,
 ) -> dict[str, Any]:
-    """Fit W on ``train``, report on ``test`` (or on ``train``), write the parameters file."""
-    runs = [load_run(b) for b in train]
+    """Fit R and W on ``train``, report on ``test`` (or on ``train``), write the parameters file.
+
+    ``overrides`` (ekf parameters) set the filter being fitted, e.g. the augmented model; they
+    go into the parameters file with the fitted noise.
+    """
+    overrides = dict(overrides or {})
+    runs = [load_run(b, overrides) for b in train]
     base = list(runs[0].ekf["input_noise"])
-    scale, tried = fit_scale(runs, base, steps=steps)
+    base_noise = {k: list(runs[0].ekf[k]) for k in ("pose_noise", "payload_noise")}
+    noise = measured_noise(runs)
+    scale, tried = fit_scale(runs, base, steps=steps, noise=noise)
     fitted = [scale * w for w in base]
-    held = [load_run(b) for b in test] if test else runs
+    held = [load_run(b, overrides) for b in test] if test else runs
     report = {
         "train": [r.name for r in runs],
+        "overrides": overrides,
         "test": [r.name for r in held],
         "held_out": bool(test),
         "base_input_noise": base,
+        "base_measurement_noise": base_noise,
+        "measurement_noise": noise,
         "scale": scale,
         "input_noise": fitted,
         "bisection": [{"scale": s, "nees_in_95_pct": p} for s, p in tried],
         "runs": [
-            {"bag": r.name, "base": consistency(r, base), "fitted": consistency(r, fitted)}
+            {
+                "bag": r.name,
+                "base": consistency(r, base, base_noise),
+                "fitted": consistency(r, fitted, noise),
+            }
             for r in held
         ],
     }
     write_noise_yaml(
         out,
         fitted,
-        f"slung tune-ekf: W = {scale:.4g} x {base} (NEES share {TARGET_PCT:g} % over "
-        f"{len(runs)} training bag(s))",
+        {**overrides, **noise},
+        f"slung tune-ekf: R = the sensors' mean square error, W = {scale:.4g} x {base} (NEES "
+        f"share {TARGET_PCT:g} % over {len(runs)} training bag(s))",
     )
     return report

@@ -9,17 +9,23 @@ from __future__ import annotations
 from slung_model.dynamics import SlungParams
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 
+from .adaptive import AdaptationConfig
 from .estimator import EstimatorConfig, EstimatorFrontEnd, PendulumConfig
 
 MODELS = ("slung", "disturbance", "pendulum")
 #: the augmented filter's random walks of the unknown forces [N²/s] (drone x y z, payload x y)
 DISTURBANCE_NOISE = (0.07, 0.07, 0.07, 0.014, 0.014)
 #: Parameters of the filter for flights the model does not describe (README, *Estimation*): the
-#: augmented model, and W fitted by ``slung tune-ekf`` on nominal runs (5.5e-5 × eq. 4.34's W):
-#: the disturbance states, not W, carry the wind and the model error.
+#: augmented model; the detections' R and W from ``slung tune-ekf`` on a nominal run (thesis_step
+#: seed 1, 10 s: R measured, W = 6.0e-5 × eq. 4.34's W); online, the random-walk noise scaled by
+#: the innovations and the detections' R following their residuals (τ 2 s each): the disturbance
+#: states, not W, carry the wind and the model error.
 OUTDOOR = {
     "model": "disturbance",
-    "input_noise": [2.7e-07, 2.7e-07, 2.7e-07, 8.0e-07, 8.0e-07],
+    "input_noise": [2.9e-07, 2.9e-07, 2.9e-07, 8.6e-07, 8.6e-07],
+    "payload_noise": [2.0e-05, 4.1e-06],
+    "disturbance_adaptation": 2.0,
+    "payload_noise_adaptation": 2.0,
 }
 
 EKF_PARAMETERS = (
@@ -85,6 +91,31 @@ EKF_PARAMETERS = (
         5,
     ),
     ParamSpec(
+        "disturbance_adaptation",
+        AdaptationConfig.time_constant,
+        "model disturbance: time constant of the innovation-driven scaling of disturbance_noise "
+        "[s] (covariance matching on the NIS); 0: the noise stays as set",
+        0.0,
+        600.0,
+    ),
+    ParamSpec(
+        "payload_noise_adaptation",
+        EstimatorConfig.payload_noise_adaptation,
+        "time constant with which the detections' R follows their post-fit residuals [s]; 0: R "
+        "stays payload_noise",
+        0.0,
+        600.0,
+    ),
+    ParamSpec(
+        "disturbance_scale_bounds",
+        [AdaptationConfig.min_scale, AdaptationConfig.max_scale],
+        "model disturbance: smallest and largest factor the adaptation applies to "
+        "disturbance_noise",
+        1e-6,
+        1e6,
+        2,
+    ),
+    ParamSpec(
         "disturbance_sigma",
         EstimatorConfig.disturbance_sigma,
         "model disturbance: initial sigma of the unknown forces [N]",
@@ -124,4 +155,17 @@ def estimator_config(p: dict) -> EstimatorConfig:
         detection_timeout=p["detection_timeout"] if p["lockstep"] else 0.0,
         disturbance_noise=tuple(p["disturbance_noise"]) if p["model"] == "disturbance" else (),
         disturbance_sigma=p["disturbance_sigma"],
+        adaptation=adaptation_config(p),
+        payload_noise_adaptation=p["payload_noise_adaptation"],
     )
+
+
+def adaptation_config(p: dict) -> AdaptationConfig:
+    """Return the disturbance-noise adaptation of the parameters (ordered bounds or an error)."""
+    low, high = p["disturbance_scale_bounds"]
+    if not low <= 1.0 <= high:
+        raise ParameterRangeError(
+            "parameter 'disturbance_scale_bounds' must be [min, max] with min <= 1 <= max, "
+            f"got {[low, high]}"
+        )
+    return AdaptationConfig(p["disturbance_adaptation"], low, high)

@@ -15,6 +15,7 @@ import bisect
 from dataclasses import dataclass, field
 import heapq
 import itertools
+import math
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from slung_model.dynamics import SlungParams
 from slung_model.parameters import default
 from slung_model.rotations import rotation_matrix
 
+from .adaptive import AdaptationConfig, DisturbanceNoiseAdaptation, MeasurementNoiseAdaptation
 from .ekf import ExtendedKalmanFilter
 from .models import DisturbanceModel, SlungModel
 
@@ -51,6 +53,10 @@ class EstimatorConfig:
     # unknown forces Fdx Fdy Fdz Fpx Fpy [N²/s]; empty: the thesis's 10-state filter
     disturbance_noise: tuple[float, ...] = ()
     disturbance_sigma: float = 1.0  # N, initial σ of the unknown forces
+    # augmented filter: online scaling of disturbance_noise by the innovations (``adaptive``)
+    adaptation: AdaptationConfig = field(default_factory=AdaptationConfig)
+    # s; time constant of the detections' R following their post-fit residuals; 0: R fixed
+    payload_noise_adaptation: float = 0.0
 
 
 @dataclass
@@ -81,6 +87,14 @@ class SlungEstimator:
         self.h_pose, self.h_payload = _padded(H_POSE, model), _padded(H_PAYLOAD, model)
         self.filter = ExtendedKalmanFilter(
             model, x0, np.diag(variances), np.diag(noise), config.gate_probability
+        )
+        self.adaptation = (
+            DisturbanceNoiseAdaptation(config.adaptation, config.disturbance_noise, offset=5)
+            if config.disturbance_noise and config.adaptation.active
+            else None
+        )
+        self.payload_r = MeasurementNoiseAdaptation(
+            config.payload_noise_adaptation or math.inf, config.payload_noise
         )
         self.time_ns = t0_ns
         self._input_times: list[int] = []
@@ -170,6 +184,8 @@ class SlungEstimator:
             self.counters[f"{kind}_{'accepted' if result.accepted else 'rejected'}"] += 1
             if result.accepted:
                 self.last_nis = result.nis
+                if self.adaptation is not None:
+                    self.adaptation.observe(kind, stamp, result.nis, len(z), self.filter.Qu)
             if not self.filter.healthy():
                 self.counters["resets"] += 1
                 self.filter.reset()
@@ -183,12 +199,17 @@ class SlungEstimator:
         x = self.filter.x
         if kind == "pose":
             return self.filter.update(z, x[0:3], self.h_pose, np.diag(self.config.pose_noise))
-        return self.filter.update(
-            z,
-            np.array([x[3] - x[0], x[4] - x[1]]),
-            self.h_payload,
-            np.diag(self.config.payload_noise),
-        )
+        result = self.filter.update(z, self._relative_xy(x), self.h_payload, self.payload_r.matrix)
+        if result.accepted and self.config.payload_noise_adaptation > 0.0:
+            h, P = self.h_payload, self.filter.P
+            residual = z - self._relative_xy(self.filter.x)
+            self.payload_r.observe(self.time_ns, residual, h @ P @ h.T)
+        return result
+
+    @staticmethod
+    def _relative_xy(x: np.ndarray) -> np.ndarray:
+        """h(x) of a detection: payload − drone in x, y (eq. 4.31)."""
+        return np.array([x[3] - x[0], x[4] - x[1]])
 
     def _propagate(self, stamp_ns: int) -> None:
         """Predict from the filter time to ``stamp_ns`` in steps ≤ max_step with the mean input."""

@@ -199,6 +199,22 @@ PLANT_PARAMETERS = (
         0.0,
         100.0,
     ),
+    ParamSpec(
+        "wind_drone_drag_area",
+        0.0,
+        "pressure drag area C_d A of the drone [m^2]: F = rho/2 C_d A |r| r on the relative air "
+        "velocity r",
+        0.0,
+        10.0,
+    ),
+    ParamSpec(
+        "wind_payload_drag_area",
+        0.0,
+        "pressure drag area C_d A of the payload [m^2] (a box face A with C_d about 1.05)",
+        0.0,
+        10.0,
+    ),
+    ParamSpec("wind_air_density", 1.225, "air density rho [kg/m^3]", 0.1, 2.0),
 )
 
 
@@ -250,6 +266,9 @@ def build_simulation(p: dict) -> VehicleSimulation:
         p["wind_drone_drag"],
         p["wind_payload_drag"],
         seed=p["seed"] + WIND_SEED_OFFSET,
+        drone_drag_area=p["wind_drone_drag_area"],
+        payload_drag_area=p["wind_payload_drag_area"],
+        air_density=p["wind_air_density"],
     )
     try:
         return VehicleSimulation(

@@ -5,8 +5,13 @@ filter H(s) = σ √(2 L/(π V)) / (1 + (L/V) s) is a first-order Gauss-Markov p
 constant L/V; it is discretized exactly, w[k+1] = a w[k] + σ √(1 − a²) n[k], a = exp(−V dt / L),
 so the stationary standard deviation is σ at any step size. V is a reference airspeed (a hovering
 drone has none of its own, so the frozen-turbulence speed is a parameter). The air velocity is
-``mean + turbulence``; the force on each body is linear drag on the relative air velocity,
-F = c (w − v) — the downwash-like gusts that pushed the payload around in the flight tests.
+``mean + turbulence``; with r = w − v the air velocity relative to a body, the force on it is
+
+    F = c r + ½ ρ C_d A |r| r,
+
+linear drag c (a rotorcraft's rotor drag is linear in its airspeed) plus bluff-body pressure drag
+of drag area C_d A (thesis eq. 4.33, the law the thesis sized its W with; the payload box: its
+drag grows with the square of the airspeed).
 Seeded; one gust realization is shared by every vehicle of a batch (common random numbers).
 """
 
@@ -30,16 +35,26 @@ class WindConfig:
     drone_drag: float = 0.0  # c of the drone [N s/m]
     payload_drag: float = 0.0  # c of the payload [N s/m]
     seed: int = 0
+    drone_drag_area: float = 0.0  # C_d A of the drone [m²]
+    payload_drag_area: float = 0.0  # C_d A of the payload [m²]
+    air_density: float = 1.225  # ρ [kg/m³] (ISA sea level)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
-        for name in ("sigma_horizontal", "sigma_vertical", "drone_drag", "payload_drag"):
+        for name in (
+            "sigma_horizontal",
+            "sigma_vertical",
+            "drone_drag",
+            "payload_drag",
+            "drone_drag_area",
+            "payload_drag_area",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(
                     f"parameter 'wind_{name}' must be a finite number >= 0, got {value!r}"
                 )
-        for name in ("length_scale", "airspeed"):
+        for name in ("length_scale", "airspeed", "air_density"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(
@@ -51,7 +66,15 @@ class WindConfig:
     @property
     def active(self) -> bool:
         """Whether any force can arise."""
-        return self.drone_drag > 0.0 or self.payload_drag > 0.0
+        return any(
+            v > 0.0
+            for v in (
+                self.drone_drag,
+                self.payload_drag,
+                self.drone_drag_area,
+                self.payload_drag_area,
+            )
+        )
 
 
 class DrydenWind:
@@ -86,7 +109,16 @@ class DrydenWind:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Drag on drone and payload [N] for their velocities ((3,) or (3, N))."""
         w = self.air_velocity if np.ndim(drone_velocity) == 1 else self.air_velocity[:, None]
+        c = self.config
         return (
-            self.config.drone_drag * (w - drone_velocity),
-            self.config.payload_drag * (w - payload_velocity),
+            drag(w - drone_velocity, c.drone_drag, c.drone_drag_area, c.air_density),
+            drag(w - payload_velocity, c.payload_drag, c.payload_drag_area, c.air_density),
         )
+
+
+def drag(relative: np.ndarray, linear: float, area: float, density: float) -> np.ndarray:
+    """F = c r + ½ ρ C_d A |r| r for relative air velocities ``r`` ((3,) or (3, N))."""
+    force = linear * relative
+    if area > 0.0:
+        force = force + 0.5 * density * area * np.linalg.norm(relative, axis=0) * relative
+    return force
