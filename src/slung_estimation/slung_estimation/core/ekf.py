@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import expm
@@ -29,6 +30,12 @@ def van_loan(
     A = C[n:, n:].T
     Qk = A @ C[:n, n:]
     return A, 0.5 * (Qk + Qk.T)
+
+
+@lru_cache(maxsize=64)
+def gate_bound(probability: float, dimension: int) -> float:
+    """Return the χ² quantile of the innovation gate (scipy's ppf costs ~0.1 ms a call)."""
+    return float(chi2.ppf(probability, dimension))
 
 
 @dataclass
@@ -73,7 +80,7 @@ class ExtendedKalmanFilter:
         y = np.asarray(z, dtype=float) - hx
         S = H @ self.P @ H.T + R
         nis = float(y @ np.linalg.solve(S, y))
-        if gate and nis > chi2.ppf(self.gate_probability, len(y)):
+        if gate and nis > gate_bound(self.gate_probability, len(y)):
             return UpdateResult(False, nis, y)
         K = np.linalg.solve(S, H @ self.P).T
         self.x = self.x + K @ y

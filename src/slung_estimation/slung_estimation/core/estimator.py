@@ -117,14 +117,25 @@ class SlungEstimator:
 
     # Inputs ------------------------------------------------------------------------------
     def add_input(self, stamp_ns: int, throttle, quaternion) -> bool:
-        """Queue U = [Kf Σu R(q) e3, 0, 0] (thrust on body z, no payload force) at ``stamp_ns``."""
-        throttle = np.asarray(throttle, dtype=float)
-        quaternion = np.asarray(quaternion, dtype=float)
-        if not (np.all(np.isfinite(throttle)) and np.all(np.isfinite(quaternion))):
+        """Queue U = [Kf Σu R(q) e3, 0, 0] (thrust on body z, no payload force) at ``stamp_ns``.
+
+        On Python floats: one input per control period (1 kHz), where numpy's per-call cost of
+        small arrays would be most of the work.
+        """
+        values = _floats(throttle)
+        w, x, y, z = _floats(quaternion)
+        norm2 = w * w + x * x + y * y + z * z
+        if not (math.isfinite(sum(values)) and math.isfinite(norm2) and norm2 > 0.0):
             self.counters["rejected_inputs"] += 1
             return False
-        thrust = self.config.kf * float(np.sum(np.clip(throttle, 0.0, 1.0)))
-        force = thrust * rotation_matrix(quaternion / np.linalg.norm(quaternion))[:, 2]
+        thrust = self.config.kf * sum(min(max(v, 0.0), 1.0) for v in values)
+        # third column of R(q / |q|): the body z axis in map
+        scale = thrust / norm2
+        force = (
+            2.0 * (x * z + w * y) * scale,
+            2.0 * (y * z - w * x) * scale,
+            thrust - 2.0 * (x * x + y * y) * scale,
+        )
         index = bisect.bisect_right(self._input_times, stamp_ns)
         self._input_times.insert(index, stamp_ns)
         self._inputs.insert(index, np.array([force[0], force[1], force[2], 0.0, 0.0]))
@@ -243,6 +254,11 @@ class SlungEstimator:
             del self._inputs[:keep]
 
 
+def _floats(values) -> list[float]:
+    """Return a message's array field (numpy array, array.array, tuple) as Python floats."""
+    return values.tolist() if hasattr(values, "tolist") else [float(v) for v in values]
+
+
 def _padded(H: np.ndarray, model) -> np.ndarray:
     """``H`` of the 10 states with zero columns for a model's further states."""
     return np.hstack([H, np.zeros((len(H), model.n_states - H.shape[1]))])
@@ -298,18 +314,14 @@ class EstimatorFrontEnd:
         self._drone = np.full(3, np.nan)
         self.estimator: SlungEstimator | None = None
         self._imu_times: list[int] = []
-        self._imu_quats: list[np.ndarray] = []
+        self._imu_quats: list[list[float]] = []
         self._memory = attitude_memory
-        self._pending_motor: list[
-            tuple[int, np.ndarray]
-        ] = []  # waiting for the IMU of their stamp
+        self._pending_motor: list[tuple[int, list[float]]] = []  # waiting for their stamp's IMU
         self._pending_detections: list[tuple[int, np.ndarray]] = []
-        self._early_inputs: list[
-            tuple[int, np.ndarray, np.ndarray]
-        ] = []  # before the filter exists
+        self._early_inputs: list[tuple[int, list[float], list[float]]] = []  # before the filter
         self.counters = {"rejected_detections": 0, "invalid_detections": 0, "rejected_imu": 0}
 
-    def attitude_at(self, stamp_ns: int) -> np.ndarray | None:
+    def attitude_at(self, stamp_ns: int) -> list[float] | None:
         """Return the latest IMU attitude at or before ``stamp_ns`` (the oldest kept if none)."""
         if not self._imu_times:
             return None
@@ -317,16 +329,20 @@ class EstimatorFrontEnd:
         return self._imu_quats[max(i, 0)]
 
     def on_imu(self, stamp_ns: int, quaternion) -> None:
-        """Keep a unit attitude (w, x, y, z); others are counted and dropped."""
-        q = np.asarray(quaternion, dtype=float)
-        if not (np.all(np.isfinite(q)) and abs(q @ q - 1.0) < 1e-3):
+        """Keep a unit attitude (w, x, y, z); others are counted and dropped.
+
+        The oldest attitudes are forgotten in blocks once twice ``attitude_memory`` are held.
+        """
+        q = _floats(quaternion)
+        norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+        if not (math.isfinite(norm2) and abs(norm2 - 1.0) < 1e-3):
             self.counters["rejected_imu"] += 1
             return
         index = bisect.bisect_right(self._imu_times, stamp_ns)
         self._imu_times.insert(index, stamp_ns)
         self._imu_quats.insert(index, q)
-        if len(self._imu_times) > self._memory:
-            del self._imu_times[0], self._imu_quats[0]
+        if len(self._imu_times) > 2 * self._memory:
+            del self._imu_times[: self._memory], self._imu_quats[: self._memory]
         self._release_motor()
 
     def on_motor(self, stamp_ns: int, throttle) -> None:
@@ -335,14 +351,14 @@ class EstimatorFrontEnd:
         Waiting for the IMU sample of the same stamp makes the input independent of the order in
         which the two topics happen to arrive (live, played back or replayed).
         """
-        self._pending_motor.append((stamp_ns, np.asarray(throttle, dtype=float)))
+        self._pending_motor.append((stamp_ns, _floats(throttle)))
         self._release_motor()
 
     def _release_motor(self) -> None:
         if not self._imu_times:
             return
         newest = self._imu_times[-1]
-        if self.estimator is not None:
+        if self.estimator is not None and self._pending_detections:
             ready = [d for d in self._pending_detections if d[0] <= newest]
             self._pending_detections = [d for d in self._pending_detections if d[0] > newest]
             for stamp, c in ready:
@@ -350,6 +366,8 @@ class EstimatorFrontEnd:
                     stamp, (rotation_matrix(self.attitude_at(stamp)) @ c)[:2]
                 )
                 self.estimator.note_scan(stamp)
+        if not self._pending_motor:
+            return
         ready = [m for m in self._pending_motor if m[0] <= newest]
         self._pending_motor = [m for m in self._pending_motor if m[0] > newest]
         for stamp, throttle in ready:

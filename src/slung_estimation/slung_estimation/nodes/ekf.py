@@ -13,7 +13,6 @@ published too.
 from __future__ import annotations
 
 from geometry_msgs.msg import PointStamped, PoseStamped
-import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
@@ -67,7 +66,7 @@ class EkfNode(Node):
 
     def _on_motor(self, msg: MotorCommand) -> None:
         self.quiet.tick()
-        self.front.on_motor(from_time_msg(msg.header.stamp), np.asarray(msg.throttle))
+        self.front.on_motor(from_time_msg(msg.header.stamp), msg.throttle)
 
     def _on_pose(self, msg: PoseStamped) -> None:
         self.quiet.tick()
