@@ -15,6 +15,11 @@
   <exec_depend>python3-threadpoolctl</exec_depend>
   <exec_depend>slung_model</exec_depend>
 
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>slung_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -32,6 +32,7 @@ from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import SETPOINT_QOS, stream_qos
+from slung_ros.serialized import IMU_FIELDS, WRENCH_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import MODE_PARAMETER, build_config, controller_parameters
@@ -74,8 +75,9 @@ class ControllerNode(Node):
             "waiting_for_setpoint": 0,
         }
         lockstep = self.p["lockstep"]
-        self._wrench_msg = WrenchStamped()
-        self._wrench_msg.header.frame_id = BASE_FRAME
+        wrench = WrenchStamped()
+        wrench.header.frame_id = BASE_FRAME
+        self._wrench_layout = FixedLayout(wrench, WRENCH_FIELDS)  # published as bytes
         self._wrench_pub = self.create_publisher(
             WrenchStamped, "slung/wrench_cmd", stream_qos(True)
         )
@@ -89,7 +91,10 @@ class ControllerNode(Node):
             PoseStamped, "slung/mocap/pose", self._on_pose, stream_qos(lockstep)
         )
         self.create_subscription(PoseStamped, "slung/setpoint", self._on_setpoint, SETPOINT_QOS)
-        self.create_subscription(Imu, "slung/imu", self._on_imu, stream_qos(lockstep))
+        template = Imu()
+        template.header.frame_id = BASE_FRAME
+        self._imu_layout = FixedLayout(template, IMU_FIELDS)  # read from bytes: no conversion
+        self.create_subscription(Imu, "slung/imu", self._on_imu, stream_qos(lockstep), raw=True)
         self.create_timer(self.p["imu_timeout"], self._on_watchdog)
         self.get_logger().info(
             f"controller ready: mode {mode}, {self.p['approximation']} "
@@ -126,21 +131,20 @@ class ControllerNode(Node):
         index = bisect.bisect_right(self._setpoint_times, stamp_ns) - 1
         return self._setpoints[index] if index >= 0 else None
 
-    def _on_imu(self, msg: Imu) -> None:
-        q, w = msg.orientation, msg.angular_velocity
-        if (
-            not _finite(q.w, q.x, q.y, q.z, w.x, w.y, w.z)
-            or abs(q.w**2 + q.x**2 + q.y**2 + q.z**2 - 1.0) > 1e-3
-        ):
-            self.counters["rejected_imu"] += 1
-            self.get_logger().warn(
-                "rejected IMU sample: non-finite or non-unit orientation",
-                throttle_duration_sec=1.0,
-            )
+    def _on_imu(self, data: bytes) -> None:
+        try:
+            stamp, qw, qx, qy, qz, wx, wy, wz, *_ = self._imu_layout.read(data)
+        except ValueError as exc:
+            self._reject_imu(f"rejected a malformed IMU sample: {exc}")
             return
-        stamp = from_time_msg(msg.header.stamp)
+        if (
+            not _finite(qw, qx, qy, qz, wx, wy, wz)
+            or abs(qw * qw + qx * qx + qy * qy + qz * qz - 1.0) > 1e-3
+        ):
+            self._reject_imu("rejected IMU sample: non-finite or non-unit orientation")
+            return
         self._last_imu_ns = stamp
-        quat, rates = [q.w, q.x, q.y, q.z], [w.x, w.y, w.z]
+        quat, rates = [qw, qx, qy, qz], [wx, wy, wz]
         self._last_imu = (quat, rates)
         setpoint = self._setpoint_at(stamp)
         if setpoint is None and self.p["lockstep"]:
@@ -154,6 +158,10 @@ class ControllerNode(Node):
         else:
             out = self.controller.failsafe(quat, rates)
         self._publish(stamp, out)
+
+    def _reject_imu(self, message: str) -> None:
+        self.counters["rejected_imu"] += 1
+        self.get_logger().warn(message, throttle_duration_sec=1.0)
 
     def _on_watchdog(self) -> None:
         now = self.get_clock().now().nanoseconds
@@ -175,16 +183,13 @@ class ControllerNode(Node):
         self.counters["commands"] += 1
         self.counters["failsafe_commands"] += int(out.failsafe)
         self.counters["saturated_commands"] += int(bool(out.saturated))
-        stamp = to_time_msg(stamp_ns)
-        wrench = self._wrench_msg  # reused: publish() serializes immediately
-        wrench.header.stamp = stamp
-        wrench.wrench.force.z = float(out.thrust)
-        t = wrench.wrench.torque
-        t.x, t.y, t.z = (float(v) for v in out.torque)
-        self._wrench_pub.publish(wrench)
+        tx, ty, tz = (float(v) for v in out.torque)
+        self._wrench_pub.publish(
+            self._wrench_layout.encode(stamp_ns, float(out.thrust), tx, ty, tz)
+        )
         if stamp_ns >= self._next_status_ns:
             self._next_status_ns = stamp_ns + self._status_every_ns
-            self._status_pub.publish(self._status(stamp, out))
+            self._status_pub.publish(self._status(to_time_msg(stamp_ns), out))
         if stamp_ns >= self._next_diag_ns:
             self._next_diag_ns = stamp_ns + 1_000_000_000
             c = self.counters

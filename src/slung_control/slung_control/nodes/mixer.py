@@ -17,7 +17,7 @@ from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
-from slung_ros.stamps import from_time_msg
+from slung_ros.serialized import MOTOR_FIELDS, WRENCH_FIELDS, FixedLayout
 
 from ..core.config import MIXER_PARAMETERS, build_mixer
 
@@ -32,21 +32,25 @@ class MixerNode(Node):
         p = declare_parameters(self, MIXER_PARAMETERS)
         self.mixer = build_mixer(p)
         self.counters = {"commands": 0, "saturated": 0, "rejected": 0}
-        self._command = MotorCommand()
-        self._command.header.frame_id = BASE_FRAME
+        command, wrench = MotorCommand(), WrenchStamped()
+        command.header.frame_id = wrench.header.frame_id = BASE_FRAME
+        # both as bytes: no conversion of the 1 kHz messages
+        self._command_layout = FixedLayout(command, MOTOR_FIELDS)
+        self._wrench_layout = FixedLayout(wrench, WRENCH_FIELDS)
         self._pub = self.create_publisher(MotorCommand, "slung/motor_cmd", stream_qos(True))
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
+        self._last_stamp_ns = 0  # of the last wrench taken (a rejected one has none of its own)
         self.create_subscription(
-            WrenchStamped, "slung/wrench_cmd", self._on_wrench, stream_qos(True)
+            WrenchStamped, "slung/wrench_cmd", self._on_wrench, stream_qos(True), raw=True
         )
         self.get_logger().info("mixer ready: QDrone matrix, throttles clipped to [0, 1]")
 
-    def _on_wrench(self, msg: WrenchStamped) -> None:
-        w = msg.wrench
-        stamp_ns = from_time_msg(msg.header.stamp)
+    def _on_wrench(self, data: bytes) -> None:
+        stamp_ns = self._last_stamp_ns  # a malformed message has no stamp of its own
         try:
-            result = self.mixer.mix([w.force.z, w.torque.x, w.torque.y, w.torque.z])
+            stamp_ns, *wrench = self._wrench_layout.read(data)
+            result = self.mixer.mix(wrench)
         except ValueError as exc:
             self.counters["rejected"] += 1
             self.get_logger().error(
@@ -54,16 +58,15 @@ class MixerNode(Node):
                 throttle_duration_sec=1.0,
             )
             self._diag.publish(
-                stamp_ns, Diagnostics.ERROR, "rejected a non-finite wrench command", self.counters
+                stamp_ns, Diagnostics.ERROR, "rejected a wrench command", self.counters
             )
             return
+        self._last_stamp_ns = stamp_ns
         self.counters["commands"] += 1
         self.counters["saturated"] += int(result.saturated)
-        out = self._command  # reused: publish() serializes immediately
-        out.throttle = result.throttle
-        out.saturated = bool(result.saturated)
-        out.header.stamp = msg.header.stamp
-        self._pub.publish(out)
+        self._pub.publish(
+            self._command_layout.encode(stamp_ns, result.throttle.tolist(), bool(result.saturated))
+        )
         if stamp_ns >= self._next_diag_ns:
             self._next_diag_ns = stamp_ns + 1_000_000_000
             level = Diagnostics.WARN if self.counters["rejected"] else Diagnostics.OK

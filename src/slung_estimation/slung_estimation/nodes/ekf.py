@@ -16,11 +16,13 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
+from slung_model.frames import BASE_FRAME
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import DEEP_QOS, stream_qos
+from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg
 
 from ..core.config import EKF_PARAMETERS, front_end
@@ -36,7 +38,7 @@ class EkfNode(Node):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, EKF_PARAMETERS)
         self.front = front_end(p)
-        self.counters = {"estimates": 0}
+        self.counters = {"estimates": 0, "malformed": 0}
         qos = DEEP_QOS if p["lockstep"] else stream_qos(False)
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
         self._rel_pub = self.create_publisher(
@@ -45,9 +47,16 @@ class EkfNode(Node):
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
         self.quiet = QuietClock()  # the runner drains the EKF until nothing comes
-        self.create_subscription(Imu, "slung/imu", self._on_imu, qos)
+        # the 1 kHz topics are read from their bytes (no conversion to Python messages)
+        imu, command = Imu(), MotorCommand()
+        imu.header.frame_id = command.header.frame_id = BASE_FRAME
+        self._imu_layout = FixedLayout(imu, IMU_FIELDS)
+        self._motor_layout = FixedLayout(command, MOTOR_FIELDS)
+        self.create_subscription(Imu, "slung/imu", self._on_imu, qos, raw=True)
         self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
-        self.create_subscription(MotorCommand, "slung/motor_cmd", self._on_motor, DEEP_QOS)
+        self.create_subscription(
+            MotorCommand, "slung/motor_cmd", self._on_motor, DEEP_QOS, raw=True
+        )
         self.create_subscription(
             PayloadDetection, "slung/payload/detection", self._on_detection, DEEP_QOS
         )
@@ -59,14 +68,28 @@ class EkfNode(Node):
         """Publish the estimates of every measurement still queued (the end of a run)."""
         self._publish(self.front.flush())
 
-    def _on_imu(self, msg: Imu) -> None:
+    def _on_imu(self, data: bytes) -> None:
         self.quiet.tick()
-        q = msg.orientation
-        self.front.on_imu(from_time_msg(msg.header.stamp), (q.w, q.x, q.y, q.z))
+        fields = self._read(self._imu_layout, data, "IMU sample")
+        if fields is not None:
+            self.front.on_imu(fields[0], fields[1:5])
 
-    def _on_motor(self, msg: MotorCommand) -> None:
+    def _on_motor(self, data: bytes) -> None:
         self.quiet.tick()
-        self.front.on_motor(from_time_msg(msg.header.stamp), msg.throttle)
+        fields = self._read(self._motor_layout, data, "motor command")
+        if fields is not None:
+            self.front.on_motor(fields[0], fields[1])
+
+    def _read(self, layout: FixedLayout, data: bytes, what: str) -> list | None:
+        """Return a message's fields, or count and log bytes that are no such message."""
+        try:
+            return layout.read(data)
+        except ValueError as exc:
+            self.counters["malformed"] += 1
+            self.get_logger().warn(
+                f"rejected a malformed {what}: {exc}", throttle_duration_sec=1.0
+            )
+            return None
 
     def _on_pose(self, msg: PoseStamped) -> None:
         self.quiet.tick()

@@ -12,6 +12,8 @@ they build are in ``slung_sim.core.config``.
 
 from __future__ import annotations
 
+import math
+
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rclpy.node import Node
@@ -26,6 +28,7 @@ from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import CLOCK_QOS, stream_qos
+from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import PLANT_PARAMETERS, build_simulation
@@ -56,7 +59,7 @@ class PlantNode(Node):
         self._imu_pub = self.create_publisher(Imu, "slung/imu", qos)
         self._diag = Diagnostics(self)
         self.create_subscription(
-            MotorCommand, "slung/motor_cmd", self._on_motor_command, stream_qos(True)
+            MotorCommand, "slung/motor_cmd", self._on_motor_command, stream_qos(True), raw=True
         )
         self._throttle = np.zeros(4)
         self._counters = {
@@ -124,20 +127,24 @@ class PlantNode(Node):
         self._recorded_ns = max(self._recorded_ns, from_time_msg(msg.stamp))
         self._scheduler.on_progress()
 
-    def _on_motor_command(self, msg: MotorCommand) -> None:
-        throttle = np.asarray(msg.throttle, dtype=float)
-        if throttle.shape != (4,) or not np.all(np.isfinite(throttle)):
-            self._counters["rejected_commands"] += 1
-            self.get_logger().warn(
-                f"rejected motor command with non-finite throttle {list(msg.throttle)}",
-                throttle_duration_sec=1.0,
-            )
+    def _on_motor_command(self, data: bytes) -> None:
+        try:
+            stamp_ns, throttle, _ = self._motor_layout.read(data)
+        except ValueError as exc:
+            self._reject_command(f"rejected a malformed motor command: {exc}")
             return
-        if from_time_msg(msg.header.stamp) < self.sim.plant.time_ns:
+        if len(throttle) != 4 or not all(math.isfinite(v) for v in throttle):
+            self._reject_command(f"rejected motor command with non-finite throttle {throttle}")
+            return
+        if stamp_ns < self.sim.plant.time_ns:
             self._counters["stale_commands"] += 1
             return
-        self._throttle = throttle
+        self._throttle = np.array(throttle)
         self._scheduler.on_command()
+
+    def _reject_command(self, message: str) -> None:
+        self._counters["rejected_commands"] += 1
+        self.get_logger().warn(message, throttle_duration_sec=1.0)
 
     # Stepping ----------------------------------------------------------------------------
     @property
@@ -212,13 +219,15 @@ class PlantNode(Node):
             o = pose.pose.orientation
             o.w, o.x, o.y, o.z = sample.orientation.tolist()
             self._pose_pub.publish(pose)
-        imu = self._imu_msg
-        imu.header.stamp = stamp
-        o, w, a = imu.orientation, imu.angular_velocity, imu.linear_acceleration
-        o.w, o.x, o.y, o.z = out.imu.orientation.tolist()
-        w.x, w.y, w.z = out.imu.angular_velocity.tolist()
-        a.x, a.y, a.z = out.imu.linear_acceleration.tolist()
-        self._imu_pub.publish(imu)
+        imu = out.imu
+        self._imu_pub.publish(
+            self._imu_layout.encode(
+                out.time_ns,
+                *imu.orientation.tolist(),
+                *imu.angular_velocity.tolist(),
+                *imu.linear_acceleration.tolist(),
+            )
+        )
         if step % self._diag_every == 0:
             self._publish_diagnostics()
 
@@ -233,7 +242,10 @@ class PlantNode(Node):
         imu.orientation_covariance = _diagonal(s.imu_orientation_noise**2)
         imu.angular_velocity_covariance = _diagonal(s.imu_gyro_noise**2)
         imu.linear_acceleration_covariance = _diagonal(s.imu_accel_noise**2)
-        self._imu_msg = imu
+        self._imu_layout = FixedLayout(imu, IMU_FIELDS)  # published as bytes: no conversion
+        command = MotorCommand()
+        command.header.frame_id = BASE_FRAME
+        self._motor_layout = FixedLayout(command, MOTOR_FIELDS)
         self._state_msg = SlungState()
         self._state_msg.header.frame_id = MAP_FRAME
 
