@@ -46,6 +46,9 @@ from .core.scenario import CLOCK_READERS, NODES, Scenario, ScenarioError, check_
 
 #: The lockstep path (plant → controller → mixer → plant) and the setpoints it follows.
 LOOP_NODES = ("plant", "controller", "mixer", "trajectory")
+#: the nodes a lockstep step passes through: isolated, their processes share the loop's core (the
+#: trajectory, which only follows /clock, goes with the others: isolated 25.4-28.5 s → 25.1 s)
+LOCKSTEP_PATH = ("plant", "controller", "mixer")
 LAYOUTS = ("composed", "split", "isolated")
 
 
@@ -375,7 +378,7 @@ class _Children:
         log = open(self.workdir / f"{label}.log", "w")
         self._logs.append(log)
         cmd = [*command, "--ros-args", "--params-file", str(params_file)]
-        cores = None if self.cores is None else self.cores[label not in LOOP_NODES]
+        cores = None if self.cores is None else self.cores[label not in LOCKSTEP_PATH]
         proc = subprocess.Popen(
             cmd,
             env=self.env,
