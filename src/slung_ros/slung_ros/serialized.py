@@ -56,6 +56,7 @@ class FixedLayout:
         self._bytes = serialize_message(template)
         self._codecs = [self._locate(path, kind) for path, kind in self.fields]
         self._check()
+        self.slow_reads = 0  # messages read through rclpy (another layout)
 
     # Construction ------------------------------------------------------------------------
     def _locate(self, path: str, kind) -> tuple[int, struct.Struct, str]:
@@ -116,7 +117,8 @@ class FixedLayout:
 
     def read(self, data: bytes) -> list:
         """Return the fields of serialized ``data`` (``ValueError`` if rclpy cannot read it)."""
-        if len(data) != len(self._bytes) or not self._same_strings(data):
+        if not self._same_layout(data):
+            self.slow_reads += 1
             return self._slow_read(data)
         values = []
         for offset, codec, kind in self._codecs:
@@ -129,13 +131,17 @@ class FixedLayout:
                 values.append(fields[0])
         return values
 
-    def _same_strings(self, data: bytes) -> bool:
-        """Whether ``data`` has the template's encapsulation and ``frame_id`` length.
+    def _same_layout(self, data: bytes) -> bool:
+        """Whether ``data`` has the template's encapsulation kind and ``frame_id`` length.
 
         The header's string is the only one before the fields, so with its length the offsets
-        are the template's.
+        are the template's. DDS may pad the payload to a multiple of 4 bytes and say so in the
+        encapsulation options (bytes 2-3): up to 3 more bytes than rclpy's own serialization.
         """
-        return data[:4] == self._bytes[:4] and data[12:16] == self._bytes[12:16]
+        extra = len(data) - len(self._bytes)
+        return (
+            0 <= extra <= 3 and data[:2] == self._bytes[:2] and data[12:16] == self._bytes[12:16]
+        )
 
     def _slow_read(self, data: bytes) -> list:
         try:

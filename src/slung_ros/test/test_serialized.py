@@ -41,6 +41,11 @@ def test_arrays_and_bools_round_trip_through_rclpy():
     back = deserialize_message(data, MotorCommand)
     assert back.header.stamp.sec == 5 and back.header.stamp.nanosec == 123
     assert list(back.throttle) == [0.1, 0.2, 0.3, 0.4] and back.saturated is True
+    # across processes DDS pads the 61 bytes to 64: still the fast path, the same fields
+    padded = data + bytes(3)
+    assert deserialize_message(padded, MotorCommand).saturated is True
+    assert layout.read(padded) == [5_000_000_123, [0.1, 0.2, 0.3, 0.4], True]
+    assert layout.slow_reads == 0
 
 
 def test_another_frame_id_is_read_through_rclpy_and_garbage_is_refused():
@@ -50,5 +55,6 @@ def test_another_frame_id_is_read_through_rclpy_and_garbage_is_refused():
     other.header.stamp.sec = 2
     other.wrench.force.z, other.wrench.torque.y = 9.5, -0.25
     assert layout.read(serialize_message(other)) == [2_000_000_000, 9.5, 0.0, -0.25, 0.0]
+    assert layout.slow_reads == 1
     with pytest.raises(ValueError):
         layout.read(b"\x00\x01\x00\x00\x07")
