@@ -53,13 +53,15 @@ class EkfNode(Node):
         self._imu_layout = FixedLayout(imu, IMU_FIELDS)
         self._motor_layout = FixedLayout(command, MOTOR_FIELDS)
         self.create_subscription(Imu, "slung/imu", self._on_imu, qos, raw=True)
-        self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
         self.create_subscription(
             MotorCommand, "slung/motor_cmd", self._on_motor, DEEP_QOS, raw=True
         )
         self.create_subscription(
             PayloadDetection, "slung/payload/detection", self._on_detection, DEEP_QOS
         )
+        # the poses last: a lockstep plant starts once its pose readers have matched, and the
+        # endpoints are announced in the order they are created, so the others are known by then
+        self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
         self.get_logger().info(
             f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s"
         )

@@ -71,8 +71,9 @@ PLANT_PARAMETERS = (
     ParamSpec(
         "wait_for_pose_subscribers",
         0,
-        "lockstep: hold the first step until slung/mocap/pose has this many subscribers "
-        "(controller, recorder, ekf: an EKF matched late would miss the first poses)",
+        "lockstep: hold the first step until slung/mocap/pose and slung/imu have this many "
+        "subscribers each (controller, recorder, ekf: an EKF matched late would miss the first "
+        "poses and IMU samples)",
         0,
         100,
     ),

@@ -83,7 +83,10 @@ class PlantNode(Node):
                 lambda: self._publish_outputs(self.sim.outputs),
                 ready=lambda: (
                     self._state_pub.get_subscription_count() >= self.p["wait_for_subscribers"]
-                    and self._pose_pub.get_subscription_count()
+                    and min(
+                        self._pose_pub.get_subscription_count(),
+                        self._imu_pub.get_subscription_count(),
+                    )
                     >= self.p["wait_for_pose_subscribers"]
                 ),
                 may_advance=self._within_lead if self.p["max_lead"] > 0 else None,
