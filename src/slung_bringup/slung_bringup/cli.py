@@ -9,15 +9,23 @@ slung approx [--out DIR]
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import pathlib
 import sys
 
 from .core.scenario import ScenarioError, load_scenario
 
+_RUNS_STARTED = itertools.count()
+
 
 def _default_domain_id() -> int:
-    return 1 + os.getpid() % 100
+    """Return a ROS domain for the next run: from the pid, and another for each further run.
+
+    Runs started one after the other by one process (tests, scripts calling ``main``) then do
+    not share a domain with what the previous run left in discovery.
+    """
+    return 1 + (os.getpid() + next(_RUNS_STARTED)) % 100
 
 
 def _scenario_or_none(args: argparse.Namespace, command: str):
