@@ -1,7 +1,7 @@
 """The lockstep topics' messages as serialized bytes: publish and read without rclpy's conversion.
 
-rclpy converts every published message from Python to C (about 15 µs for an ``Imu`` here, a
-publish without it about 17 µs: ``bench/transport.py``) and every received one from C to Python.
+rclpy converts every published message from Python to C and every received one from C to
+Python (``bench/publish.py`` measures a publish both ways).
 The loop's 1 kHz messages have a fixed layout once their strings are fixed, so a ``FixedLayout``
 keeps the CDR bytes of a template message and the byte offsets of the fields that change (a
 stamp, float64 fields and arrays, a bool): a publisher patches a copy of the template with
@@ -52,7 +52,6 @@ class FixedLayout:
     def __init__(self, template: Any, fields: list):
         self.type = type(template)
         self.fields = [f if isinstance(f, tuple) else (f, 1) for f in fields]
-        self._template = template
         self._bytes = serialize_message(template)
         self._codecs = [self._locate(path, kind) for path, kind in self.fields]
         self._check()
