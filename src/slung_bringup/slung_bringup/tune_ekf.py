@@ -18,7 +18,6 @@ file the ``ekf`` node loads (``--ros-args --params-file``).
 
 from __future__ import annotations
 
-import bisect
 from dataclasses import dataclass
 import math
 import pathlib
@@ -30,6 +29,7 @@ import yaml
 from slung_estimation.core.config import EKF_PARAMETERS, front_end
 from slung_estimation.core.estimator import payload_relative_covariance
 from slung_model.rotations import rotation_matrix
+from slung_ros.stamps import from_time_msg
 
 from .core.bagio import read_raw, typestore
 from .core.series import RunSeries, estimate_series, load_series
@@ -64,40 +64,38 @@ def load_run(bag: pathlib.Path, overrides: dict | None = None) -> RecordedRun:
 def sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
     """Return each sensor's errors against the truth: mocap pose (n, 3), detection x, y (n, 2).
 
-    A detection (``base_link``) is turned to world axes with the IMU attitude at its stamp, as
-    the front end does; invalid detections carry no measurement and are left out.
+    The messages go by in the bag's order; a detection (``base_link``) is turned to world axes
+    with the attitude the front end holds at its stamp (``EstimatorFrontEnd.attitude_at``), as
+    the filter does. Invalid detections carry no measurement and are left out.
     """
-    imu_times, imu_quats, poses, detections = [], [], [], []
+    attitudes = front_end(run.ekf)  # only its IMU attitudes are used
+    poses, detections = [], []
     for msgtype, m in run.messages:
-        stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        stamp = from_time_msg(m.header.stamp)
         if msgtype == "sensor_msgs/msg/Imu":
             q = m.orientation
-            imu_times.append(stamp)
-            imu_quats.append((q.w, q.x, q.y, q.z))
+            attitudes.on_imu(stamp, (q.w, q.x, q.y, q.z))
         elif msgtype == "geometry_msgs/msg/PoseStamped":
             p = m.pose.position
             poses.append((stamp * 1e-9, p.x, p.y, p.z))
         elif msgtype == "slung_msgs/msg/PayloadDetection" and m.valid:
-            c = m.centroid
-            detections.append((stamp, (c.x, c.y, c.z)))
-    order = np.argsort(imu_times)
-    imu_times = [imu_times[i] for i in order]
-    imu_quats = [imu_quats[i] for i in order]
-    pose = np.array(poses).reshape(-1, 4)
+            quaternion = attitudes.attitude_at(stamp)
+            if quaternion is not None:
+                c = m.centroid
+                relative = rotation_matrix(quaternion) @ np.array([c.x, c.y, c.z])
+                detections.append((stamp * 1e-9, relative[0], relative[1]))
     series = run.series
-    inside = (pose[:, 0] >= series.t[0]) & (pose[:, 0] <= series.t[-1])
-    pose = pose[inside]
-    pose_error = pose[:, 1:] - series.truth_state(pose[:, 0])[:, :3]
-    rows, stamps = [], []
-    for stamp, c in detections:
-        if not imu_times or not series.t[0] <= stamp * 1e-9 <= series.t[-1]:
-            continue
-        i = max(bisect.bisect_right(imu_times, stamp) - 1, 0)
-        rows.append((rotation_matrix(np.array(imu_quats[i])) @ np.array(c))[:2])
-        stamps.append(stamp * 1e-9)
-    relative = np.array(rows).reshape(-1, 2)
-    truth = series.relative_truth(np.array(stamps))[:, :2] if stamps else np.zeros((0, 2))
-    return {"pose": pose_error, "payload": relative - truth}
+    pose = _within(np.array(poses).reshape(-1, 4), series)
+    detection = _within(np.array(detections).reshape(-1, 3), series)
+    return {
+        "pose": pose[:, 1:] - series.truth_state(pose[:, 0])[:, :3],
+        "payload": detection[:, 1:] - series.relative_truth(detection[:, 0])[:, :2],
+    }
+
+
+def _within(rows: np.ndarray, series: RunSeries) -> np.ndarray:
+    """Return the rows (time in column 0) inside the truth's time span."""
+    return rows[(rows[:, 0] >= series.t[0]) & (rows[:, 0] <= series.t[-1])]
 
 
 def measured_noise(runs: list[RecordedRun]) -> dict[str, list[float]]:
