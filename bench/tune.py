@@ -8,7 +8,8 @@ run
   (the fastest way the core flies one vehicle);
 - batched: ``TuningProblem.evaluate`` on all particles at once (one column per particle).
 The ratio is per particle. Also shown: one particle through the batch path (a batch of 1), and
-the FO swarm's operator design, scipy's chain per order against the closed form. The wall
+the FO swarm's operator design, scipy's chain per order against the closed form, and the time
+numba takes to compile the batch kernels (paid once per process, kept out of the table). The wall
 time of a full tuning is measured by ``slung tune`` itself (tune.json, README).
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/tune.py [duration]``.
@@ -54,6 +55,7 @@ def main() -> None:
         "ratio @300 |"
     )
     print("|---|---|---|---|---|---|---|")
+    compile_s = warm_up()
     for mode in ("io", "fo", "smc"):
         problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
         names, swarm = particles(mode, 300)
@@ -71,7 +73,20 @@ def main() -> None:
             f"{single / per[300]:.1f}x |"
         )
 
+    print(
+        f"\nnumba's compilation of the batch kernels (once per process, before the table): "
+        f"{compile_s:.1f} s"
+    )
     design()
+
+
+def warm_up() -> float:
+    """Fly a short batch of each controller once, so that the table holds no compilation."""
+    start = time.perf_counter()
+    for mode in ("io", "fo", "smc"):
+        names, swarm = particles(mode, 2)
+        thesis_step_problem(mode, duration=0.1, step_time=0.05).evaluate(names, swarm)
+    return time.perf_counter() - start
 
 
 def design() -> None:

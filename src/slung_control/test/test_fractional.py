@@ -11,6 +11,7 @@ from scipy import signal
 
 from slung_control.core.fractional import (
     FractionalOperator,
+    OperatorBank,
     OperatorSpec,
     cfe,
     continuous_zpk,
@@ -149,6 +150,34 @@ def test_batch_steps_equal_single_steps_and_freeze_keeps_the_state():
     before = batch.output(np.ones(3))
     batch.step(np.full(3, 5.0), freeze=np.array([True, True, True]))
     assert np.allclose(batch.output(np.ones(3)), before)
+
+
+def test_a_stacked_bank_equals_each_operator_on_python_floats():
+    """The tuner's stacked cascade (compiled) against every column's own operators on floats."""
+    rng = np.random.default_rng(3)
+    n = 5
+    orders = [rng.uniform(-1.0, -0.5, n), rng.uniform(0.3, 0.9, n), np.full(n, 1.0), -np.ones(n)]
+    spec = OperatorSpec()
+    derivative = replace(spec, dc_zero=True)
+    specs = [spec, derivative, spec, spec]
+    batch = OperatorBank([FractionalOperator(a, sp) for a, sp in zip(orders, specs)])
+    singles = [
+        OperatorBank([FractionalOperator(float(a[c]), sp) for a, sp in zip(orders, specs)])
+        for c in range(n)
+    ]
+    start = rng.normal(size=n)
+    batch.prime(1, start)
+    for c, bank in enumerate(singles):
+        bank.prime(1, float(start[c]))
+    for _ in range(200):
+        x = rng.normal(size=(4, n))
+        freeze = rng.random((4, n)) < 0.3
+        yb, pending = batch.evaluate(list(x))
+        batch.commit(pending, list(freeze))
+        for c, bank in enumerate(singles):
+            ys, pending_c = bank.evaluate([float(v) for v in x[:, c]])
+            bank.commit(pending_c, [bool(f) for f in freeze[:, c]])
+            assert np.allclose([y[c] for y in yb], ys, rtol=0, atol=1e-12)
 
 
 def test_prime_removes_the_start_up_transient():

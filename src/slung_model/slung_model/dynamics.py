@@ -278,10 +278,20 @@ def _derivative_rows(
         thrust * zbz + drone_force_ext[2],
     )
     qdd, tension = translational_acceleration(
-        s[0:5], s[5:10], drone_force, payload_force, params, sqrt
+        (s[0], s[1], s[2], s[3], s[4]),  # tuples, not slices: no allocation when compiled
+        (s[5], s[6], s[7], s[8], s[9]),
+        drone_force,
+        payload_force,
+        params,
+        sqrt,
     )
     dquat, domega = attitude_derivative(s, torque, params)
-    return (*s[5:10], *qdd, *dquat, *domega), tension
+    return (
+        (s[5], s[6], s[7], s[8], s[9])
+        + (qdd[0], qdd[1], qdd[2], qdd[3], qdd[4])
+        + (dquat[0], dquat[1], dquat[2], dquat[3])
+        + (domega[0], domega[1], domega[2])
+    ), tension
 
 
 def attitude_derivative(s: Sequence[Any], torque, params: SlungParams):
@@ -338,39 +348,45 @@ def rk4_step(
 ) -> tuple[np.ndarray, Any]:
     """One classical Runge-Kutta step with inputs held over ``dt``; renormalizes the quaternion.
 
-    Returns the new state and the cable tension at the start of the step. One plant runs on
-    Python floats (numpy's per-call cost would dominate 17 scalars); a batch on (17, N) arrays.
+    Returns the new state and the cable tension at the start of the step. One plant runs
+    ``rk4_rows`` on Python floats (numpy's per-call cost would dominate 17 scalars); a batch
+    (17, N) runs the same function compiled, column by column (``slung_model.compiled``).
     """
     if _is_batch(state):
+        from . import compiled  # numba is loaded only where a batch is flown
 
-        def derivative(x):
-            return state_derivative(x, thrust, torque, drone_force_ext, payload_force, params)
-
-        k1, tension = derivative(state)
-        k2, _ = derivative(state + (0.5 * dt) * k1)
-        k3, _ = derivative(state + (0.5 * dt) * k2)
-        k4, _ = derivative(state + dt * k3)
-        new = state + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        quat = new[QUAT_SLICE]
-        new[QUAT_SLICE] = quat / np.sqrt(np.sum(quat * quat, axis=0))
-        return new, tension
-
-    def derivative_list(x):
-        return _derivative_rows(
-            x, thrust, torque, drone_force_ext, payload_force, params, math.sqrt
+        return compiled.rk4_columns(
+            state, dt, thrust, torque, drone_force_ext, payload_force, params
         )
-
-    x0 = state.tolist()
-    half = 0.5 * dt
-    k1, tension = derivative_list(x0)
-    k2, _ = derivative_list([x + half * k for x, k in zip(x0, k1)])
-    k3, _ = derivative_list([x + half * k for x, k in zip(x0, k2)])
-    k4, _ = derivative_list([x + dt * k for x, k in zip(x0, k3)])
-    sixth = dt / 6.0
-    new = [x + sixth * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(x0, k1, k2, k3, k4)]
-    norm = math.sqrt(new[10] ** 2 + new[11] ** 2 + new[12] ** 2 + new[13] ** 2)
-    new[10:14] = [v / norm for v in new[10:14]]
+    new, tension = rk4_rows(
+        state.tolist(), dt, thrust, torque, drone_force_ext, payload_force, params, math.sqrt
+    )
     return np.array(new), tension
+
+
+def rk4_rows(x0, dt, thrust, torque, drone_force_ext, payload_force, params, sqrt):
+    """Step one vehicle's 17 rows (floats) as ``rk4_step``: new rows, tension at the start."""
+    inputs = (thrust, torque, drone_force_ext, payload_force, params, sqrt)
+    k1, tension = _derivative_rows(x0, *inputs)
+    k2, _ = _derivative_rows(advanced(x0, 0.5 * dt, k1), *inputs)
+    k3, _ = _derivative_rows(advanced(x0, 0.5 * dt, k2), *inputs)
+    k4, _ = _derivative_rows(advanced(x0, dt, k3), *inputs)
+    new = rk4_combined(x0, dt, k1, k2, k3, k4)
+    norm = sqrt(new[10] * new[10] + new[11] * new[11] + new[12] * new[12] + new[13] * new[13])
+    for i in range(10, 14):
+        new[i] = new[i] / norm
+    return new, tension
+
+
+def advanced(x, h, k):
+    """Return x + h k item by item (a list; ``slung_model.compiled`` has an array twin)."""
+    return [a + h * b for a, b in zip(x, k)]
+
+
+def rk4_combined(x0, dt, k1, k2, k3, k4):
+    """Return x0 + dt/6 (k1 + 2 k2 + 2 k3 + k4) item by item (``compiled`` has a twin)."""
+    sixth = dt / 6.0
+    return [x + sixth * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(x0, k1, k2, k3, k4)]
 
 
 def payload_height_below_drone(state: np.ndarray, params: SlungParams):

@@ -13,7 +13,7 @@ from slung_model import dynamics
 from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams
 from slung_sim.core.cable import Ground
-from slung_sim.core.plant import PlantConfig, SlungPlant
+from slung_sim.core.plant import PlantConfig, PlantModelError, SlungPlant
 
 RIG = SlungParams(
     payload_mass=0.65, cable_length=1.71, damping=0.0, fixed_drone=True
@@ -249,6 +249,30 @@ def test_a_batch_steps_exactly_like_single_plants():
     for i, plant in enumerate(singles):
         assert np.allclose(batch.state[:, i], plant.state, rtol=0, atol=1e-12)
         assert batch.tension[i] == pytest.approx(plant.tension, abs=1e-12)
+
+
+def test_a_batch_column_that_leaves_the_model_is_held_and_the_others_fly_on():
+    """The compiled step gives NaN (it cannot raise) for a cable past horizontal: held, flagged."""
+    states = [
+        dynamics.initial_state(payload_offset=(0.1, 0.0)),
+        dynamics.initial_state(payload_offset=(0.999, 0.0), payload_relative_velocity=(30.0, 0)),
+        dynamics.initial_state(payload_offset=(0.0, -0.2)),
+    ]
+    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=True)
+    singles = [SlungPlant(PlantConfig(), states[i]) for i in (0, 2)]
+    throttle = np.full((4, 3), 0.6)
+    held = batch.state[:, 1].copy()
+    for _ in range(50):
+        batch.step(throttle)
+        for plant in singles:
+            plant.step(throttle[:, 0])
+    assert batch.failed.tolist() == [False, True, False]
+    assert np.array_equal(batch.state[:, 1], held)  # its last valid state (the start)
+    for column, plant in zip((0, 2), singles):
+        assert np.allclose(batch.state[:, column], plant.state, rtol=0, atol=1e-12)
+    with pytest.raises(PlantModelError):  # one vehicle on the float path raises instead
+        single = SlungPlant(PlantConfig(), states[1])
+        single.step(throttle[:, 1])
 
 
 def test_bad_inputs_are_rejected_without_touching_the_state():

@@ -390,7 +390,7 @@ class FractionalOperator:
         self._state = state
 
     @classmethod
-    def stack(cls, operators: list["FractionalOperator"], n: int) -> "FractionalOperator":
+    def stack(cls, operators: list["FractionalOperator"], n: int) -> "StackedOperator":
         """Return one operator over (k·N,) arrays running k operators on N columns each.
 
         Their sections (padded with unit sections) and states laid end to end, the arithmetic per
@@ -405,19 +405,18 @@ class FractionalOperator:
                 [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values]
             )
 
-        stacked = cls.__new__(cls)
+        stacked = StackedOperator.__new__(StackedOperator)
         stacked.alpha = [op.alpha for op in operators]
         stacked.spec = operators[0].spec
         stacked.sos = None
-        stacked._coeffs = []
-        stacked._state = []
+        coeffs, state = [], []
         for k in range(sections):
             rows = [op._coeffs[k] if k < len(op._coeffs) else unit for op in operators]
             states = [op._state[k] if k < len(op._state) else (0.0, 0.0) for op in operators]
-            stacked._coeffs.append(tuple(column([r[j] for r in rows]) for j in range(5)))
-            stacked._state.append(
-                (column([st[0] for st in states]), column([st[1] for st in states]))
-            )
+            coeffs.append(tuple(column([r[j] for r in rows]) for j in range(5)))
+            state.append((column([st[0] for st in states]), column([st[1] for st in states])))
+        stacked._coeffs = coeffs
+        stacked._state = state
         return stacked
 
     @property
@@ -443,10 +442,9 @@ class FractionalOperator:
         """Output for ``x`` and the state it would leave (``commit`` makes it current)."""
         y = x
         pending = []
-        for (b0, b1, b2, a1, a2), (s1, s2) in zip(self._coeffs, self._state):
-            inp = y
-            y = b0 * inp + s1
-            pending.append((b1 * inp - a1 * y + s2, b2 * inp - a2 * y))
+        for coeffs, state in zip(self._coeffs, self._state):
+            y, after = section_step(coeffs, state, y)
+            pending.append(after)
         return y, pending
 
     def commit(self, pending: list, freeze: Any = False) -> None:
@@ -465,6 +463,54 @@ class FractionalOperator:
         """Discrete frequency response at angular frequencies ``w`` [rad/s]."""
         _, h = signal.sosfreqz(self.sos, worN=np.asarray(w) * self.spec.dt)
         return h
+
+
+def section_step(coeffs, state, x):
+    """One sample of a direct-form-II-transposed section: its output and the state it leaves.
+
+    ``coeffs`` (b0, b1, b2, a1, a2) with a0 = 1, ``state`` (s1, s2); floats or arrays alike.
+    """
+    b0, b1, b2, a1, a2 = coeffs
+    s1, s2 = state
+    y = b0 * x + s1
+    return y, (b1 * x - a1 * y + s2, b2 * x - a2 * y)
+
+
+class StackedOperator(FractionalOperator):
+    """k operators over N columns each as one cascade on (S, ·, k·N) arrays (``stack``).
+
+    ``evaluate`` runs ``section_step`` compiled, column by column (``compiled_operators``), and
+    ``commit`` is one masked copy; the state is an (S, 2, k·N) array that ``prime`` and ``reset``
+    see as the list of (s1, s2) rows every operator has.
+    """
+
+    @property
+    def _state(self) -> list:
+        return [(rows[0], rows[1]) for rows in self._state_array]
+
+    @_state.setter
+    def _state(self, rows: list) -> None:
+        if not hasattr(self, "_coeff_array"):  # set up by ``stack``: coefficients first
+            self._coeff_array = np.ascontiguousarray(
+                np.array(self._coeffs, dtype=float).reshape(len(self._coeffs), 5, -1)
+            )
+        shape = (len(rows), 2, self._coeff_array.shape[2])
+        self._state_array = np.ascontiguousarray(
+            np.broadcast_to(np.array(rows, dtype=float).reshape(len(rows), 2, -1), shape)
+        )
+
+    def evaluate(self, x: Any) -> tuple[Any, Any]:
+        """Output for the (k·N,) inputs ``x`` and the pending (S, 2, k·N) state."""
+        from .compiled_operators import cascade_columns  # numba: only where a batch is flown
+
+        return cascade_columns(self._coeff_array, self._state_array, x)
+
+    def commit(self, pending: Any, freeze: Any = False) -> None:
+        """Make ``pending`` the state, except in the columns where ``freeze`` is true."""
+        if freeze is False or freeze is None:
+            self._state_array = pending
+        else:
+            self._state_array = np.where(freeze, self._state_array, pending)
 
 
 class OperatorBank:

@@ -314,17 +314,19 @@ class SlungPlant:
         """
         batch = bool(self.batch_shape)
         s = self.state if batch else self.state.tolist()
-        zb = dynamics.body_z_axis(*s[10:14])
-        force = [thrust * zb[i] + drone_force[i] for i in range(3)]
-        qdd, tension = dynamics.translational_acceleration(
-            s[0:5],
-            s[5:10],
-            force,
-            payload_force,
-            self.config.params,
-            sqrt=np.sqrt if batch else math.sqrt,
-        )
-        self.drone_acceleration = np.array(qdd[:3])
+        if batch:
+            from slung_model import compiled  # numba is loaded only where a batch is flown
+
+            self.drone_acceleration, tension = compiled.drone_acceleration_columns(
+                self.state, thrust, drone_force, payload_force, self.config.params
+            )
+        else:
+            zb = dynamics.body_z_axis(*s[10:14])
+            force = [thrust * zb[i] + drone_force[i] for i in range(3)]
+            qdd, tension = dynamics.translational_acceleration(
+                s[0:5], s[5:10], force, payload_force, self.config.params
+            )
+            self.drone_acceleration = np.array(qdd[:3])
         self.tension = tension
         if taut:
             length = self.config.params.cable_length

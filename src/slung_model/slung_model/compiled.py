@@ -1,0 +1,198 @@
+"""The dynamics' own lines compiled with numba, looped over the columns of a batch, ROS-free.
+
+``dynamics`` writes the physics element-wise on scalars. One vehicle runs those functions on
+Python floats; a batch of N vehicles (the tuner's swarm) runs *the same functions*, compiled:
+``compile_functions`` gives every listed function of a module a nopython twin built from its
+code object, with the module's names rebound to the twins, so no line of physics is written a
+second time. The kernels here only loop over the columns in machine code, which removes
+numpy's per-call cost (a batched step was ~60 numpy calls per RK4 stage). A column of the
+batch gives the float path's numbers up to rounding (the tests hold them to 1e-12).
+
+Division by zero and the square root of a negative number give inf/NaN instead of raising
+(numba's ``error_model="numpy"``): the plant finds such columns afterwards and holds them as
+failed, as it did with numpy.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from dataclasses import astuple, fields
+import functools
+import math
+import types
+from typing import Any
+
+import numba
+import numpy as np
+
+from . import dynamics
+
+_OPTIONS = {"nogil": True, "error_model": "numpy"}
+
+
+def compile_functions(
+    module: types.ModuleType, names: tuple[str, ...], overrides: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Return nopython twins of ``module``'s functions ``names``, calling each other.
+
+    ``overrides`` replaces module names in the twins' namespace (compiled helpers of their own).
+    """
+    namespace = dict(vars(module)) | (overrides or {})
+    for name in names:
+        function = getattr(module, name)
+        twin = types.FunctionType(
+            function.__code__, namespace, name, function.__defaults__, function.__closure__
+        )
+        namespace[name] = numba.njit(**_OPTIONS)(twin)
+    return {name: namespace[name] for name in names}
+
+
+@numba.njit(**_OPTIONS)
+def _advanced(x, h, k):
+    """``dynamics.advanced`` into an array: numba's lists grow item by item (2x the RK4)."""
+    out = np.empty(len(x))
+    for i in range(len(x)):
+        out[i] = x[i] + h * k[i]
+    return out
+
+
+@numba.njit(**_OPTIONS)
+def _rk4_combined(x0, dt, k1, k2, k3, k4):
+    """``dynamics.rk4_combined`` into an array."""
+    out = np.empty(len(x0))
+    sixth = dt / 6.0
+    for i in range(len(x0)):
+        out[i] = x0[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    return out
+
+
+_DYNAMICS = compile_functions(
+    dynamics,
+    (
+        "body_z_axis",
+        "translational_acceleration",
+        "attitude_derivative",
+        "_derivative_rows",
+        "rk4_rows",
+    ),
+    overrides={"advanced": _advanced, "rk4_combined": _rk4_combined},
+)
+_rk4_rows = _DYNAMICS["rk4_rows"]
+_translational_acceleration = _DYNAMICS["translational_acceleration"]
+_body_z_axis = _DYNAMICS["body_z_axis"]
+
+#: ``SlungParams`` as numba sees it: a named tuple with the same field names.
+ParamsTuple = namedtuple("ParamsTuple", [f.name for f in fields(dynamics.SlungParams)])
+
+
+@functools.lru_cache(maxsize=64)
+def params_tuple(params: dynamics.SlungParams) -> ParamsTuple:
+    """Return ``params`` as the named tuple the compiled functions take."""
+    return ParamsTuple(*(float(v) if not isinstance(v, bool) else v for v in astuple(params)))
+
+
+@numba.njit(**_OPTIONS)
+def _sqrt(x: float) -> float:
+    return math.sqrt(x)
+
+
+@numba.njit(**_OPTIONS)
+def _rk4_kernel(state, dt, thrust, torque, drone_force, payload_force, params, new, tension):
+    for c in range(state.shape[1]):
+        d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
+        rows, tension[c] = _rk4_rows(
+            state[:, c],
+            dt,
+            thrust[c],
+            (torque[0, c], torque[1, c], torque[2, c]),
+            (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
+            (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
+            params,
+            _sqrt,
+        )
+        new[:, c] = rows
+
+
+@numba.njit(**_OPTIONS)
+def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acceleration, tension):
+    for c in range(state.shape[1]):
+        s = state[:, c]
+        d, p = c % drone_force.shape[1], c % payload_force.shape[1]
+        zb = _body_z_axis(s[10], s[11], s[12], s[13])
+        force = (
+            thrust[c] * zb[0] + drone_force[0, d],
+            thrust[c] * zb[1] + drone_force[1, d],
+            thrust[c] * zb[2] + drone_force[2, d],
+        )
+        qdd, tension[c] = _translational_acceleration(
+            (s[0], s[1], s[2], s[3], s[4]),
+            (s[5], s[6], s[7], s[8], s[9]),
+            force,
+            (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
+            params,
+            _sqrt,
+        )
+        for i in range(3):
+            acceleration[i, c] = qdd[i]
+
+
+def _columns(values: Any, rows: int, n: int, shared: bool = False) -> np.ndarray:
+    """``values`` as a contiguous (rows, n) float array; ``shared``: (rows, 1) is kept as is."""
+    shapes = ((rows, n), (rows, 1)) if shared else ((rows, n),)
+    if (
+        type(values) is np.ndarray  # noqa: E721  the batch's own arrays pass as they are
+        and values.shape in shapes
+        and values.dtype == np.float64
+        and values.flags.c_contiguous
+    ):
+        return values
+    values = np.asarray(values, dtype=float).reshape(rows, -1)
+    shape = values.shape if shared and values.shape[1] == 1 else (rows, n)
+    return np.ascontiguousarray(np.broadcast_to(values, shape))
+
+
+def _vector(values: Any, n: int) -> np.ndarray:
+    """``values`` as a contiguous (n,) float array."""
+    if type(values) is np.ndarray and values.shape == (n,) and values.dtype == np.float64:  # noqa: E721
+        return np.ascontiguousarray(values)
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n,)))
+
+
+def rk4_columns(
+    state: np.ndarray, dt: float, thrust, torque, drone_force, payload_force, params
+) -> tuple[np.ndarray, np.ndarray]:
+    """``dynamics.rk4_step`` of a (17, N) batch: the new state and the tensions at the start."""
+    n = state.shape[1]
+    new = np.empty_like(state, dtype=float)
+    tension = np.empty(n)
+    _rk4_kernel(
+        np.ascontiguousarray(state, dtype=float),
+        float(dt),
+        _vector(thrust, n),
+        _columns(torque, 3, n),
+        _columns(drone_force, 3, n, shared=True),
+        _columns(payload_force, 3, n, shared=True),
+        params_tuple(params),
+        new,
+        tension,
+    )
+    return new, tension
+
+
+def drone_acceleration_columns(
+    state: np.ndarray, thrust, drone_force, payload_force, params
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the drone's acceleration (3, N) and the tension (N,) of a taut batch at ``state``."""
+    n = state.shape[1]
+    acceleration = np.empty((3, n))
+    tension = np.empty(n)
+    _acceleration_kernel(
+        np.ascontiguousarray(state, dtype=float),
+        _vector(thrust, n),
+        _columns(drone_force, 3, n, shared=True),
+        _columns(payload_force, 3, n, shared=True),
+        params_tuple(params),
+        acceleration,
+        tension,
+    )
+    return acceleration, tension
