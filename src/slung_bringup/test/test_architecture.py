@@ -46,6 +46,7 @@ FLIGHT_NODES = {
 #: rosdep keys of the Python distributions the packages import.
 ROSDEP_KEYS = {
     "numpy": "python3-numpy",
+    "numba": "python3-numba",
     "scipy": "python3-scipy",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
