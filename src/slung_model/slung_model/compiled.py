@@ -11,6 +11,10 @@ batch gives the float path's numbers up to rounding (the tests hold them to 1e-1
 Division by zero and the square root of a negative number give inf/NaN instead of raising
 (numba's ``error_model="numpy"``): the plant finds such columns afterwards and holds them as
 failed, as it did with numpy.
+
+Compiled kernels are kept on disk (``kernel_options``) in a directory named by the content of
+every source file they are built from, so an edit anywhere in them compiles afresh instead of
+loading a stale kernel (numba itself checks only the file a function is defined in).
 """
 
 from __future__ import annotations
@@ -18,7 +22,11 @@ from __future__ import annotations
 from collections import namedtuple
 from dataclasses import astuple, fields
 import functools
+import hashlib
 import math
+import os
+import pathlib
+import sys
 import types
 from typing import Any
 
@@ -27,15 +35,42 @@ import numpy as np
 
 from . import dynamics
 
-_OPTIONS = {"nogil": True, "error_model": "numpy"}
+OPTIONS = {"nogil": True, "error_model": "numpy"}
+
+
+def kernel_options(*sources: types.ModuleType) -> dict[str, Any]:
+    """Return the njit options for kernels built from ``sources``, with an on-disk cache.
+
+    Points numba's cache at ``__pycache__/numba-<digest>`` beside the first source, the digest
+    covering every source's bytes and numba's version; call it right before decorating, as
+    numba reads the directory when a function is decorated. Where that directory cannot be
+    written the kernels are compiled in memory only.
+    """
+    digest = hashlib.sha256(numba.__version__.encode())
+    for module in sources:
+        digest.update(pathlib.Path(module.__file__).read_bytes())
+    first = pathlib.Path(sources[0].__file__).parent
+    directory = first / "__pycache__" / f"numba-{digest.hexdigest()[:16]}"
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        writable = os.access(directory, os.W_OK)
+    except OSError:
+        writable = False
+    if writable:
+        numba.config.CACHE_DIR = str(directory)
+    return OPTIONS | {"cache": writable}
 
 
 def compile_functions(
-    module: types.ModuleType, names: tuple[str, ...], overrides: dict[str, Any] | None = None
+    module: types.ModuleType,
+    names: tuple[str, ...],
+    overrides: dict[str, Any] | None = None,
+    options: dict[str, Any] = OPTIONS,
 ) -> dict[str, Any]:
     """Return nopython twins of ``module``'s functions ``names``, calling each other.
 
-    ``overrides`` replaces module names in the twins' namespace (compiled helpers of their own).
+    ``overrides`` replaces module names in the twins' namespace (compiled helpers of their own);
+    ``options`` are numba's (``kernel_options``' to keep them on disk).
     """
     namespace = dict(vars(module)) | (overrides or {})
     for name in names:
@@ -43,11 +78,14 @@ def compile_functions(
         twin = types.FunctionType(
             function.__code__, namespace, name, function.__defaults__, function.__closure__
         )
-        namespace[name] = numba.njit(**_OPTIONS)(twin)
+        namespace[name] = numba.njit(**options)(twin)
     return {name: namespace[name] for name in names}
 
 
-@numba.njit(**_OPTIONS)
+_KERNEL = kernel_options(sys.modules[__name__], dynamics)
+
+
+@numba.njit(**_KERNEL)
 def _advanced(x, h, k):
     """``dynamics.advanced`` into an array: numba's lists grow item by item (2x the RK4)."""
     out = np.empty(len(x))
@@ -56,7 +94,7 @@ def _advanced(x, h, k):
     return out
 
 
-@numba.njit(**_OPTIONS)
+@numba.njit(**_KERNEL)
 def _rk4_combined(x0, dt, k1, k2, k3, k4):
     """``dynamics.rk4_combined`` into an array."""
     out = np.empty(len(x0))
@@ -76,6 +114,7 @@ _DYNAMICS = compile_functions(
         "rk4_rows",
     ),
     overrides={"advanced": _advanced, "rk4_combined": _rk4_combined},
+    options=_KERNEL,
 )
 _rk4_rows = _DYNAMICS["rk4_rows"]
 _translational_acceleration = _DYNAMICS["translational_acceleration"]
@@ -91,12 +130,7 @@ def params_tuple(params: dynamics.SlungParams) -> ParamsTuple:
     return ParamsTuple(*(float(v) if not isinstance(v, bool) else v for v in astuple(params)))
 
 
-@numba.njit(**_OPTIONS)
-def _sqrt(x: float) -> float:
-    return math.sqrt(x)
-
-
-@numba.njit(**_OPTIONS)
+@numba.njit(**_KERNEL)
 def _rk4_kernel(state, dt, thrust, torque, drone_force, payload_force, params, new, tension):
     for c in range(state.shape[1]):
         d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
@@ -108,12 +142,12 @@ def _rk4_kernel(state, dt, thrust, torque, drone_force, payload_force, params, n
             (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
             (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
             params,
-            _sqrt,
+            math.sqrt,
         )
         new[:, c] = rows
 
 
-@numba.njit(**_OPTIONS)
+@numba.njit(**_KERNEL)
 def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acceleration, tension):
     for c in range(state.shape[1]):
         s = state[:, c]
@@ -130,7 +164,7 @@ def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acce
             force,
             (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
             params,
-            _sqrt,
+            math.sqrt,
         )
         for i in range(3):
             acceleration[i, c] = qdd[i]

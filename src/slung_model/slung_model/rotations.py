@@ -70,13 +70,16 @@ def rotation_matrices(q: np.ndarray) -> np.ndarray:
 
 
 def euler_from_quaternion(qw, qx, qy, qz):
-    """Roll, pitch, yaw (ZYX) [rad] of a unit quaternion (w, x, y, z); floats or arrays."""
-    if isinstance(qw, np.ndarray):
-        atan2, asin = np.arctan2, np.arcsin
-        sin_pitch = np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0)
-    else:
+    """Roll, pitch, yaw (ZYX) [rad] of a unit quaternion (w, x, y, z); floats or arrays.
+
+    Compiles with numba too (``slung_model.compiled``), which resolves the float branch.
+    """
+    if isinstance(qw, float):
         atan2, asin = math.atan2, math.asin
         sin_pitch = max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx)))
+    else:
+        atan2, asin = np.arctan2, np.arcsin
+        sin_pitch = np.clip(2.0 * (qw * qy - qz * qx), -1.0, 1.0)
     roll = atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
     yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
     return roll, asin(sin_pitch), yaw

@@ -21,45 +21,85 @@ from typing import Any
 
 import numpy as np
 
-from slung_model.rotations import euler_from_quaternion  # noqa: F401 - public here too
+from slung_model.rotations import euler_from_quaternion
 
 from .fractional import FractionalOperator, OperatorBank
-from .gains import PositionGains
 from .law import MODES, ControllerConfig, ControllerOutput, any_of, clip  # noqa: F401 - public here
 from .smc import SlidingModeController
 
 
-def position_force(
-    gains: PositionGains,
-    low: float,
-    high: float,
-    integral_band: float,
-    error,
-    integral,
-    derivative,
-):
-    """Return thesis eqs. 6.11-6.16 for one axis from its operators' outputs.
+def position_force(kp, ki, kd, low, high, band, error, integral, derivative):
+    """Return thesis eqs. 6.11-6.16 for one axis from its operators' outputs, on scalars.
 
     With conditional-integration anti-windup: (force, p, i, d, integrator frozen, clipped).
     """
-    p = gains.kp * error
-    i = gains.ki * integral
-    d = gains.kd * derivative
+    p = kp * error
+    i = ki * integral
+    d = kd * derivative
     unclipped = p + i + d
-    force = clip(unclipped, low, high)
-    if isinstance(unclipped, np.ndarray):
-        freeze = (unclipped > high) & (error > 0) | (unclipped < low) & (error < 0)
-        if integral_band > 0.0:
-            freeze = freeze | (np.abs(error) >= integral_band)
-        clipped = (unclipped > high) | (unclipped < low)
-    else:
-        freeze = (
-            (unclipped > high and error > 0)
-            or (unclipped < low and error < 0)
-            or (integral_band > 0.0 and abs(error) >= integral_band)
-        )
-        clipped = not (low <= unclipped <= high)
+    force = min(max(unclipped, low), high)
+    freeze = (
+        (unclipped > high and error > 0)
+        or (unclipped < low and error < 0)
+        or (band > 0.0 and abs(error) >= band)
+    )
+    clipped = not (low <= unclipped <= high)
     return force, p, i, d, freeze, clipped
+
+
+def cascade_law(gains, limits, errors, outputs, quaternion):
+    """One vehicle's command from its operators' outputs (thesis eqs. 6.11-6.32), on scalars.
+
+    ``gains``: kp ki kd of x, y, z, then kp kd of roll, pitch, yaw (15); ``limits``: ``LAW_LIMITS``
+    of the controller; ``outputs``: the nine operators' outputs (s^−ξ of the errors, s^ζ of the D
+    inputs, s^(ζ−1) of −ω). Returns (thrust, torque, force, p, i, d, frozen, saturated, attitude
+    error). The controller runs it on Python floats; a batch runs it compiled, column by column.
+    """
+    xy_limit, z_low, z_high, band, hover, l_roll, l_pitch, torque_limit, thrust_max = limits
+    fx, px, ix, dx, freeze_x, clip_x = position_force(
+        gains[0], gains[1], gains[2], -xy_limit, xy_limit, band, errors[0], outputs[0], outputs[3]
+    )
+    fy, py, iy, dy, freeze_y, clip_y = position_force(
+        gains[3], gains[4], gains[5], -xy_limit, xy_limit, band, errors[1], outputs[1], outputs[4]
+    )
+    fz, pz, iz, dz, freeze_z, clip_z = position_force(  # z always integrates
+        gains[6], gains[7], gains[8], z_low, z_high, 0.0, errors[2], outputs[2], outputs[5]
+    )
+    thrust = fz + hover
+    roll, pitch, yaw = euler_from_quaternion(
+        quaternion[0], quaternion[1], quaternion[2], quaternion[3]
+    )
+    raw_torque = (  # attitude PDs to level (eqs. 6.27-6.32) + the force-to-torque map (6.17-6.20)
+        gains[9] * -roll + gains[10] * outputs[6] - fy * l_roll / 2.0,
+        gains[11] * -pitch + gains[12] * outputs[7] + fx * l_pitch / 2.0,
+        gains[13] * -yaw + gains[14] * outputs[8],
+    )
+    torque = (
+        min(max(raw_torque[0], -torque_limit), torque_limit),
+        min(max(raw_torque[1], -torque_limit), torque_limit),
+        min(max(raw_torque[2], -torque_limit), torque_limit),
+    )
+    thrust_clipped = min(max(thrust, 0.0), thrust_max)
+    saturated = (
+        thrust_clipped != thrust
+        or torque[0] != raw_torque[0]
+        or torque[1] != raw_torque[1]
+        or torque[2] != raw_torque[2]
+        or clip_x
+        or clip_y
+        or clip_z
+    )
+    return (
+        thrust_clipped,
+        torque,
+        (fx, fy, fz),
+        (px, py, pz),
+        (ix, iy, iz),
+        (dx, dy, dz),
+        (freeze_x, freeze_y, freeze_z),
+        saturated,
+        (-roll, -pitch, -yaw),
+    )
 
 
 class CascadeController:
@@ -69,39 +109,42 @@ class CascadeController:
         config.validate()
         self.config = config
         c = config
-        lim = c.force_limit_xy
-        z_low = -c.hover_thrust if c.hover_feedforward else 0.0
-        z_high = c.thrust_max - (c.hover_thrust if c.hover_feedforward else 0.0)
+        hover = c.hover_thrust if c.hover_feedforward else 0.0
         self.derivative_on_error = c.derivative_on == "error"
-        self.position_gains = (c.gains.x, c.gains.y, c.gains.z)
-        self.limits = ((-lim, lim), (-lim, lim), (z_low, z_high))
-        self.integral_bands = (c.integral_band, c.integral_band, 0.0)  # z always integrates
-        self.attitude_gains = (c.gains.roll, c.gains.pitch, c.gains.yaw)
+        position = (c.gains.x, c.gains.y, c.gains.z)
+        attitude = (c.gains.roll, c.gains.pitch, c.gains.yaw)
+        #: ``cascade_law``'s gains (floats, or arrays of the batch's particles) and limits
+        self.gains = tuple(v for g in position for v in (g.kp, g.ki, g.kd)) + tuple(
+            v for g in attitude for v in (g.kp, g.kd)
+        )
+        self.limits = (
+            c.force_limit_xy,
+            0.0 - hover,
+            c.thrust_max - hover,
+            c.integral_band,  # x, y integrate only near the setpoint
+            hover,
+            c.l_roll,
+            c.l_pitch,
+            c.torque_limit,
+            c.thrust_max,
+        )
         # operators 0-2: s^−ξ of the position errors; 3-5: s^ζ of the D inputs; 6-8: s^(ζ−1) of −ω
         derivative = replace(c.operator, dc_zero=c.derivative_dc_zero)
         self.bank = OperatorBank(
-            [FractionalOperator(-g.xi, c.operator) for g in self.position_gains]
-            + [FractionalOperator(g.zeta, derivative) for g in self.position_gains]
-            + [FractionalOperator(g.zeta - 1.0, c.operator) for g in self.attitude_gains]
+            [FractionalOperator(-g.xi, c.operator) for g in position]
+            + [FractionalOperator(g.zeta, derivative) for g in position]
+            + [FractionalOperator(g.zeta - 1.0, c.operator) for g in attitude]
         )
         self._primed = False
+        self._gain_rows: np.ndarray | None = None  # ``gains`` as (15, N) rows, for a batch
 
     def reset(self, like: Any = 0.0) -> None:
         """Zero every filter; the D operators are primed again on the next step."""
         self.bank.reset()
         self._primed = False
 
-    def _attitude(self, quaternion, rate_outputs):
-        """τ of the attitude PDs to zero attitude (eqs. 6.27-6.32), and the attitude error."""
-        errors = tuple(-a for a in euler_from_quaternion(*quaternion))
-        torque = tuple(
-            g.kp * e + g.kd * r for g, e, r in zip(self.attitude_gains, errors, rate_outputs)
-        )
-        return torque, errors
-
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period from position setpoint/measurement (map), attitude and body rates."""
-        c = self.config
         errors = tuple(s - p for s, p in zip(setpoint, position))
         d_inputs = errors if self.derivative_on_error else tuple(-p for p in position)
         if not self._primed:  # the D inputs are taken as constant before the first sample: no kick
@@ -109,37 +152,27 @@ class CascadeController:
                 self.bank.prime(3 + k, d)
             self._primed = True
         outputs, pending = self.bank.evaluate([*errors, *d_inputs, *(-w for w in body_rates)])
-        results = [
-            position_force(g, low, high, band, e, outputs[k], outputs[3 + k])
-            for k, (g, (low, high), band, e) in enumerate(
-                zip(self.position_gains, self.limits, self.integral_bands, errors)
-            )
-        ]
-        self.bank.commit(pending, [r[4] for r in results] + [False] * 6)
-        fx, fy, fz = (r[0] for r in results)
-        thrust = fz + (c.hover_thrust if c.hover_feedforward else 0.0)
-        att_torque, att_error = self._attitude(quaternion, outputs[6:9])
-        tau_pos = (-fy * c.l_roll / 2.0, fx * c.l_pitch / 2.0, 0.0 * fx)
-        raw_torque = tuple(a + b for a, b in zip(att_torque, tau_pos))
-        torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in raw_torque)
-        thrust_clipped = clip(thrust, 0.0, c.thrust_max)
-        saturated = any_of(
-            [thrust_clipped != thrust]
-            + [t != r for t, r in zip(torque, raw_torque)]
-            + [r[5] for r in results]
-        )
+        if isinstance(outputs, np.ndarray):  # a batch: the law compiled over its columns
+            from .compiled import cascade_law_columns, rows_of
+
+            n = outputs.shape[1]
+            if self._gain_rows is None or self._gain_rows.shape[1] != n:
+                self._gain_rows = rows_of(self.gains, n)
+            law = cascade_law_columns(self._gain_rows, self.limits, errors, outputs, quaternion)
+        else:
+            law = cascade_law(self.gains, self.limits, errors, outputs, quaternion)
+        thrust, torque, force, p, i, d, frozen, saturated, attitude_error = law
+        self.bank.commit(pending, [*frozen] + [False] * 6)
         return ControllerOutput(
-            thrust_clipped,
-            torque,
-            (fx, fy, fz),
-            errors,
-            att_error,
-            tuple(r[1] for r in results),
-            tuple(r[2] for r in results),
-            tuple(r[3] for r in results),
-            saturated,
-            any_of([r[4] for r in results]),
+            thrust, torque, force, errors, attitude_error, p, i, d, saturated, any_of(frozen)
         )
+
+    def _attitude(self, quaternion, rate_outputs):
+        """τ of the attitude PDs to zero attitude (eqs. 6.27-6.32), and the attitude error."""
+        errors = tuple(-a for a in euler_from_quaternion(*quaternion))
+        kp, kd = self.gains[9::2], self.gains[10::2]
+        torque = tuple(p * e + k * r for p, k, e, r in zip(kp, kd, errors, rate_outputs))
+        return torque, errors
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust; position loops untouched (their states are kept)."""

@@ -479,7 +479,7 @@ def section_step(coeffs, state, x):
 class StackedOperator(FractionalOperator):
     """k operators over N columns each as one cascade on (S, ·, k·N) arrays (``stack``).
 
-    ``evaluate`` runs ``section_step`` compiled, column by column (``compiled_operators``), and
+    ``evaluate`` runs ``section_step`` compiled, column by column (``compiled``), and
     ``commit`` is one masked copy; the state is an (S, 2, k·N) array that ``prime`` and ``reset``
     see as the list of (s1, s2) rows every operator has.
     """
@@ -501,7 +501,7 @@ class StackedOperator(FractionalOperator):
 
     def evaluate(self, x: Any) -> tuple[Any, Any]:
         """Output for the (k·N,) inputs ``x`` and the pending (S, 2, k·N) state."""
-        from .compiled_operators import cascade_columns  # numba: only where a batch is flown
+        from .compiled import cascade_columns  # numba: only where a batch is flown
 
         return cascade_columns(self._coeff_array, self._state_array, x)
 
@@ -572,8 +572,7 @@ class OperatorBank:
                 pending.append(p)
             return outputs, pending
         y, pending = stacked.evaluate(self._column(inputs))
-        n = self._n
-        return [y[i * n : (i + 1) * n] for i in range(len(self.operators))], pending
+        return y.reshape(len(self.operators), self._n), pending  # row k: operator k's outputs
 
     def commit(self, pending: Any, freeze: list) -> None:
         """Apply ``pending`` except where an operator's ``freeze`` (bool or mask) is true."""

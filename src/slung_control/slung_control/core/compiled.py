@@ -1,0 +1,113 @@
+"""The control core's element-wise functions compiled with numba for a batch, ROS-free.
+
+``fractional.section_step`` (one second-order section) and ``controller.cascade_law`` (one
+vehicle's cascade from its operators' outputs) are the only places that arithmetic is written;
+one controller runs them on Python floats, the tuner's batch runs their nopython twins
+(``slung_model.compiled.compile_functions``) over every column, which replaces the ~10 numpy
+calls per section and the ~80 per law step that a batch otherwise pays each sample.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import numba
+import numpy as np
+
+from slung_model import rotations
+from slung_model.compiled import compile_functions, kernel_options
+
+from . import controller, fractional
+
+_KERNEL = kernel_options(sys.modules[__name__], fractional, controller, rotations)
+_section_step = compile_functions(fractional, ("section_step",), options=_KERNEL)["section_step"]
+_rotations = compile_functions(rotations, ("euler_from_quaternion",), options=_KERNEL)
+_cascade_law = compile_functions(
+    controller, ("position_force", "cascade_law"), overrides=_rotations, options=_KERNEL
+)["cascade_law"]
+
+
+@numba.njit(**_KERNEL)
+def _cascade_kernel(coeffs, state, x, y, pending):
+    for k in range(coeffs.shape[2]):
+        v = x[k]
+        for s in range(coeffs.shape[0]):
+            v, after = _section_step(coeffs[s, :, k], (state[s, 0, k], state[s, 1, k]), v)
+            pending[s, 0, k] = after[0]
+            pending[s, 1, k] = after[1]
+        y[k] = v
+
+
+def cascade_columns(
+    coeffs: np.ndarray, state: np.ndarray, x: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run K cascades (S, 5, K) in state (S, 2, K) on inputs ``x``: outputs (K,), new state."""
+    y = np.empty(coeffs.shape[2])
+    pending = np.empty_like(state)
+    _cascade_kernel(coeffs, state, np.ascontiguousarray(x, dtype=float), y, pending)
+    return y, pending
+
+
+#: rows of the law kernel's output: thrust, torque 3, force 3, p 3, i 3, d 3, attitude error 3
+_ROWS = 19
+
+
+@numba.njit(**_KERNEL)
+def _law_kernel(gains, limits, errors, outputs, quaternion, out, frozen, saturated):
+    for c in range(errors.shape[1]):
+        thrust, torque, force, p, i, d, freeze, sat, attitude_error = _cascade_law(
+            gains[:, c], limits, errors[:, c], outputs[:, c], quaternion[:, c]
+        )
+        out[0, c] = thrust
+        for k in range(3):
+            out[1 + k, c] = torque[k]
+            out[4 + k, c] = force[k]
+            out[7 + k, c] = p[k]
+            out[10 + k, c] = i[k]
+            out[13 + k, c] = d[k]
+            out[16 + k, c] = attitude_error[k]
+            frozen[k, c] = freeze[k]
+        saturated[c] = sat
+
+
+def rows_of(values: Any, n: int) -> np.ndarray:
+    """Return a sequence of scalars or (n,) arrays as one contiguous (len, n) float array."""
+    if type(values) is np.ndarray and values.shape[1:] == (n,):  # noqa: E721  built already
+        return np.ascontiguousarray(values, dtype=float)
+    if all(type(v) is np.ndarray and v.shape == (n,) for v in values):  # noqa: E721
+        return np.array(values, dtype=float)
+    return np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
+
+
+def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
+    """``controller.cascade_law`` of every column of a batch: the same tuple, of (N,) arrays.
+
+    ``gains`` may be ``rows_of`` the gains already (they hold over a run: built once).
+    """
+    n = outputs.shape[1]
+    out = np.empty((_ROWS, n))
+    frozen = np.empty((3, n), dtype=np.bool_)
+    saturated = np.empty(n, dtype=np.bool_)
+    _law_kernel(
+        rows_of(gains, n),
+        tuple(float(v) for v in limits),
+        rows_of(errors, n),
+        np.ascontiguousarray(outputs),
+        rows_of(quaternion, n),
+        out,
+        frozen,
+        saturated,
+    )
+    rows = tuple(out)
+    return (
+        rows[0],
+        rows[1:4],
+        rows[4:7],
+        rows[7:10],
+        rows[10:13],
+        rows[13:16],
+        tuple(frozen),
+        saturated,
+        rows[16:19],
+    )
