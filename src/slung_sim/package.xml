@@ -18,6 +18,7 @@
   <exec_depend>std_msgs</exec_depend>
 
   <test_depend>ament_index_python</test_depend>
+  <test_depend>python3-numba</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>
 

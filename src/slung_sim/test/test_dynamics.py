@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -273,6 +274,31 @@ def test_a_batch_column_that_leaves_the_model_is_held_and_the_others_fly_on():
     with pytest.raises(PlantModelError):  # one vehicle on the float path raises instead
         single = SlungPlant(PlantConfig(), states[1])
         single.step(throttle[:, 1])
+
+
+def test_the_kernel_cache_moves_when_any_of_its_sources_changes(tmp_path):
+    """A stale kernel is never loaded: the cache directory is keyed by every source's bytes."""
+    import types
+
+    import numba
+
+    from slung_model.compiled import kernel_options
+
+    first, second = tmp_path / "kernels.py", tmp_path / "law.py"
+    first.write_text("KERNEL = 1\n")
+    second.write_text("LAW = 1\n")
+    sources = [types.SimpleNamespace(__file__=str(f)) for f in (first, second)]
+    previous = numba.config.CACHE_DIR
+    try:
+        assert kernel_options(*sources)["cache"] is True
+        before = numba.config.CACHE_DIR
+        second.write_text("LAW = 2\n")  # an edit in a source other than the kernels' own file
+        kernel_options(*sources)
+        after = numba.config.CACHE_DIR
+    finally:
+        numba.config.CACHE_DIR = previous
+    assert before != after
+    assert {pathlib.Path(d).parent for d in (before, after)} == {tmp_path / "__pycache__"}
 
 
 def test_bad_inputs_are_rejected_without_touching_the_state():
