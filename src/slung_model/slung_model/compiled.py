@@ -192,6 +192,13 @@ def _vector(values: Any, n: int) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n,)))
 
 
+def _inputs(state, thrust, drone_force, payload_force):
+    """Return the state, thrust and (drone, payload) forces as the arrays the kernels take."""
+    n = state.shape[1]
+    forces = (_columns(drone_force, 3, n, shared=True), _columns(payload_force, 3, n, shared=True))
+    return np.ascontiguousarray(state, dtype=float), _vector(thrust, n), forces
+
+
 def rk4_columns(
     state: np.ndarray, dt: float, thrust, torque, drone_force, payload_force, params
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -199,13 +206,13 @@ def rk4_columns(
     n = state.shape[1]
     new = np.empty_like(state, dtype=float)
     tension = np.empty(n)
+    state, thrust, forces = _inputs(state, thrust, drone_force, payload_force)
     _rk4_kernel(
-        np.ascontiguousarray(state, dtype=float),
+        state,
         float(dt),
-        _vector(thrust, n),
+        thrust,
         _columns(torque, 3, n),
-        _columns(drone_force, 3, n, shared=True),
-        _columns(payload_force, 3, n, shared=True),
+        *forces,
         params_tuple(params),
         new,
         tension,
@@ -220,13 +227,6 @@ def drone_acceleration_columns(
     n = state.shape[1]
     acceleration = np.empty((3, n))
     tension = np.empty(n)
-    _acceleration_kernel(
-        np.ascontiguousarray(state, dtype=float),
-        _vector(thrust, n),
-        _columns(drone_force, 3, n, shared=True),
-        _columns(payload_force, 3, n, shared=True),
-        params_tuple(params),
-        acceleration,
-        tension,
-    )
+    state, thrust, forces = _inputs(state, thrust, drone_force, payload_force)
+    _acceleration_kernel(state, thrust, *forces, params_tuple(params), acceleration, tension)
     return acceleration, tension
