@@ -50,10 +50,12 @@ def position_force(kp, ki, kd, low, high, band, error, integral, derivative):
 def cascade_law(gains, limits, errors, outputs, quaternion):
     """One vehicle's command from its operators' outputs (thesis eqs. 6.11-6.32), on scalars.
 
-    ``gains``: kp ki kd of x, y, z, then kp kd of roll, pitch, yaw (15); ``limits``: ``LAW_LIMITS``
-    of the controller; ``outputs``: the nine operators' outputs (s^−ξ of the errors, s^ζ of the D
-    inputs, s^(ζ−1) of −ω). Returns (thrust, torque, force, p, i, d, frozen, saturated, attitude
-    error). The controller runs it on Python floats; a batch runs it compiled, column by column.
+    ``gains``: kp ki kd of x, y, z, then kp kd of roll, pitch, yaw (15); ``limits``: |F_x|, |F_y|
+    limit, F_z low and high, x/y integral band, hover feed-forward, L_roll, L_pitch, |τ| limit,
+    thrust limit (``CascadeController.limits``); ``outputs``: the nine operators' outputs (s^−ξ of
+    the errors, s^ζ of the D inputs, s^(ζ−1) of −ω). Returns (thrust, torque, force, p, i, d,
+    frozen, saturated, attitude error). The controller runs it on Python floats; a batch runs it
+    compiled, column by column.
     """
     xy_limit, z_low, z_high, band, hover, l_roll, l_pitch, torque_limit, thrust_max = limits
     fx, px, ix, dx, freeze_x, clip_x = position_force(
