@@ -268,9 +268,9 @@ def tune_all(
 ) -> dict[tuple[str, int], TuneOutcome]:
     """PSO for every (controller, seed), side by side, each checkpointed (a stopped run resumes).
 
-    A swarm step costs about the same for 50 particles as for 100 (numpy's per-call cost, not
-    the arithmetic, sets it), so the cluster's threads go to separate tunings first, and only
-    the threads left over split a swarm.
+    A swarm step costs about the same for 50 particles as for 100 (the Python between the
+    compiled kernels, not the arithmetic, sets it), so the cluster's threads go to separate
+    tunings first, and only the threads left over split a swarm.
     """
     jobs = [(mode, seed) for mode in problems for seed in seeds]
     threads = cluster_threads(client)
