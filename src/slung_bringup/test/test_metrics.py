@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from slung_bringup.core.metrics import attitude_sse, enu_z_to_thesis_z, step_metrics
+from slung_bringup.core.series import RunSeries
+from slung_bringup.core.summary import chattering_summary
 
 
 def test_first_order_response_settles_at_tau_ln_50():
@@ -40,3 +42,22 @@ def test_a_response_that_never_settles_is_reported_as_none():
 def test_attitude_sse_scales_to_control_rate_samples_and_z_flips_for_the_thesis():
     assert attitude_sse(np.full(100, 0.1), sample_rate=100.0) == pytest.approx(1000 * 0.01)
     assert list(enu_z_to_thesis_z([1.3, -0.2])) == [-1.3, 0.2]
+
+
+def test_chattering_counts_only_the_commands_the_plant_flew():
+    """A sign law switching every 1 ms step has a total variation of 2 k / dt per second.
+
+    The answer to the final state (never applied) and a second answer to the first sample,
+    recorded or not depending on the run's first and last moments, change nothing.
+    """
+    t = np.arange(0.0, 1.0 + 1e-9, 0.01)  # states at 100 Hz up to the final one at 1 s
+    zeros = np.zeros((len(t), 3))
+    series = RunSeries(t, zeros, zeros, zeros, t * 0.0, t * 0.0, t * 0.0 > 1.0)
+    stamps = np.arange(0.0, 1.0 - 1e-9, 1e-3)  # the commands flown: 0 .. 0.999 s
+    k = 0.3
+    switching = k * (-1.0) ** np.arange(len(stamps))
+    series.torque = np.stack([stamps, switching, 0.0 * stamps, 0.0 * stamps], axis=1)
+    flown = chattering_summary(series)
+    assert flown["torque_total_variation_per_s"]["roll"] == pytest.approx(2 * k / 1e-3, rel=2e-3)
+    series.torque = np.vstack([series.torque[:1], series.torque, [1.0, 5.0, 0.0, 0.0]])
+    assert chattering_summary(series) == flown

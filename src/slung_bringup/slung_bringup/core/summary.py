@@ -20,11 +20,18 @@ from .series import AXES, EstimateSeries, RunSeries
 
 
 def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str, Any] | None:
-    """Return the torque commands' total variation per second and share at the limit."""
-    if len(series.torque) < 3:
+    """Return the torque commands' total variation per second and share at the limit.
+
+    Only the commands the plant flew count, one per step (their stamp is the lockstep key): the
+    controller also answers the run's final state, a command never applied, and may answer the
+    first sample twice while the graph starts; whether those reach the bag is a race.
+    """
+    torque = series.torque[series.torque[:, 0] < series.t[-1]] if len(series.t) else series.torque
+    torque = torque[np.unique(torque[:, 0], return_index=True)[1]]
+    if len(torque) < 3:
         return None
-    dt = float(np.median(np.diff(series.torque[:, 0])))
-    c = chattering(series.torque[:, 1:4], dt, torque_limit)
+    dt = float(np.median(np.diff(torque[:, 0])))
+    c = chattering(torque[:, 1:4], dt, torque_limit)
     names = ("roll", "pitch", "yaw")
     return {
         "torque_total_variation_per_s": dict(zip(names, c["torque_total_variation_per_s"])),
