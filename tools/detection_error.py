@@ -9,7 +9,8 @@ deterministic function of the *ring phase* explains (the elevation's place insid
 the rings, binned in twentieths: the quantization of the centroid along the ring direction) and
 what the same bins explain with the phases shuffled (the chance level of 20 bin means), then
 for base x what a quadratic in the elevation explains of the rest and the lag-one correlation
-left after both.
+left after both, and the x error's mean and spread per 2° band of elevation (the box spans about
+±6° of the beam fan's ±15°, so beyond ~9° its far part is outside the fan).
 
 Usage: ``source tools/env.sh && python tools/detection_error.py BAG [BAG ...]``
 """
@@ -84,6 +85,14 @@ def report(bag: pathlib.Path) -> None:
         f"  base x after the ring phase: a quadratic in the elevation explains "
         f"{1 - left.var() / rest.var():.2f}, lag-one of what is left {lag_one(left):.2f}"
     )
+    for low in range(int(np.floor(elevation.min() / 2.0)) * 2, int(elevation.max()) + 1, 2):
+        band = (elevation >= low) & (elevation < low + 2)
+        if band.any():
+            e = error[band, 0]
+            print(
+                f"  elevation {low:+d}..{low + 2:+d}°: {band.sum():3d} detections, x error mean "
+                f"{1e3 * e.mean():+6.2f} mm, std {1e3 * e.std():5.2f} mm"
+            )
 
 
 def main() -> int:
