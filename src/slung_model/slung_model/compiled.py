@@ -109,6 +109,7 @@ _DYNAMICS = compile_functions(
     (
         "body_z_axis",
         "translational_acceleration",
+        "drone_driven_acceleration",
         "attitude_derivative",
         "_derivative_rows",
         "rk4_rows",
@@ -117,8 +118,7 @@ _DYNAMICS = compile_functions(
     options=_KERNEL,
 )
 _rk4_rows = _DYNAMICS["rk4_rows"]
-_translational_acceleration = _DYNAMICS["translational_acceleration"]
-_body_z_axis = _DYNAMICS["body_z_axis"]
+_drone_driven_acceleration = _DYNAMICS["drone_driven_acceleration"]
 
 #: ``SlungParams`` as numba sees it: a named tuple with the same field names.
 ParamsTuple = namedtuple("ParamsTuple", [f.name for f in fields(dynamics.SlungParams)])
@@ -150,18 +150,11 @@ def _rk4_kernel(state, dt, thrust, torque, drone_force, payload_force, params, n
 @numba.njit(**_KERNEL)
 def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acceleration, tension):
     for c in range(state.shape[1]):
-        s = state[:, c]
         d, p = c % drone_force.shape[1], c % payload_force.shape[1]
-        zb = _body_z_axis(s[10], s[11], s[12], s[13])
-        force = (
-            thrust[c] * zb[0] + drone_force[0, d],
-            thrust[c] * zb[1] + drone_force[1, d],
-            thrust[c] * zb[2] + drone_force[2, d],
-        )
-        qdd, tension[c] = _translational_acceleration(
-            (s[0], s[1], s[2], s[3], s[4]),
-            (s[5], s[6], s[7], s[8], s[9]),
-            force,
+        qdd, tension[c] = _drone_driven_acceleration(
+            state[:, c],
+            thrust[c],
+            (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
             (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
             params,
             math.sqrt,

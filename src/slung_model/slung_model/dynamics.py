@@ -267,23 +267,35 @@ def acceleration_jacobian(q, qdot, drone_force, payload_force, params: SlungPara
     return dq, dqdot, dforce
 
 
-def _derivative_rows(
-    s: Sequence[Any], thrust, torque, drone_force_ext, payload_force, params: SlungParams, sqrt
+def drone_driven_acceleration(
+    s: Sequence[Any], thrust, drone_force_ext, payload_force, params: SlungParams, sqrt
 ) -> tuple[tuple[Any, ...], Any]:
-    """ẋ as a tuple of rows, and the cable tension, from the rows ``s`` of a state."""
+    """q̈ and the cable tension at the rows ``s`` with the thrust along body z (eq. 6.42).
+
+    ``drone_force_ext`` and ``payload_force`` (3 items each) are external forces in map [N].
+    """
     zbx, zby, zbz = body_z_axis(s[10], s[11], s[12], s[13])
     drone_force = (
         thrust * zbx + drone_force_ext[0],
         thrust * zby + drone_force_ext[1],
         thrust * zbz + drone_force_ext[2],
     )
-    qdd, tension = translational_acceleration(
+    return translational_acceleration(
         (s[0], s[1], s[2], s[3], s[4]),  # tuples, not slices: no allocation when compiled
         (s[5], s[6], s[7], s[8], s[9]),
         drone_force,
         payload_force,
         params,
         sqrt,
+    )
+
+
+def _derivative_rows(
+    s: Sequence[Any], thrust, torque, drone_force_ext, payload_force, params: SlungParams, sqrt
+) -> tuple[tuple[Any, ...], Any]:
+    """ẋ as a tuple of rows, and the cable tension, from the rows ``s`` of a state."""
+    qdd, tension = drone_driven_acceleration(
+        s, thrust, drone_force_ext, payload_force, params, sqrt
     )
     dquat, domega = attitude_derivative(s, torque, params)
     return (

@@ -24,7 +24,10 @@ _KERNEL = kernel_options(sys.modules[__name__], fractional, controller, rotation
 _section_step = compile_functions(fractional, ("section_step",), options=_KERNEL)["section_step"]
 _rotations = compile_functions(rotations, ("euler_from_quaternion",), options=_KERNEL)
 _cascade_law = compile_functions(
-    controller, ("position_force", "cascade_law"), overrides=_rotations, options=_KERNEL
+    controller,
+    ("position_force", "attitude_torque", "cascade_law"),
+    overrides=_rotations,
+    options=_KERNEL,
 )["cascade_law"]
 
 

@@ -47,6 +47,19 @@ def position_force(kp, ki, kd, low, high, band, error, integral, derivative):
     return force, p, i, d, freeze, clipped
 
 
+def attitude_torque(gains, roll, pitch, yaw, rate_x, rate_y, rate_z):
+    """τ of the attitude PDs to level (thesis eqs. 6.27-6.32); floats or arrays.
+
+    ``gains`` as ``cascade_law``'s (kp, kd of roll, pitch, yaw at 9-14); ``rate_*``: the
+    s^(ζ−1) outputs of −ω.
+    """
+    return (
+        gains[9] * -roll + gains[10] * rate_x,
+        gains[11] * -pitch + gains[12] * rate_y,
+        gains[13] * -yaw + gains[14] * rate_z,
+    )
+
+
 def cascade_law(gains, limits, errors, outputs, quaternion):
     """One vehicle's command from its operators' outputs (thesis eqs. 6.11-6.32), on scalars.
 
@@ -71,10 +84,11 @@ def cascade_law(gains, limits, errors, outputs, quaternion):
     roll, pitch, yaw = euler_from_quaternion(
         quaternion[0], quaternion[1], quaternion[2], quaternion[3]
     )
-    raw_torque = (  # attitude PDs to level (eqs. 6.27-6.32) + the force-to-torque map (6.17-6.20)
-        gains[9] * -roll + gains[10] * outputs[6] - fy * l_roll / 2.0,
-        gains[11] * -pitch + gains[12] * outputs[7] + fx * l_pitch / 2.0,
-        gains[13] * -yaw + gains[14] * outputs[8],
+    attitude = attitude_torque(gains, roll, pitch, yaw, outputs[6], outputs[7], outputs[8])
+    raw_torque = (  # + the force-to-torque map (eqs. 6.17-6.20)
+        attitude[0] - fy * l_roll / 2.0,
+        attitude[1] + fx * l_pitch / 2.0,
+        attitude[2],
     )
     torque = (
         min(max(raw_torque[0], -torque_limit), torque_limit),
@@ -171,10 +185,9 @@ class CascadeController:
 
     def _attitude(self, quaternion, rate_outputs):
         """τ of the attitude PDs to zero attitude (eqs. 6.27-6.32), and the attitude error."""
-        errors = tuple(-a for a in euler_from_quaternion(*quaternion))
-        kp, kd = self.gains[9::2], self.gains[10::2]
-        torque = tuple(p * e + k * r for p, k, e, r in zip(kp, kd, errors, rate_outputs))
-        return torque, errors
+        angles = euler_from_quaternion(*quaternion)
+        torque = attitude_torque(self.gains, *angles, *rate_outputs)
+        return torque, tuple(-a for a in angles)
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust; position loops untouched (their states are kept)."""

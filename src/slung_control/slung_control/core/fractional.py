@@ -416,6 +416,9 @@ class FractionalOperator:
             coeffs.append(tuple(column([r[j] for r in rows]) for j in range(5)))
             state.append((column([st[0] for st in states]), column([st[1] for st in states])))
         stacked._coeffs = coeffs
+        stacked._coeff_array = np.ascontiguousarray(
+            np.array(coeffs, dtype=float).reshape(len(coeffs), 5, -1)
+        )
         stacked._state = state
         return stacked
 
@@ -490,10 +493,6 @@ class StackedOperator(FractionalOperator):
 
     @_state.setter
     def _state(self, rows: list) -> None:
-        if not hasattr(self, "_coeff_array"):  # set up by ``stack``: coefficients first
-            self._coeff_array = np.ascontiguousarray(
-                np.array(self._coeffs, dtype=float).reshape(len(self._coeffs), 5, -1)
-            )
         shape = (len(rows), 2, self._coeff_array.shape[2])
         self._state_array = np.ascontiguousarray(
             np.broadcast_to(np.array(rows, dtype=float).reshape(len(rows), 2, -1), shape)

@@ -321,10 +321,8 @@ class SlungPlant:
                 self.state, thrust, drone_force, payload_force, self.config.params
             )
         else:
-            zb = dynamics.body_z_axis(*s[10:14])
-            force = [thrust * zb[i] + drone_force[i] for i in range(3)]
-            qdd, tension = dynamics.translational_acceleration(
-                s[0:5], s[5:10], force, payload_force, self.config.params
+            qdd, tension = dynamics.drone_driven_acceleration(
+                s, thrust, drone_force, payload_force, self.config.params, math.sqrt
             )
             self.drone_acceleration = np.array(qdd[:3])
         self.tension = tension
