@@ -12,6 +12,9 @@ for base x what a quadratic in the elevation explains of the rest and the lag-on
 left after both, and the x error's mean and spread per 2° band of elevation (the box spans about
 ±6° of the beam fan's ±15°, so beyond ~9° its far part is outside the fan).
 
+The x error less the table that ``slung tune-ekf --ring-quantization`` fitted (the outdoor
+filter's) is printed too.
+
 Usage: ``source tools/env.sh && python tools/detection_error.py BAG [BAG ...]``
 """
 
@@ -24,19 +27,25 @@ import sys
 import numpy as np
 
 from slung_bringup.tune_ekf import load_run
-from slung_lidar.core.vlp16 import R_BASE_LIDAR
+from slung_estimation.core.config import FITTED_RING_ERROR
+from slung_estimation.core.quantization import RingQuantization, ring_coordinate
+from slung_model.frames import RING_SPACING_DEG as RING_DEG
 from slung_model.rotations import rotation_matrix
 from slung_ros.stamps import from_time_msg
 
-RING_DEG = 2.0
 BINS = 20
 
 
-def errors(bag: pathlib.Path) -> tuple[np.ndarray, np.ndarray]:
-    """Return the beam elevation [deg] (n,) and the centroid error in base_link [m] (n, 3)."""
+def errors(bag: pathlib.Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the beam elevation [deg], the centroid error in base_link [m] and its base x's model.
+
+    Shapes (n,), (n, 3), (n,): the last is the base-x error the fitted ring table
+    (``FITTED_RING_ERROR``) predicts at the true payload's place in the rings.
+    """
     run = load_run(bag)
     series = run.series
-    elevation, error = [], []
+    table = RingQuantization(tuple(FITTED_RING_ERROR))
+    elevation, error, predicted = [], [], []
     for msgtype, m in run.messages:
         if msgtype != "slung_msgs/msg/PayloadDetection" or not m.valid:
             continue
@@ -45,10 +54,11 @@ def errors(bag: pathlib.Path) -> tuple[np.ndarray, np.ndarray]:
             continue
         q = np.array([np.interp(t, series.t, series.quaternion[:, i]) for i in range(4)])
         truth = rotation_matrix(q / np.linalg.norm(q)).T @ series.relative_truth(np.array([t]))[0]
-        seen = truth @ R_BASE_LIDAR
-        elevation.append(math.degrees(math.atan2(seen[2], math.hypot(seen[0], seen[1]))))
+        coordinate, spacing = ring_coordinate(truth)
+        elevation.append(coordinate * RING_DEG)
+        predicted.append(spacing * float(table.error(coordinate)))
         error.append(np.array([m.centroid.x, m.centroid.y, m.centroid.z]) - truth)
-    return np.array(elevation), np.array(error)
+    return np.array(elevation), np.array(error), np.array(predicted)
 
 
 def lag_one(e: np.ndarray) -> float:
@@ -65,7 +75,7 @@ def without_ring_phase(e: np.ndarray, elevation: np.ndarray) -> np.ndarray:
 
 def report(bag: pathlib.Path) -> None:
     """Print the decomposition of one bag's detection error."""
-    elevation, error = errors(bag)
+    elevation, error, predicted = errors(bag)
     span = f"{elevation.min():.1f}..{elevation.max():.1f}°"
     print(f"{bag}: {len(error)} detections, elevation {span}")
     shuffled = np.random.default_rng(0).permuted(np.tile(elevation, (200, 1)), axis=1)
@@ -78,6 +88,11 @@ def report(bag: pathlib.Path) -> None:
             f"{lag_one(e):.2f}; ring phase explains {1 - rest.var() / e.var():.2f} "
             f"(by chance, phases shuffled: {chance:.2f}), lag-one of the rest {lag_one(rest):.2f}"
         )
+    left = error[:, 0] - predicted
+    print(
+        f"  base x less the fitted ring table (ekf FITTED_RING_ERROR): RMS "
+        f"{1e3 * math.sqrt(np.mean(left**2)):.2f} mm, lag-one {lag_one(left):.2f}"
+    )
     rest = without_ring_phase(error[:, 0], elevation)
     design = np.stack([np.ones_like(elevation), elevation, elevation**2], axis=1)
     left = rest - design @ np.linalg.lstsq(design, rest, rcond=None)[0]

@@ -483,6 +483,7 @@ def cmd_tune_ekf(args: argparse.Namespace) -> int:
             [pathlib.Path(b) for b in args.test],
             out,
             overrides=overrides["ekf"],
+            ring=args.ring_quantization,
         )
     except (ValueError, KeyError) as exc:
         print(f"slung tune-ekf: {exc}", file=sys.stderr)
@@ -755,6 +756,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="ekf.NAME=VALUE",
         help="the filter to fit (e.g. ekf.model=disturbance); kept in the parameters file",
+    )
+    tune_ekf.add_argument(
+        "--ring-quantization",
+        action="store_true",
+        help="also fit the VLP-16 ring quantization of the detections (ekf.ring_error) and "
+        "measure their R on what it leaves",
     )
     tune_ekf.set_defaults(func=cmd_tune_ekf)
     approx = sub.add_parser(

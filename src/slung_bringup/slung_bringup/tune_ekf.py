@@ -26,8 +26,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from slung_estimation.core.config import EKF_PARAMETERS, front_end
+from slung_estimation.core.config import EKF_PARAMETERS, RING_BINS, front_end
 from slung_estimation.core.estimator import payload_relative_covariance
+from slung_estimation.core.quantization import RingQuantization, ring_coordinate
 from slung_model.rotations import rotation_matrix
 from slung_ros.stamps import from_time_msg
 
@@ -62,14 +63,19 @@ def load_run(bag: pathlib.Path, overrides: dict | None = None) -> RecordedRun:
 
 
 def sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
-    """Return each sensor's errors against the truth: mocap pose (n, 3), detection x, y (n, 2).
+    """Return each sensor's errors against the truth, and where each detection sat in the rings.
 
-    The messages go by in the bag's order; a detection (``base_link``) is turned to world axes
-    with the attitude the front end holds at its stamp (``EstimatorFrontEnd.attitude_at``), as
-    the filter does. Invalid detections carry no measurement and are left out.
+    ``pose``: mocap (n, 3); ``payload``: detection x, y in world axes (m, 2); ``ring``: the true
+    payload's ring coordinate (m,, ``quantization.ring_coordinate``); ``spacing``: the ring
+    spacing at its range [m] (m,); ``axis``: the drone's x axis in world x, y (m, 2); ``base_x``:
+    the detection's base-x error [m] (m,). The messages go by in the bag's order; a detection
+    (``base_link``) is turned to world axes with the attitude the front end holds at its stamp
+    (``EstimatorFrontEnd.attitude_at``), as the filter does. Invalid detections carry no
+    measurement and are left out.
     """
     attitudes = front_end(run.ekf)  # only its IMU attitudes are used
-    poses, detections = [], []
+    mount = run.ekf["lidar_mount_offset"]
+    poses, detections, rotations = [], [], []
     for msgtype, m in run.messages:
         stamp = from_time_msg(m.header.stamp)
         if msgtype == "sensor_msgs/msg/Imu":
@@ -82,15 +88,51 @@ def sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
             quaternion = attitudes.attitude_at(stamp)
             if quaternion is not None:
                 c = m.centroid
-                relative = rotation_matrix(quaternion) @ np.array([c.x, c.y, c.z])
-                detections.append((stamp * 1e-9, relative[0], relative[1]))
+                detections.append((stamp * 1e-9, c.x, c.y, c.z))
+                rotations.append(rotation_matrix(quaternion))
     series = run.series
     pose = _within(np.array(poses).reshape(-1, 4), series)
-    detection = _within(np.array(detections).reshape(-1, 3), series)
+    detection = np.array(detections).reshape(-1, 4)
+    inside = (detection[:, 0] >= series.t[0]) & (detection[:, 0] <= series.t[-1])
+    detection, rotation = detection[inside], np.array(rotations).reshape(-1, 3, 3)[inside]
+    relative = np.einsum("nij,nj->ni", rotation, detection[:, 1:])
+    truth = series.relative_truth(detection[:, 0])
+    truth_base = np.einsum("nji,nj->ni", rotation, truth)  # Rᵀ d
+    ring = np.array([ring_coordinate(b, mount) for b in truth_base]).reshape(-1, 2)
     return {
         "pose": pose[:, 1:] - series.truth_state(pose[:, 0])[:, :3],
-        "payload": detection[:, 1:] - series.relative_truth(detection[:, 0])[:, :2],
+        "payload": relative[:, :2] - truth[:, :2],
+        "ring": ring[:, 0],
+        "spacing": ring[:, 1],
+        "axis": rotation[:, :2, 0],
+        "base_x": detection[:, 1] - truth_base[:, 0],
     }
+
+
+def ring_table(runs: list[RecordedRun], bins: int = RING_BINS, least: int = 3) -> list[float]:
+    """Return the detections' base-x error [ring spacings] per bin of their true ring phase.
+
+    The mean over ``runs`` in each of ``bins`` bins of the phase (``ekf.ring_error``); a bin
+    with fewer than ``least`` detections takes the periodic interpolation of its neighbours.
+    """
+    per_run = [sensor_errors(run) for run in runs]
+    phase = np.mod(np.concatenate([e["ring"] for e in per_run]), 1.0)
+    error = np.concatenate([e["base_x"] / e["spacing"] for e in per_run])
+    index = np.minimum((phase * bins).astype(int), bins - 1)
+    counts = np.bincount(index, minlength=bins)
+    if np.count_nonzero(counts >= least) < 2:
+        raise ValueError("too few detections to fit the ring quantization table")
+    sums = np.bincount(index, weights=error, minlength=bins)
+    centres = (np.arange(bins) + 0.5) / bins
+    full = counts >= least
+    means = sums[full] / counts[full]
+    return [float(v) for v in np.interp(centres, centres[full], means, period=1.0)]
+
+
+def quantization_of(errors: dict[str, np.ndarray], table: list[float]) -> np.ndarray:
+    """Return the world x, y error ``table`` predicts for each detection of ``errors`` (m, 2)."""
+    g = RingQuantization(tuple(table)).error(errors["ring"])
+    return errors["axis"] * (errors["spacing"] * g)[:, None]
 
 
 def _within(rows: np.ndarray, series: RunSeries) -> np.ndarray:
@@ -98,8 +140,12 @@ def _within(rows: np.ndarray, series: RunSeries) -> np.ndarray:
     return rows[(rows[:, 0] >= series.t[0]) & (rows[:, 0] <= series.t[-1])]
 
 
-def measured_noise(runs: list[RecordedRun]) -> dict[str, list[float]]:
+def measured_noise(
+    runs: list[RecordedRun], table: list[float] | None = None
+) -> dict[str, list[float]]:
     """Return R of the pose and of the detections from their errors over ``runs``.
+
+    With a ring quantization ``table`` the detections' R is measured on what it leaves.
 
     Per axis, the mean square error (a bias included) times (1 + ρ) / (1 − ρ), ρ the errors'
     lag-one correlation (in [0, 0.9]): a filter that trusts its model averages many
@@ -110,7 +156,13 @@ def measured_noise(runs: list[RecordedRun]) -> dict[str, list[float]]:
     ranges = {spec.name: (spec.low, spec.high) for spec in EKF_PARAMETERS}
     noise = {}
     for sensor, name in (("pose", "pose_noise"), ("payload", "payload_noise")):
-        per_run = [sensor_errors(run)[sensor] for run in runs]
+        per_run = []
+        for run in runs:
+            errors = sensor_errors(run)
+            e = errors[sensor]
+            if sensor == "payload" and table is not None:
+                e = e - quantization_of(errors, table)
+            per_run.append(e)
         errors = np.vstack(per_run)
         if len(errors) < 2:
             raise ValueError(f"no {sensor} measurements inside the truth's time span")
@@ -212,17 +264,22 @@ def tune_ekf(
     out: pathlib.Path,
     steps: int = 16,
     overrides: dict | None = None,
+    ring: bool = False,
 ) -> dict[str, Any]:
     """Fit R and W on ``train``, report on ``test`` (or on ``train``), write the parameters file.
 
     ``overrides`` (ekf parameters) set the filter being fitted, e.g. the augmented model; they
-    go into the parameters file with the fitted noise.
+    go into the parameters file with the fitted noise. With ``ring`` the VLP-16's ring
+    quantization table is fitted first (``ring_table``) and R measured on what it leaves.
     """
     overrides = dict(overrides or {})
     runs = [load_run(b, overrides) for b in train]
     base = list(runs[0].ekf["input_noise"])
     base_noise = {k: list(runs[0].ekf[k]) for k in ("pose_noise", "payload_noise")}
-    noise = measured_noise(runs)
+    table = ring_table(runs) if ring else None
+    noise = measured_noise(runs, table)
+    if table is not None:
+        noise["ring_error"] = table
     scale, tried = fit_scale(runs, base, steps=steps, noise=noise)
     fitted = [scale * w for w in base]
     held = [load_run(b, overrides) for b in test] if test else runs

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.stats import chi2
@@ -10,7 +12,9 @@ from slung_control.core.controller import CascadeController, ControllerConfig
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory, Waypoint
 from slung_estimation.core.estimator import EstimatorConfig, SlungEstimator
+from slung_estimation.core.quantization import RingQuantization, ring_coordinate
 from slung_model import dynamics
+from slung_model.rotations import rotation_matrix
 from slung_sim.core.plant import PlantConfig
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_tuning.closed_loop import ClosedLoop
@@ -18,7 +22,8 @@ from slung_tuning.closed_loop import ClosedLoop
 PAYLOAD_SIGMA = np.sqrt([8e-5, 9e-6])
 
 
-def fly_and_estimate(seconds=8.0, seed=3):
+def fly_and_estimate(seconds=8.0, seed=3, config=None, quantizer=None):
+    """Fly a step, estimate; detections white (thesis R) or quantized by ``quantizer`` + 1 mm."""
     sim = VehicleSimulation(
         PlantConfig(), dynamics.initial_state((0.0, 0.0, 1.2)), SensorConfig(seed=seed)
     )
@@ -29,7 +34,7 @@ def fly_and_estimate(seconds=8.0, seed=3):
         StepTrajectory([Waypoint(0, 0, 0, 1.2), Waypoint(1.0, 0.6, -0.4, 1.2)]),
     )
     x0 = np.concatenate([sim.plant.state[0:5], sim.plant.state[5:10]])
-    est = SlungEstimator(EstimatorConfig(), x0)
+    est = SlungEstimator(config or EstimatorConfig(), x0)
     rng = np.random.default_rng(seed + 100)
     truth = {}
     estimates = []
@@ -41,13 +46,24 @@ def fly_and_estimate(seconds=8.0, seed=3):
         est.add_input(t, throttle, out.imu.orientation)
         for pose in out.mocap:
             est.add_pose(pose.stamp_ns, pose.position)
-        if k % 100 == 0:
+        if k % 100 == 0 and quantizer is None:
             rel = sim.plant.state[3:5] - sim.plant.state[0:2]
             est.add_payload(t, rel + rng.normal(0.0, PAYLOAD_SIGMA))
+        elif k % 100 == 0:
+            est.add_payload(t, *quantized_detection(sim, quantizer, rng))
         estimates += est.process()
         out = sim.step(throttle)
     estimates += est.process(flush=True)
     return est, estimates, truth
+
+
+def quantized_detection(sim, quantizer, rng):
+    """Return an ideal ring quantizer's detection (centroid at the cell centre) + 1 mm noise."""
+    rotation = rotation_matrix(sim.plant.quaternion)
+    relative = sim.plant.payload_position - sim.plant.drone_position
+    coordinate, spacing = ring_coordinate(rotation.T @ relative)
+    error = rotation[:, 0] * spacing * quantizer.error(coordinate)
+    return (relative + error)[:2] + rng.normal(0.0, 1e-3, 2), rotation
 
 
 @pytest.fixture(scope="module")
@@ -86,6 +102,46 @@ def test_accuracy_of_positions_and_consistency_of_nees(run):
     assert np.all(np.sqrt(np.mean(np.square(rel_err), axis=0)) < [0.020, 0.017])
     within = np.mean(np.array(nees) <= chi2.ppf(0.95, 10))
     assert within > 0.8
+
+
+IDEAL_QUANTIZER = tuple(0.5 - (np.arange(20) + 0.5) / 20)  # error ½ − φ ring spacings
+
+
+def payload_x_statistics(estimates, truth):
+    """RMS of the payload − drone x error and the mean of its e² / P, after the first second."""
+    error, ratio = [], []
+    for e in estimates:
+        if e.stamp_ns < 1_000_000_000:
+            continue
+        err = e.x - truth[e.stamp_ns]
+        j = np.zeros(len(e.x))
+        j[3], j[0] = 1.0, -1.0
+        error.append(j @ err)
+        ratio.append((j @ err) ** 2 / (j @ e.P @ j))
+    return float(np.sqrt(np.mean(np.square(error)))), float(np.mean(ratio))
+
+
+def test_a_ring_quantized_lidar_modelled_beats_the_best_white_noise_model():
+    """The VLP-16's rings quantize the centroid along base x (2° cells, 3.5 cm at 1 m).
+
+    An ideal quantizer (the centroid at the cell centre) + 1 mm white noise, a filter that trusts
+    its model (W 1 % of the thesis's). Told white noise of the quantizer's variance (Δ²/12,
+    Widrow's model: the best white R), the filter is less accurate than told the quantizer
+    (``ring_error``, statistically linearized), whose σ still covers its error.
+    """
+    quantizer = RingQuantization(IDEAL_QUANTIZER)
+    spacing = math.radians(2.0)  # at the 1 m cable
+    trusting = tuple(1e-2 * w for w in EstimatorConfig.input_noise)
+    white = EstimatorConfig(input_noise=trusting, payload_noise=(spacing**2 / 12 + 1e-6, 1e-6))
+    modelled = EstimatorConfig(
+        input_noise=trusting, payload_noise=(1e-6, 1e-6), ring_error=IDEAL_QUANTIZER
+    )
+    rms_white, _ = payload_x_statistics(*fly_and_estimate(config=white, quantizer=quantizer)[1:])
+    rms_modelled, ratio_modelled = payload_x_statistics(
+        *fly_and_estimate(config=modelled, quantizer=quantizer)[1:]
+    )
+    assert rms_modelled < 0.9 * rms_white  # measured: 0.48 against 0.57 cm
+    assert 0.3 < ratio_modelled < 1.5  # mean e² / P of the payload x: 0.57
 
 
 def test_counters_and_ordering(run):

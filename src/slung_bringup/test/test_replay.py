@@ -13,6 +13,7 @@ from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
 from slung_bringup.robustness import RMS_TARGET_M, Case, filter_overrides
 from slung_bringup.testing import assert_same_estimates, estimates
+from slung_bringup.tune_ekf import load_run, measured_noise, ring_table
 
 
 @pytest.fixture(scope="module")
@@ -207,13 +208,14 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
     for axis, target in RMS_TARGET_M.items():
         assert ours["payload_rel_rms_m"][axis] <= target, (axis, ours)
     # in wind the thesis filter is overconfident (the model error is not in its P); ours covers
-    # most of it (the LiDAR's time-correlated error keeps it a little below 95 %, README)
+    # most of it
     assert thesis["nees_in_95_pct"] < 65.0
     assert (
-        ours["nees_in_95_pct"] >= 80.0 and ours["nees_in_95_pct"] > thesis["nees_in_95_pct"] + 20
+        ours["nees_in_95_pct"] >= 88.0 and ours["nees_in_95_pct"] > thesis["nees_in_95_pct"] + 25
     )
-    # with the mass and damping wrong but calm air, ours is consistent: its σ matches its error
-    assert 93.0 <= results[calm, "outdoor"]["nees_in_95_pct"] <= 99.0
+    # with the mass and damping wrong but calm air, its σ covers its error (conservatively: the
+    # payload x is informed at the rings' edges only, README)
+    assert results[calm, "outdoor"]["nees_in_95_pct"] >= 93.0
     # the augmented filter replays as the node ran it
     assert (
         slung(
@@ -230,3 +232,21 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
     assert_same_estimates(
         estimates(tmp_path / windy.name / "outdoor" / "bag"), estimates(tmp_path / "re" / "bag")
     )
+    # the same flight with the detections taken for white noise (the ring table zeroed, R as the
+    # bags' x error measured without it): less accurate and overconfident in x
+    white = tmp_path / "white"
+    sets = ["ekf.ring_error=" + str([0.0] * 20), "ekf.payload_noise=[2.0e-5,4.1e-6]"]
+    bag = str(tmp_path / windy.name / "outdoor" / "bag")
+    args = [a for s in sets for a in ("--set", s)]
+    assert slung(["replay", bag, "--out", str(white), "--no-animation", *args]) == 0
+    white_summary = json.loads((white / "summary.json").read_text())["estimation"]
+    assert white_summary["payload_rel_rms_m"]["x"] > ours["payload_rel_rms_m"]["x"]
+    assert white_summary["nees_in_95_pct"] < ours["nees_in_95_pct"]
+    # the ring quantization slung tune-ekf --ring-quantization fits, on these two flights: inside
+    # a ring cell the centroid stays while the payload moves (an error slope of −1 ring spacing
+    # per spacing, −1/20 a bin), and the x error it leaves is a fraction of the raw one
+    runs = [load_run(tmp_path / case.name / "outdoor" / "bag") for case in (windy, calm)]
+    table = ring_table(runs)
+    assert np.median(np.diff(table)) == pytest.approx(-1 / 20, abs=0.01)
+    raw, left = (measured_noise(runs, t)["payload_noise"][0] for t in (None, table))
+    assert left < 0.3 * raw

@@ -173,3 +173,10 @@ def test_cloud_layout_is_the_velodyne_drivers_and_round_trips(rng):
 def test_malformed_clouds_are_refused_with_the_reason(fields, step, length, message):
     with pytest.raises(cloud.CloudFormatError, match=message):
         cloud.unpack(bytes(length), [cloud.FieldSpec(*f) for f in fields], step, 3, 1)
+
+
+def test_the_rings_are_spaced_as_the_estimators_quantization_model_assumes():
+    from slung_model.frames import RING_SPACING_DEG
+
+    spacing = np.diff(sorted(vlp16.ELEVATIONS_DEG))
+    np.testing.assert_allclose(spacing, RING_SPACING_DEG)

@@ -18,3 +18,8 @@ LIDAR_FRAME = "lidar_link"
 #: Rotation lidar_link → base_link: the lidar's z (spin axis) is the body x axis, its x points
 #: down (−z of the body), its y is the body y.
 R_BASE_LIDAR = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+
+#: Elevation between neighbouring VLP-16 rings [deg]: 16 rings at −15°, −13°, …, +15°.
+RING_SPACING_DEG = 2.0
+#: Where the lidar origin sits in base_link [m] unless a node is told otherwise.
+LIDAR_MOUNT_OFFSET = (0.0, 0.0, 0.0)

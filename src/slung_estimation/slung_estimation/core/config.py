@@ -7,23 +7,36 @@ the same ``front_end``, which is why a replay reproduces the node's estimates.
 from __future__ import annotations
 
 from slung_model.dynamics import SlungParams
+from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 
 from .adaptive import AdaptationConfig
 from .estimator import EstimatorConfig, EstimatorFrontEnd, PendulumConfig
 
 MODELS = ("slung", "disturbance", "pendulum")
+#: phase bins of the ring-quantization table (``ring_error``)
+RING_BINS = 20
 #: the augmented filter's random walks of the unknown forces [N²/s] (drone x y z, payload x y)
 DISTURBANCE_NOISE = (0.07, 0.07, 0.07, 0.014, 0.014)
+#: The VLP-16 ring quantization of the detections' base-x error [ring spacings], per twentieth
+#: of the ring phase: ``slung tune-ekf --ring-quantization`` on a nominal run (thesis_step seed 1,
+#: 30 s; README, *Estimation*). Flat with slope −1 (the centroid stays while the box moves inside
+#: a ring cell), a jump where a ring enters the box.
+FITTED_RING_ERROR = [
+    -0.0227, -0.0743, -0.1206, -0.1700, -0.2120, -0.2796, -0.3119, -0.1686, -0.0253, -0.0256,
+    0.0214, -0.0625, 0.3803, 0.3180, 0.2701, 0.2248, 0.1713, 0.1241, 0.0709, 0.0195,
+]  # fmt: skip
 #: Parameters of the filter for flights the model does not describe (README, *Estimation*): the
-#: augmented model; the detections' R and W from ``slung tune-ekf`` on a nominal run (thesis_step
-#: seed 1, 10 s: R measured, W = 6.0e-5 × eq. 4.34's W); online, the random-walk noise scaled by
-#: the innovations and the detections' R following their residuals (τ 2 s each): the disturbance
+#: augmented model; the detections' ring quantization, R and W from ``slung tune-ekf
+#: --ring-quantization`` on a nominal run (thesis_step seed 1, 30 s: R measured on what the ring
+#: table leaves, W = 1.4e-4 × eq. 4.34's W); online, the random-walk noise scaled by the
+#: innovations and the detections' R following their residuals (τ 2 s each): the disturbance
 #: states, not W, carry the wind and the model error.
 OUTDOOR = {
     "model": "disturbance",
-    "input_noise": [2.9e-07, 2.9e-07, 2.9e-07, 8.6e-07, 8.6e-07],
-    "payload_noise": [2.0e-05, 4.1e-06],
+    "input_noise": [6.9e-07, 6.9e-07, 6.9e-07, 2.0e-06, 2.0e-06],
+    "payload_noise": [4.3e-06, 4.1e-06],
+    "ring_error": FITTED_RING_ERROR,
     "disturbance_adaptation": 2.0,
     "payload_noise_adaptation": 2.0,
 }
@@ -116,6 +129,25 @@ EKF_PARAMETERS = (
         2,
     ),
     ParamSpec(
+        "ring_error",
+        [0.0] * RING_BINS,
+        "the detections' base-x error [VLP-16 ring spacings] in each of 20 bins of the ring "
+        "phase (the payload's elevation inside the 2 deg ring grid), statistically linearized "
+        "in the update; all zeros: not modelled (slung tune-ekf fits it from runs)",
+        -2.0,
+        2.0,
+        RING_BINS,
+    ),
+    ParamSpec(
+        "lidar_mount_offset",
+        list(LIDAR_MOUNT_OFFSET),
+        "lidar origin in base_link [m] (as the vlp16 and tracker have it): places a detection "
+        "in the ring grid",
+        -1.0,
+        1.0,
+        3,
+    ),
+    ParamSpec(
         "disturbance_sigma",
         EstimatorConfig.disturbance_sigma,
         "model disturbance: initial sigma of the unknown forces [N]",
@@ -157,6 +189,8 @@ def estimator_config(p: dict) -> EstimatorConfig:
         disturbance_sigma=p["disturbance_sigma"],
         adaptation=adaptation_config(p),
         payload_noise_adaptation=p["payload_noise_adaptation"],
+        ring_error=tuple(p["ring_error"]),
+        lidar_mount_offset=tuple(p["lidar_mount_offset"]),
     )
 
 

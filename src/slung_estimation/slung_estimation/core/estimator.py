@@ -20,12 +20,14 @@ import math
 import numpy as np
 
 from slung_model.dynamics import SlungParams
+from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import default
 from slung_model.rotations import rotation_matrix
 
 from .adaptive import AdaptationConfig, DisturbanceNoiseAdaptation, MeasurementNoiseAdaptation
 from .ekf import ExtendedKalmanFilter
 from .models import DisturbanceModel, SlungModel
+from .quantization import RingQuantization
 
 H_POSE = np.hstack([np.eye(3), np.zeros((3, 7))])
 H_PAYLOAD = np.zeros((2, 10))
@@ -57,6 +59,10 @@ class EstimatorConfig:
     adaptation: AdaptationConfig = field(default_factory=AdaptationConfig)
     # s; time constant of the detections' R following their post-fit residuals; 0: R fixed
     payload_noise_adaptation: float = 0.0
+    # the detections' ring quantization (``quantization``): base-x error [ring spacings] per bin
+    # of the ring phase; all zeros (or empty): not modelled, R alone (eq. 4.32)
+    ring_error: tuple[float, ...] = ()
+    lidar_mount_offset: tuple[float, float, float] = LIDAR_MOUNT_OFFSET
 
 
 @dataclass
@@ -96,6 +102,8 @@ class SlungEstimator:
         self.payload_r = MeasurementNoiseAdaptation(
             config.payload_noise_adaptation or math.inf, config.payload_noise
         )
+        ring = RingQuantization(tuple(config.ring_error), tuple(config.lidar_mount_offset))
+        self.ring = ring if ring.active else None
         self.time_ns = t0_ns
         self._input_times: list[int] = []
         self._inputs: list[np.ndarray] = []
@@ -148,19 +156,23 @@ class SlungEstimator:
         """Queue a drone position (map) valid at ``stamp_ns``."""
         self._push(stamp_ns, "pose", np.asarray(position, dtype=float))
 
-    def add_payload(self, stamp_ns: int, relative_world_xy) -> None:
-        """Queue a payload − drone (x, y) measurement, world-aligned, valid at ``stamp_ns``."""
-        self._push(stamp_ns, "payload", np.asarray(relative_world_xy, dtype=float))
+    def add_payload(self, stamp_ns: int, relative_world_xy, rotation=None) -> None:
+        """Queue a payload − drone (x, y) measurement, world-aligned, valid at ``stamp_ns``.
+
+        ``rotation`` (base_link → map at the stamp) places the detection in the VLP-16's ring
+        grid for the quantization model; without it the payload is taken as seen level.
+        """
+        self._push(stamp_ns, "payload", np.asarray(relative_world_xy, dtype=float), rotation)
 
     def note_scan(self, stamp_ns: int) -> None:
         """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
         self._last_scan_ns = max(self._last_scan_ns, stamp_ns)
 
-    def _push(self, stamp_ns: int, kind: str, z: np.ndarray) -> None:
+    def _push(self, stamp_ns: int, kind: str, z: np.ndarray, rotation=None) -> None:
         if not np.all(np.isfinite(z)):
             self.counters[f"{kind}_rejected"] += 1
             return
-        heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z))
+        heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z, rotation))
         self._newest_ns = max(self._newest_ns, stamp_ns)
 
     @property
@@ -186,12 +198,12 @@ class SlungEstimator:
         horizon = self.horizon_ns
         out = []
         while self._queue and (flush or self._queue[0][0] <= horizon):
-            stamp, _, kind, z = heapq.heappop(self._queue)
+            stamp, _, kind, z, rotation = heapq.heappop(self._queue)
             if stamp < self.time_ns:
                 self.counters["late"] += 1
                 continue
             self._propagate(stamp)
-            result = self._update(kind, z)
+            result = self._update(kind, z, rotation)
             self.counters[f"{kind}_{'accepted' if result.accepted else 'rejected'}"] += 1
             if result.accepted:
                 self.last_nis = result.nis
@@ -206,16 +218,36 @@ class SlungEstimator:
         self._forget_inputs()
         return out
 
-    def _update(self, kind: str, z: np.ndarray):
+    def _update(self, kind: str, z: np.ndarray, rotation=None):
         x = self.filter.x
         if kind == "pose":
             return self.filter.update(z, x[0:3], self.h_pose, np.diag(self.config.pose_noise))
-        result = self.filter.update(z, self._relative_xy(x), self.h_payload, self.payload_r.matrix)
+        predicted, H, quantization = self._detection_model(rotation)
+        result = self.filter.update(z, predicted, H, self.payload_r.matrix + quantization)
         if result.accepted and self.config.payload_noise_adaptation > 0.0:
-            h, P = self.h_payload, self.filter.P
-            residual = z - self._relative_xy(self.filter.x)
-            self.payload_r.observe(self.time_ns, residual, h @ P @ h.T)
+            P = self.filter.P
+            # ε = z − h(x⁺) to first order; E[ε εᵀ] + H P⁺ Hᵀ is R + the quantization's share
+            residual = z - predicted - H @ (self.filter.x - x)
+            self.payload_r.observe(self.time_ns, residual, H @ P @ H.T - quantization)
         return result
+
+    def _detection_model(self, rotation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return a detection's predicted value, its H and the R added to eq. 4.32's.
+
+        Eq. 4.31 (payload − drone, H constant, nothing added), or with ``ring_error`` the ring
+        quantization statistically linearized over the prior (``RingQuantization.linearize``).
+        """
+        x, h = self.filter.x, self.h_payload
+        if self.ring is None:
+            return self._relative_xy(x), h, np.zeros((2, 2))
+        rotation = np.eye(3) if rotation is None else rotation
+        predicted, jacobian, added = self.ring.linearize(
+            self._relative_xy(x),
+            h @ self.filter.P @ h.T,
+            rotation,
+            self.config.params.cable_length,
+        )
+        return predicted, jacobian @ h, added
 
     @staticmethod
     def _relative_xy(x: np.ndarray) -> np.ndarray:
@@ -362,9 +394,8 @@ class EstimatorFrontEnd:
             ready = [d for d in self._pending_detections if d[0] <= newest]
             self._pending_detections = [d for d in self._pending_detections if d[0] > newest]
             for stamp, c in ready:
-                self.estimator.add_payload(
-                    stamp, (rotation_matrix(self.attitude_at(stamp)) @ c)[:2]
-                )
+                rotation = rotation_matrix(self.attitude_at(stamp))
+                self.estimator.add_payload(stamp, (rotation @ c)[:2], rotation)
                 self.estimator.note_scan(stamp)
         if not self._pending_motor:
             return

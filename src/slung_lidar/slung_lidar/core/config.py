@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 
 from .tracker import PayloadTracker, TrackerConfig
@@ -20,7 +21,9 @@ VLP16_PARAMETERS = (
     ParamSpec("range_noise", 0.015, "range noise 1 sigma [m]", 0.0, 1.0),
     ParamSpec("min_range", 0.5, "blind zone: no return closer than this [m]", 0.0, 10.0),
     ParamSpec("max_range", 100.0, "maximum range [m]", 1.0, 200.0),
-    ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
+    ParamSpec(
+        "mount_offset", list(LIDAR_MOUNT_OFFSET), "lidar origin in base_link [m]", -1.0, 1.0, 3
+    ),
     *physical("box_size"),
     ParamSpec("cable_radius", 0.003, "cable radius [m]", 0.0, 0.1),
     *physical("ground_height"),
@@ -63,7 +66,9 @@ TRACKER_PARAMETERS = (
         True,
         "move the centroid of the seen top face back to the box centre",
     ),
-    ParamSpec("mount_offset", [0.0, 0.0, 0.0], "lidar origin in base_link [m]", -1.0, 1.0, 3),
+    ParamSpec(
+        "mount_offset", list(LIDAR_MOUNT_OFFSET), "lidar origin in base_link [m]", -1.0, 1.0, 3
+    ),
     ParamSpec("min_range", 0.5, "the sensor's blind zone [m]", 0.0, 10.0),
     ParamSpec("range_noise", 0.015, "the sensor's range noise 1 sigma [m]", 0.0, 1.0),
     ParamSpec("rpm", 600.0, "the sensor's head speed [rpm]", 300.0, 1200.0),

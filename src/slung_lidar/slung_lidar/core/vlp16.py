@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from slung_model.frames import R_BASE_LIDAR  # noqa: F401 - the mount, public here too
+from slung_model.frames import LIDAR_MOUNT_OFFSET, R_BASE_LIDAR  # noqa: F401 - public here too
 from slung_model.rotations import rotation_matrices
 
 #: Elevation [deg] of laser id 0..15, which is also the firing order (VLP-16 manual).
@@ -60,7 +60,7 @@ class Vlp16Config:
     range_noise: float = 0.015  # m, 1σ along the beam
     min_range: float = 0.5  # m, blind zone
     max_range: float = 100.0  # m
-    mount_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, lidar origin in base_link
+    mount_offset: tuple[float, float, float] = LIDAR_MOUNT_OFFSET  # m, lidar origin in base_link
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
