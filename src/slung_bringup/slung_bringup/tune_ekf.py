@@ -109,15 +109,23 @@ def sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
     }
 
 
-def ring_table(runs: list[RecordedRun], bins: int = RING_BINS, least: int = 3) -> list[float]:
+def ring_samples(runs: list[RecordedRun]) -> dict[str, np.ndarray]:
+    """Return every detection's true ring coordinate, spacing [m] and base-x error [m]."""
+    per_run = [sensor_errors(run) for run in runs]
+    return {k: np.concatenate([e[k] for e in per_run]) for k in ("ring", "spacing", "base_x")}
+
+
+def ring_table(
+    samples: dict[str, np.ndarray], bins: int = RING_BINS, least: int = 3
+) -> list[float]:
     """Return the detections' base-x error [ring spacings] per bin of their true ring phase.
 
-    The mean over ``runs`` in each of ``bins`` bins of the phase (``ekf.ring_error``); a bin
-    with fewer than ``least`` detections takes the periodic interpolation of its neighbours.
+    The mean of ``samples`` (``ring_samples``) in each of ``bins`` bins of the phase
+    (``ekf.ring_error``); a bin with fewer than ``least`` detections takes the periodic
+    interpolation of its neighbours.
     """
-    per_run = [sensor_errors(run) for run in runs]
-    phase = np.mod(np.concatenate([e["ring"] for e in per_run]), 1.0)
-    error = np.concatenate([e["base_x"] / e["spacing"] for e in per_run])
+    phase = np.mod(samples["ring"], 1.0)
+    error = samples["base_x"] / samples["spacing"]
     index = np.minimum((phase * bins).astype(int), bins - 1)
     counts = np.bincount(index, minlength=bins)
     if np.count_nonzero(counts >= least) < 2:
@@ -127,6 +135,43 @@ def ring_table(runs: list[RecordedRun], bins: int = RING_BINS, least: int = 3) -
     full = counts >= least
     means = sums[full] / counts[full]
     return [float(v) for v in np.interp(centres, centres[full], means, period=1.0)]
+
+
+#: the phase noises [ring spacings] and white variances [m²] ``ring_noise`` tries
+PHASE_NOISE_GRID = np.linspace(0.0, 0.2, 41)
+WHITE_VARIANCE_GRID = np.geomspace(1e-9, 1e-4, 101)
+
+
+def ring_noise(samples: dict[str, np.ndarray]) -> tuple[float, float]:
+    """Return the phase noise σ_n [ring spacings] and white variance r [m²] of the detections.
+
+    The base-x error e of a detection at the true ring coordinate φ is modelled as
+    Δ g(φ + n) + v, n ~ N(0, σ_n²) (where the sensor sees the payload in the grid about where
+    the model puts it, and the table's own error), v ~ N(0, r). (σ_n, r) maximize the
+    likelihood ∏ ∫ N(e; Δ g(φ + n), r) N(n; 0, σ_n²) dn (quadrature, grid search) *held out*:
+    the samples are split into their first and second half in time, the table fitted on one
+    half scores the other, both ways — a table scored on its own data would look exact.
+    """
+    half = len(samples["ring"]) // 2
+    folds = [{k: v[:half] for k, v in samples.items()}, {k: v[half:] for k, v in samples.items()}]
+    scores = sum(_ring_log_likelihood(fit, score) for fit, score in (folds, folds[::-1]))
+    i, j = np.unravel_index(np.argmax(scores), scores.shape)
+    return float(PHASE_NOISE_GRID[i]), float(WHITE_VARIANCE_GRID[j])
+
+
+def _ring_log_likelihood(fit: dict, score: dict) -> np.ndarray:
+    """Log-likelihood of ``score``'s errors under the table fitted on ``fit``, per grid point."""
+    nodes = np.linspace(-4.0, 4.0, 81)
+    weights = np.exp(-0.5 * nodes**2) / np.exp(-0.5 * nodes**2).sum()
+    model = RingQuantization(tuple(ring_table(fit)))
+    error, phase, spacing = score["base_x"], score["ring"], score["spacing"]
+    out = np.empty((len(PHASE_NOISE_GRID), len(WHITE_VARIANCE_GRID)))
+    for i, sigma in enumerate(PHASE_NOISE_GRID):
+        offset = error[:, None] - spacing[:, None] * model.error(phase[:, None] + sigma * nodes)
+        for j, r in enumerate(WHITE_VARIANCE_GRID):
+            density = np.exp(-0.5 * offset**2 / r) / math.sqrt(2.0 * math.pi * r)
+            out[i, j] = np.sum(np.log(density @ weights + 1e-300))
+    return out
 
 
 def quantization_of(errors: dict[str, np.ndarray], table: list[float]) -> np.ndarray:
@@ -276,10 +321,13 @@ def tune_ekf(
     runs = [load_run(b, overrides) for b in train]
     base = list(runs[0].ekf["input_noise"])
     base_noise = {k: list(runs[0].ekf[k]) for k in ("pose_noise", "payload_noise")}
-    table = ring_table(runs) if ring else None
+    samples = ring_samples(runs) if ring else None
+    table = ring_table(samples) if ring else None
     noise = measured_noise(runs, table)
     if table is not None:
-        noise["ring_error"] = table
+        phase_noise, variance = ring_noise(samples)
+        noise["ring_error"], noise["ring_phase_noise"] = table, phase_noise
+        noise["payload_noise"][0] = variance  # x: the white part the phase noise leaves
     scale, tried = fit_scale(runs, base, steps=steps, noise=noise)
     fitted = [scale * w for w in base]
     held = [load_run(b, overrides) for b in test] if test else runs

@@ -13,7 +13,7 @@ from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
 from slung_bringup.robustness import RMS_TARGET_M, Case, filter_overrides
 from slung_bringup.testing import assert_same_estimates, estimates
-from slung_bringup.tune_ekf import load_run, measured_noise, ring_table
+from slung_bringup.tune_ekf import load_run, measured_noise, ring_samples, ring_table
 
 
 @pytest.fixture(scope="module")
@@ -246,7 +246,7 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
     # a ring cell the centroid stays while the payload moves (an error slope of −1 ring spacing
     # per spacing, −1/20 a bin), and the x error it leaves is a fraction of the raw one
     runs = [load_run(tmp_path / case.name / "outdoor" / "bag") for case in (windy, calm)]
-    table = ring_table(runs)
+    table = ring_table(ring_samples(runs))
     assert np.median(np.diff(table)) == pytest.approx(-1 / 20, abs=0.01)
     raw, left = (measured_noise(runs, t)["payload_noise"][0] for t in (None, table))
     assert left < 0.3 * raw

@@ -27,16 +27,17 @@ FITTED_RING_ERROR = [
     0.0214, -0.0625, 0.3803, 0.3180, 0.2701, 0.2248, 0.1713, 0.1241, 0.0709, 0.0195,
 ]  # fmt: skip
 #: Parameters of the filter for flights the model does not describe (README, *Estimation*): the
-#: augmented model; the detections' ring quantization, R and W from ``slung tune-ekf
-#: --ring-quantization`` on a nominal run (thesis_step seed 1, 30 s: R measured on what the ring
-#: table leaves, W = 1.4e-4 × eq. 4.34's W); online, the random-walk noise scaled by the
+#: augmented model; the detections' ring quantization (table, phase noise), R and W from ``slung
+#: tune-ekf --ring-quantization`` on a nominal run (thesis_step seed 1, 30 s: R measured on what
+#: the ring model leaves, W = 1.6e-4 × eq. 4.34's W); online, the random-walk noise scaled by the
 #: innovations and the detections' R following their residuals (τ 2 s each): the disturbance
 #: states, not W, carry the wind and the model error.
 OUTDOOR = {
     "model": "disturbance",
-    "input_noise": [6.9e-07, 6.9e-07, 6.9e-07, 2.0e-06, 2.0e-06],
-    "payload_noise": [4.3e-06, 4.1e-06],
+    "input_noise": [8.0e-07, 8.0e-07, 8.0e-07, 2.4e-06, 2.4e-06],
+    "payload_noise": [1.4e-06, 4.1e-06],
     "ring_error": FITTED_RING_ERROR,
+    "ring_phase_noise": 0.04,
     "disturbance_adaptation": 2.0,
     "payload_noise_adaptation": 2.0,
 }
@@ -139,6 +140,14 @@ EKF_PARAMETERS = (
         RING_BINS,
     ),
     ParamSpec(
+        "ring_phase_noise",
+        EstimatorConfig.ring_phase_noise,
+        "sigma of where the VLP-16 sees the payload in its ring grid about where ring_error's "
+        "model puts it [ring spacings] (slung tune-ekf fits it)",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
         "lidar_mount_offset",
         list(LIDAR_MOUNT_OFFSET),
         "lidar origin in base_link [m] (as the vlp16 and tracker have it): places a detection "
@@ -190,6 +199,7 @@ def estimator_config(p: dict) -> EstimatorConfig:
         adaptation=adaptation_config(p),
         payload_noise_adaptation=p["payload_noise_adaptation"],
         ring_error=tuple(p["ring_error"]),
+        ring_phase_noise=p["ring_phase_noise"],
         lidar_mount_offset=tuple(p["lidar_mount_offset"]),
     )
 

@@ -62,6 +62,7 @@ class EstimatorConfig:
     # the detections' ring quantization (``quantization``): base-x error [ring spacings] per bin
     # of the ring phase; all zeros (or empty): not modelled, R alone (eq. 4.32)
     ring_error: tuple[float, ...] = ()
+    ring_phase_noise: float = 0.0  # ring spacings, σ of the phase about the model's
     lidar_mount_offset: tuple[float, float, float] = LIDAR_MOUNT_OFFSET
 
 
@@ -102,7 +103,9 @@ class SlungEstimator:
         self.payload_r = MeasurementNoiseAdaptation(
             config.payload_noise_adaptation or math.inf, config.payload_noise
         )
-        ring = RingQuantization(tuple(config.ring_error), tuple(config.lidar_mount_offset))
+        ring = RingQuantization(
+            tuple(config.ring_error), tuple(config.lidar_mount_offset), config.ring_phase_noise
+        )
         self.ring = ring if ring.active else None
         self.time_ns = t0_ns
         self._input_times: list[int] = []

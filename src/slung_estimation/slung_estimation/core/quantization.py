@@ -61,6 +61,9 @@ class RingQuantization:
 
     table: tuple[float, ...]
     mount_offset: tuple[float, float, float] = LIDAR_MOUNT_OFFSET
+    #: σ [ring spacings] of where the sensor sees the payload in the grid about where the model
+    #: puts it (attitude error, the box's tilt, the table's bins): blurs the jumps
+    phase_noise: float = 0.0
 
     @property
     def active(self) -> bool:
@@ -97,11 +100,12 @@ class RingQuantization:
                 for step in (np.array([_STEP_M, 0.0]), np.array([0.0, _STEP_M]))
             ]
         )
-        sigma = max(math.sqrt(max(float(gradient @ covariance_xy @ gradient), 0.0)), 1e-6)
+        state_variance = max(float(gradient @ covariance_xy @ gradient), 0.0)
+        sigma = max(math.sqrt(state_variance + self.phase_noise**2), 1e-6)
         values = spacing * self.error(coordinate + sigma * _NODES)
         mean = float(_WEIGHTS @ values)
-        slope = float(_WEIGHTS @ ((values - mean) * _NODES)) / sigma
-        variance = max(float(_WEIGHTS @ (values - mean) ** 2) - (slope * sigma) ** 2, 0.0)
+        slope = float(_WEIGHTS @ ((values - mean) * _NODES)) / sigma  # E[dg/dφ] (Stein's lemma)
+        variance = max(float(_WEIGHTS @ (values - mean) ** 2) - slope**2 * state_variance, 0.0)
         axis = rotation[:2, 0]  # the drone's x axis, along which the rings quantize, in map x, y
         jacobian = np.eye(2) + np.outer(axis, slope * gradient)
         return relative_xy + axis * mean, jacobian, variance * np.outer(axis, axis)
