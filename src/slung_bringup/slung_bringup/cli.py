@@ -282,7 +282,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     print(f"slung robustness: thesis_step, {args.duration:g} s per case and filter -> {out}")
     code = _cluster_study(
-        args, "robustness", lambda c, d: run_robustness(out, args.duration, c, d)
+        args, "robustness", lambda c, d: run_robustness(out, args.duration, c, d, seed=args.seed)
     )
     if code == 0:
         print((out / "robustness.md").read_text())
@@ -734,6 +734,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     robust.add_argument("--duration", type=float, default=10.0, help="sim seconds per run")
     robust.add_argument("--out", default="bags/robustness", help="output directory")
+    robust.add_argument(
+        "--seed", type=int, default=None, help="seed of every run (default: the scenario's)"
+    )
     robust.add_argument(
         "--domain-id", type=int, default=None, help="first ROS domain (one per run)"
     )

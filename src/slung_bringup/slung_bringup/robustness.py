@@ -91,16 +91,25 @@ def filter_overrides(name: str) -> list[str]:
 
 
 def run_robustness(
-    out: pathlib.Path, duration: float, client, base_domain: int, cases: list[Case] | None = None
+    out: pathlib.Path,
+    duration: float,
+    client,
+    base_domain: int,
+    cases: list[Case] | None = None,
+    seed: int | None = None,
 ) -> list[dict]:
-    """Fly every case with every filter as tasks on ``client``; write JSON, Markdown, figure."""
+    """Fly every case with every filter as tasks on ``client``; write JSON, Markdown, figure.
+
+    ``seed``: the runs' seed (sensor noise, gusts); None keeps the scenario's.
+    """
     cases = cases or envelope()
     plan = [(case, f) for case in cases for f in FILTERS]
+    seeded = () if seed is None else (f"seed={seed}",)
     jobs = [
         GraphJob(
             "thesis_step",
             str(out / case.name / f),
-            (f"duration={duration}", *case.overrides(), *filter_overrides(f)),
+            (f"duration={duration}", *seeded, *case.overrides(), *filter_overrides(f)),
             ("--no-animation",),
         )
         for case, f in plan
@@ -123,20 +132,23 @@ def run_robustness(
             }
         )
     (out / "robustness.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "robustness.md").write_text(robustness_markdown(rows, duration))
+    (out / "robustness.md").write_text(robustness_markdown(rows, duration, seed))
     plot_robustness(rows, out / "robustness.png")
     return rows
 
 
-def robustness_markdown(rows: list[dict], duration: float) -> str:
+def robustness_markdown(rows: list[dict], duration: float, seed: int | None = None) -> str:
     """Return the study's table (Markdown)."""
     low, high = NEES_BAND_PCT
+    seeded = "" if seed is None else f", seed {seed}"
     lines = [
-        f"# EKF robustness over the envelope (`slung robustness`, thesis_step, {duration:g} s)",
+        f"# EKF robustness over the envelope (`slung robustness`, thesis_step, {duration:g} s"
+        f"{seeded})",
         "",
         "Payload − drone RMS error (targets x ≤ 1.0, y ≤ 0.8, z ≤ 0.3 cm) and the share of NEES "
         f"inside its 95 % bound (consistent: {low:g}–{high:g} %). `thesis`: the 10-state filter "
-        "with the thesis's W; `outdoor`: the augmented filter (unknown forces as states).",
+        "with the thesis's W; `outdoor`: the augmented filter (unknown forces as states) with the "
+        "LiDAR's ring quantization modelled.",
         "",
         "| payload mass | damping | wind / gust σ [m/s] | filter | RMS x / y / z [cm] | NEES in "
         "bound | RMS targets |",
