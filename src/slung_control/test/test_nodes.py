@@ -10,6 +10,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu
 import yaml
 
+from slung_control.core.config import build_config
+from slung_control.core.controller import make_controller
 from slung_control.core.gains import SMC_GAINS
 from slung_control.nodes.controller import ControllerNode
 from slung_control.nodes.mixer import MixerNode
@@ -82,6 +84,25 @@ def test_controller_answers_each_imu_sample_with_a_wrench_of_the_same_stamp(ros)
         assert from_time_msg(wrench.header.stamp) == k * 1_000_000
     assert wrench.wrench.force.z > 1.275 * 9.81  # below the setpoint: climbs
     assert not rig.status[-1].failsafe and rig.status[-1].mode == "io"
+
+
+def test_a_repeated_imu_sample_gets_the_same_command_without_a_second_control_step(ros):
+    # the plant re-sends its outputs when no command came in time (start-up): the law must not
+    # advance twice for one instant, or its integrators and memories run one step ahead
+    rig = ControllerRig(ros)
+    rig.setpoint.publish(pose(0, z=1.3))
+    first = rig.step(0)
+    again = rig.step(0)
+    later = rig.step(1_000_000)
+    assert again.wrench == first.wrench and rig.node.counters["repeated_imu"] == 1
+    # the same inputs through the node's own controller once per stamp give the same command
+    reference = make_controller(build_config(rig.node.p))
+    for _stamp in (0, 1_000_000):
+        out = reference.step((0.0, 0.0, 1.3), [0.0, 0.0, 1.1], [1.0, 0.0, 0.0, 0.0], [0.0] * 3)
+    assert later.wrench.force.z == pytest.approx(float(out.thrust), abs=1e-12)
+    assert rig.node.counters["commands"] == 2
+    rig.imu.publish(imu(0))  # older than the last answered: dropped
+    assert ros.spin_until(lambda: rig.node.counters["stale_imu"] == 1)
 
 
 def test_stale_pose_gives_failsafe_and_fresh_pose_recovers(ros):

@@ -8,7 +8,9 @@ a gains YAML from ``slung tune`` loads with ``--ros-args --params-file``.
 Subscribes ``slung/mocap/pose`` (PoseStamped, map), ``slung/imu`` (Imu, base_link) and
 ``slung/setpoint`` (PoseStamped, map; a setpoint holds from its header stamp on). Each IMU sample
 triggers one control step: the wrench goes out on ``slung/wrench_cmd`` stamped with the IMU stamp
-(the lockstep key), the internals on ``slung/controller/status``.
+(the lockstep key), the internals on ``slung/controller/status``. A sample of a stamp already
+answered (the plant re-sends its outputs when no command came in time) gets the same command again
+without a second step of the law (``repeated_imu``); an older one is dropped (``stale_imu``).
 
 A pose older than ``pose_timeout`` (sim s) relative to the IMU sample, or no pose yet, puts the
 controller in failsafe (level attitude, hover thrust, diagnostic WARN); it recovers with fresh
@@ -73,7 +75,11 @@ class ControllerNode(Node):
             "rejected_setpoint": 0,
             "saturated_commands": 0,
             "waiting_for_setpoint": 0,
+            "repeated_imu": 0,
+            "stale_imu": 0,
         }
+        # the stamp of the IMU sample last answered and the command sent for it (bytes)
+        self._answered: tuple[int, bytes] | None = None
         lockstep = self.p["lockstep"]
         wrench = WrenchStamped()
         wrench.header.frame_id = BASE_FRAME
@@ -143,6 +149,9 @@ class ControllerNode(Node):
         ):
             self._reject_imu("rejected IMU sample: non-finite or non-unit orientation")
             return
+        if self._answered is not None and stamp <= self._answered[0]:
+            self._answer_again(stamp)
+            return
         self._last_imu_ns = stamp
         quat, rates = [qw, qx, qy, qz], [wx, wy, wz]
         self._last_imu = (quat, rates)
@@ -157,7 +166,24 @@ class ControllerNode(Node):
             out = self.controller.step(setpoint, self._pose[1], quat, rates)
         else:
             out = self.controller.failsafe(quat, rates)
-        self._publish(stamp, out)
+        self._answered = (stamp, self._publish(stamp, out))
+
+    def _answer_again(self, stamp: int) -> None:
+        """Answer a sample of a stamp already answered with its command again; drop older ones.
+
+        The plant re-publishes its outputs when no command came in time (start-up, a lost
+        message); stepping the law again for the same instant would advance its integrators and
+        fractional memories twice.
+        """
+        if stamp == self._answered[0]:
+            self.counters["repeated_imu"] += 1
+            self._wrench_pub.publish(self._answered[1])
+        else:
+            self.counters["stale_imu"] += 1
+            self.get_logger().warn(
+                f"dropped an IMU sample older than the last answered ({stamp * 1e-9:.3f} s)",
+                throttle_duration_sec=1.0,
+            )
 
     def _reject_imu(self, message: str) -> None:
         self.counters["rejected_imu"] += 1
@@ -170,7 +196,8 @@ class ControllerNode(Node):
             self._publish(now, self.controller.failsafe(*level), imu_stale=True)
 
     # Outputs -----------------------------------------------------------------------------
-    def _publish(self, stamp_ns: int, out: ControllerOutput, imu_stale: bool = False) -> None:
+    def _publish(self, stamp_ns: int, out: ControllerOutput, imu_stale: bool = False) -> bytes:
+        """Send ``out`` (wrench, status and diagnostics when due); return the wrench's bytes."""
         if out.failsafe and not self._in_failsafe:
             self.counters["failsafe_entries"] += 1
             self.get_logger().warn(
@@ -184,9 +211,8 @@ class ControllerNode(Node):
         self.counters["failsafe_commands"] += int(out.failsafe)
         self.counters["saturated_commands"] += int(bool(out.saturated))
         tx, ty, tz = (float(v) for v in out.torque)
-        self._wrench_pub.publish(
-            self._wrench_layout.encode(stamp_ns, float(out.thrust), tx, ty, tz)
-        )
+        wrench = self._wrench_layout.encode(stamp_ns, float(out.thrust), tx, ty, tz)
+        self._wrench_pub.publish(wrench)
         if stamp_ns >= self._next_status_ns:
             self._next_status_ns = stamp_ns + self._status_every_ns
             self._status_pub.publish(self._status(to_time_msg(stamp_ns), out))
@@ -200,6 +226,7 @@ class ControllerNode(Node):
                 else f"mode {self.p['mode']}"
             )
             self._diag.publish(stamp_ns, level, text, c)
+        return wrench
 
     def _status(self, stamp, out: ControllerOutput) -> ControllerStatus:
         msg = ControllerStatus(
