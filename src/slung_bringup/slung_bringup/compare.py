@@ -517,9 +517,10 @@ def _header_section(summary, modes) -> list[str]:
         "Produced by `slung compare` (see README); every number below comes from that run. "
         f"Each controller is tuned once per seed until the thesis's stall rule (best cost "
         f"changed < {stall['tolerance']:g} relative over {stall['iterations']} iterations) or "
-        f"the safety cap of {summary['iterations_cap']} iterations. Wall time "
+        f"the safety cap of {summary['iterations_cap']} iterations. Wall time of this run "
         f"{summary['wall_time_s'] / 60:.1f} min on {c['workers']} Dask worker(s), "
-        f"{c['threads']} thread(s) ({c['machine']}).",
+        f"{c['threads']} thread(s) ({c['machine']}); a tuning's own wall time below includes the "
+        "earlier runs its checkpoint was resumed from.",
         "",
     ]
 

@@ -100,7 +100,7 @@ class TuneOutcome:
     result: PsoResult
     initial_cost: float
     gains: dict[str, float]
-    wall_time_s: float
+    wall_time_s: float  # of the search, every session that resumed its checkpoint included
     evaluations: int
 
 
@@ -124,7 +124,6 @@ def tune(
     start_flat = problem.controller.gains.to_flat()
     initial = np.array([start_flat[n] for n in names])
     swarm = ParticleSwarm(lower, upper, config, initial=initial)
-    started = time.perf_counter()
     initial_cost = client.submit(problem.evaluate_one, names, initial, pure=False)
     bar = ProgressBar(config.max_iterations, quiet, label=label)
     evaluate = SwarmEvaluator(problem, names, client, blocks)
@@ -138,7 +137,7 @@ def tune(
         result,
         float(initial_cost.result()),
         gains,
-        time.perf_counter() - started,
+        result.elapsed_s,
         evaluate.evaluations,
     )
 

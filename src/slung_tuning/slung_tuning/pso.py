@@ -19,6 +19,7 @@ import json
 import math
 import os
 from pathlib import Path
+import time
 from typing import Callable
 
 import numpy as np
@@ -78,6 +79,7 @@ class SwarmState:
     best_cost: float
     history: list[float] = field(default_factory=list)
     rng_state: dict = field(default_factory=dict)
+    elapsed_s: float = 0.0  # wall time of the search so far, over every run that resumed it
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the checkpoint atomically (a killed run leaves the previous one intact)."""
@@ -119,6 +121,7 @@ class PsoResult:
     reason: str
     history: list[float]
     stopped_by: str = "cap"
+    elapsed_s: float = 0.0  # wall time of the search, every resumed run's included
 
 
 class ParticleSwarm:
@@ -235,8 +238,14 @@ class ParticleSwarm:
         objective: SwarmObjective,
         checkpoint: str | os.PathLike | None = None,
         progress: Callable[[SwarmState], None] | None = None,
+        clock: Callable[[], float] = time.perf_counter,
     ) -> PsoResult:
-        """Iterate until the stop rule; resume from ``checkpoint`` if there, keep it current."""
+        """Iterate until the stop rule; resume from ``checkpoint`` if there, keep it current.
+
+        The state's ``elapsed_s`` adds this run's wall time (``clock``) to what the checkpoint
+        had, so a search resumed over several sessions reports its whole time.
+        """
+        started = clock()
         if checkpoint is not None and Path(checkpoint).exists():
             state = SwarmState.load(checkpoint)
             if state.positions.shape != (self.size, len(self.lower)):
@@ -246,19 +255,28 @@ class ParticleSwarm:
                 )
         else:
             state = self.start(objective)
+            state.elapsed_s = clock() - started
             if checkpoint is not None:
                 state.save(checkpoint)
+        before, resumed_at = state.elapsed_s, clock()
         if progress:
             progress(state)
         while (rule := self.stop_rule(state)) is None:
             state = self.iterate(state, objective)
+            state.elapsed_s = before + clock() - resumed_at
             if checkpoint is not None:
                 state.save(checkpoint)
             if progress:
                 progress(state)
         stopped_by, reason = rule
         return PsoResult(
-            state.best, state.best_cost, state.iteration, reason, state.history, stopped_by
+            state.best,
+            state.best_cost,
+            state.iteration,
+            reason,
+            state.history,
+            stopped_by,
+            state.elapsed_s,
         )
 
     def _keep_inside(

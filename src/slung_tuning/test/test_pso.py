@@ -120,3 +120,21 @@ def test_bad_configuration_is_rejected_with_its_name():
         ParticleSwarm(np.zeros(2), np.array([1.0, 0.0]))
     with pytest.raises(ValueError, match="swarm_size"):
         PsoConfig(swarm_size=1)
+
+
+def test_a_resumed_search_reports_the_time_of_every_run_that_made_it(tmp_path):
+    # a clock that advances one second per reading: the search's time is then a count
+    ticks = iter(range(10_000))
+
+    def clock() -> float:
+        return float(next(ticks))
+
+    bounds = (-5.0 * np.ones(2), 5.0 * np.ones(2))
+    checkpoint = tmp_path / "swarm.json"
+    first = PsoConfig(swarm_size=6, max_iterations=3, stall_iterations=100, seed=1)
+    interrupted = ParticleSwarm(*bounds, first).run(rosenbrock, checkpoint, clock=clock)
+    assert SwarmState.load(checkpoint).elapsed_s == interrupted.elapsed_s > 0.0
+    more = PsoConfig(swarm_size=6, max_iterations=6, stall_iterations=100, seed=1)
+    resumed = ParticleSwarm(*bounds, more).run(rosenbrock, checkpoint, clock=clock)
+    # the resumed run's own readings: one at its start, one after each of its 3 iterations
+    assert resumed.elapsed_s == interrupted.elapsed_s + 4.0 - 1.0
