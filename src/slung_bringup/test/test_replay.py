@@ -13,7 +13,13 @@ from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
 from slung_bringup.robustness import RMS_TARGET_M, Case, filter_overrides
 from slung_bringup.testing import assert_same_estimates, estimates
-from slung_bringup.tune_ekf import load_run, measured_noise, ring_samples, ring_table
+from slung_bringup.tune_ekf import (
+    load_run,
+    measured_noise,
+    ring_noise,
+    ring_samples,
+    ring_table,
+)
 
 
 @pytest.fixture(scope="module")
@@ -182,6 +188,23 @@ def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded
     )
     summary = json.loads((replayed / "summary.json").read_text())
     assert summary["estimation"]["nees_in_95_pct"] == pytest.approx(fitted, abs=0.5)
+
+
+@pytest.mark.parametrize("phase_noise", [0.0, 0.05, 0.1])
+def test_tune_ekf_recovers_a_known_ring_phase_noise(phase_noise):
+    # detections of an ideal ring quantizer (the centroid at the cell centre), seen with a known
+    # phase noise, 1 mm white noise on top: the held-out likelihood finds the phase noise (a
+    # 20-bin table cannot draw a sharp edge, so a little blur of its own is expected at 0)
+    from slung_estimation.core.quantization import RingQuantization
+
+    rng = np.random.default_rng(3)
+    ideal = RingQuantization(tuple(0.5 - (np.arange(200) + 0.5) / 200))
+    phase = rng.uniform(-3.0, 3.0, 2000)
+    spacing = np.full(2000, 0.035)
+    seen = phase + rng.normal(0.0, phase_noise, 2000)
+    error = spacing * ideal.error(seen) + rng.normal(0.0, 1e-3, 2000)
+    fitted, _ = ring_noise({"ring": phase, "spacing": spacing, "base_x": error})
+    assert fitted == pytest.approx(phase_noise, abs=0.02)
 
 
 def recorded_parameter(bag, node: str, name: str):
