@@ -270,7 +270,7 @@ def _run_here(
                 executor.add_node(node)
             if children is not None:
                 _wait_for_nodes(probe, executor, children.expected, children, watch)
-                _spin_for(executor, 1.0)  # discovery of every endpoint between the processes
+                _settle_discovery(probe, executor)  # every endpoint between the processes
             else:
                 _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
             if watch:
@@ -304,6 +304,31 @@ def _run_here(
     if sys.stderr.isatty():
         sys.stderr.write("\n")
     return RunOutcome(pathlib.Path(), wall, sim, watch.signum)
+
+
+def _settle_discovery(probe, executor, quiet: float = 1.0, cap: float = 15.0) -> None:
+    """Spin until the graph's endpoints have not changed for ``quiet`` s (at most ``cap`` s).
+
+    The processes discover each other's publishers and subscriptions pairwise after their nodes
+    are up; a reliable, volatile reader matched late misses what was sent before (seen: an
+    isolated run's recorder without the first three LiDAR detections while the EKF had them,
+    on a loaded machine). A fixed wait is too short under load, so this waits for the endpoint
+    counts of every topic, as ``probe`` sees them, to stop changing.
+    """
+
+    def endpoints() -> list[tuple[str, int, int]]:
+        return sorted(
+            (topic, probe.count_publishers(topic), probe.count_subscribers(topic))
+            for topic, _ in probe.get_topic_names_and_types()
+        )
+
+    deadline = time.monotonic() + cap
+    seen, since = endpoints(), time.monotonic()
+    while time.monotonic() < deadline and time.monotonic() - since < quiet:
+        _spin_for(executor, 0.1)
+        now = endpoints()
+        if now != seen:
+            seen, since = now, time.monotonic()
 
 
 def _spin_for(executor, seconds: float) -> None:
@@ -444,7 +469,7 @@ def run_isolated(
             for name in others:
                 children.start(name, node_parameters(configuration, name))
             _wait_for_nodes(probe, probe_executor, children.expected, children, watch)
-            _spin_for(probe_executor, 1.0)  # discovery of every endpoint between them
+            _settle_discovery(probe, probe_executor)  # every endpoint between them
             if not watch:
                 plant = children.start("plant", node_parameters(configuration, "plant"))
                 start_wall = time.monotonic()

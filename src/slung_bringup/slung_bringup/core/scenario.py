@@ -85,6 +85,12 @@ class Scenario:
                 own[quantity] = plant[quantity]
         if node in SEED_OFFSETS:
             own["seed"] = int(self.seed) + SEED_OFFSETS[node]
+        if node in ("vlp16", "tracker"):
+            # their first clouds / detections wait for the recorder and the next node to match
+            own.setdefault(
+                "wait_for_subscribers",
+                1 + (("tracker" if node == "vlp16" else "ekf") in self.nodes),
+            )
         if node == "plant":
             own["duration"] = float(self.duration)
             # the run's recorder (and the VLP-16) must see the first state: hold the first step

@@ -14,6 +14,16 @@ from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from .tracker import PayloadTracker, TrackerConfig
 from .vlp16 import SceneConfig, Vlp16Config
 
+#: lockstep runs: the first messages wait for the stream's readers (``slung_ros.held``)
+WAIT_FOR_READERS = ParamSpec(
+    "wait_for_subscribers",
+    0,
+    "lockstep: hold the first messages until this many readers have matched (the run's "
+    "recorder, the next node; at most 5 s); 0: no wait",
+    0,
+    100,
+)
+
 VLP16_PARAMETERS = (
     ParamSpec(
         "rpm", 600.0, "head speed [rpm]; 600 rpm = 10 Hz scans, 0.2° azimuth step", 300.0, 1200.0
@@ -29,6 +39,7 @@ VLP16_PARAMETERS = (
     *physical("ground_height"),
     ParamSpec("seed", 1, "seed of the range noise", 0, 2**31 - 1),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
+    WAIT_FOR_READERS,
 )
 
 
@@ -74,6 +85,7 @@ TRACKER_PARAMETERS = (
     ParamSpec("rpm", 600.0, "the sensor's head speed [rpm]", 300.0, 1200.0),
     ParamSpec("seed", 2, "seed of k-means' initialization", 0, 2**31 - 1),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
+    WAIT_FOR_READERS,
 )
 
 

@@ -14,6 +14,7 @@ from sensor_msgs.msg import PointCloud2
 from slung_msgs.msg import PayloadDetection
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
+from slung_ros.held import HeldPublisher
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
 
@@ -41,6 +42,9 @@ class TrackerNode(Node):
         self._pub = self.create_publisher(
             PayloadDetection, "slung/payload/detection", stream_qos(True)
         )
+        # the first ones wait for the run's readers (lockstep): a bag has every message
+        readers = p["wait_for_subscribers"] if p["lockstep"] else 0
+        self._out = HeldPublisher(self, self._pub, readers)
         self._diag = Diagnostics(self)
         self.quiet = QuietClock()  # the runner drains the tracker until nothing comes
         self.create_subscription(
@@ -60,7 +64,7 @@ class TrackerNode(Node):
                 f"no detection at t={stamp_ns * 1e-9:.2f} s: {detection.detail}",
                 throttle_duration_sec=2.0,
             )
-        self._pub.publish(detection_message(stamp_ns, detection))
+        self._out.publish(detection_message(stamp_ns, detection))
         if self.counters["frames"] % 10 == 1:
             level = Diagnostics.OK if detection.status == STATUS_OK else Diagnostics.WARN
             self._diag.publish(stamp_ns, level, detection.detail or "tracking", self.counters)

@@ -19,6 +19,7 @@ from slung_model.frames import LIDAR_FRAME
 from slung_msgs.msg import SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
+from slung_ros.held import HeldPublisher
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
 from slung_ros.stamps import from_time_msg, to_time_msg
@@ -49,6 +50,9 @@ class Vlp16Node(Node):
         self._pub = self.create_publisher(
             PointCloud2, "slung/lidar/points", stream_qos(p["lockstep"])
         )
+        # the first ones wait for the run's readers (lockstep): a bag has every message
+        readers = p["wait_for_subscribers"] if p["lockstep"] else 0
+        self._out = HeldPublisher(self, self._pub, readers)
         self._diag = Diagnostics(self)
         self.quiet = QuietClock()  # the runner drains the VLP-16 until nothing comes
         self.create_subscription(SlungState, "slung/state", self._on_state, stream_qos(True))
@@ -105,7 +109,7 @@ class Vlp16Node(Node):
         )
         msg.header.stamp = to_time_msg(start_ns)
         msg.header.frame_id = LIDAR_FRAME
-        self._pub.publish(msg)
+        self._out.publish(msg)
         self.counters["scans"] += 1
         self.counters["points"] = len(scan.points)
         if self.counters["scans"] % 10 == 1:
