@@ -20,6 +20,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>slung_msgs</test_depend>
+  <test_depend>std_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
