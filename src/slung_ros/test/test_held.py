@@ -21,12 +21,18 @@ def stamped(k: int) -> Header:
     return Header(frame_id=str(k))
 
 
-def test_held_messages_reach_a_reader_that_matched_late_in_order(ros):
+def stream(ros: RosHarness, readers: int, **hold) -> tuple[HeldPublisher, list[str]]:
+    """Return a held publisher on ``held`` and what its one reader got."""
     publisher = ros.probe.create_publisher(Header, "held", LOCKSTEP_QOS)
-    held = HeldPublisher(ros.probe, publisher, readers=2)
-    early: list[str] = []
-    ros.probe.create_subscription(Header, "held", lambda m: early.append(m.frame_id), LOCKSTEP_QOS)
+    held = HeldPublisher(ros.probe, publisher, readers=readers, **hold)
+    got: list[str] = []
+    ros.probe.create_subscription(Header, "held", lambda m: got.append(m.frame_id), LOCKSTEP_QOS)
     assert ros.spin_until(lambda: publisher.get_subscription_count() == 1)
+    return held, got
+
+
+def test_held_messages_reach_a_reader_that_matched_late_in_order(ros):
+    held, early = stream(ros, readers=2)
     for k in range(3):
         held.publish(stamped(k))
     ros.spin_for(0.2)
@@ -40,10 +46,7 @@ def test_held_messages_reach_a_reader_that_matched_late_in_order(ros):
 
 
 def test_held_messages_go_out_after_the_hold_when_readers_never_come(ros):
-    publisher = ros.probe.create_publisher(Header, "held", LOCKSTEP_QOS)
-    held = HeldPublisher(ros.probe, publisher, readers=5, hold_s=0.3)
-    got: list[str] = []
-    ros.probe.create_subscription(Header, "held", lambda m: got.append(m.frame_id), LOCKSTEP_QOS)
+    held, got = stream(ros, readers=5, hold_s=0.3)
     held.publish(stamped(0))
     held.publish(stamped(1))
     assert ros.spin_until(lambda: got == ["0", "1"])
@@ -51,10 +54,6 @@ def test_held_messages_go_out_after_the_hold_when_readers_never_come(ros):
 
 
 def test_no_readers_asked_for_means_no_wait(ros):
-    publisher = ros.probe.create_publisher(Header, "held", LOCKSTEP_QOS)
-    held = HeldPublisher(ros.probe, publisher, readers=0)
-    got: list[str] = []
-    ros.probe.create_subscription(Header, "held", lambda m: got.append(m.frame_id), LOCKSTEP_QOS)
-    assert ros.spin_until(lambda: publisher.get_subscription_count() == 1)
+    held, got = stream(ros, readers=0)
     held.publish(stamped(0))
     assert ros.spin_until(lambda: got == ["0"])
