@@ -16,7 +16,7 @@ import pathlib
 
 import numpy as np
 
-from slung_bringup.core.summary import NEES_BOUND_95, nees_values
+from slung_bringup.core.summary import nees_inside_pct, nees_values
 from slung_bringup.tune_ekf import estimates_with, load_run
 
 STATES = ("x", "y", "z", "px", "py", "vx", "vy", "vz", "pvx", "pvy")
@@ -38,7 +38,7 @@ def report(bag: pathlib.Path, window: float) -> None:
         sigma = np.sqrt(part.relative_covariance[:, 0, 0])
         print(
             f"  {start - series.t[0]:5.1f}-{start - series.t[0] + window:5.1f} s: NEES inside "
-            f"{100 * np.mean(nees <= NEES_BOUND_95):5.1f} %, e²/P {np.round(ratio, 2)}, payload x "
+            f"{nees_inside_pct(nees):5.1f} %, e²/P {np.round(ratio, 2)}, payload x "
             f"RMS {1e3 * np.sqrt(np.mean(relative**2)):.2f} mm, mean σ {1e3 * sigma.mean():.2f} mm"
         )
         start += window

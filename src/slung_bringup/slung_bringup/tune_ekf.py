@@ -18,7 +18,7 @@ file the ``ekf`` node loads (``--ros-args --params-file``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 import pathlib
 from typing import Any
@@ -28,13 +28,17 @@ import yaml
 
 from slung_estimation.core.config import EKF_PARAMETERS, RING_BINS, front_end
 from slung_estimation.core.estimator import payload_relative_covariance
-from slung_estimation.core.quantization import RingQuantization, ring_coordinate
+from slung_estimation.core.quantization import (
+    RingQuantization,
+    normal_quadrature,
+    ring_coordinate,
+)
 from slung_model.rotations import rotation_matrix
 from slung_ros.stamps import from_time_msg
 
 from .core.bagio import read_raw, typestore
 from .core.series import RunSeries, estimate_series, load_series
-from .core.summary import NEES_BOUND_95, nees_values
+from .core.summary import nees_inside_pct, nees_values
 from .replay import feed, is_estimator_input, plan_replay
 
 TARGET_PCT = 95.0
@@ -48,6 +52,7 @@ class RecordedRun:
     messages: list[tuple[str, Any]]
     series: RunSeries
     ekf: dict[str, Any]
+    errors: dict[str, np.ndarray] | None = field(default=None, repr=False)  # sensor_errors'
 
 
 def load_run(bag: pathlib.Path, overrides: dict | None = None) -> RecordedRun:
@@ -71,8 +76,15 @@ def sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
     the detection's base-x error [m] (m,). The messages go by in the bag's order; a detection
     (``base_link``) is turned to world axes with the attitude the front end holds at its stamp
     (``EstimatorFrontEnd.attitude_at``), as the filter does. Invalid detections carry no
-    measurement and are left out.
+    measurement and are left out. Computed once per run and kept on it (R, the ring table and
+    its noise all read them).
     """
+    if run.errors is None:
+        run.errors = _sensor_errors(run)
+    return run.errors
+
+
+def _sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
     attitudes = front_end(run.ekf)  # only its IMU attitudes are used
     mount = run.ekf["lidar_mount_offset"]
     poses, detections, rotations = [], [], []
@@ -161,8 +173,7 @@ def ring_noise(samples: dict[str, np.ndarray]) -> tuple[float, float]:
 
 def _ring_log_likelihood(fit: dict, score: dict) -> np.ndarray:
     """Log-likelihood of ``score``'s errors under the table fitted on ``fit``, per grid point."""
-    nodes = np.linspace(-4.0, 4.0, 81)
-    weights = np.exp(-0.5 * nodes**2) / np.exp(-0.5 * nodes**2).sum()
+    nodes, weights = normal_quadrature(4.0, 81)  # coarser than the filter's: a grid search
     model = RingQuantization(tuple(ring_table(fit)))
     error, phase, spacing = score["base_x"], score["ring"], score["spacing"]
     out = np.empty((len(PHASE_NOISE_GRID), len(WHITE_VARIANCE_GRID)))
@@ -246,7 +257,7 @@ def consistency(
     error = est.relative - run.series.relative_truth(est.t)
     sigma = np.sqrt(np.diagonal(est.relative_covariance, axis1=1, axis2=2))
     return {
-        "nees_in_95_pct": float(100.0 * np.mean(nees <= NEES_BOUND_95)),
+        "nees_in_95_pct": nees_inside_pct(nees),
         "mean_nees": float(np.mean(nees)),
         "rms_m": {a: float(np.sqrt(np.mean(error[:, i] ** 2))) for i, a in enumerate("xy")},
         "mean_sigma_m": {a: float(np.mean(sigma[:, i])) for i, a in enumerate("xy")},

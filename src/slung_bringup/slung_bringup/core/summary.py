@@ -44,6 +44,11 @@ def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str
 NEES_BOUND_95 = float(chi2.ppf(0.95, 10))
 
 
+def nees_inside_pct(nees: np.ndarray) -> float:
+    """Return the share of NEES values inside the χ²(10) 95 % bound [%] (consistent: ~95)."""
+    return float(100.0 * np.mean(nees <= NEES_BOUND_95))
+
+
 def nees_values(est: EstimateSeries, series: RunSeries) -> np.ndarray:
     """Return eᵀ P⁻¹ e per estimate, e = estimate − the recorded truth at its stamp."""
     truth = series.truth_state(est.t)
@@ -70,7 +75,7 @@ def estimation_summary(series: RunSeries) -> dict[str, Any]:
         "payload_rel_rms_m": _per_axis(np.sqrt(np.mean(rel_err**2, axis=0))),
         "payload_rel_max_m": _per_axis(np.max(np.abs(rel_err), axis=0)),
         "drone_rms_m": _per_axis(np.sqrt(np.mean(drone_err**2, axis=0))),
-        "nees_in_95_pct": float(100.0 * np.mean(nees <= NEES_BOUND_95)),
+        "nees_in_95_pct": nees_inside_pct(nees),
         "estimates": int(len(est)),
     }
 

@@ -36,11 +36,19 @@ import numpy as np
 
 from slung_model.frames import LIDAR_MOUNT_OFFSET, R_BASE_LIDAR, RING_SPACING_DEG
 
-#: Quadrature of a standard normal on a dense grid over ±6σ: g has kinks and near-jumps, which
-#: a Gauss-Hermite rule of a few nodes integrates badly (mm off for a prior of a third of a cell)
-_NODES = np.linspace(-6.0, 6.0, 481)
-_WEIGHTS = np.exp(-0.5 * _NODES**2)
-_WEIGHTS = _WEIGHTS / _WEIGHTS.sum()
+
+def normal_quadrature(span: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return nodes on [−span, span] and weights (summing to 1) of a standard normal.
+
+    An evenly spaced grid: g has kinks and near-jumps, which a Gauss-Hermite rule of a few nodes
+    integrates badly (the Monte Carlo test of ``linearize`` failed with 15 of them).
+    """
+    nodes = np.linspace(-span, span, count)
+    weights = np.exp(-0.5 * nodes**2)
+    return nodes, weights / weights.sum()
+
+
+_NODES, _WEIGHTS = normal_quadrature(6.0, 481)
 _STEP_M = 1e-6  # central-difference step of ∂φ/∂d [m]
 
 
