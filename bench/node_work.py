@@ -31,6 +31,7 @@ from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 
 STEPS = int(sys.argv[1]) if len(sys.argv) > 1 else 5000
 SETPOINT = (0.0, 0.0, 1.2)
+WARM_UP = 200  # untimed first steps: caches, the plant's compiled step loaded
 
 
 def main() -> int:
@@ -41,7 +42,9 @@ def main() -> int:
     motor_layout = FixedLayout(MotorCommand(), MOTOR_FIELDS)
     command = motor_layout.encode(0, [0.6] * 4, False)
     spent = np.zeros(3)
-    for _ in range(STEPS):
+    for step in range(WARM_UP + STEPS):
+        if step == WARM_UP:
+            spent[:] = 0.0
         t0 = time.perf_counter()
         _, throttle, _ = motor_layout.read(command)
         imu = sim.step(np.array(throttle)).imu

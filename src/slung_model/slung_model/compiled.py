@@ -163,6 +163,41 @@ def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acce
             acceleration[i, c] = qdd[i]
 
 
+@numba.njit(**_KERNEL)
+def _vehicle_kernel(state, h, substeps, thrust, torque, drone_force, payload_force, params, out):
+    x = state
+    for _ in range(substeps):
+        x, _ = _rk4_rows(x, h, thrust, torque, drone_force, payload_force, params, math.sqrt)
+    out[:17] = x
+    qdd, out[20] = _drone_driven_acceleration(
+        out, thrust, drone_force, payload_force, params, math.sqrt
+    )
+    for i in range(3):
+        out[17 + i] = qdd[i]
+
+
+def vehicle_step(
+    state: np.ndarray,
+    h: float,
+    substeps: int,
+    thrust: float,
+    torque,
+    drone_force,
+    payload_force,
+    params: ParamsTuple,
+) -> np.ndarray:
+    """One vehicle's ``substeps`` RK4 steps of ``h`` with the cable taut, in one compiled call.
+
+    The same functions as ``dynamics.rk4_rows`` on floats (equal to the bit); returns 21 floats:
+    the new state (17), the drone's acceleration (3) and the cable tension (1) at it. Inputs are
+    floats and 3-tuples of floats; ``params`` is ``params_tuple``'s. Division by zero and the
+    square root of a negative number give inf/NaN here (the caller checks the state).
+    """
+    out = np.empty(21)
+    _vehicle_kernel(state, h, substeps, thrust, torque, drone_force, payload_force, params, out)
+    return out
+
+
 def _columns(values: Any, rows: int, n: int, shared: bool = False) -> np.ndarray:
     """``values`` as a contiguous (rows, n) float array; ``shared``: (rows, 1) is kept as is."""
     shapes = ((rows, n), (rows, 1)) if shared else ((rows, n),)

@@ -252,6 +252,40 @@ def test_a_batch_steps_exactly_like_single_plants():
         assert batch.tension[i] == pytest.approx(plant.tension, abs=1e-12)
 
 
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_one_vehicle_compiled_step_equals_the_python_float_path(substeps):
+    """The plant's compiled one-vehicle step against ``dynamics.rk4_rows`` run by Python."""
+    from slung_model import compiled
+
+    rng = np.random.default_rng(8)
+    params = SlungParams()
+    for _ in range(40):
+        state = dynamics.initial_state(
+            drone_position=rng.uniform(-1.0, 1.0, 3) + (0.0, 0.0, 2.0),
+            payload_offset=rng.uniform(-0.4, 0.4, 2),
+            drone_velocity=rng.uniform(-1.0, 1.0, 3),
+            payload_relative_velocity=rng.uniform(-0.8, 0.8, 2),
+            quaternion=rng.normal((1.0, 0.0, 0.0, 0.0), 0.1),
+            angular_velocity=rng.uniform(-1.0, 1.0, 3),
+        )
+        thrust = float(rng.uniform(5.0, 20.0))
+        torque, drone_f, payload_f = (tuple(rng.normal(0.0, 0.3, 3).tolist()) for _ in "abc")
+        h = 1e-3 / substeps
+        rows = state.tolist()
+        for _ in range(substeps):
+            rows, _ = dynamics.rk4_rows(
+                rows, h, thrust, torque, drone_f, payload_f, params, math.sqrt
+            )
+        qdd, tension = dynamics.drone_driven_acceleration(
+            rows, thrust, drone_f, payload_f, params, math.sqrt
+        )
+        out = compiled.vehicle_step(
+            state, h, substeps, thrust, torque, drone_f, payload_f, compiled.params_tuple(params)
+        )
+        assert out[:17].tolist() == rows
+        assert out[17:20].tolist() == list(qdd[:3]) and out[20] == tension
+
+
 def test_a_batch_column_that_leaves_the_model_is_held_and_the_others_fly_on():
     """The compiled step gives NaN (it cannot raise) for a cable past horizontal: held, flagged."""
     states = [

@@ -96,7 +96,12 @@ class SlungPlant:
         self.slack = np.zeros(self.batch_shape, dtype=bool) if self.batch_shape else False
         self.slack_count = np.zeros(self.batch_shape, dtype=int) if self.batch_shape else 0
         self._free: dict[int | None, list[float]] = {}
+        self._kernel_params = None  # the parameters as the compiled step takes them (one vehicle)
+        # (drone acceleration, tension) at the state the last compiled step reached
+        self._outputs_at_new_state: tuple[np.ndarray, float] | None = None
         self._check_state()
+        if not self.batch_shape:
+            self._load_vehicle_kernel()
         self._start_on_the_ground()
         zero = np.zeros((3, 1)) if self.batch_shape else [0.0, 0.0, 0.0]
         self._update_outputs(0.0, zero, zero)
@@ -257,11 +262,48 @@ class SlungPlant:
     def _integrate(self, state, thrust, torque, drone_f, payload_f):
         """``substeps`` RK4 steps over one control period."""
         h = self.config.dt / self.config.substeps
+        if not self.batch_shape:
+            return self._integrate_vehicle(state, h, thrust, torque, drone_f, payload_f)
         for _ in range(self.config.substeps):
             state, _ = dynamics.rk4_step(
                 state, h, thrust, torque, drone_f, payload_f, self.config.params
             )
         return state
+
+    def _load_vehicle_kernel(self) -> None:
+        """Load the compiled one-vehicle step now (compiled the first time on a machine).
+
+        Then it is not the first step that waits for it.
+        """
+        from slung_model import compiled  # numba: a few µs a step instead of ~20 µs of Python
+
+        self._kernel_params = compiled.params_tuple(self.config.params)
+        zero = (0.0, 0.0, 0.0)
+        compiled.vehicle_step(self.state, 0.0, 1, 0.0, zero, zero, zero, self._kernel_params)
+
+    def _integrate_vehicle(self, state, h, thrust, torque, drone_f, payload_f):
+        """One vehicle's control period in one compiled call (``compiled.vehicle_step``).
+
+        The same functions as ``dynamics.rk4_step`` on floats, to the bit; the call also gives
+        the drone's acceleration and the tension at the new state for ``_update_outputs``.
+        """
+        from slung_model import compiled
+
+        out = compiled.vehicle_step(
+            state,
+            h,
+            self.config.substeps,
+            thrust,
+            tuple(torque),
+            tuple(drone_f),
+            tuple(payload_f),
+            self._kernel_params,
+        )
+        values = out.tolist()
+        if not math.isfinite(sum(values)):  # the square root of a negative number: NaN here
+            raise ValueError("the cable passed horizontal (non-finite state)")
+        self._outputs_at_new_state = (out[17:20], values[20])
+        return out[:17]
 
     def _batch_inputs(self, throttle, drone_force, payload_force):
         u = np.asarray(throttle, dtype=float)
@@ -298,12 +340,13 @@ class SlungPlant:
             )
 
     def _check_state(self) -> None:
-        s = self.state
-        finite = np.isfinite(s).all() if self.batch_shape else math.isfinite(sum(s.tolist()))
-        if not finite:
+        batch = bool(self.batch_shape)
+        s = self.state if batch else self.state.tolist()
+        if not (np.isfinite(s).all() if batch else math.isfinite(sum(s))):
             raise PlantModelError(f"non-finite plant state at t={self.time:.3f} s")
         dx, dy = s[3] - s[0], s[4] - s[1]
-        if np.any(self.config.params.cable_length**2 - dx * dx - dy * dy <= 0.0):
+        below = self.config.params.cable_length**2 - dx * dx - dy * dy > 0.0
+        if not (below.all() if batch else below):
             raise PlantModelError(f"payload at or above the drone at t={self.time:.3f} s")
 
     def _update_outputs(self, thrust, drone_force, payload_force, taut=(), inputs=None) -> None:
@@ -320,6 +363,9 @@ class SlungPlant:
             self.drone_acceleration, tension = compiled.drone_acceleration_columns(
                 self.state, thrust, drone_force, payload_force, self.config.params
             )
+        elif self._outputs_at_new_state is not None:  # computed with the step
+            self.drone_acceleration, tension = self._outputs_at_new_state
+            self._outputs_at_new_state = None
         else:
             qdd, tension = dynamics.drone_driven_acceleration(
                 s, thrust, drone_force, payload_force, self.config.params, math.sqrt
