@@ -44,3 +44,15 @@ def test_batched_mixing():
     w = np.array([[12.5, 30.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     result = Mixer().mix(w)
     assert result.throttle.shape == (4, 2) and list(result.saturated) == [False, True]
+
+
+def test_one_vehicle_on_floats_matches_the_batch_columns():
+    """The float path of one vehicle against the batch's matrix product, saturation included."""
+    rng = np.random.default_rng(4)
+    wrenches = rng.normal([12.5, 0.0, 0.0, 0.0], [4.0, 0.3, 0.3, 0.05], (500, 4))
+    batch = Mixer().mix(wrenches.T)
+    for k, w in enumerate(wrenches):
+        one = Mixer().mix(w)
+        assert np.allclose(one.throttle, batch.throttle[:, k], rtol=0.0, atol=1e-14)
+        assert one.saturated == bool(batch.saturated[k])
+    assert 0.1 < batch.saturated.mean() < 0.9  # both sides of the clip were exercised

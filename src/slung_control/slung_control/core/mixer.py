@@ -7,6 +7,7 @@ the exact inverse of what the plant applies.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -28,13 +29,29 @@ class Mixer:
         actuation.validate()
         self.actuation = actuation
         self._inverse = np.linalg.inv(actuation.matrix())
+        self._inverse_rows = self._inverse.tolist()
 
     def mix(self, wrench) -> MixResult:
         """Throttles for [F, τx, τy, τz] (shape (4,) or (4, N)); ``ValueError`` if not finite."""
+        if not (isinstance(wrench, np.ndarray) and wrench.ndim == 2):
+            return self._mix_one(wrench)
         w = np.asarray(wrench, dtype=float)
         if w.shape[0] != 4 or not np.isfinite(w).all():
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w.tolist()}")
         raw = self._inverse @ w
         throttle = np.minimum(np.maximum(raw, 0.0), 1.0)
-        saturated = np.any(throttle != raw, axis=0)
-        return MixResult(throttle, bool(saturated) if saturated.ndim == 0 else saturated)
+        return MixResult(throttle, np.any(throttle != raw, axis=0))
+
+    def _mix_one(self, wrench) -> MixResult:
+        """``mix`` of one vehicle, on Python floats.
+
+        numpy's per-call cost would dominate four numbers; a batch's matrix product sums in
+        another order, so the two are equal up to rounding.
+        """
+        w = wrench.tolist() if isinstance(wrench, np.ndarray) else [float(v) for v in wrench]
+        if len(w) != 4 or not all(map(math.isfinite, w)):
+            raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w}")
+        f, tx, ty, tz = w
+        raw = [a * f + b * tx + c * ty + d * tz for a, b, c, d in self._inverse_rows]
+        throttle = [min(max(v, 0.0), 1.0) for v in raw]
+        return MixResult(np.array(throttle), throttle != raw)
