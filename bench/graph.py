@@ -7,7 +7,9 @@
    EventsExecutor, reliable, with a fourth process subscribing to all three topics as the
    recorder does (raw, nothing written). Per step: the wall time of one round.
 2. The graph: ``slung run thesis_step`` composed, split (the default) and, without the LiDAR
-   chain, isolated; the wall time of 30 s of sim from each summary.
+   chain, isolated; the wall time of 30 s of sim from each summary (the plant's first step to
+   its last, in every layout), and the whole command's time beside it (the processes' start-up,
+   discovery, the bag's close, the report and its figures).
 
 Prints one Markdown table: wall time, real-time factor, per-step cost, and the ratio to the
 floor of the same shape (the ring with recorder for isolated; in-process rounds for composed
@@ -178,14 +180,15 @@ def ring_floor(with_recorder: bool, in_process: bool) -> float:
     return (rounds[-1] - rounds[WARM_UP]) / (len(rounds) - 1 - WARM_UP)
 
 
-def run_graph(layout: str, *extra: str) -> dict:
-    """Run ``slung run thesis_step`` in ``layout``; return its summary."""
+def run_graph(layout: str, *extra: str) -> tuple[dict, float]:
+    """Run ``slung run thesis_step`` in ``layout``; return its summary and the command's time."""
     out = pathlib.Path(tempfile.mkdtemp(prefix=f"bench-{layout}-"))
     cmd = [str(ROOT / "slung"), "run", "thesis_step", f"--{layout}", "--out", str(out), "--force"]
+    started = time.perf_counter()
     subprocess.run(
         [*cmd, *extra], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
-    return json.loads((out / "summary.json").read_text())
+    return json.loads((out / "summary.json").read_text()), time.perf_counter() - started
 
 
 def main() -> int:
@@ -210,16 +213,16 @@ def main() -> int:
         ),
     )
     header = "| `./slung run thesis_step` | wall for 30 s | real-time factor | per step | floor |"
-    print(f"\n{header} ratio |")
-    print("|---|---|---|---|---|---|")
-    for name, summary, floor_name in rows:
+    print(f"\n{header} ratio | whole command |")
+    print("|---|---|---|---|---|---|---|")
+    for name, (summary, command_s), floor_name in rows:
         wall = summary["wall_time_s"]
         per_step = wall / (summary["sim_time_s"] * 1000)
         floor = floors[floor_name]
         print(
             f"| {name} | {wall:.1f} s | {summary['real_time_factor']:.2f} | "
             f"{per_step * 1e6:.0f} µs | {floor * 1e6:.0f} µs ({floor_name}) | "
-            f"{per_step / floor:.1f}× |"
+            f"{per_step / floor:.2f}× | {command_s:.1f} s |"
         )
     return 0
 

@@ -452,15 +452,9 @@ def run_isolated(
     probe = rclpy.create_node("slung_run_probe", context=context)
     probe_executor = SingleThreadedExecutor(context=context)
     probe_executor.add_node(probe)
-    clock = {"t": 0.0}
-    probe.create_subscription(
-        ClockMessage,
-        "/clock",
-        lambda m: clock.__setitem__("t", m.clock.sec + m.clock.nanosec * 1e-9),
-        10,
-    )
+    clock = _ClockWatch()
+    probe.create_subscription(ClockMessage, "/clock", clock.on_clock, 10)
     children = _Children(domain_id)
-    start_wall = time.monotonic()
     with watching_signals() as watch:
         try:
             for name, params in runner_nodes(scenario, bag, configuration, live).items():
@@ -472,22 +466,48 @@ def run_isolated(
             _settle_discovery(probe, probe_executor)  # every endpoint between them
             if not watch:
                 plant = children.start("plant", node_parameters(configuration, "plant"))
-                start_wall = time.monotonic()
                 while plant.poll() is None and not watch:
                     probe_executor.spin_once(timeout_sec=0.1)
                     children.check()
-                    _progress(clock["t"], scenario.duration, time.monotonic() - start_wall)
+                    _progress(clock.t, scenario.duration, clock.stepping_s())
                 children.check()
                 _spin_for(probe_executor, 0.5)  # the last messages reach the recorder
         finally:
-            wall = time.monotonic() - start_wall
+            wall = clock.stepping_s()
             children.close()
             probe_executor.shutdown()
             probe.destroy_node()
             rclpy.try_shutdown(context=context)
     if sys.stderr.isatty():
         sys.stderr.write("\n")
-    return RunOutcome(bag, wall, clock["t"], watch.signum)
+    return RunOutcome(bag, wall, clock.t, watch.signum)
+
+
+class _ClockWatch:
+    """The plant's ``/clock`` as the runner's probe sees it: sim time, and when it stepped.
+
+    The plant publishes ``/clock`` with its first outputs and at its last step, so the wall
+    time between the first and the last message seen is the time it took to step: the same span
+    a run in one process measures (its plant is built before its clock starts), without the
+    plant process's start-up.
+    """
+
+    def __init__(self) -> None:
+        self.t = 0.0
+        self._first: float | None = None
+        self._last: float | None = None
+
+    def on_clock(self, msg: ClockMessage) -> None:
+        self._last = time.monotonic()
+        if self._first is None:
+            self._first = self._last
+        self.t = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def stepping_s(self) -> float:
+        """Wall seconds from the first ``/clock`` to the last (0 before the first)."""
+        if self._first is None:
+            return 0.0
+        return self._last - self._first
 
 
 def _wait_for_nodes(probe, executor, expected: set[str], children: _Children, watch) -> None:
