@@ -4,10 +4,10 @@
 What the plant, controller and mixer nodes compute for one step besides sending and receiving:
 the plant's step with its sensors and the IMU encoded as the node's bytes, the controller's read
 of them, its law and its wrench encoded, the mixer's read, mix and motor command encoded — the
-same core objects and ``FixedLayout`` the nodes use, one process, hot caches. Set beside
-``bench/graph.py``'s isolated run and its ring floor, it says how much of the loop's time the
-nodes' Python is (in a run each step also switches three processes on one core, which costs the
-same code more than it does here).
+same core objects and ``FixedLayout`` the nodes use, one process, hot caches (2000 untimed
+steps first). Set beside ``bench/graph.py``'s isolated run and its ring floor, it says how much
+of the loop's time the nodes' Python is (in a run each step also switches three processes on
+one core, which costs the same code more than it does here).
 
 Usage: python bench/node_work.py [steps]   (from the repository root; `make build` first)
 """
@@ -31,7 +31,7 @@ from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 
 STEPS = int(sys.argv[1]) if len(sys.argv) > 1 else 5000
 SETPOINT = (0.0, 0.0, 1.2)
-WARM_UP = 200  # untimed first steps: caches, the plant's compiled step loaded
+WARM_UP = 2000  # untimed first steps: caches, the plant's compiled step loaded
 
 
 def main() -> int:
