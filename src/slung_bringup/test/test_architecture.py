@@ -92,11 +92,12 @@ def test_a_package_imports_only_the_layers_below_it(package):
 
 
 def test_flight_nodes_build_where_the_simulator_cannot_be_imported():
+    """The vehicle has neither the simulator, the tuner nor numba (the batch kernels' compiler)."""
     code = f"""
 import importlib, sys
 class Blocked:
     def find_spec(self, name, path=None, target=None):
-        if name.split('.')[0] in ('slung_sim', 'slung_tuning'):
+        if name.split('.')[0] in ('slung_sim', 'slung_tuning', 'numba'):
             raise ModuleNotFoundError(f'{{name}} is not installed on the vehicle')
 sys.meta_path.insert(0, Blocked())
 import rclpy
@@ -108,7 +109,7 @@ for module, cls in {FLIGHT_NODES!r}.items():
     print('built', node.get_name())
     node.destroy_node()
 rclpy.try_shutdown(context=context)
-print(sorted(m for m in sys.modules if m.startswith(('slung_sim', 'slung_tuning'))))
+print(sorted(m for m in sys.modules if m.startswith(('slung_sim', 'slung_tuning', 'numba'))))
 """
     result = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120

@@ -360,9 +360,10 @@ def rk4_step(
 ) -> tuple[np.ndarray, Any]:
     """One classical Runge-Kutta step with inputs held over ``dt``; renormalizes the quaternion.
 
-    Returns the new state and the cable tension at the start of the step. One plant runs
+    Returns the new state and the cable tension at the start of the step. One vehicle runs
     ``rk4_rows`` on Python floats (numpy's per-call cost would dominate 17 scalars); a batch
-    (17, N) runs the same function compiled, column by column (``slung_model.compiled``).
+    (17, N) runs the same function compiled, column by column (``slung_model.compiled``, which
+    also has the simulated plant's one-vehicle kernel, ``vehicle_step``).
     """
     if _is_batch(state):
         from . import compiled  # numba is loaded only where a batch is flown

@@ -358,7 +358,7 @@ class SlungPlant:
         batch = bool(self.batch_shape)
         s = self.state if batch else self.state.tolist()
         if batch:
-            from slung_model import compiled  # numba is loaded only where a batch is flown
+            from slung_model import compiled
 
             self.drone_acceleration, tension = compiled.drone_acceleration_columns(
                 self.state, thrust, drone_force, payload_force, self.config.params
