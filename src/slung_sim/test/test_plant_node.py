@@ -140,3 +140,33 @@ def test_inconsistent_initial_offset_is_named(ros):
             context=ros.context,
             parameter_overrides=[Parameter("initial_payload_offset", value=[2.0, 0.0])],
         )
+
+
+class _TimerNode:
+    """What a scheduler asks of its node: timers (never fired here; the test calls back)."""
+
+    def __init__(self):
+        self.destroyed = []
+
+    def create_timer(self, period, callback):
+        return (period, callback)
+
+    def destroy_timer(self, timer):
+        self.destroyed.append(timer)
+
+
+def test_a_gate_tick_queued_before_the_gate_closed_does_not_resend_the_first_outputs():
+    """The first outputs go out once, even if a gate tick comes after the gate closed.
+
+    The EventsExecutor can deliver a tick queued before the timer was destroyed (seen as the
+    t = 0 state, IMU and wrench recorded twice in a bag).
+    """
+    from slung_sim.nodes.scheduling import LockstepScheduler
+
+    node, sent = _TimerNode(), []
+    scheduler = LockstepScheduler(
+        node, 2.0, advance=lambda: None, finished=lambda: False, republish=lambda: sent.append(0)
+    )
+    scheduler._on_gate()
+    scheduler._on_gate()  # the queued tick
+    assert sent == [0] and len(node.destroyed) == 1

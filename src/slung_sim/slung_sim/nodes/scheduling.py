@@ -71,6 +71,8 @@ class LockstepScheduler:
             self._step()
 
     def _on_gate(self) -> None:
+        if self._gate is None:  # a tick queued before the gate was destroyed (EventsExecutor)
+            return
         if self._ready is None or self._ready():
             self._node.destroy_timer(self._gate)
             self._gate = None
