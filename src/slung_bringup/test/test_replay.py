@@ -36,6 +36,13 @@ def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
     assert truth_topics == {"/slung/state"}
 
 
+def test_reading_a_topic_the_bag_does_not_hold_yields_nothing(recorded):
+    """A missing topic must not read as all (rosbags reads every connection when given none)."""
+    assert list(read_bag(recorded, ["/no/such/topic"])) == []
+    states = sum(1 for _ in read_bag(recorded, ["/slung/state"]))
+    assert states == 301  # 100 Hz for 3 s, t = 0 included
+
+
 def test_replay_with_other_parameters_changes_the_estimates(recorded, tmp_path):
     assert (
         slung(

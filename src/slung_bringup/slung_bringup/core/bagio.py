@@ -138,6 +138,8 @@ def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterat
     store = typestore()
     with Reader(pathlib.Path(path)) as reader:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
+        if not connections:  # rosbags reads every connection when given none
+            return
         for connection, timestamp, raw in reader.messages(connections=connections):
             yield BagMessage(
                 connection.topic,
