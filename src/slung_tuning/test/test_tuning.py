@@ -106,10 +106,7 @@ def test_saturation_with_zero_width_is_the_sign_function():
         and saturation(-1e-9, 0.0) == -1.0
         and saturation(0.0, 0.0) == 0.0
     )
-    assert saturation(0.05, 0.1) == 0.5
-    np.testing.assert_array_equal(
-        saturation(np.array([-2.0, 0.05, 3.0]), np.array([1.0, 0.1, 0.0])), [-1.0, 0.5, 1.0]
-    )
+    assert saturation(0.05, 0.1) == 0.5 and saturation(-2.0, 1.0) == -1.0
 
 
 def test_dryden_turbulence_has_the_stationary_sigma_and_correlation_time():

@@ -1,7 +1,8 @@
 """The control core's element-wise functions compiled with numba for a batch, ROS-free.
 
-``fractional.section_step`` (one second-order section) and ``controller.cascade_law`` (one
-vehicle's cascade from its operators' outputs) are the only places that arithmetic is written;
+``fractional.section_step`` (one second-order section), ``controller.cascade_law`` (one
+vehicle's cascade from its operators' outputs) and ``smc.sliding_mode_law`` (one vehicle's
+sliding-mode command) are the only places that arithmetic is written;
 one controller runs them on Python floats, the tuner's batch runs their nopython twins
 (``slung_model.compiled.compile_functions``) over every column, which replaces the ~10 numpy
 calls per section and the ~80 per law step that a batch otherwise pays each sample.
@@ -18,9 +19,9 @@ import numpy as np
 from slung_model import rotations
 from slung_model.compiled import compile_functions, kernel_options
 
-from . import controller, fractional
+from . import controller, fractional, smc
 
-_KERNEL = kernel_options(sys.modules[__name__], fractional, controller, rotations)
+_KERNEL = kernel_options(sys.modules[__name__], fractional, controller, smc, rotations)
 _section_step = compile_functions(fractional, ("section_step",), options=_KERNEL)["section_step"]
 _rotations = compile_functions(rotations, ("euler_from_quaternion",), options=_KERNEL)
 _cascade_law = compile_functions(
@@ -29,6 +30,21 @@ _cascade_law = compile_functions(
     overrides=_rotations,
     options=_KERNEL,
 )["cascade_law"]
+_SMC = compile_functions(
+    smc,
+    (
+        "saturation",
+        "_clip",
+        "position_surface",
+        "attitude_references",
+        "attitude_torques",
+        "sliding_mode_law",
+    ),
+    overrides=_rotations,
+    options=_KERNEL,
+)
+_sliding_mode_law = _SMC["sliding_mode_law"]
+_attitude_torques = _SMC["attitude_torques"]
 
 
 @numba.njit(**_KERNEL)
@@ -114,3 +130,74 @@ def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
         saturated,
         rows[16:19],
     )
+
+
+#: rows of the SMC kernel's output: thrust, torque 3, acceleration 3, attitude error 3,
+#: equivalent 3, switching 3
+_SMC_ROWS = 16
+
+
+@numba.njit(**_KERNEL)
+def _smc_kernel(gains, limits, errors, velocity, quaternion, rates, out, saturated):
+    for c in range(errors.shape[1]):
+        thrust, torque, accel, attitude_error, equivalent, switching, sat = _sliding_mode_law(
+            gains[:, c],
+            limits,
+            (errors[0, c], errors[1, c], errors[2, c]),
+            (velocity[0, c], velocity[1, c], velocity[2, c]),
+            (quaternion[0, c], quaternion[1, c], quaternion[2, c], quaternion[3, c]),
+            (rates[0, c], rates[1, c], rates[2, c]),
+        )
+        out[0, c] = thrust
+        for k in range(3):
+            out[1 + k, c] = torque[k]
+            out[4 + k, c] = accel[k]
+            out[7 + k, c] = attitude_error[k]
+            out[10 + k, c] = equivalent[k]
+            out[13 + k, c] = switching[k]
+        saturated[c] = sat
+
+
+def sliding_mode_law_columns(gains: np.ndarray, limits, errors, velocity, quaternion, rates):
+    """``smc.sliding_mode_law`` of every column of a batch (``gains`` as ``rows_of``)."""
+    n = gains.shape[1]
+    out = np.empty((_SMC_ROWS, n))
+    saturated = np.empty(n, dtype=np.bool_)
+    _smc_kernel(
+        gains,
+        tuple(float(v) for v in limits),
+        rows_of(errors, n),
+        rows_of(velocity, n),
+        rows_of(quaternion, n),
+        rows_of(rates, n),
+        out,
+        saturated,
+    )
+    rows = tuple(out)
+    return rows[0], rows[1:4], rows[4:7], rows[7:10], rows[10:13], rows[13:16], saturated
+
+
+@numba.njit(**_KERNEL)
+def _level_kernel(gains, limits, angles, rates, out):
+    for c in range(angles.shape[1]):
+        torque, _, errors = _attitude_torques(
+            gains[:, c],
+            limits,
+            (0.0, 0.0, 0.0),
+            (angles[0, c], angles[1, c], angles[2, c]),
+            (rates[0, c], rates[1, c], rates[2, c]),
+        )
+        for k in range(3):
+            out[k, c] = torque[k]
+            out[3 + k, c] = errors[k]
+
+
+def attitude_torques_columns(gains: np.ndarray, limits, angles, rates):
+    """``smc.attitude_torques`` to level attitude for every column: (torque, attitude error)."""
+    n = gains.shape[1]
+    out = np.empty((6, n))
+    _level_kernel(
+        gains, tuple(float(v) for v in limits), rows_of(angles, n), rows_of(rates, n), out
+    )
+    rows = tuple(out)
+    return rows[0:3], rows[3:6]

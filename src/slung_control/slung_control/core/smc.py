@@ -36,22 +36,112 @@ import numpy as np
 from slung_model.rotations import euler_from_quaternion
 
 from .fractional import FractionalOperator
-from .law import ControllerConfig, ControllerOutput, any_of, clip
+from .law import ControllerConfig, ControllerOutput
 
 #: The smallest boundary width used in a division; narrower is the sign law.
 _MIN_WIDTH = 1e-12
 
 
-def saturation(s: Any, width: Any) -> Any:
-    """sat(s/φ) = clip(s/φ, −1, 1); φ = 0 gives sign(s)."""
-    if isinstance(s, np.ndarray) or isinstance(width, np.ndarray):
-        return np.clip(s / np.maximum(width, _MIN_WIDTH), -1.0, 1.0)
+def saturation(s: float, width: float) -> float:
+    """sat(s/φ) = clip(s/φ, −1, 1); φ = 0 gives sign(s). On scalars (a batch: compiled)."""
     return max(-1.0, min(1.0, s / max(width, _MIN_WIDTH)))
 
 
-def reaching(surface: Any, gains: Any, width: Any) -> Any:
-    """−ṡ of the reaching law: η s + k sat(s/φ)."""
-    return gains.eta * surface + gains.k * saturation(surface, width)
+def _clip(x: float, low: float, high: float) -> float:
+    return min(max(x, low), high)
+
+
+def position_surface(lam, eta, k, width, error, velocity):
+    """One position axis: (equivalent, switching) parts of the commanded acceleration."""
+    surface = -velocity + lam * error
+    return eta * surface - lam * velocity, k * saturation(surface, width)
+
+
+def attitude_references(gravity, max_tilt, ax, ay, az, yaw):
+    """Roll/pitch references for the horizontal accelerations (yaw reference zero), on scalars.
+
+    Returns (roll_ref, pitch_ref, clipped): tilted towards (a_fwd, a_left), limited to
+    ``max_tilt``.
+    """
+    cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+    forward = cos_yaw * ax + sin_yaw * ay
+    left = -sin_yaw * ax + cos_yaw * ay
+    vertical = _clip(gravity + az, 0.1 * gravity, 3.0 * gravity)
+    pitch_ref = math.atan(forward / vertical)
+    roll_ref = math.atan(-left * math.cos(pitch_ref) / vertical)
+    roll_limited = _clip(roll_ref, -max_tilt, max_tilt)
+    pitch_limited = _clip(pitch_ref, -max_tilt, max_tilt)
+    return roll_limited, pitch_limited, roll_limited != roll_ref or pitch_limited != pitch_ref
+
+
+def attitude_torques(gains, limits, references, angles, rates):
+    """τ of the attitude surfaces (eqs. 6.39-6.41 inverted), clipped, on scalars.
+
+    ``gains`` and ``limits`` as ``sliding_mode_law``'s. Returns (torque, raw torque, errors).
+    """
+    torque_limit, ix, iy, iz = limits[4], limits[5], limits[6], limits[7]
+    wx, wy, wz = rates
+    gyroscopic = ((iz - iy) * wy * wz, (ix - iz) * wz * wx, (iy - ix) * wx * wy)
+    inertia = (ix, iy, iz)
+    width = gains[19]
+    raw = [0.0, 0.0, 0.0]
+    errors = [0.0, 0.0, 0.0]
+    for k in range(3):
+        lam, eta, gain = gains[9 + 3 * k], gains[10 + 3 * k], gains[11 + 3 * k]
+        e = references[k] - angles[k]
+        e_dot = -rates[k]
+        surface = e_dot + lam * e
+        accel = lam * e_dot + (eta * surface + gain * saturation(surface, width))
+        raw[k] = inertia[k] * accel + gyroscopic[k]
+        errors[k] = e
+    torque = (
+        _clip(raw[0], -torque_limit, torque_limit),
+        _clip(raw[1], -torque_limit, torque_limit),
+        _clip(raw[2], -torque_limit, torque_limit),
+    )
+    return torque, (raw[0], raw[1], raw[2]), (errors[0], errors[1], errors[2])
+
+
+def sliding_mode_law(gains, limits, errors, velocity, quaternion, rates):
+    """One vehicle's sliding-mode command (module docstring), on scalars.
+
+    ``gains``: λ, η, k of x, y, z, roll, pitch, yaw (18), then the position and attitude
+    boundary widths (``SlidingModeController.gains``); ``limits``: g, max tilt, M+m, thrust
+    limit, |τ| limit, Ix, Iy, Iz. Returns (thrust, torque, acceleration, attitude error,
+    equivalent, switching, saturated). The controller runs it on Python floats; a batch runs
+    it compiled, column by column.
+    """
+    gravity, max_tilt, mass, thrust_max = limits[0], limits[1], limits[2], limits[3]
+    eq_x, sw_x = position_surface(gains[0], gains[1], gains[2], gains[18], errors[0], velocity[0])
+    eq_y, sw_y = position_surface(gains[3], gains[4], gains[5], gains[18], errors[1], velocity[1])
+    eq_z, sw_z = position_surface(gains[6], gains[7], gains[8], gains[18], errors[2], velocity[2])
+    ax, ay, az = eq_x + sw_x, eq_y + sw_y, eq_z + sw_z
+    roll, pitch, yaw = euler_from_quaternion(
+        quaternion[0], quaternion[1], quaternion[2], quaternion[3]
+    )
+    roll_ref, pitch_ref, tilt_clipped = attitude_references(gravity, max_tilt, ax, ay, az, yaw)
+    tilt = _clip(math.cos(roll) * math.cos(pitch), 0.5, 1.0)
+    raw_thrust = mass * (gravity + az) / tilt
+    thrust = _clip(raw_thrust, 0.0, thrust_max)
+    torque, raw_torque, attitude_error = attitude_torques(
+        gains, limits, (roll_ref, pitch_ref, 0.0 * roll_ref), (roll, pitch, yaw), rates
+    )
+    saturated = (
+        thrust != raw_thrust
+        or tilt_clipped
+        or torque[0] != raw_torque[0]
+        or torque[1] != raw_torque[1]
+        or torque[2] != raw_torque[2]
+    )
+    return (
+        thrust,
+        torque,
+        (ax, ay, az),
+        attitude_error,
+        (eq_x, eq_y, eq_z),
+        (sw_x, sw_y, sw_z),
+        saturated,
+    )
 
 
 class SlidingModeController:
@@ -62,8 +152,19 @@ class SlidingModeController:
         if config.mode != "smc":
             raise ValueError("SlidingModeController needs mode 'smc'")
         self.config = config
+        c, g = config, config.gains
         self.velocity = [FractionalOperator(1.0, config.operator) for _ in range(3)]  # filtered s
         self._primed = False
+        axes = (g.x, g.y, g.z, g.roll, g.pitch, g.yaw)
+        #: ``sliding_mode_law``'s gains (floats, or arrays of the batch's particles) and limits
+        self.gains = tuple(v for a in axes for v in (a.lam, a.eta, a.k)) + (
+            g.position_boundary,
+            g.attitude_boundary,
+        )
+        self.limits = (c.gravity, c.max_tilt, c.total_mass, c.thrust_max, c.torque_limit) + tuple(
+            c.inertia
+        )
+        self._gain_rows: np.ndarray | None = None  # ``gains`` as (20, N) rows, for a batch
 
     def reset(self, like: Any = 0.0) -> None:
         """Zero every filter; the derivatives are primed on the next step."""
@@ -71,31 +172,38 @@ class SlidingModeController:
             op.reset(like)
         self._primed = False
 
+    def _rows(self, n: int) -> np.ndarray:
+        from .compiled import rows_of
+
+        if self._gain_rows is None or self._gain_rows.shape[1] != n:
+            self._gain_rows = rows_of(self.gains, n)
+        return self._gain_rows
+
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period (same signature and output as ``CascadeController.step``)."""
-        c, g = self.config, self.config.gains
         if not self._primed:  # the position is taken as constant before the first sample
             for op, p in zip(self.velocity, position):
                 op.prime(p)
             self._primed = True
         errors = tuple(s - p for s, p in zip(setpoint, position))
-        velocity = [op.step(p) for op, p in zip(self.velocity, position)]
-        equivalent, switching = [], []
-        for axis_gains, e, v in zip((g.x, g.y, g.z), errors, velocity):
-            surface = -v + axis_gains.lam * e
-            equivalent.append(axis_gains.eta * surface - axis_gains.lam * v)
-            switching.append(axis_gains.k * saturation(surface, g.position_boundary))
-        accel = [a + b for a, b in zip(equivalent, switching)]
-        roll, pitch, yaw = euler_from_quaternion(*quaternion)
-        references, tilt_clipped = self._attitude_references(accel, yaw)
-        thrust, thrust_clipped = self._thrust(accel[2], roll, pitch)
-        torque, raw_torque, att_errors = self._attitude_torque(
-            references, (roll, pitch, yaw), body_rates
-        )
-        m = c.total_mass
-        saturated = any_of(
-            [thrust_clipped, tilt_clipped] + [t != r for t, r in zip(torque, raw_torque)]
-        )
+        velocity = tuple(op.step(p) for op, p in zip(self.velocity, position))
+        if isinstance(velocity[0], np.ndarray):  # a batch: the law compiled over its columns
+            from .compiled import sliding_mode_law_columns
+
+            law = sliding_mode_law_columns(
+                self._rows(velocity[0].shape[0]),
+                self.limits,
+                errors,
+                velocity,
+                quaternion,
+                body_rates,
+            )
+        else:
+            law = sliding_mode_law(
+                self.gains, self.limits, errors, velocity, quaternion, body_rates
+            )
+        thrust, torque, accel, att_errors, equivalent, switching, saturated = law
+        m = self.config.total_mass
         zero = 0.0 * thrust
         return ControllerOutput(
             thrust,
@@ -110,63 +218,19 @@ class SlidingModeController:
             False * saturated,
         )
 
-    def _attitude_references(self, accel, yaw):
-        """Roll/pitch references for the horizontal accelerations (yaw reference zero)."""
-        c = self.config
-        cos_yaw, sin_yaw = (
-            (np.cos(yaw), np.sin(yaw))
-            if isinstance(yaw, np.ndarray)
-            else (math.cos(yaw), math.sin(yaw))
-        )
-        forward = cos_yaw * accel[0] + sin_yaw * accel[1]
-        left = -sin_yaw * accel[0] + cos_yaw * accel[1]
-        vertical = clip(c.gravity + accel[2], 0.1 * c.gravity, 3.0 * c.gravity)
-        atan = (
-            np.arctan
-            if isinstance(forward, np.ndarray) or isinstance(vertical, np.ndarray)
-            else math.atan
-        )
-        pitch_ref = atan(forward / vertical)
-        roll_ref = atan(
-            -left
-            * (np.cos(pitch_ref) if isinstance(pitch_ref, np.ndarray) else math.cos(pitch_ref))
-            / vertical
-        )
-        limited = tuple(clip(r, -c.max_tilt, c.max_tilt) for r in (roll_ref, pitch_ref))
-        clipped = any_of([limited[0] != roll_ref, limited[1] != pitch_ref])
-        return (limited[0], limited[1], 0.0 * roll_ref), clipped
-
-    def _thrust(self, accel_z, roll, pitch):
-        c = self.config
-        cos = np.cos if isinstance(roll, np.ndarray) else math.cos
-        tilt = clip(cos(roll) * cos(pitch), 0.5, 1.0)
-        raw = c.total_mass * (c.gravity + accel_z) / tilt
-        thrust = clip(raw, 0.0, c.thrust_max)
-        return thrust, thrust != raw
-
-    def _attitude_torque(self, references, angles, body_rates):
-        """Torques of the attitude surfaces (eqs. 6.39-6.41 inverted), clipped; and the errors."""
-        c, g = self.config, self.config.gains
-        ix, iy, iz = c.inertia
-        wx, wy, wz = body_rates
-        gyroscopic = ((iz - iy) * wy * wz, (ix - iz) * wz * wx, (iy - ix) * wx * wy)
-        raw, errors = [], []
-        for k, (axis_gains, ref, angle, rate) in enumerate(
-            zip((g.roll, g.pitch, g.yaw), references, angles, body_rates)
-        ):
-            e = ref - angle
-            e_dot = -rate
-            surface = e_dot + axis_gains.lam * e
-            accel = axis_gains.lam * e_dot + reaching(surface, axis_gains, g.attitude_boundary)
-            raw.append(c.inertia[k] * accel + gyroscopic[k])
-            errors.append(e)
-        torque = tuple(clip(t, -c.torque_limit, c.torque_limit) for t in raw)
-        return torque, tuple(raw), tuple(errors)
-
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude (references zero) and hover thrust; the position filters are kept."""
         c = self.config
         angles = euler_from_quaternion(*quaternion)
         zero = 0.0 * angles[0]
-        torque, _, att_errors = self._attitude_torque((zero, zero, zero), angles, body_rates)
+        if isinstance(zero, np.ndarray):
+            from .compiled import attitude_torques_columns
+
+            torque, att_errors = attitude_torques_columns(
+                self._rows(zero.shape[0]), self.limits, angles, body_rates
+            )
+        else:
+            torque, _, att_errors = attitude_torques(
+                self.gains, self.limits, (zero, zero, zero), angles, body_rates
+            )
         return ControllerOutput.level_hover(c.hover_thrust, torque, att_errors, zero)
