@@ -12,17 +12,34 @@ import math
 import numpy as np
 
 
+def quaternion_product(aw, ax, ay, az, bw, bx, by, bz):
+    """Hamilton product a ⊗ b of (w, x, y, z) quaternions, on scalars or rows (compiles too)."""
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
 def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product a ⊗ b of (w, x, y, z) quaternions."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
-    return np.array(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ]
+    return np.array(quaternion_product(aw, ax, ay, az, bw, bx, by, bz))
+
+
+def vector_into_body(w, x, y, z, vx, vy, vz):
+    """Rᵀ v for the rotation (body → world) of a unit quaternion, on scalars or rows."""
+    # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
+    ux, uy, uz = -x, -y, -z
+    cx = uy * vz - uz * vy + w * vx
+    cy = uz * vx - ux * vz + w * vy
+    cz = ux * vy - uy * vx + w * vz
+    return (
+        vx + 2.0 * (uy * cz - uz * cy),
+        vy + 2.0 * (uz * cx - ux * cz),
+        vz + 2.0 * (ux * cy - uy * cx),
     )
 
 
@@ -30,18 +47,7 @@ def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
     """Return Rᵀ v for the rotation (body → world) of a unit quaternion; one or batches."""
     w, x, y, z = quat.tolist() if quat.ndim == 1 else quat
     vx, vy, vz = vector.tolist() if vector.ndim == 1 else vector
-    # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
-    ux, uy, uz = -x, -y, -z
-    cx = uy * vz - uz * vy + w * vx
-    cy = uz * vx - ux * vz + w * vy
-    cz = ux * vy - uy * vx + w * vz
-    return np.array(
-        [
-            vx + 2.0 * (uy * cz - uz * cy),
-            vy + 2.0 * (uz * cx - ux * cz),
-            vz + 2.0 * (ux * cy - uy * cx),
-        ]
-    )
+    return np.array(vector_into_body(w, x, y, z, vx, vy, vz))
 
 
 def rotation_matrix(quat: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from slung_model.rotations import quaternion_multiply, rotate_into_body
+from slung_model.rotations import quaternion_product, vector_into_body
 
 
 def sensor_generators(seed: int, count: int) -> list[np.random.Generator]:
@@ -25,22 +25,45 @@ def sensor_generators(seed: int, count: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(count)]
 
 
-def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
-    """Quat ⊗ exp(δθ/2): a small body-frame rotation error δθ [rad] applied to ``quat``.
+def perturbed(qw, qx, qy, qz, nx, ny, nz, sqrt):
+    """(qw, qx, qy, qz) ⊗ exp(δθ/2), normalized: a small body-frame rotation error δθ [rad].
 
-    ``quat`` is (4,) or a batch (4, N); the one rotation error applies to every column.
+    The quaternion on scalars or rows (a batch; ``sqrt`` math's or numpy's), the rotation error
+    on scalars (one draw for every column). Compiles with numba (``slung_sim.core.compiled``).
     """
-    nx, ny, nz = (float(v) for v in rotation_noise)
     angle = math.sqrt(nx * nx + ny * ny + nz * nz)
     if angle < 1e-12:
-        return np.array(quat, dtype=float)
+        return qw, qx, qy, qz
     k = math.sin(angle / 2.0) / angle
-    out = quaternion_multiply(
-        np.asarray(quat, dtype=float), (math.cos(angle / 2.0), k * nx, k * ny, k * nz)
+    w, x, y, z = quaternion_product(qw, qx, qy, qz, math.cos(angle / 2.0), k * nx, k * ny, k * nz)
+    norm = sqrt(w * w + x * x + y * y + z * z)
+    return w / norm, x / norm, y / norm, z / norm
+
+
+def perturb_quaternion(quat: np.ndarray, rotation_noise: np.ndarray) -> np.ndarray:
+    """Quat ⊗ exp(δθ/2) (``perturbed``) of ``quat`` (4,) or a batch (4, N); one error for all."""
+    nx, ny, nz = (float(v) for v in rotation_noise)
+    if np.ndim(quat) == 1:
+        return np.array(perturbed(*np.asarray(quat, dtype=float).tolist(), nx, ny, nz, math.sqrt))
+    return np.array(perturbed(*np.asarray(quat, dtype=float), nx, ny, nz, np.sqrt))
+
+
+def imu_reading(qw, qx, qy, qz, wx, wy, wz, ax, ay, az, noise, gravity, scales):
+    """One vehicle's IMU reading on scalars: orientation (4), rates (3), specific force (3).
+
+    Accelerometer: Rᵀ (a − g), g = (0, 0, −g); ``noise`` the nine standard normal draws of the
+    sample, ``scales`` the orientation, gyro and accelerometer σ. Compiles with numba too.
+    """
+    so, sg, sa = scales
+    fx, fy, fz = vector_into_body(qw, qx, qy, qz, ax, ay, az + gravity)
+    return perturbed(qw, qx, qy, qz, so * noise[0], so * noise[1], so * noise[2], math.sqrt) + (
+        wx + sg * noise[3],
+        wy + sg * noise[4],
+        wz + sg * noise[5],
+        fx + sa * noise[6],
+        fy + sa * noise[7],
+        fz + sa * noise[8],
     )
-    if out.ndim == 1:
-        return out / math.sqrt(float(out @ out))
-    return out / np.sqrt(np.sum(out * out, axis=0))
 
 
 def _as_column(noise: np.ndarray, like: np.ndarray) -> np.ndarray:
@@ -165,14 +188,21 @@ class Imu:
     ) -> ImuSample:
         """Return the noisy reading at ``time_ns``; accelerometer: Rᵀ (a − g), g = (0, 0, −g)."""
         noise = self._draw()
-        omega = np.asarray(angular_velocity, dtype=float)
-        a = np.asarray(acceleration_world, dtype=float) + _as_column(
-            np.array([0.0, 0.0, self.gravity]), omega
-        )
-        specific_force = rotate_into_body(orientation, a)
-        return ImuSample(
-            time_ns,
-            perturb_quaternion(orientation, self.orientation_noise * noise[0:3]),
-            omega + self.gyro_noise * _as_column(noise[3:6], omega),
-            specific_force + self.accel_noise * _as_column(noise[6:9], omega),
-        )
+        scales = (self.orientation_noise, self.gyro_noise, self.accel_noise)
+        if np.ndim(angular_velocity) == 1:  # one vehicle: on Python floats
+            values = imu_reading(
+                *np.asarray(orientation, dtype=float).tolist(),
+                *np.asarray(angular_velocity, dtype=float).tolist(),
+                *np.asarray(acceleration_world, dtype=float).tolist(),
+                noise.tolist(),
+                self.gravity,
+                scales,
+            )
+            rows = np.array(values)
+        else:  # a batch: the same function compiled over its columns
+            from .compiled import imu_columns
+
+            rows = imu_columns(
+                orientation, angular_velocity, acceleration_world, noise, self.gravity, scales
+            )
+        return ImuSample(time_ns, rows[0:4], rows[4:7], rows[7:10])
