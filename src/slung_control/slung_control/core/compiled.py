@@ -68,6 +68,15 @@ def cascade_columns(
     return y, pending
 
 
+@numba.njit(**_KERNEL)
+def _store(out, c, thrust, vectors):
+    """Column ``c`` of a law kernel's output: the thrust, then each 3-vector's rows in turn."""
+    out[0, c] = thrust
+    for j in range(len(vectors)):
+        for k in range(3):
+            out[1 + 3 * j + k, c] = vectors[j][k]
+
+
 #: rows of the law kernel's output: thrust, torque 3, force 3, p 3, i 3, d 3, attitude error 3
 _ROWS = 19
 
@@ -78,14 +87,8 @@ def _law_kernel(gains, limits, errors, outputs, quaternion, out, frozen, saturat
         thrust, torque, force, p, i, d, freeze, sat, attitude_error = _cascade_law(
             gains[:, c], limits, errors[:, c], outputs[:, c], quaternion[:, c]
         )
-        out[0, c] = thrust
+        _store(out, c, thrust, (torque, force, p, i, d, attitude_error))
         for k in range(3):
-            out[1 + k, c] = torque[k]
-            out[4 + k, c] = force[k]
-            out[7 + k, c] = p[k]
-            out[10 + k, c] = i[k]
-            out[13 + k, c] = d[k]
-            out[16 + k, c] = attitude_error[k]
             frozen[k, c] = freeze[k]
         saturated[c] = sat
 
@@ -148,13 +151,7 @@ def _smc_kernel(gains, limits, errors, velocity, quaternion, rates, out, saturat
             (quaternion[0, c], quaternion[1, c], quaternion[2, c], quaternion[3, c]),
             (rates[0, c], rates[1, c], rates[2, c]),
         )
-        out[0, c] = thrust
-        for k in range(3):
-            out[1 + k, c] = torque[k]
-            out[4 + k, c] = accel[k]
-            out[7 + k, c] = attitude_error[k]
-            out[10 + k, c] = equivalent[k]
-            out[13 + k, c] = switching[k]
+        _store(out, c, thrust, (torque, accel, attitude_error, equivalent, switching))
         saturated[c] = sat
 
 
