@@ -50,3 +50,13 @@ class QDroneActuation:
     def hover_throttle(self, total_mass: float, gravity: float = default("gravity")) -> float:
         """Equal throttle on all motors whose thrust carries ``total_mass``: (M+m) g / (4 Kf)."""
         return total_mass * gravity / (4.0 * self.kf)
+
+
+def rows_times(rows: list[list[float]], values: list[float]) -> list[float]:
+    """Return a 4 × 4 matrix (nested lists) times four floats, on Python floats.
+
+    The plant's ``M u`` and the mixer's ``M⁻¹ w`` for one vehicle: numpy's per-call cost would
+    dominate four numbers. Each sum in the matrix product's order of terms.
+    """
+    a, b, c, d = values
+    return [r[0] * a + r[1] * b + r[2] * c + r[3] * d for r in rows]

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from slung_model.actuation import QDroneActuation
+from slung_model.actuation import QDroneActuation, rows_times
 
 
 @dataclass
@@ -51,7 +51,6 @@ class Mixer:
         w = wrench.tolist() if isinstance(wrench, np.ndarray) else [float(v) for v in wrench]
         if len(w) != 4 or not all(map(math.isfinite, w)):
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w}")
-        f, tx, ty, tz = w
-        raw = [a * f + b * tx + c * ty + d * tz for a, b, c, d in self._inverse_rows]
+        raw = rows_times(self._inverse_rows, w)
         throttle = [min(max(v, 0.0), 1.0) for v in raw]
         return MixResult(np.array(throttle), throttle != raw)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from slung_model import dynamics
-from slung_model.actuation import QDroneActuation
+from slung_model.actuation import QDroneActuation, rows_times
 from slung_model.dynamics import SlungParams
 
 from . import cable
@@ -326,9 +326,7 @@ class SlungPlant:
         if len(u) != 4 or not math.isfinite(sum(u) + sum(drone_f) + sum(payload_f)):
             raise ValueError("non-finite throttle or external force rejected by the plant")
         u = [min(max(v, 0.0), 1.0) for v in u]
-        thrust, tx, ty, tz = (
-            r[0] * u[0] + r[1] * u[1] + r[2] * u[2] + r[3] * u[3] for r in self._mix_rows
-        )
+        thrust, tx, ty, tz = rows_times(self._mix_rows, u)
         return thrust, (tx, ty, tz), drone_f, payload_f, np.array(u)
 
     def _invalid_columns(self, state: np.ndarray) -> np.ndarray:
