@@ -34,7 +34,7 @@ _SMC = compile_functions(
     smc,
     (
         "saturation",
-        "_clip",
+        "clip",
         "position_surface",
         "attitude_references",
         "attitude_torques",

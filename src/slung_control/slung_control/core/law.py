@@ -135,10 +135,13 @@ class ControllerOutput:
 
 
 def clip(x, low, high):
-    """``x`` limited to [low, high]; floats or arrays."""
-    if isinstance(x, np.ndarray):
-        return np.minimum(np.maximum(x, low), high)
-    return min(max(x, low), high)
+    """``x`` limited to [low, high]; floats or arrays.
+
+    Compiles with numba too (``compiled``: the SMC law), which resolves the float branch.
+    """
+    if isinstance(x, float):
+        return min(max(x, low), high)
+    return np.minimum(np.maximum(x, low), high)
 
 
 def any_of(flags: list) -> Any:

@@ -36,7 +36,7 @@ import numpy as np
 from slung_model.rotations import euler_from_quaternion
 
 from .fractional import FractionalOperator
-from .law import ControllerConfig, ControllerOutput
+from .law import ControllerConfig, ControllerOutput, clip
 
 #: The smallest boundary width used in a division; narrower is the sign law.
 _MIN_WIDTH = 1e-12
@@ -45,10 +45,6 @@ _MIN_WIDTH = 1e-12
 def saturation(s: float, width: float) -> float:
     """sat(s/φ) = clip(s/φ, −1, 1); φ = 0 gives sign(s). On scalars (a batch: compiled)."""
     return max(-1.0, min(1.0, s / max(width, _MIN_WIDTH)))
-
-
-def _clip(x: float, low: float, high: float) -> float:
-    return min(max(x, low), high)
 
 
 def position_surface(lam, eta, k, width, error, velocity):
@@ -66,11 +62,11 @@ def attitude_references(gravity, max_tilt, ax, ay, az, yaw):
     cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
     forward = cos_yaw * ax + sin_yaw * ay
     left = -sin_yaw * ax + cos_yaw * ay
-    vertical = _clip(gravity + az, 0.1 * gravity, 3.0 * gravity)
+    vertical = clip(gravity + az, 0.1 * gravity, 3.0 * gravity)
     pitch_ref = math.atan(forward / vertical)
     roll_ref = math.atan(-left * math.cos(pitch_ref) / vertical)
-    roll_limited = _clip(roll_ref, -max_tilt, max_tilt)
-    pitch_limited = _clip(pitch_ref, -max_tilt, max_tilt)
+    roll_limited = clip(roll_ref, -max_tilt, max_tilt)
+    pitch_limited = clip(pitch_ref, -max_tilt, max_tilt)
     return roll_limited, pitch_limited, roll_limited != roll_ref or pitch_limited != pitch_ref
 
 
@@ -95,9 +91,9 @@ def attitude_torques(gains, limits, references, angles, rates):
         raw[k] = inertia[k] * accel + gyroscopic[k]
         errors[k] = e
     torque = (
-        _clip(raw[0], -torque_limit, torque_limit),
-        _clip(raw[1], -torque_limit, torque_limit),
-        _clip(raw[2], -torque_limit, torque_limit),
+        clip(raw[0], -torque_limit, torque_limit),
+        clip(raw[1], -torque_limit, torque_limit),
+        clip(raw[2], -torque_limit, torque_limit),
     )
     return torque, (raw[0], raw[1], raw[2]), (errors[0], errors[1], errors[2])
 
@@ -120,9 +116,9 @@ def sliding_mode_law(gains, limits, errors, velocity, quaternion, rates):
         quaternion[0], quaternion[1], quaternion[2], quaternion[3]
     )
     roll_ref, pitch_ref, tilt_clipped = attitude_references(gravity, max_tilt, ax, ay, az, yaw)
-    tilt = _clip(math.cos(roll) * math.cos(pitch), 0.5, 1.0)
+    tilt = clip(math.cos(roll) * math.cos(pitch), 0.5, 1.0)
     raw_thrust = mass * (gravity + az) / tilt
-    thrust = _clip(raw_thrust, 0.0, thrust_max)
+    thrust = clip(raw_thrust, 0.0, thrust_max)
     torque, raw_torque, attitude_error = attitude_torques(
         gains, limits, (roll_ref, pitch_ref, 0.0 * roll_ref), (roll, pitch, yaw), rates
     )
