@@ -108,6 +108,8 @@ _DYNAMICS = compile_functions(
     dynamics,
     (
         "body_z_axis",
+        "cable_height",
+        "cable_swing",
         "translational_acceleration",
         "drone_driven_acceleration",
         "attitude_derivative",
@@ -119,6 +121,7 @@ _DYNAMICS = compile_functions(
 )
 _rk4_rows = _DYNAMICS["rk4_rows"]
 _drone_driven_acceleration = _DYNAMICS["drone_driven_acceleration"]
+cable_height, cable_swing = _DYNAMICS["cable_height"], _DYNAMICS["cable_swing"]
 
 #: ``SlungParams`` as numba sees it: a named tuple with the same field names.
 ParamsTuple = namedtuple("ParamsTuple", [f.name for f in fields(dynamics.SlungParams)])
@@ -209,7 +212,9 @@ def _columns(values: Any, rows: int, n: int, shared: bool = False) -> np.ndarray
     ):
         return values
     values = np.asarray(values, dtype=float).reshape(rows, -1)
-    shape = values.shape if shared and values.shape[1] == 1 else (rows, n)
+    if shared and values.shape[1] == 1:
+        return np.ascontiguousarray(values)
+    shape = (rows, n)
     return np.ascontiguousarray(np.broadcast_to(values, shape))
 
 

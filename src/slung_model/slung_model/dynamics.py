@@ -402,11 +402,24 @@ def rk4_combined(x0, dt, k1, k2, k3, k4):
     return [x + sixth * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(x0, k1, k2, k3, k4)]
 
 
+def cable_height(dx, dy, length, sqrt):
+    """H = zd - zp = sqrt(L² - Δx² - Δy²) [m] of a taut cable (thesis eq. 3.20).
+
+    ``dx``, ``dy``: the payload's offset from the drone (floats or arrays, with the matching
+    ``sqrt``); compiles with numba.
+    """
+    return sqrt(length * length - dx * dx - dy * dy)
+
+
+def cable_swing(dx, dy, height, sqrt, atan2):
+    """Angle of a taut cable from the downward vertical [rad], from its offsets and H."""
+    return atan2(sqrt(dx * dx + dy * dy), height)
+
+
 def payload_height_below_drone(state: np.ndarray, params: SlungParams):
-    """H = zd - zp = sqrt(L² - Δx² - Δy²) [m] (thesis eq. 3.20)."""
+    """H = zd - zp = sqrt(L² - Δx² - Δy²) [m] (thesis eq. 3.20) of a state."""
     s = _rows(state)
-    dx, dy = s[3] - s[0], s[4] - s[1]
-    return _sqrt_for(state)(params.cable_length**2 - dx * dx - dy * dy)
+    return cable_height(s[3] - s[0], s[4] - s[1], params.cable_length, _sqrt_for(state))
 
 
 def payload_position(state: np.ndarray, params: SlungParams) -> np.ndarray:
@@ -426,7 +439,7 @@ def swing_angle(state: np.ndarray, params: SlungParams):
     """Angle between the cable and the world -z axis [rad] (0 when hanging straight down)."""
     h = payload_height_below_drone(state, params)
     dx, dy = state[3] - state[0], state[4] - state[1]
-    return np.arctan2(np.sqrt(dx * dx + dy * dy), h)
+    return cable_swing(dx, dy, h, np.sqrt, np.arctan2)
 
 
 def mechanical_energy(state: np.ndarray, params: SlungParams):

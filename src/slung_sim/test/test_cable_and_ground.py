@@ -149,7 +149,8 @@ def test_a_drone_starting_on_the_ground_is_refused():
         SlungPlant(PlantConfig(), dynamics.initial_state((0.0, 0.0, 0.0)))
 
 
-def test_a_batch_equals_single_plants_through_slack_jerk_and_ground():
+@pytest.mark.parametrize("hold_failed", [False, True])  # True: the compiled taut batch step
+def test_a_batch_equals_single_plants_through_slack_jerk_and_ground(hold_failed):
     params = SlungParams()
     starts = [
         ((0.0, 0.0, 0.5), (0.3, 0.0)),
@@ -164,6 +165,7 @@ def test_a_batch_equals_single_plants_through_slack_jerk_and_ground():
     batch = SlungPlant(
         PlantConfig(params),
         np.stack([dynamics.initial_state(d, payload_offset=o) for d, o in starts], axis=1),
+        hold_failed=hold_failed,
     )
     saw_slack = set()
     for _ in range(1500):
@@ -176,3 +178,4 @@ def test_a_batch_equals_single_plants_through_slack_jerk_and_ground():
             assert batch.payload_position[:, i] == pytest.approx(plant.payload_position, abs=1e-12)
             assert bool(batch.slack[i]) == bool(plant.slack)
     assert saw_slack == {0, 2}
+    assert not np.any(batch.failed)

@@ -229,7 +229,8 @@ def test_zero_thrust_free_fall_keeps_the_cable_taut_only_through_the_swing():
     assert not plant.slack
 
 
-def test_a_batch_steps_exactly_like_single_plants():
+@pytest.mark.parametrize("hold_failed", [False, True])  # True: the compiled taut batch step
+def test_a_batch_steps_exactly_like_single_plants(hold_failed):
     rng = np.random.default_rng(4)
     n = 6
     states = [
@@ -241,7 +242,7 @@ def test_a_batch_steps_exactly_like_single_plants():
         for _ in range(n)
     ]
     throttles = rng.uniform(0.55, 0.68, (4, n))
-    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1))
+    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=hold_failed)
     singles = [SlungPlant(PlantConfig(), s) for s in states]
     for _ in range(300):
         batch.step(throttles)
@@ -250,6 +251,7 @@ def test_a_batch_steps_exactly_like_single_plants():
     for i, plant in enumerate(singles):
         assert np.allclose(batch.state[:, i], plant.state, rtol=0, atol=1e-12)
         assert batch.tension[i] == pytest.approx(plant.tension, abs=1e-12)
+        assert batch.drone_acceleration[:, i] == pytest.approx(plant.drone_acceleration, abs=1e-9)
 
 
 @pytest.mark.parametrize("substeps", [1, 3])

@@ -31,8 +31,43 @@ class StepTargets:
     band: float = 0.02
 
 
+def axis_outside(t, value, step_time, target, half_width):
+    """Say whether one axis of the payload is outside its ±band after its step at time ``t``."""
+    return t >= step_time and abs(value - target) > half_width
+
+
+def sample_update(t, position, angles, swing, targets, last_outside, attitude_sse, max_swing):
+    """Account for one sample of eq. 6.46 on floats; returns the accumulators after it.
+
+    ``position``: the payload (3 floats); ``angles``: the drone's roll, pitch, yaw; ``targets``:
+    per axis (step time, target, half width of the band); ``last_outside``: per axis the time of
+    the last sample outside the band. Returns (last_outside, outside now, attitude SSE, max
+    swing), each per axis but the swing. Compiles with numba (``slung_tuning.compiled``).
+    """
+    outside = (
+        axis_outside(t, position[0], targets[0][0], targets[0][1], targets[0][2]),
+        axis_outside(t, position[1], targets[1][0], targets[1][1], targets[1][2]),
+        axis_outside(t, position[2], targets[2][0], targets[2][1], targets[2][2]),
+    )
+    last = (
+        t if outside[0] else last_outside[0],
+        t if outside[1] else last_outside[1],
+        t if outside[2] else last_outside[2],
+    )
+    sse = (
+        attitude_sse[0] + angles[0] * angles[0],
+        attitude_sse[1] + angles[1] * angles[1],
+        attitude_sse[2] + angles[2] * angles[2],
+    )
+    peak = max_swing if max_swing >= swing else swing  # NaN propagates as with np.maximum
+    return last, outside, sse, peak
+
+
 class StepObjective:
-    """Observer of a ``ClosedLoop`` that accumulates eq. 6.46 step by step."""
+    """Observer of a ``ClosedLoop`` that accumulates eq. 6.46 step by step.
+
+    One vehicle runs ``sample_update`` on floats; a batch runs it compiled over its columns.
+    """
 
     def __init__(self, targets: StepTargets, duration: float):
         self.targets = targets
@@ -43,35 +78,44 @@ class StepObjective:
         self.half_width = targets.band * np.abs(self.target - self.initial)
         if np.any(self.half_width <= 0.0):
             raise ValueError("every axis of the objective needs a non-zero step")
-        self.last_outside: np.ndarray | None = (
-            None  # (3,) or (3, N): time of the last sample outside
+        #: per axis (step time, target, band half width), as ``sample_update`` takes them
+        self.axis_targets = tuple(
+            (float(a), float(b), float(c))
+            for a, b, c in zip(self.step_time, self.target, self.half_width)
         )
+        self.last_outside: np.ndarray | None = None  # (3,[N]): time of the last sample outside
         self.outside_now: np.ndarray | None = None
         self.attitude_sse: np.ndarray | None = None
         self.max_swing = None
         self.dt = None
-        self._step_time = self._target = self._half_width = None  # shaped like a state column
 
     def observe(self, loop, command, throttle) -> None:
         """Account for the state at this step."""
         p = loop.sim.plant
-        t = p.time
-        position = np.asarray(p.payload_position)
         if self.last_outside is None:
-            shape = (3, 1) if position.ndim == 2 else (3,)
-            self._step_time, self._target, self._half_width = (
-                v.reshape(shape) for v in (self.step_time, self.target, self.half_width)
-            )
-            self.last_outside = np.full(position.shape, -np.inf)
-            self.attitude_sse = np.zeros(position.shape)
-            self.max_swing = np.zeros(position.shape[1:])
+            shape = (3,) + p.batch_shape
+            self.last_outside = np.full(shape, -np.inf)
+            self.outside_now = np.zeros(shape, dtype=bool)
+            self.attitude_sse = np.zeros(shape)
+            self.max_swing = np.zeros(p.batch_shape)
             self.dt = p.config.dt
-        outside = (t >= self._step_time) & (np.abs(position - self._target) > self._half_width)
-        self.last_outside = np.where(outside, t, self.last_outside)
-        self.outside_now = outside
-        angles = np.asarray(euler_from_quaternion(*p.quaternion))
-        self.attitude_sse = self.attitude_sse + angles * angles
-        self.max_swing = np.maximum(self.max_swing, p.swing_angle)
+        if p.batch_shape:
+            from .compiled import observe_columns
+
+            observe_columns(self, p)
+            return
+        last, outside, sse, peak = sample_update(
+            p.time,
+            p.payload_position.tolist(),
+            euler_from_quaternion(*p.quaternion.tolist()),
+            float(p.swing_angle),
+            self.axis_targets,
+            self.last_outside.tolist(),
+            self.attitude_sse.tolist(),
+            float(self.max_swing),
+        )
+        self.last_outside[:], self.outside_now[:], self.attitude_sse[:] = last, outside, sse
+        self.max_swing = np.float64(peak)
 
     def settling_times(self) -> np.ndarray:
         """(3,[N]) settling times [s]; NaN where still outside the band at the end."""

@@ -53,6 +53,26 @@ def test_batched_swarm_equals_single_runs(mode):
     )
 
 
+def test_a_batch_in_gusts_with_drag_equals_single_runs():
+    """Each column's own drag (its own velocities) through the batch's compiled plant step."""
+    gusts = WindConfig(
+        mean=(1.5, -0.5, 0.0),
+        sigma_horizontal=0.8,
+        sigma_vertical=0.3,
+        drone_drag=0.2,
+        payload_drag_area=0.02,
+        seed=3,
+    )
+    problem = replace(thesis_step_problem("io", duration=1.5, step_time=0.5), wind=gusts)
+    names, start = start_vector("io")
+    particles = start * np.random.default_rng(6).uniform(0.8, 1.2, (3, len(names)))
+    batch, singles, loop = fly_batch_and_singles(problem, names, particles)
+    for i, single in enumerate(singles):
+        np.testing.assert_allclose(batch[:, :, i], single, rtol=0, atol=1e-9)
+    assert not loop.sim.plant.failed.any()
+    assert np.ptp(batch[:, 0, 0] - batch[:, 0, 1]) > 1e-4  # the columns fly apart
+
+
 def test_a_diverging_particle_is_flagged_and_leaves_the_others_alone():
     problem = thesis_step_problem("io", duration=3.0, step_time=0.5)
     names, start = start_vector("io")

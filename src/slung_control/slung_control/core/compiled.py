@@ -102,6 +102,96 @@ def rows_of(values: Any, n: int) -> np.ndarray:
     return np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
 
 
+#: rows of the controller kernel's output: the law kernel's, then the position errors 3
+_CONTROLLER_ROWS = _ROWS + 3
+
+
+@numba.njit(**_KERNEL)
+def _operator_inputs(setpoint, position, on_error, rates):
+    """Return the nine operators' inputs (``CascadeController.bank``'s order) end to end."""
+    n = position.shape[1]
+    x = np.empty(9 * n)
+    for i in range(3):
+        for c in range(n):
+            error = setpoint[i] - position[i, c]
+            x[i * n + c] = error
+            x[(3 + i) * n + c] = error if on_error else -position[i, c]
+            x[(6 + i) * n + c] = -rates[i, c]
+    return x
+
+
+@numba.njit(**_KERNEL)
+def _controller_kernel(
+    coeffs, state, gains, limits, setpoint, position, on_error, quaternion, rates, out, flags
+):
+    frozen, saturated = flags
+    n, sections = position.shape[1], coeffs.shape[0]
+    pending = np.empty_like(state)
+    outputs = np.empty(9 * n)
+    _cascade_kernel(
+        coeffs, state, _operator_inputs(setpoint, position, on_error, rates), outputs, pending
+    )
+    outputs = outputs.reshape(9, n)
+    for c in range(n):
+        errors = (
+            setpoint[0] - position[0, c],
+            setpoint[1] - position[1, c],
+            setpoint[2] - position[2, c],
+        )
+        thrust, torque, force, p, i, d, freeze, sat, attitude_error = _cascade_law(
+            gains[:, c], limits, errors, outputs[:, c], quaternion[:, c]
+        )
+        _store(out, c, thrust, (torque, force, p, i, d, attitude_error, errors))
+        frozen[0, c], frozen[1, c], frozen[2, c] = freeze
+        saturated[c] = sat
+    for k in range(9):  # commit, but a frozen integrator holds (conditional integration)
+        for s in range(sections):
+            for c in range(n):
+                if k >= 3 or not frozen[k, c]:
+                    state[s, 0, k * n + c] = pending[s, 0, k * n + c]
+                    state[s, 1, k * n + c] = pending[s, 1, k * n + c]
+
+
+def cascade_controller_columns(
+    coeffs, state, gains, limits, setpoint, position, on_error: bool, quaternion, rates
+):
+    """``CascadeController.step`` of a batch: the nine operators, the law and the commit.
+
+    ``coeffs``/``state``: the stacked cascade's arrays (``StackedOperator.arrays``; ``state``
+    advances in place); ``gains`` as ``rows_of``. Returns ``cascade_law_columns``' tuple and
+    the position errors.
+    """
+    n = gains.shape[1]
+    out = np.empty((_CONTROLLER_ROWS, n))
+    flags = (np.empty((3, n), dtype=np.bool_), np.empty(n, dtype=np.bool_))
+    _controller_kernel(
+        coeffs,
+        state,
+        gains,
+        tuple(float(v) for v in limits),
+        (float(setpoint[0]), float(setpoint[1]), float(setpoint[2])),
+        rows_of(position, n),
+        bool(on_error),
+        rows_of(quaternion, n),
+        rows_of(rates, n),
+        out,
+        flags,
+    )
+    rows = tuple(out)
+    return (
+        rows[0],
+        rows[1:4],
+        rows[4:7],
+        rows[7:10],
+        rows[10:13],
+        rows[13:16],
+        tuple(flags[0]),
+        flags[1],
+        rows[16:19],
+        rows[19:22],
+    )
+
+
 def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
     """``controller.cascade_law`` of every column of a batch: the same tuple, of (N,) arrays.
 

@@ -167,18 +167,53 @@ class CascadeController:
             for k, d in enumerate(d_inputs):
                 self.bank.prime(3 + k, d)
             self._primed = True
+        if self.bank.stacked is not None and all(type(v) is float for v in setpoint):  # noqa: E721
+            return self._step_columns(setpoint, position, quaternion, body_rates)
         outputs, pending = self.bank.evaluate([*errors, *d_inputs, *(-w for w in body_rates)])
         if isinstance(outputs, np.ndarray):  # a batch: the law compiled over its columns
-            from .compiled import cascade_law_columns, rows_of
+            from .compiled import cascade_law_columns
 
-            n = outputs.shape[1]
-            if self._gain_rows is None or self._gain_rows.shape[1] != n:
-                self._gain_rows = rows_of(self.gains, n)
-            law = cascade_law_columns(self._gain_rows, self.limits, errors, outputs, quaternion)
+            law = cascade_law_columns(
+                self._gains_for(outputs.shape[1]), self.limits, errors, outputs, quaternion
+            )
         else:
             law = cascade_law(self.gains, self.limits, errors, outputs, quaternion)
         thrust, torque, force, p, i, d, frozen, saturated, attitude_error = law
         self.bank.commit(pending, [*frozen] + [False] * 6)
+        return ControllerOutput(
+            thrust, torque, force, errors, attitude_error, p, i, d, saturated, any_of(frozen)
+        )
+
+    def _gains_for(self, n: int) -> np.ndarray:
+        """Return ``gains`` as (15, n) rows (they hold over a run: built once)."""
+        from .compiled import rows_of
+
+        if self._gain_rows is None or self._gain_rows.shape[1] != n:
+            self._gain_rows = rows_of(self.gains, n)
+        return self._gain_rows
+
+    def _step_columns(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
+        """``step`` of a batch in one compiled call: the same lines, column by column.
+
+        The stacked operators' state advances in place (the integrators' anti-windup mask
+        applied as ``commit`` does).
+        """
+        from .compiled import cascade_controller_columns
+
+        coeffs, state = self.bank.stacked.arrays()
+        n = coeffs.shape[2] // len(self.bank.operators)
+        law = cascade_controller_columns(
+            coeffs,
+            state,
+            self._gains_for(n),
+            self.limits,
+            setpoint,
+            position,
+            self.derivative_on_error,
+            quaternion,
+            body_rates,
+        )
+        thrust, torque, force, p, i, d, frozen, saturated, attitude_error, errors = law
         return ControllerOutput(
             thrust, torque, force, errors, attitude_error, p, i, d, saturated, any_of(frozen)
         )

@@ -494,7 +494,7 @@ class StackedOperator(FractionalOperator):
     @_state.setter
     def _state(self, rows: list) -> None:
         shape = (len(rows), 2, self._coeff_array.shape[2])
-        self._state_array = np.ascontiguousarray(
+        self._state_array = np.array(  # a writable copy (``arrays``' users advance it)
             np.broadcast_to(np.array(rows, dtype=float).reshape(len(rows), 2, -1), shape)
         )
 
@@ -503,6 +503,14 @@ class StackedOperator(FractionalOperator):
         from .compiled import cascade_columns  # numba: only where a batch is flown
 
         return cascade_columns(self._coeff_array, self._state_array, x)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the (S, 5, k·N) coefficients and the (S, 2, k·N) state.
+
+        A compiled controller step (``compiled.cascade_controller_columns``) advances the state
+        in place.
+        """
+        return self._coeff_array, self._state_array
 
     def commit(self, pending: Any, freeze: Any = False) -> None:
         """Make ``pending`` the state, except in the columns where ``freeze`` is true."""
@@ -543,6 +551,11 @@ class OperatorBank:
         if all(type(v) is np.ndarray and v.shape == (n,) for v in values):  # noqa: E721
             return np.concatenate(values)
         return np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
+
+    @property
+    def stacked(self) -> "StackedOperator | None":
+        """The batch's stacked cascade (None for one controller or before the first step)."""
+        return self._stacked
 
     def reset(self) -> None:
         """Zero every state."""

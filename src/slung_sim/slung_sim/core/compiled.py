@@ -1,25 +1,36 @@
-"""The simulated sensors' element-wise functions compiled with numba for a batch, ROS-free.
+"""The simulated plant's and sensors' batch work compiled with numba, ROS-free.
 
 ``sensors.imu_reading`` (and what it calls: ``sensors.perturbed``,
 ``slung_model.rotations.quaternion_product`` and ``vector_into_body``) is written once on scalars;
 one vehicle runs it on Python floats, a batch (the tuner's swarm) runs its nopython twin over
 every column here (``slung_model.compiled.compile_functions``), instead of ~40 numpy calls on
 N-vectors each step. Every column sees the same noise draw (common random numbers).
+
+``taut_batch_step`` is a batch plant's whole control period while every cable is taut (the
+tuner's common case): throttles clipped and mixed, the RK4 substeps, the domain checks that hold
+a column as failed, the drone's acceleration and the tension at the new state, and the columns
+whose cable goes slack now — in one call, where the plant otherwise pays ~30 numpy calls on
+N-vectors. It calls the dynamics' own compiled functions (``slung_model.compiled``); the plant
+handles the rare slack columns it reports with the same code as before.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 
 import numba
 import numpy as np
 
-from slung_model import rotations
+from slung_model import compiled as model_compiled
+from slung_model import dynamics, rotations
 from slung_model.compiled import compile_functions, kernel_options
 
 from . import sensors
 
-_KERNEL = kernel_options(sys.modules[__name__], sensors, rotations)
+_KERNEL = kernel_options(sys.modules[__name__], sensors, rotations, dynamics, model_compiled)
+_rk4_rows = model_compiled._rk4_rows
+_drone_driven_acceleration = model_compiled._drone_driven_acceleration
 _rotations = compile_functions(
     rotations, ("quaternion_product", "vector_into_body"), options=_KERNEL
 )
@@ -64,3 +75,105 @@ def imu_columns(quaternion, rates, acceleration, noise, gravity: float, scales) 
         out,
     )
     return out
+
+
+#: ``taut_batch_step``'s result codes
+STEP_OK, STEP_NON_FINITE_INPUT = 0, 1
+
+
+@numba.njit(**_KERNEL)
+def _finite_inputs(u, drone_force, payload_force):
+    total = 0.0
+    for v in (u, drone_force, payload_force):
+        for i in range(v.shape[0]):
+            for c in range(v.shape[1]):
+                total += v[i, c]
+    return math.isfinite(total)
+
+
+@numba.njit(**_KERNEL)
+def _column_left_domain(x, length, crash_height):
+    """Say whether a new state is non-finite, its payload at or above the drone, or crashed."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return True
+    dx, dy = x[3] - x[0], x[4] - x[1]
+    return not (length * length - dx * dx - dy * dy > 0.0) or x[2] <= crash_height
+
+
+@numba.njit(**_KERNEL)
+def _taut_kernel(previous, u, mix, h, substeps, drone_force, payload_force, params, limits, out):
+    new, wrench, clipped, acceleration, tension, failed, leaving = out
+    length, crash_height, payload_floor, slack_tension = limits
+    if not _finite_inputs(u, drone_force, payload_force):
+        return STEP_NON_FINITE_INPUT
+    for c in range(previous.shape[1]):
+        d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
+        fd = (drone_force[0, d], drone_force[1, d], drone_force[2, d])
+        fp = (payload_force[0, p], payload_force[1, p], payload_force[2, p])
+        for j in range(4):
+            clipped[j, c] = min(max(u[j, c], 0.0), 1.0)
+        for i in range(4):
+            wrench[i, c] = 0.0
+            for j in range(4):
+                wrench[i, c] += mix[i, j] * clipped[j, c]
+        torque = (wrench[1, c], wrench[2, c], wrench[3, c])
+        x = previous[:, c].copy()
+        for _ in range(substeps):
+            x, _ = _rk4_rows(x, h, wrench[0, c], torque, fd, fp, params, math.sqrt)
+        if failed[c] or _column_left_domain(x, length, crash_height):
+            x = previous[:, c].copy()  # held at its last valid state
+            failed[c] = True
+        new[:, c] = x
+        qdd, tension[c] = _drone_driven_acceleration(x, wrench[0, c], fd, fp, params, math.sqrt)
+        for i in range(3):
+            acceleration[i, c] = qdd[i]
+        dx, dy = x[3] - x[0], x[4] - x[1]
+        zp = x[2] - model_compiled.cable_height(dx, dy, length, math.sqrt)
+        leaving[c] = not failed[c] and (tension[c] < slack_tension or zp < payload_floor)
+    return STEP_OK
+
+
+def taut_batch_step(
+    previous: np.ndarray,
+    throttle,
+    mix: np.ndarray,
+    h: float,
+    substeps: int,
+    drone_force: np.ndarray,
+    payload_force: np.ndarray,
+    params,
+    limits: tuple[float, float, float, float],
+    failed: np.ndarray,
+):
+    """One control period of a batch whose cables are all taut (``SlungPlant.step``'s lines).
+
+    ``limits``: cable length, the drone's crash height (-inf without a ground), the payload's
+    floor and the slack tension. ``failed`` (N,) is updated in place: a column that leaves the
+    model's domain is held at ``previous``. Returns None for non-finite throttles or forces (no
+    state is touched), else (new state, wrench (4, N), clipped throttles, drone acceleration,
+    tension, columns whose cable goes slack now).
+    """
+    n = previous.shape[1]
+    out = (
+        np.empty((dynamics.STATE_SIZE, n)),
+        np.empty((4, n)),
+        np.empty((4, n)),
+        np.empty((3, n)),
+        np.empty(n),
+        failed,
+        np.empty(n, dtype=np.bool_),
+    )
+    code = _taut_kernel(
+        np.ascontiguousarray(previous, dtype=float),
+        model_compiled._columns(throttle, 4, n),
+        mix,
+        float(h),
+        int(substeps),
+        model_compiled._columns(drone_force, 3, n, shared=True),
+        model_compiled._columns(payload_force, 3, n, shared=True),
+        params,
+        limits,
+        out,
+    )
+    return None if code == STEP_NON_FINITE_INPUT else out[:5] + out[6:]

@@ -96,12 +96,15 @@ class SlungPlant:
         self.slack = np.zeros(self.batch_shape, dtype=bool) if self.batch_shape else False
         self.slack_count = np.zeros(self.batch_shape, dtype=int) if self.batch_shape else 0
         self._free: dict[int | None, list[float]] = {}
-        self._kernel_params = None  # the parameters as the compiled step takes them (one vehicle)
+        self._kernel_params = None  # the parameters as the compiled steps take them
+        self._taut_limits: tuple[float, float, float, float] | None = None  # the batch's
         # (drone acceleration, tension) at the state the last compiled step reached
         self._outputs_at_new_state: tuple[np.ndarray, float] | None = None
         self._check_state()
         if not self.batch_shape:
             self._load_vehicle_kernel()
+        elif self.hold_failed:
+            self._load_batch_kernel()
         self._start_on_the_ground()
         zero = np.zeros((3, 1)) if self.batch_shape else [0.0, 0.0, 0.0]
         self._update_outputs(0.0, zero, zero)
@@ -152,6 +155,8 @@ class SlungPlant:
         ``PlantModelError`` when the model leaves its domain and ``PlantCrash`` when the drone
         reaches the ground.
         """
+        if self.hold_failed and not self._free:
+            return self._step_taut_batch(throttle, drone_force, payload_force)
         batch = bool(self.batch_shape)
         inputs = (self._batch_inputs if batch else self._single_inputs)(
             throttle, drone_force, payload_force
@@ -181,6 +186,41 @@ class SlungPlant:
         if not self.hold_failed:
             self._check_state()
         self._update_outputs(thrust, drone_f, payload_f, taut, inputs)
+
+    def _step_taut_batch(self, throttle, drone_force, payload_force) -> None:
+        """``step`` of a held batch with every cable taut, in one compiled call.
+
+        ``compiled.taut_batch_step`` runs the lines of the general path (mixing, RK4, the
+        domain checks that hold a column as failed, the outputs at the new state) and reports
+        the columns whose cable goes slack, which then leave with the general path's code.
+        """
+        from . import compiled
+
+        c = self.config
+        result = compiled.taut_batch_step(
+            self.state,
+            throttle,
+            self._mix,
+            c.dt / c.substeps,
+            c.substeps,
+            drone_force,
+            payload_force,
+            self._kernel_params,
+            self._taut_limits,
+            self.failed,
+        )
+        if result is None:
+            raise ValueError("non-finite throttle or external force rejected by the plant")
+        self.state, wrench, self.throttle, self.drone_acceleration, self.tension, leaving = result
+        self.step_count += 1
+        if not leaving.any():
+            if self.slack.any():
+                self.slack = np.zeros(self.batch_shape, dtype=bool)
+            return
+        forces = (np.asarray(f, dtype=float).reshape(3, -1) for f in (drone_force, payload_force))
+        inputs = (wrench[0], wrench[1:4], *forces, self.throttle)
+        self._enter_slack([int(k) for k in np.flatnonzero(leaving)], inputs)
+        self._free_flight_outputs(inputs)
 
     def _integrate_taut(self, state, thrust, torque, drone_f, payload_f):
         try:
@@ -280,6 +320,20 @@ class SlungPlant:
         self._kernel_params = compiled.params_tuple(self.config.params)
         zero = (0.0, 0.0, 0.0)
         compiled.vehicle_step(self.state, 0.0, 1, 0.0, zero, zero, zero, self._kernel_params)
+
+    def _load_batch_kernel(self) -> None:
+        """Keep the parameters and limits of the compiled taut batch step."""
+        from slung_model import compiled
+
+        c = self.config
+        crash = c.ground.enabled and not c.params.fixed_drone
+        self._kernel_params = compiled.params_tuple(c.params)
+        self._taut_limits = (
+            float(c.params.cable_length),
+            float(c.ground.height) if crash else -math.inf,
+            float(c.ground.payload_floor),
+            SLACK_TENSION_N,
+        )
 
     def _integrate_vehicle(self, state, h, thrust, torque, drone_f, payload_f):
         """One vehicle's control period in one compiled call (``compiled.vehicle_step``).
@@ -381,8 +435,17 @@ class SlungPlant:
                 was_taut = np.zeros(self.batch_shape, dtype=bool)
                 was_taut[taut] = True
                 going = [int(c) for c in np.flatnonzero(leaving & was_taut & ~self.failed)]
-            for c in going:
-                self._go_slack(c, self._inputs_of(inputs, c)[3])
+            self._enter_slack(going, inputs)
+        self._free_flight_outputs(inputs)
+
+    def _enter_slack(self, going, inputs) -> None:
+        """Take the columns ``going`` from the taut model into free flight."""
+        for c in going:
+            self._go_slack(c, self._inputs_of(inputs, c)[3])
+
+    def _free_flight_outputs(self, inputs) -> None:
+        """Set the slack columns' outputs from their free states; the slack flags and counts."""
+        batch = bool(self.batch_shape)
         for c, free in self._free.items():
             self._free_outputs(c, free, self._inputs_of(inputs, c) if inputs else None)
         self.slack = np.zeros(self.batch_shape, dtype=bool) if batch else False
