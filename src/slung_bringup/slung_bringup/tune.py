@@ -124,18 +124,22 @@ def tune(
     start_flat = problem.controller.gains.to_flat()
     initial = np.array([start_flat[n] for n in names])
     swarm = ParticleSwarm(lower, upper, config, initial=initial)
-    initial_cost = client.submit(problem.evaluate_one, names, initial, pure=False)
     bar = ProgressBar(config.max_iterations, quiet, label=label)
     evaluate = SwarmEvaluator(problem, names, client, blocks)
     result = swarm.run(evaluate, checkpoint, bar.update)
     bar.close()
+    inside = np.array_equal(np.clip(initial, lower, upper), initial)
+    if inside and result.start_costs:  # the default gains were particle 0 of the start swarm
+        initial_cost = float(result.start_costs[0])
+    else:  # clipped into the box, or an older checkpoint: fly them as they are
+        initial_cost = client.submit(problem.evaluate_one, names, initial, pure=False).result()
     gains = dict(start_flat)
     gains.update({n: float(v) for n, v in zip(names, result.best)})
     return TuneOutcome(
         mode,
         names,
         result,
-        float(initial_cost.result()),
+        float(initial_cost),
         gains,
         result.elapsed_s,
         evaluate.evaluations,

@@ -73,8 +73,8 @@ class LoopRecord:
 
 
 def _rows(a: np.ndarray) -> Any:
-    """Floats of a (k,) array (the fast single path) or the rows of a (k, N) batch."""
-    return a.tolist() if a.ndim == 1 else list(a)
+    """Floats of a (k,) array (the fast single path), or a (k, N) batch as it is (its rows)."""
+    return a.tolist() if a.ndim == 1 else a
 
 
 class ClosedLoop:

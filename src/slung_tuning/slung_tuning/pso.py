@@ -80,6 +80,7 @@ class SwarmState:
     history: list[float] = field(default_factory=list)
     rng_state: dict = field(default_factory=dict)
     elapsed_s: float = 0.0  # wall time of the search so far, over every run that resumed it
+    start_costs: list[float] = field(default_factory=list)  # of the ``initial`` rows, at start
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the checkpoint atomically (a killed run leaves the previous one intact)."""
@@ -122,6 +123,7 @@ class PsoResult:
     history: list[float]
     stopped_by: str = "cap"
     elapsed_s: float = 0.0  # wall time of the search, every resumed run's included
+    start_costs: tuple[float, ...] = ()  # of the ``initial`` rows (clipped into the box)
 
 
 class ParticleSwarm:
@@ -159,6 +161,7 @@ class ParticleSwarm:
         )
         costs = self._evaluate(objective, positions)
         best = int(np.argmin(costs))
+        given = 0 if self.initial is None else min(len(self.initial), self.size)
         return SwarmState(
             0,
             positions,
@@ -170,6 +173,7 @@ class ParticleSwarm:
             float(costs[best]),
             [float(costs[best])],
             rng.bit_generator.state,
+            start_costs=costs[:given].tolist(),
         )
 
     def iterate(self, state: SwarmState, objective: SwarmObjective) -> SwarmState:
@@ -277,6 +281,7 @@ class ParticleSwarm:
             state.history,
             stopped_by,
             state.elapsed_s,
+            tuple(state.start_costs),
         )
 
     def _keep_inside(

@@ -158,8 +158,8 @@ def cascade_controller_columns(
     """``CascadeController.step`` of a batch: the nine operators, the law and the commit.
 
     ``coeffs``/``state``: the stacked cascade's arrays (``StackedOperator.arrays``; ``state``
-    advances in place); ``gains`` as ``rows_of``. Returns ``cascade_law_columns``' tuple and
-    the position errors.
+    advances in place); ``gains`` as ``rows_of``; ``limits`` a tuple of floats (or numbers).
+    Returns ``cascade_law_columns``' tuple and the position errors.
     """
     n = gains.shape[1]
     out = np.empty((_CONTROLLER_ROWS, n))
@@ -168,7 +168,7 @@ def cascade_controller_columns(
         coeffs,
         state,
         gains,
-        tuple(float(v) for v in limits),
+        limits if type(limits) is tuple else tuple(float(v) for v in limits),  # noqa: E721
         (float(setpoint[0]), float(setpoint[1]), float(setpoint[2])),
         rows_of(position, n),
         bool(on_error),

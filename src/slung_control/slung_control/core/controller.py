@@ -133,16 +133,19 @@ class CascadeController:
         self.gains = tuple(v for g in position for v in (g.kp, g.ki, g.kd)) + tuple(
             v for g in attitude for v in (g.kp, g.kd)
         )
-        self.limits = (
-            c.force_limit_xy,
-            0.0 - hover,
-            c.thrust_max - hover,
-            c.integral_band,  # x, y integrate only near the setpoint
-            hover,
-            c.l_roll,
-            c.l_pitch,
-            c.torque_limit,
-            c.thrust_max,
+        self.limits = tuple(
+            float(v)
+            for v in (
+                c.force_limit_xy,
+                0.0 - hover,
+                c.thrust_max - hover,
+                c.integral_band,  # x, y integrate only near the setpoint
+                hover,
+                c.l_roll,
+                c.l_pitch,
+                c.torque_limit,
+                c.thrust_max,
+            )
         )
         # operators 0-2: s^−ξ of the position errors; 3-5: s^ζ of the D inputs; 6-8: s^(ζ−1) of −ω
         derivative = replace(c.operator, dc_zero=c.derivative_dc_zero)
@@ -161,14 +164,14 @@ class CascadeController:
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period from position setpoint/measurement (map), attitude and body rates."""
+        if self._primed and self.bank.stacked is not None:  # a batch, after its first step
+            return self._step_columns(setpoint, position, quaternion, body_rates)
         errors = tuple(s - p for s, p in zip(setpoint, position))
         d_inputs = errors if self.derivative_on_error else tuple(-p for p in position)
         if not self._primed:  # the D inputs are taken as constant before the first sample: no kick
             for k, d in enumerate(d_inputs):
                 self.bank.prime(3 + k, d)
             self._primed = True
-        if self.bank.stacked is not None and all(type(v) is float for v in setpoint):  # noqa: E721
-            return self._step_columns(setpoint, position, quaternion, body_rates)
         outputs, pending = self.bank.evaluate([*errors, *d_inputs, *(-w for w in body_rates)])
         if isinstance(outputs, np.ndarray):  # a batch: the law compiled over its columns
             from .compiled import cascade_law_columns

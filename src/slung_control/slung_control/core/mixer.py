@@ -36,11 +36,11 @@ class Mixer:
         if not (isinstance(wrench, np.ndarray) and wrench.ndim == 2):
             return self._mix_one(wrench)
         w = np.asarray(wrench, dtype=float)
-        if w.shape[0] != 4 or not np.isfinite(w).all():
+        if w.shape[0] != 4 or not math.isfinite(w.sum()):
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w.tolist()}")
         raw = self._inverse @ w
-        throttle = np.minimum(np.maximum(raw, 0.0), 1.0)
-        return MixResult(throttle, np.any(throttle != raw, axis=0))
+        throttle = raw.clip(0.0, 1.0)
+        return MixResult(throttle, (throttle != raw).any(axis=0))
 
     def _mix_one(self, wrench) -> MixResult:
         """``mix`` of one vehicle, on Python floats.

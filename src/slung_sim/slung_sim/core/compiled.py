@@ -102,7 +102,9 @@ def _column_left_domain(x, length, crash_height):
 
 
 @numba.njit(**_KERNEL)
-def _taut_kernel(previous, u, mix, h, substeps, drone_force, payload_force, params, limits, out):
+def _taut_kernel(
+    previous, u, mix, h, substeps, drone_force, payload_force, params, limits, skip, out
+):
     new, wrench, clipped, acceleration, tension, failed, leaving = out
     length, crash_height, payload_floor, slack_tension = limits
     if not _finite_inputs(u, drone_force, payload_force):
@@ -119,6 +121,9 @@ def _taut_kernel(previous, u, mix, h, substeps, drone_force, payload_force, para
                 wrench[i, c] += mix[i, j] * clipped[j, c]
         torque = (wrench[1, c], wrench[2, c], wrench[3, c])
         x = previous[:, c].copy()
+        if skip[c]:  # a slack cable: the plant flies this column itself
+            new[:, c], leaving[c] = x, False
+            continue
         for _ in range(substeps):
             x, _ = _rk4_rows(x, h, wrench[0, c], torque, fd, fp, params, math.sqrt)
         if failed[c] or _column_left_domain(x, length, crash_height):
@@ -145,16 +150,20 @@ def taut_batch_step(
     params,
     limits: tuple[float, float, float, float],
     failed: np.ndarray,
+    skip: list[int],
 ):
-    """One control period of a batch whose cables are all taut (``SlungPlant.step``'s lines).
+    """One control period of a batch's taut columns (``SlungPlant.step``'s lines).
 
     ``limits``: cable length, the drone's crash height (-inf without a ground), the payload's
     floor and the slack tension. ``failed`` (N,) is updated in place: a column that leaves the
-    model's domain is held at ``previous``. Returns None for non-finite throttles or forces (no
-    state is touched), else (new state, wrench (4, N), clipped throttles, drone acceleration,
-    tension, columns whose cable goes slack now).
+    model's domain is held at ``previous``. The columns ``skip`` (slack cables) keep their
+    state; their acceleration and tension are not meaningful. Returns None for non-finite
+    throttles or forces (no state is touched), else (new state, wrench (4, N), clipped
+    throttles, drone acceleration, tension, columns whose cable goes slack now).
     """
     n = previous.shape[1]
+    skipped = np.zeros(n, dtype=np.bool_)
+    skipped[skip] = True
     out = (
         np.empty((dynamics.STATE_SIZE, n)),
         np.empty((4, n)),
@@ -174,6 +183,7 @@ def taut_batch_step(
         model_compiled._columns(payload_force, 3, n, shared=True),
         params,
         limits,
+        skipped,
         out,
     )
     return None if code == STEP_NON_FINITE_INPUT else out[:5] + out[6:]

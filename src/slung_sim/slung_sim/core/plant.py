@@ -155,8 +155,8 @@ class SlungPlant:
         ``PlantModelError`` when the model leaves its domain and ``PlantCrash`` when the drone
         reaches the ground.
         """
-        if self.hold_failed and not self._free:
-            return self._step_taut_batch(throttle, drone_force, payload_force)
+        if self.hold_failed:
+            return self._step_held_batch(throttle, drone_force, payload_force)
         batch = bool(self.batch_shape)
         inputs = (self._batch_inputs if batch else self._single_inputs)(
             throttle, drone_force, payload_force
@@ -171,34 +171,28 @@ class SlungPlant:
             state = previous.copy()
         for c in list(self._free):
             self._step_free(state, c, self._inputs_of(inputs, c))
-        if not self.hold_failed:
-            self._check_drone_above_ground(state)  # before committing: the last state is kept
-        if self.hold_failed:  # failed columns go back to their last valid state: nothing to check
-            bad = self._invalid_columns(state) | self.failed | self._crashed_columns(state)
-            if bad.any():
-                state[:, bad] = previous[:, bad]
-                for c in np.flatnonzero(bad):
-                    self._free.pop(int(c), None)
-                self.failed = bad
+        self._check_drone_above_ground(state)  # before committing: the last state is kept
         self.state = state
         self.throttle = u
         self.step_count += 1
-        if not self.hold_failed:
-            self._check_state()
+        self._check_state()
         self._update_outputs(thrust, drone_f, payload_f, taut, inputs)
 
-    def _step_taut_batch(self, throttle, drone_force, payload_force) -> None:
-        """``step`` of a held batch with every cable taut, in one compiled call.
+    def _step_held_batch(self, throttle, drone_force, payload_force) -> None:
+        """``step`` of a batch that holds its failed columns, the taut ones in one compiled call.
 
-        ``compiled.taut_batch_step`` runs the lines of the general path (mixing, RK4, the
-        domain checks that hold a column as failed, the outputs at the new state) and reports
-        the columns whose cable goes slack, which then leave with the general path's code.
+        ``compiled.taut_batch_step`` runs the taut columns' period as the plant's lines do
+        (mixing, RK4, the domain checks that hold a column as failed, the outputs at the new
+        state) and reports those whose cable goes slack; the slack columns fly and leave with
+        the code one vehicle uses. A failed column goes back to its last valid state and stays
+        there.
         """
         from . import compiled
 
-        c = self.config
+        c, free = self.config, list(self._free)
+        previous = self.state
         result = compiled.taut_batch_step(
-            self.state,
+            previous,
             throttle,
             self._mix,
             c.dt / c.substeps,
@@ -208,19 +202,51 @@ class SlungPlant:
             self._kernel_params,
             self._taut_limits,
             self.failed,
+            free,
         )
         if result is None:
             raise ValueError("non-finite throttle or external force rejected by the plant")
-        self.state, wrench, self.throttle, self.drone_acceleration, self.tension, leaving = result
-        self.step_count += 1
-        if not leaving.any():
+        state, wrench, self.throttle, acceleration, tension, leaving = result
+        going = np.flatnonzero(leaving)
+        if not (free or going.size):  # the common case: every cable taut before and after
+            self.state, self.drone_acceleration, self.tension = state, acceleration, tension
+            self.step_count += 1
             if self.slack.any():
                 self.slack = np.zeros(self.batch_shape, dtype=bool)
             return
-        forces = (np.asarray(f, dtype=float).reshape(3, -1) for f in (drone_force, payload_force))
+        forces = [np.asarray(f, dtype=float).reshape(3, -1) for f in (drone_force, payload_force)]
         inputs = (wrench[0], wrench[1:4], *forces, self.throttle)
-        self._enter_slack([int(k) for k in np.flatnonzero(leaving)], inputs)
+        for k in free:
+            self._step_free(state, k, self._inputs_of(inputs, k))
+        self._hold_failed_free_columns(previous, state, free)
+        for k in free:  # taut again: the outputs of the taut model at the new state
+            if k not in self._free and not self.failed[k]:
+                acceleration[:, k], tension[k] = self._taut_outputs(state, inputs, k)
+        self.state, self.drone_acceleration, self.tension = state, acceleration, tension
+        self.step_count += 1
+        self._enter_slack([int(k) for k in going], inputs)
         self._free_flight_outputs(inputs)
+
+    def _taut_outputs(self, state, inputs, k: int) -> tuple[np.ndarray, float]:
+        """Return the drone's acceleration (3,) and the tension of column ``k`` (taut model)."""
+        from slung_model import compiled
+
+        thrust, _, drone_f, payload_f = self._inputs_of(inputs, k)
+        acceleration, tension = compiled.drone_acceleration_columns(
+            state[:, k : k + 1], thrust, drone_f, payload_f, self.config.params
+        )
+        return acceleration[:, 0], float(tension[0])
+
+    def _hold_failed_free_columns(self, previous, state, free: list[int]) -> None:
+        """Hold the slack columns among ``free`` that left the model's domain (as the kernel)."""
+        if not free:
+            return
+        flown = state[:, free]
+        bad = self._invalid_columns(flown) | (flown[2] <= self._taut_limits[1])
+        for k in np.asarray(free)[bad]:
+            state[:, k] = previous[:, k]
+            self._free.pop(int(k), None)
+            self.failed[k] = True
 
     def _integrate_taut(self, state, thrust, torque, drone_f, payload_f):
         try:
