@@ -32,18 +32,21 @@ def main() -> None:
             f"{t / PERIOD:.1%} |"
         )
         n = 100
-        batch = CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
-        batch.reset(np.zeros(n))
         z, o = np.zeros(n), np.ones(n)
-        tb = best_of(
-            lambda: batch.step((z, z, o * 1.3), [z, z, o * 1.1], [o, z, z, z], [z, z, z]),
-            number=500,
-        )
-        print(
-            f"| controller step, {mode.upper()}, batch of {n} | {tb * 1e6:.1f} µs | "
-            f"{tb / PERIOD:.1%} "
-            f"({tb / n * 1e6:.2f} µs per controller) |"
-        )
+        for what, setpoint in (
+            ("one setpoint (the tuner's swarm: one compiled call)", (0.0, 0.0, 1.3)),
+            ("a setpoint per column", (z, z, o * 1.3)),
+        ):
+            batch = CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
+            batch.reset(np.zeros(n))
+            tb = best_of(
+                lambda: batch.step(setpoint, np.array([z, z, o * 1.1]), [o, z, z, z], [z, z, z]),
+                number=500,
+            )
+            print(
+                f"| controller step, {mode.upper()}, batch of {n}, {what} | {tb * 1e6:.1f} µs | "
+                f"{tb / PERIOD:.1%} ({tb / n * 1e6:.2f} µs per controller) |"
+            )
     m = Mixer()
     w = np.array([12.5, 0.01, -0.01, 0.0])
     t = best_of(lambda: m.mix(w), number=2000)

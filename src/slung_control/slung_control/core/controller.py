@@ -164,7 +164,11 @@ class CascadeController:
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period from position setpoint/measurement (map), attitude and body rates."""
-        if self._primed and self.bank.stacked is not None:  # a batch, after its first step
+        if (  # a batch after its first step, flown to one setpoint
+            self._primed
+            and self.bank.stacked is not None
+            and all(type(v) is float for v in setpoint)  # noqa: E721
+        ):
             return self._step_columns(setpoint, position, quaternion, body_rates)
         errors = tuple(s - p for s, p in zip(setpoint, position))
         d_inputs = errors if self.derivative_on_error else tuple(-p for p in position)
