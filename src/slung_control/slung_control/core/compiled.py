@@ -177,19 +177,7 @@ def cascade_controller_columns(
         out,
         flags,
     )
-    rows = tuple(out)
-    return (
-        rows[0],
-        rows[1:4],
-        rows[4:7],
-        rows[7:10],
-        rows[10:13],
-        rows[13:16],
-        tuple(flags[0]),
-        flags[1],
-        rows[16:19],
-        rows[19:22],
-    )
+    return _law_tuple(out, *flags) + (tuple(out[19:22]),)
 
 
 def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
@@ -211,6 +199,11 @@ def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
         frozen,
         saturated,
     )
+    return _law_tuple(out, frozen, saturated)
+
+
+def _law_tuple(out: np.ndarray, frozen: np.ndarray, saturated: np.ndarray) -> tuple:
+    """``cascade_law``'s tuple from a law kernel's output rows and flags (rows of (N,))."""
     rows = tuple(out)
     return (
         rows[0],
