@@ -12,6 +12,7 @@ and a swarm (arrays with a batch axis).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -59,7 +60,7 @@ def sample_update(t, position, angles, swing, targets, last_outside, attitude_ss
         attitude_sse[1] + angles[1] * angles[1],
         attitude_sse[2] + angles[2] * angles[2],
     )
-    peak = max_swing if max_swing >= swing else swing  # NaN propagates as with np.maximum
+    peak = max_swing if max_swing >= swing or math.isnan(max_swing) else swing  # NaN stays
     return last, outside, sse, peak
 
 

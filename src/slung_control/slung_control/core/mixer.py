@@ -36,7 +36,7 @@ class Mixer:
         if not (isinstance(wrench, np.ndarray) and wrench.ndim == 2):
             return self._mix_one(wrench)
         w = np.asarray(wrench, dtype=float)
-        if w.shape[0] != 4 or not math.isfinite(w.sum()):
+        if w.shape[0] != 4 or not np.isfinite(w).all():
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w.tolist()}")
         raw = self._inverse @ w
         throttle = raw.clip(0.0, 1.0)
