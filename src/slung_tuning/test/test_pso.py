@@ -138,3 +138,18 @@ def test_a_resumed_search_reports_the_time_of_every_run_that_made_it(tmp_path):
     resumed = ParticleSwarm(*bounds, more).run(rosenbrock, checkpoint, clock=clock)
     # the resumed run's own readings: one at its start, one after each of its 3 iterations
     assert resumed.elapsed_s == interrupted.elapsed_s + 4.0 - 1.0
+
+
+def test_the_start_costs_of_the_given_rows_survive_a_resume(tmp_path):
+    """The given particles' costs at the start (the tuner's default-gains cost) are kept."""
+    start = np.array([[0.2, 0.4, 0.6], [0.9, 0.1, 0.5]])
+
+    def distance(x):
+        return np.sum((x - 0.5) ** 2, axis=1)
+
+    checkpoint = tmp_path / "swarm.json"
+    first = ParticleSwarm(np.zeros(3), np.ones(3), PsoConfig(max_iterations=2), initial=start)
+    result = first.run(distance, checkpoint)
+    np.testing.assert_allclose(result.start_costs, distance(start), rtol=0, atol=1e-15)
+    more = ParticleSwarm(np.zeros(3), np.ones(3), PsoConfig(max_iterations=4), initial=start)
+    assert more.run(distance, checkpoint).start_costs == result.start_costs
