@@ -211,6 +211,7 @@ class ParticleSwarm:
             best_cost,
             state.history + [best_cost],
             rng.bit_generator.state,
+            start_costs=state.start_costs,
         )
 
     def stop_rule(self, state: SwarmState) -> tuple[str, str] | None:
