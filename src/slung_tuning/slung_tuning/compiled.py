@@ -31,11 +31,10 @@ _euler_from_quaternion = _euler["euler_from_quaternion"]
 
 @numba.njit(**_KERNEL)
 def _observe_kernel(t, state, length, views, targets, last_outside, outside_now, sse, peak):
-    """``sample_update`` of every column; ``views`` (payload (3, N), swing (N,)) or empty."""
-    positions, swings = views
-    taut = positions.shape[1] == 0  # every cable taut: the views follow from the state
+    """``sample_update`` of every column; ``views``: the slack columns' payload and swing."""
+    slack, positions, swings = views
     for c in range(state.shape[1]):
-        if taut:
+        if not slack[c]:  # a taut cable: the payload's views follow from the state
             dx, dy = state[3, c] - state[0, c], state[4, c] - state[1, c]
             height = model_compiled.cable_height(dx, dy, length, math.sqrt)
             position = (state[3, c], state[4, c], state[2, c] - height)
@@ -63,10 +62,7 @@ def observe_columns(accumulator: objective.StepObjective, plant) -> None:
 
     Columns in free flight (a slack cable) take the plant's own views of the payload.
     """
-    if plant.slack.any():
-        views = (np.ascontiguousarray(plant.payload_position), np.array(plant.swing_angle))
-    else:
-        views = (np.empty((3, 0)), np.empty(0))
+    views = plant.free_payload_views()
     _observe_kernel(
         plant.time,
         np.ascontiguousarray(plant.state),

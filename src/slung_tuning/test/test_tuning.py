@@ -171,3 +171,41 @@ def test_io_mode_checks_array_orders_too():
     problem.config_for({"x_zeta": np.ones(3)}).validate()
     with pytest.raises(ValueError, match="x_zeta"):
         problem.config_for({"x_zeta": np.array([1.0, 0.9, 1.0])}).validate()
+
+
+def test_the_objective_of_a_batch_through_slack_cables_equals_each_vehicle_s():
+    """The compiled objective reads slack columns' payload from the plant's free states."""
+    from types import SimpleNamespace
+
+    from slung_model import dynamics
+    from slung_sim.core.plant import PlantConfig, SlungPlant
+    from slung_tuning.objective import StepObjective, StepTargets
+
+    starts = [
+        ((0.0, 0.0, 0.5), (0.3, 0.0)),
+        ((0.0, 0.0, 1.1), (0.0, 0.0)),
+        ((0.0, 0.0, 0.6), (0.0, 0.2)),
+    ]
+    states = [dynamics.initial_state(d, payload_offset=o) for d, o in starts]
+    throttles = np.array([0.8, 0.612, 0.7])
+    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=True)
+    singles = [SlungPlant(PlantConfig(), s) for s in states]
+    targets = StepTargets((0.0, 0.0, 0.0), (0.05, 0.05, 1.0), (0.0, 0.0, 0.0))
+    objectives = [StepObjective(targets, 1.5) for _ in range(4)]
+    saw_slack = False
+    for _ in range(1500):
+        batch.step(np.tile(throttles, (4, 1)))
+        objectives[0].observe(SimpleNamespace(sim=SimpleNamespace(plant=batch)), None, None)
+        saw_slack |= bool(batch.slack.any())
+        for i, plant in enumerate(singles):
+            plant.step(np.full(4, throttles[i]))
+            objectives[i + 1].observe(
+                SimpleNamespace(sim=SimpleNamespace(plant=plant)), None, None
+            )
+    assert saw_slack
+    for i, single in enumerate(objectives[1:]):
+        np.testing.assert_allclose(objectives[0].max_swing[i], single.max_swing, atol=1e-12)
+        np.testing.assert_allclose(
+            objectives[0].attitude_sse[:, i], single.attitude_sse, atol=1e-12
+        )
+        np.testing.assert_array_equal(objectives[0].last_outside[:, i], single.last_outside)

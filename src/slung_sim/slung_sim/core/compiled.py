@@ -92,7 +92,7 @@ def _finite_inputs(u, drone_force, payload_force):
 
 
 @numba.njit(**_KERNEL)
-def _column_left_domain(x, length, crash_height):
+def column_left_domain(x, length, crash_height):
     """Say whether a new state is non-finite, its payload at or above the drone, or crashed."""
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
@@ -126,7 +126,7 @@ def _taut_kernel(
             continue
         for _ in range(substeps):
             x, _ = _rk4_rows(x, h, wrench[0, c], torque, fd, fp, params, math.sqrt)
-        if failed[c] or _column_left_domain(x, length, crash_height):
+        if failed[c] or column_left_domain(x, length, crash_height):
             x = previous[:, c].copy()  # held at its last valid state
             failed[c] = True
         new[:, c] = x

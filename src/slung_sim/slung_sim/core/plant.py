@@ -98,6 +98,9 @@ class SlungPlant:
         self._free: dict[int | None, list[float]] = {}
         self._kernel_params = None  # the parameters as the compiled steps take them
         self._taut_limits: tuple[float, float, float, float] | None = None  # the batch's
+        self._taut_views: tuple[np.ndarray, ...] | None = (
+            None  # ``free_payload_views``, none slack
+        )
         # (drone acceleration, tension) at the state the last compiled step reached
         self._outputs_at_new_state: tuple[np.ndarray, float] | None = None
         self._check_state()
@@ -239,14 +242,32 @@ class SlungPlant:
 
     def _hold_failed_free_columns(self, previous, state, free: list[int]) -> None:
         """Hold the slack columns among ``free`` that left the model's domain (as the kernel)."""
-        if not free:
-            return
-        flown = state[:, free]
-        bad = self._invalid_columns(flown) | (flown[2] <= self._taut_limits[1])
-        for k in np.asarray(free)[bad]:
-            state[:, k] = previous[:, k]
-            self._free.pop(int(k), None)
-            self.failed[k] = True
+        from .compiled import column_left_domain
+
+        length, crash_height = self._taut_limits[:2]
+        for k in free:
+            if column_left_domain(state[:, k], length, crash_height):
+                state[:, k] = previous[:, k]
+                self._free.pop(k, None)
+                self.failed[k] = True
+
+    def free_payload_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return which columns fly slack, and their payload positions (3, N) and swing (N,).
+
+        A batch's taut columns get zeros here (their views follow from the state); the
+        objective's kernel reads only the slack ones, without ``payload_position``'s numpy.
+        """
+        n = self.batch_shape[0]
+        if not self._free:  # every cable taut: the same all-false views each step
+            if self._taut_views is None:
+                self._taut_views = (np.zeros(n, dtype=bool), np.zeros((3, n)), np.zeros(n))
+            return self._taut_views
+        slack, positions, swing = np.zeros(n, dtype=bool), np.zeros((3, n)), np.zeros(n)
+        for k, free in self._free.items():
+            slack[k] = True
+            positions[:, k] = (free[3], free[4], free[cable.ZP])
+            swing[k] = _free_swing(free)
+        return slack, positions, swing
 
     def _integrate_taut(self, state, thrust, torque, drone_f, payload_f):
         try:
@@ -264,11 +285,15 @@ class SlungPlant:
         thrust, torque, drone_f, payload_f, _ = inputs
         if c is None:
             return thrust, tuple(torque), list(drone_f), list(payload_f)
+
+        def column(force: np.ndarray) -> list[float]:  # (3, 1): one force for every column
+            return force[:, c if force.shape[1] > 1 else 0].tolist()
+
         return (
             float(thrust[c]),
-            tuple(float(t[c]) for t in torque),
-            [float(v) for v in np.broadcast_to(drone_f, (3, self.batch_shape[0]))[:, c]],
-            [float(v) for v in np.broadcast_to(payload_f, (3, self.batch_shape[0]))[:, c]],
+            (float(torque[0][c]), float(torque[1][c]), float(torque[2][c])),
+            column(drone_f),
+            column(payload_f),
         )
 
     def _store(self, state: np.ndarray, c: int | None, rows: list[float]) -> None:
