@@ -83,6 +83,10 @@ class SlungPlant:
             raise ValueError(
                 f"state must have shape ({dynamics.STATE_SIZE},) or ({dynamics.STATE_SIZE}, N)"
             )
+        ground = config.ground
+        crashes = ground.enabled and not config.params.fixed_drone
+        #: the drone's z at or below which it has crashed (-inf: no ground, or held fixed)
+        self._crash_height = float(ground.height) if crashes else -math.inf
         self._mix = config.actuation.matrix()
         self._mix_rows = self._mix.tolist()
         self._dt_ns = int(round(config.dt * 1e9))
@@ -329,21 +333,13 @@ class SlungPlant:
         self._free[c] = free
 
     def _crashed_columns(self, state: np.ndarray) -> np.ndarray:
-        ground = self.config.ground
-        if not ground.enabled or self.config.params.fixed_drone:
-            return np.zeros(self.batch_shape, dtype=bool)
-        return state[2] <= ground.height
+        return np.asarray(state[2] <= self._crash_height)
 
     def _check_drone_above_ground(self, state: np.ndarray) -> None:
-        ground = self.config.ground
         if self.batch_shape:
             crashed = bool(np.any(self._crashed_columns(state)))
-        else:
-            crashed = (
-                ground.enabled
-                and not self.config.params.fixed_drone
-                and (float(state[2]) <= ground.height)
-            )
+        else:  # on a float: the one-vehicle plant's every step
+            crashed = float(state[2]) <= self._crash_height
         if crashed:
             raise PlantCrash(
                 f"the drone reached the ground (z <= {self.config.ground.height} m) at "
@@ -377,11 +373,10 @@ class SlungPlant:
         from slung_model import compiled
 
         c = self.config
-        crash = c.ground.enabled and not c.params.fixed_drone
         self._kernel_params = compiled.params_tuple(c.params)
         self._taut_limits = (
             float(c.params.cable_length),
-            float(c.ground.height) if crash else -math.inf,
+            self._crash_height,
             float(c.ground.payload_floor),
             SLACK_TENSION_N,
         )
@@ -433,14 +428,6 @@ class SlungPlant:
         u = [min(max(v, 0.0), 1.0) for v in u]
         thrust, tx, ty, tz = rows_times(self._mix_rows, u)
         return thrust, (tx, ty, tz), drone_f, payload_f, np.array(u)
-
-    def _invalid_columns(self, state: np.ndarray) -> np.ndarray:
-        """Batch columns with a non-finite state or the payload at or above the drone."""
-        dx, dy = state[3] - state[0], state[4] - state[1]
-        with np.errstate(invalid="ignore", over="ignore"):
-            return ~np.isfinite(state).all(axis=0) | ~(
-                self.config.params.cable_length**2 - dx * dx - dy * dy > 0.0
-            )
 
     def _check_state(self) -> None:
         batch = bool(self.batch_shape)
