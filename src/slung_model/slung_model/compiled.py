@@ -33,7 +33,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from . import dynamics
+from . import dynamics, rotations
 
 OPTIONS = {"nogil": True, "error_model": "numpy"}
 
@@ -82,7 +82,14 @@ def compile_functions(
     return {name: namespace[name] for name in names}
 
 
-_KERNEL = kernel_options(sys.modules[__name__], dynamics)
+_KERNEL = kernel_options(sys.modules[__name__], dynamics, rotations)
+
+#: ``rotations``' scalar functions compiled once, for every batch kernel that calls them
+ROTATIONS = compile_functions(
+    rotations,
+    ("euler_from_quaternion", "quaternion_product", "vector_into_body"),
+    options=_KERNEL,
+)
 
 
 @numba.njit(**_KERNEL)

@@ -22,11 +22,10 @@ from slung_model.compiled import compile_functions, kernel_options
 from . import objective
 
 _KERNEL = kernel_options(sys.modules[__name__], objective, dynamics, rotations, model_compiled)
-_euler = compile_functions(rotations, ("euler_from_quaternion",), options=_KERNEL)
 _sample_update = compile_functions(objective, ("axis_outside", "sample_update"), options=_KERNEL)[
     "sample_update"
 ]
-_euler_from_quaternion = _euler["euler_from_quaternion"]
+_euler_from_quaternion = model_compiled.ROTATIONS["euler_from_quaternion"]
 
 
 @numba.njit(**_KERNEL)

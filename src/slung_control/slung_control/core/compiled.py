@@ -16,18 +16,20 @@ from typing import Any
 import numba
 import numpy as np
 
+from slung_model import compiled as model_compiled
 from slung_model import rotations
-from slung_model.compiled import compile_functions, kernel_options
+from slung_model.compiled import ROTATIONS, compile_functions, kernel_options
 
 from . import controller, fractional, smc
 
-_KERNEL = kernel_options(sys.modules[__name__], fractional, controller, smc, rotations)
+_KERNEL = kernel_options(
+    sys.modules[__name__], fractional, controller, smc, rotations, model_compiled
+)
 _section_step = compile_functions(fractional, ("section_step",), options=_KERNEL)["section_step"]
-_rotations = compile_functions(rotations, ("euler_from_quaternion",), options=_KERNEL)
 _cascade_law = compile_functions(
     controller,
     ("position_force", "attitude_torque", "cascade_law"),
-    overrides=_rotations,
+    overrides=ROTATIONS,
     options=_KERNEL,
 )["cascade_law"]
 _SMC = compile_functions(
@@ -40,7 +42,7 @@ _SMC = compile_functions(
         "attitude_torques",
         "sliding_mode_law",
     ),
-    overrides=_rotations,
+    overrides=ROTATIONS,
     options=_KERNEL,
 )
 _sliding_mode_law = _SMC["sliding_mode_law"]

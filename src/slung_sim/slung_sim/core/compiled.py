@@ -31,11 +31,8 @@ from . import sensors
 _KERNEL = kernel_options(sys.modules[__name__], sensors, rotations, dynamics, model_compiled)
 _rk4_rows = model_compiled._rk4_rows
 _drone_driven_acceleration = model_compiled._drone_driven_acceleration
-_rotations = compile_functions(
-    rotations, ("quaternion_product", "vector_into_body"), options=_KERNEL
-)
 _imu_reading = compile_functions(
-    sensors, ("perturbed", "imu_reading"), overrides=_rotations, options=_KERNEL
+    sensors, ("perturbed", "imu_reading"), overrides=model_compiled.ROTATIONS, options=_KERNEL
 )["imu_reading"]
 
 
