@@ -52,11 +52,17 @@ class QDroneActuation:
         return total_mass * gravity / (4.0 * self.kf)
 
 
-def rows_times(rows: list[list[float]], values: list[float]) -> list[float]:
-    """Return a 4 × 4 matrix (nested lists) times four floats, on Python floats.
+def rows_times(rows, values) -> tuple[float, float, float, float]:
+    """Return a 4 × 4 matrix (nested lists, or an array) times four floats, as a 4-tuple.
 
-    The plant's ``M u`` and the mixer's ``M⁻¹ w`` for one vehicle: numpy's per-call cost would
-    dominate four numbers. Each sum in the matrix product's order of terms.
+    The plant's ``M u`` and the mixer's ``M⁻¹ w`` for one vehicle on Python floats (numpy's
+    per-call cost would dominate four numbers), and compiled in the batch plant's kernel. Each
+    sum in the matrix product's order of terms.
     """
     a, b, c, d = values
-    return [r[0] * a + r[1] * b + r[2] * c + r[3] * d for r in rows]
+    return (
+        rows[0][0] * a + rows[0][1] * b + rows[0][2] * c + rows[0][3] * d,
+        rows[1][0] * a + rows[1][1] * b + rows[1][2] * c + rows[1][3] * d,
+        rows[2][0] * a + rows[2][1] * b + rows[2][2] * c + rows[2][3] * d,
+        rows[3][0] * a + rows[3][1] * b + rows[3][2] * c + rows[3][3] * d,
+    )

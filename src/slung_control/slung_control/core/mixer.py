@@ -52,5 +52,5 @@ class Mixer:
         if len(w) != 4 or not all(map(math.isfinite, w)):
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w}")
         raw = rows_times(self._inverse_rows, w)
-        throttle = [min(max(v, 0.0), 1.0) for v in raw]
+        throttle = tuple(min(max(v, 0.0), 1.0) for v in raw)
         return MixResult(np.array(throttle), throttle != raw)

@@ -22,14 +22,17 @@ import sys
 import numba
 import numpy as np
 
+from slung_model import actuation, dynamics, rotations
 from slung_model import compiled as model_compiled
-from slung_model import dynamics, rotations
 from slung_model.compiled import compile_functions, kernel_options
 
 from . import sensors
 
-_KERNEL = kernel_options(sys.modules[__name__], sensors, rotations, dynamics, model_compiled)
+_KERNEL = kernel_options(
+    sys.modules[__name__], sensors, rotations, dynamics, actuation, model_compiled
+)
 _rk4_rows = model_compiled._rk4_rows
+_rows_times = compile_functions(actuation, ("rows_times",), options=_KERNEL)["rows_times"]
 _drone_driven_acceleration = model_compiled._drone_driven_acceleration
 _imu_reading = compile_functions(
     sensors, ("perturbed", "imu_reading"), overrides=model_compiled.ROTATIONS, options=_KERNEL
@@ -112,11 +115,10 @@ def _taut_kernel(
         fp = (payload_force[0, p], payload_force[1, p], payload_force[2, p])
         for j in range(4):
             clipped[j, c] = min(max(u[j, c], 0.0), 1.0)
+        mixed = _rows_times(mix, (clipped[0, c], clipped[1, c], clipped[2, c], clipped[3, c]))
         for i in range(4):
-            wrench[i, c] = 0.0
-            for j in range(4):
-                wrench[i, c] += mix[i, j] * clipped[j, c]
-        torque = (wrench[1, c], wrench[2, c], wrench[3, c])
+            wrench[i, c] = mixed[i]
+        torque = (mixed[1], mixed[2], mixed[3])
         x = previous[:, c].copy()
         if skip[c]:  # a slack cable: the plant flies this column itself
             new[:, c], leaving[c] = x, False
