@@ -22,13 +22,6 @@ def quaternion_product(aw, ax, ay, az, bw, bx, by, bz):
     )
 
 
-def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a ⊗ b of (w, x, y, z) quaternions."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array(quaternion_product(aw, ax, ay, az, bw, bx, by, bz))
-
-
 def vector_into_body(w, x, y, z, vx, vy, vz):
     """Rᵀ v for the rotation (body → world) of a unit quaternion, on scalars or rows."""
     # v' = v + 2 u × (u × v − w v) with u = −(x, y, z) (the conjugate rotation)
@@ -41,13 +34,6 @@ def vector_into_body(w, x, y, z, vx, vy, vz):
         vy + 2.0 * (uz * cx - ux * cz),
         vz + 2.0 * (ux * cy - uy * cx),
     )
-
-
-def rotate_into_body(quat: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """Return Rᵀ v for the rotation (body → world) of a unit quaternion; one or batches."""
-    w, x, y, z = quat.tolist() if quat.ndim == 1 else quat
-    vx, vy, vz = vector.tolist() if vector.ndim == 1 else vector
-    return np.array(vector_into_body(w, x, y, z, vx, vy, vz))
 
 
 def rotation_matrix(quat: np.ndarray) -> np.ndarray:

@@ -62,14 +62,14 @@ def test_quaternion_perturbation_is_a_rotation_of_the_given_angle():
 
 
 def test_rotation_into_the_body_is_the_transpose_of_the_rotation_matrix():
-    from slung_model.rotations import rotate_into_body
+    from slung_model.rotations import vector_into_body
 
     rng = np.random.default_rng(2)
     for _ in range(20):
         q = rng.normal(size=4)
         q /= np.linalg.norm(q)
         v = rng.normal(size=3)
-        assert np.allclose(rotate_into_body(q, v), rotation_matrix(q).T @ v, atol=1e-12)
+        assert np.allclose(vector_into_body(*q, *v), rotation_matrix(q).T @ v, atol=1e-12)
 
 
 def test_batched_rotation_matrices_equal_the_single_ones():
