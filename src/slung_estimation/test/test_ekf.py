@@ -134,3 +134,46 @@ def test_gate_rejects_an_outlier_and_the_covariance_stays_positive():
     assert good.accepted and f.healthy()
     f.P[0, 0] = np.nan
     assert not f.healthy()
+
+
+def test_a_consider_update_leaves_the_consider_states_and_its_p_is_its_error_covariance():
+    """Schmidt's consider update: the gain is zero on the consider states, P⁺ stays true.
+
+    Checked by Monte Carlo: truths drawn from N(x̂, P), measurements z = H x + v, the same update
+    applied to each; the sample covariance of x⁺ − x is the filter's P⁺, and the updated states
+    are worse than the optimal update's but better than no update.
+    """
+    rng = np.random.default_rng(4)
+    n, m = 6, 2
+    M = rng.normal(size=(n, n))
+    P0 = M @ M.T + np.eye(n)
+    H, R = rng.normal(size=(m, n)), np.diag([0.5, 0.2])
+    updated = np.array([0, 1, 2])
+    filters = {
+        kind: ExtendedKalmanFilter(LinearModel(np.zeros((n, n)), np.eye(n)), np.zeros(n), P0, P0)
+        for kind in ("consider", "optimal")
+    }
+    truths = rng.multivariate_normal(np.zeros(n), P0, 40000)
+    z = truths @ H.T + rng.multivariate_normal(np.zeros(m), R, len(truths))
+    gains = {}
+    for kind, f in filters.items():
+        f.update(
+            np.ones(m),
+            np.zeros(m),
+            H,
+            R,
+            gate=False,
+            updated=updated if kind == "consider" else None,
+        )
+        gains[kind] = f.x  # x⁺ = K · 1: the gain's row sums
+    assert np.array_equal(gains["consider"][3:], np.zeros(3))
+    assert np.allclose(gains["consider"][:3], gains["optimal"][:3])  # the same rows of K
+    K = np.linalg.solve(H @ P0 @ H.T + R, H @ P0).T
+    K[3:] = 0.0
+    error = (z @ K.T) - truths  # x̂ = 0 before: x⁺ = K z
+    sample = np.cov(error.T)
+    P = filters["consider"].P
+    assert np.allclose(sample, P, rtol=0.0, atol=0.04 * np.max(np.diag(P)))
+    assert np.allclose(P[3:, 3:], P0[3:, 3:])  # nothing learnt about the consider states
+    optimal = np.diag(filters["optimal"].P)[:3]
+    assert np.all(optimal <= np.diag(P)[:3] + 1e-12) and np.all(np.diag(P)[:3] < np.diag(P0)[:3])

@@ -74,15 +74,30 @@ class ExtendedKalmanFilter:
         self.P = 0.5 * (self.P + self.P.T)
 
     def update(
-        self, z: np.ndarray, hx: np.ndarray, H: np.ndarray, R: np.ndarray, gate: bool = True
+        self,
+        z: np.ndarray,
+        hx: np.ndarray,
+        H: np.ndarray,
+        R: np.ndarray,
+        gate: bool = True,
+        updated: np.ndarray | None = None,
     ) -> UpdateResult:
-        """Measurement update (eqs. 4.11-4.13, Joseph form) with a χ² innovation gate."""
+        """Measurement update (eqs. 4.11-4.13, Joseph form) with a χ² innovation gate.
+
+        ``updated``: the indices of the states the measurement may change; the others are
+        *consider* states (Schmidt 1966): their uncertainty enters S, their gain rows are zero.
+        The Joseph form keeps P right for that suboptimal gain.
+        """
         y = np.asarray(z, dtype=float) - hx
         S = H @ self.P @ H.T + R
         nis = float(y @ np.linalg.solve(S, y))
         if gate and nis > gate_bound(self.gate_probability, len(y)):
             return UpdateResult(False, nis, y)
         K = np.linalg.solve(S, H @ self.P).T
+        if updated is not None:
+            gain = np.zeros_like(K)
+            gain[updated] = K[updated]
+            K = gain
         self.x = self.x + K @ y
         I_KH = np.eye(len(self.x)) - K @ H
         self.P = I_KH @ self.P @ I_KH.T + K @ R @ K.T
