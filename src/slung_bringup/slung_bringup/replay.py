@@ -186,8 +186,8 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
     """One decoded message into the front end, as the ekf node's callbacks do."""
     stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
     if msgtype == "sensor_msgs/msg/Imu":
-        q = m.orientation
-        front.on_imu(stamp, (q.w, q.x, q.y, q.z))
+        q, f = m.orientation, m.linear_acceleration
+        front.on_imu(stamp, (q.w, q.x, q.y, q.z), (f.x, f.y, f.z))
     elif msgtype == "slung_msgs/msg/MotorCommand":
         front.on_motor(stamp, m.throttle)
     elif msgtype == "geometry_msgs/msg/PoseStamped":

@@ -89,3 +89,45 @@ def test_a_dead_lidar_stalls_the_estimates_no_longer_than_the_timeout():
     assert 0.5e9 < first_arrival <= 0.5e9 + 20 * MS  # held for the timeout, then released
     later = [a - s for a, s in stamps if a > first_arrival]
     assert later and max(later) <= 0.15e9 + 10 * MS  # from then on only the lag
+
+
+def _hover_with_unknown_force(accel_noise: tuple, samples: int = 2000) -> EstimatorFrontEnd:
+    """Hold a hover on 90 % of the hover thrust: an unknown force carries the other 10 %.
+
+    The IMU reads the specific force of a vehicle at rest (g up), every 100th sample NaN.
+    """
+    params = SlungParams()
+    hover = (params.drone_mass + params.payload_mass) * params.gravity / (4 * EstimatorConfig.kf)
+    config = EstimatorConfig(disturbance_noise=(0.07,) * 3 + (0.014,) * 2, accel_noise=accel_noise)
+    front = EstimatorFrontEnd(config)
+    rng = np.random.default_rng(1)
+    for k in range(samples):
+        t = k * MS
+        force = (
+            (np.nan, 0.0, params.gravity)
+            if k % 100 == 99
+            else rng.normal(0, 0.05, 3) + [0, 0, params.gravity]
+        )
+        front.on_imu(t, (1.0, 0.0, 0.0, 0.0), force)
+        front.on_motor(t, np.full(4, 0.9 * hover))
+        if k % 10 == 0:
+            front.on_pose(t, rng.normal(0.0, 1e-3, 3) + [0.0, 0.0, 1.3])
+    front.flush()
+    return front
+
+
+def test_the_accelerometer_finds_an_unknown_force_on_the_drone_and_rejects_nan_samples():
+    params = SlungParams()
+    missing = 0.1 * (params.drone_mass + params.payload_mass) * params.gravity
+    with_accel = _hover_with_unknown_force((2.5e-3,) * 3)
+    without = _hover_with_unknown_force(())
+    f = with_accel.estimator.filter
+    error, sigma = abs(f.x[12] - missing), np.sqrt(f.P[12, 12])
+    assert error < 3.0 * sigma and sigma < 0.03 * missing, (f.x[12], missing, sigma)
+    # from the poses alone the force shows only through two integrals
+    assert sigma < np.sqrt(without.estimator.filter.P[12, 12]) / 3.0
+    counters = {**with_accel.counters, **with_accel.estimator.counters}
+    assert counters["rejected_accel"] == 20 and counters["accel_accepted"] > 390  # 200 Hz
+    assert (
+        "accel_accepted" in without.estimator.counters and without.counters["rejected_accel"] == 0
+    )

@@ -157,6 +157,24 @@ EKF_PARAMETERS = (
         3,
     ),
     ParamSpec(
+        "accel_noise",
+        [0.0, 0.0, 0.0],
+        "R of the IMU's accelerometer as a measurement of the drone's acceleration in map, x y z "
+        "[m^2/s^4] (it updates the drone's velocity and unknown force); all zeros: not used "
+        "(the thesis filter)",
+        0.0,
+        100.0,
+        3,
+    ),
+    ParamSpec(
+        "accel_interval",
+        EstimatorConfig.accel_interval,
+        "shortest spacing of the accelerometer samples used [s] (0: every sample); at max_step "
+        "they cost an update each and no prediction steps of their own",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
         "disturbance_sigma",
         EstimatorConfig.disturbance_sigma,
         "model disturbance: initial sigma of the unknown forces [N]",
@@ -201,7 +219,21 @@ def estimator_config(p: dict) -> EstimatorConfig:
         ring_error=tuple(p["ring_error"]),
         ring_phase_noise=p["ring_phase_noise"],
         lidar_mount_offset=tuple(p["lidar_mount_offset"]),
+        accel_noise=accel_noise(p),
+        accel_interval=p["accel_interval"],
     )
+
+
+def accel_noise(p: dict) -> tuple[float, ...]:
+    """Return the accelerometer's R of the parameters: () when off, else three variances > 0."""
+    values = tuple(p["accel_noise"])
+    if not any(values):
+        return ()
+    if not all(v > 0.0 for v in values):
+        raise ParameterRangeError(
+            f"parameter 'accel_noise' must be all zeros (off) or all > 0, got {list(values)}"
+        )
+    return values
 
 
 def adaptation_config(p: dict) -> AdaptationConfig:

@@ -22,13 +22,21 @@ import numpy as np
 from slung_model.dynamics import SlungParams
 from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import default
-from slung_model.rotations import rotation_matrix
+from slung_model.rotations import rotation_matrix, vector_into_body
 
-from .adaptive import AdaptationConfig, DisturbanceNoiseAdaptation, MeasurementNoiseAdaptation
-from .ekf import ExtendedKalmanFilter
+from .adaptive import (
+    SCALED_BY,
+    AdaptationConfig,
+    DisturbanceNoiseAdaptation,
+    MeasurementNoiseAdaptation,
+)
+from .ekf import ExtendedKalmanFilter, UpdateResult
 from .models import DisturbanceModel, SlungModel
 from .quantization import RingQuantization
 
+#: the measurements after which an estimate is returned; an acceleration (1 kHz) refines the
+#: filter between them without multiplying the estimates (and the topic's rate) by ten
+PUBLISHED = ("pose", "payload")
 H_POSE = np.hstack([np.eye(3), np.zeros((3, 7))])
 H_PAYLOAD = np.zeros((2, 10))
 H_PAYLOAD[0, 3], H_PAYLOAD[0, 0], H_PAYLOAD[1, 4], H_PAYLOAD[1, 1] = 1.0, -1.0, 1.0, -1.0
@@ -64,6 +72,20 @@ class EstimatorConfig:
     ring_error: tuple[float, ...] = ()
     ring_phase_noise: float = 0.0  # ring spacings, σ of the phase about the model's
     lidar_mount_offset: tuple[float, float, float] = LIDAR_MOUNT_OFFSET
+    # m²/s⁴, R of the accelerometer as a measurement of the drone's acceleration in map, x y z
+    # (``add_acceleration``); empty: the accelerometer is not used (the thesis filter)
+    accel_noise: tuple[float, ...] = ()
+    # s, the shortest spacing of the accelerometer samples used (0: every one). At max_step
+    # they fall where the prediction steps end anyway and cost an update, no prediction step
+    accel_interval: float = 0.005
+
+    def __post_init__(self):
+        if self.accel_noise and not (
+            len(self.accel_noise) == 3 and all(v > 0.0 for v in self.accel_noise)
+        ):
+            raise ValueError(
+                f"accel_noise must be () or three variances > 0, got {self.accel_noise}"
+            )
 
 
 @dataclass
@@ -92,6 +114,10 @@ class SlungEstimator:
             noise += list(config.disturbance_noise)
             x0 = np.concatenate([np.asarray(x0, dtype=float)[:10], np.zeros(5)])
         self.h_pose, self.h_payload = _padded(H_POSE, model), _padded(H_PAYLOAD, model)
+        # the states an acceleration may change: drone velocity [, the drone's unknown force]
+        self.accel_updated = np.array(
+            [5, 6, 7, 10, 11, 12] if isinstance(model, DisturbanceModel) else [5, 6, 7]
+        )
         self.filter = ExtendedKalmanFilter(
             model, x0, np.diag(variances), np.diag(noise), config.gate_probability
         )
@@ -115,6 +141,7 @@ class SlungEstimator:
         self._newest_ns = t0_ns
         self._newest_input_ns: int | None = None
         self._last_scan_ns = t0_ns  # stamp of the newest LiDAR detection, valid or not
+        self._last_accel_ns = -(2**62)  # stamp of the last accelerometer sample taken
         self.counters = {
             "pose_accepted": 0,
             "pose_rejected": 0,
@@ -123,6 +150,8 @@ class SlungEstimator:
             "late": 0,
             "resets": 0,
             "rejected_inputs": 0,
+            "accel_accepted": 0,
+            "accel_rejected": 0,
         }
         self.last_nis = float("nan")
 
@@ -133,20 +162,10 @@ class SlungEstimator:
         On Python floats: one input per control period (1 kHz), where numpy's per-call cost of
         small arrays would be most of the work.
         """
-        values = _floats(throttle)
-        w, x, y, z = _floats(quaternion)
-        norm2 = w * w + x * x + y * y + z * z
-        if not (math.isfinite(sum(values)) and math.isfinite(norm2) and norm2 > 0.0):
+        force = thrust_in_map(self.config.kf, throttle, quaternion)
+        if force is None:
             self.counters["rejected_inputs"] += 1
             return False
-        thrust = self.config.kf * sum(min(max(v, 0.0), 1.0) for v in values)
-        # third column of R(q / |q|): the body z axis in map
-        scale = thrust / norm2
-        force = (
-            2.0 * (x * z + w * y) * scale,
-            2.0 * (y * z - w * x) * scale,
-            thrust - 2.0 * (x * x + y * y) * scale,
-        )
         index = bisect.bisect_right(self._input_times, stamp_ns)
         self._input_times.insert(index, stamp_ns)
         self._inputs.insert(index, np.array([force[0], force[1], force[2], 0.0, 0.0]))
@@ -166,6 +185,20 @@ class SlungEstimator:
         grid for the quantization model; without it the payload is taken as seen level.
         """
         self._push(stamp_ns, "payload", np.asarray(relative_world_xy, dtype=float), rotation)
+
+    def add_acceleration(self, stamp_ns: int, acceleration_world) -> None:
+        """Queue the drone's acceleration in map (R(q) f − g e3 of the IMU) at ``stamp_ns``.
+
+        Ignored unless the configuration gives the accelerometer's R (``accel_noise``), and for a
+        sample less than ``accel_interval`` after the previous one taken.
+        """
+        if not self.config.accel_noise:
+            return
+        # 0.9: a sample jittering a little early still counts as the next one
+        if stamp_ns - self._last_accel_ns < 0.9 * self.config.accel_interval * 1e9:
+            return
+        self._last_accel_ns = stamp_ns
+        self._push(stamp_ns, "accel", np.asarray(acceleration_world, dtype=float))
 
     def note_scan(self, stamp_ns: int) -> None:
         """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
@@ -197,7 +230,10 @@ class SlungEstimator:
 
     # Processing --------------------------------------------------------------------------
     def process(self, flush: bool = False) -> list[Estimate]:
-        """Apply every queued measurement older than newest − lag (all of them if ``flush``)."""
+        """Apply every queued measurement older than newest − lag (all of them if ``flush``).
+
+        Returns the estimate after each pose and detection (``PUBLISHED``).
+        """
         horizon = self.horizon_ns
         out = []
         while self._queue and (flush or self._queue[0][0] <= horizon):
@@ -210,19 +246,22 @@ class SlungEstimator:
             self.counters[f"{kind}_{'accepted' if result.accepted else 'rejected'}"] += 1
             if result.accepted:
                 self.last_nis = result.nis
-                if self.adaptation is not None:
+                if self.adaptation is not None and kind in SCALED_BY:
                     self.adaptation.observe(kind, stamp, result.nis, len(z), self.filter.Qu)
             if not self.filter.healthy():
                 self.counters["resets"] += 1
                 self.filter.reset()
-            out.append(
-                Estimate(stamp, self.filter.x.copy(), self.filter.P.copy(), result.nis, kind)
-            )
+            if kind in PUBLISHED:
+                out.append(
+                    Estimate(stamp, self.filter.x.copy(), self.filter.P.copy(), result.nis, kind)
+                )
         self._forget_inputs()
         return out
 
     def _update(self, kind: str, z: np.ndarray, rotation=None):
         x = self.filter.x
+        if kind == "accel":
+            return self._acceleration_update(z)
         if kind == "pose":
             return self.filter.update(z, x[0:3], self.h_pose, np.diag(self.config.pose_noise))
         predicted, H, quantization = self._detection_model(rotation)
@@ -233,6 +272,38 @@ class SlungEstimator:
             residual = z - predicted - H @ (self.filter.x - x)
             self.payload_r.observe(self.time_ns, residual, H @ P @ H.T - quantization)
         return result
+
+    def _acceleration_update(self, z: np.ndarray) -> UpdateResult:
+        """Update with the drone's measured acceleration: h(x) = f(x, u)[5:8], H = ∂f/∂x[5:8].
+
+        f is the model's eq. 4.28 (with the augmented model's unknown forces added to u); u is
+        the input held over the control period that ends at the stamp (the one the plant flew
+        into the sample). The update may change only the drone's velocity and, in the augmented
+        model, the drone's unknown force (``accel_updated``); the payload's states are consider
+        states: the drone's acceleration depends on the cable's angle through the tension, which
+        a wrong payload mass makes wrong, so the accelerometer must not place the payload.
+        A state the model cannot evaluate (a cable past horizontal) rejects the sample.
+        """
+        model, x = self.filter.model, self.filter.x
+        u = self._input_ending_at(self.time_ns)
+        try:
+            G, _ = model.jacobians(x, u)
+            predicted = model.f(x, u)[5:8]
+        except (ValueError, ZeroDivisionError):
+            return UpdateResult(False, math.inf, np.full(3, np.nan))
+        R = np.diag(self.config.accel_noise)
+        return self.filter.update(z, predicted, G[5:8], R, updated=self.accel_updated)
+
+    def _input_ending_at(self, stamp_ns: int) -> np.ndarray:
+        """Return the input held over the period that ends at ``stamp_ns`` (hover if none)."""
+        i = bisect.bisect_left(self._input_times, stamp_ns) - 1
+        return self._inputs[max(i, 0)] if self._inputs else self._hover_input()
+
+    def _hover_input(self) -> np.ndarray:
+        """Return the input that holds drone and payload at rest (before any input came)."""
+        g = self.config.params.gravity
+        total = self.config.params.drone_mass + self.config.params.payload_mass
+        return np.array([0.0, 0.0, total * g, 0.0, 0.0])
 
     def _detection_model(self, rotation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return a detection's predicted value, its H and the R added to eq. 4.32's.
@@ -268,9 +339,7 @@ class SlungEstimator:
     def _mean_input(self, start: int, end: int) -> np.ndarray:
         """Time-weighted mean of the piecewise-constant input over [start, end)."""
         if not self._inputs:
-            g = self.config.params.gravity
-            total = self.config.params.drone_mass + self.config.params.payload_mass
-            return np.array([0.0, 0.0, total * g, 0.0, 0.0])
+            return self._hover_input()
         i = max(0, bisect.bisect_right(self._input_times, start) - 1)
         acc, t = np.zeros(5), start
         while t < end:
@@ -287,6 +356,39 @@ class SlungEstimator:
         if keep:
             del self._input_times[:keep]
             del self._inputs[:keep]
+
+
+def thrust_in_map(kf: float, throttle, quaternion) -> tuple[float, float, float] | None:
+    """Return the thrust Kf Σu R(q) e3 in map (eq. 4.29), or None for a non-finite message.
+
+    The throttles are clipped to [0, 1] as the motors do; q need not be unit (R(q / |q|)).
+    On Python floats: one input per control period (1 kHz).
+    """
+    values = _floats(throttle)
+    w, x, y, z = _floats(quaternion)
+    norm2 = w * w + x * x + y * y + z * z
+    if not (math.isfinite(sum(values)) and math.isfinite(norm2) and norm2 > 0.0):
+        return None
+    thrust = kf * sum(min(max(v, 0.0), 1.0) for v in values)
+    scale = thrust / norm2  # the third column of R(q / |q|): the body z axis in map
+    return (
+        2.0 * (x * z + w * y) * scale,
+        2.0 * (y * z - w * x) * scale,
+        thrust - 2.0 * (x * x + y * y) * scale,
+    )
+
+
+def acceleration_in_map(q, specific_force, gravity: float) -> list[float] | None:
+    """Return a = R(q) f − g e3 of an accelerometer's specific force f (body), or None if NaN.
+
+    The accelerometer measures f = Rᵀ (a − g⃗), g⃗ = (0, 0, −g) (REP-103: z up).
+    """
+    fx, fy, fz = _floats(specific_force)
+    if not math.isfinite(fx + fy + fz):
+        return None
+    w, x, y, z = q
+    ax, ay, az = vector_into_body(w, -x, -y, -z, fx, fy, fz)  # R(q) f: base_link into map
+    return [ax, ay, az - gravity]
 
 
 def _floats(values) -> list[float]:
@@ -354,7 +456,12 @@ class EstimatorFrontEnd:
         self._pending_motor: list[tuple[int, list[float]]] = []  # waiting for their stamp's IMU
         self._pending_detections: list[tuple[int, np.ndarray]] = []
         self._early_inputs: list[tuple[int, list[float], list[float]]] = []  # before the filter
-        self.counters = {"rejected_detections": 0, "invalid_detections": 0, "rejected_imu": 0}
+        self.counters = {
+            "rejected_detections": 0,
+            "invalid_detections": 0,
+            "rejected_imu": 0,
+            "rejected_accel": 0,
+        }
 
     def attitude_at(self, stamp_ns: int) -> list[float] | None:
         """Return the latest IMU attitude at or before ``stamp_ns`` (the oldest kept if none)."""
@@ -363,22 +470,34 @@ class EstimatorFrontEnd:
         i = bisect.bisect_right(self._imu_times, stamp_ns) - 1
         return self._imu_quats[max(i, 0)]
 
-    def on_imu(self, stamp_ns: int, quaternion) -> None:
+    def on_imu(self, stamp_ns: int, quaternion, specific_force=None) -> None:
         """Keep a unit attitude (w, x, y, z); others are counted and dropped.
 
         The oldest attitudes are forgotten in blocks once twice ``attitude_memory`` are held.
+        With ``accel_noise`` set, the accelerometer's ``specific_force`` (base_link) is also a
+        measurement of the drone's acceleration (``_take_acceleration``).
         """
         q = _floats(quaternion)
         norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
         if not (math.isfinite(norm2) and abs(norm2 - 1.0) < 1e-3):
             self.counters["rejected_imu"] += 1
             return
+        if specific_force is not None and self.config.accel_noise:
+            self._take_acceleration(stamp_ns, q, _floats(specific_force))
         index = bisect.bisect_right(self._imu_times, stamp_ns)
         self._imu_times.insert(index, stamp_ns)
         self._imu_quats.insert(index, q)
         if len(self._imu_times) > 2 * self._memory:
             del self._imu_times[: self._memory], self._imu_quats[: self._memory]
         self._release_motor()
+
+    def _take_acceleration(self, stamp_ns: int, q: list[float], force: list[float]) -> None:
+        """Queue the drone's acceleration in map of one IMU sample (dropped before the filter)."""
+        acceleration = acceleration_in_map(q, force, self.config.params.gravity)
+        if acceleration is None:
+            self.counters["rejected_accel"] += 1
+        elif self.estimator is not None:
+            self.estimator.add_acceleration(stamp_ns, acceleration)
 
     def on_motor(self, stamp_ns: int, throttle) -> None:
         """Take a motor command: one input of the filter, once the attitude at its stamp is known.

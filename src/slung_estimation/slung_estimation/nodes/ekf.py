@@ -74,7 +74,7 @@ class EkfNode(Node):
         self.quiet.tick()
         fields = self._read(self._imu_layout, data, "IMU sample")
         if fields is not None:
-            self.front.on_imu(fields[0], fields[1:5])
+            self.front.on_imu(fields[0], fields[1:5], fields[8:11])
 
     def _on_motor(self, data: bytes) -> None:
         self.quiet.tick()
