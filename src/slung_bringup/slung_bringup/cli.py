@@ -484,6 +484,7 @@ def cmd_tune_ekf(args: argparse.Namespace) -> int:
             out,
             overrides=overrides["ekf"],
             ring=args.ring_quantization,
+            accelerometer=args.accelerometer,
         )
     except (ValueError, KeyError) as exc:
         print(f"slung tune-ekf: {exc}", file=sys.stderr)
@@ -765,6 +766,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also fit the VLP-16 ring quantization of the detections (ekf.ring_error) and "
         "measure their R on what it leaves",
+    )
+    tune_ekf.add_argument(
+        "--accelerometer",
+        action="store_true",
+        help="also measure the accelerometer's R (ekf.accel_noise) and fit the filter with it",
     )
     tune_ekf.set_defaults(func=cmd_tune_ekf)
     approx = sub.add_parser(

@@ -18,6 +18,7 @@ file the ``ekf`` node loads (``--ros-args --params-file``).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 import math
 import pathlib
@@ -27,12 +28,18 @@ import numpy as np
 import yaml
 
 from slung_estimation.core.config import EKF_PARAMETERS, RING_BINS, front_end
-from slung_estimation.core.estimator import payload_relative_covariance
+from slung_estimation.core.estimator import (
+    acceleration_in_map,
+    payload_relative_covariance,
+    thrust_in_map,
+)
+from slung_estimation.core.models import SlungModel
 from slung_estimation.core.quantization import (
     RingQuantization,
     normal_quadrature,
     ring_coordinate,
 )
+from slung_model.dynamics import SlungParams
 from slung_model.rotations import rotation_matrix
 from slung_ros.stamps import from_time_msg
 
@@ -121,6 +128,47 @@ def _sensor_errors(run: RecordedRun) -> dict[str, np.ndarray]:
     }
 
 
+def accel_errors(run: RecordedRun) -> np.ndarray:
+    """Return the accelerometer's errors as the filter sees them (n, 3) [m/s²].
+
+    At each IMU sample stamped at a truth sample: the drone's acceleration in map of the sample
+    (``acceleration_in_map``) less the model's at the true state under the input held over the
+    period ending there (``SlungEstimator._acceleration_update``), the input made from the motor
+    command and the attitude as the filter makes it (``thrust_in_map``). On a run the model
+    describes (nominal parameters, no wind) that is the sensor's noise, the attitude's in the
+    rotation and in the thrust's direction included.
+    """
+    imu, motors = [], []
+    for msgtype, m in run.messages:
+        if msgtype == "sensor_msgs/msg/Imu":
+            q, f = m.orientation, m.linear_acceleration
+            imu.append((from_time_msg(m.header.stamp), [q.w, q.x, q.y, q.z], (f.x, f.y, f.z)))
+        elif msgtype == "slung_msgs/msg/MotorCommand":
+            motors.append((from_time_msg(m.header.stamp), m.throttle))
+    imu.sort(key=lambda s: s[0])
+    imu_times = [s[0] for s in imu]
+    inputs = []
+    for stamp, throttle in sorted(motors, key=lambda c: c[0]):
+        i = bisect.bisect_right(imu_times, stamp) - 1
+        force = thrust_in_map(run.ekf["kf"], throttle, imu[max(i, 0)][1]) if imu else None
+        if force is not None:
+            inputs.append((stamp, [*force, 0.0, 0.0]))
+    input_times = [stamp for stamp, _ in inputs]
+    params = SlungParams.from_mapping(run.ekf)
+    model, series = SlungModel(params), run.series
+    errors = []
+    for stamp, q, f in imu:
+        t = stamp * 1e-9
+        k = int(np.searchsorted(series.t, t))
+        i = bisect.bisect_left(input_times, stamp) - 1
+        a = acceleration_in_map(q, f, params.gravity)
+        if i < 0 or k >= len(series.t) or abs(series.t[k] - t) > 1e-6 or a is None:
+            continue  # before the first input, or between truth samples
+        truth = series.truth_state(np.array([t]))[0]
+        errors.append(np.array(a) - model.f(truth, np.array(inputs[i][1]))[5:8])
+    return np.array(errors).reshape(-1, 3)
+
+
 def ring_samples(runs: list[RecordedRun]) -> dict[str, np.ndarray]:
     """Return every detection's true ring coordinate, spacing [m] and base-x error [m]."""
     per_run = [sensor_errors(run) for run in runs]
@@ -197,11 +245,12 @@ def _within(rows: np.ndarray, series: RunSeries) -> np.ndarray:
 
 
 def measured_noise(
-    runs: list[RecordedRun], table: list[float] | None = None
+    runs: list[RecordedRun], table: list[float] | None = None, accelerometer: bool = False
 ) -> dict[str, list[float]]:
-    """Return R of the pose and of the detections from their errors over ``runs``.
+    """Return R of the pose and of the detections (and the accelerometer) from their errors.
 
-    With a ring quantization ``table`` the detections' R is measured on what it leaves.
+    With a ring quantization ``table`` the detections' R is measured on what it leaves. With
+    ``accelerometer`` also the accelerometer's (``accel_noise``, ``accel_errors``).
 
     Per axis, the mean square error (a bias included) times (1 + ρ) / (1 − ρ), ρ the errors'
     lag-one correlation (in [0, 0.9]): a filter that trusts its model averages many
@@ -211,10 +260,11 @@ def measured_noise(
     """
     ranges = {spec.name: (spec.low, spec.high) for spec in EKF_PARAMETERS}
     noise = {}
-    for sensor, name in (("pose", "pose_noise"), ("payload", "payload_noise")):
+    sensors = [("pose", "pose_noise"), ("payload", "payload_noise")]
+    for sensor, name in sensors + ([("accel", "accel_noise")] if accelerometer else []):
         per_run = []
         for run in runs:
-            errors = sensor_errors(run)
+            errors = sensor_errors(run) if sensor != "accel" else {"accel": accel_errors(run)}
             e = errors[sensor]
             if sensor == "payload" and table is not None:
                 e = e - quantization_of(errors, table)
@@ -321,12 +371,14 @@ def tune_ekf(
     steps: int = 16,
     overrides: dict | None = None,
     ring: bool = False,
+    accelerometer: bool = False,
 ) -> dict[str, Any]:
     """Fit R and W on ``train``, report on ``test`` (or on ``train``), write the parameters file.
 
     ``overrides`` (ekf parameters) set the filter being fitted, e.g. the augmented model; they
     go into the parameters file with the fitted noise. With ``ring`` the VLP-16's ring
-    quantization table is fitted first (``ring_table``) and R measured on what it leaves.
+    quantization table is fitted first (``ring_table``) and R measured on what it leaves; with
+    ``accelerometer`` the accelerometer's R is measured and the filter fitted uses it.
     """
     overrides = dict(overrides or {})
     runs = [load_run(b, overrides) for b in train]
@@ -334,7 +386,7 @@ def tune_ekf(
     base_noise = {k: list(runs[0].ekf[k]) for k in ("pose_noise", "payload_noise")}
     samples = ring_samples(runs) if ring else None
     table = ring_table(samples) if ring else None
-    noise = measured_noise(runs, table)
+    noise = measured_noise(runs, table, accelerometer)
     if table is not None:
         phase_noise, variance = ring_noise(samples)
         noise["ring_error"], noise["ring_phase_noise"] = table, phase_noise
