@@ -3,7 +3,10 @@
 
 One EKF predict (van Loan over 5 ms, analytic Jacobians, RK4) plus one pose update of the 10-state
 model, and filterpy's ExtendedKalmanFilter doing the same matrix work
-(given the same A, Q, H, R) in the same run.
+(given the same A, Q, H, R) in the same run. Then the estimator's whole stream of one hover
+second (inputs at 1 kHz, poses at 100 Hz) through the augmented filter without and with the
+accelerometer (``ekf.accel_noise``, samples every ``accel_interval``): the share of one core the
+``ekf`` node needs in real time.
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/ekf.py``.
 """
@@ -14,8 +17,9 @@ from filterpy.kalman import ExtendedKalmanFilter as FilterpyEKF
 import numpy as np
 from timing import best_of
 
+from slung_estimation.core.config import DISTURBANCE_NOISE, OUTDOOR
 from slung_estimation.core.ekf import ExtendedKalmanFilter, van_loan
-from slung_estimation.core.estimator import H_POSE
+from slung_estimation.core.estimator import H_POSE, EstimatorConfig, SlungEstimator
 from slung_estimation.core.models import SlungModel
 from slung_model.dynamics import SlungParams
 
@@ -59,6 +63,45 @@ def main() -> None:
         f"| ratio slung / filterpy | {t_ours / t_ref:.1f}x (slung also linearizes and "
         "discretizes) |"
     )
+
+    accel = tuple(OUTDOOR["accel_noise"])
+    cases = (
+        ("without the accelerometer", (), EstimatorConfig.accel_interval),
+        (f"with it every {EstimatorConfig.accel_interval * 1e3:g} ms", accel, None),
+        ("with it at every sample (1 kHz)", accel, 0.0),
+    )
+    for name, accel_noise, interval in cases:
+        seconds = stream_seconds(accel_noise, interval)
+        print(
+            f"| augmented filter, one second of hover data, {name} | "
+            f"{seconds * 1e3:.1f} ms ({seconds * 100:.1f} % of a core) |"
+        )
+
+
+def stream_seconds(accel_noise: tuple, interval: float | None, seconds: float = 2.0) -> float:
+    """Return the wall time per second of a hover stream through the augmented estimator."""
+    config = EstimatorConfig(
+        disturbance_noise=DISTURBANCE_NOISE,
+        accel_noise=accel_noise,
+        detection_timeout=0.0,
+        accel_interval=EstimatorConfig.accel_interval if interval is None else interval,
+    )
+    hover = (config.params.drone_mass + config.params.payload_mass) * config.params.gravity
+    throttle = [hover / (4 * config.kf)] * 4
+    steps = int(seconds * 1000)
+
+    def stream():
+        est = SlungEstimator(config, np.array([0.0, 0.0, 1.3, 0.0, 0.0, 0, 0, 0, 0, 0]))
+        for k in range(steps):
+            t = k * 1_000_000
+            est.add_input(t, throttle, [1.0, 0.0, 0.0, 0.0])
+            est.add_acceleration(t, [0.0, 0.0, 0.0])
+            if k % 10 == 0:
+                est.add_pose(t, [0.0, 0.0, 1.3])
+            est.process()
+        est.process(flush=True)
+
+    return best_of(stream, repeats=3, number=1) / seconds
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@ on its side face) — its eight corners and its centre (nominal mass and damping
 0.5 m/s). The plant flies the true values; the EKF is told the nominal ones. Each case is flown
 twice through the whole graph (``slung run thesis_step``, one Dask task each, own ROS domain):
 with the thesis's 10-state filter and W (eq. 4.34), and with ``OUTDOOR`` (the augmented filter
-with the unknown forces as states and a fitted W). The table gives the payload − drone RMS error
-per axis and the share of NEES inside the 95 % bound, against the targets.
+with the unknown forces as states, a fitted W, the ring quantization modelled and the
+accelerometer). The table gives the payload − drone RMS error per axis and the share of NEES
+inside the 95 % bound, against the targets.
 """
 
 from __future__ import annotations
@@ -148,7 +149,7 @@ def robustness_markdown(rows: list[dict], duration: float, seed: int | None = No
         "Payload − drone RMS error (targets x ≤ 1.0, y ≤ 0.8, z ≤ 0.3 cm) and the share of NEES "
         f"inside its 95 % bound (consistent: {low:g}–{high:g} %). `thesis`: the 10-state filter "
         "with the thesis's W; `outdoor`: the augmented filter (unknown forces as states) with the "
-        "LiDAR's ring quantization modelled.",
+        "LiDAR's ring quantization modelled and the accelerometer as a measurement.",
         "",
         "| payload mass | damping | wind / gust σ [m/s] | filter | RMS x / y / z [cm] | NEES in "
         "bound | RMS targets |",

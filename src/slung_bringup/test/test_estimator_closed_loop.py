@@ -11,7 +11,13 @@ from scipy.stats import chi2
 from slung_control.core.controller import CascadeController, ControllerConfig
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory, Waypoint
-from slung_estimation.core.estimator import EstimatorConfig, SlungEstimator
+from slung_estimation.core.adaptive import AdaptationConfig
+from slung_estimation.core.config import DISTURBANCE_NOISE
+from slung_estimation.core.estimator import (
+    EstimatorConfig,
+    SlungEstimator,
+    acceleration_in_map,
+)
 from slung_estimation.core.quantization import RingQuantization, ring_coordinate
 from slung_model import dynamics
 from slung_model.rotations import rotation_matrix
@@ -20,6 +26,7 @@ from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_tuning.closed_loop import ClosedLoop
 
 PAYLOAD_SIGMA = np.sqrt([8e-5, 9e-6])
+G = dynamics.SlungParams().gravity
 
 
 def fly_and_estimate(seconds=8.0, seed=3, config=None, quantizer=None):
@@ -44,6 +51,11 @@ def fly_and_estimate(seconds=8.0, seed=3, config=None, quantizer=None):
         t = out.time_ns
         truth[t] = np.concatenate([sim.plant.state[0:5], sim.plant.state[5:10]])
         est.add_input(t, throttle, out.imu.orientation)
+        if est.config.accel_noise:
+            imu = out.imu
+            est.add_acceleration(
+                t, acceleration_in_map(imu.orientation, imu.linear_acceleration, G)
+            )
         for pose in out.mocap:
             est.add_pose(pose.stamp_ns, pose.position)
         if k % 100 == 0 and quantizer is None:
@@ -144,6 +156,42 @@ def test_a_ring_quantized_lidar_modelled_beats_the_best_white_noise_model():
     assert 0.3 < ratio_modelled < 1.5  # mean e² / P of the payload x: 0.57
 
 
+def drone_velocity_statistics(estimates, truth):
+    """RMS of the drone's velocity error and the mean of its e² / P per axis, after 1 s."""
+    rows = [e for e in estimates if e.stamp_ns >= 1_000_000_000]
+    error = np.array([e.x[5:8] - truth[e.stamp_ns][5:8] for e in rows])
+    variance = np.array([np.diag(e.P)[5:8] for e in rows])
+    return np.sqrt(np.mean(error**2, axis=0)), np.mean(error**2 / variance, axis=0)
+
+
+def test_the_accelerometer_makes_the_drone_velocity_more_accurate_and_keeps_it_honest():
+    """The IMU's accelerometer as a measurement of the drone's acceleration (augmented model).
+
+    It sees the drone's unknown force directly, so the velocity integrates a known acceleration
+    instead of a random walk's guess. Measured on this flight: velocity RMS 5.7 / 5.8 / 4.9 mm/s
+    without it, its e² / P 0.44-0.55 (a σ twice the error); with it 1.7-1.8 mm/s, e² / P
+    0.83-0.95. Its R is the accelerometer's own (σ 0.05 m/s²) plus the attitude's share
+    (``tune-ekf --accelerometer``). The estimates stay those of the poses and detections.
+    """
+    base = dict(
+        input_noise=(8e-7, 8e-7, 8e-7, 2.4e-6, 2.4e-6),  # a model trusted (OUTDOOR's W)
+        disturbance_noise=DISTURBANCE_NOISE,
+        adaptation=AdaptationConfig(2.0),
+    )
+    plain = fly_and_estimate(config=EstimatorConfig(**base))
+    accel = EstimatorConfig(**base, accel_noise=(3.6e-3, 3.5e-3, 2.7e-3))
+    with_accel = fly_and_estimate(config=accel)
+    rms_plain, ratio_plain = drone_velocity_statistics(*plain[1:])
+    rms, ratio = drone_velocity_statistics(*with_accel[1:])
+    assert np.all(rms < 0.5 * rms_plain), (rms, rms_plain)
+    assert np.all((ratio > 0.6) & (ratio < 1.5)), ratio
+    assert np.all(np.abs(np.log(ratio)) < np.abs(np.log(ratio_plain))), (ratio, ratio_plain)
+    est = with_accel[0]
+    # one sample every accel_interval (5 ms) of the 8 s
+    assert est.counters["accel_accepted"] > 0.99 * 1600 and est.counters["accel_rejected"] < 10
+    assert len(with_accel[1]) == len(plain[1])  # one estimate per pose and detection
+
+
 def test_counters_and_ordering(run):
     est, estimates, _ = run
     assert est.counters["late"] == 0 and est.counters["resets"] == 0
@@ -153,18 +201,21 @@ def test_counters_and_ordering(run):
 
 
 def test_late_and_non_finite_measurements_are_counted_not_applied():
-    est = SlungEstimator(EstimatorConfig(), np.array([0, 0, 1, 0, 0, 0, 0, 0, 0, 0], dtype=float))
+    config = EstimatorConfig(accel_noise=(1e-2, 1e-2, 1e-2))
+    est = SlungEstimator(config, np.array([0, 0, 1, 0, 0, 0, 0, 0, 0, 0], dtype=float))
     est.add_input(0, [0.612] * 4, [1, 0, 0, 0])
     est.add_pose(500_000_000, [0.0, 0.0, 1.0])
     est.process(flush=True)
     est.add_pose(100_000_000, [0.0, 0.0, 1.0])  # older than the filter now
     est.add_pose(600_000_000, [np.nan, 0.0, 1.0])
     est.add_input(600_000_000, [np.nan] * 4, [1, 0, 0, 0])
+    est.add_acceleration(600_000_000, [0.0, np.inf, 0.0])
     est.process(flush=True)
     assert (
         est.counters["late"] == 1
         and est.counters["pose_rejected"] == 1
         and est.counters["rejected_inputs"] == 1
+        and est.counters["accel_rejected"] == 1
     )
     assert np.all(np.isfinite(est.filter.x))
 

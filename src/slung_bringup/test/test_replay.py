@@ -197,6 +197,28 @@ def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded
     assert summary["estimation"]["nees_in_95_pct"] == pytest.approx(fitted, abs=0.5)
 
 
+def test_tune_ekf_measures_the_accelerometer_as_the_plant_made_it(recorded):
+    """The accelerometer's R of ``tune-ekf --accelerometer``: z less the model at the truth.
+
+    Vertically that is the IMU's own noise σ² (the attitude's error hardly turns the 1 g along
+    z); horizontally the attitude's share is added: its error tilts the measured specific force
+    and the thrust's direction of the input: σ_att² (|f|² + (T / M)²), at hover |f| = g and
+    T = (M + m) g (this run takes off, with more thrust: up to a few times that).
+    """
+    noise = measured_noise([load_run(recorded)], accelerometer=True)["accel_noise"]
+    plant = {
+        name: recorded_parameter(recorded, "plant", name)
+        for name in ("imu_accel_noise", "imu_orientation_noise", "drone_mass", "payload_mass")
+    }
+    sigma, attitude = plant["imu_accel_noise"], plant["imu_orientation_noise"]
+    assert noise[2] == pytest.approx(sigma**2, rel=0.25)
+    g = 9.81
+    thrust_over_mass = (plant["drone_mass"] + plant["payload_mass"]) * g / plant["drone_mass"]
+    tilt = attitude**2 * (g**2 + thrust_over_mass**2)
+    for horizontal in noise[:2]:
+        assert sigma**2 + tilt < horizontal < sigma**2 + 3.0 * tilt
+
+
 @pytest.mark.parametrize("phase_noise", [0.0, 0.05, 0.1])
 def test_tune_ekf_recovers_a_known_ring_phase_noise(phase_noise):
     # detections of an ideal ring quantizer (the centroid at the cell centre), seen with a known
@@ -243,9 +265,10 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
     assert (
         ours["nees_in_95_pct"] >= 88.0 and ours["nees_in_95_pct"] > thesis["nees_in_95_pct"] + 25
     )
-    # with the mass and damping wrong but calm air, its σ covers its error (conservatively: the
-    # payload x is informed at the rings' edges only, README)
-    assert results[calm, "outdoor"]["nees_in_95_pct"] >= 93.0
+    # with the mass and damping wrong but calm air, its σ covers its error, and no longer by far:
+    # the accelerometer measures the drone's unknown force (96.9 % on this flight; 99.9 %
+    # without it)
+    assert 93.0 <= results[calm, "outdoor"]["nees_in_95_pct"] <= 98.0, results[calm, "outdoor"]
     # the augmented filter replays as the node ran it
     assert (
         slung(

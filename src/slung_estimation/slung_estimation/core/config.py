@@ -31,7 +31,8 @@ FITTED_RING_ERROR = [
 #: tune-ekf --ring-quantization`` on a nominal run (thesis_step seed 1, 30 s: R measured on what
 #: the ring model leaves, W = 1.6e-4 × eq. 4.34's W); online, the random-walk noise scaled by the
 #: innovations and the detections' R following their residuals (τ 2 s each): the disturbance
-#: states, not W, carry the wind and the model error.
+#: states, not W, carry the wind and the model error. The accelerometer's R from ``slung tune-ekf
+#: --accelerometer`` on that run: it measures the drone's acceleration, so its unknown force.
 OUTDOOR = {
     "model": "disturbance",
     "input_noise": [8.0e-07, 8.0e-07, 8.0e-07, 2.4e-06, 2.4e-06],
@@ -40,6 +41,7 @@ OUTDOOR = {
     "ring_phase_noise": 0.04,
     "disturbance_adaptation": 2.0,
     "payload_noise_adaptation": 2.0,
+    "accel_noise": [3.6e-3, 3.5e-3, 2.7e-3],
 }
 
 EKF_PARAMETERS = (
