@@ -146,13 +146,7 @@ def accel_errors(run: RecordedRun) -> np.ndarray:
         elif msgtype == "slung_msgs/msg/MotorCommand":
             motors.append((from_time_msg(m.header.stamp), m.throttle))
     imu.sort(key=lambda s: s[0])
-    imu_times = [s[0] for s in imu]
-    inputs = []
-    for stamp, throttle in sorted(motors, key=lambda c: c[0]):
-        i = bisect.bisect_right(imu_times, stamp) - 1
-        force = thrust_in_map(run.ekf["kf"], throttle, imu[max(i, 0)][1]) if imu else None
-        if force is not None:
-            inputs.append((stamp, [*force, 0.0, 0.0]))
+    inputs = _filter_inputs(run.ekf["kf"], imu, motors)
     input_times = [stamp for stamp, _ in inputs]
     params = SlungParams.from_mapping(run.ekf)
     model, series = SlungModel(params), run.series
@@ -167,6 +161,22 @@ def accel_errors(run: RecordedRun) -> np.ndarray:
         truth = series.truth_state(np.array([t]))[0]
         errors.append(np.array(a) - model.f(truth, np.array(inputs[i][1]))[5:8])
     return np.array(errors).reshape(-1, 3)
+
+
+def _filter_inputs(kf: float, imu: list, motors: list) -> list[tuple[int, list[float]]]:
+    """Return (stamp, u) of each motor command as the filter makes it.
+
+    The thrust is turned by the latest IMU attitude at or before the command's stamp
+    (``EstimatorFrontEnd.attitude_at``).
+    """
+    imu_times = [sample[0] for sample in imu]
+    inputs = []
+    for stamp, throttle in sorted(motors, key=lambda c: c[0]):
+        i = bisect.bisect_right(imu_times, stamp) - 1
+        force = thrust_in_map(kf, throttle, imu[max(i, 0)][1]) if imu else None
+        if force is not None:
+            inputs.append((stamp, [*force, 0.0, 0.0]))
+    return inputs
 
 
 def ring_samples(runs: list[RecordedRun]) -> dict[str, np.ndarray]:

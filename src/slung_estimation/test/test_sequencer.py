@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from slung_estimation.core.config import EKF_PARAMETERS, front_end
 from slung_estimation.core.estimator import EstimatorConfig, EstimatorFrontEnd
 from slung_model.dynamics import SlungParams
+from slung_model.parameters import ParameterRangeError, resolve_parameters
 
 MS = 1_000_000
 
@@ -131,3 +134,11 @@ def test_the_accelerometer_finds_an_unknown_force_on_the_drone_and_rejects_nan_s
     assert (
         "accel_accepted" in without.estimator.counters and without.counters["rejected_accel"] == 0
     )
+
+
+def test_an_accelerometer_noise_partly_zero_is_refused_not_half_used():
+    values = resolve_parameters(EKF_PARAMETERS, {"accel_noise": [0.0, 1e-3, 1e-3]}, "ekf")
+    with pytest.raises(ParameterRangeError, match="accel_noise"):
+        front_end(values)
+    off = resolve_parameters(EKF_PARAMETERS, {}, "ekf")
+    assert front_end(off).config.accel_noise == ()  # the default: the thesis filter

@@ -1,7 +1,8 @@
 """Asynchronous drone + payload estimator around the EKF (thesis §4.3.2), ROS-free.
 
 Inputs arrive at the control rate (throttles + attitude → u of eq. 4.29), drone poses at 100 Hz
-(10 ms late), payload detections at 10 Hz (~75 ms late: a LiDAR sweep). Every measurement is
+(10 ms late), payload detections at 10 Hz (~75 ms late: a LiDAR sweep), and, when configured,
+the accelerometer's drone acceleration (one sample every ``accel_interval``). Every measurement is
 applied at its own stamp, in stamp order: measurements wait in a queue for ``lag`` seconds of
 newer data (a fixed-lag sequencer, as robot_localization replays lagged measurements), then the
 filter is propagated to the stamp with the inputs that were valid in between and updated.
@@ -34,8 +35,8 @@ from .ekf import ExtendedKalmanFilter, UpdateResult
 from .models import DisturbanceModel, SlungModel
 from .quantization import RingQuantization
 
-#: the measurements after which an estimate is returned; an acceleration (1 kHz) refines the
-#: filter between them without multiplying the estimates (and the topic's rate) by ten
+#: the measurements after which an estimate is returned; the accelerations refine the filter
+#: between them without multiplying the estimates (and the estimate topic's rate)
 PUBLISHED = ("pose", "payload")
 H_POSE = np.hstack([np.eye(3), np.zeros((3, 7))])
 H_PAYLOAD = np.zeros((2, 10))

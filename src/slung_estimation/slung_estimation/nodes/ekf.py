@@ -1,10 +1,11 @@
 """``slung_estimation ekf``: the drone + payload EKF of thesis §4.2 / §4.3.2 as a node.
 
 Subscribes ``slung/mocap/pose`` (drone position), ``slung/imu`` (attitude, to turn throttles into
-world forces and detections into world-aligned offsets), ``slung/motor_cmd`` (throttles → u of
-eq. 4.29) and ``slung/payload/detection`` (LiDAR centroid in base_link). Publishes
-``slung/estimate`` (SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone,
-world-aligned axes, frame ``map``) at each processed measurement, and ``/diagnostics``.
+world forces and detections into world-aligned offsets; with ``accel_noise`` its accelerometer is
+a measurement too), ``slung/motor_cmd`` (throttles → u of eq. 4.29) and
+``slung/payload/detection`` (LiDAR centroid in base_link). Publishes ``slung/estimate``
+(SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone, world-aligned
+axes, frame ``map``) after each processed pose and detection, and ``/diagnostics``.
 Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core); at
 the end of a run (SIGINT, or the runner's wind-down) the ones still queued are applied and
 published too.
