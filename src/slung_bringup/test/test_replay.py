@@ -266,7 +266,7 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
         ours["nees_in_95_pct"] >= 88.0 and ours["nees_in_95_pct"] > thesis["nees_in_95_pct"] + 25
     )
     # with the mass and damping wrong but calm air, its σ covers its error, and no longer by far:
-    # the accelerometer measures the drone's unknown force (96.9 % on this flight; 99.9 %
+    # the accelerometer measures the drone's unknown force (96.8 % on this flight; 99.9 %
     # without it)
     assert 93.0 <= results[calm, "outdoor"]["nees_in_95_pct"] <= 98.0, results[calm, "outdoor"]
     # the augmented filter replays as the node ran it

@@ -32,9 +32,15 @@ FITTED_RING_ERROR = [
 #: the ring model leaves, W = 1.6e-4 × eq. 4.34's W); online, the random-walk noise scaled by the
 #: innovations and the detections' R following their residuals (τ 2 s each): the disturbance
 #: states, not W, carry the wind and the model error. The accelerometer's R from ``slung tune-ekf
-#: --accelerometer`` on that run: it measures the drone's acceleration, so its unknown force.
+#: --accelerometer`` on that run: it measures the drone's acceleration, so its unknown force. The
+#: payload's force walks twice ``DISTURBANCE_NOISE``'s: a gust's drag on the box (README).
 OUTDOOR = {
     "model": "disturbance",
+    "disturbance_noise": [
+        *DISTURBANCE_NOISE[:3],
+        2.0 * DISTURBANCE_NOISE[3],
+        2.0 * DISTURBANCE_NOISE[4],
+    ],
     "input_noise": [8.0e-07, 8.0e-07, 8.0e-07, 2.4e-06, 2.4e-06],
     "payload_noise": [1.4e-06, 4.1e-06],
     "ring_error": FITTED_RING_ERROR,
