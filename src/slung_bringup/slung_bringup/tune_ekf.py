@@ -31,6 +31,7 @@ from slung_estimation.core.config import EKF_PARAMETERS, RING_BINS, front_end
 from slung_estimation.core.estimator import (
     acceleration_in_map,
     payload_relative_covariance,
+    period_ending_at,
     thrust_in_map,
 )
 from slung_estimation.core.models import SlungModel
@@ -154,7 +155,7 @@ def accel_errors(run: RecordedRun) -> np.ndarray:
     for stamp, q, f in imu:
         t = stamp * 1e-9
         k = int(np.searchsorted(series.t, t))
-        i = bisect.bisect_left(input_times, stamp) - 1
+        i = period_ending_at(input_times, stamp)
         a = acceleration_in_map(q, f, params.gravity)
         if i < 0 or k >= len(series.t) or abs(series.t[k] - t) > 1e-6 or a is None:
             continue  # before the first input, or between truth samples

@@ -233,15 +233,12 @@ def estimator_config(p: dict) -> EstimatorConfig:
 
 
 def accel_noise(p: dict) -> tuple[float, ...]:
-    """Return the accelerometer's R of the parameters: () when off, else three variances > 0."""
+    """Return the accelerometer's R of the parameters: () when all zeros (off).
+
+    ``EstimatorConfig`` refuses anything else that is not three variances > 0.
+    """
     values = tuple(p["accel_noise"])
-    if not any(values):
-        return ()
-    if not all(v > 0.0 for v in values):
-        raise ParameterRangeError(
-            f"parameter 'accel_noise' must be all zeros (off) or all > 0, got {list(values)}"
-        )
-    return values
+    return values if any(values) else ()
 
 
 def adaptation_config(p: dict) -> AdaptationConfig:

@@ -22,7 +22,7 @@ import numpy as np
 
 from slung_model.dynamics import SlungParams
 from slung_model.frames import LIDAR_MOUNT_OFFSET
-from slung_model.parameters import default
+from slung_model.parameters import ParameterRangeError, default
 from slung_model.rotations import rotation_matrix, vector_into_body
 
 from .adaptive import (
@@ -84,8 +84,9 @@ class EstimatorConfig:
         if self.accel_noise and not (
             len(self.accel_noise) == 3 and all(v > 0.0 for v in self.accel_noise)
         ):
-            raise ValueError(
-                f"accel_noise must be () or three variances > 0, got {self.accel_noise}"
+            raise ParameterRangeError(
+                "parameter 'accel_noise' must be all zeros (off) or three variances > 0, got "
+                f"{list(self.accel_noise)}"
             )
 
 
@@ -193,13 +194,19 @@ class SlungEstimator:
         Ignored unless the configuration gives the accelerometer's R (``accel_noise``), and for a
         sample less than ``accel_interval`` after the previous one taken.
         """
-        if not self.config.accel_noise:
-            return
-        # 0.9: a sample jittering a little early still counts as the next one
-        if stamp_ns - self._last_accel_ns < 0.9 * self.config.accel_interval * 1e9:
+        if not self.accel_due(stamp_ns):
             return
         self._last_accel_ns = stamp_ns
         self._push(stamp_ns, "accel", np.asarray(acceleration_world, dtype=float))
+
+    def accel_due(self, stamp_ns: int) -> bool:
+        """Whether an accelerometer sample at ``stamp_ns`` would be taken (``add_acceleration``).
+
+        A sample jittering a little early (0.9 of ``accel_interval``) still counts as the next.
+        """
+        return bool(self.config.accel_noise) and (
+            stamp_ns - self._last_accel_ns >= 0.9 * self.config.accel_interval * 1e9
+        )
 
     def note_scan(self, stamp_ns: int) -> None:
         """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
@@ -297,7 +304,7 @@ class SlungEstimator:
 
     def _input_ending_at(self, stamp_ns: int) -> np.ndarray:
         """Return the input held over the period that ends at ``stamp_ns`` (hover if none)."""
-        i = bisect.bisect_left(self._input_times, stamp_ns) - 1
+        i = period_ending_at(self._input_times, stamp_ns)
         return self._inputs[max(i, 0)] if self._inputs else self._hover_input()
 
     def _hover_input(self) -> np.ndarray:
@@ -357,6 +364,15 @@ class SlungEstimator:
         if keep:
             del self._input_times[:keep]
             del self._inputs[:keep]
+
+
+def period_ending_at(input_times: list[int], stamp_ns: int) -> int:
+    """Return the index of the input held over the control period that ends at ``stamp_ns``.
+
+    That is the newest input stamped strictly before it (−1: none): an IMU sample at t shows
+    the state the plant flew into with the throttle of the period before t.
+    """
+    return bisect.bisect_left(input_times, stamp_ns) - 1
 
 
 def thrust_in_map(kf: float, throttle, quaternion) -> tuple[float, float, float] | None:
@@ -493,11 +509,15 @@ class EstimatorFrontEnd:
         self._release_motor()
 
     def _take_acceleration(self, stamp_ns: int, q: list[float], force: list[float]) -> None:
-        """Queue the drone's acceleration in map of one IMU sample (dropped before the filter)."""
-        acceleration = acceleration_in_map(q, force, self.config.params.gravity)
-        if acceleration is None:
+        """Queue the drone's acceleration in map of one IMU sample the filter takes.
+
+        Samples before the filter starts, or between those ``accel_interval`` apart, are not
+        rotated at all (1 kHz on the node's hot path).
+        """
+        if not math.isfinite(sum(force)):
             self.counters["rejected_accel"] += 1
-        elif self.estimator is not None:
+        elif self.estimator is not None and self.estimator.accel_due(stamp_ns):
+            acceleration = acceleration_in_map(q, force, self.config.params.gravity)
             self.estimator.add_acceleration(stamp_ns, acceleration)
 
     def on_motor(self, stamp_ns: int, throttle) -> None:
