@@ -9,10 +9,13 @@ BUILD_STAMP := install/.slung-built
 # Run a command in the workspace environment (venv + ROS prefix + install overlay).
 IN_ENV := source tools/env.sh &&
 # A sourced /opt/ros/jazzy takes the place of the PyPI wheels (docs/setup.md).
+# It has its own tf2_msgs too; the wheels have none, so the workspace builds src/tf2_msgs.
 ifeq ($(ROS_DISTRO),jazzy)
 ROS_REQUIREMENTS :=
+COLCON_SKIP := --packages-skip tf2_msgs
 else
 ROS_REQUIREMENTS := requirements/ros-wheels.txt
+COLCON_SKIP :=
 endif
 SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 PYTEST_ARGS ?=
@@ -35,7 +38,7 @@ $(VENV_STAMP): requirements/python.txt requirements/test.txt $(ROS_REQUIREMENTS)
 build: $(BUILD_STAMP)
 
 $(BUILD_STAMP): $(VENV_STAMP) $(SRC_FILES) colcon.meta
-	SLUNG_SKIP_OVERLAY=1 $(IN_ENV) colcon --log-base log build --base-paths src --metas colcon.meta \
+	SLUNG_SKIP_OVERLAY=1 $(IN_ENV) colcon --log-base log build --base-paths src --metas colcon.meta $(COLCON_SKIP) \
 	  --event-handlers console_cohesion+ summary+ --cmake-args -DBUILD_TESTING=OFF -Wno-dev
 	touch $@
 

@@ -30,6 +30,7 @@
   <exec_depend>slung_ros</exec_depend>
   <exec_depend>slung_sim</exec_depend>
   <exec_depend>slung_tuning</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
 
   <test_depend>python3-distributed</test_depend>
   <test_depend>python3-websockets</test_depend>

@@ -2,6 +2,8 @@
 # than a metre above the ground, and its position from the tracker + EKF georeferences its data.
 # A lawnmower pattern of three 6 m lines 1 m apart at about 0.5 m/s (setpoints every second
 # 0.5 m apart), the drone at 1.6 m so that the payload's box hangs about 0.45 m above the ground.
+# Outdoors the model is never exact (payload mass, damping, wind): the EKF flies its outdoor
+# preset (docs/estimation.md).
 name: gpr_survey
 description: lawnmower survey, three 6 m lines 1 m apart, payload about 0.5 m above the ground
 duration: 50.0
@@ -16,7 +18,8 @@ nodes:
   mixer: {}
   vlp16: {}
   tracker: {}
-  ekf: {}
+  ekf:
+    preset: outdoor
   trajectory:
     waypoints: [
                 0.0, 0.00, 0.00, 1.60,

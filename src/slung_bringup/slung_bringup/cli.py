@@ -48,9 +48,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     """
     from slung_model.parameters import ParameterRangeError
 
+    from .core.bagio import annotate_bag
     from .core.configuration import resolve_run
     from .core.thesis import DIFFERENCES_NOTE
-    from .graph import annotate_bag, default_layout, run_graph
+    from .graph import default_layout, run_graph
     from .outputs import RunDirectory
 
     scenario = _scenario_or_none(args, "run")
@@ -76,7 +77,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         f"{scenario.controller_mode}, {scenario.duration:.1f} s, {mode}, seed {scenario.seed} "
         f"-> {target.path}"
     )
+    _name_leftovers(target, "run")
     staging = target.staging()
+    print(f"  recording into {staging} (moved into {target.path} when the run ends)")
     try:
         outcome = run_graph(
             mode,
@@ -103,7 +106,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         },
     )
     notes = DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
-    code = write_outputs(staging / "bag", staging, scenario.step_time, notes, args.animation)
+    code = write_outputs(
+        staging / "bag", staging, scenario.step_time, notes, args.animation, target.path
+    )
     target.replace_with(staging)
     if outcome.interrupted:
         print(
@@ -115,14 +120,29 @@ def cmd_run(args: argparse.Namespace) -> int:
     return code
 
 
+def _name_leftovers(target, command: str) -> None:
+    """Say where runs into ``target`` that were killed outright left their recordings."""
+    for leftover in target.leftovers():
+        print(
+            f"slung {command}: {leftover} holds a run into {target.path} that was killed before "
+            f"it ended; `slung bag recover {target.path}` moves it in",
+            file=sys.stderr,
+        )
+
+
 def write_outputs(
     bag: pathlib.Path,
     out: pathlib.Path,
     step_time: float,
     notes: str = "",
     animate: bool = True,
+    final: pathlib.Path | None = None,
 ) -> int:
-    """summary.json, report.md, figures and (``animate``) animation.gif of a bag into ``out``."""
+    """summary.json, report.md, figures and (``animate``) animation.gif of a bag into ``out``.
+
+    ``final``: where ``out`` will be moved (a staging directory's destination), for the paths
+    printed.
+    """
     from .core.animation import animate_run
     from .core.figures import plot_run
     from .core.markdown import report_markdown
@@ -153,7 +173,11 @@ def write_outputs(
                 f"{m['overshoot_pct']:.2f} %, "
                 f"steady-state error {m['steady_state_error_m']:.4f} m"
             )
-    print(f"  max swing {summary['max_swing_deg']:.1f} deg; bag {bag}; report {out / 'report.md'}")
+    shown = final or out
+    print(
+        f"  max swing {summary['max_swing_deg']:.1f} deg; bag {shown / bag.name}; "
+        f"report {shown / 'report.md'}"
+    )
     return 0
 
 
@@ -230,7 +254,11 @@ def cmd_replay(args: argparse.Namespace) -> int:
         f"{target.path / 'bag'}"
     )
     code = write_outputs(
-        staging / "bag", staging, _step_time(args.step_time, bag), animate=args.animation
+        staging / "bag",
+        staging,
+        _step_time(args.step_time, bag),
+        animate=args.animation,
+        final=target.path,
     )
     target.replace_with(staging)
     return code
@@ -282,7 +310,11 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     print(f"slung robustness: thesis_step, {args.duration:g} s per case and filter -> {out}")
     code = _cluster_study(
-        args, "robustness", lambda c, d: run_robustness(out, args.duration, c, d, seed=args.seed)
+        args,
+        "robustness",
+        lambda c, d: run_robustness(
+            out, args.duration, c, d, seed=args.seed, presets=args.presets
+        ),
     )
     if code == 0:
         print((out / "robustness.md").read_text())
@@ -304,6 +336,35 @@ def cmd_bag_reindex(args: argparse.Namespace) -> int:
         print(f"slung bag reindex: {exc}", file=sys.stderr)
         return 2
     print(f"slung bag reindex: {count} messages recovered into {bag} (metadata.yaml rebuilt)")
+    return 0
+
+
+def cmd_bag_recover(args: argparse.Namespace) -> int:
+    """Reindex the run a hard kill left beside DIR, mark it interrupted, move it into DIR."""
+    from .outputs import RunDirectory
+    from .recover import RecoverError, recover
+
+    directory = pathlib.Path(args.dir)
+    try:
+        recovered, staging = recover(directory, args.force)
+    except (RecoverError, FileNotFoundError, ValueError, OSError) as exc:
+        print(f"slung bag recover: {exc}", file=sys.stderr)
+        return 2
+    print(f"slung bag recover: {recovered.messages} messages recovered from {recovered.staging}")
+    try:
+        write_outputs(
+            staging / "bag",
+            staging,
+            _step_time(None, staging / "bag"),
+            animate=args.animation,
+            final=directory,
+        )
+    except ValueError as exc:  # a bag with no state yet: kept, without a summary
+        print(f"slung bag recover: no summary ({exc})", file=sys.stderr)
+    RunDirectory(directory).replace_with(staging)
+    print(f"  -> {directory / 'bag'}, {directory / 'summary.json'} (status: interrupted)")
+    for other in recovered.others:
+        print(f"slung bag recover: an older leftover remains: {other}", file=sys.stderr)
     return 0
 
 
@@ -544,6 +605,9 @@ def _animation_flag(parser: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``slung``."""
+    from slung_estimation.core.config import PRESET_PARAMETER, PRESETS
+
+    presets_help = f"ekf.preset: {PRESET_PARAMETER.description}"
     parser = argparse.ArgumentParser(
         prog="slung", description="slung: drone + slung-payload ROS 2 workspace CLI"
     )
@@ -559,7 +623,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="KEY=VALUE",
         help="override: <node>.<parameter>=v, a shared quantity (cable_length=...), seed=N, "
-        "duration=S",
+        f"duration=S; {presets_help}",
     )
     group = run.add_mutually_exclusive_group()
     group.add_argument(
@@ -621,7 +685,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("bag")
     rep.add_argument("--out", help="output directory (default: <bag's parent>/replay)")
     rep.add_argument(
-        "--set", action="append", default=[], metavar="ekf.NAME=VALUE", help="estimator parameter"
+        "--set",
+        action="append",
+        default=[],
+        metavar="ekf.NAME=VALUE",
+        help=f"estimator parameter on top of the recorded ones; {presets_help}",
     )
     rep.add_argument(
         "--step-time",
@@ -659,6 +727,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     reindex.add_argument("bag")
     reindex.set_defaults(func=cmd_bag_reindex)
+    recover_p = bag_sub.add_parser(
+        "recover",
+        help="move the run a hard kill left beside DIR into DIR (reindexed, marked interrupted)",
+    )
+    recover_p.add_argument("dir", help="the --out directory of the killed run")
+    recover_p.add_argument("--force", action="store_true", help="replace a run already in DIR")
+    _animation_flag(recover_p)
+    recover_p.set_defaults(func=cmd_bag_recover)
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")
     info.add_argument("bag")
     info.set_defaults(func=cmd_bag_info)
@@ -740,6 +816,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     robust.add_argument(
         "--domain-id", type=int, default=None, help="first ROS domain (one per run)"
+    )
+    robust.add_argument(
+        "--presets",
+        nargs="+",
+        default=list(PRESETS),
+        choices=list(PRESETS),
+        help="the EKF presets to fly on every case (default: all)",
     )
     _cluster_options(robust)
     robust.set_defaults(func=cmd_robustness)

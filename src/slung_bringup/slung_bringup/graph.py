@@ -89,17 +89,6 @@ def _progress(sim: float, total: float, wall: float) -> None:
         sys.stderr.flush()
 
 
-def annotate_bag(bag: pathlib.Path, data: dict) -> None:
-    """Add ``data`` to the bag's metadata.yaml ``custom_data`` (scenario, controller, ...)."""
-    path = bag / "metadata.yaml"
-    meta = yaml.safe_load(path.read_text())
-    info = meta["rosbag2_bagfile_information"]
-    custom = dict(info.get("custom_data") or {})
-    custom.update({k: str(v) for k, v in data.items()})
-    info["custom_data"] = custom
-    path.write_text(yaml.safe_dump(meta, sort_keys=False))
-
-
 def node_parameters(configuration: dict, name: str) -> dict:
     """Return the values node ``name`` is started with: the resolved ones, and its clock."""
     return {**configuration["nodes"][name], "use_sim_time": name in CLOCK_READERS}

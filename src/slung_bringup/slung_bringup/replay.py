@@ -25,7 +25,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import String
 
-from slung_estimation.core.config import EKF_PARAMETERS, front_end
+from slung_estimation.core.config import EKF_PARAMETERS, ekf_table, front_end
 from slung_estimation.core.estimator import EstimatorFrontEnd
 from slung_estimation.messages import estimate_message
 from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
@@ -34,7 +34,7 @@ from slung_model.parameters import default, resolve_parameters
 
 from .core.bagio import BagWriter, QosSpec, bag_topics, read_raw, typestore
 from .core.configuration import bag_configuration, configuration_yaml, differences
-from .core.scene import MARKERS_TOPIC, TF_STATIC_TOPIC, TF_TOPIC, SceneWriter, source_kind
+from .core.scene import MARKERS_TOPIC, TF_TOPIC, SceneWriter, source_kind
 from .core.topics import CUSTOM_DATA_KEY, GRAPH_TOPICS, PARAMETERS_TOPIC, PARAMETERS_TYPE
 
 SENSOR_TYPES = (
@@ -49,8 +49,6 @@ REPLACED = (
     "/slung/estimate",
     "/slung/payload/relative",
     PARAMETERS_TOPIC,
-    TF_TOPIC,
-    TF_STATIC_TOPIC,
     MARKERS_TOPIC,
 )
 
@@ -93,8 +91,7 @@ def plan_replay(
             f"used ({', '.join(f'{s.name}={s.default}' for s in EKF_PARAMETERS)})"
         )
     nodes = recorded.setdefault("nodes", {})
-    ekf = resolve_parameters(EKF_PARAMETERS, {**nodes.get("ekf", {}), **overrides}, "ekf")
-    taken = differences(nodes.get("ekf", {}), EKF_PARAMETERS)
+    ekf, taken = _ekf_values(nodes.get("ekf", {}), overrides)
     if taken:
         notes.append(f"ekf parameters from the bag: {_listed(taken)}")
     if overrides:
@@ -110,6 +107,22 @@ def plan_replay(
     if tracker is not None:
         nodes["tracker"] = tracker
     return ReplayPlan(ekf, tracker, recorded, notes)
+
+
+def _ekf_values(
+    recorded: dict[str, Any], overrides: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Return (the replay's ekf values, what it took from the bag) for ``overrides`` on top.
+
+    The bag keeps every resolved value; what its run set on top of its preset's defaults is
+    taken, so that ``--set ekf.preset=...`` changes the rest and explicit values stay.
+    """
+    recorded_preset = str(recorded.get("preset", "thesis"))
+    preset = str(overrides.get("preset", recorded_preset))
+    taken = differences(recorded, ekf_table(recorded_preset))
+    taken.pop("preset", None)
+    values = resolve_parameters(ekf_table(preset), {**taken, "preset": preset, **overrides}, "ekf")
+    return values, taken
 
 
 def _listed(values: dict[str, Any]) -> str:
@@ -143,7 +156,8 @@ def replay(
         writer.add_topic(PARAMETERS_TOPIC, PARAMETERS_TYPE, QosSpec(True, True, 1))
         writer.write(PARAMETERS_TOPIC, 0, serialize_message(String(data=text)))
         writer.set_custom_data(CUSTOM_DATA_KEY, text)
-        scene = scene_writer(writer, plan.configuration, plan.ekf)
+        recorded_tf = any(remap.get(t, t) == TF_TOPIC for t in bag_topics(bag))
+        scene = scene_writer(writer, plan.configuration, plan.ekf, transforms=not recorded_tf)
         writer.add_topic("/slung/estimate", "slung_msgs/msg/SlungEstimate")
         writer.add_topic("/slung/payload/relative", "geometry_msgs/msg/PointStamped")
         if tracker is not None:
@@ -199,11 +213,16 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
     return []
 
 
-def scene_writer(writer: BagWriter, configuration: dict, ekf: dict) -> SceneWriter:
-    """Return the scene of the replayed bag: the plant's box, the replayed EKF's cable."""
+def scene_writer(
+    writer: BagWriter, configuration: dict, ekf: dict, transforms: bool = True
+) -> SceneWriter:
+    """Return the scene of the replayed bag: the plant's box, the replayed EKF's cable.
+
+    ``transforms``: compute ``/tf`` too (the bag has none; a recorded one is copied instead).
+    """
     plant = configuration.get("nodes", {}).get("plant", {})
     box = plant.get("box_size", default("box_size"))
-    return SceneWriter(writer, box, ekf["cable_length"])
+    return SceneWriter(writer, box, ekf["cable_length"], transforms=transforms)
 
 
 def write_estimates(

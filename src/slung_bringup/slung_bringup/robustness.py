@@ -6,8 +6,8 @@ mean wind (along x) with Dryden gusts of σ 1 m/s (0.5 m/s vertical), rotor drag
 on its side face) — its eight corners and its centre (nominal mass and damping, 1 m/s wind, σ
 0.5 m/s). The plant flies the true values; the EKF is told the nominal ones. Each case is flown
 twice through the whole graph (``slung run thesis_step``, one Dask task each, own ROS domain):
-with the thesis's 10-state filter and W (eq. 4.34), and with ``OUTDOOR`` (the augmented filter
-with the unknown forces as states, a fitted W, the ring quantization modelled and the
+with the thesis's 10-state filter and W (eq. 4.34), and with preset ``outdoor`` (the augmented
+filter with the unknown forces as states, a fitted W, the ring quantization modelled and the
 accelerometer). The table gives the payload − drone RMS error per axis and the share of NEES
 inside the 95 % bound, against the targets.
 """
@@ -19,7 +19,7 @@ import itertools
 import json
 import pathlib
 
-from slung_estimation.core.config import OUTDOOR
+from slung_estimation.core.config import PRESETS
 from slung_model.parameters import default
 
 from .graph_tasks import GraphJob, run_graph_jobs
@@ -27,7 +27,7 @@ from .graph_tasks import GraphJob, run_graph_jobs
 #: payload − drone RMS targets [m] over the envelope, and the consistent NEES band [%]
 RMS_TARGET_M = {"x": 0.010, "y": 0.008, "z": 0.003}
 NEES_BAND_PCT = (93.0, 97.0)
-FILTERS = {"thesis": {}, "outdoor": OUTDOOR}
+FILTERS = tuple(PRESETS)  # every preset of the filter, flown on the same cases
 #: the drone's rotor drag [N s/m] (linear in the airspeed)
 DRONE_DRAG = 0.3
 #: pressure drag coefficient of a box face-on to the flow (a cube: 1.05; Hoerner, Fluid-Dynamic
@@ -88,7 +88,7 @@ def envelope() -> list[Case]:
 
 def filter_overrides(name: str) -> list[str]:
     """Return the ``--set`` of a filter of ``FILTERS``."""
-    return [f"ekf.{k}={v!r}" for k, v in FILTERS[name].items()]
+    return [f"ekf.preset={name}"]
 
 
 def run_robustness(
@@ -98,13 +98,15 @@ def run_robustness(
     base_domain: int,
     cases: list[Case] | None = None,
     seed: int | None = None,
+    presets: tuple[str, ...] | list[str] = FILTERS,
 ) -> list[dict]:
     """Fly every case with every filter as tasks on ``client``; write JSON, Markdown, figure.
 
-    ``seed``: the runs' seed (sensor noise, gusts); None keeps the scenario's.
+    ``seed``: the runs' seed (sensor noise, gusts); None keeps the scenario's. ``presets``: the
+    EKF presets flown (all by default).
     """
     cases = cases or envelope()
-    plan = [(case, f) for case in cases for f in FILTERS]
+    plan = [(case, f) for case in cases for f in presets]
     seeded = () if seed is None else (f"seed={seed}",)
     jobs = [
         GraphJob(
@@ -177,7 +179,8 @@ def plot_robustness(rows: list[dict], path: pathlib.Path) -> None:
     names = sorted({Case(**r["case"]).name for r in rows}, key=lambda n: n)
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     x = np.arange(len(names))
-    for k, f in enumerate(FILTERS):
+    flown = [f for f in FILTERS if any(r["filter"] == f for r in rows)]
+    for k, f in enumerate(flown):
         chosen = {Case(**r["case"]).name: r for r in rows if r["filter"] == f}
         rms = [chosen[n]["rms_m"]["x"] * 100 for n in names]
         nees = [chosen[n]["nees_in_95_pct"] for n in names]

@@ -34,16 +34,20 @@ WITHOUT_SENSING = [
 ]
 
 
-#: Summary keys that depend on the machine and the layout, not on the seed: the wall time, and
-#: the detection latency, which in lockstep counts how far the sensing chain ran behind the loop.
+#: Summary keys that depend on the machine and the layout, not on the seed: the wall time, the
+#: tracker's processing time, and the recording lag, which in lockstep counts how far the
+#: sensing chain ran behind the loop.
 VOLATILE_KEYS = ("wall_time_s", "real_time_factor", "bag")
+VOLATILE_TRACKER_KEYS = ("mean_latency_ms", "max_latency_ms", "recording_lag_ms")
 
 
 def comparable(summary: dict) -> dict:
     """``summary`` without what may differ between two runs of the same seed."""
     out = {k: v for k, v in summary.items() if k not in VOLATILE_KEYS}
     if isinstance(out.get("tracker"), dict):
-        out["tracker"] = {k: v for k, v in out["tracker"].items() if k != "mean_latency_ms"}
+        out["tracker"] = {
+            k: v for k, v in out["tracker"].items() if k not in VOLATILE_TRACKER_KEYS
+        }
     return out
 
 

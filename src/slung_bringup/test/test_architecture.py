@@ -206,10 +206,16 @@ def test_nothing_points_outside_the_repository():
     assert offenders == []
 
 
-def test_ruff_finds_nothing():
+@pytest.mark.parametrize(
+    "command",
+    [["check", "--no-cache", "--output-format", "concise"], ["format", "--check", "--no-cache"]],
+    ids=["check", "format"],
+)
+def test_ruff_finds_nothing(command):
+    """The linter and the formatter configured in ruff.toml pass (what ``make lint`` runs)."""
     ruff = pathlib.Path(sys.executable).with_name("ruff")
     result = subprocess.run(
-        [str(ruff), "check", "--no-cache", "--output-format", "concise", str(ROOT)],
+        [str(ruff), *command, str(ROOT)],
         capture_output=True,
         text=True,
         cwd=ROOT,

@@ -171,8 +171,10 @@ def test_reindex_recovers_a_bag_whose_run_was_killed_with_sigkill(tmp_path):
     wait_until_flying(out, proc)
     time.sleep(1.0)
     proc.kill()  # SIGKILL: no handler runs, the MCAP has no summary and no footer
-    proc.wait()
-    (bag,) = tmp_path.glob(".run.staging-*/bag")
+    output, _ = proc.communicate()
+    (staging,) = tmp_path.glob(".run.staging-*")
+    assert f"recording into {staging}" in output  # the run said where its data goes
+    bag = staging / "bag"
     assert not (bag / "metadata.yaml").exists()
     with pytest.raises(Exception):  # noqa: B017 - whatever rosbags raises, it cannot read it
         Reader(bag).open()
@@ -187,3 +189,36 @@ def test_reindex_recovers_a_bag_whose_run_was_killed_with_sigkill(tmp_path):
     assert summary.statistics.message_count == sum(counts.values())
     states = [m.msg for m in read_bag(bag, ["/slung/state"])]
     assert len(states) == counts["/slung/state"] and states[-1].header.stamp.sec >= 1
+
+
+def test_a_run_killed_hard_is_named_by_the_next_run_and_recovered_into_its_out(tmp_path, capsys):
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+
+    out = tmp_path / "run"
+    proc = start_run(out)
+    wait_until_flying(out, proc)
+    time.sleep(1.0)
+    proc.kill()
+    proc.wait()
+    (leftover,) = tmp_path.glob(".run.staging-*")
+    assert not out.exists() or not any(out.iterdir())  # --out is empty: the data is hidden
+    capsys.readouterr()
+    assert slung(["run", "thesis_step", "--set", "duration=0.2", *FAST, "--out", str(out)]) == 0
+    assert f"{leftover} holds a run into {out}" in capsys.readouterr().err
+    assert slung(["bag", "recover", str(out), "--no-animation"]) == 2  # it holds the new run
+    assert slung(["bag", "recover", str(out), "--force", "--no-animation"]) == 0
+    assert not leftover.exists()
+    bag = out / "bag"
+    with Reader(bag) as reader:  # rosbags reads all of it
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        read = sum(1 for _ in reader.messages())
+    assert read == sum(counts.values()) > 1000
+    with open(next(bag.glob("*.mcap")), "rb") as f:  # and so does mcap's own reader
+        reader = make_reader(f)
+        assert sum(1 for _ in reader.iter_messages()) == read
+    result = json.loads((out / "summary.json").read_text())
+    assert result["status"] == "interrupted" and result["interrupted"] is True
+    assert result["scenario"] == "thesis_step" and result["sim_time_s"] >= 1.0
+    assert (out / "report.md").exists()
+    assert slung(["bag", "recover", str(out)]) == 2  # nothing is left to recover

@@ -149,6 +149,19 @@ def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterat
             )
 
 
+def annotate_bag(bag: pathlib.Path, data: dict) -> None:
+    """Add ``data`` to the bag's metadata.yaml ``custom_data`` (scenario, controller, ...)."""
+    import yaml
+
+    path = pathlib.Path(bag) / "metadata.yaml"
+    meta = yaml.safe_load(path.read_text())
+    info = meta["rosbag2_bagfile_information"]
+    custom = dict(info.get("custom_data") or {})
+    custom.update({k: str(v) for k, v in data.items()})
+    info["custom_data"] = custom
+    path.write_text(yaml.safe_dump(meta, sort_keys=False))
+
+
 def bag_topics(bag: str | os.PathLike) -> dict[str, str]:
     """Return ``{topic: type}`` of a bag (from its MCAP channels if metadata.yaml is damaged)."""
     from rosbags.rosbag2 import Reader

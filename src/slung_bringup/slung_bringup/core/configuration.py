@@ -21,7 +21,7 @@ from slung_control.core.config import (
     TRAJECTORY_PARAMETERS,
     controller_parameters,
 )
-from slung_estimation.core.config import EKF_PARAMETERS
+from slung_estimation.core.config import ekf_table
 from slung_lidar.core.config import TRACKER_PARAMETERS, VLP16_PARAMETERS
 from slung_model.parameters import ParamSpec, resolve_parameters
 from slung_sim.core.config import PLANT_PARAMETERS
@@ -38,7 +38,7 @@ NODE_TABLES: dict[str, Callable[[dict[str, Any]], list[ParamSpec]]] = {
     "trajectory": lambda own: list(TRAJECTORY_PARAMETERS),
     "vlp16": lambda own: list(VLP16_PARAMETERS),
     "tracker": lambda own: list(TRACKER_PARAMETERS),
-    "ekf": lambda own: list(EKF_PARAMETERS),
+    "ekf": lambda own: ekf_table(str(own.get("preset", "thesis"))),
 }
 
 

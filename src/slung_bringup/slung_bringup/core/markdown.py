@@ -88,10 +88,15 @@ def tracker_table(tracker: dict) -> list[str]:
     errors = tracker.get("centroid_error")
     if not errors:
         return []
+    latency = (
+        f", processing {tracker['mean_latency_ms']:.2f} ms per scan on average "
+        f"({tracker['max_latency_ms']:.2f} ms at most; wall clock)"
+        if tracker.get("mean_latency_ms") is not None
+        else ""
+    )
     lines = [
         f"LiDAR tracker: {tracker['frames']} scans, {tracker['valid']} valid, "
-        f"{tracker['invalid']} invalid, "
-        f"mean latency {tracker['mean_latency_ms']:.1f} ms (sim time, payload hits to detection).",
+        f"{tracker['invalid']} invalid{latency}.",
         "",
         "| centroid error (base_link) | mean [m] | variance [m²] | std [mm] | skewness | thesis "
         "Table 4.1 mean / variance |",

@@ -1,13 +1,14 @@
 """The 3-D scene of a run: frame transforms and markers from its state and estimate streams.
 
-ROS-free. ``scene_of`` turns what the graph publishes (truth ``SlungState``, the setpoint, the
-EKF's ``SlungEstimate``) into ``Transform`` and ``Marker`` values: ``map → base_link`` (the drone)
-and ``map → payload`` at the state rate, the static ``base_link → lidar_link`` (the VLP-16 mount,
-REP-105), and markers for the payload box, the cable, the setpoint and the estimated payload with
-its 1σ ellipsoid. ``SceneWriter`` puts them into a bag as ``tf2_msgs/msg/TFMessage`` on ``/tf``
-and ``/tf_static`` and ``visualization_msgs/msg/MarkerArray`` on ``/slung/scene/markers``, with
-their real type definitions (rosbags' Jazzy store; no tf2_msgs wheel exists); the live view turns
-the same values into Foxglove's schemas. Messages may be rclpy's or rosbags' (same field names).
+ROS-free. ``SceneState`` turns what the graph publishes (truth ``SlungState``, the setpoint, the
+EKF's ``SlungEstimate``) into markers for the payload box, the cable, the setpoint and the
+estimated payload with its 1σ ellipsoid, and into the transforms the graph publishes live on
+``/tf`` (the plant: ``map → base_link``, ``map → payload``) and ``/tf_static`` (the VLP-16 mount
+``base_link → lidar_link``, REP-105). ``SceneWriter`` puts the markers into a bag as
+``visualization_msgs/msg/MarkerArray`` on ``/slung/scene/markers`` and, for a bag recorded
+without tf, the transforms as ``tf2_msgs/msg/TFMessage``, with their real type definitions
+(rosbags' Jazzy store); the live view turns the same values into Foxglove's schemas. Messages
+may be rclpy's or rosbags' (same field names).
 """
 
 from __future__ import annotations
@@ -17,11 +18,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slung_estimation.core.estimator import payload_relative_covariance
-from slung_model.frames import BASE_FRAME, LIDAR_FRAME, MAP_FRAME, R_BASE_LIDAR
+from slung_model.frames import (
+    MAP_FRAME,
+    Transform,
+    lidar_mount_transform,
+    vehicle_transforms,
+)
 
 from .bagio import BagWriter, QosSpec, typestore
 
-PAYLOAD_FRAME = "payload"
 TF_TOPIC, TF_STATIC_TOPIC = "/tf", "/tf_static"
 MARKERS_TOPIC = "/slung/scene/markers"
 TF_TYPE = "tf2_msgs/msg/TFMessage"
@@ -36,17 +41,6 @@ def source_kind(topic: str) -> str | None:
         if topic.lstrip("/") == name or topic.endswith("/" + name):
             return kind
     return None
-
-
-@dataclass(frozen=True)
-class Transform:
-    """``child`` in ``parent``: translation [m] and rotation (w, x, y, z), at ``stamp_ns``."""
-
-    parent: str
-    child: str
-    stamp_ns: int
-    translation: tuple[float, float, float]
-    rotation: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -80,19 +74,18 @@ def quaternion_of_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
 
 def static_transforms() -> list[Transform]:
     """Return the fixed transforms: the VLP-16 at the drone origin (``R_BASE_LIDAR``)."""
-    return [
-        Transform(BASE_FRAME, LIDAR_FRAME, 0, (0.0, 0.0, 0.0), quaternion_of_matrix(R_BASE_LIDAR))
-    ]
+    return [lidar_mount_transform()]
 
 
 def state_transforms(state) -> list[Transform]:
-    """Return ``map → base_link`` and ``map → payload`` of one ``SlungState``."""
-    stamp = _stamp_ns(state)
+    """Return ``map → base_link`` and ``map → payload`` of one ``SlungState`` (as the plant)."""
     q = state.drone_orientation
-    return [
-        Transform(MAP_FRAME, BASE_FRAME, stamp, _xyz(state.drone_position), (q.w, q.x, q.y, q.z)),
-        Transform(MAP_FRAME, PAYLOAD_FRAME, stamp, _xyz(state.payload_position)),
-    ]
+    return vehicle_transforms(
+        _stamp_ns(state),
+        _xyz(state.drone_position),
+        (q.w, q.x, q.y, q.z),
+        _xyz(state.payload_position),
+    )
 
 
 def ellipsoid(mean: np.ndarray, covariance: np.ndarray) -> tuple[tuple, tuple]:
@@ -254,8 +247,10 @@ def marker_array_cdr(markers: list[Marker], stamp_ns: int) -> bytes:
 class SceneWriter:
     """Writes a run's scene into a bag as it reads the state, setpoint and estimate streams.
 
-    ``/tf_static`` once (latched), ``/tf`` at every state, the markers every ``marker_period_s``
-    of sim time. The recorder, the replay and the reindex use it, so every bag they write has it.
+    The markers every ``marker_period_s`` of sim time; with ``transforms`` (a bag whose graph
+    published no tf: recorded before the plant did, or elsewhere) also ``/tf_static`` once
+    (latched) and ``/tf`` at every state. The recorder, the replay and the reindex use it, so
+    every bag they write has its scene.
     """
 
     def __init__(
@@ -264,20 +259,25 @@ class SceneWriter:
         box_size: float,
         cable_length: float,
         marker_period_s: float = 0.05,
+        transforms: bool = True,
     ):
         self.writer = writer
         self.scene = SceneState(box_size, cable_length)
         self._period_ns = int(marker_period_s * 1e9)
         self._next_markers_ns = 0
-        writer.add_topic(TF_STATIC_TOPIC, TF_TYPE, QosSpec(True, True, 1))
-        writer.add_topic(TF_TOPIC, TF_TYPE, QosSpec(depth=100))
+        self.transforms = transforms
+        if transforms:
+            writer.add_topic(TF_STATIC_TOPIC, TF_TYPE, QosSpec(True, True, 1))
+            writer.add_topic(TF_TOPIC, TF_TYPE, QosSpec(depth=100))
+            writer.write(TF_STATIC_TOPIC, 0, tf_message_cdr(static_transforms()))
         writer.add_topic(MARKERS_TOPIC, MARKERS_TYPE, QosSpec(depth=10))
-        writer.write(TF_STATIC_TOPIC, 0, tf_message_cdr(static_transforms()))
 
     def take(self, kind: str | None, log_ns: int, msg) -> None:
         """Take a decoded message of ``kind`` (``source_kind``; None is ignored)."""
         if kind == "state":
-            self.writer.write(TF_TOPIC, log_ns, tf_message_cdr(self.scene.on_state(msg)))
+            transforms = self.scene.on_state(msg)
+            if self.transforms:
+                self.writer.write(TF_TOPIC, log_ns, tf_message_cdr(transforms))
             stamp = _stamp_ns(msg)
             if stamp >= self._next_markers_ns:
                 self._next_markers_ns = stamp + self._period_ns

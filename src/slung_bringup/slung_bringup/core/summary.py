@@ -123,19 +123,27 @@ def georeferencing_summary(series: RunSeries, start: float) -> dict[str, Any] | 
 
 
 def tracker_summary(series: RunSeries) -> dict[str, Any]:
-    """Return frames, validity, latency and centroid error (detection − truth, base_link).
+    """Return frames, validity, the tracker's latency and centroid error (detection − truth).
 
-    The latency is the sim time from a detection's stamp to its recording: the scan (~75 ms)
-    and, in lockstep, however far the sensing chain ran behind the loop, which depends on the
-    machine and the layout as the wall time does.
+    ``mean_latency_ms`` / ``max_latency_ms``: the tracker's own processing time per scan, wall
+    clock, from its diagnostics (None if it published none). ``recording_lag_ms``: the mean sim
+    time from a detection's stamp to its recording — the scan (~75 ms) and, in lockstep, how far
+    the sensing chain ran behind the loop, which depends on the machine and the layout as the
+    wall time does; it is no property of the tracker.
     """
     det = series.detections
+    own = series.diagnostics.get("tracker", {})
+    latency = {
+        "mean_latency_ms": _float_or_none(own.get("mean_processing_ms")),
+        "max_latency_ms": _float_or_none(own.get("max_processing_ms")),
+    }
     if len(det) == 0:
         return {
             "frames": None,
             "valid": None,
             "invalid": None,
-            "mean_latency_ms": None,
+            **latency,
+            "recording_lag_ms": None,
             "centroid_error": None,
         }
     valid = det[det[:, 2] > 0.5]
@@ -162,9 +170,14 @@ def tracker_summary(series: RunSeries) -> dict[str, Any]:
         "frames": int(len(det)),
         "valid": int(len(valid)),
         "invalid": int(len(det) - len(valid)),
-        "mean_latency_ms": float(np.mean(det[:, 1] - det[:, 0]) * 1e3),
+        **latency,
+        "recording_lag_ms": float(np.mean(det[:, 1] - det[:, 0]) * 1e3),
         "centroid_error": stats,
     }
+
+
+def _float_or_none(text: str | None) -> float | None:
+    return float(text) if text not in (None, "") else None
 
 
 def payload_steps(
@@ -239,8 +252,9 @@ def summarize(
         else None,
         "min_cable_tension_n": float(np.min(series.tension)),
         "seed": int(meta["seed"]) if "seed" in meta else None,
-        "status": plant.get("stop_reason"),
-        "status_detail": plant.get("stop_detail"),
+        # the runner's word (a failed or recovered run) before the plant's last diagnostics
+        "status": meta.get("status") or plant.get("stop_reason"),
+        "status_detail": meta.get("status_detail") or plant.get("stop_detail"),
         "interrupted": meta.get("interrupted") == "true" if "interrupted" in meta else None,
         "bag": meta.get("bag"),
     }

@@ -25,7 +25,7 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
-from slung_model.frames import LIDAR_FRAME, MAP_FRAME
+from slung_model.frames import LIDAR_FRAME, MAP_FRAME, Transform
 from slung_model.parameters import ParamSpec, physical
 from slung_msgs.msg import SlungEstimate, SlungState
 from slung_ros.executors import run_node
@@ -33,7 +33,7 @@ from slung_ros.parameters import declare_parameters
 from slung_ros.qos import SETPOINT_QOS, stream_qos
 from slung_ros.stamps import from_time_msg
 
-from ..core.scene import Marker, SceneState, Transform, static_transforms
+from ..core.scene import Marker, SceneState, static_transforms
 
 LIVE_PARAMETERS = (
     ParamSpec("host", "127.0.0.1", "address the WebSocket server listens on"),

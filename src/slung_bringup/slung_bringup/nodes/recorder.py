@@ -43,8 +43,7 @@ RECORDER_PARAMETERS = (
     ParamSpec(
         "scene",
         True,
-        "also record /tf, /tf_static and /slung/scene/markers, computed from the state, setpoint "
-        "and estimate streams",
+        "also record /slung/scene/markers, computed from the state, setpoint and estimate streams",
     ),
     *physical("box_size", "cable_length"),
     ParamSpec(
@@ -73,7 +72,9 @@ class RecorderNode(Node):
         # the newest state recorded: a lockstep plant with max_lead stays within reach of it
         self._progress = self.create_publisher(Header, "slung/recorder/progress", LOCKSTEP_QOS)
         self.scene = (
-            SceneWriter(self.writer, p["box_size"], p["cable_length"]) if p["scene"] else None
+            SceneWriter(self.writer, p["box_size"], p["cable_length"], transforms=False)
+            if p["scene"]
+            else None
         )
         known = {t.name: t.qos for t in GRAPH_TOPICS}
         for name, msgtype in zip(p["topics"], p["types"]):

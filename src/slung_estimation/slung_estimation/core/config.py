@@ -1,10 +1,14 @@
-"""The EKF's parameters and the factory of its front end, ROS-free.
+"""The EKF's parameters, its named presets and the factory of its front end, ROS-free.
 
-The ``ekf`` node declares ``EKF_PARAMETERS``; ``slung replay`` resolves the same table and calls
-the same ``front_end``, which is why a replay reproduces the node's estimates.
+The ``ekf`` node declares ``PRESET_PARAMETER``, then ``ekf_parameters(preset)``; ``slung replay``
+resolves the same table and calls the same ``front_end``, which is why a replay reproduces the
+node's estimates. A preset (``PRESETS``) is a named set of defaults: ``preset: outdoor`` makes
+the outdoor filter's values the defaults, and a parameter given explicitly still wins.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from slung_model.dynamics import SlungParams
 from slung_model.frames import LIDAR_MOUNT_OFFSET
@@ -20,20 +24,20 @@ RING_BINS = 20
 DISTURBANCE_NOISE = (0.07, 0.07, 0.07, 0.014, 0.014)
 #: The VLP-16 ring quantization of the detections' base-x error [ring spacings], per twentieth
 #: of the ring phase: ``slung tune-ekf --ring-quantization`` on a nominal run (thesis_step seed 1,
-#: 30 s; README, *Estimation*). Flat with slope −1 (the centroid stays while the box moves inside
+#: 30 s; docs/estimation.md). Flat with slope −1 (the centroid stays while the box moves inside
 #: a ring cell), a jump where a ring enters the box.
 FITTED_RING_ERROR = [
     -0.0227, -0.0743, -0.1206, -0.1700, -0.2120, -0.2796, -0.3119, -0.1686, -0.0253, -0.0256,
     0.0214, -0.0625, 0.3803, 0.3180, 0.2701, 0.2248, 0.1713, 0.1241, 0.0709, 0.0195,
 ]  # fmt: skip
-#: Parameters of the filter for flights the model does not describe (README, *Estimation*): the
+#: Parameters of the filter for flights the model does not describe (docs/estimation.md): the
 #: augmented model; the detections' ring quantization (table, phase noise), R and W from ``slung
 #: tune-ekf --ring-quantization`` on a nominal run (thesis_step seed 1, 30 s: R measured on what
 #: the ring model leaves, W = 1.6e-4 × eq. 4.34's W); online, the random-walk noise scaled by the
 #: innovations and the detections' R following their residuals (τ 2 s each): the disturbance
 #: states, not W, carry the wind and the model error. The accelerometer's R from ``slung tune-ekf
 #: --accelerometer`` on that run: it measures the drone's acceleration, so its unknown force. The
-#: payload's force walks twice ``DISTURBANCE_NOISE``'s: a gust's drag on the box (README).
+#: payload's force walks twice ``DISTURBANCE_NOISE``'s: a gust's drag on the box.
 OUTDOOR = {
     "model": "disturbance",
     "disturbance_noise": [
@@ -50,7 +54,18 @@ OUTDOOR = {
     "accel_noise": [3.6e-3, 3.5e-3, 2.7e-3],
 }
 
-EKF_PARAMETERS = (
+#: The named parameter sets of the filter: ``thesis`` (eqs. 4.28-4.34 as printed, the default)
+#: and ``outdoor``.
+PRESETS: dict[str, dict] = {"thesis": {}, "outdoor": OUTDOOR}
+PRESET_PARAMETER = ParamSpec(
+    "preset",
+    "thesis",
+    f"named set of defaults for the other parameters: {', '.join(PRESETS)} (thesis: the "
+    "thesis's 10-state filter, R and W of eqs. 4.32/4.34; outdoor: the augmented filter with the "
+    "ring model, adaptation and the accelerometer); a parameter set explicitly wins",
+)
+
+_THESIS_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
     ParamSpec(
         "input_noise",
@@ -190,6 +205,28 @@ EKF_PARAMETERS = (
         100.0,
     ),
 )
+
+
+def ekf_parameters(preset: str = "thesis") -> tuple[ParamSpec, ...]:
+    """Return the filter's parameter table with the defaults of ``preset`` (``PRESETS``)."""
+    if preset not in PRESETS:
+        raise ParameterRangeError(
+            f"parameter 'preset' must be one of {', '.join(PRESETS)}, got '{preset}'"
+        )
+    values = PRESETS[preset]
+    return tuple(
+        dataclasses.replace(spec, default=values[spec.name]) if spec.name in values else spec
+        for spec in _THESIS_PARAMETERS
+    )
+
+
+def ekf_table(preset: str = "thesis") -> list[ParamSpec]:
+    """Return every parameter the ``ekf`` node declares, the preset first (what tools resolve)."""
+    return [PRESET_PARAMETER, *ekf_parameters(preset)]
+
+
+#: The table of the default preset (the thesis filter).
+EKF_PARAMETERS = ekf_parameters()
 
 
 def front_end(p: dict) -> EstimatorFrontEnd:

@@ -26,7 +26,7 @@ from slung_ros.qos import DEEP_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg
 
-from ..core.config import EKF_PARAMETERS, front_end
+from ..core.config import PRESET_PARAMETER, ekf_parameters, front_end
 from ..messages import estimate_message
 
 
@@ -37,7 +37,8 @@ class EkfNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
-        p = declare_parameters(self, EKF_PARAMETERS)
+        preset = declare_parameters(self, [PRESET_PARAMETER])["preset"]
+        p = declare_parameters(self, ekf_parameters(preset))
         self.front = front_end(p)
         self.counters = {"estimates": 0, "malformed": 0}
         qos = DEEP_QOS if p["lockstep"] else stream_qos(False)
@@ -64,7 +65,8 @@ class EkfNode(Node):
         # endpoints are announced in the order they are created, so the others are known by then
         self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
         self.get_logger().info(
-            f"ekf ready: 10-state model, L={p['cable_length']} m, lag {p['lag']} s"
+            f"ekf ready: preset {preset}, model {p['model']}, L={p['cable_length']} m, "
+            f"lag {p['lag']} s"
         )
 
     def finish(self) -> None:

@@ -4,9 +4,13 @@ Subscribes ``slung/lidar/points`` and publishes ``slung/payload/detection`` (Pay
 frame base_link, stamped at the mean firing time of the payload returns). A malformed cloud,
 NaN points, too few payload points, a payload in the blind zone or out of the beam fan give
 ``valid=false`` with a status and a counter, never a crash and never a made-up centroid.
+Its diagnostics carry its own processing time per scan (wall clock, from the cloud's arrival to
+the detection's publication): the tracker's latency on this computer.
 """
 
 from __future__ import annotations
+
+import time
 
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
@@ -46,6 +50,7 @@ class TrackerNode(Node):
         readers = p["wait_for_subscribers"] if p["lockstep"] else 0
         self._out = HeldPublisher(self, self._pub, readers)
         self._diag = Diagnostics(self)
+        self._processing_s = {"total": 0.0, "max": 0.0}
         self.quiet = QuietClock()  # the runner drains the tracker until nothing comes
         self.create_subscription(
             PointCloud2, "slung/lidar/points", self._on_cloud, stream_qos(p["lockstep"])
@@ -54,6 +59,7 @@ class TrackerNode(Node):
 
     def _on_cloud(self, msg: PointCloud2) -> None:
         self.quiet.tick()
+        start = time.perf_counter()
         stamp_ns, detection, malformed = detect(self.tracker, msg)
         self.counters["malformed"] += int(malformed)
         self.counters["frames"] += 1
@@ -65,9 +71,21 @@ class TrackerNode(Node):
                 throttle_duration_sec=2.0,
             )
         self._out.publish(detection_message(stamp_ns, detection))
+        took = time.perf_counter() - start
+        self._processing_s["total"] += took
+        self._processing_s["max"] = max(self._processing_s["max"], took)
         if self.counters["frames"] % 10 == 1:
             level = Diagnostics.OK if detection.status == STATUS_OK else Diagnostics.WARN
-            self._diag.publish(stamp_ns, level, detection.detail or "tracking", self.counters)
+            self._diag.publish(stamp_ns, level, detection.detail or "tracking", self.values())
+
+    def values(self) -> dict:
+        """Return the counters and the processing time per scan [ms] (mean and largest so far)."""
+        frames = max(self.counters["frames"], 1)
+        return dict(
+            self.counters,
+            mean_processing_ms=f"{1e3 * self._processing_s['total'] / frames:.3f}",
+            max_processing_ms=f"{1e3 * self._processing_s['max']:.3f}",
+        )
 
 
 def main(args=None) -> int:

@@ -3,8 +3,9 @@
 Subscribes ``slung/state`` (truth) and, once the states cover a whole revolution, ray-casts it
 (``core.vlp16.cast``: each firing column at its own time, poses interpolated) and publishes
 ``slung/lidar/points`` (PointCloud2 in the velodyne driver layout, frame ``lidar_link``, stamped
-with the scan's start; ``time`` per point from that start). Scans follow sim time only, so a
-lockstep run gives the same clouds on any machine.
+with the scan's start; ``time`` per point from that start). Latches its mount, ``base_link →
+lidar_link``, on ``/tf_static`` (on the vehicle a ``static_transform_publisher`` does that).
+Scans follow sim time only, so a lockstep run gives the same clouds on any machine.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2, PointField
 
-from slung_model.frames import LIDAR_FRAME
+from slung_model.frames import LIDAR_FRAME, lidar_mount_transform
 from slung_msgs.msg import SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
@@ -23,6 +24,7 @@ from slung_ros.held import HeldPublisher
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
 from slung_ros.stamps import from_time_msg, to_time_msg
+from slung_ros.tf import publish_static
 
 from ..core import cloud
 from ..core.config import VLP16_PARAMETERS, build_sensor
@@ -53,6 +55,7 @@ class Vlp16Node(Node):
         # the first ones wait for the run's readers (lockstep): a bag has every message
         readers = p["wait_for_subscribers"] if p["lockstep"] else 0
         self._out = HeldPublisher(self, self._pub, readers)
+        self._static_tf = publish_static(self, [lidar_mount_transform(p["mount_offset"])])
         self._diag = Diagnostics(self)
         self.quiet = QuietClock()  # the runner drains the VLP-16 until nothing comes
         self.create_subscription(SlungState, "slung/state", self._on_state, stream_qos(True))

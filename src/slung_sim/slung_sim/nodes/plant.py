@@ -1,7 +1,8 @@
 """``slung_sim plant``: the drone + payload plant as a ROS 2 node (thesis §3.2, §6.2.1).
 
 Publishes ``/clock`` (at ``clock_rate``, and at the last step),
-``slung/state`` (truth), ``slung/mocap/pose``, ``slung/imu`` and
+``slung/state`` (truth), ``/tf`` (the true ``map → base_link`` and ``map → payload``, with every
+state, as a simulator's ground-truth pose publisher does), ``slung/mocap/pose``, ``slung/imu`` and
 ``/diagnostics``; subscribes ``slung/motor_cmd``. Names are relative so that a namespace or a
 remap moves them (``/slung/...`` in the root namespace).
 
@@ -22,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 
-from slung_model.frames import BASE_FRAME, MAP_FRAME
+from slung_model.frames import BASE_FRAME, MAP_FRAME, vehicle_transforms
 from slung_msgs.msg import MotorCommand, SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -30,6 +31,7 @@ from slung_ros.parameters import declare_parameters
 from slung_ros.qos import CLOCK_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
+from slung_ros.tf import TF_QOS, TransformPublisher
 
 from ..core.config import PLANT_PARAMETERS, build_simulation
 from ..core.plant import PlantModelError
@@ -57,6 +59,7 @@ class PlantNode(Node):
         self._state_pub = self.create_publisher(SlungState, "slung/state", stream_qos(True))
         self._pose_pub = self.create_publisher(PoseStamped, "slung/mocap/pose", qos)
         self._imu_pub = self.create_publisher(Imu, "slung/imu", qos)
+        self._tf = TransformPublisher(self, stream_qos(True) if self._lockstep else TF_QOS)
         self._diag = Diagnostics(self)
         self.create_subscription(
             MotorCommand, "slung/motor_cmd", self._on_motor_command, stream_qos(True), raw=True
@@ -213,6 +216,12 @@ class PlantNode(Node):
             self._clock_pub.publish(self._clock_msg)
         if step % self._state_every == 0:
             self._state_pub.publish(self._state_message(stamp))
+            plant = self.sim.plant
+            self._tf.send(
+                vehicle_transforms(
+                    out.time_ns, plant.drone_position, plant.quaternion, plant.payload_position
+                )
+            )
         for sample in out.mocap:
             pose = self._pose_msg
             pose.header.stamp = to_time_msg(sample.stamp_ns)
