@@ -14,7 +14,6 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import PointCloud2
-from tf2_msgs.msg import TFMessage
 
 from slung_lidar.nodes.vlp16 import Vlp16Node
 from slung_model.parameters import default
@@ -22,6 +21,7 @@ from slung_msgs.msg import MotorCommand
 from slung_ros.stamps import to_time_msg
 from slung_ros.testing import RosHarness
 from slung_sim.nodes.plant import PlantNode
+from tf2_msgs.msg import TFMessage
 
 BOX_HEIGHT = default("box_size")[2]
 HOVER = (
