@@ -11,7 +11,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>rclpy</exec_depend>
+  <test_depend>rclpy</test_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>slung_model</exec_depend>
   <exec_depend>slung_msgs</exec_depend>

@@ -15,6 +15,9 @@ nodes:
   controller:
     mode: io
   mixer: {}
+  vlp16: {}
+  tracker: {}
+  ekf: {}
   trajectory:
     waypoints: [0.0, 0.0, 0.0, 0.5,
                 1.0, 0.0, 0.0, 2.0]

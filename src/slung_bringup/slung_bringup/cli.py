@@ -9,6 +9,7 @@ slung approx [--out DIR]
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
 import os
 import pathlib
@@ -51,6 +52,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .core.bagio import annotate_bag
     from .core.configuration import resolve_run
     from .core.thesis import DIFFERENCES_NOTE
+    from .finish import finish_failed, finish_interrupted
     from .graph import default_layout, run_graph
     from .outputs import RunDirectory
 
@@ -80,6 +82,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     _name_leftovers(target, "run")
     staging = target.staging()
     print(f"  recording into {staging} (moved into {target.path} when the run ends)")
+    annotation = {
+        "scenario": scenario.name,
+        "controller": scenario.controller_mode,
+        "seed": scenario.seed,
+        "bag": str(target.path / "bag"),
+        "graph": mode,
+    }
+    notes = DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
+    outputs = functools.partial(write_outputs, step_time=scenario.step_time, notes=notes)
     try:
         outcome = run_graph(
             mode,
@@ -90,33 +101,24 @@ def cmd_run(args: argparse.Namespace) -> int:
             {"host": args.live_host, "port": args.live_port} if args.live else None,
         )
     except (RuntimeError, ParameterRangeError, ScenarioError, LookupError) as exc:
-        print(f"slung run: {exc}", file=sys.stderr)
-        target.discard(staging)
+        detail = getattr(exc, "detail", str(exc).splitlines()[0] if str(exc) else repr(exc))
+        print(f"slung run: failed: {exc}", file=sys.stderr)
+        finish_failed(target, staging, {**annotation, "interrupted": "false"}, detail, outputs)
         return 1
-    annotate_bag(
-        staging / "bag",
-        {
-            "scenario": scenario.name,
-            "controller": scenario.controller_mode,
-            "seed": scenario.seed,
-            "wall_time_s": f"{outcome.wall_time_s:.3f}",
-            "bag": str(target.path / "bag"),
-            "graph": mode,
-            "interrupted": str(outcome.interrupted).lower(),
-        },
+    annotation.update(
+        wall_time_s=f"{outcome.wall_time_s:.3f}", interrupted=str(outcome.interrupted).lower()
     )
-    notes = DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
-    code = write_outputs(
-        staging / "bag", staging, scenario.step_time, notes, args.animation, target.path
-    )
-    target.replace_with(staging)
     if outcome.interrupted:
+        finish_interrupted(target, staging, annotation, outcome.signal_at, outputs)
         print(
-            f"slung run: interrupted by signal {outcome.signal}; the bag holds everything up "
-            f"to the interruption",
+            f"slung run: interrupted by signal {outcome.signal}; {target.path / 'bag'} holds "
+            "everything up to the interruption",
             file=sys.stderr,
         )
         return 128 + outcome.signal
+    annotate_bag(staging / "bag", annotation)
+    code = outputs(staging / "bag", staging, animate=args.animation, final=target.path)
+    target.replace_with(staging)
     return code
 
 
@@ -137,11 +139,12 @@ def write_outputs(
     notes: str = "",
     animate: bool = True,
     final: pathlib.Path | None = None,
+    figures: bool = True,
 ) -> int:
     """summary.json, report.md, figures and (``animate``) animation.gif of a bag into ``out``.
 
     ``final``: where ``out`` will be moved (a staging directory's destination), for the paths
-    printed.
+    printed. ``figures=False``: summary and report only (what fits after a signal).
     """
     from .core.animation import animate_run
     from .core.figures import plot_run
@@ -153,11 +156,11 @@ def write_outputs(
     summary = summarize(series, step_time)
     write_summary(out / "summary.json", summary)
     title = f"{summary.get('scenario')}, {summary.get('controller')}"
-    figures = plot_run(series, out, title, step_time)
+    drawn = plot_run(series, out, title, step_time) if figures else []
     movie = out / "animation.gif"
-    if animate and animate_run(bag, series, movie, title):
-        figures = [movie, *figures]
-    (out / "report.md").write_text(report_markdown(summary, figures, notes))
+    if figures and animate and animate_run(bag, series, movie, title):
+        drawn = [movie, *drawn]
+    (out / "report.md").write_text(report_markdown(summary, drawn, notes))
     p = summary["payload"]
     print(
         f"  sim {summary['sim_time_s']:.2f} s in {summary['wall_time_s'] or float('nan'):.2f} s "
@@ -184,16 +187,14 @@ def write_outputs(
 def cmd_report(args: argparse.Namespace) -> int:
     """Rebuild summary.json, report.md and figures from a recorded bag."""
     bag = pathlib.Path(args.bag)
-    if not (bag / "metadata.yaml").exists():
-        print(
-            f"slung report: {bag} is not a rosbag2 directory (no metadata.yaml)", file=sys.stderr
-        )
+    if not (bag.is_dir() and any(bag.glob("*.mcap"))):
+        print(f"slung report: {bag} is not a rosbag2 MCAP directory", file=sys.stderr)
         return 2
     out = pathlib.Path(args.out) if args.out else bag.parent
     out.mkdir(parents=True, exist_ok=True)
     try:
         return write_outputs(bag, out, _step_time(args.step_time, bag), animate=args.animation)
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:  # a damaged bag (BagDamaged), a full disk
         print(f"slung report: {exc}", file=sys.stderr)
         return 2
 
@@ -253,13 +254,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
         f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> "
         f"{target.path / 'bag'}"
     )
-    code = write_outputs(
-        staging / "bag",
-        staging,
-        _step_time(args.step_time, bag),
-        animate=args.animation,
-        final=target.path,
-    )
+    try:
+        code = write_outputs(
+            staging / "bag",
+            staging,
+            _step_time(args.step_time, bag),
+            animate=args.animation,
+            final=target.path,
+        )
+    except (ValueError, OSError) as exc:  # e.g. a damaged bag whose states were lost
+        print(f"slung replay: {bag}: no summary of the replay: {exc}", file=sys.stderr)
+        target.discard(staging)
+        return 2
     target.replace_with(staging)
     return code
 
@@ -332,7 +338,7 @@ def cmd_bag_reindex(args: argparse.Namespace) -> int:
         return 2
     try:
         count = reindex(bag, CUSTOM_DATA_KEY, PARAMETERS_TOPIC)
-    except (FileNotFoundError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError) as exc:
         print(f"slung bag reindex: {exc}", file=sys.stderr)
         return 2
     print(f"slung bag reindex: {count} messages recovered into {bag} (metadata.yaml rebuilt)")
@@ -369,20 +375,32 @@ def cmd_bag_recover(args: argparse.Namespace) -> int:
 
 
 def cmd_bag_info(args: argparse.Namespace) -> int:
-    """Topics, types, counts and duration of a bag."""
-    from rosbags.rosbag2 import Reader
+    """Topics, types, counts and duration of a bag, counted from what is readable in it."""
+    from .core.bagio import BagDamaged, bag_claims, read_raw
 
+    bag = pathlib.Path(args.bag)
+    counts: dict[tuple[str, str], int] = {}
+    first = last = None
     try:
-        with Reader(pathlib.Path(args.bag)) as reader:
-            print(
-                f"bag: {args.bag}\nduration: {reader.duration * 1e-9:.3f} s\nmessages: "
-                f"{reader.message_count}"
-            )
-            for c in reader.connections:
-                print(f"  {c.topic:32s} {c.msgtype:40s} {c.msgcount:8d}")
-    except Exception as exc:  # noqa: BLE001 - any reader error is reported, not raised
-        print(f"slung bag info: cannot read {args.bag}: {exc}", file=sys.stderr)
+        for topic, msgtype, stamp, _ in read_raw(bag):
+            counts[topic, msgtype] = counts.get((topic, msgtype), 0) + 1
+            first = stamp if first is None else min(first, stamp)
+            last = stamp if last is None else max(last, stamp)
+    except (BagDamaged, OSError) as exc:
+        print(f"slung bag info: {exc}", file=sys.stderr)
         return 2
+    duration = (last - first) * 1e-9 if counts else 0.0
+    total = sum(counts.values())
+    print(f"bag: {bag}\nduration: {duration:.3f} s\nmessages: {total}")
+    for (topic, msgtype), n in counts.items():
+        print(f"  {topic:32s} {msgtype:40s} {n:8d}")
+    claimed = bag_claims(bag)
+    if claimed is not None and claimed > total:
+        print(
+            f"slung bag info: {bag} is damaged: {total} of the {claimed} messages its index "
+            f"lists are readable, {claimed - total} lost",
+            file=sys.stderr,
+        )
     return 0
 
 
@@ -404,7 +422,7 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
                 Parameter("exclude", value=args.exclude or [""]),
             ]
         )
-    except ParameterRangeError as exc:
+    except (ParameterRangeError, ValueError, OSError) as exc:  # ValueError: BagDamaged
         print(f"slung bag play: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2

@@ -52,6 +52,14 @@ LOCKSTEP_PATH = ("plant", "controller", "mixer")
 LAYOUTS = ("composed", "split", "isolated")
 
 
+class RunFailed(RuntimeError):
+    """A process or a hosted node of the run failed; ``detail`` names it and its last error."""
+
+    def __init__(self, detail: str, log: str = ""):
+        super().__init__(f"{detail}\n{log}".rstrip())
+        self.detail = detail
+
+
 def default_layout(scenario: Scenario) -> str:
     """``split`` when the scenario has nodes off the lockstep path, else ``composed``."""
     return "split" if any(n not in LOOP_NODES for n in scenario.nodes) else "composed"
@@ -65,6 +73,7 @@ class RunOutcome:
     wall_time_s: float
     sim_time_s: float
     signal: int | None = None
+    signal_at: float | None = None  # time.monotonic() when it came
 
     @property
     def interrupted(self) -> bool:
@@ -263,11 +272,19 @@ def _run_here(
             else:
                 _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
             if watch:
-                return RunOutcome(pathlib.Path(), 0.0, 0.0, watch.signum)
+                return RunOutcome(pathlib.Path(), 0.0, 0.0, watch.signum, watch.first_at)
             plant = _checked_node("plant", configuration, context)
             nodes.append(plant)
             executor.add_node(plant)
             start = time.monotonic()
+            failures: list[str] = []
+
+            def tick() -> None:
+                _progress(plant.sim.plant.time, scenario.duration, time.monotonic() - start)
+                failure = _failure_of(nodes, children)
+                if failure and not failures:  # stop the plant: the others wind down after it
+                    failures.append(failure)
+                    plant.stop("failed", failure)
 
             spin_until_done(
                 executor,
@@ -277,9 +294,7 @@ def _run_here(
                 on_signal=lambda: plant.stop(
                     "interrupted", f"by {signal.Signals(watch.signum).name}"
                 ),
-                on_tick=lambda: _progress(
-                    plant.sim.plant.time, scenario.duration, time.monotonic() - start
-                ),
+                on_tick=tick,
             )
             wall = time.monotonic() - start
             sim = plant.sim.plant.time
@@ -292,7 +307,18 @@ def _run_here(
             rclpy.try_shutdown(context=context)
     if sys.stderr.isatty():
         sys.stderr.write("\n")
-    return RunOutcome(pathlib.Path(), wall, sim, watch.signum)
+    if failures and children is None:
+        raise RunFailed(failures[0])
+    return RunOutcome(pathlib.Path(), wall, sim, watch.signum, watch.first_at)
+
+
+def _failure_of(nodes, children: _Children | None) -> str | None:
+    """Return what failed among the hosted ``nodes`` (their ``failure``) and the children."""
+    for node in nodes:
+        failure = getattr(node, "failure", None)
+        if failure:
+            return f"node '{node.get_name()}' failed: {failure}"
+    return children.death() if children is not None else None
 
 
 def _settle_discovery(probe, executor, quiet: float = 1.0, cap: float = 15.0) -> None:
@@ -405,8 +431,16 @@ class _Children:
         return proc
 
     def check(self) -> None:
-        """Raise if a node died; the plant ending with exit code 0 is the end of the run."""
+        """Raise ``RunFailed`` if a node died; the plant ending with 0 is the end of the run."""
         _check_alive(self.procs, self.workdir, self._stopped)
+
+    def death(self) -> str | None:
+        """Return what ``check`` would raise for, as one line, or None while all live."""
+        try:
+            self.check()
+        except RunFailed as exc:
+            return exc.detail
+        return None
 
     def stop(self) -> None:
         """SIGINT to every child (the plant first), each waited for."""
@@ -469,7 +503,7 @@ def run_isolated(
             rclpy.try_shutdown(context=context)
     if sys.stderr.isatty():
         sys.stderr.write("\n")
-    return RunOutcome(bag, wall, clock.t, watch.signum)
+    return RunOutcome(bag, wall, clock.t, watch.signum, watch.first_at)
 
 
 class _ClockWatch:
@@ -547,12 +581,22 @@ def _wait_or_kill(proc: subprocess.Popen) -> None:
 
 
 def _check_alive(procs, workdir: pathlib.Path, stopped: bool = False) -> None:
-    """Raise if a node died; the plant ending with exit code 0 is the end of the run.
+    """Raise ``RunFailed`` if a node died; the plant ending with 0 is the end of the run.
 
     Once ``stopped``, only a non-zero exit code is a failure.
     """
     for name, proc in procs:
         code = proc.poll()
         if code is not None and (code != 0 or not (stopped or name == "plant")):
-            log = (workdir / f"{name}.log").read_text()[-2000:]
-            raise RuntimeError(f"node '{name}' exited with code {code}:\n{log}")
+            log = (workdir / f"{name}.log").read_text(errors="replace")[-2000:]
+            how = f"killed by {signal.Signals(-code).name}" if code < 0 else f"exit code {code}"
+            raise RunFailed(f"process '{name}' ended ({how}); {last_error(log)}", log)
+
+
+def last_error(log: str) -> str:
+    """Return the last error line of a node's log (the last line if none says error)."""
+    lines = [line.strip() for line in log.splitlines() if line.strip()]
+    for line in reversed(lines):
+        if "ERROR" in line or "Error" in line or "error:" in line:
+            return f"last error: {line[-300:]}"
+    return f"last line: {lines[-1][-300:]}" if lines else "no output"

@@ -27,4 +27,6 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
         c["payload_rejected"],
     )
     msg.late_measurements, msg.resets = c["late"], c["resets"]
+    msg.cable_model = e.cable
+    msg.model_errors = c.get("model_errors", 0)
     return msg

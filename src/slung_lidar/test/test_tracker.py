@@ -108,7 +108,7 @@ def test_blind_zone_and_beam_fan_losses_are_named(rng):
     d = detect(TrackerConfig(cable_length=0.3), drone, payload, rng)
     assert d.status == tracker.STATUS_BLIND_ZONE
     t = PayloadTracker(TrackerConfig())
-    edge_drone, edge_payload = hanging(2.0, 1.0, (np.sin(np.radians(14.0)), 0.0))
+    edge_drone, edge_payload = hanging(2.0, 1.0, (np.sin(np.radians(12.0)), 0.0))
     first = t.process(
         as_cloud(
             cast(
@@ -134,6 +134,31 @@ def test_blind_zone_and_beam_fan_losses_are_named(rng):
         )
     )
     assert not lost.valid and lost.status == tracker.STATUS_OUT_OF_FAN
+
+
+def _detected_at(angle_deg: float, rng) -> tracker.Detection:
+    """Return the detection of a payload held still at ``angle_deg`` along the spin axis."""
+    drone, payload = hanging(2.0, 1.0, (np.sin(np.radians(angle_deg)), 0.0))
+    cloud = as_cloud(
+        cast(PATTERN, static_trajectory(drone, payload), Vlp16Config(), SceneConfig(), rng)
+    )
+    return PayloadTracker(TrackerConfig()).process(cloud)
+
+
+def test_a_payload_cut_by_the_fans_edge_is_rejected_not_reported_biased(rng):
+    """Inside the fan the centroid is the box's; cut by its edge, none is reported.
+
+    Along the spin axis the error inside the fan is the ring quantization: at most half a ring
+    spacing (1° at 1 m: 1.75 cm).
+    """
+    for angle in (4.0, 8.0, 11.0):
+        d = _detected_at(angle, rng)
+        assert d.valid
+        assert abs(d.centroid[0] - np.sin(np.radians(angle))) < np.radians(1.0)
+    for angle in (16.0, 18.0):  # the box sticks out of the ±15° fan
+        d = _detected_at(angle, rng)
+        assert not d.valid and d.status == tracker.STATUS_OUT_OF_FAN
+        assert "part of it is not seen" in d.detail
 
 
 def test_same_seed_same_detection(rng):

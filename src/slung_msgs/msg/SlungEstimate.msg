@@ -16,3 +16,5 @@ uint32 payload_updates_accepted
 uint32 payload_updates_rejected
 uint32 late_measurements              # measurements older than the filter time, dropped
 uint32 resets                         # filter re-initializations after divergence
+string cable_model                    # the model the filter ran: taut | slack | resting (ground)
+uint32 model_errors                   # filter steps its model could not evaluate (then restarted)

@@ -55,6 +55,7 @@ class SignalWatch:
 
     def __init__(self) -> None:
         self.received: list[int] = []
+        self.first_at: float | None = None  # time.monotonic() of the first signal
 
     @property
     def signum(self) -> int | None:
@@ -82,6 +83,8 @@ def watching_signals() -> Iterator[SignalWatch]:
     watch = SignalWatch()
 
     def handler(signum, _frame) -> None:
+        if watch.first_at is None:
+            watch.first_at = time.monotonic()
         watch.received.append(signum)
 
     previous = {s: signal.signal(s, handler) for s in ENDING_SIGNALS}
@@ -150,6 +153,8 @@ def run_nodes(factories: Sequence[Callable[..., Node]], args: Sequence[str] | No
 
     Each node takes its own section of a ``--params-file`` by its name. After a signal the
     nodes are wound down by ``wind_down``, so what was in flight when the run ended is kept.
+    A node that sets ``failure`` (a one-line reason) and completes its ``done`` future ends the
+    process with exit code 1 and the reason as its last line (the recorder on a full disk).
     """
     single_threaded_blas()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -164,8 +169,7 @@ def run_nodes(factories: Sequence[Callable[..., Node]], args: Sequence[str] | No
                 executor = make_executor(nodes[0].context)
             for node in nodes:
                 executor.add_node(node)
-            ending = [n for n in nodes if getattr(n, "exit_when_done", False)]
-            done = getattr(ending[0], "done", None) if ending else None
+            done = _first_done(nodes)
             spin_until_done(executor, nodes[0], done, watch)
             wind_down(executor, nodes)
         except ParameterRangeError as exc:
@@ -180,7 +184,22 @@ def run_nodes(factories: Sequence[Callable[..., Node]], args: Sequence[str] | No
             for node in reversed(nodes):
                 node.destroy_node()
             rclpy.try_shutdown()
+    failed = [f"[{n.get_name()}] {n.failure}" for n in nodes if getattr(n, "failure", None)]
+    if failed:
+        print(f"[ERROR] failed: {'; '.join(failed)}", file=sys.stderr, flush=True)
+        return 1
     return 0
+
+
+def _first_done(nodes: Sequence[Node]) -> Future | None:
+    """Return a future that completes when the first ``exit_when_done`` node is done."""
+    ending = [n.done for n in nodes if getattr(n, "exit_when_done", False)]
+    if len(ending) <= 1:
+        return ending[0] if ending else None
+    first = Future()
+    for done in ending:
+        done.add_done_callback(lambda f: first.done() or first.set_result(f.result()))
+    return first
 
 
 class QuietClock:

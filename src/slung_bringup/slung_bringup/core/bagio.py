@@ -115,10 +115,10 @@ class BagWriter:
         self.custom_data[key] = value
 
     def close(self) -> None:
-        """Finish the file: summary, footer and metadata.yaml."""
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        """Finish the file: summary, footer and metadata.yaml (once, even if that fails)."""
+        writer, self._writer = self._writer, None
+        if writer is not None:
+            writer.close()
 
 
 @dataclass
@@ -132,21 +132,13 @@ class BagMessage:
 
 
 def read_bag(path: str | os.PathLike, topics: list[str] | None = None) -> Iterator[BagMessage]:
-    """Yield the decoded messages of a rosbag2 bag in log-time order (optionally ``topics``)."""
-    from rosbags.rosbag2 import Reader
+    """Yield the decoded messages of a rosbag2 bag in log-time order (optionally ``topics``).
 
+    A damaged bag is read as far as it can be (``read_raw``).
+    """
     store = typestore()
-    with Reader(pathlib.Path(path)) as reader:
-        connections = [c for c in reader.connections if topics is None or c.topic in topics]
-        if not connections:  # rosbags reads every connection when given none
-            return
-        for connection, timestamp, raw in reader.messages(connections=connections):
-            yield BagMessage(
-                connection.topic,
-                connection.msgtype,
-                timestamp,
-                store.deserialize_cdr(raw, connection.msgtype),
-            )
+    for topic, msgtype, timestamp, raw in read_raw(pathlib.Path(path), topics):
+        yield BagMessage(topic, msgtype, timestamp, store.deserialize_cdr(raw, msgtype))
 
 
 def annotate_bag(bag: pathlib.Path, data: dict) -> None:
@@ -162,6 +154,17 @@ def annotate_bag(bag: pathlib.Path, data: dict) -> None:
     path.write_text(yaml.safe_dump(meta, sort_keys=False))
 
 
+def bag_claims(bag: pathlib.Path) -> int | None:
+    """Return how many messages the bag's metadata or MCAP summary lists (None: neither)."""
+    from rosbags.rosbag2 import Reader
+
+    try:
+        with Reader(pathlib.Path(bag)) as reader:
+            return int(reader.message_count)
+    except Exception:  # noqa: BLE001 - no readable index: nothing is claimed
+        return None
+
+
 def bag_topics(bag: str | os.PathLike) -> dict[str, str]:
     """Return ``{topic: type}`` of a bag (from its MCAP channels if metadata.yaml is damaged)."""
     from rosbags.rosbag2 import Reader
@@ -173,21 +176,36 @@ def bag_topics(bag: str | os.PathLike) -> dict[str, str]:
         return {topic: msgtype for topic, msgtype, _, _ in _stream_mcap(pathlib.Path(bag))}
 
 
-def read_raw(bag: pathlib.Path):
-    """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order."""
+class BagDamaged(ValueError):
+    """A bag holds no readable message; the message names the bag and the damage."""
+
+
+def read_raw(bag: pathlib.Path, topics: list[str] | None = None):
+    """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order.
+
+    A damaged bag — no metadata.yaml, an MCAP file cut short or overwritten — is read as far as
+    its MCAP stream holds, and stderr says so and how much was recovered; a bag with nothing
+    readable raises ``BagDamaged``. ``topics``: only these (None: all).
+    """
     from rosbags.rosbag2 import Reader
 
+    bag = pathlib.Path(bag)
+    wanted = None if topics is None else set(topics)
+    given = 0
     try:
         with Reader(bag) as reader:
-            for connection, timestamp, raw in reader.messages():
-                yield connection.topic, connection.msgtype, timestamp, raw
+            chosen = [c for c in reader.connections if wanted is None or c.topic in wanted]
+            if chosen:  # rosbags reads every connection when given none
+                for connection, timestamp, raw in reader.messages(connections=chosen):
+                    yield connection.topic, connection.msgtype, timestamp, raw
+                    given += 1
         return
     except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
-        print(
-            f"{bag} cannot be read as a whole ({exc}); reading what the MCAP stream holds",
-            file=sys.stderr,
-        )
-    yield from _stream_mcap(bag)
+        print(f"{bag}: damaged ({exc}); reading what its MCAP stream holds", file=sys.stderr)
+    rows = [row for row in _stream_mcap(bag) if wanted is None or row[0] in wanted]
+    if not rows and not given:
+        raise BagDamaged(f"{bag}: no readable message (the MCAP file is empty or damaged)")
+    yield from rows[given:]  # the stream is in log-time order too: skip what was given
 
 
 def _stream_mcap(bag: pathlib.Path):
@@ -209,7 +227,7 @@ def _stream_records(bag: pathlib.Path) -> list[tuple[str, str, int, bytes, QosSp
 
     files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
     if not files:
-        raise FileNotFoundError(f"{bag}: no .mcap file")
+        raise BagDamaged(f"{bag}: no .mcap file")
     rows, schemas, channels = [], {}, {}
     with open(files[0], "rb") as f:
         try:
@@ -232,7 +250,8 @@ def _stream_records(bag: pathlib.Path) -> list[tuple[str, str, int, bytes, QosSp
                     )
         except Exception as exc:  # noqa: BLE001 - truncated: keep what came before the damage
             print(
-                f"stream ends early ({type(exc).__name__}: {exc}); {len(rows)} messages recovered",
+                f"{bag}: the MCAP stream ends early ({type(exc).__name__}: {exc}); "
+                f"{len(rows)} messages recovered, the rest is lost",
                 file=sys.stderr,
             )
     rows.sort(key=lambda r: r[2])
@@ -283,6 +302,8 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
 
     bag = pathlib.Path(bag)
     rows = _stream_records(bag)
+    if not rows:
+        raise BagDamaged(f"{bag}: no readable message to rebuild it from (left as it is)")
     with_scene = not any(row[0] == TF_TOPIC for row in rows)
     work = pathlib.Path(tempfile.mkdtemp(prefix=f".{bag.name}.reindex-", dir=bag.parent))
     rebuilt = work / bag.name  # the same name: the same file names inside metadata.yaml

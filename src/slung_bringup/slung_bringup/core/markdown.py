@@ -137,6 +137,28 @@ def estimation_table(estimation: dict) -> list[str]:
         f"{drone['z'] * 100:.2f} | | "
         f"{H1_BOUNDS_M['drone'] * 100:.1f} |"
     )
+    return lines + [""] + cable_model_table(estimation.get("by_cable_model") or {})
+
+
+def cable_model_table(models: dict) -> list[str]:
+    """Return the spans in which the EKF ran each cable model (empty if only taut)."""
+    if set(models) <= {"taut"}:
+        return []
+    lines = [
+        "The EKF left its taut-cable model (slack cable, payload resting on the ground):",
+        "",
+        "| model | estimates | spans [s] | payload − drone RMS x / y / z [cm] | NEES inside "
+        "95 % |",
+        "|---|---|---|---|---|",
+    ]
+    for model, m in models.items():
+        spans = ", ".join(f"{a:.2f}-{b:.2f}" for a, b in m["spans"][:6])
+        more = f" (+{len(m['spans']) - 6})" if len(m["spans"]) > 6 else ""
+        rms = m["payload_rel_rms_m"]
+        lines.append(
+            f"| {model} | {m['estimates']} | {spans}{more} | {rms['x'] * 100:.2f} / "
+            f"{rms['y'] * 100:.2f} / {rms['z'] * 100:.2f} | {m['nees_in_95_pct']:.1f} % |"
+        )
     return lines + [""]
 
 

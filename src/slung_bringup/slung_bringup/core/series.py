@@ -30,6 +30,7 @@ class EstimateSeries:
     P: np.ndarray  # (N, 10, 10) its covariance
     relative: np.ndarray  # (N, 3) payload − drone, world-aligned [m]
     relative_covariance: np.ndarray  # (N, 3, 3)
+    cable_model: np.ndarray  # (N,) the model the filter ran: taut | slack | resting
 
     @classmethod
     def empty(cls) -> EstimateSeries:
@@ -40,6 +41,7 @@ class EstimateSeries:
             np.zeros((0, 10, 10)),
             np.zeros((0, 3)),
             np.zeros((0, 3, 3)),
+            np.zeros(0, dtype=object),
         )
 
     def __len__(self) -> int:
@@ -54,6 +56,7 @@ class EstimateSeries:
             self.P[keep],
             self.relative[keep],
             self.relative_covariance[keep],
+            self.cable_model[keep],
         )
 
 
@@ -147,7 +150,7 @@ def _state_row(m) -> tuple[float, ...]:
 
 
 def estimate_series(rows: list) -> EstimateSeries:
-    """Return the series of (t, x, P, relative, relative covariance) rows, in stamp order."""
+    """Return the series of (t, x, P, relative, relative covariance, model) rows, by stamp."""
     if not rows:
         return EstimateSeries.empty()
     rows = sorted(rows, key=lambda e: e[0])
@@ -157,6 +160,7 @@ def estimate_series(rows: list) -> EstimateSeries:
         np.array([r[2] for r in rows]),
         np.array([r[3] for r in rows]),
         np.array([r[4] for r in rows]),
+        np.array([r[5] for r in rows], dtype=object),
     )
 
 
@@ -178,6 +182,7 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
                     np.array(m.covariance).reshape(10, 10),
                     np.array(_vector(m.payload_relative)),
                     np.array(m.payload_relative_covariance).reshape(3, 3),
+                    getattr(m, "cable_model", "") or "taut",  # bags from before the field
                 )
             )
         elif item.msgtype == "slung_msgs/msg/PayloadDetection":

@@ -59,7 +59,7 @@ def nees_values(est: EstimateSeries, series: RunSeries) -> np.ndarray:
 
 def estimation_summary(series: RunSeries) -> dict[str, Any]:
     """Return the RMS and max errors of payload − drone and of the drone, and NEES consistency."""
-    est = series.estimates.within(series.t[0], series.t[-1])
+    est: EstimateSeries = series.estimates.within(series.t[0], series.t[-1])
     if not len(est):
         return {
             "payload_rel_rms_m": None,
@@ -77,7 +77,27 @@ def estimation_summary(series: RunSeries) -> dict[str, Any]:
         "drone_rms_m": _per_axis(np.sqrt(np.mean(drone_err**2, axis=0))),
         "nees_in_95_pct": nees_inside_pct(nees),
         "estimates": int(len(est)),
+        "by_cable_model": cable_model_spans(est, rel_err, nees),
     }
+
+
+def cable_model_spans(est: EstimateSeries, rel_err: np.ndarray, nees: np.ndarray) -> dict:
+    """Return, per model the filter ran (taut, slack, resting), its spans and their figures.
+
+    ``spans``: [start, end] [s] of each stretch of consecutive estimates of that model.
+    """
+    out = {}
+    for model in dict.fromkeys(est.cable_model):
+        chosen = est.cable_model == model
+        starts = np.flatnonzero(chosen & ~np.r_[False, chosen[:-1]])
+        ends = np.flatnonzero(chosen & ~np.r_[chosen[1:], False])
+        out[str(model)] = {
+            "estimates": int(np.count_nonzero(chosen)),
+            "spans": [[float(est.t[a]), float(est.t[b])] for a, b in zip(starts, ends)],
+            "payload_rel_rms_m": _per_axis(np.sqrt(np.mean(rel_err[chosen] ** 2, axis=0))),
+            "nees_in_95_pct": nees_inside_pct(nees[chosen]),
+        }
+    return out
 
 
 def _per_axis(values: np.ndarray) -> dict[str, float]:

@@ -22,13 +22,13 @@ from foxglove import messages as fm
 from foxglove.channels import FrameTransformsChannel, PointCloudChannel, SceneUpdateChannel
 from geometry_msgs.msg import PoseStamped
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
 from slung_model.frames import LIDAR_FRAME, MAP_FRAME, Transform
 from slung_model.parameters import ParamSpec, physical
 from slung_msgs.msg import SlungEstimate, SlungState
 from slung_ros.executors import run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import SETPOINT_QOS, stream_qos
 from slung_ros.stamps import from_time_msg
@@ -108,7 +108,7 @@ def scene_update(markers: list[Marker], stamp_ns: int) -> fm.SceneUpdate:
     return fm.SceneUpdate(entities=entities)
 
 
-class LiveViewNode(Node):
+class LiveViewNode(GuardedNode):
     """Graph topics → foxglove-sdk channels on a WebSocket server."""
 
     NODE_NAME = "live"

@@ -10,13 +10,13 @@ from __future__ import annotations
 import pathlib
 import time
 
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 
 from slung_model.parameters import ParameterRangeError, ParamSpec
 from slung_ros.executors import run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import CLOCK_QOS
 from slung_ros.stamps import to_time_msg
@@ -39,7 +39,7 @@ PLAYER_PARAMETERS = (
 )
 
 
-class PlayerNode(Node):
+class PlayerNode(GuardedNode):
     """Bag → publishers (one per topic, the recorded type, reliable with a deep queue)."""
 
     NODE_NAME = "player"

@@ -3,6 +3,9 @@
 Parameters ``topics`` and ``types`` list what to record (defaults: the whole graph, see
 docs/architecture.md); relative names follow the node's namespace. The bag is closed cleanly on
 SIGINT/SIGTERM; if the process is killed, every completed chunk is already on disk (``BagWriter``).
+A write that fails (a full disk: ENOSPC, a lost mount) stops the recording: the recorder says
+what failed and how much it kept, sets ``failure`` and ends its process with exit code 1, so that
+the run ends instead of pacing on a recorder that records nothing.
 """
 
 from __future__ import annotations
@@ -10,13 +13,14 @@ from __future__ import annotations
 import datetime
 import pathlib
 
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rclpy.task import Future
 from std_msgs.msg import Header, String
 
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_ros.executors import QuietClock, run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import LATCHED_QOS, LOCKSTEP_QOS
 from slung_ros.stamps import to_time_msg
@@ -54,7 +58,7 @@ RECORDER_PARAMETERS = (
 )
 
 
-class RecorderNode(Node):
+class RecorderNode(GuardedNode):
     """Raw subscriptions → ``BagWriter``."""
 
     NODE_NAME = "recorder"
@@ -68,6 +72,9 @@ class RecorderNode(Node):
         self.path = pathlib.Path(output)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = BagWriter(self.path)
+        self.failure: str | None = None  # why the recording stopped early (a write failed)
+        self.done = Future()  # completed when it did: the process ends (``run_node``)
+        self.exit_when_done = True
         self.quiet = QuietClock()  # the runner drains the recorder until nothing comes
         # the newest state recorded: a lockstep plant with max_lead stays within reach of it
         self._progress = self.create_publisher(Header, "slung/recorder/progress", LOCKSTEP_QOS)
@@ -123,7 +130,11 @@ class RecorderNode(Node):
             self.quiet.tick()
             if self.writer is not None:
                 now = clock.now().nanoseconds
-                self.writer.write(topic, now, data)
+                try:
+                    self.writer.write(topic, now, data)
+                except OSError as exc:
+                    self._write_failed(exc, now)
+                    return
                 if scene_kind is not None or is_state:
                     msg = store.deserialize_cdr(data, msgtype)
                     if scene_kind is not None:
@@ -135,6 +146,23 @@ class RecorderNode(Node):
                         )
 
         return on_message
+
+    def _write_failed(self, exc: OSError, now_ns: int) -> None:
+        """Stop recording after a failed write: say what failed and what the bag keeps."""
+        kept = sum(self.writer.counts.values())
+        reason = (exc.strerror or str(exc)).lower()
+        self.failure = (
+            f"{reason} writing {self.path} at t={now_ns * 1e-9:.2f} s: recording stopped, "
+            f"{kept} messages kept (slung bag reindex makes the bag readable once there is room)"
+        )
+        self.get_logger().error(self.failure)
+        try:
+            self.writer.close()
+        except OSError:  # the disk is still full: the stream up to the failure stays as it is
+            pass
+        self.writer = None
+        if not self.done.done():
+            self.done.set_result("failed")
 
     def close(self) -> None:
         """Finish the bag (idempotent)."""

@@ -25,13 +25,13 @@ import bisect
 import math
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
 from slung_msgs.msg import ControllerStatus
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import SETPOINT_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, WRENCH_FIELDS, FixedLayout
@@ -45,7 +45,7 @@ def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-class ControllerNode(Node):
+class ControllerNode(GuardedNode):
     """Converts pose/IMU/setpoint messages for ``CascadeController`` and publishes its commands."""
 
     NODE_NAME = "controller"

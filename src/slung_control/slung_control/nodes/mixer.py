@@ -9,12 +9,12 @@ motors.
 from __future__ import annotations
 
 from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
 
 from slung_model.frames import BASE_FRAME
 from slung_msgs.msg import MotorCommand
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
 from slung_ros.serialized import MOTOR_FIELDS, WRENCH_FIELDS, FixedLayout
@@ -22,7 +22,7 @@ from slung_ros.serialized import MOTOR_FIELDS, WRENCH_FIELDS, FixedLayout
 from ..core.config import MIXER_PARAMETERS, build_mixer
 
 
-class MixerNode(Node):
+class MixerNode(GuardedNode):
     """Wraps ``Mixer``: wrench in, throttles out."""
 
     NODE_NAME = "mixer"

@@ -11,11 +11,11 @@ from __future__ import annotations
 import math
 
 from geometry_msgs.msg import PoseStamped
-from rclpy.node import Node
 
 from slung_model.frames import MAP_FRAME
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.stamps import to_time_msg
 
@@ -24,7 +24,7 @@ from ..core.trajectory import Waypoint
 from .controller import SETPOINT_QOS
 
 
-class TrajectoryNode(Node):
+class TrajectoryNode(GuardedNode):
     """Wraps ``StepTrajectory``."""
 
     NODE_NAME = "trajectory"

@@ -67,6 +67,7 @@ PRESET_PARAMETER = ParamSpec(
 
 _THESIS_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
+    *physical("ground_height", "box_size"),
     ParamSpec(
         "input_noise",
         list(EstimatorConfig.input_noise),
@@ -266,6 +267,8 @@ def estimator_config(p: dict) -> EstimatorConfig:
         lidar_mount_offset=tuple(p["lidar_mount_offset"]),
         accel_noise=accel_noise(p),
         accel_interval=p["accel_interval"],
+        ground_height=p["ground_height"],
+        box_height=p["box_size"][2],
     )
 
 

@@ -7,7 +7,15 @@ applied at its own stamp, in stamp order: measurements wait in a queue for ``lag
 newer data (a fixed-lag sequencer, as robot_localization replays lagged measurements), then the
 filter is propagated to the stamp with the inputs that were valid in between and updated.
 A measurement older than the filter when it comes out of the queue is counted as late. A filter
-whose state or covariance stops being finite / positive definite is reset and counted.
+whose state or covariance stops being finite / positive definite is reset and counted; a step
+the model cannot evaluate (a state outside its domain) is counted as a model error, and the
+front end starts the filter again from the next valid pose and detection.
+
+The taut-cable model of eq. 4.28 holds only while the cable pulls. Each detection also says
+which model the payload is in (``cable_state``): taut (its distance from the drone is the cable
+length), slack (nearer), or resting on the ground (its bottom at the ground's height). The
+filter switches to ``FreeBodiesModel`` while the cable is not taut and back when it is, at the
+detection's stamp; each estimate names the model it ran.
 """
 
 from __future__ import annotations
@@ -32,7 +40,7 @@ from .adaptive import (
     MeasurementNoiseAdaptation,
 )
 from .ekf import ExtendedKalmanFilter, UpdateResult
-from .models import DisturbanceModel, SlungModel
+from .models import DisturbanceModel, FreeBodiesModel, SlungModel
 from .quantization import RingQuantization
 
 #: the measurements after which an estimate is returned; the accelerations refine the filter
@@ -41,6 +49,23 @@ PUBLISHED = ("pose", "payload")
 H_POSE = np.hstack([np.eye(3), np.zeros((3, 7))])
 H_PAYLOAD = np.zeros((2, 10))
 H_PAYLOAD[0, 3], H_PAYLOAD[0, 0], H_PAYLOAD[1, 4], H_PAYLOAD[1, 1] = 1.0, -1.0, 1.0, -1.0
+#: The models of the cable (``cable_state``), in ``SlungEstimate.cable_model``'s words.
+TAUT, SLACK, RESTING = "taut", "slack", "resting"
+#: What a step of the filter raises when its state has left the model's domain (a cable offset
+#: longer than the cable, an overflow): the measurement is rejected and the filter restarted.
+MODEL_ERRORS = (
+    ValueError,
+    ZeroDivisionError,
+    OverflowError,
+    FloatingPointError,
+    np.linalg.LinAlgError,
+)
+#: Drone poses rejected by the gate in a row after which the filter counts as diverged (0.2 s of
+#: a 100 Hz motion capture whose millimetre noise no consistent filter gates out)
+DIVERGED_AFTER_POSES = 20
+#: σ of the payload's height below the drone while the cable is slack (from the last detection
+#: only; the free-flight model has no vertical payload state) [m]
+SLACK_HEIGHT_SIGMA = 0.05
 
 
 @dataclass(frozen=True)
@@ -79,6 +104,17 @@ class EstimatorConfig:
     # s, the shortest spacing of the accelerometer samples used (0: every one). At max_step
     # they fall where the prediction steps end anyway and cost an update, no prediction step
     accel_interval: float = 0.005
+    # where the payload can rest (``cable_state``): the ground's height [m] and the box's
+    ground_height: float = default("ground_height")
+    box_height: float = default("box_size")[2]
+    # m; a detection this much nearer than the cable length means a slack cable (and a drone
+    # this much lower than the cable hangs a payload on the ground)
+    cable_state_margin: float = 0.05
+    # m; a detected box bottom this close to the ground is a payload at rest on it (the
+    # detection's height error is about a millimetre; thesis_step hangs the box 2.5 cm up)
+    ground_contact_margin: float = 0.015
+    # m/s; σ of the payload velocity change when a slack cable tightens again (the jerk)
+    taut_jerk_sigma: float = 1.0
 
     def __post_init__(self):
         if self.accel_noise and not (
@@ -92,13 +128,43 @@ class EstimatorConfig:
 
 @dataclass
 class Estimate:
-    """The filter after one measurement update."""
+    """The filter after one measurement update.
+
+    ``cable``: the model it ran (``TAUT``, ``SLACK``, ``RESTING``); ``payload_height``: the
+    payload's height relative to the drone while the cable is not taut (the model has no such
+    state then), with its σ.
+    """
 
     stamp_ns: int
     x: np.ndarray
     P: np.ndarray
     nis: float
     sensor: str
+    cable: str = TAUT
+    payload_height: tuple[float, float] | None = None
+
+
+def must_rest(drone_z: float, config: EstimatorConfig) -> bool:
+    """Whether the drone flies too low for the payload to hang: it rests on the ground.
+
+    The box's bottom would be below the ground (less ``cable_state_margin``) on a taut cable.
+    """
+    lowest = drone_z - config.params.cable_length - 0.5 * config.box_height
+    return lowest < config.ground_height - config.cable_state_margin
+
+
+def cable_state(relative: np.ndarray, drone_z: float, config: EstimatorConfig) -> str:
+    """Return which model a detection's payload − drone offset (map axes) says holds.
+
+    Resting: the box's bottom within ``ground_contact_margin`` of the ground. Slack: the payload
+    nearer the drone than the cable length by more than ``cable_state_margin``. Taut otherwise.
+    """
+    bottom = drone_z + float(relative[2]) - 0.5 * config.box_height
+    if bottom <= config.ground_height + config.ground_contact_margin:
+        return RESTING
+    if float(np.linalg.norm(relative)) < config.params.cable_length - config.cable_state_margin:
+        return SLACK
+    return TAUT
 
 
 class SlungEstimator:
@@ -109,12 +175,21 @@ class SlungEstimator:
         pos, vel = config.initial_sigma
         variances = [pos**2] * 5 + [vel**2] * 5
         noise = list(config.input_noise)
-        model: SlungModel | DisturbanceModel = SlungModel(config.params)
+        models = {
+            TAUT: SlungModel(config.params),
+            SLACK: FreeBodiesModel(config.params, resting=False),
+            RESTING: FreeBodiesModel(config.params, resting=True),
+        }
         if config.disturbance_noise:
-            model = DisturbanceModel(config.params)
+            models = {k: DisturbanceModel(config.params, m) for k, m in models.items()}
             variances += [config.disturbance_sigma**2] * 5
             noise += list(config.disturbance_noise)
             x0 = np.concatenate([np.asarray(x0, dtype=float)[:10], np.zeros(5)])
+        self.models = models
+        model = models[TAUT]
+        self.cable = TAUT
+        self._detected = TAUT  # the model the newest detection says holds
+        self._payload_height = math.nan  # the newest detection's height relative to the drone
         self.h_pose, self.h_payload = _padded(H_POSE, model), _padded(H_PAYLOAD, model)
         # the states an acceleration may change: drone velocity [, the drone's unknown force]
         self.accel_updated = np.array(
@@ -154,8 +229,13 @@ class SlungEstimator:
             "rejected_inputs": 0,
             "accel_accepted": 0,
             "accel_rejected": 0,
+            "model_errors": 0,
+            "cable_changes": 0,
         }
         self.last_nis = float("nan")
+        self.failed: str | None = None  # why the filter cannot go on (the front end restarts)
+        self._poses_rejected_in_a_row = 0
+        self._choose_model()  # a start too low for the payload to hang: resting from the start
 
     # Inputs ------------------------------------------------------------------------------
     def add_input(self, stamp_ns: int, throttle, quaternion) -> bool:
@@ -208,12 +288,20 @@ class SlungEstimator:
             stamp_ns - self._last_accel_ns >= 0.9 * self.config.accel_interval * 1e9
         )
 
+    def add_detected_offset(self, stamp_ns: int, relative) -> None:
+        """Queue a detection's payload − drone offset (map axes, 3-D) at ``stamp_ns``.
+
+        Applied in stamp order, before the detection's update: it says which cable model holds
+        (``cable_state``, at the filter's drone height then). Queue it before the detection.
+        """
+        self._push(stamp_ns, "cable", np.asarray(relative, dtype=float))
+
     def note_scan(self, stamp_ns: int) -> None:
         """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
         self._last_scan_ns = max(self._last_scan_ns, stamp_ns)
 
     def _push(self, stamp_ns: int, kind: str, z: np.ndarray, rotation=None) -> None:
-        if not np.all(np.isfinite(z)):
+        if kind != "cable" and not np.all(np.isfinite(z)):  # a cable event's height may be NaN
             self.counters[f"{kind}_rejected"] += 1
             return
         heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z, rotation))
@@ -244,27 +332,109 @@ class SlungEstimator:
         """
         horizon = self.horizon_ns
         out = []
-        while self._queue and (flush or self._queue[0][0] <= horizon):
+        while self.failed is None and self._queue and (flush or self._queue[0][0] <= horizon):
             stamp, _, kind, z, rotation = heapq.heappop(self._queue)
             if stamp < self.time_ns:
-                self.counters["late"] += 1
+                if kind == "cable":  # a late word on the cable still holds: from now on
+                    self._detected = cable_state(z, float(self.filter.x[2]), self.config)
+                    self._payload_height = float(z[2])
+                    self._choose_model()
+                else:
+                    self.counters["late"] += 1
                 continue
-            self._propagate(stamp)
-            result = self._update(kind, z, rotation)
+            try:
+                self._propagate(stamp)
+                if kind == "cable":
+                    self._detected = cable_state(z, float(self.filter.x[2]), self.config)
+                    self._payload_height = float(z[2])
+                    self._choose_model()
+                    continue
+                result = self._update(kind, z, rotation)
+            except MODEL_ERRORS as exc:
+                self.counters["model_errors"] += 1
+                self.failed = f"{kind} at t={stamp * 1e-9:.3f} s: {type(exc).__name__}: {exc}"
+                break
             self.counters[f"{kind}_{'accepted' if result.accepted else 'rejected'}"] += 1
+            if kind == "pose":
+                self._poses_rejected_in_a_row = (
+                    0 if result.accepted else (self._poses_rejected_in_a_row + 1)
+                )
+                if self._poses_rejected_in_a_row >= DIVERGED_AFTER_POSES:
+                    self.failed = (
+                        f"diverged at t={stamp * 1e-9:.3f} s: {DIVERGED_AFTER_POSES} drone poses "
+                        "in a row outside the gate"
+                    )
             if result.accepted:
                 self.last_nis = result.nis
                 if self.adaptation is not None and kind in SCALED_BY:
                     self.adaptation.observe(kind, stamp, result.nis, len(z), self.filter.Qu)
-            if not self.filter.healthy():
-                self.counters["resets"] += 1
-                self.filter.reset()
+            if not self.filter.healthy():  # restarted at the next pose (the front end)
+                self.failed = f"{kind} at t={stamp * 1e-9:.3f} s left P not positive definite"
+                break
             if kind in PUBLISHED:
-                out.append(
-                    Estimate(stamp, self.filter.x.copy(), self.filter.P.copy(), result.nis, kind)
-                )
+                out.append(self._estimate(stamp, result.nis, kind))
         self._forget_inputs()
         return out
+
+    def _estimate(self, stamp: int, nis: float, kind: str) -> Estimate:
+        height = None
+        if self.cable == RESTING:  # the box on the ground, below the estimated drone
+            ground = self.config.ground_height + 0.5 * self.config.box_height
+            height = (ground - float(self.filter.x[2]), math.sqrt(self.filter.P[2, 2]))
+        elif self.cable == SLACK:
+            known = math.isfinite(self._payload_height)
+            height = (
+                self._payload_height if known else -self.config.params.cable_length,
+                SLACK_HEIGHT_SIGMA if known else self.config.params.cable_length,
+            )
+        return Estimate(
+            stamp, self.filter.x.copy(), self.filter.P.copy(), nis, kind, self.cable, height
+        )
+
+    def widen_payload(self, sigma: float) -> None:
+        """Make the payload's horizontal position this uncertain (σ per axis, m) at least."""
+        P = self.filter.P
+        for i in (3, 4):
+            P[i, i] = max(P[i, i], sigma**2)
+
+    def _choose_model(self) -> None:
+        """Run the model that holds now.
+
+        Resting if the drone flies too low for the payload to hang (the geometry is a hard
+        fact), else what the newest detection says.
+        """
+        low = must_rest(float(self.filter.x[2]), self.config)
+        self._switch_cable(RESTING if low else self._detected)
+
+    def _switch_cable(self, state: str) -> None:
+        """Run the model ``state`` from now on; back to taut, the payload is put within reach.
+
+        The free model may have let the payload's offset grow past the cable; the taut model
+        cannot evaluate that, so the offset is pulled in to 0.98 L and its σ widened by the
+        distance moved.
+        """
+        if state == self.cable:
+            return
+        self.counters["cable_changes"] += 1
+        self.cable = state
+        self.filter.model = self.models[state]
+        if state != TAUT:
+            return
+        x, P = self.filter.x, self.filter.P
+        # the cable's jerk as it tightens changes the payload's velocity by what the free model
+        # could not know: up to the bodies' relative speed along the cable
+        jerk = self.config.taut_jerk_sigma**2
+        P[8, 8] += jerk
+        P[9, 9] += jerk
+        dx, dy = x[3] - x[0], x[4] - x[1]
+        reach = 0.98 * self.config.params.cable_length
+        offset = math.hypot(dx, dy)
+        if offset > reach:
+            scale = reach / offset
+            moved = offset - reach
+            x[3], x[4] = x[0] + dx * scale, x[1] + dy * scale
+            P[3, 3] += moved**2
+            P[4, 4] += moved**2
 
     def _update(self, kind: str, z: np.ndarray, rotation=None):
         x = self.filter.x
@@ -419,8 +589,21 @@ def _padded(H: np.ndarray, model) -> np.ndarray:
 
 
 def payload_relative(estimate: Estimate, cable_length: float) -> tuple[np.ndarray, np.ndarray]:
-    """Return payload − drone (world-aligned) of an estimate and its 3×3 covariance."""
-    return payload_relative_covariance(estimate.x, estimate.P, cable_length)
+    """Return payload − drone (world-aligned) of an estimate and its 3×3 covariance.
+
+    Taut, the height follows from the cable (``payload_relative_covariance``); slack or at rest
+    it is the estimate's ``payload_height``, with its σ and no correlation with x and y.
+    """
+    if estimate.payload_height is None:
+        return payload_relative_covariance(estimate.x, estimate.P, cable_length)
+    x, P = estimate.x, estimate.P[:10, :10]
+    J = np.zeros((2, 10))
+    J[0, 3], J[0, 0], J[1, 4], J[1, 1] = 1.0, -1.0, 1.0, -1.0
+    covariance = np.zeros((3, 3))
+    covariance[:2, :2] = J @ P @ J.T
+    height, sigma = estimate.payload_height
+    covariance[2, 2] = sigma**2
+    return np.array([x[3] - x[0], x[4] - x[1], height]), covariance
 
 
 def payload_relative_covariance(
@@ -473,6 +656,9 @@ class EstimatorFrontEnd:
         self._pending_motor: list[tuple[int, list[float]]] = []  # waiting for their stamp's IMU
         self._pending_detections: list[tuple[int, np.ndarray]] = []
         self._early_inputs: list[tuple[int, list[float], list[float]]] = []  # before the filter
+        self._last_relative: np.ndarray | None = None  # the newest detection, map axes
+        self._carried: dict[str, int] = {}  # the counters of filters restarted before this one
+        self.restarts: list[str] = []  # why the filter was started again, in order
         self.counters = {
             "rejected_detections": 0,
             "invalid_detections": 0,
@@ -538,7 +724,10 @@ class EstimatorFrontEnd:
             self._pending_detections = [d for d in self._pending_detections if d[0] > newest]
             for stamp, c in ready:
                 rotation = rotation_matrix(self.attitude_at(stamp))
-                self.estimator.add_payload(stamp, (rotation @ c)[:2], rotation)
+                relative = rotation @ c
+                self._last_relative = relative
+                self.estimator.add_detected_offset(stamp, relative)
+                self.estimator.add_payload(stamp, relative[:2], rotation)
                 self.estimator.note_scan(stamp)
         if not self._pending_motor:
             return
@@ -560,14 +749,58 @@ class EstimatorFrontEnd:
             return []
         if self.estimator is None:
             if np.all(np.isfinite(z)):
-                x0 = np.array([z[0], z[1], z[2], z[0], z[1], 0, 0, 0, 0, 0], dtype=float)
-                self.estimator = SlungEstimator(self.config, x0, stamp_ns)
-                for stamp, throttle, quat in self._early_inputs:
-                    self.estimator.add_input(stamp, throttle, quat)
-                self._early_inputs = []
+                self._start(stamp_ns, z)
             return []
         self.estimator.add_pose(stamp_ns, z)
-        return self.estimator.process()
+        return self._processed(self.estimator.process())
+
+    def _start(self, stamp_ns: int, drone) -> None:
+        """Start the filter at a pose: the payload below it, or where it was last detected."""
+        offset = self._last_relative
+        px, py = (
+            (drone[0], drone[1])
+            if offset is None
+            else (drone[0] + offset[0], drone[1] + offset[1])
+        )
+        x0 = np.array([drone[0], drone[1], drone[2], px, py, 0, 0, 0, 0, 0], dtype=float)
+        self.estimator = SlungEstimator(self.config, x0, stamp_ns)
+        if offset is not None:
+            self.estimator.add_detected_offset(stamp_ns, offset)
+        elif must_rest(float(drone[2]), self.config):
+            # resting, never seen: anywhere the slack cable reaches on the ground
+            self.estimator.widen_payload(self._ground_reach(float(drone[2])) / 2.0)
+
+    def _ground_reach(self, drone_z: float) -> float:
+        """Return how far from below the drone a payload resting on the ground can lie [m]."""
+        c = self.config
+        drop = drone_z - c.ground_height - 0.5 * c.box_height
+        return math.sqrt(max(c.params.cable_length**2 - drop * drop, 0.0))
+        for name, value in self._carried.items():
+            self.estimator.counters[name] = self.estimator.counters.get(name, 0) + value
+        for stamp, throttle, quat in self._early_inputs:
+            self.estimator.add_input(stamp, throttle, quat)
+        self._early_inputs = []
+
+    def _processed(self, estimates: list[Estimate]) -> list[Estimate]:
+        """Return ``estimates``; a filter that failed is dropped, to start again at the next pose.
+
+        As robot_localization does after a failure: the next valid pose (and the newest
+        detection, for the payload) initializes it again; its counters carry on, one reset more.
+        """
+        failed = self.estimator.failed
+        if failed is not None:
+            self.restarts.append(failed)
+            self._carried = dict(self.estimator.counters)
+            self._carried["resets"] = self._carried.get("resets", 0) + 1
+            self.estimator = None
+            self._pending_detections = []
+        return estimates
+
+    def restart(self, reason: str) -> None:
+        """Drop the filter now (a node's callback failed): it starts again at the next pose."""
+        if self.estimator is not None:
+            self.estimator.failed = reason
+            self._processed([])
 
     def on_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
         """Take a tracker detection (base_link centroid): rotate it to world axes and queue it.
@@ -613,12 +846,29 @@ class EstimatorFrontEnd:
 
     def flush(self) -> list[Estimate]:
         """Process everything still queued (end of a replay)."""
-        return self.estimator.process(flush=True) if self.estimator is not None else []
+        if self.estimator is None:
+            return []
+        return self._processed(self.estimator.process(flush=True))
 
     @property
     def counter_source(self):
-        """The running filter's counters (the 10-state estimator's or the pendulum's)."""
-        return self.pendulum if self.pendulum_config is not None else self.estimator
+        """The running filter's counters (the 10-state estimator's or the pendulum's).
+
+        Between a restart and the next pose, the counters the dropped filter left.
+        """
+        if self.pendulum_config is not None:
+            return self.pendulum
+        if self.estimator is None:
+            return _Counters(self.config, self._carried)
+        return self.estimator
+
+
+@dataclass(frozen=True)
+class _Counters:
+    """A stand-in ``counter_source`` while no filter runs: its configuration and counters."""
+
+    config: EstimatorConfig
+    counters: dict
 
 
 @dataclass(frozen=True)

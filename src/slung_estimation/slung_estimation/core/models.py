@@ -6,6 +6,9 @@
   walks (15 states), for flights the model does not describe (wind, wrong mass or damping).
 * ``PendulumModel``: thesis eq. 4.17, x = [xp yp vxp vyp] with the drone fixed at the origin;
   inputs u = [Fpx Fpy].
+* ``FreeBodiesModel``: the same 10 states while the cable carries no tension (slack, or the
+  payload resting on the ground): the drone flies free under thrust and gravity, the payload
+  flies free (``resting=False``) or is held by the ground's friction (``resting=True``).
 
 Both evaluate ``slung_model.dynamics.translational_acceleration``. The 10-state model's
 Jacobians G = ∂f/∂x and B = ∂f/∂u (eqs. 4.5-4.6) are the plant's analytic
@@ -80,8 +83,8 @@ class DisturbanceModel:
 
     n_states, n_inputs = 15, 5
 
-    def __init__(self, params: SlungParams):
-        self.base = SlungModel(params)
+    def __init__(self, params: SlungParams, base=None):
+        self.base = SlungModel(params) if base is None else base
         self.params = self.base.params
 
     def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -99,6 +102,48 @@ class DisturbanceModel:
 
 
 ZERO5 = np.zeros(5)
+
+
+class FreeBodiesModel:
+    """The 10 states of eq. 4.28 while the cable carries no tension: two free bodies.
+
+    ``M v̇d = Fd − M g e3`` (thrust and the drone's input forces, no tension) and, for the
+    payload's horizontal motion, ``m v̇p = Fp`` in free flight (a slack cable) or
+    ``m v̇p = Fp − m vp / τ`` at rest on the ground (Coulomb friction holds it;
+    ``rest_time_constant`` τ; W's payload forces still let the filter follow a dragged box).
+    The plant's Rayleigh damping on the relative velocity is left out: with the cable slack its
+    share (b = 0.0073 N s/m) is far below the input noise. Linear: G and B are constant. The
+    payload's height is no state here; the estimator takes it from the detections or the
+    ground.
+    """
+
+    n_states, n_inputs = 10, 5
+
+    def __init__(self, params: SlungParams, resting: bool, rest_time_constant: float = 0.05):
+        self.params = replace(params, fixed_drone=False)
+        self.resting = resting
+        M, m, g = self.params.drone_mass, self.params.payload_mass, self.params.gravity
+        self._gravity = np.array([0.0, 0.0, -g, 0.0, 0.0])
+        G = np.zeros((10, 10))
+        G[0:5, 5:10] = np.eye(5)
+        B = np.zeros((10, 5))
+        B[5:8, 0:3] = np.eye(3) / M
+        B[8:10, 3:5] = np.eye(2) / m  # W's payload forces: a dragged payload still moves
+        if resting:
+            G[8, 8] = G[9, 9] = -1.0 / rest_time_constant
+        self._G, self._B = G, B
+
+    def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """ẋ = G x + B u + gravity on the drone."""
+        return (
+            self._G @ x
+            + self._B @ np.asarray(u, dtype=float)
+            + np.concatenate([ZERO5, self._gravity])
+        )
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """G (10×10) and B (10×5), constant."""
+        return self._G, self._B
 
 
 class PendulumModel:

@@ -14,13 +14,13 @@ published too.
 from __future__ import annotations
 
 from geometry_msgs.msg import PointStamped, PoseStamped
-from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME
 from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import DEEP_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
@@ -30,7 +30,7 @@ from ..core.config import PRESET_PARAMETER, ekf_parameters, front_end
 from ..messages import estimate_message
 
 
-class EkfNode(Node):
+class EkfNode(GuardedNode):
     """Messages → ``EstimatorFrontEnd`` (what ``slung replay`` drives too) → SlungEstimate."""
 
     NODE_NAME = "ekf"
@@ -48,6 +48,7 @@ class EkfNode(Node):
         )
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
+        self._restarts_reported = 0
         self.quiet = QuietClock()  # the runner drains the EKF until nothing comes
         # the 1 kHz topics are read from their bytes (no conversion to Python messages)
         imu, command = Imu(), MotorCommand()
@@ -131,9 +132,22 @@ class EkfNode(Node):
                 self._diag.publish(
                     e.stamp_ns,
                     Diagnostics.WARN if bad else Diagnostics.OK,
-                    f"nis {e.nis:.2f}",
-                    dict(c, **self.front.counters, **self.counters),
+                    f"nis {e.nis:.2f}, cable {e.cable}",
+                    dict(c, **self.front.counters, **self.counters, cable_model=e.cable),
                 )
+        if len(self.front.restarts) > self._restarts_reported:
+            self._report_restart()
+
+    def _report_restart(self) -> None:
+        """Say, once per restart, why the filter starts again from the next pose."""
+        self._restarts_reported = len(self.front.restarts)
+        why = self.front.restarts[-1]
+        self.get_logger().error(f"filter restarted at the next pose: {why}")
+        self._diag.report_error(f"filter restarted: {why}", {"restarts": self._restarts_reported})
+
+    def on_callback_error(self, exc: Exception) -> None:
+        """Start the filter again from the next valid pose and detection (a callback failed)."""
+        self.front.restart(f"{type(exc).__name__}: {exc}")
 
 
 def main(args=None) -> int:

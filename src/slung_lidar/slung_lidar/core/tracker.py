@@ -10,6 +10,10 @@
    farther and spreads wider than the box), together with every
    cluster whose mean lies within the box of it (k-means also splits a lone payload), trimmed to
    the box around their centroid; cable and noise returns fall in the clusters left out.
+   A payload whose returns reach the outermost rings (±15°) with its centroid beyond
+   ``FAN_EDGE_DEG`` sticks out of the beam fan: the part outside is not seen, its centroid would
+   be biased toward the fan (by 5 cm at 16° on a 1 m cable), and it is rejected
+   (``STATUS_OUT_OF_FAN``).
 4. The centroid of the payload points lies on the faces the sensor sees. With the sensor at the
    cable attachment, that is the top face, h/2 nearer than the box centre along the cable; the
    ``surface_bias_correction`` moves the centroid back by h/2 along the line of sight (measured
@@ -84,6 +88,18 @@ class Detection:
     dropped_non_finite: int = 0
 
 
+#: The outermost rings of the VLP-16 (the driver numbers rings by elevation: 0 is −15°, 15 is +15°)
+EDGE_RINGS = (0, 15)
+#: Elevation of the seen centroid [deg] beyond which a payload on an outermost ring is cut by
+#: the fan's edge (a 1 m cable's box: the centroid 1.4 cm short of the truth at 14°, 5 cm at 16°)
+FAN_EDGE_DEG = 13.0
+
+
+def _at_fan_edge(rings: np.ndarray) -> bool:
+    """Whether payload returns lie on an outermost ring: the box may stick out of the fan."""
+    return bool(np.isin(rings, EDGE_RINGS).any())
+
+
 class PayloadTracker:
     """Stateful only in its random generator and the last good elevation (names fan losses)."""
 
@@ -127,11 +143,27 @@ class PayloadTracker:
                 num_clusters=c.clusters,
                 dropped_non_finite=dropped,
             )
+        names = cloud.dtype.names or ()
+        elevation = elevation_deg_of(payload.mean(axis=0), c.mount_offset)
+        if (
+            "ring" in names
+            and abs(elevation) > FAN_EDGE_DEG
+            and _at_fan_edge(sub["ring"][keep][in_payload])
+        ):
+            self._last_elevation_deg = elevation
+            return Detection(
+                False,
+                STATUS_OUT_OF_FAN,
+                "payload reaches the outermost ring of the ±15° beam fan (at "
+                f"{self._last_elevation_deg:.1f}°): part of it is not seen",
+                num_points=len(payload),
+                num_clusters=c.clusters,
+                dropped_non_finite=dropped,
+            )
         centroid = payload.mean(axis=0)
         line_of_sight = centroid / np.linalg.norm(centroid)
         if c.surface_bias_correction:
             centroid = centroid + 0.5 * c.box_size[2] * line_of_sight
-        names = cloud.dtype.names or ()
         rings = len(np.unique(sub["ring"][keep][in_payload])) if "ring" in names else 1
         times = sub["time"][keep][in_payload] if "time" in names else np.zeros(1)
         self._last_elevation_deg = elevation_deg_of(centroid, c.mount_offset)
@@ -223,7 +255,10 @@ class PayloadTracker:
                 f"payload at {c.cable_length} m is inside the {c.min_range} m blind zone",
                 dropped_non_finite=dropped,
             )
-        if self._last_elevation_deg is not None and abs(self._last_elevation_deg) > 12.0:
+        if (
+            self._last_elevation_deg is not None
+            and abs(self._last_elevation_deg) > FAN_EDGE_DEG - 3.0
+        ):
             return Detection(
                 False,
                 STATUS_OUT_OF_FAN,

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import time
 
-from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
 from slung_msgs.msg import PayloadDetection
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.held import HeldPublisher
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
@@ -27,7 +27,7 @@ from ..core.tracker import STATUS_OK
 from ..messages import detect, detection_message
 
 
-class TrackerNode(Node):
+class TrackerNode(GuardedNode):
     """PointCloud2 → ``PayloadTracker`` → PayloadDetection."""
 
     NODE_NAME = "tracker"

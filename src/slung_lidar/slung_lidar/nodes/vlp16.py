@@ -13,13 +13,13 @@ from __future__ import annotations
 from collections import deque
 
 import numpy as np
-from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2, PointField
 
 from slung_model.frames import LIDAR_FRAME, lidar_mount_transform
 from slung_msgs.msg import SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.held import HeldPublisher
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import stream_qos
@@ -31,7 +31,7 @@ from ..core.config import VLP16_PARAMETERS, build_sensor
 from ..core.vlp16 import cast, interpolate_trajectory, scan_pattern
 
 
-class Vlp16Node(Node):
+class Vlp16Node(GuardedNode):
     """State buffer → one cast per revolution → PointCloud2."""
 
     NODE_NAME = "vlp16"

@@ -17,7 +17,6 @@ import math
 
 from geometry_msgs.msg import PoseStamped
 import numpy as np
-from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
@@ -27,6 +26,7 @@ from slung_model.frames import BASE_FRAME, MAP_FRAME, vehicle_transforms
 from slung_msgs.msg import MotorCommand, SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
+from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import CLOCK_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
@@ -39,7 +39,7 @@ from ..core.simulation import StepOutputs
 from .scheduling import FreeRunningScheduler, LockstepScheduler
 
 
-class PlantNode(Node):
+class PlantNode(GuardedNode):
     """Wraps ``VehicleSimulation``: converts motor commands in, sensor data and truth out."""
 
     NODE_NAME = "plant"
@@ -96,9 +96,11 @@ class PlantNode(Node):
             )
             if self.p["max_lead"] > 0:
                 self._recorded_ns = 0
+                self._recorder_seen = False
                 self.create_subscription(
                     Header, "slung/recorder/progress", self._on_progress, stream_qos(True)
                 )
+                self.create_timer(0.5, self._check_recorder)
         else:
             self._scheduler = FreeRunningScheduler(
                 self,
@@ -128,6 +130,20 @@ class PlantNode(Node):
     def _within_lead(self) -> bool:
         """Whether the next step stays within ``max_lead`` of what the recorder has recorded."""
         return self.sim.plant.time_ns - self._recorded_ns < self.p["max_lead"] * 1e9
+
+    def _check_recorder(self) -> None:
+        """Give up when the recorder this plant paces itself on is gone (no progress publisher).
+
+        Waiting for a dead recorder would hold the run for ever; the run ends as failed.
+        """
+        if self._finished():
+            return
+        publishers = self.count_publishers(self.resolve_topic_name("slung/recorder/progress"))
+        if publishers:
+            self._recorder_seen = True
+        elif self._recorder_seen:
+            self.get_logger().error("the recorder is gone: stopping (nothing would record)")
+            self._end("failed", "the recorder it paces itself on is gone")
 
     def _on_progress(self, msg: Header) -> None:
         self._recorded_ns = max(self._recorded_ns, from_time_msg(msg.stamp))
@@ -283,7 +299,7 @@ class PlantNode(Node):
     def _publish_diagnostics(self) -> None:
         c = self.counters
         reason, detail = self._stop or ("running", "")
-        if reason in ("model_error", "crashed"):
+        if reason in ("model_error", "crashed", "failed"):
             level, text = Diagnostics.ERROR, f"plant stopped ({reason}): {detail}"
         elif c["missed_steps"] or c["cable_slack_steps"] or c["rejected_commands"]:
             level, text = (
