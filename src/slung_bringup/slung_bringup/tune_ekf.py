@@ -30,7 +30,7 @@ import yaml
 from slung_estimation.core.config import EKF_PARAMETERS, RING_BINS, front_end
 from slung_estimation.core.estimator import (
     acceleration_in_map,
-    payload_relative_covariance,
+    payload_relative,
     period_ending_at,
     thrust_in_map,
 )
@@ -303,8 +303,8 @@ def estimates_with(run: RecordedRun, input_noise: list[float], noise: dict | Non
     length = run.ekf["cable_length"]
     rows = []
     for e in estimates:
-        relative, covariance = payload_relative_covariance(e.x, e.P, length)
-        rows.append((e.stamp_ns * 1e-9, e.x[:10], e.P[:10, :10], relative, covariance))
+        relative, covariance = payload_relative(e, length)
+        rows.append((e.stamp_ns * 1e-9, e.x[:10], e.P[:10, :10], relative, covariance, e.cable))
     return estimate_series(rows)
 
 

@@ -81,7 +81,8 @@ def test_a_bag_without_configuration_uses_the_defaults_and_warns(recorded, tmp_p
     assert "carries no run configuration" in capsys.readouterr().err
     default = estimates(tmp_path / "out" / "bag")
     node = estimates(recorded)
-    assert not np.allclose(node[-1].state, default[len(node) - 1].state, rtol=0, atol=1e-6)
+    last = min(len(node), len(default)) - 1  # a wrong cable length may also change the count
+    assert not np.allclose(node[last].state, default[last].state, rtol=0, atol=1e-6)
 
 
 def test_remapped_topics_and_tracking_anew_give_the_same_estimates(recorded, tmp_path):

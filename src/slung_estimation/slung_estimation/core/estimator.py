@@ -421,9 +421,13 @@ class SlungEstimator:
         if state != TAUT:
             return
         x, P = self.filter.x, self.filter.P
-        # the cable's jerk as it tightens changes the payload's velocity by what the free model
-        # could not know: up to the bodies' relative speed along the cable
+        # the cable's jerk as it tightens changes the velocities by what the free model could
+        # not know: the payload's up to the bodies' relative speed along the cable, the drone's
+        # by the same impulse over its mass
         jerk = self.config.taut_jerk_sigma**2
+        share = (self.config.params.payload_mass / self.config.params.drone_mass) ** 2
+        for i in (5, 6, 7):
+            P[i, i] += jerk * share
         P[8, 8] += jerk
         P[9, 9] += jerk
         dx, dy = x[3] - x[0], x[4] - x[1]
@@ -769,17 +773,17 @@ class EstimatorFrontEnd:
         elif must_rest(float(drone[2]), self.config):
             # resting, never seen: anywhere the slack cable reaches on the ground
             self.estimator.widen_payload(self._ground_reach(float(drone[2])) / 2.0)
+        for name, value in self._carried.items():
+            self.estimator.counters[name] = self.estimator.counters.get(name, 0) + value
+        for stamp, throttle, quat in self._early_inputs:
+            self.estimator.add_input(stamp, throttle, quat)
+        self._early_inputs = []
 
     def _ground_reach(self, drone_z: float) -> float:
         """Return how far from below the drone a payload resting on the ground can lie [m]."""
         c = self.config
         drop = drone_z - c.ground_height - 0.5 * c.box_height
         return math.sqrt(max(c.params.cable_length**2 - drop * drop, 0.0))
-        for name, value in self._carried.items():
-            self.estimator.counters[name] = self.estimator.counters.get(name, 0) + value
-        for stamp, throttle, quat in self._early_inputs:
-            self.estimator.add_input(stamp, throttle, quat)
-        self._early_inputs = []
 
     def _processed(self, estimates: list[Estimate]) -> list[Estimate]:
         """Return ``estimates``; a filter that failed is dropped, to start again at the next pose.
