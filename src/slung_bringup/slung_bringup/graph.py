@@ -52,6 +52,10 @@ LOCKSTEP_PATH = ("plant", "controller", "mixer")
 LAYOUTS = ("composed", "split", "isolated")
 
 
+#: How long each child may take to stop once the run has failed [s] (it may wait on the dead)
+FAILED_PATIENCE_S = 3.0
+
+
 class RunFailed(RuntimeError):
     """A process or a hosted node of the run failed; ``detail`` names it and its last error."""
 
@@ -447,9 +451,9 @@ class _Children:
         _stop_children(self.procs)
         self._stopped = True
 
-    def close(self) -> None:
-        """Stop every child, close the logs, remove the work directory."""
-        _stop_children(self.procs)
+    def close(self, patience_s: float = 20.0) -> None:
+        """Stop every child (each given ``patience_s``), close the logs, remove the work dir."""
+        _stop_children(self.procs, patience_s)
         for log in self._logs:
             log.close()
         shutil.rmtree(self.workdir, ignore_errors=True)
@@ -478,6 +482,7 @@ def run_isolated(
     clock = _ClockWatch()
     probe.create_subscription(ClockMessage, "/clock", clock.on_clock, 10)
     children = _Children(domain_id)
+    failed = False
     with watching_signals() as watch:
         try:
             for name, params in runner_nodes(scenario, bag, configuration, live).items():
@@ -495,9 +500,13 @@ def run_isolated(
                     _progress(clock.t, scenario.duration, clock.stepping_s())
                 children.check()
                 _spin_for(probe_executor, 0.5)  # the last messages reach the recorder
+        except RunFailed:
+            failed = True
+            raise
         finally:
             wall = clock.stepping_s()
-            children.close()
+            # after a death the others may wait on the dead one: a short grace, then a kill
+            children.close(FAILED_PATIENCE_S if failed else 20.0)
             probe_executor.shutdown()
             probe.destroy_node()
             rclpy.try_shutdown(context=context)
@@ -556,25 +565,30 @@ STOP_ORDER = (
 )
 
 
-def _stop_children(procs: list[tuple[str, subprocess.Popen]]) -> None:
+def _stop_children(procs: list[tuple[str, subprocess.Popen]], patience_s: float = 20.0) -> None:
     """SIGINT in waves along ``STOP_ORDER``, each waited for (the recorder last).
 
-    One that hangs for 20 s is killed; a process of a name not in the order stops with the
-    second wave.
+    One that hangs for ``patience_s`` is killed; a process of a name not in the order stops
+    with the second wave. With less than the full patience (a failed run) all of them get
+    SIGINT at once: nothing is left to pass on in order, and each wave would wait on the dead.
     """
     known = {name for wave in STOP_ORDER for name in wave}
+    if patience_s < 20.0:
+        for _, proc in procs:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
     for i, wave in enumerate(STOP_ORDER):
         procs_now = [p for n, p in procs if n in wave or (i == 1 and n not in known)]
         for proc in procs_now:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
         for proc in procs_now:
-            _wait_or_kill(proc)
+            _wait_or_kill(proc, patience_s)
 
 
-def _wait_or_kill(proc: subprocess.Popen) -> None:
+def _wait_or_kill(proc: subprocess.Popen, patience_s: float) -> None:
     try:
-        proc.wait(timeout=20)
+        proc.wait(timeout=patience_s)
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()

@@ -179,12 +179,14 @@ def run_nodes(factories: Sequence[Callable[..., Node]], args: Sequence[str] | No
         except (KeyboardInterrupt, ExternalShutdownException):  # e.g. rclpy.shutdown() elsewhere
             pass
         finally:
+            failed = [
+                f"[{n.get_name()}] {n.failure}" for n in nodes if getattr(n, "failure", None)
+            ]
             if executor is not None:
                 executor.shutdown()
             for node in reversed(nodes):
                 node.destroy_node()
             rclpy.try_shutdown()
-    failed = [f"[{n.get_name()}] {n.failure}" for n in nodes if getattr(n, "failure", None)]
     if failed:
         print(f"[ERROR] failed: {'; '.join(failed)}", file=sys.stderr, flush=True)
         return 1

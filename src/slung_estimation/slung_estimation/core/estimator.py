@@ -63,6 +63,10 @@ MODEL_ERRORS = (
 #: Drone poses rejected by the gate in a row after which the filter counts as diverged (0.2 s of
 #: a 100 Hz motion capture whose millimetre noise no consistent filter gates out)
 DIVERGED_AFTER_POSES = 20
+#: ... and after this many the drone's states are widened first (``_widen_drone``)
+WIDEN_AFTER_POSES = 5
+#: How far a missed jerk may have put the drone off its prediction: position [m], velocity [m/s]
+WIDEN_DRONE_SIGMA = (0.02, 0.5)
 #: σ of the payload's height below the drone while the cable is slack (from the last detection
 #: only; the free-flight model has no vertical payload state) [m]
 SLACK_HEIGHT_SIGMA = 0.05
@@ -231,6 +235,7 @@ class SlungEstimator:
             "accel_rejected": 0,
             "model_errors": 0,
             "cable_changes": 0,
+            "widened": 0,
         }
         self.last_nis = float("nan")
         self.failed: str | None = None  # why the filter cannot go on (the front end restarts)
@@ -359,6 +364,8 @@ class SlungEstimator:
                 self._poses_rejected_in_a_row = (
                     0 if result.accepted else (self._poses_rejected_in_a_row + 1)
                 )
+                if self._poses_rejected_in_a_row == WIDEN_AFTER_POSES:
+                    self._widen_drone()  # a jerk the model missed: let the poses back in
                 if self._poses_rejected_in_a_row >= DIVERGED_AFTER_POSES:
                     self.failed = (
                         f"diverged at t={stamp * 1e-9:.3f} s: {DIVERGED_AFTER_POSES} drone poses "
@@ -391,6 +398,15 @@ class SlungEstimator:
             stamp, self.filter.x.copy(), self.filter.P.copy(), nis, kind, self.cable, height
         )
 
+    def _widen_drone(self) -> None:
+        """Widen the drone's position and velocity: poses out of the gate in a row say so."""
+        self.counters["widened"] += 1
+        position, velocity = WIDEN_DRONE_SIGMA
+        P = self.filter.P
+        for i in (0, 1, 2):
+            P[i, i] += position**2
+            P[i + 5, i + 5] += velocity**2
+
     def widen_payload(self, sigma: float) -> None:
         """Make the payload's horizontal position this uncertain (σ per axis, m) at least."""
         P = self.filter.P
@@ -401,10 +417,20 @@ class SlungEstimator:
         """Run the model that holds now.
 
         Resting if the drone flies too low for the payload to hang (the geometry is a hard
-        fact), else what the newest detection says.
+        fact), else what the newest detection says — but a payload seen resting is lifted off as
+        soon as the drone is a cable length from where it rests (the cable tightens between two
+        scans).
         """
-        low = must_rest(float(self.filter.x[2]), self.config)
-        self._switch_cable(RESTING if low else self._detected)
+        c, x = self.config, self.filter.x
+        if must_rest(float(x[2]), c):
+            self._switch_cable(RESTING)
+            return
+        if self._detected == RESTING:
+            drop = float(x[2]) - c.ground_height - 0.5 * c.box_height
+            reach = math.sqrt((x[3] - x[0]) ** 2 + (x[4] - x[1]) ** 2 + drop**2)
+            if reach >= c.params.cable_length - c.ground_contact_margin:
+                self._detected = TAUT  # lifted off
+        self._switch_cable(self._detected)
 
     def _switch_cable(self, state: str) -> None:
         """Run the model ``state`` from now on; back to taut, the payload is put within reach.
