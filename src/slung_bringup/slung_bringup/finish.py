@@ -3,8 +3,8 @@
 - Completed: the bag, ``summary.json``, ``report.md``, the figures and the animation.
 - Interrupted by a signal: the bag is moved into ``--out`` first, so that it is there within a
   container's grace period (``SIGNAL_GRACE_S``; docker sends SIGKILL 10 s after SIGTERM); the
-  summary and report follow only while they fit in it, and the run says ``slung report`` makes
-  the rest.
+  summary and the report (no figures, no animation) follow — a SIGKILL meanwhile costs them,
+  not the bag — and the run says ``slung report`` makes the rest.
 - Failed after the flight started (a process died, the disk is full): what was recorded is kept,
   rebuilt if its recorder could not finish it, with a summary whose ``status`` is ``failed`` and
   whose ``status_detail`` names the process and its last error. Nothing is deleted.
@@ -26,8 +26,6 @@ from .outputs import RunDirectory
 
 #: Seconds after a signal by which the bag is in ``--out`` and the run has ended.
 SIGNAL_GRACE_S = 5.0
-#: What writing summary.json and report.md (no figures) may take at most, to start it [s].
-SUMMARY_BUDGET_S = 2.0
 
 #: ``write_outputs(bag, out, figures, animate, final) -> int`` of the CLI.
 Outputs = Callable[..., int]
@@ -48,18 +46,15 @@ def finish_interrupted(
     """Move the interrupted run into ``--out`` now, then summarize it if that still fits."""
     bag = staging / "bag"
     annotate_bag(bag, annotation)
-    target.replace_with(staging)
+    target.replace_with(staging)  # the bag is safe in --out from here on
     final = target.path
     left = SIGNAL_GRACE_S - (time.monotonic() - (signal_at or time.monotonic()))
-    if left > SUMMARY_BUDGET_S:
-        outputs(final / "bag", final, figures=False, animate=False, final=final)
-        print(f"  figures and the animation: slung report {final / 'bag'}", file=sys.stderr)
-    else:
-        print(
-            f"  the bag is in {final / 'bag'}; summary, report and figures: "
-            f"slung report {final / 'bag'}",
-            file=sys.stderr,
-        )
+    print(
+        f"  {final / 'bag'} in place {SIGNAL_GRACE_S - left:.1f} s after the signal; "
+        f"figures and the animation: slung report {final / 'bag'}",
+        file=sys.stderr,
+    )
+    outputs(final / "bag", final, figures=False, animate=False, final=final)
 
 
 def finish_failed(

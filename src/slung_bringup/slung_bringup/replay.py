@@ -91,7 +91,7 @@ def plan_replay(
             f"used ({', '.join(f'{s.name}={s.default}' for s in EKF_PARAMETERS)})"
         )
     nodes = recorded.setdefault("nodes", {})
-    ekf, taken = _ekf_values(nodes.get("ekf", {}), overrides)
+    ekf, taken = ekf_values(nodes.get("ekf", {}), overrides)
     if taken:
         notes.append(f"ekf parameters from the bag: {_listed(taken)}")
     if overrides:
@@ -109,7 +109,7 @@ def plan_replay(
     return ReplayPlan(ekf, tracker, recorded, notes)
 
 
-def _ekf_values(
+def ekf_values(
     recorded: dict[str, Any], overrides: dict[str, Any]
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Return (the replay's ekf values, what it took from the bag) for ``overrides`` on top.

@@ -35,6 +35,15 @@ LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+#: /tf: tf2_ros's ``DynamicBroadcasterQoS`` (reliable, volatile, depth 100); /tf_static takes
+#: ``LATCHED_QOS``, tf2_ros's ``StaticBroadcasterQoS``. In lockstep /tf takes the graph's deep
+#: history instead, so that a recorder in another process falling behind loses nothing.
+TF_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 #: /clock: reliable publisher, compatible with rclpy's best-effort time-source subscription.
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE

@@ -14,29 +14,15 @@ from typing import Iterable
 
 from geometry_msgs.msg import TransformStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 
 from slung_model.frames import Transform
 from tf2_msgs.msg import TFMessage
 
+from .qos import LATCHED_QOS, TF_QOS
 from .stamps import to_time_msg
 
 TF_TOPIC, TF_STATIC_TOPIC = "/tf", "/tf_static"
-#: tf2_ros's ``DynamicBroadcasterQoS`` (depth 100); in lockstep the graph's deep history instead,
-#: so that a recorder in another process falling behind loses nothing.
-TF_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=100,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.VOLATILE,
-)
-#: tf2_ros's ``StaticBroadcasterQoS``: the one latched message holds every static transform.
-TF_STATIC_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST,
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
 
 
 def transform_stamped(t: Transform) -> TransformStamped:
@@ -67,6 +53,6 @@ def publish_static(node: Node, transforms: Iterable[Transform]):
 
     Returns the publisher, which must live as long as the node for late listeners to get them.
     """
-    pub = node.create_publisher(TFMessage, TF_STATIC_TOPIC, TF_STATIC_QOS)
+    pub = node.create_publisher(TFMessage, TF_STATIC_TOPIC, LATCHED_QOS)
     pub.publish(TFMessage(transforms=[transform_stamped(t) for t in transforms]))
     return pub

@@ -187,18 +187,20 @@ def read_raw(bag: pathlib.Path, topics: list[str] | None = None):
     its MCAP stream holds, and stderr says so and how much was recovered; a bag with nothing
     readable raises ``BagDamaged``. ``topics``: only these (None: all).
     """
-    from rosbags.rosbag2 import Reader
+    from mcap.reader import make_reader
 
     bag = pathlib.Path(bag)
     wanted = None if topics is None else set(topics)
+    files = sorted(bag.glob("*.mcap")) if bag.is_dir() else [bag]
+    if not files:
+        raise BagDamaged(f"{bag}: no .mcap file")
     given = 0
     try:
-        with Reader(bag) as reader:
-            chosen = [c for c in reader.connections if wanted is None or c.topic in wanted]
-            if chosen:  # rosbags reads every connection when given none
-                for connection, timestamp, raw in reader.messages(connections=chosen):
-                    yield connection.topic, connection.msgtype, timestamp, raw
-                    given += 1
+        with open(files[0], "rb") as f:  # the chunks' CRCs checked: overwritten bytes show
+            reader = make_reader(f, validate_crcs=True)
+            for schema, channel, message in reader.iter_messages(topics=wanted):
+                yield channel.topic, schema.name if schema else "", message.log_time, message.data
+                given += 1
         return
     except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
         print(f"{bag}: damaged ({exc}); reading what its MCAP stream holds", file=sys.stderr)
@@ -231,7 +233,7 @@ def _stream_records(bag: pathlib.Path) -> list[tuple[str, str, int, bytes, QosSp
     rows, schemas, channels = [], {}, {}
     with open(files[0], "rb") as f:
         try:
-            for record in StreamReader(f, skip_magic=False).records:
+            for record in StreamReader(f, skip_magic=False, validate_crcs=True).records:
                 if isinstance(record, Schema):
                     schemas[record.id] = record.name
                 elif isinstance(record, Channel):

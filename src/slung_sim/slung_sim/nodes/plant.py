@@ -28,10 +28,10 @@ from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
-from slung_ros.qos import CLOCK_QOS, stream_qos
+from slung_ros.qos import CLOCK_QOS, TF_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
-from slung_ros.tf import TF_QOS, TransformPublisher
+from slung_ros.tf import TransformPublisher
 
 from ..core.config import PLANT_PARAMETERS, build_simulation
 from ..core.plant import PlantModelError
