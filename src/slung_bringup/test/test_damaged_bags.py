@@ -3,7 +3,8 @@
 For an MCAP cut short, bytes overwritten in the middle, an empty MCAP file and a bag without its
 metadata.yaml, each of ``replay``, ``report``, ``bag info``, ``bag play`` and ``bag reindex``
 either reads what is readable and says how much was lost (exit 0), or exits non-zero with one
-line that names the bag and the damage.
+line that names the bag and the damage. Overwritten bytes are seen because every chunk the
+recorder writes carries its CRC.
 """
 
 from __future__ import annotations
@@ -55,17 +56,7 @@ def command_line(command: str, bag: pathlib.Path, out: pathlib.Path) -> list[str
     return ["bag", command, str(bag)]
 
 
-#: rosbags writes MCAP chunks without a CRC (0), so bytes overwritten inside a message's data
-#: read back as data: nothing can tell them from the recording. Known gap, not a pass.
-UNDETECTABLE = pytest.mark.xfail(
-    reason="chunks carry no CRC (rosbags' writer): an overwrite inside message data is not seen",
-    strict=False,
-)
-
-
-@pytest.mark.parametrize(
-    "damage", [pytest.param(d, marks=UNDETECTABLE) if d == "overwritten" else d for d in DAMAGES]
-)
+@pytest.mark.parametrize("damage", DAMAGES)
 @pytest.mark.parametrize("command", COMMANDS)
 def test_a_damaged_bag_gets_an_answer(intact, damage, command, tmp_path, capsys):
     bag = damaged(intact, damage, tmp_path)

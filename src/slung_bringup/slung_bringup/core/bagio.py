@@ -11,9 +11,11 @@ from dataclasses import dataclass
 import os
 import pathlib
 import shutil
+import struct
 import sys
 import tempfile
 from typing import Any, Iterator
+import zlib
 
 from rosbags.interfaces import (
     Qos,
@@ -87,6 +89,7 @@ class BagWriter:
         self.path = pathlib.Path(path)
         self._writer = Writer(self.path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
+        _checksum_chunks(self._writer.storage)
         self._connections: dict[str, Any] = {}
         self._chunks_flushed = 0
         self.counts: dict[str, int] = {}
@@ -119,6 +122,32 @@ class BagWriter:
         writer, self._writer = self._writer, None
         if writer is not None:
             writer.close()
+
+
+#: Where a chunk record keeps its CRC: opcode (1), record length (8), message start and end time
+#: and uncompressed size (3 × 8), then ``uncompressed_crc`` (uint32, MCAP specification).
+_CHUNK_CRC_OFFSET = 1 + 8 + 3 * 8
+
+
+def _checksum_chunks(storage) -> None:
+    """Make rosbags' MCAP writer fill in each chunk's CRC (it writes 0: "not computed").
+
+    With the CRC, a reader (rosbags', mcap's with ``validate_crcs``) tells bytes overwritten in
+    a chunk from the recording instead of reading them back as data. The CRC32 of the chunk's
+    uncompressed records is written into its record once rosbags has written it.
+    """
+    close_chunk = storage.close_chunk
+
+    def close_and_checksum() -> None:
+        records = storage.chunk.bio.getvalue()
+        start = storage.bio.tell()
+        close_chunk()
+        end = storage.bio.tell()
+        storage.bio.seek(start + _CHUNK_CRC_OFFSET)
+        storage.bio.write(struct.pack("<I", zlib.crc32(records)))
+        storage.bio.seek(end)
+
+    storage.close_chunk = close_and_checksum
 
 
 @dataclass
