@@ -150,7 +150,7 @@ class ProgressBar:
     """Iteration, best cost, elapsed and estimated remaining time on stderr.
 
     One redrawn line, or with a ``label`` one line per iteration (several tunings at once). The
-    estimate is the pace of this session's iterations (a resumed run's earlier ones are not
+    estimate is the pace of this process's iterations (a resumed run's earlier ones are not
     counted) times the iterations left to the cap; the stall rule may stop it sooner.
     """
 
