@@ -451,9 +451,16 @@ class _Children:
         _stop_children(self.procs)
         self._stopped = True
 
-    def close(self, patience_s: float = 20.0) -> None:
-        """Stop every child (each given ``patience_s``), close the logs, remove the work dir."""
-        _stop_children(self.procs, patience_s)
+    def close(self, failed: bool = False) -> None:
+        """Stop every child, close the logs, remove the work directory.
+
+        After a failure (``failed``) all at once with ``FAILED_PATIENCE_S`` each: the others may
+        wait on the dead one.
+        """
+        if failed:
+            _stop_children(self.procs, FAILED_PATIENCE_S, at_once=True)
+        else:
+            _stop_children(self.procs)
         for log in self._logs:
             log.close()
         shutil.rmtree(self.workdir, ignore_errors=True)
@@ -506,7 +513,7 @@ def run_isolated(
         finally:
             wall = clock.stepping_s()
             # after a death the others may wait on the dead one: a short grace, then a kill
-            children.close(FAILED_PATIENCE_S if failed else 20.0)
+            children.close(failed)
             probe_executor.shutdown()
             probe.destroy_node()
             rclpy.try_shutdown(context=context)
@@ -565,15 +572,17 @@ STOP_ORDER = (
 )
 
 
-def _stop_children(procs: list[tuple[str, subprocess.Popen]], patience_s: float = 20.0) -> None:
+def _stop_children(
+    procs: list[tuple[str, subprocess.Popen]], patience_s: float = 20.0, at_once: bool = False
+) -> None:
     """SIGINT in waves along ``STOP_ORDER``, each waited for (the recorder last).
 
     One that hangs for ``patience_s`` is killed; a process of a name not in the order stops
-    with the second wave. With less than the full patience (a failed run) all of them get
-    SIGINT at once: nothing is left to pass on in order, and each wave would wait on the dead.
+    with the second wave. ``at_once`` (a failed run): all of them get SIGINT first, since
+    nothing is left to pass on in order and each wave would wait on the dead.
     """
     known = {name for wave in STOP_ORDER for name in wave}
-    if patience_s < 20.0:
+    if at_once:
         for _, proc in procs:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
