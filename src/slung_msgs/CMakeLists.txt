@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PayloadDetection.msg"
   "msg/SlungEstimate.msg"
   "msg/ControllerStatus.msg"
+  "msg/EstimateProgress.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -115,6 +115,13 @@ PHYSICAL_PARAMETERS = {
         ParamSpec("inertia_x", 0.01, "drone inertia Ix [kg m^2]", 1e-5, 10.0),
         ParamSpec("inertia_y", 0.0082, "drone inertia Iy [kg m^2]", 1e-5, 10.0),
         ParamSpec("inertia_z", 0.0148, "drone inertia Iz [kg m^2]", 1e-5, 10.0),
+        ParamSpec(
+            "rpm",
+            600.0,
+            "LiDAR head speed [rpm]; 600 rpm = 10 Hz scans, 0.2° azimuth step",
+            300.0,
+            1200.0,
+        ),
         ParamSpec("ground_height", 0.0, "height of the ground plane in map [m]", -100.0, 100.0),
         ParamSpec(
             "box_size",

@@ -17,3 +17,11 @@ geometry_msgs/Vector3 d_term           # N, position loop derivative part per ax
 
 bool saturated                         # an output limit was hit this step
 bool anti_windup_active                # an integrator was frozen this step
+
+# Modes that fly on the EKF's payload estimate (lqi); zero in the others.
+float64 payload_weight                 # 0..1: share of the payload feedback (0 = drone-only control)
+float64 estimate_age                   # s: the command's time less the used estimate's stamp; -1: none
+uint32 estimate_steps                  # steps flown on a fresh estimate
+uint32 estimate_stale_steps            # steps without one (no detection for estimate_timeout)
+uint32 estimate_rejected_steps         # steps after the payload update was rejected (NIS gate)
+uint32 handovers                       # switches between payload feedback and drone-only control

@@ -47,6 +47,8 @@ SHARED_QUANTITIES = (
     "ground_height",
     "box_size",
 )
+#: The nodes that model the VLP-16's scan timing (``rpm``; the vlp16 section's value).
+LIDAR_READERS = ("tracker", "ekf")
 TOP_LEVEL = ("duration", "seed", "description", "step_time", "name")
 
 
@@ -83,6 +85,9 @@ class Scenario:
         for quantity in SHARED_QUANTITIES:
             if quantity in plant and quantity not in own:
                 own[quantity] = plant[quantity]
+        lidar = self.nodes.get("vlp16", {})
+        if node in LIDAR_READERS and "rpm" in lidar:  # the sensor's head speed is the VLP-16's
+            own.setdefault("rpm", lidar["rpm"])
         if node in SEED_OFFSETS:
             own["seed"] = int(self.seed) + SEED_OFFSETS[node]
         if node in ("vlp16", "tracker"):

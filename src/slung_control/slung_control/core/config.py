@@ -15,6 +15,7 @@ from .controller import MODES, ControllerConfig, make_controller
 from .fractional import APPROXIMATIONS, OperatorSpec
 from .gains import DEFAULT_GAINS, from_flat
 from .mixer import Mixer
+from .shaper import SHAPERS, impulses, shaped, swing_mode
 from .trajectory import StepTrajectory
 
 #: The controller law; declared first because the gain parameters depend on it.
@@ -74,6 +75,51 @@ CONTROLLER_PARAMETERS = (
         "inertia_y",
         "inertia_z",
     ),
+    *physical("cable_length", "damping"),
+    ParamSpec(
+        "max_swing",
+        ControllerConfig.max_swing,
+        "lqi: the planned moves hold the cable's angle under this [rad] (the payload's "
+        "acceleration under g tan(max_swing))",
+        0.001,
+        0.5,
+    ),
+    ParamSpec(
+        "ramp_time",
+        ControllerConfig.ramp_time,
+        "lqi: time the planned payload acceleration takes to change [s]",
+        0.01,
+        5.0,
+    ),
+    ParamSpec(
+        "estimate_delay",
+        ControllerConfig.estimate_delay,
+        "lqi: the step at t uses the newest EKF estimate stamped <= t - estimate_delay and, in "
+        "lockstep, waits for it [s] (default: one LiDAR scan period)",
+        0.0,
+        5.0,
+    ),
+    ParamSpec(
+        "estimate_timeout",
+        ControllerConfig.estimate_timeout,
+        "lqi: no accepted payload update for this long hands over to drone-only control [s]",
+        0.01,
+        60.0,
+    ),
+    ParamSpec(
+        "handover_time",
+        ControllerConfig.handover_time,
+        "lqi: time the payload feedback's share takes to go from 0 to 1 or back [s]",
+        0.001,
+        60.0,
+    ),
+    ParamSpec(
+        "velocity_bandwidth",
+        ControllerConfig.velocity_bandwidth,
+        "lqi: bandwidth of the drone's position/velocity filter on mocap + accelerometer [rad/s]",
+        0.1,
+        200.0,
+    ),
     ParamSpec("max_tilt", 0.35, "SMC: limit of the roll and pitch references [rad]", 0.01, 1.5),
     ParamSpec("force_limit_xy", 10.0, "limit of the x and y position forces [N]", 0.01, 1000.0),
     ParamSpec("torque_limit", 1.0, "limit of each torque command [N m]", 0.001, 100.0),
@@ -106,7 +152,12 @@ CONTROLLER_PARAMETERS = (
 def gain_parameters(mode: str) -> list[ParamSpec]:
     """One ranged parameter per gain, defaulting to Table 6.1 (io, fo) or our SMC start (smc)."""
     specs = []
-    source = "thesis Table 6.1" if mode in ("io", "fo") else "slung's hand-set SMC start"
+    source = {
+        "io": "thesis Table 6.1",
+        "fo": "thesis Table 6.1",
+        "smc": "slung's hand-set SMC start",
+        "lqi": "Table 6.1's IO attitude PDs, slung's hand-set LQI weights",
+    }[mode]
     for name, value in DEFAULT_GAINS[mode].to_flat().items():
         kind = name.rsplit("_", 1)[1]
         high = 2.0 if kind in ("xi", "zeta") else 100.0 if kind == "boundary" else 1e4
@@ -152,6 +203,15 @@ def build_config(p: dict) -> ControllerConfig:
         integral_band=p["integral_band"],
         inertia=(p["inertia_x"], p["inertia_y"], p["inertia_z"]),
         max_tilt=p["max_tilt"],
+        payload_mass=p["payload_mass"],
+        cable_length=p["cable_length"],
+        damping=p["damping"],
+        max_swing=p["max_swing"],
+        ramp_time=p["ramp_time"],
+        estimate_delay=p["estimate_delay"],
+        estimate_timeout=p["estimate_timeout"],
+        handover_time=p["handover_time"],
+        velocity_bandwidth=p["velocity_bandwidth"],
     )
     try:
         config.validate()
@@ -188,6 +248,18 @@ TRAJECTORY_PARAMETERS = (
         1e6,
     ),
     ParamSpec(
+        "shaper",
+        "none",
+        f"input shaper of the setpoint steps against the payload's swing: {', '.join(SHAPERS)}",
+    ),
+    ParamSpec(
+        "shaper_model",
+        "held",
+        "the swing frequency the shaper cancels: held (sqrt(g/L), the drone holding its "
+        "position, what the cascade does) or free (sqrt(g(M+m)/(M L)))",
+    ),
+    *physical("cable_length", "drone_mass", "payload_mass", "damping", "gravity"),
+    ParamSpec(
         "heartbeat_rate",
         1.0,
         "re-publication rate of the active setpoint [Hz, sim time]",
@@ -198,8 +270,17 @@ TRAJECTORY_PARAMETERS = (
 
 
 def build_trajectory(p: dict[str, Any]) -> StepTrajectory:
-    """Return the setpoint schedule of ``TRAJECTORY_PARAMETERS`` values."""
+    """Return the setpoint schedule of ``TRAJECTORY_PARAMETERS`` values, shaped by ``shaper``."""
     try:
-        return StepTrajectory.from_flat([float(v) for v in p["waypoints"]])
+        steps = StepTrajectory.from_flat([float(v) for v in p["waypoints"]])
+        omega, zeta = swing_mode(
+            p["cable_length"],
+            p["drone_mass"],
+            p["payload_mass"],
+            p["damping"],
+            p["gravity"],
+            p["shaper_model"],
+        )
+        return shaped(steps, impulses(p["shaper"], omega, zeta))
     except ValueError as exc:
         raise ParameterRangeError(str(exc)) from exc

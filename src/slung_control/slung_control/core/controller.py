@@ -25,6 +25,7 @@ from slung_model.rotations import euler_from_quaternion
 
 from .fractional import FractionalOperator, OperatorBank
 from .law import MODES, ControllerConfig, ControllerOutput, any_of, clip  # noqa: F401 - public here
+from .lqi import LqiController
 from .smc import SlidingModeController
 
 
@@ -243,8 +244,12 @@ class CascadeController:
         return ControllerOutput.level_hover(c.hover_thrust, torque, att_error, zero)
 
 
-def make_controller(config: ControllerConfig) -> CascadeController | SlidingModeController:
-    """Return the law of ``config.mode``: the cascade (io, fo) or the sliding-mode controller."""
+def make_controller(
+    config: ControllerConfig,
+) -> CascadeController | SlidingModeController | LqiController:
+    """Return the law of ``config.mode``: the cascade (io, fo), the SMC or the payload LQI."""
     if config.mode == "smc":
         return SlidingModeController(config)
+    if config.mode == "lqi":
+        return LqiController(config)
     return CascadeController(config)

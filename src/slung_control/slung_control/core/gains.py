@@ -9,6 +9,7 @@ column, the tuner).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, is_dataclass, replace
+import math
 from typing import Any, TypeVar
 
 T = TypeVar("T")
@@ -171,5 +172,72 @@ SMC_GAINS = SmcGainSet(
     attitude_boundary=0.5,
 )
 
+#: The weights of mode lqi (parameters ``lqi_<name>``), each a diagonal entry of Q (or R).
+WEIGHT_NAMES = (
+    "position",  # (x_d + r − x_ref)² [1/m²]: the payload's position
+    "velocity",  # v_d² [s²/m²]
+    "swing",  # r² [1/m²]
+    "swing_rate",  # ṙ² [s²/m²]
+    "integral",  # ξ² [1/(m s)²]
+    "force",  # F² [1/N²] (R)
+    "z_position",
+    "z_velocity",
+    "z_integral",
+    "z_force",
+)
+
+
+@dataclass(frozen=True)
+class LqiWeights:
+    """Diagonal weights of the LQI cost (``WEIGHT_NAMES``), for the horizontal axes and z."""
+
+    position: float = 40.0
+    velocity: float = 4.0
+    swing: float = 400.0
+    swing_rate: float = 40.0
+    integral: float = 10.0
+    force: float = 1.0
+    z_position: float = 200.0
+    z_velocity: float = 20.0
+    z_integral: float = 100.0
+    z_force: float = 1.0
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` for a negative weight or an input weight that is not > 0."""
+        for name in WEIGHT_NAMES:
+            value = getattr(self, name)
+            positive = name.endswith("force")
+            if not (math.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
+                raise ValueError(
+                    f"parameter 'lqi_{name}' must be a finite number "
+                    f"{'> 0' if positive else '>= 0'}, got {value}"
+                )
+
+
+@dataclass(frozen=True)
+class LqiGainSet:
+    """Gains of mode lqi: the attitude PDs it keeps (Table 6.1's IO) and the LQI's weights."""
+
+    roll: AttitudeGains
+    pitch: AttitudeGains
+    yaw: AttitudeGains
+    lqi: LqiWeights = LqiWeights()
+
+    def to_flat(self) -> dict[str, float]:
+        """Flat parameter names (``roll_kp``, ..., ``lqi_position``, ..., ``lqi_z_force``)."""
+        return to_flat(self)
+
+    def tunable_names(self, mode: str = "lqi") -> list[str]:
+        """Return the ten weights (the attitude PDs stay Table 6.1's)."""
+        return [f"lqi_{name}" for name in WEIGHT_NAMES]
+
+
+LQI_GAINS = LqiGainSet(IO_GAINS.roll, IO_GAINS.pitch, IO_GAINS.yaw)
+
 #: Default gains of each controller mode.
-DEFAULT_GAINS: dict[str, Any] = {"io": IO_GAINS, "fo": FO_GAINS, "smc": SMC_GAINS}
+DEFAULT_GAINS: dict[str, Any] = {
+    "io": IO_GAINS,
+    "fo": FO_GAINS,
+    "smc": SMC_GAINS,
+    "lqi": LQI_GAINS,
+}

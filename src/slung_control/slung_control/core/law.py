@@ -16,9 +16,12 @@ import numpy as np
 from slung_model.parameters import default
 
 from .fractional import OperatorSpec
-from .gains import IO_GAINS, GainSet, SmcGainSet
+from .gains import IO_GAINS, GainSet, LqiGainSet, SmcGainSet
 
-MODES = ("io", "fo", "smc")
+#: The gain set each mode flies.
+GAIN_TYPES = {"io": GainSet, "fo": GainSet, "smc": SmcGainSet, "lqi": LqiGainSet}
+
+MODES = ("io", "fo", "smc", "lqi")
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,16 @@ class ControllerConfig:
         default("inertia_z"),
     )  # Ix, Iy, Iz [kg m²] (SMC's model)
     max_tilt: float = 0.35  # attitude reference limit of the SMC [rad]
+    # mode lqi: the model's payload, cable and damping, and how it uses the estimate
+    payload_mass: float = default("payload_mass")  # m [kg]
+    cable_length: float = default("cable_length")  # L [m]
+    damping: float = default("damping")  # b [N s/m]
+    max_swing: float = math.radians(2.2)  # the planned moves' cable angle limit [rad]
+    ramp_time: float = 0.5  # s, how long the planned payload acceleration takes to change
+    estimate_delay: float = 0.1  # d [s]: a step at t uses the estimate stamped <= t - d
+    estimate_timeout: float = 0.3  # s without an accepted payload update: drone-only control
+    handover_time: float = 0.5  # s for the payload feedback's share to go 0 <-> 1
+    velocity_bandwidth: float = 15.0  # rad/s, the drone state filter (mocap + accelerometer)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first inconsistent setting."""
@@ -68,6 +81,13 @@ class ControllerConfig:
             "thrust_max",
             "torque_limit",
             "max_tilt",
+            "payload_mass",
+            "cable_length",
+            "max_swing",
+            "ramp_time",
+            "estimate_timeout",
+            "handover_time",
+            "velocity_bandwidth",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
@@ -76,10 +96,12 @@ class ControllerConfig:
             raise ValueError(
                 f"parameters 'inertia_x/y/z' must be finite numbers > 0, got {self.inertia}"
             )
-        if (self.mode == "smc") != isinstance(self.gains, SmcGainSet):
-            raise ValueError(
-                f"mode '{self.mode}' needs {'SMC' if self.mode == 'smc' else 'PID/PD'} gains"
-            )
+        if not isinstance(self.gains, GAIN_TYPES[self.mode]):
+            raise ValueError(f"mode '{self.mode}' needs {GAIN_TYPES[self.mode].__name__} gains")
+        if not (math.isfinite(self.estimate_delay) and self.estimate_delay >= 0.0):
+            raise ValueError(f"parameter 'estimate_delay' must be >= 0, got {self.estimate_delay}")
+        if self.payload_mass >= self.total_mass:
+            raise ValueError("parameter 'payload_mass' must be below drone_mass + payload_mass")
         if self.mode == "io":
             for axis in ("x", "y", "z", "roll", "pitch", "yaw"):
                 g = getattr(self.gains, axis)
@@ -109,6 +131,8 @@ class ControllerOutput:
     saturated: Any
     anti_windup: Any
     failsafe: bool = False
+    payload_weight: float = 0.0  # mode lqi: the payload feedback's share, 0..1
+    estimate_age: float = 0.0  # mode lqi: the command's time less the estimate's stamp [s]
 
     @classmethod
     def level_hover(cls, hover_thrust, torque, attitude_error, zero) -> ControllerOutput:

@@ -17,6 +17,12 @@ controller in failsafe (level attitude, hover thrust, diagnostic WARN); it recov
 data.
 An IMU silent for ``imu_timeout`` gives failsafe commands from a sim-time timer.
 Non-finite or malformed messages are rejected and counted.
+
+Mode lqi also subscribes ``slung/estimate`` (SlungEstimate) and ``slung/estimate/progress``
+(EstimateProgress). Its step at t flies on the newest estimate stamped ≤ t − ``estimate_delay``;
+in lockstep it waits, the IMU sample held, until the EKF's progress says that estimate (or that
+none is coming for it) has been published and received, so every layout flies the same commands.
+A stale or rejected estimate hands over to drone-only control (``ControllerStatus``' counters).
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
-from slung_msgs.msg import ControllerStatus
+from slung_msgs.msg import ControllerStatus, EstimateProgress, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.guarded import GuardedNode
@@ -39,6 +45,7 @@ from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import MODE_PARAMETER, build_config, controller_parameters
 from ..core.controller import ControllerOutput, make_controller
+from ..core.feedback import PayloadEstimate
 
 
 def _finite(*values: float) -> bool:
@@ -77,7 +84,14 @@ class ControllerNode(GuardedNode):
             "waiting_for_setpoint": 0,
             "repeated_imu": 0,
             "stale_imu": 0,
+            "rejected_estimate": 0,
+            "waits_for_estimate": 0,
         }
+        self._payload = mode == "lqi"  # flies on the EKF's estimate
+        self._estimates_received = 0
+        self._progress: tuple[int, int] | None = None  # (stamp processed through, estimates)
+        self._held: tuple | None = None  # an IMU sample waiting for its estimate (lockstep)
+        self._first_pose_ns: int | None = None
         # the stamp of the IMU sample last answered and the command sent for it (bytes)
         self._answered: tuple[int, bytes] | None = None
         lockstep = self.p["lockstep"]
@@ -101,6 +115,14 @@ class ControllerNode(GuardedNode):
         template.header.frame_id = BASE_FRAME
         self._imu_layout = FixedLayout(template, IMU_FIELDS)  # read from bytes: no conversion
         self.create_subscription(Imu, "slung/imu", self._on_imu, stream_qos(lockstep), raw=True)
+        if self._payload:
+            self.create_subscription(
+                SlungEstimate, "slung/estimate", self._on_estimate, stream_qos(lockstep)
+            )
+            progress = "slung/estimate/progress"
+            self.create_subscription(
+                EstimateProgress, progress, self._on_progress, stream_qos(lockstep)
+            )
         self.create_timer(self.p["imu_timeout"], self._on_watchdog)
         self.get_logger().info(
             f"controller ready: mode {mode}, {self.p['approximation']} "
@@ -116,8 +138,60 @@ class ControllerNode(GuardedNode):
             self.get_logger().warn("rejected non-finite pose", throttle_duration_sec=1.0)
             return
         stamp = from_time_msg(msg.header.stamp)
+        if self._first_pose_ns is None:
+            self._first_pose_ns = stamp
         if self._pose is None or stamp >= self._pose[0]:
             self._pose = (stamp, [p.x, p.y, p.z])
+            if self._payload:
+                self.controller.on_pose(stamp, self._pose[1])
+
+    def _on_estimate(self, msg: SlungEstimate) -> None:
+        self._estimates_received += 1
+        rel, state = msg.payload_relative, msg.state
+        rate = (state[8] - state[5], state[9] - state[6])
+        if not _finite(rel.x, rel.y, *rate):
+            self.counters["rejected_estimate"] += 1
+            self.get_logger().warn("rejected a non-finite estimate", throttle_duration_sec=1.0)
+        else:
+            self.controller.on_estimate(
+                PayloadEstimate(
+                    from_time_msg(msg.header.stamp),
+                    (rel.x, rel.y),
+                    rate,
+                    msg.payload_updates_accepted,
+                    msg.payload_updates_rejected,
+                    msg.cable_model in ("", "taut"),
+                )
+            )
+        self._release_held()
+
+    def _on_progress(self, msg: EstimateProgress) -> None:
+        stamp = from_time_msg(msg.header.stamp)
+        if self._progress is None or stamp > self._progress[0]:
+            self._progress = (stamp, msg.estimates)
+        self._release_held()
+
+    def _estimate_ready(self, stamp_ns: int) -> bool:
+        """Whether every estimate stamped ≤ stamp − delay is here (lockstep: the EKF said so).
+
+        The EKF starts at a pose and estimates after it: nothing is waited for up to the first
+        pose (nor without one: then the command is the failsafe's).
+        """
+        if not (self._payload and self.p["lockstep"]):
+            return True
+        needed = stamp_ns - int(round(self.p["estimate_delay"] * 1e9))
+        if self._first_pose_ns is None or needed <= self._first_pose_ns:
+            return True
+        return (
+            self._progress is not None
+            and self._progress[0] >= needed
+            and self._estimates_received >= self._progress[1]
+        )
+
+    def _release_held(self) -> None:
+        if self._held is not None and self._estimate_ready(self._held[0]):
+            held, self._held = self._held, None
+            self._command(*held)
 
     def _on_setpoint(self, msg: PoseStamped) -> None:
         p = msg.pose.position
@@ -139,16 +213,18 @@ class ControllerNode(GuardedNode):
 
     def _on_imu(self, data: bytes) -> None:
         try:
-            stamp, qw, qx, qy, qz, wx, wy, wz, *_ = self._imu_layout.read(data)
+            stamp, qw, qx, qy, qz, wx, wy, wz, ax, ay, az = self._imu_layout.read(data)
         except ValueError as exc:
             self._reject_imu(f"rejected a malformed IMU sample: {exc}")
             return
         if (
-            not _finite(qw, qx, qy, qz, wx, wy, wz)
+            not _finite(qw, qx, qy, qz, wx, wy, wz, ax, ay, az)
             or abs(qw * qw + qx * qx + qy * qy + qz * qz - 1.0) > 1e-3
         ):
             self._reject_imu("rejected IMU sample: non-finite or non-unit orientation")
             return
+        if self._held is not None and stamp == self._held[0]:
+            return  # the plant's re-send of the sample that waits for its estimate
         if self._answered is not None and stamp <= self._answered[0]:
             self._answer_again(stamp)
             return
@@ -159,12 +235,25 @@ class ControllerNode(GuardedNode):
         if setpoint is None and self.p["lockstep"]:
             self.counters["waiting_for_setpoint"] += 1
             return
+        sample = (stamp, setpoint, quat, rates, (ax, ay, az))
+        if not self._estimate_ready(stamp):
+            self.counters["waits_for_estimate"] += 1
+            self._held = sample
+            return
+        self._command(*sample)
+
+    def _command(self, stamp, setpoint, quat, rates, specific_force) -> None:
+        """Step the law on one IMU sample (or fail safe) and send the command."""
         pose_fresh = (
             self._pose is not None and stamp - self._pose[0] <= self.p["pose_timeout"] * 1e9
         )
+        out = None
         if pose_fresh and setpoint is not None:
-            out = self.controller.step(setpoint, self._pose[1], quat, rates)
-        else:
+            if self._payload:
+                out = self.controller.step(stamp, setpoint, quat, rates, specific_force)
+            else:
+                out = self.controller.step(setpoint, self._pose[1], quat, rates)
+        if out is None:
             out = self.controller.failsafe(quat, rates)
         self._answered = (stamp, self._publish(stamp, out))
 
@@ -235,7 +324,15 @@ class ControllerNode(GuardedNode):
             thrust_command=float(out.thrust),
             saturated=bool(out.saturated),
             anti_windup_active=bool(out.anti_windup),
+            payload_weight=float(out.payload_weight),
+            estimate_age=float(out.estimate_age) if math.isfinite(out.estimate_age) else -1.0,
         )
+        if self._payload:
+            c = self.controller.counters
+            msg.estimate_steps = c["estimate"]
+            msg.estimate_stale_steps = c["stale"]
+            msg.estimate_rejected_steps = c["rejected"]
+            msg.handovers = c["handovers"]
         msg.header.stamp = stamp
         msg.header.frame_id = MAP_FRAME
         for field, values in (

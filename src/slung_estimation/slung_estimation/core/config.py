@@ -67,7 +67,7 @@ PRESET_PARAMETER = ParamSpec(
 
 _THESIS_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
-    *physical("ground_height", "box_size"),
+    *physical("ground_height", "box_size", "rpm"),
     ParamSpec(
         "input_noise",
         list(EstimatorConfig.input_noise),
@@ -258,6 +258,7 @@ def estimator_config(p: dict) -> EstimatorConfig:
         p["lag"],
         p["gate_probability"],
         detection_timeout=p["detection_timeout"] if p["lockstep"] else 0.0,
+        scan_period=60.0 / p["rpm"],
         disturbance_noise=tuple(p["disturbance_noise"]) if p["model"] == "disturbance" else (),
         disturbance_sigma=p["disturbance_sigma"],
         adaptation=adaptation_config(p),

@@ -89,6 +89,10 @@ class EstimatorConfig:
     # this much newer than the last detection (lockstep: makes the estimates independent of how
     # far the LiDAR chain lags); 0 waits for nothing (live sensors: the lag alone)
     detection_timeout: float = 5.0
+    # s; the LiDAR's scan period: while they wait, measurements wait for the next scan that is
+    # due (last scan + period), not for the next that comes, so that a consumer waiting on the
+    # estimates in lockstep (the lqi controller) never waits for a scan still in the future
+    scan_period: float = 60.0 / default("rpm")
     # augmented filter (``DisturbanceModel``): spectral densities of the random walks of the
     # unknown forces Fdx Fdy Fdz Fpx Fpy [N²/s]; empty: the thesis's 10-state filter
     disturbance_noise: tuple[float, ...] = ()
@@ -174,7 +178,14 @@ def cable_state(relative: np.ndarray, drone_z: float, config: EstimatorConfig) -
 class SlungEstimator:
     """Fixed-lag sequencer + ``ExtendedKalmanFilter`` on ``SlungModel``."""
 
-    def __init__(self, config: EstimatorConfig, x0: np.ndarray, t0_ns: int = 0):
+    def __init__(
+        self,
+        config: EstimatorConfig,
+        x0: np.ndarray,
+        t0_ns: int = 0,
+        last_scan_ns: int | None = None,
+    ):
+        """Start at ``x0`` at ``t0_ns``; ``last_scan_ns``: the newest scan a former filter saw."""
         self.config = config
         pos, vel = config.initial_sigma
         variances = [pos**2] * 5 + [vel**2] * 5
@@ -221,7 +232,10 @@ class SlungEstimator:
         self._order = itertools.count()
         self._newest_ns = t0_ns
         self._newest_input_ns: int | None = None
-        self._last_scan_ns = t0_ns  # stamp of the newest LiDAR detection, valid or not
+        # stamp of the newest LiDAR detection, valid or not; until one came, measurements wait
+        # at the start for the first
+        self._last_scan_ns = t0_ns if last_scan_ns is None else last_scan_ns
+        self._scan_seen = last_scan_ns is not None
         self._last_accel_ns = -(2**62)  # stamp of the last accelerometer sample taken
         self.counters = {
             "pose_accepted": 0,
@@ -304,6 +318,7 @@ class SlungEstimator:
     def note_scan(self, stamp_ns: int) -> None:
         """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
         self._last_scan_ns = max(self._last_scan_ns, stamp_ns)
+        self._scan_seen = True
 
     def _push(self, stamp_ns: int, kind: str, z: np.ndarray, rotation=None) -> None:
         if kind != "cable" and not np.all(np.isfinite(z)):  # a cable event's height may be NaN
@@ -317,16 +332,20 @@ class SlungEstimator:
         """Return the time up to which measurements are applied.
 
         Propagation needs the inputs, so once inputs come the horizon follows the newest input (not
-        a measurement that outran them), less ``lag``. With ``detection_timeout`` it stays at the
-        last LiDAR detection until the next one comes, unless the inputs ran ``detection_timeout``
-        past it (no LiDAR, or a dead one): a detection, however late it comes within that time,
-        is then never late.
+        a measurement that outran them), less ``lag``. With ``detection_timeout`` it stays just
+        before the next LiDAR scan due (the last detection's stamp + ``scan_period``; at the start,
+        at the first) until it comes, unless the inputs ran ``detection_timeout`` past the last
+        (no LiDAR, or a dead one): a detection, however late it comes within that time, is then
+        never late.
         """
         newest = self._newest_input_ns if self._newest_input_ns is not None else self._newest_ns
         horizon = newest - int(self.config.lag * 1e9)
         timeout_ns = int(self.config.detection_timeout * 1e9)
         if timeout_ns > 0 and newest - self._last_scan_ns <= timeout_ns:
-            horizon = min(horizon, self._last_scan_ns)
+            due = self._last_scan_ns
+            if self._scan_seen:
+                due += int(round(self.config.scan_period * 1e9)) - 1
+            horizon = min(horizon, due)
         return horizon
 
     # Processing --------------------------------------------------------------------------
@@ -687,6 +706,8 @@ class EstimatorFrontEnd:
         self._pending_detections: list[tuple[int, np.ndarray]] = []
         self._early_inputs: list[tuple[int, list[float], list[float]]] = []  # before the filter
         self._last_relative: np.ndarray | None = None  # the newest detection, map axes
+        self._last_scan_ns: int | None = None  # the newest detection's stamp, valid or not
+        self._newest_pose_ns: int | None = None
         self._carried: dict[str, int] = {}  # the counters of filters restarted before this one
         self.restarts: list[str] = []  # why the filter was started again, in order
         self.counters = {
@@ -758,7 +779,7 @@ class EstimatorFrontEnd:
                 self._last_relative = relative
                 self.estimator.add_detected_offset(stamp, relative)
                 self.estimator.add_payload(stamp, relative[:2], rotation)
-                self.estimator.note_scan(stamp)
+                self._note_scan(stamp)
         if not self._pending_motor:
             return
         ready = [m for m in self._pending_motor if m[0] <= newest]
@@ -773,6 +794,7 @@ class EstimatorFrontEnd:
     def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
         """Take a drone position: initialize the filter or queue it; return what got processed."""
         z = np.asarray(position, dtype=float)
+        self._newest_pose_ns = max(stamp_ns, self._newest_pose_ns or stamp_ns)
         if self.pendulum_config is not None:
             if np.all(np.isfinite(z)):
                 self._drone = z
@@ -793,7 +815,7 @@ class EstimatorFrontEnd:
             else (drone[0] + offset[0], drone[1] + offset[1])
         )
         x0 = np.array([drone[0], drone[1], drone[2], px, py, 0, 0, 0, 0, 0], dtype=float)
-        self.estimator = SlungEstimator(self.config, x0, stamp_ns)
+        self.estimator = SlungEstimator(self.config, x0, stamp_ns, self._last_scan_ns)
         if offset is not None:
             self.estimator.add_detected_offset(stamp_ns, offset)
         elif must_rest(float(drone[2]), self.config):
@@ -844,12 +866,27 @@ class EstimatorFrontEnd:
         c = np.asarray(centroid_base, dtype=float)
         if not valid or not np.all(np.isfinite(c)):
             self.counters["invalid_detections" if not valid else "rejected_detections"] += 1
-            self.estimator.note_scan(stamp_ns)  # the scan came, without a measurement
+            self._note_scan(stamp_ns)  # the scan came, without a measurement
             return []
         # rotated with the attitude at its stamp once that IMU sample is here (any arrival order)
         self._pending_detections.append((stamp_ns, c))
         self._release_motor()
         return []
+
+    def _note_scan(self, stamp_ns: int) -> None:
+        self._last_scan_ns = max(stamp_ns, self._last_scan_ns or stamp_ns)
+        self.estimator.note_scan(stamp_ns)
+
+    @property
+    def progress_ns(self) -> int | None:
+        """Return the stamp up to which every estimate there will be has been returned.
+
+        The running filter's horizon; without one (none yet, or restarted) the newest pose's
+        stamp, since a filter started at a pose estimates only after it. None before any pose.
+        """
+        if self.estimator is not None:
+            return self.estimator.horizon_ns
+        return self._newest_pose_ns
 
     def _pendulum_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
         c = np.asarray(centroid_base, dtype=float)

@@ -5,7 +5,9 @@ world forces and detections into world-aligned offsets; with ``accel_noise`` its
 a measurement too), ``slung/motor_cmd`` (throttles → u of eq. 4.29) and
 ``slung/payload/detection`` (LiDAR centroid in base_link). Publishes ``slung/estimate``
 (SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone, world-aligned
-axes, frame ``map``) after each processed pose and detection, and ``/diagnostics``.
+axes, frame ``map``) after each processed pose and detection, ``slung/estimate/progress``
+(EstimateProgress: processed through which stamp, after how many estimates; the lqi controller
+waits on it in lockstep) and ``/diagnostics``.
 Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core); at
 the end of a run (SIGINT, or the runner's wind-down) the ones still queued are applied and
 published too.
@@ -16,15 +18,15 @@ from __future__ import annotations
 from geometry_msgs.msg import PointStamped, PoseStamped
 from sensor_msgs.msg import Imu
 
-from slung_model.frames import BASE_FRAME
-from slung_msgs.msg import MotorCommand, PayloadDetection, SlungEstimate
+from slung_model.frames import BASE_FRAME, MAP_FRAME
+from slung_msgs.msg import EstimateProgress, MotorCommand, PayloadDetection, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
 from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import DEEP_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
-from slung_ros.stamps import from_time_msg
+from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import PRESET_PARAMETER, ekf_parameters, front_end
 from ..messages import estimate_message
@@ -46,6 +48,10 @@ class EkfNode(GuardedNode):
         self._rel_pub = self.create_publisher(
             PointStamped, "slung/payload/relative", stream_qos(True)
         )
+        self._progress_pub = self.create_publisher(
+            EstimateProgress, "slung/estimate/progress", stream_qos(True)
+        )
+        self._progress_ns: int | None = None  # the last progress published
         self._diag = Diagnostics(self)
         self._next_diag_ns = 0
         self._restarts_reported = 0
@@ -137,6 +143,18 @@ class EkfNode(GuardedNode):
                 )
         if len(self.front.restarts) > self._restarts_reported:
             self._report_restart()
+        self._publish_progress()
+
+    def _publish_progress(self) -> None:
+        """Say how far the estimates got, when that moved on (after a pose or a detection)."""
+        progress = self.front.progress_ns
+        if progress is None or (self._progress_ns is not None and progress <= self._progress_ns):
+            return
+        self._progress_ns = progress
+        msg = EstimateProgress(estimates=self.counters["estimates"])
+        msg.header.stamp = to_time_msg(max(progress, 0))
+        msg.header.frame_id = MAP_FRAME
+        self._progress_pub.publish(msg)
 
     def _report_restart(self) -> None:
         """Say, once per restart, why the filter starts again from the next pose."""

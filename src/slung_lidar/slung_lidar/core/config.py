@@ -25,9 +25,7 @@ WAIT_FOR_READERS = ParamSpec(
 )
 
 VLP16_PARAMETERS = (
-    ParamSpec(
-        "rpm", 600.0, "head speed [rpm]; 600 rpm = 10 Hz scans, 0.2° azimuth step", 300.0, 1200.0
-    ),
+    *physical("rpm"),
     ParamSpec("range_noise", 0.015, "range noise 1 sigma [m]", 0.0, 1.0),
     ParamSpec("min_range", 0.5, "blind zone: no return closer than this [m]", 0.0, 10.0),
     ParamSpec("max_range", 100.0, "maximum range [m]", 1.0, 200.0),
@@ -82,7 +80,7 @@ TRACKER_PARAMETERS = (
     ),
     ParamSpec("min_range", 0.5, "the sensor's blind zone [m]", 0.0, 10.0),
     ParamSpec("range_noise", 0.015, "the sensor's range noise 1 sigma [m]", 0.0, 1.0),
-    ParamSpec("rpm", 600.0, "the sensor's head speed [rpm]", 300.0, 1200.0),
+    *physical("rpm"),
     ParamSpec("seed", 2, "seed of k-means' initialization", 0, 2**31 - 1),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
     WAIT_FOR_READERS,

@@ -1,0 +1,183 @@
+"""What the LQI reads: the drone's state now, the payload's offset now from a delayed estimate.
+
+ROS-free. ``DroneStateFilter`` runs the drone's position and velocity at the control rate on the
+accelerometer and corrects them with each motion-capture pose at the pose's own stamp (a
+complementary filter; the pose's transport delay is taken out). ``PayloadFeedback`` keeps the
+EKF's estimates and, at a control step at t, starts from the newest one stamped ≤ t − d and
+carries its payload offset r and rate ṙ forward to t on the pendulum's relative equation
+r̈ = −(g/L) r − (b/m) ṙ − a_d with the drone's measured acceleration a_d (``lqi``'s model).
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections import deque
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.linalg import expm
+
+FRESH, STALE, REJECTED = "fresh", "stale", "rejected"
+
+
+class DroneStateFilter:
+    """Position and velocity in map from the accelerometer (predict) and mocap (correct).
+
+    Gains of a second-order complementary filter of bandwidth ``bandwidth`` [rad/s], damping
+    0.7: a pose's residual moves the position by 2ζω Δ and the velocity by ω² Δ (Δ: the time
+    since the last pose), applied to the state now, the residual taken against the state at the
+    pose's stamp.
+    """
+
+    def __init__(self, bandwidth: float = 15.0, memory: int = 200) -> None:
+        self.bandwidth = bandwidth
+        self.position: np.ndarray | None = None
+        self.velocity = np.zeros(3)
+        self._times: deque = deque(maxlen=memory)
+        self._positions: deque = deque(maxlen=memory)
+        self._last_pose_ns: int | None = None
+
+    def predict(self, stamp_ns: int, dt: float, acceleration: np.ndarray) -> None:
+        """Advance by ``dt`` with the drone's acceleration in map; remember the state at stamp."""
+        if self.position is None:
+            return
+        self.position = self.position + self.velocity * dt + 0.5 * acceleration * dt * dt
+        self.velocity = self.velocity + acceleration * dt
+        self._times.append(stamp_ns)
+        self._positions.append(self.position)
+
+    def correct(self, stamp_ns: int, measured) -> None:
+        """Take a pose stamped ``stamp_ns`` (it may be older than the state)."""
+        measured = np.asarray(measured, dtype=float)
+        if self.position is None:
+            self.position = measured.copy()
+            self._last_pose_ns = stamp_ns
+            return
+        i = bisect.bisect_right(self._times, stamp_ns) - 1
+        then = self._positions[i] if i >= 0 else self.position
+        span = 0.01 if self._last_pose_ns is None else (stamp_ns - self._last_pose_ns) * 1e-9
+        span = min(max(span, 1e-4), 0.1)
+        self._last_pose_ns = stamp_ns
+        residual = measured - then
+        w = self.bandwidth
+        self.position = self.position + 2.0 * 0.7 * w * span * residual
+        self.velocity = self.velocity + w * w * span * residual
+
+
+@dataclass(frozen=True)
+class PayloadEstimate:
+    """What the LQI takes of one SlungEstimate: stamp, offset r and rate ṙ (x, y), counters."""
+
+    stamp_ns: int
+    offset: tuple[float, float]
+    rate: tuple[float, float]
+    accepted: int  # payload updates accepted so far
+    rejected: int  # payload updates rejected so far
+    taut: bool
+
+
+class PayloadFeedback:
+    """Estimates → the payload offset at the control step's time, and whether it may be used.
+
+    ``delay`` d: a step at t uses the newest estimate stamped ≤ t − d. ``timeout``: no accepted
+    payload update for this long makes it stale; a rejected one (NIS gate) makes it rejected
+    until the next accepted one; a cable not taut is stale.
+    """
+
+    def __init__(
+        self,
+        cable_length: float,
+        damping_per_mass: float,
+        gravity: float,
+        dt: float,
+        delay: float,
+        timeout: float,
+    ) -> None:
+        self.delay_ns = int(round(delay * 1e9))
+        self.timeout_ns = int(round(timeout * 1e9))
+        self.dt = dt
+        A = np.array([[0.0, 1.0], [-gravity / cable_length, -damping_per_mass]])
+        B = np.array([0.0, -1.0])
+        # exact zero-order-hold discretization of [r, ṙ] over one control period
+        block = expm(np.block([[A, B[:, None]], [np.zeros((1, 3))]]) * dt)
+        self.phi, self.gamma = block[:2, :2], block[:2, 2]
+        self._estimates: deque = deque(maxlen=400)
+        self._accelerations: deque = deque(maxlen=2000)  # (stamp, a_x, a_y) per control step
+        self._used: PayloadEstimate | None = None
+        self._state = np.zeros((2, 2))  # rows r, ṙ; columns x, y (predicted to ``_time_ns``)
+        self._time_ns: int | None = None
+        self._last_accepted: tuple[int, int] | None = None  # (count, stamp it rose at)
+        self._verdict = STALE  # of the estimate in use: its judgement when it came
+
+    def add(self, estimate: PayloadEstimate) -> None:
+        """Keep an estimate (in stamp order; an older one than the newest is dropped)."""
+        if self._estimates and estimate.stamp_ns < self._estimates[-1].stamp_ns:
+            return
+        self._estimates.append(estimate)
+
+    def add_acceleration(self, stamp_ns: int, acceleration_xy) -> None:
+        """Record the drone's horizontal acceleration from ``stamp_ns`` to the next step."""
+        ax, ay = (float(v) for v in acceleration_xy[:2])
+        self._accelerations.append((stamp_ns, ax, ay))
+
+    def newest_due(self, stamp_ns: int) -> PayloadEstimate | None:
+        """Return the newest estimate stamped ≤ ``stamp_ns`` − d."""
+        cutoff = stamp_ns - self.delay_ns
+        for estimate in reversed(self._estimates):
+            if estimate.stamp_ns <= cutoff:
+                return estimate
+        return None
+
+    def at(self, stamp_ns: int) -> tuple[str, np.ndarray, float]:
+        """Return (status, [[r_x, r_y], [ṙ_x, ṙ_y]] at ``stamp_ns``, age of the estimate [s])."""
+        estimate = self.newest_due(stamp_ns)
+        if estimate is None:
+            return STALE, np.zeros((2, 2)), math.inf
+        if estimate is not self._used:
+            self._take(estimate)
+        self._advance_to(stamp_ns)
+        age = (stamp_ns - estimate.stamp_ns) * 1e-9
+        if self._verdict != FRESH:
+            return self._verdict, self._state.copy(), age
+        stale = stamp_ns - self._last_accepted[1] > self.timeout_ns + self.delay_ns
+        return (STALE if stale else FRESH), self._state.copy(), age
+
+    def _take(self, estimate: PayloadEstimate) -> None:
+        """Start the prediction from ``estimate`` and judge it (taut, accepted, rejected)."""
+        if self._last_accepted is None or estimate.accepted > self._last_accepted[0]:
+            self._last_accepted = (estimate.accepted, estimate.stamp_ns)
+        if not estimate.taut or estimate.accepted == 0:
+            self._verdict = STALE
+        elif self._used is not None and estimate.rejected > self._used.rejected:
+            self._verdict = REJECTED  # the newest payload update failed the gate
+        elif self._used is not None and estimate.accepted > self._used.accepted:
+            self._verdict = FRESH
+        elif self._used is None:
+            self._verdict = FRESH
+        self._used = estimate
+        self._state = np.array([estimate.offset, estimate.rate], dtype=float)
+        self._time_ns = estimate.stamp_ns
+
+    def _advance_to(self, stamp_ns: int) -> None:
+        """Carry the state from ``_time_ns`` to ``stamp_ns``, a control period at a time.
+
+        Over each period the drone's acceleration is the one recorded at its start (or the last
+        before it).
+        """
+        step_ns = int(round(self.dt * 1e9))
+        if self._time_ns + step_ns > stamp_ns:
+            return
+        window = []
+        for entry in reversed(self._accelerations):
+            window.append(entry)
+            if entry[0] <= self._time_ns:
+                break
+        window.reverse()
+        j = 0
+        while self._time_ns + step_ns <= stamp_ns:
+            while j + 1 < len(window) and window[j + 1][0] <= self._time_ns:
+                j += 1
+            a = window[j][1:] if window else (0.0, 0.0)
+            self._state = self.phi @ self._state + np.outer(self.gamma, a)
+            self._time_ns += step_ns
