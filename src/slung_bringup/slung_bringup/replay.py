@@ -209,7 +209,9 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
         return front.on_pose(stamp, (p.x, p.y, p.z))
     elif msgtype == "slung_msgs/msg/PayloadDetection":
         c = m.centroid
-        return front.on_detection(stamp, bool(m.valid), (c.x, c.y, c.z))
+        start = getattr(m, "scan_start", None)  # bags recorded before the field: None
+        scan = start.sec * 1_000_000_000 + start.nanosec if start is not None else None
+        return front.on_detection(stamp, bool(m.valid), (c.x, c.y, c.z), scan)
     return []
 
 

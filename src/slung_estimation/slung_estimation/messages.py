@@ -10,14 +10,14 @@ from .core.estimator import Estimate, payload_relative
 
 
 def estimate_message(e: Estimate, est) -> SlungEstimate:
-    """SlungEstimate of one processed estimate."""
+    """SlungEstimate of one processed estimate (its counters as they stood after its update)."""
     msg = SlungEstimate()
     msg.header.stamp = to_time_msg(e.stamp_ns)
     msg.header.frame_id = MAP_FRAME
     msg.state = e.x[:10].tolist()  # the 10 states of eq. 4.28 (an augmented filter has more)
     msg.covariance = e.P[:10, :10].ravel().tolist()
     rel, rel_cov = payload_relative(e, est.config.params.cable_length)
-    c = {"pose_accepted": 0, "pose_rejected": 0, **est.counters}
+    c = {"pose_accepted": 0, "pose_rejected": 0, **(e.counters or est.counters)}
     msg.payload_relative.x, msg.payload_relative.y, msg.payload_relative.z = rel.tolist()
     msg.payload_relative_covariance = rel_cov.ravel().tolist()
     msg.nis = float(e.nis)

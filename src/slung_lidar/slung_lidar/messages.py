@@ -35,6 +35,7 @@ def detection_message(scan_ns: int, d: Detection) -> PayloadDetection:
         num_clusters=d.num_clusters,
     )
     out.header.stamp = to_time_msg(scan_ns + int(round(d.time_offset * 1e9)))
+    out.scan_start = to_time_msg(scan_ns)
     out.header.frame_id = BASE_FRAME
     if d.valid:
         out.centroid.x, out.centroid.y, out.centroid.z = (float(v) for v in d.centroid)

@@ -1,6 +1,8 @@
 # Payload centroid from one LiDAR scan (slung_lidar tracker, thesis 4.1.2).
 # header.stamp: scan time (sim time of the sweep's reference instant). header.frame_id: base_link.
 std_msgs/Header header
+builtin_interfaces/Time scan_start      # the sweep's start (the cloud's stamp): the next sweep's
+                                        # detection is stamped no earlier than this + one period
 
 uint8 STATUS_OK = 0
 uint8 STATUS_EMPTY_CLOUD = 1          # no points at all

@@ -9,17 +9,24 @@ One class serves one vehicle (floats, the nodes' path) and a batch of N vehicles
 trailing axis, the PSO swarm): a batch is N independent loops that share the sensor-noise and
 gust draws. ``feedback_delay_steps`` holds every sensor output back that many control periods
 (the 10 ms feedback delay of the flight tests, thesis §6.3).
+
+Mode lqi (one vehicle) flies on payload estimates: here the payload's truth relative to the
+drone at each motion-capture sample (``truth_estimate``: no estimation error modelled; the
+controller takes the newest one stamped ≤ t − ``estimate_delay`` as in the graph), or whatever
+``payload_estimates`` returns instead.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Callable, Protocol
 
 import numpy as np
 
 from slung_control.core.controller import ControllerOutput
+from slung_control.core.feedback import PayloadEstimate
+from slung_control.core.lqi import LqiController
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory
 from slung_model.rotations import euler_from_quaternion
@@ -77,6 +84,16 @@ def _rows(a: np.ndarray) -> Any:
     return a.tolist() if a.ndim == 1 else a
 
 
+def truth_estimate(loop: "ClosedLoop", stamp_ns: int, count: int) -> PayloadEstimate:
+    """Return the payload's true offset and rate relative to the drone as an accepted estimate."""
+    p = loop.sim.plant
+    offset = p.payload_position - p.drone_position
+    rate = p.payload_velocity - p.drone_velocity
+    return PayloadEstimate(
+        stamp_ns, (offset[0], offset[1]), (rate[0], rate[1]), count, 0, not p.slack
+    )
+
+
 class ClosedLoop:
     """One vehicle, or a batch, flown by a controller through the mixer, in lockstep."""
 
@@ -87,6 +104,7 @@ class ClosedLoop:
         mixer: Mixer,
         trajectory: StepTrajectory,
         feedback_delay_steps: int = 0,
+        payload_estimates: Callable[["ClosedLoop", int, int], PayloadEstimate] = truth_estimate,
     ):
         if not (isinstance(feedback_delay_steps, int) and feedback_delay_steps >= 0):
             raise ValueError(
@@ -97,6 +115,8 @@ class ClosedLoop:
         self.pose = None
         self._delayed: deque[StepOutputs] = deque()
         self.delay = feedback_delay_steps
+        self.payload_estimates = payload_estimates
+        self._estimates = 0
 
     def _feedback(self, out: StepOutputs) -> StepOutputs | None:
         """Return the sensor data the controller sees now: ``out`` from ``delay`` steps ago."""
@@ -112,7 +132,9 @@ class ClosedLoop:
             self.pose = seen.mocap[-1]
         imu = seen.imu if seen is not None else out.imu
         wp = self.trajectory.at(out.time_ns * 1e-9)
-        if self.pose is None or seen is None:
+        if isinstance(self.controller, LqiController):
+            cmd = self._payload_control(out, seen, imu, (wp.x, wp.y, wp.z))
+        elif self.pose is None or seen is None:
             cmd = self.controller.failsafe(_rows(imu.orientation), _rows(imu.angular_velocity))
         else:
             cmd = self.controller.step(
@@ -125,6 +147,26 @@ class ClosedLoop:
         if self.batch:  # a diverged particle's non-finite command must not stop the swarm
             wrench = np.where(np.isfinite(wrench), wrench, 0.0)
         return cmd, self.mixer.mix(wrench).throttle
+
+    def _payload_control(self, out: StepOutputs, seen, imu, setpoint) -> ControllerOutput:
+        """Mode lqi: poses and a payload estimate at each mocap sample, then the step."""
+        law = self.controller
+        if out.mocap:  # the truth now, as the EKF's estimate after this pose would be stamped
+            self._estimates += 1
+            law.on_estimate(self.payload_estimates(self, out.time_ns, self._estimates))
+        if seen is not None:
+            for pose in seen.mocap:
+                law.on_pose(pose.stamp_ns, pose.position.tolist())
+        cmd = None
+        if self.pose is not None and seen is not None:
+            cmd = law.step(
+                out.time_ns,
+                setpoint,
+                imu.orientation.tolist(),
+                imu.angular_velocity.tolist(),
+                imu.linear_acceleration.tolist(),
+            )
+        return cmd if cmd is not None else law.failsafe(imu.orientation, imu.angular_velocity)
 
     def run(
         self, duration: float, observers: list[LoopObserver] | None = None

@@ -25,6 +25,9 @@ from slung_sim.core.wind import WindConfig
 from .closed_loop import ClosedLoop, LoopRecord
 from .objective import StepObjective, StepTargets
 
+#: Modes whose law runs on one vehicle only (its gains are matrices from a Riccati equation).
+SCALAR_MODES = ("lqi",)
+
 
 @dataclass(frozen=True)
 class TuningProblem:
@@ -70,6 +73,8 @@ class TuningProblem:
     def evaluate(self, names: list[str], positions: np.ndarray) -> np.ndarray:
         """Eq. 6.46 for every row of ``positions`` (N, len(names)), as one batched simulation."""
         positions = np.atleast_2d(np.asarray(positions, dtype=float))
+        if self.controller.mode in SCALAR_MODES:  # no batch path: one vehicle at a time
+            return np.array([self.evaluate_one(names, row) for row in positions])
         flat = {name: positions[:, j].copy() for j, name in enumerate(names)}
         loop = self.loop(flat, batch=len(positions))
         objective = StepObjective(self.targets, self.duration)

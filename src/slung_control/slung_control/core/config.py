@@ -120,6 +120,14 @@ CONTROLLER_PARAMETERS = (
         0.1,
         200.0,
     ),
+    ParamSpec(
+        "pose_wait",
+        ControllerConfig.pose_wait,
+        "lqi: a mocap pose enters the drone's state filter at the first step this long after its "
+        "stamp, so every layout takes the same poses in the same steps (> the mocap delay) [s]",
+        0.001,
+        1.0,
+    ),
     ParamSpec("max_tilt", 0.35, "SMC: limit of the roll and pitch references [rad]", 0.01, 1.5),
     ParamSpec("force_limit_xy", 10.0, "limit of the x and y position forces [N]", 0.01, 1000.0),
     ParamSpec("torque_limit", 1.0, "limit of each torque command [N m]", 0.001, 100.0),
@@ -212,6 +220,7 @@ def build_config(p: dict) -> ControllerConfig:
         estimate_timeout=p["estimate_timeout"],
         handover_time=p["handover_time"],
         velocity_bandwidth=p["velocity_bandwidth"],
+        pose_wait=p["pose_wait"],
     )
     try:
         config.validate()
@@ -254,9 +263,9 @@ TRAJECTORY_PARAMETERS = (
     ),
     ParamSpec(
         "shaper_model",
-        "held",
-        "the swing frequency the shaper cancels: held (sqrt(g/L), the drone holding its "
-        "position, what the cascade does) or free (sqrt(g(M+m)/(M L)))",
+        "free",
+        "the swing frequency the shaper cancels: free (sqrt(g(M+m)/(M L)), the drone loosely "
+        "held, what the IO cascade's closed loop shows) or held (sqrt(g/L), a drone held still)",
     ),
     *physical("cable_length", "drone_mass", "payload_mass", "damping", "gravity"),
     ParamSpec(

@@ -27,19 +27,29 @@ class DroneStateFilter:
     Gains of a second-order complementary filter of bandwidth ``bandwidth`` [rad/s], damping
     0.7: a pose's residual moves the position by 2ζω Δ and the velocity by ω² Δ (Δ: the time
     since the last pose), applied to the state now, the residual taken against the state at the
-    pose's stamp.
+    pose's stamp. A pose is applied at the first step ``wait`` s after its stamp, not when it
+    arrives: then the same poses enter the same steps whatever order the pose and IMU streams
+    happen to arrive in (``wait`` must exceed the motion capture's delay).
     """
 
-    def __init__(self, bandwidth: float = 15.0, memory: int = 200) -> None:
+    def __init__(self, bandwidth: float, wait: float, memory: int = 200) -> None:
         self.bandwidth = bandwidth
+        self.wait_ns = int(round(wait * 1e9))
         self.position: np.ndarray | None = None
         self.velocity = np.zeros(3)
         self._times: deque = deque(maxlen=memory)
         self._positions: deque = deque(maxlen=memory)
+        self._pending: list[tuple[int, np.ndarray]] = []
         self._last_pose_ns: int | None = None
 
+    def add_pose(self, stamp_ns: int, measured) -> None:
+        """Keep a pose stamped ``stamp_ns`` until its step (``wait`` later)."""
+        bisect.insort(self._pending, (stamp_ns, np.asarray(measured, dtype=float)))
+
     def predict(self, stamp_ns: int, dt: float, acceleration: np.ndarray) -> None:
-        """Advance by ``dt`` with the drone's acceleration in map; remember the state at stamp."""
+        """Apply the poses now due, then advance by ``dt`` with the acceleration in map."""
+        while self._pending and self._pending[0][0] <= stamp_ns - self.wait_ns:
+            self._correct(*self._pending.pop(0))
         if self.position is None:
             return
         self.position = self.position + self.velocity * dt + 0.5 * acceleration * dt * dt
@@ -47,9 +57,7 @@ class DroneStateFilter:
         self._times.append(stamp_ns)
         self._positions.append(self.position)
 
-    def correct(self, stamp_ns: int, measured) -> None:
-        """Take a pose stamped ``stamp_ns`` (it may be older than the state)."""
-        measured = np.asarray(measured, dtype=float)
+    def _correct(self, stamp_ns: int, measured: np.ndarray) -> None:
         if self.position is None:
             self.position = measured.copy()
             self._last_pose_ns = stamp_ns

@@ -62,6 +62,7 @@ class ControllerConfig:
     estimate_timeout: float = 0.3  # s without an accepted payload update: drone-only control
     handover_time: float = 0.5  # s for the payload feedback's share to go 0 <-> 1
     velocity_bandwidth: float = 15.0  # rad/s, the drone state filter (mocap + accelerometer)
+    pose_wait: float = 0.02  # s after its stamp a pose enters that filter (> the mocap's delay)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first inconsistent setting."""
@@ -88,6 +89,7 @@ class ControllerConfig:
             "estimate_timeout",
             "handover_time",
             "velocity_bandwidth",
+            "pose_wait",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):

@@ -96,7 +96,7 @@ class LqiController:
         self.gains = [axis_gains(m, w) for m in self.models]  # (with the payload, drone-only)
         self.vertical = vertical_gain(c.total_mass, w)
         self.dt = c.operator.dt
-        self.drone = DroneStateFilter(c.velocity_bandwidth)
+        self.drone = DroneStateFilter(c.velocity_bandwidth, c.pose_wait)
         self.feedback = PayloadFeedback(
             c.cable_length,
             c.damping / c.payload_mass,
@@ -115,7 +115,7 @@ class LqiController:
 
     def on_pose(self, stamp_ns: int, position) -> None:
         """Take a motion-capture position (map) stamped when it was measured."""
-        self.drone.correct(stamp_ns, position)
+        self.drone.add_pose(stamp_ns, position)
 
     def on_estimate(self, estimate: PayloadEstimate) -> None:
         """Take the EKF's payload estimate."""

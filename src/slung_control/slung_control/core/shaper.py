@@ -11,9 +11,10 @@ A piecewise-constant schedule shaped this way stays piecewise constant: each ste
 (ZV) or three (ZVD) smaller ones, so the trajectory node still publishes steps.
 
 The swing's frequency lies between √(g/L) (the drone held still: the pendulum alone) and
-√(g(M+m)/(ML)) (a free drone, the two bodies swinging about their centre of mass). A controller
-that holds the drone's position firmly (the thesis's cascade does) leaves the first; the damping
-is b/(2m ω) of the cable's Rayleigh term on the relative velocity.
+√(g(M+m)/(ML)) (a free drone, the two bodies swinging about their centre of mass). Which one a
+closed loop shows depends on how firmly it holds the drone at that frequency: the IO cascade's
+soft position loop leaves the free one (``bench/swing_frequency.py``); the damping is the cable's
+Rayleigh term b on the relative velocity.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ def swing_mode(
     payload_mass: float,
     damping: float,
     gravity: float,
-    drone: str = "held",
+    drone: str,
 ) -> tuple[float, float]:
     """Return the swing's natural frequency ω [rad/s] and damping ratio ζ.
 
@@ -81,7 +82,8 @@ def shaped(trajectory: StepTrajectory, pulses: list[tuple[float, float]]) -> Ste
     for t in times:
         values = [0.0, 0.0, 0.0, 0.0]
         for delay, amplitude in pulses:
-            w = trajectory.at(t - delay) if t - delay >= 0.0 else first
+            since = t - delay + 1e-9  # a time this pulse's copy of a waypoint starts at, exactly
+            w = trajectory.at(since) if since >= 0.0 else first
             for i, v in enumerate((w.x, w.y, w.z, w.yaw)):
                 values[i] += amplitude * v
         out.append(Waypoint(t, *values))

@@ -141,8 +141,9 @@ class ControllerNode(GuardedNode):
         if self._first_pose_ns is None:
             self._first_pose_ns = stamp
         if self._pose is None or stamp >= self._pose[0]:
+            newer = self._pose is None or stamp > self._pose[0]  # not the plant's re-send
             self._pose = (stamp, [p.x, p.y, p.z])
-            if self._payload:
+            if self._payload and newer:
                 self.controller.on_pose(stamp, self._pose[1])
 
     def _on_estimate(self, msg: SlungEstimate) -> None:

@@ -150,6 +150,7 @@ class Estimate:
     sensor: str
     cable: str = TAUT
     payload_height: tuple[float, float] | None = None
+    counters: dict[str, int] | None = None  # the filter's counters after this update
 
 
 def must_rest(drone_z: float, config: EstimatorConfig) -> bool:
@@ -183,9 +184,9 @@ class SlungEstimator:
         config: EstimatorConfig,
         x0: np.ndarray,
         t0_ns: int = 0,
-        last_scan_ns: int | None = None,
+        next_scan_ns: int | None = None,
     ):
-        """Start at ``x0`` at ``t0_ns``; ``last_scan_ns``: the newest scan a former filter saw."""
+        """Start at ``x0`` at ``t0_ns``; ``next_scan_ns``: a former filter's next scan due."""
         self.config = config
         pos, vel = config.initial_sigma
         variances = [pos**2] * 5 + [vel**2] * 5
@@ -232,11 +233,11 @@ class SlungEstimator:
         self._order = itertools.count()
         self._newest_ns = t0_ns
         self._newest_input_ns: int | None = None
-        # stamp of the newest LiDAR detection, valid or not; until one came, measurements wait
-        # at the start for the first
-        self._last_scan_ns = t0_ns if last_scan_ns is None else last_scan_ns
-        self._scan_seen = last_scan_ns is not None
+        # the earliest stamp the next LiDAR detection can have (``note_scan``); until one came,
+        # measurements after the start wait for the first
+        self._next_scan_ns = t0_ns + 1 if next_scan_ns is None else next_scan_ns
         self._last_accel_ns = -(2**62)  # stamp of the last accelerometer sample taken
+        self.processed_ns = t0_ns  # every measurement stamped up to this is processed
         self.counters = {
             "pose_accepted": 0,
             "pose_rejected": 0,
@@ -315,10 +316,23 @@ class SlungEstimator:
         """
         self._push(stamp_ns, "cable", np.asarray(relative, dtype=float))
 
-    def note_scan(self, stamp_ns: int) -> None:
-        """Note that the LiDAR detection of ``stamp_ns`` came, valid or not (``horizon_ns``)."""
-        self._last_scan_ns = max(self._last_scan_ns, stamp_ns)
-        self._scan_seen = True
+    def note_scan(self, stamp_ns: int, scan_start_ns: int | None = None) -> None:
+        """Note that a LiDAR detection came, valid or not (``horizon_ns``).
+
+        The next is due one ``scan_period`` after its sweep's start ``scan_start_ns``; without
+        one (a bag recorded before the field), right after its stamp.
+        """
+        due = (
+            stamp_ns + 1
+            if scan_start_ns is None
+            else scan_start_ns + int(round(self.config.scan_period * 1e9))
+        )
+        self._next_scan_ns = max(self._next_scan_ns, due)
+
+    @property
+    def next_scan_ns(self) -> int:
+        """Return the earliest stamp the next LiDAR detection can have."""
+        return self._next_scan_ns
 
     def _push(self, stamp_ns: int, kind: str, z: np.ndarray, rotation=None) -> None:
         if kind != "cable" and not np.all(np.isfinite(z)):  # a cable event's height may be NaN
@@ -333,19 +347,15 @@ class SlungEstimator:
 
         Propagation needs the inputs, so once inputs come the horizon follows the newest input (not
         a measurement that outran them), less ``lag``. With ``detection_timeout`` it stays just
-        before the next LiDAR scan due (the last detection's stamp + ``scan_period``; at the start,
-        at the first) until it comes, unless the inputs ran ``detection_timeout`` past the last
-        (no LiDAR, or a dead one): a detection, however late it comes within that time, is then
-        never late.
+        before the next LiDAR detection due (``note_scan``; at the start, the first) until it
+        comes, unless the inputs ran ``detection_timeout`` past that (no LiDAR, or a dead one): a
+        detection, however late it comes within that time, is then never late.
         """
         newest = self._newest_input_ns if self._newest_input_ns is not None else self._newest_ns
         horizon = newest - int(self.config.lag * 1e9)
         timeout_ns = int(self.config.detection_timeout * 1e9)
-        if timeout_ns > 0 and newest - self._last_scan_ns <= timeout_ns:
-            due = self._last_scan_ns
-            if self._scan_seen:
-                due += int(round(self.config.scan_period * 1e9)) - 1
-            horizon = min(horizon, due)
+        if timeout_ns > 0 and newest - self._next_scan_ns < timeout_ns:
+            horizon = min(horizon, self._next_scan_ns - 1)
         return horizon
 
     # Processing --------------------------------------------------------------------------
@@ -399,6 +409,8 @@ class SlungEstimator:
                 break
             if kind in PUBLISHED:
                 out.append(self._estimate(stamp, result.nis, kind))
+        if self.failed is None and not flush:
+            self.processed_ns = max(self.processed_ns, horizon)
         self._forget_inputs()
         return out
 
@@ -414,7 +426,14 @@ class SlungEstimator:
                 SLACK_HEIGHT_SIGMA if known else self.config.params.cable_length,
             )
         return Estimate(
-            stamp, self.filter.x.copy(), self.filter.P.copy(), nis, kind, self.cable, height
+            stamp,
+            self.filter.x.copy(),
+            self.filter.P.copy(),
+            nis,
+            kind,
+            self.cable,
+            height,
+            dict(self.counters),
         )
 
     def _widen_drone(self) -> None:
@@ -703,10 +722,10 @@ class EstimatorFrontEnd:
         self._imu_quats: list[list[float]] = []
         self._memory = attitude_memory
         self._pending_motor: list[tuple[int, list[float]]] = []  # waiting for their stamp's IMU
-        self._pending_detections: list[tuple[int, np.ndarray]] = []
+        self._pending_detections: list[tuple[int, np.ndarray, int | None]] = []
         self._early_inputs: list[tuple[int, list[float], list[float]]] = []  # before the filter
         self._last_relative: np.ndarray | None = None  # the newest detection, map axes
-        self._last_scan_ns: int | None = None  # the newest detection's stamp, valid or not
+        self._next_scan_ns: int | None = None  # when the next detection is due (``note_scan``)
         self._newest_pose_ns: int | None = None
         self._carried: dict[str, int] = {}  # the counters of filters restarted before this one
         self.restarts: list[str] = []  # why the filter was started again, in order
@@ -773,13 +792,13 @@ class EstimatorFrontEnd:
         if self.estimator is not None and self._pending_detections:
             ready = [d for d in self._pending_detections if d[0] <= newest]
             self._pending_detections = [d for d in self._pending_detections if d[0] > newest]
-            for stamp, c in ready:
+            for stamp, c, scan in ready:
                 rotation = rotation_matrix(self.attitude_at(stamp))
                 relative = rotation @ c
                 self._last_relative = relative
                 self.estimator.add_detected_offset(stamp, relative)
                 self.estimator.add_payload(stamp, relative[:2], rotation)
-                self._note_scan(stamp)
+                self._note_scan(stamp, scan)
         if not self._pending_motor:
             return
         ready = [m for m in self._pending_motor if m[0] <= newest]
@@ -815,7 +834,7 @@ class EstimatorFrontEnd:
             else (drone[0] + offset[0], drone[1] + offset[1])
         )
         x0 = np.array([drone[0], drone[1], drone[2], px, py, 0, 0, 0, 0, 0], dtype=float)
-        self.estimator = SlungEstimator(self.config, x0, stamp_ns, self._last_scan_ns)
+        self.estimator = SlungEstimator(self.config, x0, stamp_ns, self._next_scan_ns)
         if offset is not None:
             self.estimator.add_detected_offset(stamp_ns, offset)
         elif must_rest(float(drone[2]), self.config):
@@ -854,8 +873,12 @@ class EstimatorFrontEnd:
             self.estimator.failed = reason
             self._processed([])
 
-    def on_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:
-        """Take a tracker detection (base_link centroid): rotate it to world axes and queue it.
+    def on_detection(
+        self, stamp_ns: int, valid: bool, centroid_base, scan_start_ns: int | None = None
+    ) -> list[Estimate]:
+        """Take a tracker detection (base_link centroid): world axes, queued, processed.
+
+        ``scan_start_ns``: its sweep's start (None: its stamp), from which the next is due.
 
         On the rig it is applied at once by the pendulum filter, whose estimates are returned).
         """
@@ -863,29 +886,31 @@ class EstimatorFrontEnd:
             return self._pendulum_detection(stamp_ns, valid, centroid_base)
         if self.estimator is None:
             return []
+        scan = None if scan_start_ns is None else min(scan_start_ns, stamp_ns)
         c = np.asarray(centroid_base, dtype=float)
         if not valid or not np.all(np.isfinite(c)):
             self.counters["invalid_detections" if not valid else "rejected_detections"] += 1
-            self._note_scan(stamp_ns)  # the scan came, without a measurement
-            return []
+            self._note_scan(stamp_ns, scan)  # the scan came, without a measurement
+            return self._processed(self.estimator.process())
         # rotated with the attitude at its stamp once that IMU sample is here (any arrival order)
-        self._pending_detections.append((stamp_ns, c))
+        self._pending_detections.append((stamp_ns, c, scan))
         self._release_motor()
-        return []
+        return self._processed(self.estimator.process())  # what waited for this scan
 
-    def _note_scan(self, stamp_ns: int) -> None:
-        self._last_scan_ns = max(stamp_ns, self._last_scan_ns or stamp_ns)
-        self.estimator.note_scan(stamp_ns)
+    def _note_scan(self, stamp_ns: int, scan_start_ns: int | None) -> None:
+        self.estimator.note_scan(stamp_ns, scan_start_ns)
+        self._next_scan_ns = self.estimator.next_scan_ns
 
     @property
     def progress_ns(self) -> int | None:
         """Return the stamp up to which every estimate there will be has been returned.
 
-        The running filter's horizon; without one (none yet, or restarted) the newest pose's
-        stamp, since a filter started at a pose estimates only after it. None before any pose.
+        What the running filter has processed; without one (none yet, or restarted) the newest
+        pose's stamp, since a filter started at a pose estimates only after it. None before any
+        pose.
         """
         if self.estimator is not None:
-            return self.estimator.horizon_ns
+            return self.estimator.processed_ns
         return self._newest_pose_ns
 
     def _pendulum_detection(self, stamp_ns: int, valid: bool, centroid_base) -> list[Estimate]:

@@ -112,7 +112,12 @@ class EkfNode(GuardedNode):
         self.quiet.tick()
         c = msg.centroid
         self._publish(
-            self.front.on_detection(from_time_msg(msg.header.stamp), msg.valid, (c.x, c.y, c.z))
+            self.front.on_detection(
+                from_time_msg(msg.header.stamp),
+                msg.valid,
+                (c.x, c.y, c.z),
+                from_time_msg(msg.scan_start),
+            )
         )
 
     def _publish(self, estimates) -> None:

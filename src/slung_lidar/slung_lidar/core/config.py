@@ -35,6 +35,14 @@ VLP16_PARAMETERS = (
     *physical("box_size"),
     ParamSpec("cable_radius", 0.003, "cable radius [m]", 0.0, 0.1),
     *physical("ground_height"),
+    ParamSpec(
+        "blackout",
+        [0.0, 0.0],
+        "sim-time windows without any return, flat list start end [s] per window (a LiDAR "
+        "dropout: the scans still come, empty); [0, 0]: none",
+        0.0,
+        1e6,
+    ),
     ParamSpec("seed", 1, "seed of the range noise", 0, 2**31 - 1),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
     WAIT_FOR_READERS,

@@ -163,6 +163,34 @@ class Scan:
     hit: np.ndarray  # (M,) what was hit (HIT_*), for tests and diagnostics; not published
 
 
+def blackout_windows(flat: list[float]) -> list[tuple[float, float]]:
+    """Return the (start, end) sim-time windows [s] of a flat [start end ...] list (a parameter).
+
+    A window whose end is not after its start is empty (the default [0, 0]: no blackout).
+    """
+    if len(flat) % 2:
+        raise ValueError(
+            f"parameter 'blackout' must hold pairs of numbers (start end), got {len(flat)}"
+        )
+    return [(a, b) for a, b in zip(flat[::2], flat[1::2]) if b > a]
+
+
+def without_blackout(scan: Scan, start_s: float, windows: list[tuple[float, float]]) -> Scan:
+    """Return ``scan`` without the returns fired inside a blackout window (sim time [s])."""
+    if not windows or not len(scan.time):
+        return scan
+    fired = start_s + scan.time.astype(float)
+    dark = np.zeros(len(fired), dtype=bool)
+    for low, high in windows:
+        dark |= (fired >= low) & (fired < high)
+    if not dark.any():
+        return scan
+    keep = ~dark
+    return Scan(
+        scan.points[keep], scan.intensity[keep], scan.ring[keep], scan.time[keep], scan.hit[keep]
+    )
+
+
 def cast(
     pattern: ScanPattern,
     trajectory: ScanTrajectory,

@@ -3,8 +3,9 @@
 Subscribes ``slung/state`` (truth) and, once the states cover a whole revolution, ray-casts it
 (``core.vlp16.cast``: each firing column at its own time, poses interpolated) and publishes
 ``slung/lidar/points`` (PointCloud2 in the velodyne driver layout, frame ``lidar_link``, stamped
-with the scan's start; ``time`` per point from that start). Latches its mount, ``base_link →
-lidar_link``, on ``/tf_static`` (on the vehicle a ``static_transform_publisher`` does that).
+with the scan's start; ``time`` per point from that start; none fired inside a ``blackout``
+window). Latches its mount, ``base_link → lidar_link``, on ``/tf_static`` (on the vehicle a
+``static_transform_publisher`` does that).
 Scans follow sim time only, so a lockstep run gives the same clouds on any machine.
 """
 
@@ -16,6 +17,7 @@ import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
 
 from slung_model.frames import LIDAR_FRAME, lidar_mount_transform
+from slung_model.parameters import ParameterRangeError
 from slung_msgs.msg import SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
@@ -28,7 +30,13 @@ from slung_ros.tf import publish_static
 
 from ..core import cloud
 from ..core.config import VLP16_PARAMETERS, build_sensor
-from ..core.vlp16 import cast, interpolate_trajectory, scan_pattern
+from ..core.vlp16 import (
+    blackout_windows,
+    cast,
+    interpolate_trajectory,
+    scan_pattern,
+    without_blackout,
+)
 
 
 class Vlp16Node(GuardedNode):
@@ -40,6 +48,10 @@ class Vlp16Node(GuardedNode):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, VLP16_PARAMETERS)
         self.sensor, self.scene = build_sensor(p)
+        try:
+            self.blackout = blackout_windows(p["blackout"])
+        except ValueError as exc:
+            raise ParameterRangeError(str(exc)) from exc
         self.pattern = scan_pattern(self.sensor.rpm)
         self.rng = np.random.default_rng(p["seed"])
         self._period_ns = int(round(self.sensor.period * 1e9))
@@ -99,6 +111,7 @@ class Vlp16Node(GuardedNode):
             t, states[:, 1:4], states[:, 4:8], states[:, 8:11], self.pattern.column_time
         )
         scan = cast(self.pattern, traj, self.sensor, self.scene, self.rng)
+        scan = without_blackout(scan, start_ns * 1e-9, self.blackout)
         data = cloud.pack(scan.points, scan.intensity, scan.ring, scan.time)
         msg = PointCloud2(
             height=1,
