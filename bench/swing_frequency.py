@@ -40,7 +40,7 @@ def main() -> None:
     held = 2.0 * math.pi / swing_mode(*args, drone="held")[0]
     free = 2.0 * math.pi / swing_mode(*args, drone="free")[0]
     print(f"pendulum periods: held {held:.3f} s, free {free:.3f} s")
-    for mode in ("io", "fo", "smc", "lqi"):
+    for mode in ("io", "fo", "smc"):
         print(f"{mode}: {swing_period(mode):.3f} s")
 
 

@@ -768,7 +768,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune = sub.add_parser(
         "tune", help="PSO tuning of a controller (thesis 6.2.2); writes a gains YAML"
     )
-    tune.add_argument("--controller", choices=("io", "fo", "smc"), default="io")
+    tune.add_argument("--controller", choices=("io", "fo", "smc", "lqi"), default="io")
     tune.add_argument("--scenario", default="thesis_step", help="scenario to tune on")
     tune.add_argument(
         "--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))"

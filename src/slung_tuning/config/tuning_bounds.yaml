@@ -64,3 +64,17 @@ smc:
   yaw_k: [0.0, 10.0]
   position_boundary: [0.02, 2.0]
   attitude_boundary: [0.05, 5.0]
+# mode lqi: the LQI's diagonal weights (the attitude PDs stay Table 6.1's IO). Tuned on the
+# ROS-free loop fed the payload's truth at the motion-capture rate (no estimation error modelled);
+# the controller's own estimate_delay applies as in the graph.
+lqi:
+  lqi_position: [1.0, 1000.0]
+  lqi_velocity: [0.1, 100.0]
+  lqi_swing: [1.0, 10000.0]
+  lqi_swing_rate: [0.1, 1000.0]
+  lqi_integral: [0.1, 1000.0]
+  lqi_force: [0.01, 100.0]
+  lqi_z_position: [1.0, 5000.0]
+  lqi_z_velocity: [0.1, 500.0]
+  lqi_z_integral: [0.1, 5000.0]
+  lqi_z_force: [0.01, 100.0]

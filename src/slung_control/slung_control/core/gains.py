@@ -172,31 +172,17 @@ SMC_GAINS = SmcGainSet(
     attitude_boundary=0.5,
 )
 
-#: The weights of mode lqi (parameters ``lqi_<name>``), each a diagonal entry of Q (or R).
-WEIGHT_NAMES = (
-    "position",  # (x_d + r − x_ref)² [1/m²]: the payload's position
-    "velocity",  # v_d² [s²/m²]
-    "swing",  # r² [1/m²]
-    "swing_rate",  # ṙ² [s²/m²]
-    "integral",  # ξ² [1/(m s)²]
-    "force",  # F² [1/N²] (R)
-    "z_position",
-    "z_velocity",
-    "z_integral",
-    "z_force",
-)
-
 
 @dataclass(frozen=True)
 class LqiWeights:
-    """Diagonal weights of the LQI cost (``WEIGHT_NAMES``), for the horizontal axes and z."""
+    """Diagonal weights of the LQI cost (parameters ``lqi_<name>``), horizontal axes and z."""
 
-    position: float = 40.0
-    velocity: float = 4.0
-    swing: float = 400.0
-    swing_rate: float = 40.0
-    integral: float = 10.0
-    force: float = 1.0
+    position: float = 40.0  # (x_d + r − x_ref)² [1/m²]: the payload's position
+    velocity: float = 4.0  # v_d² [s²/m²]
+    swing: float = 400.0  # r² [1/m²]
+    swing_rate: float = 40.0  # ṙ² [s²/m²]
+    integral: float = 10.0  # ξ² [1/(m s)²]
+    force: float = 1.0  # F² [1/N²] (R)
     z_position: float = 200.0
     z_velocity: float = 20.0
     z_integral: float = 100.0
@@ -204,7 +190,7 @@ class LqiWeights:
 
     def validate(self) -> None:
         """Raise ``ValueError`` for a negative weight or an input weight that is not > 0."""
-        for name in WEIGHT_NAMES:
+        for name in weight_names():
             value = getattr(self, name)
             positive = name.endswith("force")
             if not (math.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
@@ -212,6 +198,11 @@ class LqiWeights:
                     f"parameter 'lqi_{name}' must be a finite number "
                     f"{'> 0' if positive else '>= 0'}, got {value}"
                 )
+
+
+def weight_names() -> list[str]:
+    """Return the LQI's weight names, in ``LqiWeights``' order."""
+    return [f.name for f in fields(LqiWeights)]
 
 
 @dataclass(frozen=True)
@@ -229,7 +220,7 @@ class LqiGainSet:
 
     def tunable_names(self, mode: str = "lqi") -> list[str]:
         """Return the ten weights (the attitude PDs stay Table 6.1's)."""
-        return [f"lqi_{name}" for name in WEIGHT_NAMES]
+        return [f"lqi_{name}" for name in weight_names()]
 
 
 LQI_GAINS = LqiGainSet(IO_GAINS.roll, IO_GAINS.pitch, IO_GAINS.yaw)

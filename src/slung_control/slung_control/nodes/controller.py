@@ -315,6 +315,9 @@ class ControllerNode(GuardedNode):
                 if out.failsafe
                 else f"mode {self.p['mode']}"
             )
+            if self._payload:  # how much it flies on the estimate, and the estimate's counts
+                text += f", payload feedback {out.payload_weight:.2f}"
+                c = dict(c, **{f"estimate_{k}": v for k, v in self.controller.counters.items()})
             self._diag.publish(stamp_ns, level, text, c)
         return wrench
 
