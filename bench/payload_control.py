@@ -7,7 +7,7 @@ Flies ``payload_step`` (mode lqi) and ``thesis_step`` with IO's tuned gains and 
 - gust: ``slung compare``'s Dryden gusts (σ 1 / 0.5 m/s, L 5 m, V 2 m/s, drag 0.3 / 0.2 N s/m);
 - blackout: no LiDAR return from 5.5 to 7.5 s (the payload's move);
 - delay_10ms: the motion capture's delay 20 ms instead of 10 (the graph has no IMU delay; the
-  core loop of ``slung compare`` delays both);
+  core loop of ``slung compare`` delays both), the lqi's ``pose_wait`` 30 ms;
 
 plus SMC's tuned gains in the gust (the reference of the drift target) and mode lqi fed the
 payload's truth through the ROS-free closed loop (nominal and gust), the reference of "within
@@ -49,7 +49,8 @@ CONDITIONS = {
     "nominal": [],
     "gust": GUST_SETTINGS,
     "blackout": ["vlp16.blackout=[5.5,7.5]"],
-    "delay_10ms": ["plant.mocap_delay=0.02"],
+    # the lqi's drone filter takes a pose pose_wait after its stamp, which must exceed the delay
+    "delay_10ms": ["plant.mocap_delay=0.02", "controller.pose_wait=0.03"],
 }
 TARGET = (1.0, 1.0)  # thesis_step's payload target in x, y [m]
 STEP = 5.0

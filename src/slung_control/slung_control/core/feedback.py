@@ -171,7 +171,8 @@ class PayloadFeedback:
         """Carry the state from ``_time_ns`` to ``stamp_ns``, a control period at a time.
 
         Over each period the drone's acceleration is the one recorded at its start (or the last
-        before it).
+        before it). On Python floats: a restart carries about a hundred periods, where numpy's
+        per-call cost on 2×2 arrays would be most of the controller's time.
         """
         step_ns = int(round(self.dt * 1e9))
         if self._time_ns + step_ns > stamp_ns:
@@ -182,10 +183,16 @@ class PayloadFeedback:
             if entry[0] <= self._time_ns:
                 break
         window.reverse()
-        j = 0
-        while self._time_ns + step_ns <= stamp_ns:
-            while j + 1 < len(window) and window[j + 1][0] <= self._time_ns:
+        (p00, p01), (p10, p11) = self.phi.tolist()
+        g0, g1 = self.gamma.tolist()
+        (rx, ry), (vx, vy) = self._state.tolist()
+        j, time_ns = 0, self._time_ns
+        while time_ns + step_ns <= stamp_ns:
+            while j + 1 < len(window) and window[j + 1][0] <= time_ns:
                 j += 1
-            a = window[j][1:] if window else (0.0, 0.0)
-            self._state = self.phi @ self._state + np.outer(self.gamma, a)
-            self._time_ns += step_ns
+            ax, ay = window[j][1:] if window else (0.0, 0.0)
+            rx, vx = p00 * rx + p01 * vx + g0 * ax, p10 * rx + p11 * vx + g1 * ax
+            ry, vy = p00 * ry + p01 * vy + g0 * ay, p10 * ry + p11 * vy + g1 * ay
+            time_ns += step_ns
+        self._state = np.array([[rx, ry], [vx, vy]])
+        self._time_ns = time_ns
