@@ -73,3 +73,28 @@ def test_override_values_are_yaml():
 def test_unknown_scenario_lists_the_known_ones():
     with pytest.raises(ScenarioError, match="thesis_step"):
         load_scenario("no_such_scenario")
+
+
+@pytest.mark.parametrize(
+    "scenario, overrides, message",
+    [
+        ("thesis_step", ["controller.mode=lqi"], "ekf.lag 0.15 s"),
+        ("payload_step", ["controller.estimate_delay=0.05"], "shorter than a LiDAR scan"),
+        ("payload_step", ["ekf.enabled=false"], "add the ekf node"),
+    ],
+)
+def test_a_controller_on_the_estimate_that_would_wait_forever_is_refused(
+    scenario, overrides, message
+):
+    """In lockstep the lqi waits for estimates up to t − delay: the graph must give them.
+
+    The EKF holds back what is newer than its inputs less its lag, and a sweep's detection exists
+    only once the sweep is over.
+    """
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(scenario, overrides)
+
+
+def test_the_payload_step_scenario_and_a_free_running_lqi_are_accepted():
+    assert load_scenario("payload_step").controller_mode == "lqi"
+    load_scenario("thesis_step", ["controller.mode=lqi", "controller.lockstep=false"])

@@ -195,6 +195,43 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     return scenario_from_dict(data, overrides or [], default_name=path.stem)
 
 
+def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
+    """Refuse a lockstep controller on the estimate (mode lqi) that would wait forever.
+
+    Its step at t waits for every estimate stamped up to t − ``estimate_delay``: that needs an
+    EKF, a delay of at least one LiDAR scan (a sweep's detection exists only once it is over) and
+    an EKF ``lag`` below the delay less a pose period (the EKF holds back what is newer than its
+    newest input less ``lag``).
+    """
+    from slung_control.core.law import ControllerConfig
+    from slung_estimation.core.estimator import EstimatorConfig
+    from slung_model.parameters import default
+    from slung_sim.core.simulation import SensorConfig
+
+    controller = nodes.get("controller", {})
+    if controller.get("mode") != "lqi" or not controller.get("lockstep", True):
+        return
+    if not nodes.get("plant", {}).get("lockstep", True):
+        return
+    if "ekf" not in nodes:
+        raise ScenarioError("controller mode 'lqi' flies on the EKF's estimate: add the ekf node")
+    delay = float(controller.get("estimate_delay", ControllerConfig.estimate_delay))
+    scan = 60.0 / float(nodes.get("vlp16", {}).get("rpm", default("rpm")))
+    lag = float(nodes["ekf"].get("lag", EstimatorConfig.lag))
+    pose = 1.0 / float(nodes.get("plant", {}).get("mocap_rate", SensorConfig.mocap_rate))
+    if delay < scan - 1e-9:
+        raise ScenarioError(
+            f"controller.estimate_delay {delay} s is shorter than a LiDAR scan ({scan:.3f} s): "
+            "the controller would wait for a sweep still in the future"
+        )
+    if lag + pose >= delay:
+        raise ScenarioError(
+            f"ekf.lag {lag} s + a pose period ({pose:.3f} s) must stay below "
+            f"controller.estimate_delay ({delay} s), or the controller waits for estimates the "
+            "EKF holds back: e.g. --set ekf.lag=0.03 (scenario payload_step)"
+        )
+
+
 def scenario_from_dict(
     data: dict, overrides: list[str], default_name: str = "scenario"
 ) -> Scenario:
@@ -237,6 +274,7 @@ def scenario_from_dict(
         raise ScenarioError(f"'duration', 'seed' and 'step_time' must be numbers: {exc}") from exc
     if not duration > 0:
         raise ScenarioError(f"'duration' must be > 0, got {duration}")
+    check_estimate_loop(nodes)
     return Scenario(
         name=str(data.get("name", default_name)),
         duration=duration,
