@@ -86,6 +86,7 @@ class ControllerNode(GuardedNode):
             "stale_imu": 0,
             "rejected_estimate": 0,
             "waits_for_estimate": 0,
+            "resent_while_waiting": 0,
         }
         self._payload = mode == "lqi"  # flies on the EKF's estimate
         self._estimates_received = 0
@@ -189,6 +190,17 @@ class ControllerNode(GuardedNode):
             and self._estimates_received >= self._progress[1]
         )
 
+    def _still_waiting(self, stamp: int) -> None:
+        """Say (at most once a second) that the step of ``stamp`` still waits for the EKF."""
+        self.counters["resent_while_waiting"] += 1
+        progress = "none" if self._progress is None else f"{self._progress[0] * 1e-9:.3f} s"
+        self.get_logger().warn(
+            f"the step at t={stamp * 1e-9:.3f} s waits for the EKF's estimates up to "
+            f"t - estimate_delay (its progress: {progress}, {self._estimates_received} estimates "
+            "received); is the ekf running, with lag below estimate_delay less a pose period?",
+            throttle_duration_sec=1.0,
+        )
+
     def _release_held(self) -> None:
         if self._held is not None and self._estimate_ready(self._held[0]):
             held, self._held = self._held, None
@@ -225,7 +237,8 @@ class ControllerNode(GuardedNode):
             self._reject_imu("rejected IMU sample: non-finite or non-unit orientation")
             return
         if self._held is not None and stamp == self._held[0]:
-            return  # the plant's re-send of the sample that waits for its estimate
+            self._still_waiting(stamp)  # the plant's re-send of the sample held for its estimate
+            return
         if self._answered is not None and stamp <= self._answered[0]:
             self._answer_again(stamp)
             return
