@@ -213,14 +213,9 @@ class LqiController:
 
     def _command(self, forces, parts, setpoint, angles, body_rates, age) -> ControllerOutput:
         """Thrust and torques of the forces (eqs. 6.17-6.20) plus the attitude PDs."""
-        c, g = self.config, self.config.gains
+        c = self.config
         roll, pitch, yaw = angles
-        raw = (
-            -g.roll.kp * roll - g.roll.kd * body_rates[0] - forces[1] * c.l_roll / 2.0,
-            -g.pitch.kp * pitch - g.pitch.kd * body_rates[1] + forces[0] * c.l_pitch / 2.0,
-            -g.yaw.kp * yaw - g.yaw.kd * body_rates[2],
-        )
-        torque = tuple(clip(v, -c.torque_limit, c.torque_limit) for v in raw)
+        raw, torque = self._torques(angles, body_rates, forces[0], forces[1])
         thrust = c.hover_thrust + forces[2]
         position = self.drone.position
         return ControllerOutput(
@@ -240,12 +235,18 @@ class LqiController:
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust (the integrals are kept)."""
+        angles = euler_from_quaternion(*quaternion)
+        _, torque = self._torques(angles, body_rates, 0.0, 0.0)
+        attitude_error = tuple(-a for a in angles)
+        return ControllerOutput.level_hover(self.config.hover_thrust, torque, attitude_error, 0.0)
+
+    def _torques(self, angles, body_rates, force_x: float, force_y: float) -> tuple[tuple, tuple]:
+        """Return (unclipped, clipped) τ: attitude PDs to level + the forces' map (6.17-6.20)."""
         c, g = self.config, self.config.gains
-        roll, pitch, yaw = euler_from_quaternion(*quaternion)
+        roll, pitch, yaw = angles
         raw = (
-            -g.roll.kp * roll - g.roll.kd * body_rates[0],
-            -g.pitch.kp * pitch - g.pitch.kd * body_rates[1],
+            -g.roll.kp * roll - g.roll.kd * body_rates[0] - force_y * c.l_roll / 2.0,
+            -g.pitch.kp * pitch - g.pitch.kd * body_rates[1] + force_x * c.l_pitch / 2.0,
             -g.yaw.kp * yaw - g.yaw.kd * body_rates[2],
         )
-        torque = tuple(clip(v, -c.torque_limit, c.torque_limit) for v in raw)
-        return ControllerOutput.level_hover(c.hover_thrust, torque, (-roll, -pitch, -yaw), 0.0)
+        return raw, tuple(clip(v, -c.torque_limit, c.torque_limit) for v in raw)
