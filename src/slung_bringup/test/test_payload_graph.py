@@ -21,11 +21,13 @@ SETTINGS = [
 
 
 def commands(bag) -> np.ndarray:
-    rows = []
+    """Return one command per stamp; the plant's re-sends are answered again, identically."""
+    by_stamp: dict[int, tuple] = {}
     for m in read_bag(bag, ["/slung/wrench_cmd"]):
-        w = m.msg.wrench
-        rows.append((w.force.z, w.torque.x, w.torque.y, w.torque.z))
-    return np.array(rows)
+        w, h = m.msg.wrench, m.msg.header.stamp
+        row = (w.force.z, w.torque.x, w.torque.y, w.torque.z)
+        assert by_stamp.setdefault(h.sec * 10**9 + h.nanosec, row) == row
+    return np.array([by_stamp[k] for k in sorted(by_stamp)])
 
 
 def statuses(bag) -> list:
