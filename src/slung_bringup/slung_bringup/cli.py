@@ -532,6 +532,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 modes=tuple(args.controllers),
                 base_domain=args.domain_id or _default_domain_id(),
                 overrides=tuple(args.set),
+                rows=tuple(args.rows),
+                tunings=None if args.tunings is None else pathlib.Path(args.tunings),
             )
     except (ValueError, OSError) as exc:
         print(f"slung compare: {exc}", file=sys.stderr)
@@ -793,7 +795,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tune.set_defaults(func=cmd_tune)
     compare = sub.add_parser(
-        "compare", help="tune IO, FO, SMC alike, fly nominal/delay/gust, write compare.md"
+        "compare",
+        help="tune IO, FO, SMC alike, fly them and the payload rows, write compare.md",
     )
     compare.add_argument("--scenario", default="thesis_step")
     compare.add_argument(
@@ -818,7 +821,22 @@ def build_parser() -> argparse.ArgumentParser:
     _cluster_options(compare)
     compare.add_argument("--out", default="bags/compare")
     compare.add_argument(
-        "--no-graph", action="store_true", help="skip the slung run flights of the tuned gains"
+        "--no-graph",
+        action="store_true",
+        help="skip every slung run flight (the tuned gains' and the graph rows')",
+    )
+    compare.add_argument(
+        "--rows",
+        nargs="*",
+        choices=("lqi", "io+zvd"),
+        default=["lqi", "io+zvd"],
+        help="rows flown through the graph with the EKF for every seed (none: --rows)",
+    )
+    compare.add_argument(
+        "--tunings",
+        default=None,
+        metavar="COMPARE_JSON",
+        help="fly the tuned gains of an earlier compare.json instead of tuning again",
     )
     compare.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"

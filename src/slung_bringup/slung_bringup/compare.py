@@ -6,10 +6,14 @@ tasks, flights of the start gains (Table 6.1; our hand-set SMC) and of every tun
 through the core closed loop under three conditions — nominal, a 10 ms feedback delay on top of
 the motion capture's own 10 ms (thesis §6.3: the flight tests' delay), and Dryden gusts on drone
 and payload — and, unless ``graph=False``, each controller's representative gains (its seed of
-lowest cost) through the ROS graph (``slung run``) for bags and the per-run reports. The report
-gives the median and spread over seeds, and calls one controller better than another only when
-the spread separates them. Everything lands in one directory with ``compare.md`` and
-``compare.json`` (``runs``: one entry per tuning).
+lowest cost) through the ROS graph (``slung run``) for bags and the per-run reports. Beside
+them, the rows of ``compare_graph`` — the payload LQI on the EKF's estimate and IO with a ZVD
+shaper — flown through the graph for every seed under the same conditions and a LiDAR blackout,
+and the LQI fed the payload's truth in the core loop. The report gives the median and spread
+over seeds, and calls one controller better than another only when the spread separates them.
+Everything lands in one directory with ``compare.md`` and ``compare.json`` (``runs``: one entry
+per tuning; ``graph_rows`` and ``truth_rows``: one per row and seed). ``tunings`` (an earlier
+``compare.json``) flies that file's tuned gains instead of tuning again.
 """
 
 from __future__ import annotations
@@ -28,10 +32,11 @@ from slung_control.core.gains import TABLE_6_1
 from slung_sim.core.wind import WindConfig
 from slung_tuning.cluster import cluster_threads, describe
 from slung_tuning.objective import chattering
-from slung_tuning.pso import PsoConfig
+from slung_tuning.pso import PsoConfig, PsoResult
 from slung_tuning.tuning import TuningProblem
 
-from .core.metrics import step_metrics
+from .compare_graph import GRAPH_ROWS, TRUTH_CONDITIONS, fly_graph_rows, truth_scenario
+from .core.metrics import hold_drift, step_metrics
 from .core.scenario import Scenario
 from .core.thesis import TABLE_7_1
 from .graph_tasks import GraphJob, run_graph_jobs
@@ -101,6 +106,7 @@ def flight_metrics(
     metrics["drift_m"] = {
         axis: float(np.max(np.abs(error[:, i]))) for i, axis in enumerate(("x", "y"))
     }
+    metrics["payload_drift_m"] = hold_drift(t, payload[:, :2], targets.target[:2], HOLD_WINDOW_S)
     metrics["max_swing_deg"] = float(np.degrees(np.max(a["swing"])))
     metrics["hold_swing_deg"] = float(np.degrees(np.max(a["swing"][hold])))
     metrics["attitude_sse"] = [float(v) for v in objective.attitude_sse]
@@ -119,6 +125,7 @@ HEADLINE = (
     "overshoot_y_pct",
     "max_swing_deg",
     "attitude_sse",
+    "payload_drift_m",
 )
 
 
@@ -132,6 +139,7 @@ def headline(metrics: dict[str, Any]) -> dict[str, float | None]:
         "overshoot_y_pct": metrics["y"]["overshoot_pct"],
         "max_swing_deg": metrics["max_swing_deg"],
         "attitude_sse": float(sum(metrics["attitude_sse"])),
+        "payload_drift_m": metrics["payload_drift_m"],
     }
 
 
@@ -148,19 +156,23 @@ def spread(values: list[float | None]) -> dict[str, float | None]:
 
 
 def aggregate(runs: list[dict[str, Any]], modes) -> dict[str, Any]:
-    """Per controller and condition, the ``spread`` of every ``HEADLINE`` figure over seeds."""
-    return {
-        mode: {
+    """Per controller and condition, the ``spread`` of every ``HEADLINE`` figure over seeds.
+
+    A controller's conditions are those its runs were flown under; a figure none of its flights
+    has (the graph rows have no objective) is left out; a failed flight counts as the worst.
+    """
+    table: dict[str, Any] = {}
+    for mode in modes:
+        own = [r["conditions"] for r in runs if r["controller"] == mode]
+        table[mode] = {
             condition: {
-                key: spread(
-                    [r["conditions"][condition][key] for r in runs if r["controller"] == mode]
-                )
+                key: spread([f[condition].get(key) for f in own])
                 for key in HEADLINE
+                if any(key in f[condition] for f in own)
             }
-            for condition in CONDITIONS
+            for condition in own[0]
         }
-        for mode in modes
-    }
+    return table
 
 
 def better_beyond_spread(a: list[float | None], b: list[float | None]) -> str:
@@ -204,12 +216,21 @@ def run_compare(
     modes: tuple[str, ...] = MODES,
     base_domain: int = 1,
     overrides: tuple[str, ...] = (),
+    rows: tuple[str, ...] = GRAPH_ROWS,
+    tunings: pathlib.Path | None = None,
 ) -> dict[str, Any]:
-    """Tune every controller for every seed, fly, report; returns the ``compare.json`` mapping."""
+    """Tune every controller for every seed, fly, report; returns the ``compare.json`` mapping.
+
+    ``rows``: the graph rows to fly (none without ``graph``); ``tunings``: an earlier
+    ``compare.json`` whose tunings are taken instead of running PSO.
+    """
     started = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     problems = {mode: tuning_problem(scenario, mode) for mode in modes}
-    outcomes = tune_all(problems, out, iterations, swarm, seeds, client)
+    if tunings is None:
+        outcomes = tune_all(problems, out, iterations, swarm, seeds, client)
+    else:
+        outcomes = read_tunings(tunings, modes, seeds)
     chosen = {m: min(seeds, key=lambda s: outcomes[(m, s)].result.best_cost) for m in modes}
     for mode in modes:
         write_gains_yaml(
@@ -228,6 +249,29 @@ def run_compare(
         for mode in modes
         for seed in seeds
     ]
+    rows = rows if graph else ()
+    if "lqi" in rows and "smc" in modes:
+        rows = (*rows, "smc (graph)")  # the LQI's drift target, in the same gusts
+    tuned: dict[str, dict[int, dict[str, float]]] = {}
+    for (m, s), outcome in outcomes.items():
+        tuned.setdefault(m, {})[s] = outcome.gains
+    graph_rows = (
+        fly_graph_rows(
+            scenario,
+            out,
+            rows,
+            seeds,
+            tuned,
+            GUST,
+            client,
+            base_domain + len(modes),
+            overrides,
+        )
+        if rows
+        else []
+    )
+    truth_rows = fly_truth_rows(scenario, seeds, client, overrides) if "lqi" in rows else []
+    row_names = tuple(dict.fromkeys(r["controller"] for r in graph_rows + truth_rows))
     summary = {
         "scenario": scenario.name,
         "seeds": list(seeds),
@@ -237,8 +281,11 @@ def run_compare(
             "tolerance": PsoConfig().tolerance,
         },
         "cluster": describe(client),
+        "tunings_from": None if tunings is None else str(tunings),
         "runs": runs,
-        "aggregate": aggregate(runs, modes),
+        "graph_rows": graph_rows,
+        "truth_rows": truth_rows,
+        "aggregate": aggregate(runs + graph_rows + truth_rows, modes + row_names),
         "fo_versus_io": fo_versus_io(runs) if {"io", "fo"} <= set(modes) else None,
         "representative_seed": chosen,
         "start_flights": {m: flights[(m, None)] for m in modes},
@@ -249,6 +296,8 @@ def run_compare(
             "delay_10ms": f"+{FEEDBACK_DELAY_STEPS} ms on every sensor (pose and IMU), on top "
             "of the motion capture's 10 ms",
             "gust": GUST.__dict__,
+            "blackout": "no LiDAR return for 2 s from 0.5 s after the step (graph rows only: "
+            "the core loop of IO, FO and SMC does not read the LiDAR)",
         },
     }
     summary["wall_time_s"] = time.perf_counter() - started
@@ -292,6 +341,64 @@ def tune_all(
     print(f"slung compare: {len(jobs)} tunings, {side_by_side} at a time", flush=True)
     with ThreadPoolExecutor(side_by_side) as pool:
         return dict(zip(jobs, pool.map(one, jobs)))
+
+
+def read_tunings(
+    path: pathlib.Path, modes: tuple[str, ...], seeds: list[int]
+) -> dict[tuple[str, int], TuneOutcome]:
+    """Return an earlier ``compare.json``'s tunings, as ``tune_all`` would have returned them."""
+    runs = {(r["controller"], r["seed"]): r for r in json.loads(path.read_text())["runs"]}
+    missing = [(m, s) for m in modes for s in seeds if (m, s) not in runs]
+    if missing:
+        raise ValueError(f"{path} has no tuning of {missing}")
+    outcomes = {}
+    for m in modes:
+        for s in seeds:
+            r = runs[(m, s)]
+            result = PsoResult(
+                best=np.array(list(r["gains"].values())),
+                best_cost=r["history"][-1],
+                iterations=r["iterations"],
+                reason=r["stop_reason"],
+                history=r["history"],
+                stopped_by=r["stopped_by"],
+                elapsed_s=r["wall_time_s"],
+            )
+            outcomes[(m, s)] = TuneOutcome(
+                m,
+                list(r["gains"]),
+                result,
+                r["initial_cost"],
+                r["gains"],
+                r["wall_time_s"],
+                r["evaluations"],
+            )
+    return outcomes
+
+
+def fly_truth_rows(
+    scenario: Scenario, seeds: list[int], client, overrides: tuple[str, ...]
+) -> list[dict[str, Any]]:
+    """Row ``lqi (truth)``: the LQI fed the payload's true offset, core loop, as the graph's."""
+    jobs = {}
+    for seed in seeds:
+        for condition in TRUTH_CONDITIONS:
+            problem = tuning_problem(
+                truth_scenario(scenario, seed, condition, GUST, overrides), "lqi"
+            )
+            gains = problem.controller.gains.to_flat()
+            jobs[(seed, condition)] = client.submit(
+                flight_metrics, problem, gains, False, pure=False
+            )
+    done = dict(zip(jobs, client.gather(list(jobs.values()))))
+    return [
+        {
+            "controller": "lqi (truth)",
+            "seed": seed,
+            "conditions": {c: headline(done[(seed, c)][0]) for c in TRUTH_CONDITIONS},
+        }
+        for seed in seeds
+    ]
 
 
 def gains_comment(outcome: TuneOutcome, seed: int) -> str:
@@ -456,11 +563,13 @@ def _fmt(v, digits=2, unit=""):
     return "—" if v is None else f"{v:.{digits}f}{unit}"
 
 
-def _spread_cell(stats: dict[str, Any], digits: int) -> str:
-    """``median [min–max]``; a never-settled value shows as ``never``."""
+def _spread_cell(stats: dict[str, Any] | None, digits: int, scale: float = 1.0) -> str:
+    """``median [min–max]``; a never-settled value shows as ``never``, a figure not flown ``—``."""
+    if stats is None:
+        return "—"
 
     def one(v):
-        return "never" if v is None else f"{v:.{digits}f}"
+        return "never" if v is None else f"{v * scale:.{digits}f}"
 
     if stats["n"] == 1:
         return one(stats["median"])
@@ -475,6 +584,7 @@ HEADLINE_LABELS = {
     "overshoot_y_pct": ("overshoot y [%]", 1),
     "max_swing_deg": ("max swing [°]", 1),
     "attitude_sse": ("attitude SSE", 2),
+    "payload_drift_m": ("payload drift [cm]", 1),
 }
 
 
@@ -484,6 +594,7 @@ def compare_markdown(summary: dict[str, Any], modes) -> str:
         _header_section,
         _tuning_section,
         _spread_section,
+        _payload_section,
         _verdict_section,
         _gains_section,
         _table_7_1_section,
@@ -553,12 +664,124 @@ def _spread_section(summary, modes) -> list[str]:
         "| controller | condition | " + " | ".join(v[0] for v in HEADLINE_LABELS.values()) + " |",
         "|---|---|" + "---|" * len(HEADLINE_LABELS),
     ]
-    for mode in modes:
-        for condition in CONDITIONS:
-            stats = summary["aggregate"][mode][condition]
-            cells = [_spread_cell(stats[k], d) for k, (_, d) in HEADLINE_LABELS.items()]
+    for mode, conditions in summary["aggregate"].items():
+        for condition, stats in conditions.items():
+            cells = [
+                _spread_cell(stats.get(k), d, 100.0 if k.endswith("_m") else 1.0)
+                for k, (_, d) in HEADLINE_LABELS.items()
+            ]
             lines.append(f"| {mode.upper()} | {condition} | " + " | ".join(cells) + " |")
+    return lines + [
+        "",
+        "IO, FO, SMC and LQI (TRUTH) fly the core closed loop, LQI and IO+ZVD the ROS graph "
+        "with the EKF (no tuner objective: cost —). The blackout touches only the graph rows: "
+        "the core loop does not read the LiDAR. Payload drift: the payload's largest "
+        f"horizontal distance from its target over the last {HOLD_WINDOW_S:.0f} s.",
+        "",
+    ]
+
+
+def _payload_section(summary, modes) -> list[str]:
+    """Return the LQI's targets against the tuned controllers, the truth and the physical bound."""
+    agg = summary["aggregate"]
+    if "lqi" not in agg or "lqi (truth)" not in agg:
+        return []
+
+    def med(mode, condition, key):
+        stats = agg.get(mode, {}).get(condition, {}).get(key)
+        return None if stats is None else stats["median"]
+
+    lqi = {k: med("lqi", "nominal", k) for k in HEADLINE}
+    tuned = [m for m in modes if m in agg]
+    best = {
+        k: min((med(m, "nominal", k) for m in tuned), key=lambda v: math.inf if v is None else v)
+        for k in ("max_swing_deg", *SETTLING)
+    }
+    label = {k: HEADLINE_LABELS[k][0] for k in HEADLINE}
+    rows = [  # (target, LQI's figure, limit, strictly below)
+        ("nominal max swing ≤ 2.5°", lqi["max_swing_deg"], 2.5, False),
+        *((f"nominal {label[k]} ≤ 4.0", lqi[k], 4.0, False) for k in SETTLING),
+        *(
+            (f"nominal {label[k]} below the best tuned controller's", lqi[k], best[k], True)
+            for k in best
+        ),
+    ]
+    reference = "smc (graph)" if "smc (graph)" in agg else "smc"
+    smc_drift = med(reference, "gust", "payload_drift_m")
+    if smc_drift is not None:
+        gust_drift = med("lqi", "gust", "payload_drift_m")
+        text = f"gust payload drift ≤ ½ {reference.upper()}'s [m]"
+        rows.append((text, gust_drift, smc_drift / 2, False))
+    blackout = med("lqi", "blackout", "max_swing_deg")
+    if lqi["max_swing_deg"] is not None:
+        limit = 2 * lqi["max_swing_deg"]
+        rows.append(("blackout max swing ≤ 2 × nominal", blackout, limit, False))
+    lines = [
+        "## The payload LQI against its targets (medians over the seeds)",
+        "",
+        "| target | LQI | limit | holds |",
+        "|---|---|---|---|",
+    ]
+    for text, value, limit, strict in rows:
+        holds = target_holds(value, limit, strict)
+        cells = ["never" if v is None else f"{v:.2f}" for v in (value, limit)]
+        lines.append(f"| {text} | {cells[0]} | {cells[1]} | {'yes' if holds else 'no'} |")
+    trips = [
+        f["conditions"]["blackout"].get("failsafe_status_msgs")
+        for f in summary["graph_rows"]
+        if f["controller"] == "lqi"
+    ]
+    lines += ["", f"Failsafe statuses through the blackout, per seed: {trips}.", ""]
+    lines += _truth_lines(med)
+    rest = swing_limited_time(math.hypot(1.0, 1.0), 2.5)
+    return lines + [
+        f"Physics' bound: moving the payload 1.41 m with its swing under 2.5° takes at least "
+        f"2√(d / (g tan θ)) = {rest:.2f} s rest to rest.",
+        "",
+    ]
+
+
+def _truth_lines(med) -> list[str]:
+    """Return the LQI on the estimate against the LQI on the truth, per figure."""
+    lines = [
+        "Fed the EKF's estimate (graph) against fed the truth (core loop): relative difference "
+        "of the medians.",
+        "",
+        "| condition | " + " | ".join(HEADLINE_LABELS[k][0] for k in TRUTH_FIGURES) + " |",
+        "|---|" + "---|" * len(TRUTH_FIGURES),
+    ]
+    for condition in ("nominal", "gust"):
+        cells = []
+        for k in TRUTH_FIGURES:
+            a, b = med("lqi", condition, k), med("lqi (truth)", condition, k)
+            known = a is not None and b is not None and b != 0
+            cells.append(f"{(a - b) / b * 100:+.0f} %" if known else "—")
+        lines.append(f"| {condition} | " + " | ".join(cells) + " |")
     return lines + [""]
+
+
+SETTLING = ("settling_x_s", "settling_y_s")
+
+
+def target_holds(value: float | None, limit: float | None, strict: bool) -> bool:
+    """Say whether ``value`` meets ``limit`` (None: never settled; it meets nothing)."""
+    if value is None:
+        return False
+    if limit is None:
+        return True
+    return value < limit if strict else value <= limit
+
+
+TRUTH_FIGURES = ("max_swing_deg", "settling_x_s", "settling_y_s", "payload_drift_m")
+
+
+def swing_limited_time(distance: float, max_swing_deg: float, g: float = 9.81) -> float:
+    """Return the least rest-to-rest time of a move with the swing under ``max_swing_deg`` [s].
+
+    The cable's angle follows the payload's acceleration (tan θ = a / g): bang-bang at
+    a = g tan θ covers ``distance`` in 2√(d / a).
+    """
+    return 2.0 * math.sqrt(distance / (g * math.tan(math.radians(max_swing_deg))))
 
 
 def _verdict_section(summary, modes) -> list[str]:

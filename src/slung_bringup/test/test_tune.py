@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from slung_bringup.cli import main
-from slung_bringup.compare import better_beyond_spread
+from slung_bringup.compare import aggregate, better_beyond_spread, swing_limited_time
+from slung_bringup.compare_graph import condition_settings, row_settings
 from slung_bringup.core.metrics import step_metrics
 from slung_bringup.core.scenario import load_scenario
 from slung_bringup.testing import SHORT_STEP, set_arguments
@@ -173,3 +174,67 @@ def test_compare_over_seeds_lists_every_tuning_and_flies_what_it_reports(tmp_pat
     )
     assert summary["fo_versus_io"]["nominal"]["cost"] == expected
     assert "seeds 4, 5" in (tmp_path / "compare.md").read_text()
+    again = tmp_path / "again"
+    code = main(
+        [
+            "compare",
+            "--controllers",
+            "io",
+            "--seeds",
+            "2",
+            "--seed",
+            "4",
+            "--no-graph",
+            "--tunings",
+            str(tmp_path / "compare.json"),
+            *overrides,
+            "--out",
+            str(again),
+        ]
+    )
+    assert code == 0
+    reflown = json.loads((again / "compare.json").read_text())
+    for old, new in zip(runs[:2], reflown["runs"]):
+        assert (new["controller"], new["seed"]) == (old["controller"], old["seed"])
+        assert new["gains"] == old["gains"] and new["history"] == old["history"]
+        assert new["cost"] == pytest.approx(old["cost"], rel=1e-9)  # the gains fly the same cost
+
+
+def test_compare_reads_no_tuning_it_does_not_have(tmp_path):
+    (tmp_path / "compare.json").write_text(json.dumps({"runs": []}))
+    code = main(
+        ["compare", "--controllers", "io", "--seeds", "1", "--no-graph", "--out", str(tmp_path)]
+        + ["--tunings", str(tmp_path / "compare.json"), *set_arguments(SHORT)]
+    )
+    assert code == 1
+
+
+def test_the_swing_limited_bound_is_bang_bang_at_g_tan_theta():
+    a = 9.81 * np.tan(np.radians(2.5))
+    t = swing_limited_time(np.sqrt(2.0), 2.5)
+    assert 2 * 0.5 * a * (t / 2) ** 2 == pytest.approx(np.sqrt(2.0))  # two halves of the move
+    assert t == pytest.approx(3.63, abs=0.005)  # 1.41 m at 2.5°: 3.6 s
+
+
+def test_graph_conditions_and_rows_are_what_they_say():
+    scenario = load_scenario("thesis_step", ["step_time=3.0"])
+    assert condition_settings("blackout", scenario, None) == ["vlp16.blackout=[3.5,5.5]"]
+    assert condition_settings("nominal", scenario, None) == []
+    with pytest.raises(ValueError, match="unknown condition"):
+        condition_settings("fog", scenario, None)
+    with pytest.raises(ValueError, match="tune io"):
+        row_settings("io+zvd", None)
+    assert "trajectory.shaper=zvd" in row_settings("io+zvd", {"x_kp": 1.0})
+    load_scenario("thesis_step", row_settings("io+zvd", {"x_kp": 1.0}))  # every key is known
+    load_scenario("thesis_step", row_settings("lqi", None))
+
+
+def test_aggregate_leaves_out_figures_a_row_lacks_and_counts_a_failed_flight_worst():
+    runs = [
+        {"controller": "lqi", "conditions": {"nominal": {"max_swing_deg": 2.0}}},
+        {"controller": "lqi", "conditions": {"nominal": {"max_swing_deg": 3.0}}},
+        {"controller": "lqi", "conditions": {"nominal": {"error": "slung run exited with 1"}}},
+    ]
+    stats = aggregate(runs, ("lqi",))["lqi"]["nominal"]
+    assert set(stats) == {"max_swing_deg"}  # no cost: the graph rows have no objective
+    assert stats["max_swing_deg"]["median"] == 3.0 and stats["max_swing_deg"]["max"] is None

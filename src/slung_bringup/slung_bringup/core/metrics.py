@@ -71,3 +71,14 @@ def attitude_sse(errors: np.ndarray, sample_rate: float, control_rate: float = 1
 def enu_z_to_thesis_z(z_enu: np.ndarray) -> np.ndarray:
     """Return z in the thesis's z-down convention: z_thesis = −z_enu (ours is ENU, z up)."""
     return -np.asarray(z_enu, dtype=float)
+
+
+def hold_drift(t: np.ndarray, xy: np.ndarray, target, window_s: float = 10.0) -> float:
+    """Return the largest horizontal distance of ``xy`` from ``target`` over the last window [m].
+
+    The compare's drift figure: after the step the payload should hang still over its target,
+    so what it wanders in the last ``window_s`` seconds (thesis §6.3's drift, for the payload).
+    """
+    t, xy = np.asarray(t, dtype=float), np.asarray(xy, dtype=float)
+    hold = t >= t[-1] - window_s
+    return float(np.max(np.hypot(*(xy[hold] - np.asarray(target, dtype=float)).T)))

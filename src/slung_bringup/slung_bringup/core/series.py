@@ -123,7 +123,8 @@ class RunSeries:
         return values[index]
 
 
-def _stamp(header) -> float:
+def stamp_seconds(header) -> float:
+    """Return a message header's stamp in seconds."""
     return header.stamp.sec + header.stamp.nanosec * 1e-9
 
 
@@ -134,7 +135,7 @@ def _vector(v) -> tuple[float, float, float]:
 def _state_row(m) -> tuple[float, ...]:
     o = m.drone_orientation
     return (
-        _stamp(m.header),
+        stamp_seconds(m.header),
         *_vector(m.drone_position),
         *_vector(m.payload_position),
         o.w,
@@ -173,11 +174,11 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
         if item.topic == PARAMETERS_TOPIC:
             configuration = yaml.safe_load(m.data) or {}
         elif item.msgtype == "geometry_msgs/msg/WrenchStamped":
-            torques.append((_stamp(m.header), *_vector(m.wrench.torque)))
+            torques.append((stamp_seconds(m.header), *_vector(m.wrench.torque)))
         elif item.msgtype == "slung_msgs/msg/SlungEstimate":
             estimates.append(
                 (
-                    _stamp(m.header),
+                    stamp_seconds(m.header),
                     np.array(m.state),
                     np.array(m.covariance).reshape(10, 10),
                     np.array(_vector(m.payload_relative)),
@@ -187,12 +188,17 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
             )
         elif item.msgtype == "slung_msgs/msg/PayloadDetection":
             detections.append(
-                (_stamp(m.header), item.log_time_ns * 1e-9, float(m.valid), *_vector(m.centroid))
+                (
+                    stamp_seconds(m.header),
+                    item.log_time_ns * 1e-9,
+                    float(m.valid),
+                    *_vector(m.centroid),
+                )
             )
         elif item.msgtype == "slung_msgs/msg/SlungState":
             rows.append(_state_row(m))
         elif item.topic.endswith("slung/setpoint"):
-            setpoints[_stamp(m.header)] = np.array(_vector(m.pose.position))
+            setpoints[stamp_seconds(m.header)] = np.array(_vector(m.pose.position))
         elif item.msgtype == "diagnostic_msgs/msg/DiagnosticArray":
             for status in m.status:
                 diagnostics[status.name.rsplit("/", 1)[-1]] = {

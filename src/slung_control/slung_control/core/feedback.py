@@ -110,6 +110,7 @@ class PayloadFeedback:
         # exact zero-order-hold discretization of [r, ṙ] over one control period
         block = expm(np.block([[A, B[:, None]], [np.zeros((1, 3))]]) * dt)
         self.phi, self.gamma = block[:2, :2], block[:2, 2]
+        self._step_coefficients = (*self.phi.ravel().tolist(), *self.gamma.tolist())
         self._estimates: deque = deque(maxlen=400)
         self._accelerations: deque = deque(maxlen=2000)  # (stamp, a_x, a_y) per control step
         self._used: PayloadEstimate | None = None
@@ -183,8 +184,7 @@ class PayloadFeedback:
             if entry[0] <= self._time_ns:
                 break
         window.reverse()
-        (p00, p01), (p10, p11) = self.phi.tolist()
-        g0, g1 = self.gamma.tolist()
+        p00, p01, p10, p11, g0, g1 = self._step_coefficients
         (rx, ry), (vx, vy) = self._state.tolist()
         j, time_ns = 0, self._time_ns
         while time_ns + step_ns <= stamp_ns:

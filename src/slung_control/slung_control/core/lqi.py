@@ -110,6 +110,7 @@ class LqiController:
         self.weight = 0.0  # α: the payload feedback's share
         self.integral = np.zeros(3)
         self._started = False
+        self._planned_to: tuple[float, float] | None = None
         self._fresh = False
         self.counters = {"estimate": 0, "stale": 0, "rejected": 0, "handovers": 0}
 
@@ -139,8 +140,11 @@ class LqiController:
         if not self._started:  # the payload hangs below the drone: plan from there
             self.reference.base = self.drone.position[:2].copy()
             self._started = True
-        if np.hypot(*(np.asarray(setpoint[:2]) - self.reference.target)) > 1e-9:
-            self.reference.add(t, setpoint[:2], self.max_acceleration, c.ramp_time)
+        planned = (float(setpoint[0]), float(setpoint[1]))
+        if planned != self._planned_to:  # a new setpoint: plan the payload's move to it
+            self._planned_to = planned
+            if np.hypot(*(np.asarray(setpoint[:2]) - self.reference.target)) > 1e-9:
+                self.reference.add(t, setpoint[:2], self.max_acceleration, c.ramp_time)
         references = self.reference.at(t)
         status, relative, age = self.feedback.at(stamp_ns)
         self._count(status, relative)
@@ -158,7 +162,7 @@ class LqiController:
 
     def _count(self, status: str, relative: np.ndarray) -> None:
         """Move α toward 1 (fresh) or 0 at the hand-over rate; count the steps and switches."""
-        fresh = status == FRESH and bool(np.all(np.isfinite(relative)))
+        fresh = status == FRESH and all(math.isfinite(v) for v in relative.flat)
         if fresh != self._fresh and (self.counters["estimate"] or not fresh):
             self.counters["handovers"] += 1
         self._fresh = fresh
@@ -227,11 +231,18 @@ class LqiController:
             tuple(p[0] for p in parts),
             tuple(p[1] for p in parts),
             tuple(p[2] for p in parts),
-            torque != raw or forces[0] in (-c.force_limit_xy, c.force_limit_xy),
+            torque != raw or self._forces_at_limit(forces),
             False,
             payload_weight=self.weight,
             estimate_age=age,
         )
+
+    def _forces_at_limit(self, forces) -> bool:
+        """Say whether a horizontal force or the thrust sits at its limit."""
+        c = self.config
+        horizontal = any(abs(f) >= c.force_limit_xy for f in forces[:2])
+        thrust = c.hover_thrust + forces[2]
+        return horizontal or thrust <= 0.0 or thrust >= c.thrust_max
 
     def failsafe(self, quaternion, body_rates) -> ControllerOutput:
         """Level attitude and hover thrust (the integrals are kept)."""

@@ -99,24 +99,29 @@ class ReferenceState:
     force: float = 0.0
 
 
+#: The fields of a ``ReferenceState``, in order: the columns of a move's table.
+FIELDS = ("payload", "drone", "velocity", "swing", "swing_rate", "tilt", "tilt_rate", "force")
+
+
 class FlatReference:
     """The moves' payload paths → every state of the linear model (flat outputs), per axis.
 
     From the payload's path x_p(t): r = −(L/g)(a_p + (b/m) ṙ) (payload equation), x_d = x_p − r,
     θ = (M v̇_d − m g r/L − b ṙ)/T (drone equation), F = (I θ̈ + k_p θ + k_d θ̇)/(l/2).
-    Derivatives are taken on the dt grid of the moves.
+    Derivatives are taken on the dt grid of the moves. Each move is kept as one table, (steps,
+    axis, ``FIELDS``) along its direction, so a control step reads one row per running move.
     """
 
     def __init__(self, models: tuple[AxisModel, AxisModel], dt: float) -> None:
         self.models = models  # x, y
         self.dt = dt
         self.base = np.zeros(2)  # where the payload rests once the moves have finished
-        self._moves: list[tuple[float, np.ndarray, tuple[dict, dict]]] = []
+        self._moves: list[tuple[float, np.ndarray]] = []  # start, table
 
     @property
     def target(self) -> np.ndarray:
         """Return where the payload comes to rest once every move added has finished."""
-        ends = (d * p[0]["payload"][-1] for _, d, p in self._moves)
+        ends = (table[-1, :, 0] for _, table in self._moves)
         return self.base + sum(ends, np.zeros(2))
 
     def add(self, start: float, target, max_acceleration: float, ramp: float) -> None:
@@ -129,10 +134,14 @@ class FlatReference:
         if distance < 1e-9:
             return
         move = SwingLimitedMove(distance, max_acceleration, ramp, self.dt)
-        profiles = (self._profiles(self.models[0], move), self._profiles(self.models[1], move))
-        self._moves.append((start, delta / distance, profiles))
+        direction = delta / distance
+        table = np.stack(
+            [d * self._profiles(model, move) for d, model in zip(direction, self.models)], axis=1
+        )
+        self._moves.append((start, table))
 
-    def _profiles(self, c: AxisModel, move: SwingLimitedMove) -> dict[str, np.ndarray]:
+    def _profiles(self, c: AxisModel, move: SwingLimitedMove) -> np.ndarray:
+        """Return the (steps, ``FIELDS``) profiles of a unit move along one axis."""
         dt = self.dt
         M, m, L, b, g = c.drone_mass, c.payload_mass, c.cable_length, c.damping, c.gravity
         a = move.acceleration
@@ -146,32 +155,22 @@ class FlatReference:
         tilt_rate = np.gradient(tilt, dt)
         tilt_acc = np.gradient(tilt_rate, dt)
         force = (c.inertia * tilt_acc + c.att_kp * tilt + c.att_kd * tilt_rate) / c.arm
-        return {
-            "payload": move.position,
-            "drone": drone,
-            "velocity": velocity,
-            "swing": swing,
-            "swing_rate": swing_rate,
-            "tilt": tilt,
-            "tilt_rate": tilt_rate,
-            "force": force,
-        }
+        columns = (move.position, drone, velocity, swing, swing_rate, tilt, tilt_rate, force)
+        return np.stack(columns, axis=1)
 
     def at(self, t: float) -> tuple[ReferenceState, ReferenceState]:
         """Return the x and y reference at ``t`` [s]; finished moves are folded into ``base``."""
         keep = []
-        for start, direction, profiles in self._moves:
-            if int(round((t - start) / self.dt)) >= len(profiles[0]["payload"]):
-                self.base = self.base + direction * profiles[0]["payload"][-1]
+        for start, table in self._moves:
+            if int(round((t - start) / self.dt)) >= len(table):
+                self.base = self.base + table[-1, :, 0]
             else:
-                keep.append((start, direction, profiles))
+                keep.append((start, table))
         self._moves = keep
-        axes = tuple(ReferenceState(b, b) for b in self.base)
-        for start, direction, profiles in self._moves:
+        state = np.zeros((2, len(FIELDS)))
+        state[:, 0] = state[:, 1] = self.base
+        for start, table in self._moves:
             k = int(round((t - start) / self.dt))
-            if k < 0:
-                continue
-            for axis, d, profile in zip(axes, direction, profiles):
-                for name, values in profile.items():
-                    setattr(axis, name, getattr(axis, name) + d * values[k])
-        return axes
+            if k >= 0:
+                state += table[k]
+        return tuple(ReferenceState(*row) for row in state.tolist())

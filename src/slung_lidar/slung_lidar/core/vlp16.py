@@ -111,6 +111,16 @@ class ScanPattern:
     direction: np.ndarray  # (C, 16, 3) unit vectors in lidar_link
     azimuth_step_deg: float
 
+    def columns(self, start: int, stop: int) -> ScanPattern:
+        """Return the pattern of columns ``start``..``stop`` − 1 (times still from scan start)."""
+        return ScanPattern(
+            self.column_time[start:stop],
+            self.time[start:stop],
+            self.ring,
+            self.direction[start:stop],
+            self.azimuth_step_deg,
+        )
+
 
 def scan_pattern(rpm: float) -> ScanPattern:
     """Return the VLP-16's firing pattern for one revolution at ``rpm``."""
@@ -162,6 +172,14 @@ class Scan:
     time: np.ndarray  # (M,) float32, s from scan start
     hit: np.ndarray  # (M,) what was hit (HIT_*), for tests and diagnostics; not published
 
+    @classmethod
+    def join(cls, parts: list[Scan]) -> Scan:
+        """Return the returns of ``parts`` (consecutive column ranges of one revolution) as one."""
+        return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in SCAN_FIELDS))
+
+
+SCAN_FIELDS = ("points", "intensity", "ring", "time", "hit")
+
 
 def blackout_windows(flat: list[float]) -> list[tuple[float, float]]:
     """Return the (start, end) sim-time windows [s] of a flat [start end ...] list (a parameter).
@@ -197,8 +215,14 @@ def cast(
     sensor: Vlp16Config,
     scene: SceneConfig,
     rng: np.random.Generator,
+    noise: np.ndarray | None = None,
 ) -> Scan:
-    """Ray-cast one revolution against box, cable and ground; one batched computation."""
+    """Ray-cast one revolution against box, cable and ground; one batched computation.
+
+    ``noise``: the (C, 16) range noise [m] to add (default: drawn from ``rng``). A revolution
+    cast in column ranges, each with its slice of one draw for the whole revolution, returns
+    exactly what one cast of it returns (``Scan.join``; the columns do not interact).
+    """
     rot_wl = trajectory.drone_rotation @ R_BASE_LIDAR  # (C, 3, 3)
     origin = trajectory.drone_position + trajectory.drone_rotation @ np.asarray(
         sensor.mount_offset
@@ -241,7 +265,9 @@ def cast(
                     _where(toward_cable, _cable_hits(o, d, trajectory, scene, toward_cable)),
                     HIT_CABLE,
                 )
-    distance = best + rng.normal(0.0, sensor.range_noise, best.shape)
+    if noise is None:
+        noise = rng.normal(0.0, sensor.range_noise, best.shape)
+    distance = best + noise
     valid = np.isfinite(best) & (distance >= sensor.min_range) & (distance <= sensor.max_range)
     points = distance[valid][:, None] * pattern.direction[valid]
     hits = kind[valid]

@@ -1,7 +1,7 @@
 """``slung_lidar vlp16``: simulated Velodyne VLP-16 under the drone (thesis §4.1.1).
 
-Subscribes ``slung/state`` (truth) and, once the states cover a whole revolution, ray-casts it
-(``core.vlp16.cast``: each firing column at its own time, poses interpolated) and publishes
+Subscribes ``slung/state`` (truth), ray-casts each revolution as the states cover its firing
+columns (``core.revolution``: each column at its own time, poses interpolated) and publishes
 ``slung/lidar/points`` (PointCloud2 in the velodyne driver layout, frame ``lidar_link``, stamped
 with the scan's start; ``time`` per point from that start; none fired inside a ``blackout``
 window). Latches its mount, ``base_link → lidar_link``, on ``/tf_static`` (on the vehicle a
@@ -10,8 +10,6 @@ Scans follow sim time only, so a lockstep run gives the same clouds on any machi
 """
 
 from __future__ import annotations
-
-from collections import deque
 
 import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
@@ -30,13 +28,8 @@ from slung_ros.tf import publish_static
 
 from ..core import cloud
 from ..core.config import VLP16_PARAMETERS, build_sensor
-from ..core.vlp16 import (
-    blackout_windows,
-    cast,
-    interpolate_trajectory,
-    scan_pattern,
-    without_blackout,
-)
+from ..core.revolution import RevolutionCaster
+from ..core.vlp16 import Scan, blackout_windows, scan_pattern, without_blackout
 
 
 class Vlp16Node(GuardedNode):
@@ -53,10 +46,13 @@ class Vlp16Node(GuardedNode):
         except ValueError as exc:
             raise ParameterRangeError(str(exc)) from exc
         self.pattern = scan_pattern(self.sensor.rpm)
-        self.rng = np.random.default_rng(p["seed"])
-        self._period_ns = int(round(self.sensor.period * 1e9))
-        self._next_start_ns: int | None = None
-        self._states: deque = deque(maxlen=1000)
+        self.caster = RevolutionCaster(
+            self.pattern,
+            self.sensor,
+            self.scene,
+            np.random.default_rng(p["seed"]),
+            int(round(self.sensor.period * 1e9)),
+        )
         self.counters = {"scans": 0, "points": 0, "rejected_states": 0}
         self._fields = [
             PointField(name=n, offset=o, datatype=d, count=1) for n, o, d in cloud.FIELDS
@@ -95,23 +91,11 @@ class Vlp16Node(GuardedNode):
         if not np.all(np.isfinite(row[1:])):
             self.counters["rejected_states"] += 1
             return
-        if self._states and row[0] <= self._states[-1][0]:
-            return
-        self._states.append(row)
-        if self._next_start_ns is None:
-            self._next_start_ns = row[0]
-        while self._states[-1][0] >= self._next_start_ns + self._period_ns:
-            self._scan(self._next_start_ns)
-            self._next_start_ns += self._period_ns
+        for start_ns, scan in self.caster.add(row):
+            self._publish(start_ns, without_blackout(scan, start_ns * 1e-9, self.blackout))
 
-    def _scan(self, start_ns: int) -> None:
-        states = np.array(self._states)
-        t = (states[:, 0] - start_ns) * 1e-9
-        traj = interpolate_trajectory(
-            t, states[:, 1:4], states[:, 4:8], states[:, 8:11], self.pattern.column_time
-        )
-        scan = cast(self.pattern, traj, self.sensor, self.scene, self.rng)
-        scan = without_blackout(scan, start_ns * 1e-9, self.blackout)
+    def _publish(self, start_ns: int, scan: Scan) -> None:
+        """Send one revolution as a PointCloud2 stamped with its start."""
         data = cloud.pack(scan.points, scan.intensity, scan.ring, scan.time)
         msg = PointCloud2(
             height=1,
