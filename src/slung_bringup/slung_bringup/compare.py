@@ -631,7 +631,12 @@ def _header_section(summary, modes) -> list[str]:
         f"the safety cap of {summary['iterations_cap']} iterations. Wall time of this run "
         f"{summary['wall_time_s'] / 60:.1f} min on {c['workers']} Dask worker(s), "
         f"{c['threads']} thread(s) ({c['machine']}); a tuning's own wall time below includes the "
-        "earlier runs its checkpoint was resumed from.",
+        "earlier runs its checkpoint was resumed from."
+        + (
+            f" This run tuned nothing: it flew the tunings of `{summary['tunings_from']}`."
+            if summary.get("tunings_from")
+            else ""
+        ),
         "",
     ]
 
