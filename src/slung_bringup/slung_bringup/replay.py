@@ -201,9 +201,9 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
     stamp = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
     if msgtype == "sensor_msgs/msg/Imu":
         q, f = m.orientation, m.linear_acceleration
-        front.on_imu(stamp, (q.w, q.x, q.y, q.z), (f.x, f.y, f.z))
+        return front.on_imu(stamp, (q.w, q.x, q.y, q.z), (f.x, f.y, f.z))
     elif msgtype == "slung_msgs/msg/MotorCommand":
-        front.on_motor(stamp, m.throttle)
+        return front.on_motor(stamp, m.throttle)
     elif msgtype == "geometry_msgs/msg/PoseStamped":
         p = m.pose.position
         return front.on_pose(stamp, (p.x, p.y, p.z))

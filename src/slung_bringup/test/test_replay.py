@@ -123,10 +123,8 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
             )
         )
         assert ros.spin_until(lambda: player.done.done(), 60.0)
-        seen = -1
-        while seen != len(live):  # until the node has worked off what it received
-            seen = len(live)
-            ros.spin_for(1.0)
+        # the node works off its backlog (on a loaded machine, seconds after the player ends)
+        ros.spin_until(lambda: len(live) > 150, 60.0)
     finally:
         ros.close()
     assert len(live) > 150  # the last lag (1 s) of a 3 s bag stays queued in the node

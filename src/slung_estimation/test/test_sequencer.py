@@ -40,9 +40,9 @@ def _run(detection_delay_ms: int, detection_timeout: float) -> tuple[list, dict]
     out = []
     for _, _, kind, args in _stream(detection_delay_ms):
         if kind == "imu":
-            front.on_imu(*args)
+            out += front.on_imu(*args)
         elif kind == "motor":
-            front.on_motor(*args)
+            out += front.on_motor(*args)
         elif kind == "pose":
             out += front.on_pose(*args)
         else:
@@ -83,10 +83,10 @@ def test_a_dead_lidar_stalls_the_estimates_no_longer_than_the_timeout():
     stamps = []
     for k in range(2000):
         t = k * MS
-        front.on_imu(t, (1.0, 0.0, 0.0, 0.0))
-        front.on_motor(t, hover)
+        came = front.on_imu(t, (1.0, 0.0, 0.0, 0.0)) + front.on_motor(t, hover)
         if k % 10 == 0:
-            stamps += [(t, e.stamp_ns) for e in front.on_pose(t, (0.0, 0.0, 1.3))]
+            came += front.on_pose(t, (0.0, 0.0, 1.3))
+        stamps += [(t, e.stamp_ns) for e in came]
     assert stamps, "estimates came once the inputs ran past the timeout"
     first_arrival = stamps[0][0]
     assert 0.5e9 < first_arrival <= 0.5e9 + 20 * MS  # held for the timeout, then released

@@ -359,6 +359,10 @@ class SlungEstimator:
         return horizon
 
     # Processing --------------------------------------------------------------------------
+    def has_due(self) -> bool:
+        """Say whether a queued measurement lies within the horizon: ``process`` would apply it."""
+        return bool(self._queue) and self._queue[0][0] <= self.horizon_ns
+
     def process(self, flush: bool = False) -> list[Estimate]:
         """Apply every queued measurement older than newest − lag (all of them if ``flush``).
 
@@ -743,8 +747,10 @@ class EstimatorFrontEnd:
         i = bisect.bisect_right(self._imu_times, stamp_ns) - 1
         return self._imu_quats[max(i, 0)]
 
-    def on_imu(self, stamp_ns: int, quaternion, specific_force=None) -> None:
+    def on_imu(self, stamp_ns: int, quaternion, specific_force=None) -> list[Estimate]:
         """Keep a unit attitude (w, x, y, z); others are counted and dropped.
+
+        Returns what got processed: measurements that waited for this input (``_unblocked``).
 
         The oldest attitudes are forgotten in blocks once twice ``attitude_memory`` are held.
         With ``accel_noise`` set, the accelerometer's ``specific_force`` (base_link) is also a
@@ -754,7 +760,7 @@ class EstimatorFrontEnd:
         norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
         if not (math.isfinite(norm2) and abs(norm2 - 1.0) < 1e-3):
             self.counters["rejected_imu"] += 1
-            return
+            return []
         if specific_force is not None and self.config.accel_noise:
             self._take_acceleration(stamp_ns, q, _floats(specific_force))
         index = bisect.bisect_right(self._imu_times, stamp_ns)
@@ -763,6 +769,7 @@ class EstimatorFrontEnd:
         if len(self._imu_times) > 2 * self._memory:
             del self._imu_times[: self._memory], self._imu_quats[: self._memory]
         self._release_motor()
+        return self._unblocked()
 
     def _take_acceleration(self, stamp_ns: int, q: list[float], force: list[float]) -> None:
         """Queue the drone's acceleration in map of one IMU sample the filter takes.
@@ -776,14 +783,27 @@ class EstimatorFrontEnd:
             acceleration = acceleration_in_map(q, force, self.config.params.gravity)
             self.estimator.add_acceleration(stamp_ns, acceleration)
 
-    def on_motor(self, stamp_ns: int, throttle) -> None:
+    def on_motor(self, stamp_ns: int, throttle) -> list[Estimate]:
         """Take a motor command: one input of the filter, once the attitude at its stamp is known.
 
         Waiting for the IMU sample of the same stamp makes the input independent of the order in
-        which the two topics happen to arrive (live, played back or replayed).
+        which the two topics happen to arrive (live, played back or replayed). Returns what got
+        processed (``_unblocked``).
         """
         self._pending_motor.append((stamp_ns, _floats(throttle)))
         self._release_motor()
+        return self._unblocked()
+
+    def _unblocked(self) -> list[Estimate]:
+        """Process the measurements the inputs just taken bring within the horizon.
+
+        The horizon follows the newest input, so a pose or detection that outran the inputs
+        waits for them; when they come after it, and after the last measurement (the end of a
+        stream, a loaded machine), nothing else would apply it.
+        """
+        if self.estimator is None or not self.estimator.has_due():
+            return []
+        return self._processed(self.estimator.process())
 
     def _release_motor(self) -> None:
         if not self._imu_times:
