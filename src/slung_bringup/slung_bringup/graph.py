@@ -578,14 +578,19 @@ def _stop_children(
     """SIGINT in waves along ``STOP_ORDER``, each waited for (the recorder last).
 
     One that hangs for ``patience_s`` is killed; a process of a name not in the order stops
-    with the second wave. ``at_once`` (a failed run): all of them get SIGINT first, since
-    nothing is left to pass on in order and each wave would wait on the dead.
+    with the second wave. ``at_once`` (a failed run): all of them get SIGINT together and share
+    one ``patience_s``, after which those still running are killed: nothing is left to pass on
+    in order, and a node waiting on the dead one would hold up each wave in turn.
     """
     known = {name for wave in STOP_ORDER for name in wave}
     if at_once:
-        for _, proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
+        running = [proc for _, proc in procs if proc.poll() is None]
+        for proc in running:
+            proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + patience_s
+        for proc in running:
+            _wait_or_kill(proc, max(0.0, deadline - time.monotonic()))
+        return
     for i, wave in enumerate(STOP_ORDER):
         procs_now = [p for n, p in procs if n in wave or (i == 1 and n not in known)]
         for proc in procs_now:
