@@ -19,7 +19,7 @@ from slung_model.frames import R_BASE_LIDAR
 from slung_model.rotations import rotation_matrices
 
 from .bagio import typestore
-from .series import RunSeries
+from .series import RunSeries, stamp_seconds
 
 FRAME_PERIOD_S = 0.2
 MAX_POINTS = 1500  # returns drawn per scan (an even subsample)
@@ -58,7 +58,7 @@ def scans_in_map(bag: pathlib.Path, series: RunSeries) -> list[tuple[float, np.n
             continue
         if len(points) > MAX_POINTS:
             points = points[np.sort(rng.choice(len(points), MAX_POINTS, replace=False))]
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp = stamp_seconds(msg.header)
         times = stamp + (points["time"] if "time" in points.dtype.names else 0.0)
         index = np.clip(np.searchsorted(series.t, times), 0, len(series.t) - 1)
         xyz = np.stack([points["x"], points["y"], points["z"]], axis=1).astype(float)

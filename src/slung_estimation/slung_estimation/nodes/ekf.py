@@ -84,13 +84,13 @@ class EkfNode(GuardedNode):
         self.quiet.tick()
         fields = self._read(self._imu_layout, data, "IMU sample")
         if fields is not None:
-            self._publish(self.front.on_imu(fields[0], fields[1:5], fields[8:11]))
+            self._publish_if_processed(self.front.on_imu(fields[0], fields[1:5], fields[8:11]))
 
     def _on_motor(self, data: bytes) -> None:
         self.quiet.tick()
         fields = self._read(self._motor_layout, data, "motor command")
         if fields is not None:
-            self._publish(self.front.on_motor(fields[0], fields[1]))
+            self._publish_if_processed(self.front.on_motor(fields[0], fields[1]))
 
     def _read(self, layout: FixedLayout, data: bytes, what: str) -> list | None:
         """Return a message's fields, or count and log bytes that are no such message."""
@@ -119,6 +119,11 @@ class EkfNode(GuardedNode):
                 from_time_msg(msg.scan_start),
             )
         )
+
+    def _publish_if_processed(self, estimates) -> None:
+        """``_publish`` after an input (2 kHz): only if it let the filter process something."""
+        if estimates or self.front.progress_ns != self._progress_ns:
+            self._publish(estimates)
 
     def _publish(self, estimates) -> None:
         est = self.front.counter_source
