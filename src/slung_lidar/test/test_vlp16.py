@@ -16,6 +16,7 @@ from slung_lidar.core.vlp16 import (
     cast,
 )
 from slung_lidar.testing import PATTERN, as_cloud, hanging, static_trajectory
+from slung_model.terrain import Terrain
 
 
 def test_rings_elevations_firing_order_and_azimuth_step():
@@ -180,3 +181,28 @@ def test_the_rings_are_spaced_as_the_estimators_quantization_model_assumes():
 
     spacing = np.diff(sorted(vlp16.ELEVATIONS_DEG))
     np.testing.assert_allclose(spacing, RING_SPACING_DEG)
+
+
+def test_ground_returns_lie_on_uneven_terrain_at_the_first_crossing(rng):
+    terrain = Terrain(slope=(0.1, 0.0), mounds=((0.5, 1.0, 0.3, 0.8),))
+    drone, payload = hanging(drone_z=2.0)
+    scan = cast(
+        PATTERN,
+        static_trajectory(drone, payload),
+        Vlp16Config(range_noise=0.0),
+        SceneConfig(ground_z=terrain.height, terrain=terrain),
+        rng,
+    )
+    ground = scan.points[scan.hit == HIT_GROUND].astype(float) @ vlp16.R_BASE_LIDAR.T + drone
+    assert len(ground) > 5000
+    on = ground[:, 2] - terrain.height_at(ground[:, 0], ground[:, 1])
+    assert np.abs(on).max() < 1e-4  # float32 points: 0.1 mm
+    # no return lies behind ground nearer along its beam (dense samples of every 50th beam)
+    rays = ground[::50] - drone
+    samples = np.linspace(0.0, 0.999, 2000)[:, None, None] * rays[None]
+    points = drone + samples
+    assert np.all(points[..., 2] - terrain.height_at(points[..., 0], points[..., 1]) > -1e-4)
+    # the mound rises into the scan: returns on it are higher than the slope alone
+    on_mound = np.hypot(ground[:, 0] - 0.5, ground[:, 1] - 1.0) < 0.3
+    assert on_mound.sum() > 20
+    assert np.all(ground[on_mound, 2] > 0.1 * ground[on_mound, 0] + 0.2)

@@ -23,6 +23,19 @@ import numpy as np
 from .parameters import ParameterRangeError
 
 MOUND_FIELDS = 4  # x, y, height, radius
+MARCH_STEPS = 1000  # most a ray marches (one 0.2° above grazing, 0.2 m up, takes about 250)
+HIT_TOLERANCE = 1e-5  # m: the march ends this near the ground
+NEWTON_GAP = 0.1  # m: nearer the ground than this, Newton's steps finish the march
+NEWTON_REACH = 4.0  # a Newton step is at most this many safe steps
+#: The physical parameters (``parameters.PHYSICAL_PARAMETERS``) that make the ground.
+TERRAIN_PARAMETERS = (
+    "ground_height",
+    "ground_slope",
+    "ground_mounds",
+    "ground_grid",
+    "ground_grid_origin",
+    "ground_grid_resolution",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,6 +136,83 @@ class Terrain:
             dx, dy = self.grid.gradient(x, y)
             gx, gy = gx + dx, gy + dy
         return gx, gy
+
+    def max_gradient(self) -> float:
+        """Return a bound on |∇h| over the whole plane (the ray march's safe step)."""
+        bound = float(np.hypot(*self.slope))
+        bound += sum(abs(a) / sigma * np.exp(-0.5) for _, _, a, sigma in self.mounds)
+        if self.grid is not None:
+            h, res = self.grid.heights, self.grid.resolution
+            bound += float(
+                np.hypot(np.abs(np.diff(h, axis=0)).max(), np.abs(np.diff(h, axis=1)).max()) / res
+            )
+        return bound
+
+    def _bump_bounds(self) -> tuple[float, float]:
+        """Return the lowest and highest that mounds and grid add to the plane [m]."""
+        low = sum(min(a, 0.0) for _, _, a, _ in self.mounds)
+        high = sum(max(a, 0.0) for _, _, a, _ in self.mounds)
+        if self.grid is not None:
+            low, high = low + self.grid.heights.min(), high + self.grid.heights.max()
+        return low, high
+
+    def first_hit(self, origins, directions, max_range: float) -> np.ndarray:
+        """Return the distance along each ray to the ground (inf: none within ``max_range``).
+
+        ``origins`` and ``directions`` (unit) broadcast to (..., 3). Flat ground: the plane's
+        closed form. Otherwise the ray is marched along f(t) = o_z + t d_z − h(o + t d) with the
+        step f / (−d_z + G |d_xy|), G ≥ |∇h| (``max_gradient``): f cannot fall faster than that,
+        so no step passes the first crossing (a ray grazing a mound meets the mound, not the
+        ground behind it). Within ``NEWTON_GAP`` of the ground Newton's steps on f finish it, to
+        ``HIT_TOLERANCE``.
+        """
+        o, d = np.broadcast_arrays(np.asarray(origins, float), np.asarray(directions, float))
+        shape = o.shape[:-1]
+        o, d = o.reshape(-1, 3), d.reshape(-1, 3)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if self.flat:
+                t = np.where(d[:, 2] < 0.0, (self.height - o[:, 2]) / d[:, 2], np.inf)
+                return np.where(t > 0.0, t, np.inf).reshape(shape)
+        rate = np.maximum(-d[:, 2] + self.max_gradient() * np.hypot(d[:, 0], d[:, 1]), 1e-9)
+        # h lies between the plane plus the bumps' lowest and highest: the crossing lies where
+        # the ray crosses that band, in [first, last]; a ray that never enters it hits nothing
+        low, high = self._bump_bounds()
+        plane_gap = o[:, 2] - self.height - self.slope[0] * o[:, 0] - self.slope[1] * o[:, 1]
+        closing = -(d[:, 2] - self.slope[0] * d[:, 0] - self.slope[1] * d[:, 1])
+        above_band = np.maximum(plane_gap - high, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            first = np.where(
+                closing > 0.0, above_band / closing, np.where(above_band > 0, np.inf, 0.0)
+            )
+            last = np.where(closing > 0.0, (plane_gap - low) / closing, np.inf)
+        t = np.where(np.isfinite(first), first, 0.0)
+        p = o + t[:, None] * d
+        gap = p[:, 2] - self.height_at(p[:, 0], p[:, 1])
+        hit = np.where(np.abs(gap) < HIT_TOLERANCE, t, np.inf)
+        limit = np.minimum(last, max_range)
+        # a ray that starts under the ground sees nothing
+        active = np.flatnonzero((gap >= HIT_TOLERANCE) & (first <= limit))
+        for _ in range(MARCH_STEPS):
+            if not active.size:
+                break
+            step = gap[active] / rate[active]
+            near = gap[active] < NEWTON_GAP  # close: Newton's steps, from either side
+            if near.any():
+                k = active[near]
+                gx, gy = self.gradient_at(*(o[k, :2] + t[k, None] * d[k, :2]).T)
+                slope = d[k, 2] - gx * d[k, 0] - gy * d[k, 1]  # df/dt
+                reach = NEWTON_REACH * np.abs(step[near])
+                newton = np.clip(-gap[k] / slope, -reach, reach)
+                step[near] = np.where(slope < 0.0, newton, step[near])
+            t[active] += step
+            p = o[active] + t[active, None] * d[active]
+            gap[active] = p[:, 2] - self.height_at(p[:, 0], p[:, 1])
+            done = np.abs(gap[active]) < HIT_TOLERANCE
+            hit[active[done]] = t[active[done]]
+            gone = (t[active] > limit[active]) & (gap[active] > 0.0)  # past it, above ground
+            active = active[~done & ~gone]
+        hit[hit > max_range] = np.inf
+        return hit.reshape(shape)
 
     def normal_at(self, x, y) -> np.ndarray:
         """Return the upward unit normal (−∂h/∂x, −∂h/∂y, 1)/‖·‖, shape (..., 3)."""

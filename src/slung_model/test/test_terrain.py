@@ -107,3 +107,54 @@ def test_a_bad_terrain_is_refused_with_the_parameter_named(overrides, message):
 def test_a_grid_smaller_than_two_by_two_is_refused():
     with pytest.raises(ParameterRangeError, match="2 × 2"):
         HeightGrid(np.zeros((1, 5)), (0.0, 0.0), 1.0)
+
+
+def fan(n: int, seed: int = 0) -> np.ndarray:
+    """Return ``n`` unit rays within ±15° of a vertical plane, all around it (a VLP-16 fan)."""
+    rng = np.random.default_rng(seed)
+    elevation, azimuth = np.radians(rng.uniform(-15, 15, n)), rng.uniform(0, 2 * np.pi, n)
+    return np.stack(
+        [
+            np.sin(elevation),
+            np.cos(elevation) * np.sin(azimuth),
+            np.cos(elevation) * np.cos(azimuth),
+        ],
+        axis=1,
+    )
+
+
+def test_a_ray_meets_a_sloped_plane_where_the_closed_form_puts_it():
+    slope = Terrain(height=0.2, slope=(0.1, -0.05))
+    rays, origin = fan(5000), np.array([1.0, 2.0, 1.5])
+    # o + t d on z = h0 + s·(x, y): t = (h0 + s·o_xy − o_z) / (d_z − s·d_xy)
+    s = np.array(slope.slope)
+    closing = rays[:, 2] - rays[:, :2] @ s
+    t = (slope.height + origin[:2] @ s - origin[2]) / closing
+    exact = np.where(t > 0.0, t, np.inf)
+    exact[exact > 100.0] = np.inf
+    hit = slope.first_hit(origin, rays, 100.0)
+    assert np.array_equal(np.isfinite(hit), np.isfinite(exact))
+    assert hit[np.isfinite(hit)] == pytest.approx(exact[np.isfinite(exact)], abs=1e-4)
+
+
+@pytest.mark.parametrize("height", [1.9, 0.25])  # above the slope, and grazing the mound
+def test_a_ray_meets_a_mound_at_its_first_crossing_found_by_dense_sampling(height):
+    ground = Terrain(slope=(0.1, 0.0), mounds=((3.0, 0.0, 0.3, 1.0),))
+    origin = np.array([1.0, 0.0, height + 0.1])
+    rays = fan(3000, seed=1)
+    hit = ground.first_hit(origin, rays, 60.0)
+    t = np.linspace(0.0, 60.0, 30001)  # 2 mm apart
+    points = origin + t[None, :, None] * rays[:, None, :]
+    below = points[..., 2] < ground.height_at(points[..., 0], points[..., 1])
+    crossed = below.any(axis=1)
+    first = np.where(crossed, t[np.argmax(below, axis=1)], np.inf)
+    assert crossed.sum() > 500
+    assert np.array_equal(np.isfinite(hit), crossed)
+    on = origin + hit[crossed, None] * rays[crossed]
+    assert np.abs(on[:, 2] - ground.height_at(on[:, 0], on[:, 1])).max() <= 1.01e-5
+    # along the ray, the height tolerance is 1e-5 / |df/dt| (long at a grazing angle)
+    gx, gy = ground.gradient_at(on[:, 0], on[:, 1])
+    d = rays[crossed]
+    slack = 1.01e-5 / np.abs(d[:, 2] - gx * d[:, 0] - gy * d[:, 1])
+    assert np.all(hit[crossed] <= first[crossed] + slack)  # no sample under the ground before
+    assert np.all(hit[crossed] >= first[crossed] - 2e-3 - slack)

@@ -4,7 +4,9 @@ While slack, both bodies follow the ballistic parabola; when the cable jerks tau
 conserved and the energy lost is ½ μ v_n² (1 − e²); the distance never exceeds L by more than
 2 mm; the payload never sinks more than a millimetre into the ground, slides to a stop in the
 distance v²/(2 μ g) Coulomb friction allows, and lifts off when the cable pulls; the drone on the
-ground is a crash; the batch plant equals single plants through all of it.
+ground is a crash; the batch plant equals single plants through all of it. On uneven ground the
+payload rests on a slope that friction holds and slides down a frictionless one at g sin α, and
+the drone crashes on a mound's top.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import pytest
 
 from slung_model import dynamics
 from slung_model.dynamics import SlungParams
+from slung_model.terrain import Terrain
 from slung_sim.core import cable
 from slung_sim.core.cable import Ground
 from slung_sim.core.plant import PlantConfig, PlantCrash, SlungPlant
@@ -179,3 +182,56 @@ def test_a_batch_equals_single_plants_through_slack_jerk_and_ground(hold_failed)
             assert bool(batch.slack[i]) == bool(plant.slack)
     assert saw_slack == {0, 2}
     assert not np.any(batch.failed)
+
+
+SLOPE = 0.1  # a 10 % slope along x
+
+
+def resting_on_slope(friction: float) -> SlungPlant:
+    """Return a fixed drone whose payload rests, slack, on the slope z = 0.1 x, 0.3 m along x."""
+    ground = Ground(friction=friction, terrain=Terrain(slope=(SLOPE, 0.0)))
+    config = PlantConfig(SlungParams(fixed_drone=True), ground=ground)
+    return SlungPlant(config, dynamics.initial_state((0.0, 0.0, 0.5), payload_offset=(0.3, 0.0)))
+
+
+def test_a_payload_resting_on_a_slope_sits_on_it_and_friction_above_the_slope_holds_it():
+    plant = resting_on_slope(friction=0.5)  # μ = 0.5 > tan α = 0.1: static
+    assert plant.slack and plant.payload_position[2] == pytest.approx(0.3 * SLOPE + 0.075)
+    start = plant.payload_position.copy()
+    for _ in range(500):
+        plant.step(np.zeros(4))
+    assert plant.payload_position == pytest.approx(start, abs=1e-9)
+
+
+def test_a_payload_on_a_frictionless_slope_slides_down_it_at_g_sin_alpha():
+    plant = resting_on_slope(friction=0.0)
+    start = plant.payload_position.copy()
+    t = 0.5
+    for _ in range(int(t * 1000)):
+        plant.step(np.zeros(4))
+    alpha = math.atan(SLOPE)
+    along = 0.5 * G * math.sin(alpha) * t**2  # down the incline, from rest
+    moved = plant.payload_position - start
+    assert moved[0] == pytest.approx(-along * math.cos(alpha), rel=0.01)
+    assert moved[2] == pytest.approx(-along * math.sin(alpha), rel=0.01)
+    floor = SLOPE * plant.payload_position[0] + 0.075
+    assert plant.payload_position[2] == pytest.approx(floor, abs=1e-9)  # on the ground
+
+
+def test_the_drone_crashes_on_a_mound_at_the_mound_height_not_the_base():
+    mound = Terrain(mounds=((0.0, 0.0, 0.5, 1.0),))
+    config = PlantConfig(ground=Ground(terrain=mound))
+    plant = SlungPlant(config, dynamics.initial_state((0.0, 0.0, 1.6)))
+    with pytest.raises(PlantCrash, match="under it"):
+        for _ in range(2000):
+            plant.step(np.zeros(4))
+    assert 0.5 < plant.drone_position[2] < 0.55  # the last state before it hit the top
+    with pytest.raises(ValueError, match="below the ground"):
+        SlungPlant(config, dynamics.initial_state((0.0, 0.0, 0.45)))
+
+
+def test_the_tuners_held_batch_refuses_uneven_ground():
+    config = PlantConfig(ground=Ground(terrain=Terrain(slope=(SLOPE, 0.0))))
+    state = np.tile(dynamics.initial_state((0.0, 0.0, 1.5))[:, None], (1, 3))
+    with pytest.raises(ValueError, match="flat ground"):
+        SlungPlant(config, state, hold_failed=True)

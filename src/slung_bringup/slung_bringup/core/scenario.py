@@ -15,6 +15,8 @@ from typing import Any
 
 import yaml
 
+from slung_model.terrain import TERRAIN_PARAMETERS
+
 #: Node name → (package, executable, module:Class). The executable is what ``ros2 run`` starts.
 NODES: dict[str, tuple[str, str, str]] = {
     "plant": ("slung_sim", "plant", "slung_sim.nodes.plant:PlantNode"),
@@ -44,7 +46,7 @@ SHARED_QUANTITIES = (
     "inertia_y",
     "inertia_z",
     "control_rate",
-    "ground_height",
+    *TERRAIN_PARAMETERS,
     "box_size",
 )
 #: The nodes that model the VLP-16's scan timing (``rpm``; the vlp16 section's value).

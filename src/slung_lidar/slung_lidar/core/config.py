@@ -10,6 +10,7 @@ from typing import Any
 
 from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
+from slung_model.terrain import TERRAIN_PARAMETERS, terrain_from_parameters
 
 from .tracker import PayloadTracker, TrackerConfig
 from .vlp16 import SceneConfig, Vlp16Config
@@ -34,7 +35,7 @@ VLP16_PARAMETERS = (
     ),
     *physical("box_size"),
     ParamSpec("cable_radius", 0.003, "cable radius [m]", 0.0, 0.1),
-    *physical("ground_height"),
+    *physical(*TERRAIN_PARAMETERS),
     ParamSpec(
         "blackout",
         [0.0, 0.0],
@@ -54,7 +55,8 @@ def build_sensor(p: dict[str, Any]) -> tuple[Vlp16Config, SceneConfig]:
     sensor = Vlp16Config(
         p["rpm"], p["range_noise"], p["min_range"], p["max_range"], tuple(p["mount_offset"])
     )
-    scene = SceneConfig(tuple(p["box_size"]), p["cable_radius"], p["ground_height"])
+    terrain = terrain_from_parameters(p)
+    scene = SceneConfig(tuple(p["box_size"]), p["cable_radius"], terrain.height, terrain)
     try:
         sensor.validate()
         scene.validate()

@@ -12,7 +12,8 @@ the beams fan out along x and sweep the y-z plane; lidar_link → base_link is x
 z_l = x_b, at ``mount_offset`` from the drone origin.
 
 The scene is the payload box (its z axis along the cable, towards the drone), the cable (a thin
-cylinder) and the ground plane z = 0 of ``map``. Every firing column is cast from the drone pose
+cylinder) and the ground: the plane z = ``ground_height`` of ``map``, or the height field of
+``slung_model.terrain`` (``Terrain.first_hit``). Every firing column is cast from the drone pose
 interpolated at its own firing time, so a moving payload is smeared as in a real sweep.
 """
 
@@ -25,6 +26,7 @@ import numpy as np
 
 from slung_model.frames import LIDAR_MOUNT_OFFSET, R_BASE_LIDAR  # noqa: F401 - public here too
 from slung_model.rotations import rotation_matrices
+from slung_model.terrain import Terrain
 
 #: Elevation [deg] of laser id 0..15, which is also the firing order (VLP-16 manual).
 ELEVATIONS_DEG = (
@@ -88,6 +90,7 @@ class SceneConfig:
     )  # m, payload box x, y, z (z along the cable)
     cable_radius: float = 0.003  # m
     ground_z: float = 0.0  # m, height of the ground plane in map
+    terrain: Terrain | None = None  # uneven ground (slopes, mounds, a grid); None: the plane
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
@@ -238,8 +241,12 @@ def cast(
         kind[closer] = what
 
     with np.errstate(divide="ignore", invalid="ignore"):
-        t_ground = np.where(d[..., 2] < 0.0, (scene.ground_z - o[..., 2]) / d[..., 2], np.inf)
-        keep(np.where(t_ground > 0.0, t_ground, np.inf), HIT_GROUND)
+        if scene.terrain is None or scene.terrain.flat:
+            t_ground = np.where(d[..., 2] < 0.0, (scene.ground_z - o[..., 2]) / d[..., 2], np.inf)
+            t_ground = np.where(t_ground > 0.0, t_ground, np.inf)
+        else:
+            t_ground = scene.terrain.first_hit(o, d, sensor.max_range)
+        keep(t_ground, HIT_GROUND)
         # only rays pointing within the payload's (and cable's) angular extent can hit them
         to_payload = trajectory.payload_position - origin
         distance_to_payload = np.linalg.norm(to_payload, axis=1)

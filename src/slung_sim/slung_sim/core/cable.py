@@ -12,11 +12,14 @@ velocity v_n becomes −e v_n), which conserves momentum and dissipates
 and the payload is put back on the sphere of radius L. The free state extends the plant's 17
 rows by the payload's height and vertical velocity (rows 17, 18): ``FREE_SIZE`` rows.
 
-The ground is the plane z = ``ground_height``. The payload (the centre of its box) rests at
-``contact_height`` above it: it cannot go lower (its downward velocity is removed, an inelastic
-contact), and while it rests Coulomb friction μ N decelerates its horizontal motion, N being its
-weight less the vertical external force. It lifts off when the cable pulls it up. The drone
-reaching the ground is a crash, which ends the run.
+The ground is the height field z = h(x, y) of ``slung_model.terrain`` (flat by default). The
+payload (the centre of its box) rests at ``contact_height`` above it: it cannot go lower (its
+velocity into the ground, along the upward normal n, is removed: an inelastic contact), and while
+it rests Coulomb friction μ N decelerates its motion along the ground, N = −(F + m g)·n being the
+push of its weight and the external force F into the ground. It lifts off when the cable pulls
+it up. The drone reaching the ground under it is a crash, which ends the run. On flat ground
+n = (0, 0, 1): N is the weight less the vertical force and the friction acts on the horizontal
+motion.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 
 from slung_model import dynamics
 from slung_model.dynamics import SlungParams
+from slung_model.terrain import Terrain
 
 FREE_SIZE = dynamics.STATE_SIZE + 2
 ZP, VZP = 17, 18
@@ -36,13 +40,36 @@ ZP, VZP = 17, 18
 
 @dataclass(frozen=True)
 class Ground:
-    """The ground plane and the payload's contact with it."""
+    """The ground (a height field) and the payload's contact with it."""
 
-    height: float = 0.0  # z of the plane in map [m]
-    contact_height: float = 0.075  # payload centre above the plane when resting [m]
+    height: float = 0.0  # base height h₀ in map [m] (the plane's, on flat ground)
+    contact_height: float = 0.075  # payload centre above the ground when resting [m]
     friction: float = 0.5  # Coulomb coefficient payload-ground
     restitution: float = 0.0  # of the cable's jerk when it becomes taut again
     enabled: bool = True
+    terrain: Terrain | None = None  # slopes, mounds, a grid; None: the plane z = ``height``
+
+    @property
+    def surface(self) -> Terrain:
+        """The height field h(x, y) (the plane z = ``height`` without a terrain)."""
+        return self.terrain if self.terrain is not None else Terrain(self.height)
+
+    @property
+    def flat(self) -> bool:
+        """Say whether the ground is one horizontal plane (its floor a constant)."""
+        return self.terrain is None or self.terrain.flat
+
+    def height_at(self, x: float, y: float) -> float:
+        """Return the ground's height h(x, y) [m] (−inf without ground contact)."""
+        if not self.enabled:
+            return -math.inf
+        if self.flat:
+            return self.height if self.terrain is None else self.terrain.height
+        return float(self.terrain.height_at(x, y))
+
+    def payload_floor_at(self, x: float, y: float) -> float:
+        """Return the lowest the payload's centre can be at (x, y) [m]."""
+        return self.height_at(x, y) + self.contact_height
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range value."""
@@ -58,8 +85,10 @@ class Ground:
 
     @property
     def payload_floor(self) -> float:
-        """The lowest the payload's centre can be [m]."""
-        return self.height + self.contact_height if self.enabled else -math.inf
+        """The lowest the payload's centre can be on flat ground [m] (the compiled batch's)."""
+        if not self.flat:
+            raise ValueError("a constant payload floor needs flat ground")
+        return self.height_at(0.0, 0.0) + self.contact_height
 
 
 def free_state(taut: Sequence[float], params: SlungParams) -> list[float]:
@@ -170,14 +199,21 @@ def rest_on_ground(
     s: list[float], ground: Ground, dt: float, payload_force, params: SlungParams
 ) -> bool:
     """Keep the payload above the ground (in place); friction while it rests. True if it rests."""
-    floor = ground.payload_floor
+    floor = ground.payload_floor_at(s[3], s[4])
     if s[ZP] > floor:
         return False
     s[ZP] = floor
-    s[VZP] = max(s[VZP], 0.0)
-    normal = max(params.payload_mass * params.gravity - payload_force[2], 0.0)
-    speed = math.hypot(s[8], s[9])
+    n = ground.surface.normal_at(s[3], s[4]).tolist() if not ground.flat else [0.0, 0.0, 1.0]
+    v = [s[8], s[9], s[VZP]]
+    away = sum(a * b for a, b in zip(v, n))
+    along = [a - away * b for a, b in zip(v, n)]  # the motion along the ground
+    m = params.payload_mass
+    push = [payload_force[0], payload_force[1], payload_force[2] - m * params.gravity]
+    normal = max(-sum(a * b for a, b in zip(push, n)), 0.0)
+    speed = math.hypot(*along)
     if speed > 0.0:
-        slowed = max(speed - ground.friction * normal / params.payload_mass * dt, 0.0)
-        s[8], s[9] = s[8] * slowed / speed, s[9] * slowed / speed
+        slowed = max(speed - ground.friction * normal / m * dt, 0.0)
+        along = [a * slowed / speed for a in along]
+    away = max(away, 0.0)  # the velocity into the ground is removed
+    s[8], s[9], s[VZP] = (a + away * b for a, b in zip(along, n))
     return True

@@ -12,6 +12,7 @@ from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams, initial_state
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_model.rotations import quaternion_from_rpy
+from slung_model.terrain import TERRAIN_PARAMETERS, terrain_from_parameters
 
 from .cable import Ground
 from .plant import PlantConfig
@@ -33,7 +34,7 @@ PLANT_PARAMETERS = (
         "l_roll",
         "l_pitch",
     ),
-    *physical("inertia_x", "inertia_y", "inertia_z", "ground_height", "box_size"),
+    *physical("inertia_x", "inertia_y", "inertia_z", *TERRAIN_PARAMETERS, "box_size"),
     ParamSpec("ground_contact", True, "the payload rests on the ground, the drone crashes on it"),
     ParamSpec("ground_friction", Ground.friction, "Coulomb friction payload-ground", 0.0, 5.0),
     ParamSpec(
@@ -222,8 +223,10 @@ PLANT_PARAMETERS = (
 def build_simulation(p: dict) -> VehicleSimulation:
     """Return the core simulation of parameter values; ``ParameterRangeError`` if inconsistent."""
     params = SlungParams.from_mapping(p)
+    terrain = terrain_from_parameters(p)
     ground = Ground(
-        height=p["ground_height"],
+        height=terrain.height,
+        terrain=terrain,
         contact_height=0.5 * p["box_size"][2],
         friction=p["ground_friction"],
         restitution=p["cable_restitution"],

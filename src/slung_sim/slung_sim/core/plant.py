@@ -84,9 +84,10 @@ class SlungPlant:
                 f"state must have shape ({dynamics.STATE_SIZE},) or ({dynamics.STATE_SIZE}, N)"
             )
         ground = config.ground
-        crashes = ground.enabled and not config.params.fixed_drone
-        #: the drone's z at or below which it has crashed (-inf: no ground, or held fixed)
-        self._crash_height = float(ground.height) if crashes else -math.inf
+        #: whether the drone can reach the ground (not without one, nor held fixed)
+        self._crashes = ground.enabled and not config.params.fixed_drone
+        #: on flat ground, the drone's z at or below which it has crashed (-inf: it cannot)
+        self._crash_height = ground.height_at(0.0, 0.0) if self._crashes else -math.inf
         self._mix = config.actuation.matrix()
         self._mix_rows = self._mix.tolist()
         self._dt_ns = int(round(config.dt * 1e9))
@@ -124,11 +125,12 @@ class SlungPlant:
 
     def _start_on_the_ground(self) -> None:
         """Start a payload that would hang below the ground resting on it, the cable slack."""
-        floor = self.config.ground.payload_floor
         params = self.config.params
         for c in self._columns():
             s = self._column(self.state, c)
-            if float(dynamics.payload_position(np.asarray(s), params)[2]) >= floor:
+            payload = dynamics.payload_position(np.asarray(s), params)
+            floor = self.config.ground.payload_floor_at(float(payload[0]), float(payload[1]))
+            if float(payload[2]) >= floor:
                 continue
             free = s + [floor, 0.0]  # closer to the drone than L: the cable is slack
             free[8] = free[9] = 0.0  # the payload at rest on the ground
@@ -136,7 +138,7 @@ class SlungPlant:
             self._store(self.state, c, cable.taut_state(free))
         if np.any(self._crashed_columns(self.state)):
             raise ValueError(
-                "parameter 'initial_drone_position' puts the drone at or below 'ground_height'"
+                "parameter 'initial_drone_position' puts the drone at or below the ground"
             )
 
     @property
@@ -333,17 +335,22 @@ class SlungPlant:
         self._free[c] = free
 
     def _crashed_columns(self, state: np.ndarray) -> np.ndarray:
-        return np.asarray(state[2] <= self._crash_height)
+        """Say, per vehicle, whether the drone is at or below the ground under it."""
+        ground = self.config.ground
+        if ground.flat or not self._crashes:
+            return np.asarray(state[2] <= self._crash_height)
+        return np.asarray(state[2] <= ground.surface.height_at(state[0], state[1]))
 
     def _check_drone_above_ground(self, state: np.ndarray) -> None:
-        if self.batch_shape:
+        if self.batch_shape or not self.config.ground.flat:
             crashed = bool(np.any(self._crashed_columns(state)))
         else:  # on a float: the one-vehicle plant's every step
             crashed = float(state[2]) <= self._crash_height
         if crashed:
+            x, y = (float(np.ravel(state[i])[0]) for i in (0, 1))
             raise PlantCrash(
-                f"the drone reached the ground (z <= {self.config.ground.height} m) at "
-                f"t={self.time:.3f} s"
+                f"the drone reached the ground (z <= {self.config.ground.height_at(x, y):.3f} m "
+                f"under it) at t={self.time:.3f} s"
             )
 
     def _integrate(self, state, thrust, torque, drone_f, payload_f):
@@ -373,6 +380,11 @@ class SlungPlant:
         from slung_model import compiled
 
         c = self.config
+        if not c.ground.flat:
+            raise ValueError(
+                "a batch that holds its failed vehicles (the tuner's) flies over flat ground "
+                "only: set no ground_slope, ground_mounds or ground_grid"
+            )
         self._kernel_params = compiled.params_tuple(c.params)
         self._taut_limits = (
             float(c.params.cable_length),
@@ -466,7 +478,7 @@ class SlungPlant:
             length = self.config.params.cable_length
             dx, dy = s[3] - s[0], s[4] - s[1]
             zp = s[2] - (np.sqrt if batch else math.sqrt)(length * length - dx * dx - dy * dy)
-            leaving = (tension < SLACK_TENSION_N) | (zp < self.config.ground.payload_floor)
+            leaving = (tension < SLACK_TENSION_N) | (zp < self._payload_floor(s))
             if not batch:
                 going = [None] if leaving else []
             else:
@@ -475,6 +487,15 @@ class SlungPlant:
                 going = [int(c) for c in np.flatnonzero(leaving & was_taut & ~self.failed)]
             self._enter_slack(going, inputs)
         self._free_flight_outputs(inputs)
+
+    def _payload_floor(self, s):
+        """Return the lowest the payload's centre can be under each vehicle's payload [m]."""
+        ground = self.config.ground
+        if ground.flat:
+            return ground.payload_floor
+        if not self.batch_shape:
+            return ground.payload_floor_at(s[3], s[4])
+        return ground.surface.height_at(s[3], s[4]) + ground.contact_height
 
     def _enter_slack(self, going, inputs) -> None:
         """Take the columns ``going`` from the taut model into free flight."""
