@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SlungEstimate.msg"
   "msg/ControllerStatus.msg"
   "msg/EstimateProgress.msg"
+  "msg/GroundEstimate.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -27,7 +27,7 @@ from std_msgs.msg import String
 
 from slung_estimation.core.config import EKF_PARAMETERS, ekf_table, front_end
 from slung_estimation.core.estimator import EstimatorFrontEnd
-from slung_estimation.messages import estimate_message
+from slung_estimation.messages import estimate_message, ground_message, ground_observation
 from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
 from slung_lidar.messages import detect, detection_message
 from slung_model.parameters import default, resolve_parameters
@@ -44,10 +44,12 @@ SENSOR_TYPES = (
     "slung_msgs/msg/PayloadDetection",
 )
 DETECTION_TOPIC = "/slung/payload/detection"
+GROUND_TOPIC = "/slung/ground"
 CLOUD_TOPIC = "/slung/lidar/points"
 REPLACED = (
     "/slung/estimate",
     "/slung/payload/relative",
+    GROUND_TOPIC,
     PARAMETERS_TOPIC,
     MARKERS_TOPIC,
 )
@@ -160,6 +162,7 @@ def replay(
         scene = scene_writer(writer, plan.configuration, plan.ekf, transforms=not recorded_tf)
         writer.add_topic("/slung/estimate", "slung_msgs/msg/SlungEstimate")
         writer.add_topic("/slung/payload/relative", "geometry_msgs/msg/PointStamped")
+        writer.add_topic(GROUND_TOPIC, "slung_msgs/msg/GroundEstimate")
         if tracker is not None:
             writer.add_topic(DETECTION_TOPIC, "slung_msgs/msg/PayloadDetection")
         for topic, msgtype, log_ns, raw in read_raw(bag):
@@ -211,7 +214,9 @@ def feed(front: EstimatorFrontEnd, msgtype: str, m) -> list:
         c = m.centroid
         start = getattr(m, "scan_start", None)  # bags recorded before the field: None
         scan = start.sec * 1_000_000_000 + start.nanosec if start is not None else None
-        return front.on_detection(stamp, bool(m.valid), (c.x, c.y, c.z), scan)
+        return front.on_detection(
+            stamp, bool(m.valid), (c.x, c.y, c.z), scan, ground_observation(m)
+        )
     return []
 
 
@@ -244,4 +249,6 @@ def write_estimates(
             msg.payload_relative.z,
         )
         writer.write("/slung/payload/relative", e.stamp_ns, serialize_message(point))
+    for reading in front.take_ground_readings():
+        writer.write(GROUND_TOPIC, reading.stamp_ns, serialize_message(ground_message(reading)))
     return len(estimates)

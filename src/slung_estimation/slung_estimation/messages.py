@@ -1,12 +1,18 @@
-"""Estimates as ``slung_msgs/SlungEstimate``: one conversion for the node and the replay."""
+"""The EKF's outputs as messages and the ground a detection carries, for the node and the replay.
+
+``slung_msgs/SlungEstimate``, ``GroundEstimate``; the ground fields of ``PayloadDetection``.
+"""
 
 from __future__ import annotations
 
+import numpy as np
+
 from slung_model.frames import MAP_FRAME
-from slung_msgs.msg import SlungEstimate
+from slung_msgs.msg import GroundEstimate, SlungEstimate
 from slung_ros.stamps import to_time_msg
 
 from .core.estimator import Estimate, payload_relative
+from .core.ground import GroundObservation, GroundReading
 
 
 def estimate_message(e: Estimate, est) -> SlungEstimate:
@@ -29,4 +35,35 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
     msg.late_measurements, msg.resets = c["late"], c["resets"]
     msg.cable_model = e.cable
     msg.model_errors = c.get("model_errors", 0)
+    return msg
+
+
+def ground_observation(detection) -> GroundObservation | None:
+    """Return the ground a PayloadDetection carries (rclpy's or a bag's), None if it has none.
+
+    Bags recorded before the ground fields carry none.
+    """
+    if not getattr(detection, "ground_valid", False):
+        return None
+    p, n = detection.ground_point, detection.ground_normal
+    return GroundObservation(
+        np.array([p.x, p.y, p.z]),
+        np.array([n.x, n.y, n.z]),
+        float(detection.ground_sigma),
+        int(detection.ground_points),
+    )
+
+
+def ground_message(reading: GroundReading) -> GroundEstimate:
+    """Return the GroundEstimate of one ground reading (frame map)."""
+    msg = GroundEstimate(
+        height_sigma=reading.height_sigma,
+        antenna_height=reading.antenna_height,
+        antenna_height_sigma=reading.antenna_height_sigma,
+        points=reading.points,
+    )
+    msg.header.stamp = to_time_msg(reading.stamp_ns)
+    msg.header.frame_id = MAP_FRAME
+    msg.point.x, msg.point.y, msg.point.z = (float(v) for v in reading.point)
+    msg.normal.x, msg.normal.y, msg.normal.z = (float(v) for v in reading.normal)
     return msg

@@ -40,4 +40,15 @@ def detection_message(scan_ns: int, d: Detection) -> PayloadDetection:
     if d.valid:
         out.centroid.x, out.centroid.y, out.centroid.z = (float(v) for v in d.centroid)
         out.covariance = d.covariance.ravel().tolist()
+    ground = d.ground
+    if ground is not None and ground.valid:
+        out.ground_valid = True
+        out.ground_point.x, out.ground_point.y, out.ground_point.z = (
+            float(v) for v in ground.point
+        )
+        out.ground_normal.x, out.ground_normal.y, out.ground_normal.z = (
+            float(v) for v in ground.normal
+        )
+        out.ground_sigma = ground.sigma
+        out.ground_points = ground.points
     return out

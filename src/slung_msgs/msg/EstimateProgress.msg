@@ -5,3 +5,4 @@
 std_msgs/Header header
 
 uint32 estimates                      # SlungEstimate messages published before this word
+uint32 grounds                        # GroundEstimate messages published before this word

@@ -20,3 +20,12 @@ uint32 num_clusters                   # k used by k-means
 bool valid
 uint8 status                          # one of STATUS_*
 string detail                         # human-readable reason when not valid
+
+# The ground below the payload from the scan's other returns (slung_lidar tracker, the survey's
+# altimeter): a local quadratic fitted, with outlier rejection, to the returns within
+# ground_radius of the payload's vertical (of the drone's when no payload was found); base_link.
+bool ground_valid
+geometry_msgs/Point ground_point      # m, base_link: the fitted ground below the payload
+geometry_msgs/Vector3 ground_normal   # unit, base_link, upward (towards the drone)
+float64 ground_sigma                  # m, 1σ of ground_point.z
+uint32 ground_points                  # returns the fit kept

@@ -33,6 +33,7 @@ GRAPH_TOPICS = (
     TopicSpec("slung/payload/detection", "slung_msgs/msg/PayloadDetection"),
     TopicSpec("slung/estimate", "slung_msgs/msg/SlungEstimate"),
     TopicSpec("slung/payload/relative", "geometry_msgs/msg/PointStamped"),
+    TopicSpec("slung/ground", "slung_msgs/msg/GroundEstimate"),
     TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QosSpec(depth=10)),
     TopicSpec("/tf", "tf2_msgs/msg/TFMessage", QosSpec(depth=100)),
     TopicSpec("/tf_static", "tf2_msgs/msg/TFMessage", QosSpec(transient_local=True, depth=1)),

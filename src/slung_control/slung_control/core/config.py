@@ -16,10 +16,12 @@ from .fractional import APPROXIMATIONS, OperatorSpec
 from .gains import DEFAULT_GAINS, from_flat
 from .mixer import Mixer
 from .shaper import SHAPERS, impulses, shaped, swing_mode
+from .terrain import TerrainFollowing
 from .trajectory import StepTrajectory
 
 #: The controller law; declared first because the gain parameters depend on it.
 MODE_PARAMETER = ParamSpec("mode", "io", f"controller law: {', '.join(MODES)}")
+HEIGHT_REFERENCES = ("map", "ground")
 
 CONTROLLER_PARAMETERS = (
     ParamSpec(
@@ -75,7 +77,21 @@ CONTROLLER_PARAMETERS = (
         "inertia_y",
         "inertia_z",
     ),
-    *physical("cable_length", "damping"),
+    *physical("cable_length", "damping", "box_size"),
+    ParamSpec(
+        "height_reference",
+        "map",
+        f"what a setpoint's z is: {' | '.join(HEIGHT_REFERENCES)} (ground: the antenna's, the "
+        "payload box's bottom, height above the ground the EKF senses on slung/ground: terrain "
+        "following)",
+    ),
+    ParamSpec(
+        "ground_timeout",
+        1.0,
+        "terrain following: a ground reading older than this is still flown on, counted stale [s]",
+        0.01,
+        60.0,
+    ),
     ParamSpec(
         "max_swing",
         ControllerConfig.max_swing,
@@ -94,8 +110,9 @@ CONTROLLER_PARAMETERS = (
     ParamSpec(
         "estimate_delay",
         ControllerConfig.estimate_delay,
-        "lqi: the step at t uses the newest EKF estimate stamped <= t - estimate_delay and, in "
-        "lockstep, waits for it [s] (default: one LiDAR scan period)",
+        "lqi and terrain following: the step at t uses the newest EKF estimate (ground reading) "
+        "stamped <= t - estimate_delay and, in lockstep, waits for it [s] (default: one LiDAR "
+        "scan period)",
         0.0,
         5.0,
     ),
@@ -173,6 +190,19 @@ def gain_parameters(mode: str) -> list[ParamSpec]:
             ParamSpec(name, value, f"gain {name} ({source}, {mode.upper()} default)", 0.0, high)
         )
     return specs
+
+
+def build_terrain_following(p: dict) -> TerrainFollowing | None:
+    """Return the terrain following of controller parameter values (None: heights in map)."""
+    if p["height_reference"] not in HEIGHT_REFERENCES:
+        raise ParameterRangeError(
+            f"parameter 'height_reference' must be one of {HEIGHT_REFERENCES}, got "
+            f"'{p['height_reference']}'"
+        )
+    if p["height_reference"] == "map":
+        return None
+    hang = p["cable_length"] + 0.5 * p["box_size"][2]
+    return TerrainFollowing(hang, p["estimate_delay"], p["ground_timeout"])
 
 
 def build_config(p: dict) -> ControllerConfig:

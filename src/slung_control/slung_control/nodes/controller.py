@@ -23,6 +23,11 @@ Mode lqi also subscribes ``slung/estimate`` (SlungEstimate) and ``slung/estimate
 in lockstep it waits, the IMU sample held, until the EKF's progress says that estimate (or that
 none is coming for it) has been published and received, so every layout flies the same commands.
 A stale or rejected estimate hands over to drone-only control (``ControllerStatus``' counters).
+
+With ``height_reference: ground`` (terrain following, ``slung_control.core.terrain``, any mode) a
+setpoint's z is the antenna's height above the ground: it subscribes ``slung/ground``
+(GroundEstimate) and the progress, and waits in lockstep for the ground readings as for the
+estimates.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
-from slung_msgs.msg import ControllerStatus, EstimateProgress, SlungEstimate
+from slung_msgs.msg import ControllerStatus, EstimateProgress, GroundEstimate, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.guarded import GuardedNode
@@ -43,9 +48,15 @@ from slung_ros.qos import SETPOINT_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, WRENCH_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
-from ..core.config import MODE_PARAMETER, build_config, controller_parameters
+from ..core.config import (
+    MODE_PARAMETER,
+    build_config,
+    build_terrain_following,
+    controller_parameters,
+)
 from ..core.controller import ControllerOutput, make_controller
 from ..core.feedback import PayloadEstimate
+from ..core.terrain import GroundPlane
 
 
 def _finite(*values: float) -> bool:
@@ -85,14 +96,19 @@ class ControllerNode(GuardedNode):
             "repeated_imu": 0,
             "stale_imu": 0,
             "rejected_estimate": 0,
+            "rejected_ground": 0,
             "waits_for_estimate": 0,
             "resent_while_waiting": 0,
         }
         self._payload = mode == "lqi"  # flies on the EKF's estimate
-        self._estimates_received = 0
-        self._progress: tuple[int, int] | None = None  # (stamp processed through, estimates)
+        self._terrain = build_terrain_following(self.p)  # or flies heights in map
+        self._estimates_received = self._grounds_received = 0
+        # (stamp processed through, estimates, ground readings published by then)
+        self._progress: tuple[int, int, int] | None = None
         self._held: tuple | None = None  # an IMU sample waiting for its estimate (lockstep)
         self._first_pose_ns: int | None = None
+        self._hold_z: float | None = None
+        self._stale_ground_reported = 0
         # the stamp of the IMU sample last answered and the command sent for it (bytes)
         self._answered: tuple[int, bytes] | None = None
         lockstep = self.p["lockstep"]
@@ -120,6 +136,11 @@ class ControllerNode(GuardedNode):
             self.create_subscription(
                 SlungEstimate, "slung/estimate", self._on_estimate, stream_qos(lockstep)
             )
+        if self._terrain is not None:
+            self.create_subscription(
+                GroundEstimate, "slung/ground", self._on_ground, stream_qos(lockstep)
+            )
+        if self._payload or self._terrain is not None:
             progress = "slung/estimate/progress"
             self.create_subscription(
                 EstimateProgress, progress, self._on_progress, stream_qos(lockstep)
@@ -141,6 +162,7 @@ class ControllerNode(GuardedNode):
         stamp = from_time_msg(msg.header.stamp)
         if self._first_pose_ns is None:
             self._first_pose_ns = stamp
+            self._hold_z = p.z  # terrain following holds it until the first ground reading
         if self._pose is None or stamp >= self._pose[0]:
             newer = self._pose is None or stamp > self._pose[0]  # not the plant's re-send
             self._pose = (stamp, [p.x, p.y, p.z])
@@ -167,10 +189,24 @@ class ControllerNode(GuardedNode):
             )
         self._release_held()
 
+    def _on_ground(self, msg: GroundEstimate) -> None:
+        self._grounds_received += 1
+        p, n = msg.point, msg.normal
+        if not (_finite(p.x, p.y, p.z, n.x, n.y, n.z) and n.z > 0.0):
+            self.counters["rejected_ground"] += 1
+            self.get_logger().warn(
+                "rejected a non-finite ground reading", throttle_duration_sec=1.0
+            )
+        else:
+            slope = (-n.x / n.z, -n.y / n.z)
+            stamp = from_time_msg(msg.header.stamp)
+            self._terrain.on_ground(GroundPlane(stamp, p.x, p.y, p.z, slope))
+        self._release_held()
+
     def _on_progress(self, msg: EstimateProgress) -> None:
         stamp = from_time_msg(msg.header.stamp)
         if self._progress is None or stamp > self._progress[0]:
-            self._progress = (stamp, msg.estimates)
+            self._progress = (stamp, msg.estimates, msg.grounds)
         self._release_held()
 
     def _estimate_ready(self, stamp_ns: int) -> bool:
@@ -179,15 +215,15 @@ class ControllerNode(GuardedNode):
         The EKF starts at a pose and estimates after it: nothing is waited for up to the first
         pose (nor without one: then the command is the failsafe's).
         """
-        if not (self._payload and self.p["lockstep"]):
+        if not ((self._payload or self._terrain is not None) and self.p["lockstep"]):
             return True
         needed = stamp_ns - int(round(self.p["estimate_delay"] * 1e9))
         if self._first_pose_ns is None or needed <= self._first_pose_ns:
             return True
-        return (
-            self._progress is not None
-            and self._progress[0] >= needed
-            and self._estimates_received >= self._progress[1]
+        if self._progress is None or self._progress[0] < needed:
+            return False
+        return (not self._payload or self._estimates_received >= self._progress[1]) and (
+            self._terrain is None or self._grounds_received >= self._progress[2]
         )
 
     def _still_waiting(self, stamp: int) -> None:
@@ -262,6 +298,8 @@ class ControllerNode(GuardedNode):
             self._pose is not None and stamp - self._pose[0] <= self.p["pose_timeout"] * 1e9
         )
         out = None
+        if self._terrain is not None and setpoint is not None and self._hold_z is not None:
+            setpoint = self._terrain.setpoint(stamp, setpoint, self._hold_z)
         if pose_fresh and setpoint is not None:
             if self._payload:
                 out = self.controller.step(stamp, setpoint, quat, rates, specific_force)
@@ -331,6 +369,12 @@ class ControllerNode(GuardedNode):
             if self._payload:  # how much it flies on the estimate, and the estimate's counts
                 text += f", payload feedback {out.payload_weight:.2f}"
                 c = dict(c, **{f"estimate_{k}": v for k, v in self.controller.counters.items()})
+            if self._terrain is not None:  # terrain following: the ground it flew on
+                c = dict(c, **self._terrain.counters)
+                stale = self._terrain.counters["stale_ground_steps"]
+                if stale > self._stale_ground_reported:  # stale within the last second
+                    level, text = Diagnostics.WARN, text + ", flying on a stale ground reading"
+                self._stale_ground_reported = stale
             self._diag.publish(stamp_ns, level, text, c)
         return wrench
 

@@ -40,6 +40,7 @@ from .adaptive import (
     MeasurementNoiseAdaptation,
 )
 from .ekf import ExtendedKalmanFilter, UpdateResult
+from .ground import GroundObservation, GroundReading, ground_reading
 from .models import DisturbanceModel, FreeBodiesModel, SlungModel
 from .quantization import RingQuantization
 
@@ -729,6 +730,8 @@ class EstimatorFrontEnd:
         self._pending_detections: list[tuple[int, np.ndarray, int | None]] = []
         self._early_inputs: list[tuple[int, list[float], list[float]]] = []  # before the filter
         self._last_relative: np.ndarray | None = None  # the newest detection, map axes
+        self._ground_waiting: dict[int, GroundObservation] = {}  # by detection stamp
+        self.ground_readings: list[GroundReading] = []  # composed, not yet taken
         self._next_scan_ns: int | None = None  # when the next detection is due (``note_scan``)
         self._newest_pose_ns: int | None = None
         self._carried: dict[str, int] = {}  # the counters of filters restarted before this one
@@ -738,6 +741,8 @@ class EstimatorFrontEnd:
             "invalid_detections": 0,
             "rejected_imu": 0,
             "rejected_accel": 0,
+            "ground_readings": 0,
+            "ground_unmatched": 0,
         }
 
     def attitude_at(self, stamp_ns: int) -> list[float] | None:
@@ -875,9 +880,14 @@ class EstimatorFrontEnd:
     def _processed(self, estimates: list[Estimate]) -> list[Estimate]:
         """Return ``estimates``; a filter that failed is dropped, to start again at the next pose.
 
+        The estimate at a detection that carried the ground composes that ground in map
+        (``ground_readings``).
+
         As robot_localization does after a failure: the next valid pose (and the newest
         detection, for the payload) initializes it again; its counters carry on, one reset more.
         """
+        if self._ground_waiting:
+            self._compose_ground(estimates)
         failed = self.estimator.failed
         if failed is not None:
             self.restarts.append(failed)
@@ -887,6 +897,39 @@ class EstimatorFrontEnd:
             self._pending_detections = []
         return estimates
 
+    def _compose_ground(self, estimates: list[Estimate]) -> None:
+        """Turn the ground seen at each detection into map with the estimate at its stamp."""
+        c = self.config
+        for e in estimates:
+            observation = self._ground_waiting.pop(e.stamp_ns, None)
+            if observation is None or e.sensor != "payload":
+                continue
+            relative, relative_covariance = payload_relative(e, c.params.cable_length)
+            self.ground_readings.append(
+                ground_reading(
+                    e.stamp_ns,
+                    e.x[0:3],
+                    float(e.P[2, 2]),
+                    e.x[3:5],
+                    e.P[3:5, 3:5],
+                    relative,
+                    relative_covariance,
+                    rotation_matrix(self.attitude_at(e.stamp_ns)),
+                    observation,
+                    c.box_height,
+                )
+            )
+            self.counters["ground_readings"] += 1
+        processed = self.progress_ns
+        for stamp in [s for s in self._ground_waiting if processed is not None and s < processed]:
+            del self._ground_waiting[stamp]  # its detection gave no estimate (a restart)
+            self.counters["ground_unmatched"] += 1
+
+    def take_ground_readings(self) -> list[GroundReading]:
+        """Return the ground readings composed since the last call."""
+        readings, self.ground_readings = self.ground_readings, []
+        return readings
+
     def restart(self, reason: str) -> None:
         """Drop the filter now (a node's callback failed): it starts again at the next pose."""
         if self.estimator is not None:
@@ -894,11 +937,18 @@ class EstimatorFrontEnd:
             self._processed([])
 
     def on_detection(
-        self, stamp_ns: int, valid: bool, centroid_base, scan_start_ns: int | None = None
+        self,
+        stamp_ns: int,
+        valid: bool,
+        centroid_base,
+        scan_start_ns: int | None = None,
+        ground: GroundObservation | None = None,
     ) -> list[Estimate]:
         """Take a tracker detection (base_link centroid): world axes, queued, processed.
 
         ``scan_start_ns``: its sweep's start (None: its stamp), from which the next is due.
+        ``ground``: the ground the tracker fitted below it, composed in map with the estimate at
+        the detection (``ground_readings``).
 
         On the rig it is applied at once by the pendulum filter, whose estimates are returned).
         """
@@ -914,6 +964,8 @@ class EstimatorFrontEnd:
             return self._processed(self.estimator.process())
         # rotated with the attitude at its stamp once that IMU sample is here (any arrival order)
         self._pending_detections.append((stamp_ns, c, scan))
+        if ground is not None:
+            self._ground_waiting[stamp_ns] = ground
         self._release_motor()
         return self._processed(self.estimator.process())  # what waited for this scan
 

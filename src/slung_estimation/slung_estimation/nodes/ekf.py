@@ -5,9 +5,10 @@ world forces and detections into world-aligned offsets; with ``accel_noise`` its
 a measurement too), ``slung/motor_cmd`` (throttles → u of eq. 4.29) and
 ``slung/payload/detection`` (LiDAR centroid in base_link). Publishes ``slung/estimate``
 (SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone, world-aligned
-axes, frame ``map``) after each processed pose and detection, ``slung/estimate/progress``
-(EstimateProgress: processed through which stamp, after how many estimates; the lqi controller
-waits on it in lockstep) and ``/diagnostics``.
+axes, frame ``map``) after each processed pose and detection, ``slung/ground`` (GroundEstimate:
+the ground the detection carried, in map, with the estimate at it), ``slung/estimate/progress``
+(EstimateProgress: processed through which stamp, after how many estimates and grounds; the lqi
+and terrain-following controllers wait on it in lockstep) and ``/diagnostics``.
 Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core); at
 the end of a run (SIGINT, or the runner's wind-down) the ones still queued are applied and
 published too.
@@ -19,7 +20,13 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
-from slung_msgs.msg import EstimateProgress, MotorCommand, PayloadDetection, SlungEstimate
+from slung_msgs.msg import (
+    EstimateProgress,
+    GroundEstimate,
+    MotorCommand,
+    PayloadDetection,
+    SlungEstimate,
+)
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import QuietClock, run_node
 from slung_ros.guarded import GuardedNode
@@ -29,7 +36,7 @@ from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import PRESET_PARAMETER, ekf_parameters, front_end
-from ..messages import estimate_message
+from ..messages import estimate_message, ground_message, ground_observation
 
 
 class EkfNode(GuardedNode):
@@ -42,12 +49,13 @@ class EkfNode(GuardedNode):
         preset = declare_parameters(self, [PRESET_PARAMETER])["preset"]
         p = declare_parameters(self, ekf_parameters(preset))
         self.front = front_end(p)
-        self.counters = {"estimates": 0, "malformed": 0}
+        self.counters = {"estimates": 0, "grounds": 0, "malformed": 0}
         qos = DEEP_QOS if p["lockstep"] else stream_qos(False)
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
         self._rel_pub = self.create_publisher(
             PointStamped, "slung/payload/relative", stream_qos(True)
         )
+        self._ground_pub = self.create_publisher(GroundEstimate, "slung/ground", stream_qos(True))
         self._progress_pub = self.create_publisher(
             EstimateProgress, "slung/estimate/progress", stream_qos(True)
         )
@@ -117,6 +125,7 @@ class EkfNode(GuardedNode):
                 msg.valid,
                 (c.x, c.y, c.z),
                 from_time_msg(msg.scan_start),
+                ground_observation(msg),
             )
         )
 
@@ -151,6 +160,9 @@ class EkfNode(GuardedNode):
                     f"nis {e.nis:.2f}, cable {e.cable}",
                     dict(c, **self.front.counters, **self.counters, cable_model=e.cable),
                 )
+        for reading in self.front.take_ground_readings():
+            self._ground_pub.publish(ground_message(reading))
+            self.counters["grounds"] += 1
         if len(self.front.restarts) > self._restarts_reported:
             self._report_restart()
         self._publish_progress()
@@ -161,7 +173,9 @@ class EkfNode(GuardedNode):
         if progress is None or (self._progress_ns is not None and progress <= self._progress_ns):
             return
         self._progress_ns = progress
-        msg = EstimateProgress(estimates=self.counters["estimates"])
+        msg = EstimateProgress(
+            estimates=self.counters["estimates"], grounds=self.counters["grounds"]
+        )
         msg.header.stamp = to_time_msg(max(progress, 0))
         msg.header.frame_id = MAP_FRAME
         self._progress_pub.publish(msg)

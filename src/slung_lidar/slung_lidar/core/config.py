@@ -12,6 +12,7 @@ from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_model.terrain import TERRAIN_PARAMETERS, terrain_from_parameters
 
+from .ground import GroundFitConfig
 from .tracker import PayloadTracker, TrackerConfig
 from .vlp16 import SceneConfig, Vlp16Config
 
@@ -91,6 +92,16 @@ TRACKER_PARAMETERS = (
     ParamSpec("min_range", 0.5, "the sensor's blind zone [m]", 0.0, 10.0),
     ParamSpec("range_noise", 0.015, "the sensor's range noise 1 sigma [m]", 0.0, 1.0),
     *physical("rpm"),
+    ParamSpec(
+        "ground_fit", True, "fit the ground below the payload to the other returns (the altimeter)"
+    ),
+    ParamSpec(
+        "ground_radius",
+        GroundFitConfig.radius,
+        "returns within this of the payload's vertical make the ground fit [m]",
+        0.1,
+        10.0,
+    ),
     ParamSpec("seed", 2, "seed of k-means' initialization", 0, 2**31 - 1),
     ParamSpec("lockstep", True, "reliable, deep queues (lockstep) instead of sensor-data QoS"),
     WAIT_FOR_READERS,
@@ -112,6 +123,9 @@ def build_tracker(p: dict[str, Any]) -> PayloadTracker:
         p["range_noise"],
         p["rpm"],
         p["seed"],
+        GroundFitConfig(radius=p["ground_radius"], range_noise=p["range_noise"])
+        if p["ground_fit"]
+        else None,
     )
     try:
         return PayloadTracker(config)

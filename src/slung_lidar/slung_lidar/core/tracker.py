@@ -31,6 +31,7 @@ import warnings
 import numpy as np
 from scipy.cluster.vq import kmeans2
 
+from .ground import GroundFitConfig, GroundObservation, fit_ground
 from .vlp16 import FIRING_CYCLE_S, R_BASE_LIDAR, elevation_deg_of
 
 STATUS_OK, STATUS_EMPTY, STATUS_MALFORMED, STATUS_NON_FINITE = 0, 1, 2, 3
@@ -54,6 +55,7 @@ class TrackerConfig:
     range_noise: float = 0.015
     rpm: float = 600.0
     seed: int = 0
+    ground_fit: GroundFitConfig | None = None  # None: no ground estimate
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first out-of-range parameter."""
@@ -86,6 +88,7 @@ class Detection:
     num_clusters: int = 0
     time_offset: float = 0.0  # s from scan start: mean firing time of the payload points
     dropped_non_finite: int = 0
+    ground: GroundObservation | None = None  # the ground below it (``ground.fit_ground``)
 
 
 #: The outermost rings of the VLP-16 (the driver numbers rings by elevation: 0 is −15°, 15 is +15°)
@@ -126,6 +129,28 @@ class PayloadTracker:
             )
         xyz, sub = xyz[finite], cloud[finite]
         rng_lidar = np.linalg.norm(xyz, axis=1)
+        detection = self._detect(xyz, sub, rng_lidar, dropped)
+        if c.ground_fit is not None:
+            detection.ground = self._ground(xyz, rng_lidar, detection)
+        return detection
+
+    def _ground(self, xyz: np.ndarray, ranges: np.ndarray, detection: Detection):
+        """Fit the ground below the payload (below the drone if none) to the returns beyond it."""
+        c = self.config
+        beyond = xyz[ranges > self.range_window()[1]] @ R_BASE_LIDAR.T + np.asarray(c.mount_offset)
+        if detection.valid:
+            centre = detection.centroid
+            bottom = float(centre[2]) - 0.5 * c.box_size[2]
+        else:  # hanging straight below
+            centre = np.zeros(3)
+            bottom = -c.cable_length - 0.5 * c.box_size[2]
+        return fit_ground(beyond, centre[:2], bottom, c.ground_fit)
+
+    def _detect(
+        self, xyz: np.ndarray, sub: np.ndarray, rng_lidar: np.ndarray, dropped: int
+    ) -> Detection:
+        """Return the payload's detection among the finite returns ``xyz`` (lidar_link)."""
+        c = self.config
         near, far = self.range_window()
         keep = (rng_lidar >= near) & (rng_lidar <= far)
         if np.count_nonzero(keep) < c.min_points:
@@ -143,7 +168,7 @@ class PayloadTracker:
                 num_clusters=c.clusters,
                 dropped_non_finite=dropped,
             )
-        names = cloud.dtype.names or ()
+        names = sub.dtype.names or ()
         elevation = elevation_deg_of(payload.mean(axis=0), c.mount_offset)
         if (
             "ring" in names
