@@ -18,6 +18,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-pyproj</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
@@ -37,6 +38,11 @@
   <test_depend>python3-pil</test_depend>
   <test_depend>python3-mcap-ros2</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- the consumers of the exported traces, reading them back (test_survey.py) -->
+  <test_depend>python3-readgssi</test_depend>
+  <test_depend>python3-impdar</test_depend>
+  <test_depend>python3-pandas</test_depend>
+  <test_depend>python3-pynmea2</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

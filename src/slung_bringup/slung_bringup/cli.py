@@ -892,6 +892,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="also measure the accelerometer's R (ekf.accel_noise) and fit the filter with it",
     )
     tune_ekf.set_defaults(func=cmd_tune_ekf)
+    _survey_commands(sub)
     approx = sub.add_parser(
         "approx", help="Bode comparison of the fractional approximations (figs. 5.4/5.5)"
     )
@@ -901,9 +902,68 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _survey_commands(sub) -> None:
+    """``slung survey plan`` and ``slung survey export``."""
+    survey = sub.add_parser("survey", help="plan a GPR survey, export its traces")
+    survey_sub = survey.add_subparsers(dest="survey_command", required=True)
+    plan = survey_sub.add_parser(
+        "plan", help="write the scenario of a lawnmower over an area (slung run flies it)"
+    )
+    plan.add_argument("--rect", help="X0,Y0,X1,Y1: a rectangle in map [m]")
+    plan.add_argument("--area", help="'x,y x,y x,y ...': a polygon in map [m]")
+    plan.add_argument(
+        "--area-geodetic", help="'lat,lon lat,lon ...': a polygon in WGS-84 (needs --datum)"
+    )
+    plan.add_argument("--datum", help="LAT,LON,ALT of map's origin (WGS-84, deg and m)")
+    plan.add_argument("--spacing", type=float, default=1.0, help="between the lines [m]")
+    plan.add_argument("--speed", type=float, default=1.0, help="on the lines [m/s]")
+    plan.add_argument(
+        "--antenna-height", type=float, default=0.5, help="of the payload's bottom [m]"
+    )
+    plan.add_argument("--lead-in", type=float, default=1.0, help="straight before a line [m]")
+    plan.add_argument(
+        "--max-acceleration", type=float, default=0.5, help="along and across the path [m/s^2]"
+    )
+    plan.add_argument("--heading", type=float, default=0.0, help="lines' direction from x [deg]")
+    plan.add_argument("--base", default="gpr_terrain", help="scenario whose nodes fly it")
+    plan.add_argument("--out", required=True, help="the scenario YAML to write")
+    plan.set_defaults(func=_survey("cmd_survey_plan"))
+    export = survey_sub.add_parser("export", help="a survey bag's traces for GPR software")
+    export.add_argument("bag")
+    export.add_argument("--out", required=True, help="directory for the trace files")
+    export.add_argument("--datum", help="LAT,LON,ALT of map's origin (needed but for csv)")
+    export.add_argument(
+        "--format",
+        action="append",
+        choices=("csv", "dzg", "cor", "impdar"),
+        help="csv | dzg (GSSI) | cor (MALA) | impdar (kinematic csv); repeatable (default: all "
+        "with --datum, else csv)",
+    )
+    trigger = export.add_mutually_exclusive_group()
+    trigger.add_argument("--trace-rate", type=float, help="traces per second (default 20)")
+    trigger.add_argument("--trace-distance", type=float, help="a trace every this many m")
+    export.add_argument(
+        "--utc-start", default="2026-06-01T12:00:00", help="UTC of sim time 0 (ISO 8601)"
+    )
+    export.add_argument(
+        "--all", action="store_true", help="traces in the turns too (line -1), not the lines only"
+    )
+    export.set_defaults(func=_survey("cmd_survey_export"))
+
+
+def _survey(name: str):
+    def run(args: argparse.Namespace) -> int:
+        from . import survey
+
+        return getattr(survey, name)(args)
+
+    return run
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``slung`` console script."""
     args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     return args.func(args)
 
 

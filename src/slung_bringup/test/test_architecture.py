@@ -61,6 +61,11 @@ ROSDEP_KEYS = {
     "foxglove": "python3-foxglove-sdk",
     "websockets": "python3-websockets",
     "distributed": "python3-distributed",
+    "pyproj": "python3-pyproj",
+    "readgssi": "python3-readgssi",
+    "impdar": "python3-impdar",
+    "pandas": "python3-pandas",
+    "pynmea2": "python3-pynmea2",
 }
 
 

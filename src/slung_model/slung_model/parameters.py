@@ -16,6 +16,10 @@ from dataclasses import dataclass
 import math
 from typing import Any, Iterable
 
+#: The most waypoints a setpoint schedule holds: its latched topic keeps every one for late
+#: joiners (a planned survey gives one every 20 ms: 10000 are 200 s of flight)
+MAX_WAYPOINTS = 10000
+
 
 class ParameterRangeError(ValueError):
     """A parameter is out of its documented range; the message names it."""

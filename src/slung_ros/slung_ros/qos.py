@@ -10,6 +10,8 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
+from slung_model.parameters import MAX_WAYPOINTS
+
 #: Lockstep streams: nothing may be dropped, so reliable with a queue deep enough for a reader
 #: in another process (the recorder, the EKF) to fall 10 s of a 1 kHz stream behind: a reliable
 #: KEEP_LAST writer drops its oldest unacknowledged sample when its history is full (seen with
@@ -61,7 +63,7 @@ def stream_qos(lockstep: bool) -> QoSProfile:
 #: Setpoints: reliable, latched, deep enough to hold a whole scenario schedule.
 SETPOINT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=MAX_WAYPOINTS,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )

@@ -198,7 +198,7 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
 
 
 def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
-    """Refuse a lockstep controller on the estimate (mode lqi) that would wait forever.
+    """Refuse a lockstep controller on the EKF (lqi, terrain following) that would wait forever.
 
     Its step at t waits for every estimate stamped up to t − ``estimate_delay``: that needs an
     EKF, a delay of at least one LiDAR scan (a sweep's detection exists only once it is over) and
@@ -211,12 +211,16 @@ def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
     from slung_sim.core.simulation import SensorConfig
 
     controller = nodes.get("controller", {})
-    if controller.get("mode") != "lqi" or not controller.get("lockstep", True):
+    waits = controller.get("mode") == "lqi" or controller.get("height_reference") == "ground"
+    if not waits or not controller.get("lockstep", True):
         return
     if not nodes.get("plant", {}).get("lockstep", True):
         return
     if "ekf" not in nodes:
-        raise ScenarioError("controller mode 'lqi' flies on the EKF's estimate: add the ekf node")
+        raise ScenarioError(
+            "controller mode 'lqi' and height_reference 'ground' fly on the EKF's estimate: add "
+            "the ekf node"
+        )
     delay = float(controller.get("estimate_delay", ControllerConfig.estimate_delay))
     scan = 60.0 / float(nodes.get("vlp16", {}).get("rpm", default("rpm")))
     lag = float(nodes["ekf"].get("lag", EstimatorConfig.lag))

@@ -84,6 +84,9 @@ class RunSeries:
     torque: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     # the run's configuration (``configuration.resolve_run``), empty for a bag recorded elsewhere
     configuration: dict = field(default_factory=dict)
+    # the EKF's ground readings (``slung/ground``): t, x, y, ground z, its σ, the antenna's
+    # height above it and its σ
+    grounds: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
 
     def plant_parameter(self, name: str):
         """Return the plant's value of ``name`` in this run (the shared default if unrecorded)."""
@@ -168,6 +171,7 @@ def estimate_series(rows: list) -> EstimateSeries:
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints, detections, estimates and last diagnostics from ``bag``."""
     rows, setpoints, diagnostics, detections, estimates, torques = [], {}, {}, [], [], []
+    grounds = []
     configuration = {}
     for item in read_bag(bag, None):
         m = item.msg
@@ -197,6 +201,16 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
             )
         elif item.msgtype == "slung_msgs/msg/SlungState":
             rows.append(_state_row(m))
+        elif item.msgtype == "slung_msgs/msg/GroundEstimate":
+            grounds.append(
+                (
+                    stamp_seconds(m.header),
+                    *_vector(m.point),
+                    m.height_sigma,
+                    m.antenna_height,
+                    m.antenna_height_sigma,
+                )
+            )
         elif item.topic.endswith("slung/setpoint"):
             setpoints[stamp_seconds(m.header)] = np.array(_vector(m.pose.position))
         elif item.msgtype == "diagnostic_msgs/msg/DiagnosticArray":
@@ -226,6 +240,7 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
         estimates=estimate_series(estimates),
         torque=np.array(sorted(torques)) if torques else np.zeros((0, 4)),
         configuration=configuration,
+        grounds=np.array(sorted(grounds)) if grounds else np.zeros((0, 7)),
     )
 
 

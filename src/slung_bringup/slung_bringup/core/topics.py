@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slung_model.parameters import MAX_WAYPOINTS
+
 from .bagio import QosSpec
 
 
@@ -24,7 +26,9 @@ GRAPH_TOPICS = (
     TopicSpec("slung/mocap/pose", "geometry_msgs/msg/PoseStamped"),
     TopicSpec("slung/imu", "sensor_msgs/msg/Imu"),
     TopicSpec(
-        "slung/setpoint", "geometry_msgs/msg/PoseStamped", QosSpec(transient_local=True, depth=100)
+        "slung/setpoint",
+        "geometry_msgs/msg/PoseStamped",
+        QosSpec(transient_local=True, depth=MAX_WAYPOINTS),
     ),
     TopicSpec("slung/wrench_cmd", "geometry_msgs/msg/WrenchStamped"),
     TopicSpec("slung/motor_cmd", "slung_msgs/msg/MotorCommand"),

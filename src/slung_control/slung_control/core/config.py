@@ -17,7 +17,7 @@ from .gains import DEFAULT_GAINS, from_flat
 from .mixer import Mixer
 from .shaper import SHAPERS, impulses, shaped, swing_mode
 from .terrain import TerrainFollowing
-from .trajectory import StepTrajectory
+from .trajectory import StepTrajectory, survey_lines_from_flat
 
 #: The controller law; declared first because the gain parameters depend on it.
 MODE_PARAMETER = ParamSpec("mode", "io", f"controller law: {', '.join(MODES)}")
@@ -299,6 +299,14 @@ TRAJECTORY_PARAMETERS = (
     ),
     *physical("cable_length", "drone_mass", "payload_mass", "damping", "gravity"),
     ParamSpec(
+        "survey_lines",
+        [0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+        "a survey's lines (slung survey plan): flat list t_on t_off number x0 y0 x1 y1 per line "
+        "(s, m in map); number -1: none",
+        -1e6,
+        1e6,
+    ),
+    ParamSpec(
         "heartbeat_rate",
         1.0,
         "re-publication rate of the active setpoint [Hz, sim time]",
@@ -311,6 +319,7 @@ TRAJECTORY_PARAMETERS = (
 def build_trajectory(p: dict[str, Any]) -> StepTrajectory:
     """Return the setpoint schedule of ``TRAJECTORY_PARAMETERS`` values, shaped by ``shaper``."""
     try:
+        survey_lines_from_flat(p["survey_lines"])  # refused here, read by the survey's tools
         steps = StepTrajectory.from_flat([float(v) for v in p["waypoints"]])
         omega, zeta = swing_mode(
             p["cable_length"],

@@ -5,11 +5,12 @@ height above the ground, not a height in map. At step t the controller takes the
 reading stamped ≤ t − ``estimate_delay`` (the EKF's ``slung/ground``: the ground's height under
 the payload and its local slope) and flies the drone at
 
-    z_d = h(x_s, y_s) + z_s + L + b / 2
+    z_d = h(x_d, y_d) + z_s + L + b / 2
 
-h the reading's local plane at the setpoint's (x_s, y_s) (where the drone is going: the plane
-carries the slope ahead of the last scan), L the cable, b the box's height: the payload hanging
-straight below. Before the first reading it holds the height it started at; a reading older
+h the reading's local plane at the drone's measured (x_d, y_d) (where the payload hangs, the
+plane carrying the slope on from the last scan; the setpoint may lie ahead by the tracking
+lag), z_s the setpoint's z, L the cable, b the box's height: the payload hanging straight
+below. Before the first reading it holds the height it started at; a reading older
 than ``ground_timeout`` is still flown on (the plane, extrapolated) and counted stale.
 """
 
@@ -56,7 +57,7 @@ class TerrainFollowing:
         self.counters["ground_readings"] += 1
 
     def setpoint(
-        self, stamp_ns: int, setpoint: tuple[float, float, float], hold_z: float
+        self, stamp_ns: int, setpoint: tuple[float, float, float], drone_xy, hold_z: float
     ) -> tuple[float, float, float]:
         """Return the drone's setpoint in map for an antenna setpoint at step ``stamp_ns``."""
         x, y, antenna = setpoint
@@ -67,4 +68,4 @@ class TerrainFollowing:
         plane = self._planes[index]
         if stamp_ns - plane.stamp_ns > self._timeout_ns:
             self.counters["stale_ground_steps"] += 1
-        return x, y, plane.height_at(x, y) + antenna + self.hang
+        return x, y, plane.height_at(drone_xy[0], drone_xy[1]) + antenna + self.hang

@@ -6,6 +6,8 @@ import bisect
 from dataclasses import dataclass
 import math
 
+from slung_model.parameters import MAX_WAYPOINTS
+
 
 @dataclass(frozen=True)
 class Waypoint:
@@ -24,6 +26,11 @@ class StepTrajectory:
     def __init__(self, waypoints: list[Waypoint]):
         if not waypoints:
             raise ValueError("parameter 'waypoints' needs at least one waypoint")
+        if len(waypoints) > MAX_WAYPOINTS:
+            raise ValueError(
+                f"parameter 'waypoints' holds {len(waypoints)} waypoints, at most {MAX_WAYPOINTS} "
+                "(what the latched setpoint topic keeps)"
+            )
         ordered = sorted(waypoints, key=lambda w: w.time)
         for w in ordered:
             if not all(math.isfinite(v) for v in (w.time, w.x, w.y, w.z, w.yaw)):
@@ -47,3 +54,43 @@ class StepTrajectory:
                 f"parameter 'waypoints' must hold groups of 4 numbers (t x y z), got {len(flat)}"
             )
         return cls([Waypoint(*flat[i : i + 4]) for i in range(0, len(flat), 4)])
+
+
+LINE_FIELDS = 7  # t_on t_off number x0 y0 x1 y1
+
+
+@dataclass(frozen=True)
+class SurveyLine:
+    """One survey line: flown from ``t_on`` to ``t_off`` [s], from (x0, y0) to (x1, y1) [m]."""
+
+    t_on: float
+    t_off: float
+    number: int
+    start: tuple[float, float]
+    end: tuple[float, float]
+
+    def cross_track(self, x, y):
+        """Return the signed distance of (x, y) from the line (left of its direction +) [m]."""
+        dx, dy = self.end[0] - self.start[0], self.end[1] - self.start[1]
+        length = math.hypot(dx, dy)
+        return ((x - self.start[0]) * -dy + (y - self.start[1]) * dx) / length
+
+
+def survey_lines_from_flat(flat: list[float]) -> list[SurveyLine]:
+    """Return the lines of ``survey_lines`` (groups of 7; number −1 is no line)."""
+    if len(flat) % LINE_FIELDS:
+        raise ValueError(
+            f"parameter 'survey_lines' must hold groups of {LINE_FIELDS} numbers "
+            f"(t_on t_off number x0 y0 x1 y1), got {len(flat)}"
+        )
+    lines = []
+    for i in range(0, len(flat), LINE_FIELDS):
+        t_on, t_off, number, x0, y0, x1, y1 = (float(v) for v in flat[i : i + LINE_FIELDS])
+        if number < 0:
+            continue
+        if not (t_off >= t_on and math.hypot(x1 - x0, y1 - y0) > 0.0):
+            raise ValueError(
+                f"parameter 'survey_lines': line {number:g} needs t_off >= t_on and two ends"
+            )
+        lines.append(SurveyLine(t_on, t_off, int(number), (x0, y0), (x1, y1)))
+    return lines

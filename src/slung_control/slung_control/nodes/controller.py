@@ -298,8 +298,8 @@ class ControllerNode(GuardedNode):
             self._pose is not None and stamp - self._pose[0] <= self.p["pose_timeout"] * 1e9
         )
         out = None
-        if self._terrain is not None and setpoint is not None and self._hold_z is not None:
-            setpoint = self._terrain.setpoint(stamp, setpoint, self._hold_z)
+        if self._terrain is not None and setpoint is not None and self._pose is not None:
+            setpoint = self._terrain.setpoint(stamp, setpoint, self._pose[1], self._hold_z)
         if pose_fresh and setpoint is not None:
             if self._payload:
                 out = self.controller.step(stamp, setpoint, quat, rates, specific_force)
