@@ -43,6 +43,7 @@ from slung_ros.executors import (
 from .container import RUNNER_NODES, node_class
 from .core.configuration import configuration_yaml, resolve_run
 from .core.scenario import CLOCK_READERS, NODES, Scenario, ScenarioError, check_known
+from .core.scene import scene_model
 
 #: The lockstep path (plant → controller → mixer → plant) and the setpoints it follows.
 LOOP_NODES = ("plant", "controller", "mixer", "trajectory")
@@ -119,16 +120,6 @@ def _checked_node(name: str, configuration: dict, context):
     return node
 
 
-def _scene_model(configuration: dict) -> dict:
-    """Return the box size (the plant's) and cable length (the EKF's) the scene is drawn with."""
-    plant = configuration["nodes"].get("plant", {})
-    model = configuration["nodes"].get("ekf", plant)  # the estimate's ellipsoid: the EKF's L
-    return {
-        **{k: plant[k] for k in ("box_size",) if k in plant},
-        **{k: model[k] for k in ("cable_length",) if k in model},
-    }
-
-
 def runner_nodes(
     scenario: Scenario, bag: pathlib.Path, configuration: dict, live: dict | None = None
 ) -> dict[str, dict]:
@@ -142,11 +133,11 @@ def runner_nodes(
             "use_sim_time": True,
             "reliable": scenario.lockstep,
             "configuration": configuration_yaml(configuration),
-            **_scene_model(configuration),
+            **scene_model(configuration),
         }
     }
     if live is not None:
-        nodes["live"] = {**live, **_scene_model(configuration)}
+        nodes["live"] = {**live, **scene_model(configuration)}
     return nodes
 
 

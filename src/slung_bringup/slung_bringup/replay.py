@@ -34,7 +34,14 @@ from slung_model.parameters import default, resolve_parameters
 
 from .core.bagio import BagWriter, QosSpec, bag_topics, read_raw, typestore
 from .core.configuration import bag_configuration, configuration_yaml, differences
-from .core.scene import MARKERS_TOPIC, TF_TOPIC, SceneWriter, source_kind
+from .core.scene import (
+    MARKERS_TOPIC,
+    TF_TOPIC,
+    SceneWriter,
+    scene_model,
+    scene_terrain,
+    source_kind,
+)
 from .core.topics import CUSTOM_DATA_KEY, GRAPH_TOPICS, PARAMETERS_TOPIC, PARAMETERS_TYPE
 
 SENSOR_TYPES = (
@@ -227,9 +234,11 @@ def scene_writer(
 
     ``transforms``: compute ``/tf`` too (the bag has none; a recorded one is copied instead).
     """
-    plant = configuration.get("nodes", {}).get("plant", {})
-    box = plant.get("box_size", default("box_size"))
-    return SceneWriter(writer, box, ekf["cable_length"], transforms=transforms)
+    values = scene_model(configuration)
+    box = values.get("box_size", default("box_size"))
+    return SceneWriter(
+        writer, box, ekf["cable_length"], transforms=transforms, terrain=scene_terrain(values)
+    )
 
 
 def write_estimates(

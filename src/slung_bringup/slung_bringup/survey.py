@@ -13,6 +13,7 @@ starting above the first lead-in with the payload hanging at the antenna height.
 from __future__ import annotations
 
 import copy
+import json
 import pathlib
 import sys
 
@@ -137,7 +138,7 @@ def cmd_survey_export(args) -> int:
 
     from .core.series import load_series
     from .core.trace_formats import FORMATS, georeference, write_traces
-    from .core.traces import trace_table
+    from .core.traces import trace_accuracy, trace_table
 
     try:
         datum = Datum.parse(args.datum) if args.datum else None
@@ -152,6 +153,10 @@ def cmd_survey_export(args) -> int:
             raise ValueError("no traces: the bag has no survey lines flown (try --all)")
         geo = georeference(table, datum, start) if datum else None
         written = write_traces(table, formats, pathlib.Path(args.out), "traces", geo)
+        accuracy = trace_accuracy(table, series)  # a simulated survey: against its truth
+        path = pathlib.Path(args.out) / "accuracy.json"
+        path.write_text(json.dumps(accuracy, indent=2) + "\n")
+        written.append(path)
     except (ValueError, OSError) as exc:
         print(f"slung survey export: {exc}", file=sys.stderr)
         return 2
@@ -159,5 +164,12 @@ def cmd_survey_export(args) -> int:
     print(
         f"slung survey export: {len(table)} traces on {len(lines)} lines -> "
         + ", ".join(str(p) for p in written)
+    )
+    print(
+        "  against the simulator's truth: horizontal RMS "
+        f"{accuracy['horizontal_rms_m'] * 100:.2f} cm, vertical "
+        f"{accuracy['vertical_rms_m'] * 100:.2f} cm, x-y NEES inside 95 %: "
+        f"{accuracy['xy_nees_inside_95_pct']:.1f} % of the traces, height above ground RMS "
+        f"{accuracy['height_above_ground_rms_error_m'] * 100:.2f} cm"
     )
     return 0

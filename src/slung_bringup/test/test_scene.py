@@ -136,3 +136,40 @@ def test_the_report_links_an_animation_of_the_whole_run(run):
         movie.seek(movie.n_frames - 1)
         frame = np.asarray(movie.convert("RGB"), dtype=float)
     assert frame.std() > 5  # drawn, not blank
+
+
+def test_over_uneven_ground_the_terrain_grid_lies_on_it_and_comes_when_the_drone_moves():
+    from types import SimpleNamespace
+
+    from slung_bringup.core.scene import SceneState
+    from slung_model.terrain import Terrain
+
+    terrain = Terrain(slope=(0.1, 0.0), mounds=((1.0, 0.0, 0.3, 1.0),))
+    scene = SceneState(default("box_size"), 1.0, terrain)
+
+    def state(x: float):
+        point = SimpleNamespace(x=x, y=0.0, z=2.0)
+        return SimpleNamespace(
+            header=SimpleNamespace(stamp=SimpleNamespace(sec=0, nanosec=0)),
+            drone_position=point,
+            drone_orientation=SimpleNamespace(w=1.0, x=0.0, y=0.0, z=0.0),
+            payload_position=SimpleNamespace(x=x, y=0.0, z=1.0),
+            cable_slack=False,
+        )
+
+    def grids():
+        return [m for m in scene.markers() if m.name == "terrain"]
+
+    scene.on_state(state(0.0))
+    first = grids()
+    assert len(first) == 1 and first[0].namespace == "terrain"
+    points = np.array(first[0].points)
+    assert len(points) > 500
+    assert points[:, 2] == pytest.approx(terrain.height_at(points[:, 0], points[:, 1]), abs=1e-12)
+    assert np.ptp(points[:, 0]) == pytest.approx(6.0) and np.ptp(points[:, 1]) == pytest.approx(
+        6.0
+    )
+    scene.on_state(state(0.1))
+    assert grids() == []  # the same cell: the grid sent persists
+    scene.on_state(state(0.6))
+    assert len(grids()) == 1  # another cell: the grid around it

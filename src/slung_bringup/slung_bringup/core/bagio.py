@@ -305,17 +305,19 @@ def _qos_of(profiles_yaml: str) -> QosSpec:
 
 
 def _scene_model(writer: BagWriter, custom_data_key: str) -> tuple:
-    """Return (box size, cable length) of the bag being rebuilt: its configuration's, if any."""
+    """Return (box size, cable length, terrain) of the bag being rebuilt (its configuration's)."""
     import yaml
 
     from slung_model.parameters import default
 
+    from .scene import scene_model, scene_terrain  # scene builds on this module
+
     text = writer.custom_data.get(custom_data_key, "")
-    nodes = (yaml.safe_load(text) or {}).get("nodes", {}) if text else {}
-    plant, ekf = nodes.get("plant", {}), nodes.get("ekf", nodes.get("plant", {}))
+    values = scene_model(yaml.safe_load(text) or {}) if text else {}
     return (
-        plant.get("box_size", default("box_size")),
-        ekf.get("cable_length", default("cable_length")),
+        values.get("box_size", default("box_size")),
+        values.get("cable_length", default("cable_length")),
+        scene_terrain(values),
     )
 
 
@@ -351,7 +353,8 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
             kind = source_kind(topic) if with_scene else None
             if kind is not None:
                 if scene is None:
-                    scene = SceneWriter(writer, *_scene_model(writer, custom_data_key))
+                    box, length, terrain = _scene_model(writer, custom_data_key)
+                    scene = SceneWriter(writer, box, length, terrain=terrain)
                 scene.take(kind, log_time, typestore().deserialize_cdr(data, msgtype))
     finally:
         writer.close()

@@ -74,13 +74,23 @@ def plot_run(
 
 
 def plot_heights_and_tension(series: RunSeries, out: pathlib.Path, label: str) -> pathlib.Path:
-    """Draw the heights of drone and payload over the ground, the cable tension, slack shaded."""
-    ground = float(series.plant_parameter("ground_height"))
+    """Draw the heights over the ground under each body, the cable tension, slack shaded.
+
+    Over uneven ground the payload's is its box's bottom (the antenna), with the EKF's sensed
+    antenna height (``slung/ground``) when the run has it.
+    """
+    terrain = series.terrain()
+    under_drone = terrain.height_at(series.drone[:, 0], series.drone[:, 1])
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    top.plot(series.t, series.drone[:, 2] - ground, label="drone")
-    top.plot(series.t, series.payload[:, 2] - ground, label="payload (box centre)")
+    top.plot(series.t, series.drone[:, 2] - under_drone, label="drone")
+    if terrain.flat:
+        top.plot(series.t, series.payload[:, 2] - under_drone, label="payload (box centre)")
+    else:
+        top.plot(series.t, series.antenna_height(), label="antenna (box bottom)")
+    if len(series.grounds):
+        top.plot(series.grounds[:, 0], series.grounds[:, 5], ".", ms=2, label="antenna, sensed")
     top.axhline(0.0, color="saddlebrown", lw=1.5, label="ground")
-    top.set_ylabel("height above ground [m]")
+    top.set_ylabel("height above the ground under it [m]")
     bottom.plot(series.t, series.tension, color="k", lw=0.8)
     bottom.set_ylabel("cable tension [N]")
     bottom.set_xlabel("sim time [s]")

@@ -191,4 +191,21 @@ def ground_lines(summary: dict) -> list[str]:
             f"{rms['z'] * 100:.2f} cm, largest horizontal {geo['max_horizontal_m'] * 100:.2f} cm.",
             "",
         ]
+    follow = summary.get("terrain_following")
+    if follow:
+        lines += [
+            "Terrain following (the antenna, the box's bottom, above the ground under it, true): "
+            f"RMS error {follow['antenna_height_rms_error_m'] * 100:.2f} cm, largest "
+            f"{follow['antenna_height_max_error_m'] * 100:.2f} cm, lowest "
+            f"{follow['antenna_height_min_m']:.3f} m.",
+            "",
+        ]
+        if "ground_height_rms_error_m" in follow:
+            lines += [
+                f"Sensed ground ({follow['ground_readings']} readings): height RMS error "
+                f"{follow['ground_height_rms_error_m'] * 1000:.1f} mm (mean σ "
+                f"{follow['ground_height_sigma_mean_m'] * 1000:.1f} mm), antenna height RMS error "
+                f"{follow['antenna_height_estimate_rms_error_m'] * 1000:.1f} mm.",
+                "",
+            ]
     return lines

@@ -24,6 +24,8 @@ from slung_model.frames import (
     lidar_mount_transform,
     vehicle_transforms,
 )
+from slung_model.parameters import default
+from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
 
 from .bagio import BagWriter, QosSpec, typestore
 
@@ -54,6 +56,8 @@ class Marker:
     scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
     color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     points: tuple[tuple[float, float, float], ...] = field(default_factory=tuple)
+    # markers of another namespace persist until replaced (the terrain, sent when it changes)
+    namespace: str = "slung"
 
 
 def _xyz(v) -> tuple[float, float, float]:
@@ -135,13 +139,62 @@ def setpoint_marker(setpoint) -> Marker:
     )
 
 
-class SceneState:
-    """The latest state, setpoint and estimate of a run; its markers are built when asked for."""
+#: The terrain's wire grid: this far around the drone, lines this far apart [m]
+TERRAIN_REACH, TERRAIN_STEP = 3.0, 0.5
 
-    def __init__(self, box_size, cable_length: float):
+
+def terrain_marker(terrain: Terrain, centre) -> Marker:
+    """Return the ground around ``centre`` (x, y) as a wire grid lying on the height field."""
+    lines = np.arange(-TERRAIN_REACH, TERRAIN_REACH + 1e-9, TERRAIN_STEP)
+    along = np.arange(-TERRAIN_REACH, TERRAIN_REACH + 1e-9, TERRAIN_STEP / 4)
+    segments: list[tuple[float, float, float]] = []
+    for offset in lines:
+        across = np.full(len(along), offset)
+        for xs, ys in ((along, across), (across, along)):
+            x, y = centre[0] + xs, centre[1] + ys
+            points = list(zip(x.tolist(), y.tolist(), terrain.height_at(x, y).tolist()))
+            segments += [p for pair in zip(points[:-1], points[1:]) for p in pair]
+    return Marker(
+        "terrain",
+        "lines",
+        scale=(0.01, 0.01, 0.01),
+        color=(0.45, 0.55, 0.35, 0.8),
+        points=tuple(segments),
+        namespace="terrain",
+    )
+
+
+def scene_model(configuration: dict) -> dict:
+    """Return the values the scene is drawn with: the plant's box and ground, the EKF's L."""
+    nodes = configuration.get("nodes", {})
+    plant = nodes.get("plant", {})
+    model = nodes.get("ekf", plant)  # the estimate's ellipsoid: the EKF's cable length
+    return {
+        **{k: plant[k] for k in ("box_size", *TERRAIN_PARAMETERS) if k in plant},
+        **{k: model[k] for k in ("cable_length",) if k in model},
+    }
+
+
+def scene_terrain(values: dict) -> Terrain | None:
+    """Return the uneven ground of scene values (None: flat, or not given)."""
+    full = {name: values.get(name, default(name)) for name in TERRAIN_PARAMETERS}
+    terrain = terrain_from_parameters(full)
+    return None if terrain.flat else terrain
+
+
+class SceneState:
+    """The latest state, setpoint and estimate of a run; its markers are built when asked for.
+
+    Over uneven ground the terrain's grid around the drone comes too, when the drone has moved
+    to another cell of it (it persists in its own namespace).
+    """
+
+    def __init__(self, box_size, cable_length: float, terrain: Terrain | None = None):
         self.box_size = tuple(box_size)  # x, y, z [m]
         self.cable_length = cable_length
+        self.terrain = terrain
         self._state = self._setpoint = self._estimate = None
+        self._terrain_centre: tuple[float, float] | None = None
 
     def on_state(self, state) -> list[Transform]:
         """Take a state; return its transforms."""
@@ -163,6 +216,12 @@ class SceneState:
             out.append(setpoint_marker(self._setpoint))
         if self._estimate is not None:
             out.append(estimate_marker(self._estimate, self.cable_length))
+        if self.terrain is not None and self._state is not None:
+            p = self._state.drone_position
+            centre = tuple(round(float(c) / TERRAIN_STEP) * TERRAIN_STEP for c in (p.x, p.y))
+            if centre != self._terrain_centre:
+                self._terrain_centre = centre
+                out.append(terrain_marker(self.terrain, centre))
         return out
 
 
@@ -209,12 +268,14 @@ def marker_array_cdr(markers: list[Marker], stamp_ns: int) -> bytes:
     t = store.types
     empty = np.zeros(0, dtype=np.uint8)
     out = []
-    for i, m in enumerate(markers):
+    ids: dict[str, int] = {}
+    for m in markers:
+        ids[m.namespace] = ids.get(m.namespace, -1) + 1
         out.append(
             t["visualization_msgs/msg/Marker"](
                 header=_header(stamp_ns, MAP_FRAME),
-                ns="slung",
-                id=i,
+                ns=m.namespace,
+                id=ids[m.namespace],
                 type=_MARKER_KIND[m.kind],
                 action=0,
                 pose=t["geometry_msgs/msg/Pose"](
@@ -260,9 +321,10 @@ class SceneWriter:
         cable_length: float,
         marker_period_s: float = 0.05,
         transforms: bool = True,
+        terrain: Terrain | None = None,
     ):
         self.writer = writer
-        self.scene = SceneState(box_size, cable_length)
+        self.scene = SceneState(box_size, cable_length, terrain)
         self._period_ns = int(marker_period_s * 1e9)
         self._next_markers_ns = 0
         self.transforms = transforms

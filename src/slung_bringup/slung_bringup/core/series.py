@@ -14,6 +14,7 @@ import yaml
 
 from slung_model.parameters import default
 from slung_model.rotations import euler_from_quaternion, rotation_matrices
+from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
 
 from .bagio import read_bag
 from .topics import PARAMETERS_TOPIC
@@ -87,6 +88,15 @@ class RunSeries:
     # the EKF's ground readings (``slung/ground``): t, x, y, ground z, its σ, the antenna's
     # height above it and its σ
     grounds: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+
+    def terrain(self) -> Terrain:
+        """Return the run's ground (the plant's height field; flat for a bag without one)."""
+        return terrain_from_parameters({n: self.plant_parameter(n) for n in TERRAIN_PARAMETERS})
+
+    def antenna_height(self) -> np.ndarray:
+        """Return the true height of the payload box's bottom above the ground under it [m]."""
+        bottom = self.payload[:, 2] - 0.5 * float(self.plant_parameter("box_size")[2])
+        return bottom - self.terrain().height_at(self.payload[:, 0], self.payload[:, 1])
 
     def plant_parameter(self, name: str):
         """Return the plant's value of ``name`` in this run (the shared default if unrecorded)."""

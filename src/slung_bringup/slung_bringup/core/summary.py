@@ -107,12 +107,11 @@ def _per_axis(values: np.ndarray) -> dict[str, float]:
 def ground_summary(series: RunSeries) -> dict[str, Any]:
     """Return the payload box's clearance above the ground (min, mean) and its ground strikes.
 
-    Clearance is the height of the box's bottom above the plane; a strike is the box reaching it
-    (within 1 mm) after having been off it; ``ground_contact_s`` is the time spent on it.
+    Clearance is the height of the box's bottom above the ground under it (the plant's height
+    field); a strike is the box reaching it (within 1 mm) after having been off it;
+    ``ground_contact_s`` is the time spent on it.
     """
-    ground = float(series.plant_parameter("ground_height"))
-    half_box = 0.5 * float(series.plant_parameter("box_size")[2])
-    clearance = series.payload[:, 2] - half_box - ground
+    clearance = series.antenna_height()
     contact = clearance < 1e-3
     strikes = int(np.sum(contact[1:] & ~contact[:-1]))
     dt = float(np.median(np.diff(series.t))) if len(series.t) > 1 else 0.0
@@ -122,6 +121,39 @@ def ground_summary(series: RunSeries) -> dict[str, Any]:
         "ground_strikes": strikes,
         "ground_contact_s": float(np.count_nonzero(contact) * dt),
     }
+
+
+def terrain_following_summary(series: RunSeries, start: float) -> dict[str, Any] | None:
+    """Return how well the antenna held its height above the ground, against the truth.
+
+    For a controller flying ``height_reference: ground``, after ``start`` (the step time): the
+    true antenna height (the box's bottom above the ground under it) against the setpoint's z,
+    RMS and extremes; the EKF's ground readings against the plant's ground under them, and its
+    antenna heights against the true ones at their stamps, with their mean σ.
+    """
+    controller = series.configuration.get("nodes", {}).get("controller", {})
+    if controller.get("height_reference") != "ground":
+        return None
+    after = series.t >= start
+    height = series.antenna_height()[after]
+    error = height - series.setpoint_at(series.t[after])[:, 2]
+    out = {
+        "antenna_height_rms_error_m": float(np.sqrt(np.mean(error**2))),
+        "antenna_height_max_error_m": float(np.max(np.abs(error))),
+        "antenna_height_min_m": float(np.min(height)),
+        "ground_readings": int(len(series.grounds)),
+    }
+    g = series.grounds[series.grounds[:, 0] >= start] if len(series.grounds) else series.grounds
+    if len(g):
+        truth = series.terrain().height_at(g[:, 1], g[:, 2])
+        sensed = np.interp(g[:, 0], series.t, series.antenna_height())
+        out.update(
+            ground_height_rms_error_m=float(np.sqrt(np.mean((g[:, 3] - truth) ** 2))),
+            ground_height_sigma_mean_m=float(np.mean(g[:, 4])),
+            antenna_height_estimate_rms_error_m=float(np.sqrt(np.mean((g[:, 5] - sensed) ** 2))),
+            antenna_height_sigma_mean_m=float(np.mean(g[:, 6])),
+        )
+    return out
 
 
 def georeferencing_summary(series: RunSeries, start: float) -> dict[str, Any] | None:
@@ -266,6 +298,7 @@ def summarize(
         "chattering": chattering_summary(series),
         "cable_slack_events": slack_events,
         "ground": ground_summary(series),
+        "terrain_following": terrain_following_summary(series, step_time),
         "georeferencing": georeferencing_summary(series, step_time),
         "cable_slack_steps": int(plant["cable_slack_steps"])
         if "cable_slack_steps" in plant

@@ -78,11 +78,25 @@ def survey_lines(series: RunSeries) -> list[SurveyLine]:
     return survey_lines_from_flat(trajectory.get("survey_lines", []))
 
 
-def line_at(lines: list[SurveyLine], t: np.ndarray) -> np.ndarray:
-    """Return the number of the line flown at each time (−1: none)."""
+def line_at(lines: list[SurveyLine], t: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Return the number of the line the antenna is on at each time (−1: none).
+
+    On line k: from its first setpoint on it until the next line's (the antenna lags the
+    setpoints), with the antenna between the line's ends along it and nearer to it than half
+    the spacing to the other lines (1 m without any).
+    """
     numbers = np.full(len(t), -1)
-    for line in lines:
-        numbers[(t >= line.t_on) & (t <= line.t_off)] = line.number
+    for k, line in enumerate(lines):
+        until = lines[k + 1].t_on if k + 1 < len(lines) else np.inf
+        others = [abs(line.cross_track(*o.start)) for o in lines if o is not line]
+        reach = 0.5 * min(others) if others else 1.0
+        dx, dy = line.end[0] - line.start[0], line.end[1] - line.start[1]
+        length = float(np.hypot(dx, dy))
+        along = ((xy[:, 0] - line.start[0]) * dx + (xy[:, 1] - line.start[1]) * dy) / length
+        near = np.abs(line.cross_track(xy[:, 0], xy[:, 1])) < reach
+        numbers[(t >= line.t_on) & (t < until) & (along >= 0.0) & (along <= length) & near] = (
+            line.number
+        )
     return numbers
 
 
@@ -95,17 +109,14 @@ def trace_times(
 ) -> np.ndarray:
     """Return the instants a GPR unit triggers: every 1/``rate`` s or ``distance`` m of track.
 
-    Within the lines' time (from the first on to the last off) or, with ``everywhere`` or no
-    lines, the whole track; then only the traces on a line unless ``everywhere``.
+    From the first line's start (the whole track with ``everywhere`` or no lines); then only
+    the traces with the antenna on a line (``line_at``) unless ``everywhere``.
     """
     if (rate is None) == (distance is None):
         raise ValueError("give the trace trigger once: a rate or a distance")
     start, end = track.t[0], track.t[-1]
     if lines and not everywhere:
-        start, end = (
-            max(start, min(line.t_on for line in lines)),
-            min(end, max(line.t_off for line in lines)),
-        )
+        start = max(start, min(line.t_on for line in lines))
     if rate is not None:
         if not rate > 0.0:
             raise ValueError(f"trace rate must be > 0, got {rate}")
@@ -119,7 +130,7 @@ def trace_times(
         marks = np.arange(0.0, travelled[-1] + 1e-12, distance)
         times = np.interp(marks, travelled, t)
     if lines and not everywhere:
-        times = times[line_at(lines, times) >= 0]
+        times = times[line_at(lines, times, track.at(times)[0]) >= 0]
     return times
 
 
@@ -143,9 +154,47 @@ def trace_table(
     return TraceTable(
         np.arange(1, len(times) + 1),
         times,
-        line_at(lines, times),
+        line_at(lines, times, position),
         position,
         sigma,
         height,
         height_sigma,
     )
+
+
+#: χ²(2) at 95 %: an honest x-y σ puts 95 % of the traces' NEES under it
+CHI2_2_95 = 5.991
+
+
+def trace_accuracy(table: TraceTable, series: RunSeries) -> dict:
+    """Return the traces against the simulator's truth (a simulated survey's bag has it).
+
+    Position error (exported − true antenna position): horizontal and vertical RMS; the share
+    of the traces whose x-y NEES lies inside its 95 % bound; the true antenna's cross-track
+    distance from its line (RMS, largest); the sensed height above the ground against the true.
+    """
+    truth = np.column_stack(
+        [np.interp(table.time, series.t, series.payload[:, i]) for i in range(3)]
+    )
+    truth[:, 2] -= 0.5 * float(series.plant_parameter("box_size")[2])
+    error = table.position - truth
+    nees = (error[:, 0] / table.sigma[:, 0]) ** 2 + (error[:, 1] / table.sigma[:, 1]) ** 2
+    cross = np.full(len(table), np.nan)
+    for line in survey_lines(series):
+        on = table.line == line.number
+        cross[on] = line.cross_track(truth[on, 0], truth[on, 1])
+    on_line = np.isfinite(cross)
+    true_height = np.interp(table.time, series.t, series.antenna_height())
+    height_error = table.height - true_height
+    return {
+        "traces": int(len(table)),
+        "horizontal_rms_m": float(np.sqrt(np.mean(error[:, 0] ** 2 + error[:, 1] ** 2))),
+        "vertical_rms_m": float(np.sqrt(np.mean(error[:, 2] ** 2))),
+        "xy_nees_inside_95_pct": float(100.0 * np.mean(nees < CHI2_2_95)),
+        "cross_track_rms_m": float(np.sqrt(np.mean(cross[on_line] ** 2)))
+        if on_line.any()
+        else None,
+        "cross_track_max_m": float(np.max(np.abs(cross[on_line]))) if on_line.any() else None,
+        "height_above_ground_rms_error_m": float(np.sqrt(np.nanmean(height_error**2))),
+        "true_height_above_ground_min_m": float(np.min(true_height)),
+    }

@@ -26,6 +26,7 @@ from sensor_msgs.msg import PointCloud2
 
 from slung_model.frames import LIDAR_FRAME, MAP_FRAME, Transform
 from slung_model.parameters import ParamSpec, physical
+from slung_model.terrain import TERRAIN_PARAMETERS
 from slung_msgs.msg import SlungEstimate, SlungState
 from slung_ros.executors import run_node
 from slung_ros.guarded import GuardedNode
@@ -33,7 +34,7 @@ from slung_ros.parameters import declare_parameters
 from slung_ros.qos import SETPOINT_QOS, stream_qos
 from slung_ros.stamps import from_time_msg
 
-from ..core.scene import Marker, SceneState, static_transforms
+from ..core.scene import Marker, SceneState, scene_terrain, static_transforms
 
 LIVE_PARAMETERS = (
     ParamSpec("host", "127.0.0.1", "address the WebSocket server listens on"),
@@ -42,7 +43,7 @@ LIVE_PARAMETERS = (
         "rate", 20.0, "most updates a wall second of transforms, scene, metrics", 0.1, 200.0
     ),
     ParamSpec("cloud_rate", 5.0, "most LiDAR scans a wall second", 0.1, 100.0),
-    *physical("box_size", "cable_length"),
+    *physical("box_size", "cable_length", *TERRAIN_PARAMETERS),
 )
 
 _FIELD_TYPES = {7: fm.PackedElementFieldNumericType.Float32}
@@ -116,7 +117,7 @@ class LiveViewNode(GuardedNode):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, LIVE_PARAMETERS)
-        self.scene = SceneState(p["box_size"], p["cable_length"])
+        self.scene = SceneState(p["box_size"], p["cable_length"], scene_terrain(p))
         self.server = foxglove.start_server(name="slung", host=p["host"], port=p["port"])
         self._tf = FrameTransformsChannel("/tf")
         self._scene = SceneUpdateChannel("/scene")

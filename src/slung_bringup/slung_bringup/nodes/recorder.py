@@ -19,6 +19,7 @@ from rclpy.task import Future
 from std_msgs.msg import Header, String
 
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
+from slung_model.terrain import TERRAIN_PARAMETERS
 from slung_ros.executors import QuietClock, run_node
 from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
@@ -26,7 +27,7 @@ from slung_ros.qos import LATCHED_QOS, LOCKSTEP_QOS
 from slung_ros.stamps import to_time_msg
 
 from ..core.bagio import BagWriter, QosSpec, typestore
-from ..core.scene import SceneWriter, source_kind
+from ..core.scene import SceneWriter, scene_terrain, source_kind
 from ..core.topics import (
     CUSTOM_DATA_KEY,
     GRAPH_TOPICS,
@@ -49,7 +50,7 @@ RECORDER_PARAMETERS = (
         True,
         "also record /slung/scene/markers, computed from the state, setpoint and estimate streams",
     ),
-    *physical("box_size", "cable_length"),
+    *physical("box_size", "cable_length", *TERRAIN_PARAMETERS),
     ParamSpec(
         "configuration",
         "",
@@ -79,7 +80,13 @@ class RecorderNode(GuardedNode):
         # the newest state recorded: a lockstep plant with max_lead stays within reach of it
         self._progress = self.create_publisher(Header, "slung/recorder/progress", LOCKSTEP_QOS)
         self.scene = (
-            SceneWriter(self.writer, p["box_size"], p["cable_length"], transforms=False)
+            SceneWriter(
+                self.writer,
+                p["box_size"],
+                p["cable_length"],
+                transforms=False,
+                terrain=scene_terrain(p),
+            )
             if p["scene"]
             else None
         )
