@@ -34,6 +34,8 @@ def plot_run(
     fig.suptitle(f"Drone position ({label}), cf. thesis fig. 6.9")
     files.append(_save(fig, out / "drone_position.png"))
     files.append(plot_heights_and_tension(series, out, label))
+    if not series.terrain().flat:
+        files.append(plot_terrain_following(series, out, label))
     files += plot_tracking(series, out, label)
     files += plot_estimation(series, out, label)
     steps = payload_steps(series, step_time)
@@ -109,6 +111,37 @@ def plot_heights_and_tension(series: RunSeries, out: pathlib.Path, label: str) -
     top.legend(loc="lower right")
     fig.suptitle(f"Heights and cable tension ({label})")
     return _save(fig, out / "heights_tension.png")
+
+
+def plot_terrain_following(series: RunSeries, out: pathlib.Path, label: str) -> pathlib.Path:
+    """Draw the ground under the payload and the antenna over it; the antenna's height error.
+
+    Top: the true ground under the payload, the EKF's sensed ground (``slung/ground``), the
+    antenna (the box's bottom). Bottom: the antenna's true and sensed height above the ground
+    less the setpoint's (its target with ``height_reference: ground``).
+    """
+    terrain = series.terrain()
+    ground = terrain.height_at(series.payload[:, 0], series.payload[:, 1])
+    antenna = series.antenna_height()
+    target = series.setpoint_at(series.t)[:, 2] if series.setpoints else np.zeros(len(series.t))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    top.plot(series.t, ground, color="saddlebrown", label="ground under the payload")
+    top.plot(series.t, ground + antenna, label="antenna (box bottom)")
+    g = series.grounds
+    if len(g):
+        top.plot(g[:, 0], g[:, 3], ".", ms=2, color="k", label="ground, sensed")
+    top.set_ylabel("height in map [m]")
+    bottom.plot(series.t, 100.0 * (antenna - target), label="true")
+    if len(g):
+        sensed_target = np.interp(g[:, 0], series.t, target)
+        bottom.plot(g[:, 0], 100.0 * (g[:, 5] - sensed_target), ".", ms=2, label="sensed")
+    bottom.set_ylabel("antenna height − target [cm]")
+    bottom.set_xlabel("sim time [s]")
+    for ax in (top, bottom):
+        ax.grid(True)
+        ax.legend(loc="best")
+    fig.suptitle(f"Terrain following ({label})")
+    return _save(fig, out / "terrain_following.png")
 
 
 def plot_tracking(series: RunSeries, out: pathlib.Path, label: str) -> list[pathlib.Path]:
