@@ -25,6 +25,7 @@ from slung_bringup.core.trace_formats import georeference, write_traces
 from slung_bringup.core.traces import trace_table
 from slung_model.terrain import terrain_from_parameters
 
+TERRAIN_RUN = ["--set", "duration=9", "--no-animation"]
 DATUM = Datum(46.5197, 6.5657, 372.0)  # somewhere on Lake Geneva's shore
 START = datetime.datetime(2026, 6, 1, 12, 0, 0, tzinfo=datetime.timezone.utc)
 
@@ -71,7 +72,7 @@ def test_a_bad_area_is_refused_with_the_reason(tmp_path, capsys):
 def terrain_run(tmp_path_factory):
     """Fly a seeded run of gpr_terrain to the middle of its first line (over the slope)."""
     out = tmp_path_factory.mktemp("terrain")
-    assert slung(["run", "gpr_terrain", "--set", "duration=9", "--out", str(out)]) == 0
+    assert slung(["run", "gpr_terrain", *TERRAIN_RUN, "--out", str(out)]) == 0
     return out
 
 
@@ -89,6 +90,26 @@ def test_terrain_following_holds_the_antenna_height_over_the_slope(terrain_run):
     assert len(g) > 60  # one a scan
     truth = terrain.height_at(g[:, 1], g[:, 2])
     assert np.sqrt(np.mean((g[:, 3] - truth) ** 2)) < 0.005  # the sensed ground, to mm
+
+
+def wrench_commands(bag) -> np.ndarray:
+    """Return the controller's commands in stamp order (one per stamp)."""
+    from slung_bringup.core.bagio import read_bag
+
+    rows = {}
+    for m in read_bag(bag, ["/slung/wrench_cmd"]):
+        w, h = m.msg.wrench, m.msg.header.stamp
+        rows[h.sec * 10**9 + h.nanosec] = (w.force.z, w.torque.x, w.torque.y, w.torque.z)
+    return np.array([rows[k] for k in sorted(rows)])
+
+
+def test_terrain_following_flies_the_same_commands_in_one_process(terrain_run, tmp_path):
+    """It waits for the ground readings in lockstep: where the nodes run does not matter."""
+    out = tmp_path / "composed"
+    assert slung(["run", "gpr_terrain", *TERRAIN_RUN, "--composed", "--out", str(out)]) == 0
+    split, composed = wrench_commands(terrain_run / "bag"), wrench_commands(out / "bag")
+    assert len(split) == 9001
+    np.testing.assert_array_equal(composed, split)
 
 
 @pytest.fixture(scope="module")
