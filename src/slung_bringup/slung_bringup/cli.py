@@ -926,6 +926,13 @@ def _survey_commands(sub) -> None:
     )
     plan.add_argument("--heading", type=float, default=0.0, help="lines' direction from x [deg]")
     plan.add_argument("--base", default="gpr_terrain", help="scenario whose nodes fly it")
+    plan.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override in the base (plant.ground_slope=[0,0], cable_length=1.5, ...)",
+    )
     plan.add_argument("--out", required=True, help="the scenario YAML to write")
     plan.set_defaults(func=_survey("cmd_survey_plan"))
     export = survey_sub.add_parser("export", help="a survey bag's traces for GPR software")

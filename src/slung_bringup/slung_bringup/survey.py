@@ -12,7 +12,6 @@ starting above the first lead-in with the payload hanging at the antenna height.
 
 from __future__ import annotations
 
-import copy
 import json
 import pathlib
 import sys
@@ -20,7 +19,7 @@ import sys
 import yaml
 
 from .core.geodesy import Datum
-from .core.scenario import ScenarioError, find_scenario, scenario_from_dict
+from .core.scenario import ScenarioError, find_scenario, scenario_from_dict, with_overrides
 from .core.survey_plan import SurveyPlan, SurveySpec, plan_survey
 
 
@@ -55,15 +54,16 @@ def area_of(rect: str | None, area: str | None, geodetic: str | None, datum: str
     return tuple(zip(east.tolist(), north.tolist()))
 
 
-def survey_scenario(plan: SurveyPlan, spec: SurveySpec, base: str, name: str) -> dict:
-    """Return the scenario mapping that flies ``plan`` with ``base``'s nodes."""
+def survey_scenario(
+    plan: SurveyPlan, spec: SurveySpec, base: str, name: str, overrides: list[str] = ()
+) -> dict:
+    """Return the scenario mapping that flies ``plan`` with ``base``'s nodes (and overrides)."""
     from slung_model.terrain import terrain_from_parameters
 
     from .core.configuration import resolve_node
 
-    data = yaml.safe_load(find_scenario(base).read_text()) or {}
-    data = copy.deepcopy(data)
-    nodes = data.setdefault("nodes", {})
+    data = with_overrides(yaml.safe_load(find_scenario(base).read_text()) or {}, list(overrides))
+    nodes = data["nodes"]
     plant = resolve_node(scenario_from_dict(data, []), "plant")
     x, y = plan.start
     hang = plant["cable_length"] + 0.5 * plant["box_size"][2]
@@ -111,7 +111,7 @@ def cmd_survey_plan(args) -> int:
         )
         plan = plan_survey(spec)
         out = pathlib.Path(args.out)
-        data = survey_scenario(plan, spec, args.base, out.stem)
+        data = survey_scenario(plan, spec, args.base, out.stem, args.set)
     except (ValueError, ScenarioError) as exc:
         print(f"slung survey plan: {exc}", file=sys.stderr)
         return 2

@@ -68,3 +68,37 @@ def test_the_drones_height_uncertainty_widens_the_ground_not_the_antenna_height(
     assert unsure.antenna_height_sigma == sure.antenna_height_sigma
     slope_term = SLOPE @ np.diag([1e-4, 1e-4]) @ SLOPE
     assert sure.antenna_height_sigma**2 == pytest.approx(0.002**2 + 1e-6 + slope_term, rel=1e-9)
+
+
+def test_the_front_end_composes_each_scans_ground_found_or_not_with_its_estimate():
+    """A valid detection's ground takes the estimate at its stamp, a lost one's the next."""
+    from slung_estimation.core.estimator import EstimatorConfig, EstimatorFrontEnd
+    from slung_model.dynamics import SlungParams
+    from slung_model.parameters import default
+
+    params = SlungParams()
+    hover = (params.drone_mass + params.payload_mass) * params.gravity / (4 * EstimatorConfig.kf)
+    front = EstimatorFrontEnd(EstimatorConfig())
+    level = GroundObservation(np.array([0.0, 0.0, -1.8]), np.array([0.0, 0.0, 1.0]), 0.002, 400)
+    estimates = []
+    for k in range(1500):
+        t = k * 1_000_000
+        estimates += front.on_imu(t, (1.0, 0.0, 0.0, 0.0))
+        estimates += front.on_motor(t, np.full(4, hover))
+        if k % 10 == 0:
+            estimates += front.on_pose(t, (0.0, 0.0, 2.0))
+        if k % 100 == 55:  # scans at 55, 155, ... ms; the one at 555 ms lost the payload
+            valid = k != 555
+            estimates += front.on_detection(t, valid, (0.0, 0.0, -1.0), t - 50_000_000, level)
+    estimates += front.flush()
+    readings = front.take_ground_readings()
+    assert [r.stamp_ns // 1_000_000 for r in readings] == list(range(55, 1500, 100))
+    assert all(r.point[2] == pytest.approx(0.2, abs=1e-3) for r in readings)  # 2.0 − 1.8 m
+    lost = readings[5]  # at 555 ms: composed with the pose estimate after it
+    stamps = [e.stamp_ns for e in estimates]
+    assert 555_000_000 not in stamps  # no estimate at the lost scan: the next one composed it
+    box = default("box_size")[2]
+    assert lost.antenna_height == pytest.approx(
+        2.0 - params.cable_length - box / 2 - 0.2, abs=1e-3
+    )
+    assert front.counters["ground_readings"] == 15 and front.counters["ground_unmatched"] == 0

@@ -238,10 +238,12 @@ def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
         )
 
 
-def scenario_from_dict(
-    data: dict, overrides: list[str], default_name: str = "scenario"
-) -> Scenario:
-    """Validate a scenario mapping and apply overrides."""
+def with_overrides(data: dict, overrides: list[str]) -> dict:
+    """Return a copy of a scenario mapping with ``key=value`` overrides applied (not validated).
+
+    ``node.param`` sets one node's parameter, a shared quantity every node's, a top-level key
+    the scenario's.
+    """
     data = copy.deepcopy(data)
     nodes = data.get("nodes") or {}
     if not isinstance(nodes, dict):
@@ -250,6 +252,7 @@ def scenario_from_dict(
         if name not in NODES:
             raise ScenarioError(f"unknown node '{name}' (known: {', '.join(NODES)})")
         nodes[name] = dict(params or {})
+    data["nodes"] = nodes
     for text in overrides:
         key, value = parse_override(text)
         if "." in key:
@@ -270,6 +273,15 @@ def scenario_from_dict(
                 f"override '{text}': '{key}' is neither <node>.<parameter>, a shared quantity "
                 f"({', '.join(SHARED_QUANTITIES)}) nor one of {', '.join(TOP_LEVEL)}"
             )
+    return data
+
+
+def scenario_from_dict(
+    data: dict, overrides: list[str], default_name: str = "scenario"
+) -> Scenario:
+    """Validate a scenario mapping and apply overrides."""
+    data = with_overrides(data, overrides)
+    nodes = data["nodes"]
     for name in [n for n, params in nodes.items() if params.pop("enabled", True) is False]:
         del nodes[name]  # `--set vlp16.enabled=false` leaves a node out
     try:

@@ -898,32 +898,36 @@ class EstimatorFrontEnd:
         return estimates
 
     def _compose_ground(self, estimates: list[Estimate]) -> None:
-        """Turn the ground seen at each detection into map with the estimate at its stamp."""
-        c = self.config
+        """Turn the ground seen at each detection into map with the estimate at its stamp.
+
+        The estimate at a valid detection's stamp is its own; an invalid one's ground (the fit
+        below the drone: the payload not found) takes the first estimate after it.
+        """
         for e in estimates:
-            observation = self._ground_waiting.pop(e.stamp_ns, None)
-            if observation is None or e.sensor != "payload":
-                continue
-            relative, relative_covariance = payload_relative(e, c.params.cable_length)
-            self.ground_readings.append(
-                ground_reading(
-                    e.stamp_ns,
-                    e.x[0:3],
-                    float(e.P[2, 2]),
-                    e.x[3:5],
-                    e.P[3:5, 3:5],
-                    relative,
-                    relative_covariance,
-                    rotation_matrix(self.attitude_at(e.stamp_ns)),
-                    observation,
-                    c.box_height,
-                )
-            )
-            self.counters["ground_readings"] += 1
+            due = [s for s in self._ground_waiting if s <= e.stamp_ns]
+            for stamp in sorted(due):
+                observation = self._ground_waiting.pop(stamp)
+                self.ground_readings.append(self._ground_reading(stamp, e, observation))
+                self.counters["ground_readings"] += 1
         processed = self.progress_ns
         for stamp in [s for s in self._ground_waiting if processed is not None and s < processed]:
-            del self._ground_waiting[stamp]  # its detection gave no estimate (a restart)
+            del self._ground_waiting[stamp]  # its detection came after the filter passed it
             self.counters["ground_unmatched"] += 1
+
+    def _ground_reading(self, stamp: int, e: Estimate, observation) -> GroundReading:
+        relative, relative_covariance = payload_relative(e, self.config.params.cable_length)
+        return ground_reading(
+            stamp,
+            e.x[0:3],
+            float(e.P[2, 2]),
+            e.x[3:5],
+            e.P[3:5, 3:5],
+            relative,
+            relative_covariance,
+            rotation_matrix(self.attitude_at(stamp)),
+            observation,
+            self.config.box_height,
+        )
 
     def take_ground_readings(self) -> list[GroundReading]:
         """Return the ground readings composed since the last call."""
@@ -958,14 +962,14 @@ class EstimatorFrontEnd:
             return []
         scan = None if scan_start_ns is None else min(scan_start_ns, stamp_ns)
         c = np.asarray(centroid_base, dtype=float)
+        if ground is not None:
+            self._ground_waiting[stamp_ns] = ground
         if not valid or not np.all(np.isfinite(c)):
             self.counters["invalid_detections" if not valid else "rejected_detections"] += 1
             self._note_scan(stamp_ns, scan)  # the scan came, without a measurement
             return self._processed(self.estimator.process())
         # rotated with the attitude at its stamp once that IMU sample is here (any arrival order)
         self._pending_detections.append((stamp_ns, c, scan))
-        if ground is not None:
-            self._ground_waiting[stamp_ns] = ground
         self._release_motor()
         return self._processed(self.estimator.process())  # what waited for this scan
 

@@ -6,9 +6,10 @@ a measurement too), ``slung/motor_cmd`` (throttles → u of eq. 4.29) and
 ``slung/payload/detection`` (LiDAR centroid in base_link). Publishes ``slung/estimate``
 (SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone, world-aligned
 axes, frame ``map``) after each processed pose and detection, ``slung/ground`` (GroundEstimate:
-the ground the detection carried, in map, with the estimate at it), ``slung/estimate/progress``
-(EstimateProgress: processed through which stamp, after how many estimates and grounds; the lqi
-and terrain-following controllers wait on it in lockstep) and ``/diagnostics``.
+the ground the detection carried, in map, with the estimate at it, or after it when the payload
+was not found), ``slung/estimate/progress`` (EstimateProgress: processed through which stamp,
+after how many estimates and grounds; the lqi and terrain-following controllers wait on it in
+lockstep) and ``/diagnostics``.
 Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core); at
 the end of a run (SIGINT, or the runner's wind-down) the ones still queued are applied and
 published too.

@@ -141,9 +141,8 @@ class PayloadTracker:
         if detection.valid:
             centre = detection.centroid
             bottom = float(centre[2]) - 0.5 * c.box_size[2]
-        else:  # hanging straight below
-            centre = np.zeros(3)
-            bottom = -c.cable_length - 0.5 * c.box_size[2]
+        else:  # no payload found (resting, out of the fan): below the drone, whatever is there
+            centre, bottom = np.zeros(3), 0.0
         return fit_ground(beyond, centre[:2], bottom, c.ground_fit)
 
     def _detect(
