@@ -922,6 +922,9 @@ def _survey_commands(sub) -> None:
     )
     plan.add_argument("--lead-in", type=float, default=1.0, help="straight before a line [m]")
     plan.add_argument(
+        "--turn-radius", type=float, help="of the turns' quarter circles [m] (spacing / 2)"
+    )
+    plan.add_argument(
         "--max-acceleration", type=float, default=0.5, help="along and across the path [m/s^2]"
     )
     plan.add_argument("--heading", type=float, default=0.0, help="lines' direction from x [deg]")

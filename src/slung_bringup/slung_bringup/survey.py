@@ -106,6 +106,7 @@ def cmd_survey_plan(args) -> int:
             speed=args.speed,
             antenna_height=args.antenna_height,
             lead_in=args.lead_in,
+            turn_radius=args.turn_radius,
             max_acceleration=args.max_acceleration,
             heading=args.heading,
         )

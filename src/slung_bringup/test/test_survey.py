@@ -194,3 +194,16 @@ def test_the_csv_holds_map_and_geodetic_columns_for_every_trace(exported):
     read = back_to_map(rows["latitude_deg"], rows["longitude_deg"], rows["height_m"])
     assert np.abs(read - table.position).max() < 1e-3
     assert math.isclose(rows["time_s"][1] - rows["time_s"][0], 0.05, abs_tol=1e-4)
+
+
+def test_a_tighter_turn_keeps_its_radius_and_the_lines_spacing():
+    spec = SurveySpec(area=((0, 0), (6, 0), (6, 2), (0, 2)), spacing=1.0, turn_radius=0.25)
+    plan = plan_survey(spec)
+    w = plan.waypoints
+    turning = (w[:, 0] > plan.lines[0][1]) & (w[:, 0] < plan.lines[1][0])
+    beyond = w[turning, 1].max() - 6.0  # past the first line's end: lead-out and the turn
+    assert beyond == pytest.approx(plan.lead_in + 0.25, abs=0.01)
+    speed = np.linalg.norm(np.diff(w[:, 1:3], axis=0), axis=1) / np.diff(w[:, 0])
+    assert speed[turning[1:]].min() == pytest.approx(math.sqrt(0.5 * 0.25), rel=0.05)
+    with pytest.raises(ValueError, match="turn_radius"):
+        plan_survey(SurveySpec(area=spec.area, spacing=1.0, turn_radius=0.6))

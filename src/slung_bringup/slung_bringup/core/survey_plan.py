@@ -2,9 +2,11 @@
 
 Lines run along ``heading`` across the area (a polygon in map), ``spacing`` apart, flown in
 alternate directions. Each line is extended by a straight ``lead_in`` before it and a lead-out
-after it, and consecutive lines are joined by a half circle of radius spacing / 2 (at the end
-reaching farther, the other extended to it). Along that path the speed is at most ``speed`` on
-the lines and √(a r) in the turns (the lateral acceleration a = ``max_acceleration``), and it
+after it, and consecutive lines are joined by a turn at the end reaching farther (the other
+extended to it): two quarter circles of radius ``turn_radius`` (at most, and by default,
+spacing / 2: then a half circle) with a straight across the lines between them. Along that path
+the speed is at most ``speed`` on the lines and √(a r) in the turns (r the turn radius, a the
+lateral acceleration ``max_acceleration``), and it
 changes at most at a (forward and backward passes over the path's samples, as a trapezoidal
 velocity planner does), from rest at the first lead-in to rest at the end. A lead-in too short
 to reach ``speed`` from the turn's speed at a is lengthened to (v² − v_turn²) / (2 a), so every
@@ -34,6 +36,7 @@ class SurveySpec:
 
     area: tuple[tuple[float, float], ...]  # polygon vertices
     spacing: float = 1.0
+    turn_radius: float | None = None  # m, of the turns' quarter circles; None: spacing / 2
     speed: float = 1.0  # m/s on the lines
     antenna_height: float = 0.5  # the box's bottom above the ground
     lead_in: float = 1.0
@@ -52,6 +55,16 @@ class SurveySpec:
                 raise ValueError(f"'{name}' must be > 0, got {value}")
         if not (self.lead_in >= 0.0 and self.settle >= 0.0):
             raise ValueError("'lead_in' and 'settle' must be >= 0")
+        if self.turn_radius is not None and not 0.0 < self.turn_radius <= 0.5 * self.spacing:
+            raise ValueError(
+                f"'turn_radius' must be in (0, spacing / 2 = {0.5 * self.spacing}], "
+                f"got {self.turn_radius}"
+            )
+
+    @property
+    def radius(self) -> float:
+        """Return the turns' radius [m]."""
+        return 0.5 * self.spacing if self.turn_radius is None else self.turn_radius
 
 
 @dataclass(frozen=True)
@@ -110,9 +123,9 @@ def plan_survey(spec: SurveySpec) -> SurveyPlan:
     """Return the schedule of ``spec`` (module docstring)."""
     spec.validate()
     lines = survey_lines(spec)
-    turn_speed = min(spec.speed, math.sqrt(spec.max_acceleration * 0.5 * spec.spacing))
+    turn_speed = min(spec.speed, math.sqrt(spec.max_acceleration * spec.radius))
     lead = max(spec.lead_in, (spec.speed**2 - turn_speed**2) / (2.0 * spec.max_acceleration))
-    points, caps, numbers = _path(lines, lead, spec.speed, turn_speed)
+    points, caps, numbers = _path(lines, lead, spec.speed, turn_speed, spec.radius)
     step = np.linalg.norm(np.diff(points, axis=0), axis=1)
     speed = _speed_profile(caps, step, spec.max_acceleration)
     mean = 0.5 * (speed[1:] + speed[:-1])
@@ -139,7 +152,7 @@ def plan_survey(spec: SurveySpec) -> SurveyPlan:
     return SurveyPlan(waypoints, np.array(records), segments, lead)
 
 
-def _path(lines, lead: float, speed: float, turn_speed: float):
+def _path(lines, lead: float, speed: float, turn_speed: float, radius: float):
     """Return the path's samples (N, 2), their speed caps (N,) and line numbers (−1: off)."""
     pieces: list[tuple[np.ndarray, float, int]] = []
     for k, (a, b) in enumerate(lines):
@@ -151,7 +164,7 @@ def _path(lines, lead: float, speed: float, turn_speed: float):
             reach = max(out @ back, start @ back)
             p, q = out + (reach - out @ back) * back, start + (reach - start @ back) * back
             pieces.append((_straight(out, p), turn_speed, -1))
-            pieces.append((_half_circle(p, q, back), turn_speed, -1))
+            pieces.append((_turn(p, q, back, radius), turn_speed, -1))
             pieces.append((_straight(q, start), turn_speed, -1))
         pieces.append((_straight(start, a), speed, -1))
         pieces.append((_straight(a, b), speed, k))
@@ -170,13 +183,20 @@ def _straight(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
 
 
-def _half_circle(p: np.ndarray, q: np.ndarray, outward: np.ndarray) -> np.ndarray:
-    """Return the half circle on the diameter p → q that bulges along ``outward``."""
-    centre, radius = 0.5 * (p + q), 0.5 * np.linalg.norm(q - p)
-    w = (q - p) / (2.0 * radius)
-    n = max(3, int(math.ceil(math.pi * radius / PATH_STEP)) + 1)
-    phi = np.linspace(0.0, math.pi, n)[:, None]
-    return centre - radius * np.cos(phi) * w + radius * np.sin(phi) * outward
+def _turn(p: np.ndarray, q: np.ndarray, outward: np.ndarray, radius: float) -> np.ndarray:
+    """Return the turn from ``p`` to ``q`` (across the lines) that bulges along ``outward``.
+
+    A quarter circle of ``radius`` out of p, a straight across, a quarter circle into q; at
+    radius |q − p| / 2 the straight vanishes: a half circle.
+    """
+    width = float(np.linalg.norm(q - p))
+    w = (q - p) / width
+    n = max(3, int(math.ceil(0.5 * math.pi * radius / PATH_STEP)) + 1)
+    phi = np.linspace(0.0, 0.5 * math.pi, n)[:, None]
+    first = p + radius * (1.0 - np.cos(phi)) * w + radius * np.sin(phi) * outward
+    last = q - radius * (1.0 - np.cos(phi[::-1])) * w + radius * np.sin(phi[::-1]) * outward
+    across = _straight(first[-1], last[0]) if width - 2.0 * radius > 1e-9 else first[-1:]
+    return np.vstack([first, across[1:], last[1:]])
 
 
 def _positions_at(ticks, times, points, speed, step) -> np.ndarray:
