@@ -24,7 +24,10 @@ COMMANDS = ("replay", "report", "info", "play", "reindex")
 def intact(tmp_path_factory) -> pathlib.Path:
     out = tmp_path_factory.mktemp("intact") / "run"
     # with the LiDAR: several MiB in several chunks, so that half a file still holds some
-    assert slung(["run", "thesis_step", "--set", "duration=2", "--out", str(out)]) == 0
+    assert (
+        slung(["run", "--no-animation", "thesis_step", "--set", "duration=2", "--out", str(out)])
+        == 0
+    )
     return out / "bag"
 
 

@@ -39,7 +39,17 @@ def runs(tmp_path_factory):
         out = base / name
         assert (
             slung(
-                ["run", "thesis_step", "--set", "duration=3", "--set", "seed=3", "--out", str(out)]
+                [
+                    "run",
+                    "--no-animation",
+                    "thesis_step",
+                    "--set",
+                    "duration=3",
+                    "--set",
+                    "seed=3",
+                    "--out",
+                    str(out),
+                ]
             )
             == 0
         )
@@ -111,7 +121,16 @@ def test_report_rebuilds_from_the_bag(runs, tmp_path):
 def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
     assert (
         slung(
-            ["run", "thesis_step", "--isolated", "--set", "duration=1.5", "--out", str(tmp_path)]
+            [
+                "run",
+                "--no-animation",
+                "thesis_step",
+                "--isolated",
+                "--set",
+                "duration=1.5",
+                "--out",
+                str(tmp_path),
+            ]
         )
         == 0
     )
@@ -128,7 +147,16 @@ def test_every_layout_gives_the_same_summary_and_estimates_for_the_same_seed(tmp
     summaries, streams = [], []
     for layout in ("composed", "split", "isolated"):
         out = tmp_path / layout
-        args = ["run", "thesis_step", f"--{layout}", "--set", "duration=3", "--set", "seed=4"]
+        args = [
+            "run",
+            "--no-animation",
+            "thesis_step",
+            f"--{layout}",
+            "--set",
+            "duration=3",
+            "--set",
+            "seed=4",
+        ]
         assert slung([*args, "--out", str(out)]) == 0
         summaries.append(comparable(json.loads((out / "summary.json").read_text())))
         streams.append(estimates(out / "bag"))
@@ -143,7 +171,17 @@ def test_every_layout_gives_the_same_summary_and_estimates_for_the_same_seed(tmp
 
 def test_bad_override_fails_cleanly(tmp_path, capsys):
     assert (
-        slung(["run", "thesis_step", "--set", "plant.cable_length=-1", "--out", str(tmp_path)])
+        slung(
+            [
+                "run",
+                "--no-animation",
+                "thesis_step",
+                "--set",
+                "plant.cable_length=-1",
+                "--out",
+                str(tmp_path),
+            ]
+        )
         == 2
     )
     assert "cable_length" in capsys.readouterr().err
@@ -151,7 +189,18 @@ def test_bad_override_fails_cleanly(tmp_path, capsys):
 
 def test_a_parameter_no_node_declares_is_an_error_not_silently_ignored(tmp_path, capsys):
     assert (
-        slung(["run", "thesis_step", "--set", "controller.x_kpp=2", "--out", str(tmp_path)]) == 2
+        slung(
+            [
+                "run",
+                "--no-animation",
+                "thesis_step",
+                "--set",
+                "controller.x_kpp=2",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 2
     )
     assert "x_kpp" in capsys.readouterr().err
 

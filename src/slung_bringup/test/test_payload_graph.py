@@ -40,7 +40,7 @@ def layouts(tmp_path_factory):
     outs = {}
     for layout in ("composed", "split", "isolated"):
         out = base / layout
-        args = ["run", "payload_step", f"--{layout}", "--out", str(out)]
+        args = ["run", "--no-animation", "payload_step", f"--{layout}", "--out", str(out)]
         for setting in SETTINGS:
             args += ["--set", setting]
         assert slung(args) == 0

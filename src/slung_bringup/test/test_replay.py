@@ -25,7 +25,10 @@ from slung_bringup.tune_ekf import (
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     out = tmp_path_factory.mktemp("rec")
-    assert slung(["run", "thesis_step", "--set", "duration=3", "--out", str(out)]) == 0
+    assert (
+        slung(["run", "--no-animation", "thesis_step", "--set", "duration=3", "--out", str(out)])
+        == 0
+    )
     return out / "bag"
 
 

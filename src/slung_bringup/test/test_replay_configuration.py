@@ -37,7 +37,7 @@ NON_DEFAULT = [
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     out = tmp_path_factory.mktemp("nondefault")
-    assert slung(["run", "thesis_step", *NON_DEFAULT, "--out", str(out)]) == 0
+    assert slung(["run", "--no-animation", "thesis_step", *NON_DEFAULT, "--out", str(out)]) == 0
     return out / "bag"
 
 
