@@ -58,6 +58,7 @@ def survey_scenario(
     plan: SurveyPlan, spec: SurveySpec, base: str, name: str, overrides: list[str] = ()
 ) -> dict:
     """Return the scenario mapping that flies ``plan`` with ``base``'s nodes (and overrides)."""
+    from slung_control.core.terrain import hanging_drop
     from slung_model.terrain import terrain_from_parameters
 
     from .core.configuration import resolve_node
@@ -66,7 +67,7 @@ def survey_scenario(
     nodes = data["nodes"]
     plant = resolve_node(scenario_from_dict(data, []), "plant")
     x, y = plan.start
-    hang = plant["cable_length"] + 0.5 * plant["box_size"][2]
+    hang = hanging_drop(plant["cable_length"], plant["box_size"])
     ground = float(terrain_from_parameters(plant).height_at(x, y))
     nodes.setdefault("plant", {})["initial_drone_position"] = [
         round(x, 6),

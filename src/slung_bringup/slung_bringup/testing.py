@@ -23,6 +23,22 @@ def set_arguments(settings: list[str]) -> list[str]:
     return [arg for setting in settings for arg in ("--set", setting)]
 
 
+def run_arguments(scenario: str, out, *options: str, settings: list[str] = ()) -> list[str]:
+    """Return ``slung run`` of ``scenario`` into ``out``, without animation.gif (a test's run).
+
+    ``options`` go as they are (``--composed``, ``WITHOUT_SENSING``), ``settings`` as ``--set``.
+    """
+    return [
+        "run",
+        scenario,
+        "--no-animation",
+        *options,
+        *set_arguments(list(settings)),
+        "--out",
+        str(out),
+    ]
+
+
 #: ``--set`` arguments that leave the sensing chain (VLP-16, tracker, EKF) out of a run.
 WITHOUT_SENSING = [
     "--set",

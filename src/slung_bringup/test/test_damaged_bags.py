@@ -15,6 +15,7 @@ import shutil
 import pytest
 
 from slung_bringup.cli import main as slung
+from slung_bringup.testing import run_arguments
 
 DAMAGES = ("cut_short", "overwritten", "empty", "no_metadata")
 COMMANDS = ("replay", "report", "info", "play", "reindex")
@@ -24,10 +25,7 @@ COMMANDS = ("replay", "report", "info", "play", "reindex")
 def intact(tmp_path_factory) -> pathlib.Path:
     out = tmp_path_factory.mktemp("intact") / "run"
     # with the LiDAR: several MiB in several chunks, so that half a file still holds some
-    assert (
-        slung(["run", "--no-animation", "thesis_step", "--set", "duration=2", "--out", str(out)])
-        == 0
-    )
+    assert slung(run_arguments("thesis_step", out, settings=["duration=2"])) == 0
     return out / "bag"
 
 

@@ -17,6 +17,7 @@ from slung_bringup.testing import (
     assert_same_estimates,
     comparable,
     estimates,
+    run_arguments,
 )
 
 
@@ -37,22 +38,7 @@ def runs(tmp_path_factory):
     outs = []
     for name in ("a", "b"):
         out = base / name
-        assert (
-            slung(
-                [
-                    "run",
-                    "--no-animation",
-                    "thesis_step",
-                    "--set",
-                    "duration=3",
-                    "--set",
-                    "seed=3",
-                    "--out",
-                    str(out),
-                ]
-            )
-            == 0
-        )
+        assert slung(run_arguments("thesis_step", out, settings=["duration=3", "seed=3"])) == 0
         outs.append(out)
     return outs
 
@@ -120,19 +106,7 @@ def test_report_rebuilds_from_the_bag(runs, tmp_path):
 
 def test_isolated_run_resolves_every_node_like_ros2_run(tmp_path):
     assert (
-        slung(
-            [
-                "run",
-                "--no-animation",
-                "thesis_step",
-                "--isolated",
-                "--set",
-                "duration=1.5",
-                "--out",
-                str(tmp_path),
-            ]
-        )
-        == 0
+        slung(run_arguments("thesis_step", tmp_path, "--isolated", settings=["duration=1.5"])) == 0
     )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(1.5)
@@ -147,17 +121,8 @@ def test_every_layout_gives_the_same_summary_and_estimates_for_the_same_seed(tmp
     summaries, streams = [], []
     for layout in ("composed", "split", "isolated"):
         out = tmp_path / layout
-        args = [
-            "run",
-            "--no-animation",
-            "thesis_step",
-            f"--{layout}",
-            "--set",
-            "duration=3",
-            "--set",
-            "seed=4",
-        ]
-        assert slung([*args, "--out", str(out)]) == 0
+        settings = ["duration=3", "seed=4"]
+        assert slung(run_arguments("thesis_step", out, f"--{layout}", settings=settings)) == 0
         summaries.append(comparable(json.loads((out / "summary.json").read_text())))
         streams.append(estimates(out / "bag"))
     assert summaries[0]["sim_time_s"] == pytest.approx(3.0)
@@ -170,38 +135,12 @@ def test_every_layout_gives_the_same_summary_and_estimates_for_the_same_seed(tmp
 
 
 def test_bad_override_fails_cleanly(tmp_path, capsys):
-    assert (
-        slung(
-            [
-                "run",
-                "--no-animation",
-                "thesis_step",
-                "--set",
-                "plant.cable_length=-1",
-                "--out",
-                str(tmp_path),
-            ]
-        )
-        == 2
-    )
+    assert slung(run_arguments("thesis_step", tmp_path, settings=["plant.cable_length=-1"])) == 2
     assert "cable_length" in capsys.readouterr().err
 
 
 def test_a_parameter_no_node_declares_is_an_error_not_silently_ignored(tmp_path, capsys):
-    assert (
-        slung(
-            [
-                "run",
-                "--no-animation",
-                "thesis_step",
-                "--set",
-                "controller.x_kpp=2",
-                "--out",
-                str(tmp_path),
-            ]
-        )
-        == 2
-    )
+    assert slung(run_arguments("thesis_step", tmp_path, settings=["controller.x_kpp=2"])) == 2
     assert "x_kpp" in capsys.readouterr().err
 
 

@@ -15,14 +15,11 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.series import load_series
-from slung_bringup.testing import WITHOUT_SENSING
+from slung_bringup.testing import WITHOUT_SENSING, run_arguments
 
 
 def test_liftoff_stays_put_while_slack_then_lifts_and_hangs_l_below(tmp_path):
-    assert (
-        slung(["run", "--no-animation", "liftoff", "--set", "duration=6", "--out", str(tmp_path)])
-        == 0
-    )
+    assert slung(run_arguments("liftoff", tmp_path, settings=["duration=6"])) == 0
     series = load_series(tmp_path / "bag")
     slack = series.slack
     assert slack[0] and not slack[-1] and np.sum(slack[1:] & ~slack[:-1]) == 0  # slack once
@@ -63,12 +60,7 @@ def test_a_drone_flown_into_the_ground_ends_the_run_as_a_crash(tmp_path):
 
 
 def test_the_survey_keeps_the_payload_clear_and_georeferences_it(tmp_path):
-    assert (
-        slung(
-            ["run", "--no-animation", "gpr_survey", "--set", "duration=18", "--out", str(tmp_path)]
-        )
-        == 0
-    )
+    assert slung(run_arguments("gpr_survey", tmp_path, settings=["duration=18"])) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     ground = summary["ground"]
     assert ground["ground_strikes"] == 0 and ground["ground_contact_s"] == 0.0

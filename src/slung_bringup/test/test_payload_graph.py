@@ -9,7 +9,7 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
-from slung_bringup.testing import assert_same_estimates, comparable, estimates
+from slung_bringup.testing import assert_same_estimates, comparable, estimates, run_arguments
 
 #: A 0.4 m diagonal step at 1 s and a LiDAR blackout from 1.6 to 2.4 s, 3.5 s in all.
 SETTINGS = [
@@ -40,10 +40,7 @@ def layouts(tmp_path_factory):
     outs = {}
     for layout in ("composed", "split", "isolated"):
         out = base / layout
-        args = ["run", "--no-animation", "payload_step", f"--{layout}", "--out", str(out)]
-        for setting in SETTINGS:
-            args += ["--set", setting]
-        assert slung(args) == 0
+        assert slung(run_arguments("payload_step", out, f"--{layout}", settings=SETTINGS)) == 0
         outs[layout] = out
     return outs
 

@@ -12,7 +12,7 @@ import yaml
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
 from slung_bringup.robustness import RMS_TARGET_M, Case, filter_overrides
-from slung_bringup.testing import assert_same_estimates, estimates
+from slung_bringup.testing import assert_same_estimates, estimates, run_arguments
 from slung_bringup.tune_ekf import (
     load_run,
     measured_noise,
@@ -25,10 +25,7 @@ from slung_bringup.tune_ekf import (
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     out = tmp_path_factory.mktemp("rec")
-    assert (
-        slung(["run", "--no-animation", "thesis_step", "--set", "duration=3", "--out", str(out)])
-        == 0
-    )
+    assert slung(run_arguments("thesis_step", out, settings=["duration=3"])) == 0
     return out / "bag"
 
 
@@ -254,8 +251,7 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
     for case, name in ((windy, "thesis"), (windy, "outdoor"), (calm, "outdoor")):
         out = tmp_path / case.name / name
         sets = ["duration=8", *case.overrides(), *filter_overrides(name)]
-        args = [a for s in sets for a in ("--set", s)]
-        assert slung(["run", "thesis_step", "--no-animation", "--out", str(out), *args]) == 0
+        assert slung(run_arguments("thesis_step", out, settings=sets)) == 0
         results[case, name] = json.loads((out / "summary.json").read_text())["estimation"]
     ours, thesis = results[windy, "outdoor"], results[windy, "thesis"]
     for axis, target in RMS_TARGET_M.items():

@@ -16,7 +16,7 @@ import yaml
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import BagWriter, read_bag, read_raw
 from slung_bringup.core.configuration import bag_configuration
-from slung_bringup.testing import assert_same_estimates, estimates
+from slung_bringup.testing import assert_same_estimates, estimates, run_arguments
 
 NON_DEFAULT = [
     "--set",
@@ -37,7 +37,7 @@ NON_DEFAULT = [
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     out = tmp_path_factory.mktemp("nondefault")
-    assert slung(["run", "--no-animation", "thesis_step", *NON_DEFAULT, "--out", str(out)]) == 0
+    assert slung(run_arguments("thesis_step", out, *NON_DEFAULT)) == 0
     return out / "bag"
 
 

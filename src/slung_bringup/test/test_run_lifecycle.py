@@ -19,7 +19,7 @@ import pytest
 
 from slung_bringup.cli import main as slung
 from slung_bringup.core.bagio import read_bag
-from slung_bringup.testing import WITHOUT_SENSING, slung_command
+from slung_bringup.testing import WITHOUT_SENSING, run_arguments, slung_command
 
 FAST = WITHOUT_SENSING
 
@@ -109,21 +109,7 @@ def fingerprint(directory: pathlib.Path) -> dict[str, str]:
 @pytest.fixture
 def earlier_run(tmp_path):
     out = tmp_path / "run"
-    assert (
-        slung(
-            [
-                "run",
-                "--no-animation",
-                "thesis_step",
-                "--set",
-                "duration=0.5",
-                *FAST,
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
+    assert slung(run_arguments("thesis_step", out, *FAST, settings=["duration=0.5"])) == 0
     (out / "notes.txt").write_text("mine, not the run's\n")
     return out
 
@@ -142,19 +128,7 @@ def test_a_refused_run_leaves_the_earlier_one_byte_for_byte(earlier_run, capsys)
     assert slung(typo) == 2
     assert "mdoe" in capsys.readouterr().err
     assert (
-        slung(
-            [
-                "run",
-                "--no-animation",
-                "thesis_step",
-                "--set",
-                "duration=0.5",
-                *FAST,
-                "--out",
-                str(earlier_run),
-            ]
-        )
-        == 2
+        slung(run_arguments("thesis_step", earlier_run, *FAST, settings=["duration=0.5"])) == 2
     )  # holds a run, no --force
     assert "--force" in capsys.readouterr().err
     assert fingerprint(earlier_run) == before
@@ -229,21 +203,7 @@ def test_a_run_killed_hard_is_named_by_the_next_run_and_recovered_into_its_out(t
     (leftover,) = tmp_path.glob(".run.staging-*")
     assert not out.exists() or not any(out.iterdir())  # --out is empty: the data is hidden
     capsys.readouterr()
-    assert (
-        slung(
-            [
-                "run",
-                "--no-animation",
-                "thesis_step",
-                "--set",
-                "duration=0.2",
-                *FAST,
-                "--out",
-                str(out),
-            ]
-        )
-        == 0
-    )
+    assert slung(run_arguments("thesis_step", out, *FAST, settings=["duration=0.2"])) == 0
     assert f"{leftover} holds a run into {out}" in capsys.readouterr().err
     assert slung(["bag", "recover", str(out), "--no-animation"]) == 2  # it holds the new run
     assert slung(["bag", "recover", str(out), "--force", "--no-animation"]) == 0

@@ -23,9 +23,9 @@ from slung_bringup.core.series import load_series
 from slung_bringup.core.survey_plan import SurveySpec, plan_survey
 from slung_bringup.core.trace_formats import georeference, write_traces
 from slung_bringup.core.traces import trace_table
+from slung_bringup.testing import run_arguments
 from slung_model.terrain import terrain_from_parameters
 
-TERRAIN_RUN = ["--set", "duration=9", "--no-animation"]
 DATUM = Datum(46.5197, 6.5657, 372.0)  # somewhere on Lake Geneva's shore
 START = datetime.datetime(2026, 6, 1, 12, 0, 0, tzinfo=datetime.timezone.utc)
 
@@ -72,7 +72,7 @@ def test_a_bad_area_is_refused_with_the_reason(tmp_path, capsys):
 def terrain_run(tmp_path_factory):
     """Fly a seeded run of gpr_terrain to the middle of its first line (over the slope)."""
     out = tmp_path_factory.mktemp("terrain")
-    assert slung(["run", "gpr_terrain", *TERRAIN_RUN, "--out", str(out)]) == 0
+    assert slung(run_arguments("gpr_terrain", out, settings=["duration=9"])) == 0
     return out
 
 
@@ -106,7 +106,7 @@ def wrench_commands(bag) -> np.ndarray:
 def test_terrain_following_flies_the_same_commands_in_one_process(terrain_run, tmp_path):
     """It waits for the ground readings in lockstep: where the nodes run does not matter."""
     out = tmp_path / "composed"
-    assert slung(["run", "gpr_terrain", *TERRAIN_RUN, "--composed", "--out", str(out)]) == 0
+    assert slung(run_arguments("gpr_terrain", out, "--composed", settings=["duration=9"])) == 0
     split, composed = wrench_commands(terrain_run / "bag"), wrench_commands(out / "bag")
     assert len(split) == 9001
     np.testing.assert_array_equal(composed, split)

@@ -16,11 +16,12 @@ Everything that touches the ground builds the same ``Terrain`` from the same par
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 import pathlib
 
 import numpy as np
 
-from .parameters import ParameterRangeError
+from .parameters import ParameterRangeError, default
 
 MOUND_FIELDS = 4  # x, y, height, radius
 MARCH_STEPS = 1000  # most a ray marches (one 0.2° above grazing, 0.2 m up, takes about 250)
@@ -139,6 +140,10 @@ class Terrain:
 
     def max_gradient(self) -> float:
         """Return a bound on |∇h| over the whole plane (the ray march's safe step)."""
+        return self._gradient_bound
+
+    @cached_property
+    def _gradient_bound(self) -> float:
         bound = float(np.hypot(*self.slope))
         bound += sum(abs(a) / sigma * np.exp(-0.5) for _, _, a, sigma in self.mounds)
         if self.grid is not None:
@@ -148,6 +153,7 @@ class Terrain:
             )
         return bound
 
+    @cached_property
     def _bump_bounds(self) -> tuple[float, float]:
         """Return the lowest and highest that mounds and grid add to the plane [m]."""
         low = sum(min(a, 0.0) for _, _, a, _ in self.mounds)
@@ -176,7 +182,7 @@ class Terrain:
         rate = np.maximum(-d[:, 2] + self.max_gradient() * np.hypot(d[:, 0], d[:, 1]), 1e-9)
         # h lies between the plane plus the bumps' lowest and highest: the crossing lies where
         # the ray crosses that band, in [first, last]; a ray that never enters it hits nothing
-        low, high = self._bump_bounds()
+        low, high = self._bump_bounds
         plane_gap = o[:, 2] - self.height - self.slope[0] * o[:, 0] - self.slope[1] * o[:, 1]
         closing = -(d[:, 2] - self.slope[0] * d[:, 0] - self.slope[1] * d[:, 1])
         above_band = np.maximum(plane_gap - high, 0.0)
@@ -245,8 +251,13 @@ def load_grid(path: str | pathlib.Path) -> np.ndarray:
     raise ParameterRangeError(f"parameter 'ground_grid' must be a .npy or .csv file, got {path}")
 
 
-def terrain_from_parameters(p: dict) -> Terrain:
-    """Return the ``Terrain`` of the physical parameters ``ground_*`` in ``p``."""
+def terrain_from_parameters(values: dict) -> Terrain:
+    """Return the ``Terrain`` of the physical parameters ``ground_*`` in ``values``.
+
+    A parameter ``values`` lacks (a bag recorded before it, a partial mapping) takes its
+    default.
+    """
+    p = {name: values.get(name, default(name)) for name in TERRAIN_PARAMETERS}
     grid = None
     if p.get("ground_grid"):
         grid = HeightGrid(

@@ -24,7 +24,6 @@ from slung_model.frames import (
     lidar_mount_transform,
     vehicle_transforms,
 )
-from slung_model.parameters import default
 from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
 
 from .bagio import BagWriter, QosSpec, typestore
@@ -177,8 +176,7 @@ def scene_model(configuration: dict) -> dict:
 
 def scene_terrain(values: dict) -> Terrain | None:
     """Return the uneven ground of scene values (None: flat, or not given)."""
-    full = {name: values.get(name, default(name)) for name in TERRAIN_PARAMETERS}
-    terrain = terrain_from_parameters(full)
+    terrain = terrain_from_parameters(values)
     return None if terrain.flat else terrain
 
 

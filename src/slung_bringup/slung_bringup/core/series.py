@@ -14,7 +14,7 @@ import yaml
 
 from slung_model.parameters import default
 from slung_model.rotations import euler_from_quaternion, rotation_matrices
-from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
+from slung_model.terrain import Terrain, terrain_from_parameters
 
 from .bagio import read_bag
 from .topics import PARAMETERS_TOPIC
@@ -91,7 +91,7 @@ class RunSeries:
 
     def terrain(self) -> Terrain:
         """Return the run's ground (the plant's height field; flat for a bag without one)."""
-        return terrain_from_parameters({n: self.plant_parameter(n) for n in TERRAIN_PARAMETERS})
+        return terrain_from_parameters(self.configuration.get("nodes", {}).get("plant", {}))
 
     def antenna_height(self) -> np.ndarray:
         """Return the true height of the payload box's bottom above the ground under it [m]."""

@@ -16,7 +16,7 @@ from .fractional import APPROXIMATIONS, OperatorSpec
 from .gains import DEFAULT_GAINS, from_flat
 from .mixer import Mixer
 from .shaper import SHAPERS, impulses, shaped, swing_mode
-from .terrain import TerrainFollowing
+from .terrain import TerrainFollowing, hanging_drop
 from .trajectory import StepTrajectory, survey_lines_from_flat
 
 #: The controller law; declared first because the gain parameters depend on it.
@@ -201,7 +201,7 @@ def build_terrain_following(p: dict) -> TerrainFollowing | None:
         )
     if p["height_reference"] == "map":
         return None
-    hang = p["cable_length"] + 0.5 * p["box_size"][2]
+    hang = hanging_drop(p["cable_length"], p["box_size"])
     return TerrainFollowing(hang, p["estimate_delay"], p["ground_timeout"])
 
 

@@ -20,6 +20,11 @@ import bisect
 from dataclasses import dataclass
 
 
+def hanging_drop(cable_length: float, box_size) -> float:
+    """Return how far the drone is above the antenna with the payload hanging straight [m]."""
+    return cable_length + 0.5 * box_size[2]
+
+
 @dataclass(frozen=True)
 class GroundPlane:
     """One ground reading as the controller keeps it: where, how high, which slope."""
