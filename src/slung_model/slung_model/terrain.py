@@ -24,7 +24,7 @@ import numpy as np
 from .parameters import ParameterRangeError, default
 
 MOUND_FIELDS = 4  # x, y, height, radius
-MARCH_STEPS = 1000  # most a ray marches (one 0.2° above grazing, 0.2 m up, takes about 250)
+MARCH_STEPS = 1000  # most a ray marches (a ray grazing the ground converges slowest)
 HIT_TOLERANCE = 1e-5  # m: the march ends this near the ground
 NEWTON_GAP = 0.1  # m: nearer the ground than this, Newton's steps finish the march
 NEWTON_REACH = 4.0  # a Newton step is at most this many safe steps

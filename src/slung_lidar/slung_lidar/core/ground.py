@@ -7,8 +7,8 @@ least squares with the local quadratic
 
     z = a₀ + a₁ u + a₂ v + a₃ u² + a₄ u v + a₅ v²
 
-(a plane is biased by a mound's curvature: 0.3 m high and 1 m wide, by about 6 cm over a 1 m
-disc), rejecting in turn the returns farther than ``CLIP_SIGMAS`` robust σ (1.4826 × the median
+(a plane fits the disc's mean height, which a mound's curvature sets below its top),
+rejecting in turn the returns farther than ``CLIP_SIGMAS`` robust σ (1.4826 × the median
 absolute residual, at least the range noise) until none is. The ground below the payload is
 (c_x, c_y, a₀), its upward normal (−a₁, −a₂, 1)/‖·‖, and its σ² the least-squares variance of a₀,
 s² [(AᵀA)⁻¹]₀₀, s² the residual variance. With too few returns, or their spread too small to fix
