@@ -134,7 +134,7 @@ class ClosedLoop:
         wp = self.trajectory.at(out.time_ns * 1e-9)
         if isinstance(self.controller, LqiController):
             cmd = self._payload_control(out, seen, imu, (wp.x, wp.y, wp.z))
-        elif self.pose is None or seen is None:
+        elif seen is None or not self._flies(seen):
             cmd = self.controller.failsafe(_rows(imu.orientation), _rows(imu.angular_velocity))
         else:
             cmd = self.controller.step(
@@ -148,6 +148,11 @@ class ClosedLoop:
             wrench = np.where(np.isfinite(wrench), wrench, 0.0)
         return cmd, self.mixer.mix(wrench).throttle
 
+    def _flies(self, seen: StepOutputs) -> bool:
+        """Say whether the IMU sample ``seen`` flies the law (the controller node's pose rule)."""
+        pose_stamp = self.pose.stamp_ns if self.pose is not None else None
+        return self.controller.config.flies(seen.time_ns, pose_stamp)
+
     def _payload_control(self, out: StepOutputs, seen, imu, setpoint) -> ControllerOutput:
         """Mode lqi: poses and a payload estimate at each mocap sample, then the step."""
         law = self.controller
@@ -158,7 +163,7 @@ class ClosedLoop:
             for pose in seen.mocap:
                 law.on_pose(pose.stamp_ns, pose.position.tolist())
         cmd = None
-        if self.pose is not None and seen is not None:
+        if seen is not None and self._flies(seen):
             cmd = law.step(
                 out.time_ns,
                 setpoint,

@@ -90,26 +90,36 @@ class StepObjective:
         self.max_swing = None
         self.dt = None
 
+    def _start(self, batch_shape: tuple[int, ...], dt: float) -> None:
+        """Zero the accumulators for a vehicle (``()``) or a batch, sampled every ``dt`` s."""
+        shape = (3,) + batch_shape
+        self.last_outside = np.full(shape, -np.inf)
+        self.outside_now = np.zeros(shape, dtype=bool)
+        self.attitude_sse = np.zeros(shape)
+        self.max_swing = np.zeros(batch_shape)
+        self.dt = dt
+
     def observe(self, loop, command, throttle) -> None:
         """Account for the state at this step."""
         p = loop.sim.plant
         if self.last_outside is None:
-            shape = (3,) + p.batch_shape
-            self.last_outside = np.full(shape, -np.inf)
-            self.outside_now = np.zeros(shape, dtype=bool)
-            self.attitude_sse = np.zeros(shape)
-            self.max_swing = np.zeros(p.batch_shape)
-            self.dt = p.config.dt
+            self._start(p.batch_shape, p.config.dt)
         if p.batch_shape:
             from .compiled import observe_columns
 
             observe_columns(self, p)
             return
+        self.observe_sample(
+            p.time, p.payload_position.tolist(), p.quaternion.tolist(), float(p.swing_angle)
+        )
+
+    def observe_sample(self, t: float, position, quaternion, swing: float) -> None:
+        """Account for one vehicle's sample: payload position, drone attitude (w, x, y, z)."""
         last, outside, sse, peak = sample_update(
-            p.time,
-            p.payload_position.tolist(),
-            euler_from_quaternion(*p.quaternion.tolist()),
-            float(p.swing_angle),
+            t,
+            position,
+            euler_from_quaternion(*quaternion),
+            swing,
             self.axis_targets,
             self.last_outside.tolist(),
             self.attitude_sse.tolist(),
@@ -138,6 +148,37 @@ class StepObjective:
         total = settling.sum(axis=0) + self.attitude_sse.sum(axis=0)
         total = np.where(failed, FAILED_COST, total)
         return float(total) if np.ndim(total) == 0 else total
+
+
+def flight_objective(
+    targets: StepTargets,
+    duration: float,
+    t: np.ndarray,
+    payload: np.ndarray,
+    quaternion: np.ndarray,
+    swing: np.ndarray,
+    control_period: float,
+) -> StepObjective:
+    """Return eq. 6.46's accumulator over a recorded flight's samples before ``duration``.
+
+    The samples: times ``t`` (N,), the payload's position (N, 3), the drone's attitude (N, 4:
+    w, x, y, z) and the swing (N,) [rad].
+
+    A flight recorded at the control rate gives the tuner's number for the same flight (its
+    loop accounts for the state at every step before the plant advances, t = 0 included); at a
+    lower rate the settling times have the samples' resolution and the attitude sums are scaled
+    to the control rate, as ``slung_bringup``'s report does.
+    """
+    keep = np.asarray(t, dtype=float) < duration - 0.5 * control_period
+    t = np.asarray(t, dtype=float)[keep]
+    period = float(np.median(np.diff(t))) if len(t) > 1 else control_period
+    accumulator = StepObjective(targets, duration)
+    accumulator._start((), period)
+    rows = zip(t.tolist(), payload[keep].tolist(), quaternion[keep].tolist(), swing[keep])
+    for time, position, attitude, angle in rows:
+        accumulator.observe_sample(time, position, attitude, float(angle))
+    accumulator.attitude_sse *= period / control_period
+    return accumulator
 
 
 def chattering(torque: np.ndarray, dt: float, limit: float) -> dict[str, list[float]]:

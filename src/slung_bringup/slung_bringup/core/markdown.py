@@ -74,6 +74,7 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
         f"yaw {sse['yaw']:.3g} rad².",
         "",
     ]
+    lines += objective_lines(summary.get("objective"))
     lines += ground_lines(summary)
     lines += tracker_table(summary.get("tracker") or {})
     lines += estimation_table(summary.get("estimation") or {})
@@ -81,6 +82,17 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
         lines += [notes, ""]
     lines += [f"![{f.stem}]({f.name})" for f in figures]
     return "\n".join(lines) + "\n"
+
+
+def objective_lines(objective: dict | None) -> list[str]:
+    """Return the flight's eq. 6.46 cost, the tuner's objective (empty where it is undefined)."""
+    if not objective:
+        return []
+    return [
+        f"Tuning objective (eq. 6.46, what `slung tune` minimizes): {objective['cost']:.4f}, "
+        f"from the states at {objective['sample_rate_hz']:g} Hz.",
+        "",
+    ]
 
 
 def tracker_table(tracker: dict) -> list[str]:

@@ -13,10 +13,65 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2, skew
 
-from slung_tuning.objective import chattering
+from slung_control.core.config import TRAJECTORY_PARAMETERS, build_trajectory
+from slung_model.dynamics import SlungParams
+from slung_sim.core.config import PLANT_PARAMETERS, initial_state_of
+from slung_tuning.objective import FAILED_COST, StepTargets, chattering, flight_objective
+from slung_tuning.tuning import step_targets
 
+from .configuration import node_values
 from .metrics import attitude_sse, step_metrics
 from .series import AXES, EstimateSeries, RunSeries
+
+
+def flight_targets(nodes: dict[str, dict[str, Any]]) -> StepTargets:
+    """Return eq. 6.46's step targets of a run from its nodes' parameters (its configuration).
+
+    ``ValueError`` for a schedule that does not step every axis (the objective is not defined).
+    """
+    plant = node_values(nodes["plant"], PLANT_PARAMETERS, "plant")
+    trajectory = build_trajectory(
+        node_values(nodes["trajectory"], TRAJECTORY_PARAMETERS, "trajectory")
+    )
+    targets = step_targets(trajectory, initial_state_of(plant), SlungParams.from_mapping(plant))
+    if not all(a != b for a, b in zip(targets.initial, targets.target)):
+        raise ValueError("the schedule does not step every axis")
+    return targets
+
+
+def objective_summary(series: RunSeries, failed: bool) -> dict[str, Any] | None:
+    """Return eq. 6.46 of the flight, the number ``slung tune`` minimizes, or None.
+
+    ``failed``: the plant left its model (``FAILED_COST``, as the tuner counts such a flight).
+    None for a bag without its run's configuration or a schedule that does not step every
+    axis. Computed from the recorded states (``slung/state``): at the control rate
+    (``plant.state_rate`` = ``control_rate``) it is the tuner's cost of the same flight; at
+    the default 100 Hz the settling times have 10 ms resolution and the sums are scaled.
+    """
+    scenario, nodes = series.configuration.get("scenario"), series.configuration.get("nodes")
+    if not scenario or not nodes or "plant" not in nodes or "trajectory" not in nodes:
+        return None
+    try:
+        targets = flight_targets(nodes)
+    except ValueError:
+        return None
+    control_period = 1.0 / node_values(nodes["plant"], PLANT_PARAMETERS, "plant")["control_rate"]
+    accumulator = flight_objective(
+        targets,
+        float(scenario["duration"]),
+        series.t,
+        series.payload,
+        series.quaternion,
+        series.swing,
+        control_period,
+    )
+    settling = accumulator.settling_times()
+    return {
+        "cost": FAILED_COST if failed else float(accumulator.cost()),
+        "settling_time_s": [None if math.isnan(v) else float(v) for v in settling],
+        "attitude_sse": [float(v) for v in accumulator.attitude_sse],
+        "sample_rate_hz": round(1.0 / accumulator.dt, 6),
+    }
 
 
 def chattering_summary(series: RunSeries, torque_limit: float = 1.0) -> dict[str, Any] | None:
@@ -296,6 +351,9 @@ def summarize(
         "estimation": estimation_summary(series),
         "tracker": tracker_summary(series),
         "chattering": chattering_summary(series),
+        "objective": objective_summary(
+            series, plant.get("stop_reason") in ("model_error", "crashed")
+        ),
         "cable_slack_events": slack_events,
         "ground": ground_summary(series),
         "terrain_following": terrain_following_summary(series, step_time),

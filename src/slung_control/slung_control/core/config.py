@@ -156,7 +156,11 @@ CONTROLLER_PARAMETERS = (
         10000.0,
     ),
     ParamSpec(
-        "pose_timeout", 0.1, "failsafe when the pose is older than this [sim s]", 0.001, 60.0
+        "pose_timeout",
+        ControllerConfig.pose_timeout,
+        "failsafe when the pose is older than this [sim s]",
+        0.001,
+        60.0,
     ),
     ParamSpec(
         "imu_timeout", 0.1, "failsafe when no IMU sample came for this long [sim s]", 0.001, 60.0
@@ -251,6 +255,7 @@ def build_config(p: dict) -> ControllerConfig:
         handover_time=p["handover_time"],
         velocity_bandwidth=p["velocity_bandwidth"],
         pose_wait=p["pose_wait"],
+        pose_timeout=p["pose_timeout"],
     )
     try:
         config.validate()

@@ -63,6 +63,16 @@ class ControllerConfig:
     handover_time: float = 0.5  # s for the payload feedback's share to go 0 <-> 1
     velocity_bandwidth: float = 15.0  # rad/s, the drone state filter (mocap + accelerometer)
     pose_wait: float = 0.02  # s after its stamp a pose enters that filter (> the mocap's delay)
+    pose_timeout: float = 0.1  # s: an older pose (or none) makes a step fail safe
+
+    def flies(self, stamp_ns: int, pose_stamp_ns: int | None) -> bool:
+        """Say whether the step at ``stamp_ns`` flies the law on a pose stamped ``pose_stamp_ns``.
+
+        The loop's rule, the controller node's and the tuner's closed loop's alike: a pose (the
+        newest received, None before the first) older than ``pose_timeout`` makes the step
+        fail safe: level attitude, hover thrust.
+        """
+        return pose_stamp_ns is not None and stamp_ns - pose_stamp_ns <= self.pose_timeout * 1e9
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first inconsistent setting."""
@@ -90,6 +100,7 @@ class ControllerConfig:
             "handover_time",
             "velocity_bandwidth",
             "pose_wait",
+            "pose_timeout",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):

@@ -294,9 +294,7 @@ class ControllerNode(GuardedNode):
 
     def _command(self, stamp, setpoint, quat, rates, specific_force) -> None:
         """Step the law on one IMU sample (or fail safe) and send the command."""
-        pose_fresh = (
-            self._pose is not None and stamp - self._pose[0] <= self.p["pose_timeout"] * 1e9
-        )
+        pose_fresh = self.config.flies(stamp, self._pose[0] if self._pose is not None else None)
         out = None
         if self._terrain is not None and setpoint is not None and self._pose is not None:
             setpoint = self._terrain.setpoint(stamp, setpoint, self._pose[1], self._hold_z)

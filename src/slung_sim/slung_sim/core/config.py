@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams, initial_state
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
@@ -220,6 +222,25 @@ PLANT_PARAMETERS = (
 )
 
 
+def initial_state_of(p: dict) -> np.ndarray:
+    """Return the plant's initial state (17,) of parameter values.
+
+    ``ParameterRangeError`` if the payload's offset does not fit the cable.
+    """
+    offset = p["initial_payload_offset"]
+    if math.hypot(*offset) >= 0.99 * p["cable_length"]:
+        raise ParameterRangeError(
+            f"parameter 'initial_payload_offset' = {offset} must be shorter than "
+            f"'cable_length' = {p['cable_length']} m"
+        )
+    return initial_state(
+        p["initial_drone_position"],
+        offset,
+        payload_relative_velocity=p["initial_payload_velocity"],
+        quaternion=quaternion_from_rpy(*p["initial_attitude"]),
+    )
+
+
 def build_simulation(p: dict) -> VehicleSimulation:
     """Return the core simulation of parameter values; ``ParameterRangeError`` if inconsistent."""
     params = SlungParams.from_mapping(p)
@@ -239,18 +260,7 @@ def build_simulation(p: dict) -> VehicleSimulation:
         substeps=p["substeps"],
         ground=ground,
     )
-    offset = p["initial_payload_offset"]
-    if math.hypot(*offset) >= 0.99 * p["cable_length"]:
-        raise ParameterRangeError(
-            f"parameter 'initial_payload_offset' = {offset} must be shorter than "
-            f"'cable_length' = {p['cable_length']} m"
-        )
-    state = initial_state(
-        p["initial_drone_position"],
-        offset,
-        payload_relative_velocity=p["initial_payload_velocity"],
-        quaternion=quaternion_from_rpy(*p["initial_attitude"]),
-    )
+    state = initial_state_of(p)
     sensors = SensorConfig(
         p["mocap_rate"],
         p["mocap_delay"],
