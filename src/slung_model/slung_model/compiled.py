@@ -33,7 +33,8 @@ from typing import Any
 import numba
 import numpy as np
 
-from . import dynamics, rotations
+from . import dynamics, layouts, rotations
+from .layouts import VEHICLE_STEP
 
 OPTIONS = {"nogil": True, "error_model": "numpy"}
 
@@ -82,7 +83,7 @@ def compile_functions(
     return {name: namespace[name] for name in names}
 
 
-_KERNEL = kernel_options(sys.modules[__name__], dynamics, rotations)
+_KERNEL = kernel_options(sys.modules[__name__], dynamics, rotations, layouts)
 
 #: ``rotations``' scalar functions compiled once, for every batch kernel that calls them
 ROTATIONS = compile_functions(
@@ -173,17 +174,23 @@ def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acce
             acceleration[i, c] = qdd[i]
 
 
+#: ``VEHICLE_STEP``'s rows as the kernel's constants
+_STATE_END = VEHICLE_STEP["state"].stop
+_ACCELERATION = VEHICLE_STEP.start("drone_acceleration")
+_TENSION = VEHICLE_STEP.start("tension")
+
+
 @numba.njit(**_KERNEL)
 def _vehicle_kernel(state, h, substeps, thrust, torque, drone_force, payload_force, params, out):
     x = state
     for _ in range(substeps):
         x, _ = _rk4_rows(x, h, thrust, torque, drone_force, payload_force, params, math.sqrt)
-    out[:17] = x
-    qdd, out[20] = _drone_driven_acceleration(
+    out[:_STATE_END] = x
+    qdd, out[_TENSION] = _drone_driven_acceleration(
         out, thrust, drone_force, payload_force, params, math.sqrt
     )
     for i in range(3):
-        out[17 + i] = qdd[i]
+        out[_ACCELERATION + i] = qdd[i]
 
 
 def vehicle_step(
@@ -198,12 +205,13 @@ def vehicle_step(
 ) -> np.ndarray:
     """One vehicle's ``substeps`` RK4 steps of ``h`` with the cable taut, in one compiled call.
 
-    The same functions as ``dynamics.rk4_rows`` on floats (equal to the bit); returns 21 floats:
-    the new state (17), the drone's acceleration (3) and the cable tension (1) at it. Inputs are
+    The same functions as ``dynamics.rk4_rows`` on floats (equal to the bit); returns the rows
+    of ``layouts.VEHICLE_STEP``: the new state, the drone's acceleration and the cable tension at
+    it. Inputs are
     floats and 3-tuples of floats; ``params`` is ``params_tuple``'s. Division by zero and the
     square root of a negative number give inf/NaN here (the caller checks the state).
     """
-    out = np.empty(21)
+    out = np.empty(VEHICLE_STEP.rows)
     _vehicle_kernel(state, h, substeps, thrust, torque, drone_force, payload_force, params, out)
     return out
 

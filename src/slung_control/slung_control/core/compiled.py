@@ -17,13 +17,14 @@ import numba
 import numpy as np
 
 from slung_model import compiled as model_compiled
-from slung_model import rotations
+from slung_model import layouts, rotations
 from slung_model.compiled import ROTATIONS, compile_functions, kernel_options
+from slung_model.layouts import CASCADE_CONTROLLER, CASCADE_LAW, LEVEL_TORQUES, SLIDING_MODE_LAW
 
 from . import controller, fractional, smc
 
 _KERNEL = kernel_options(
-    sys.modules[__name__], fractional, controller, smc, rotations, model_compiled
+    sys.modules[__name__], fractional, controller, smc, rotations, model_compiled, layouts
 )
 _section_step = compile_functions(fractional, ("section_step",), options=_KERNEL)["section_step"]
 _cascade_law = compile_functions(
@@ -72,15 +73,14 @@ def cascade_columns(
 
 @numba.njit(**_KERNEL)
 def _store(out, c, thrust, vectors):
-    """Column ``c`` of a law kernel's output: the thrust, then each 3-vector's rows in turn."""
+    """Column ``c`` of a law kernel's output: the thrust, then each 3-vector's rows in turn.
+
+    The order of ``layouts.CASCADE_LAW``, ``CASCADE_CONTROLLER`` and ``SLIDING_MODE_LAW``.
+    """
     out[0, c] = thrust
     for j in range(len(vectors)):
         for k in range(3):
             out[1 + 3 * j + k, c] = vectors[j][k]
-
-
-#: rows of the law kernel's output: thrust, torque 3, force 3, p 3, i 3, d 3, attitude error 3
-_ROWS = 19
 
 
 @numba.njit(**_KERNEL)
@@ -102,10 +102,6 @@ def rows_of(values: Any, n: int) -> np.ndarray:
     if all(type(v) is np.ndarray and v.shape == (n,) for v in values):  # noqa: E721
         return np.array(values, dtype=float)
     return np.array([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in values])
-
-
-#: rows of the controller kernel's output: the law kernel's, then the position errors 3
-_CONTROLLER_ROWS = _ROWS + 3
 
 
 @numba.njit(**_KERNEL)
@@ -164,7 +160,7 @@ def cascade_controller_columns(
     Returns ``cascade_law_columns``' tuple and the position errors.
     """
     n = gains.shape[1]
-    out = np.empty((_CONTROLLER_ROWS, n))
+    out = np.empty((CASCADE_CONTROLLER.rows, n))
     flags = (np.empty((3, n), dtype=np.bool_), np.empty(n, dtype=np.bool_))
     _controller_kernel(
         coeffs,
@@ -179,7 +175,7 @@ def cascade_controller_columns(
         out,
         flags,
     )
-    return _law_tuple(out, *flags) + (tuple(out[19:22]),)
+    return _law_tuple(out, *flags) + (tuple(out[CASCADE_CONTROLLER["position_error"]]),)
 
 
 def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
@@ -188,7 +184,7 @@ def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
     ``gains`` may be ``rows_of`` the gains already (they hold over a run: built once).
     """
     n = outputs.shape[1]
-    out = np.empty((_ROWS, n))
+    out = np.empty((CASCADE_LAW.rows, n))
     frozen = np.empty((3, n), dtype=np.bool_)
     saturated = np.empty(n, dtype=np.bool_)
     _law_kernel(
@@ -206,23 +202,8 @@ def cascade_law_columns(gains, limits, errors, outputs: np.ndarray, quaternion):
 
 def _law_tuple(out: np.ndarray, frozen: np.ndarray, saturated: np.ndarray) -> tuple:
     """``cascade_law``'s tuple from a law kernel's output rows and flags (rows of (N,))."""
-    rows = tuple(out)
-    return (
-        rows[0],
-        rows[1:4],
-        rows[4:7],
-        rows[7:10],
-        rows[10:13],
-        rows[13:16],
-        tuple(frozen),
-        saturated,
-        rows[16:19],
-    )
-
-
-#: rows of the SMC kernel's output: thrust, torque 3, acceleration 3, attitude error 3,
-#: equivalent 3, switching 3
-_SMC_ROWS = 16
+    thrust, torque, force, p, i, d, attitude_error = CASCADE_LAW.split(out)
+    return thrust, torque, force, p, i, d, tuple(frozen), saturated, attitude_error
 
 
 @numba.njit(**_KERNEL)
@@ -243,7 +224,7 @@ def _smc_kernel(gains, limits, errors, velocity, quaternion, rates, out, saturat
 def sliding_mode_law_columns(gains: np.ndarray, limits, errors, velocity, quaternion, rates):
     """``smc.sliding_mode_law`` of every column of a batch (``gains`` as ``rows_of``)."""
     n = gains.shape[1]
-    out = np.empty((_SMC_ROWS, n))
+    out = np.empty((SLIDING_MODE_LAW.rows, n))
     saturated = np.empty(n, dtype=np.bool_)
     _smc_kernel(
         gains,
@@ -255,8 +236,10 @@ def sliding_mode_law_columns(gains: np.ndarray, limits, errors, velocity, quater
         out,
         saturated,
     )
-    rows = tuple(out)
-    return rows[0], rows[1:4], rows[4:7], rows[7:10], rows[10:13], rows[13:16], saturated
+    return (*SLIDING_MODE_LAW.split(out), saturated)
+
+
+_LEVEL_TORQUE, _LEVEL_ERROR = LEVEL_TORQUES.start("torque"), LEVEL_TORQUES.start("attitude_error")
 
 
 @numba.njit(**_KERNEL)
@@ -270,16 +253,15 @@ def _level_kernel(gains, limits, angles, rates, out):
             (rates[0, c], rates[1, c], rates[2, c]),
         )
         for k in range(3):
-            out[k, c] = torque[k]
-            out[3 + k, c] = errors[k]
+            out[_LEVEL_TORQUE + k, c] = torque[k]
+            out[_LEVEL_ERROR + k, c] = errors[k]
 
 
 def attitude_torques_columns(gains: np.ndarray, limits, angles, rates):
     """``smc.attitude_torques`` to level attitude for every column: (torque, attitude error)."""
     n = gains.shape[1]
-    out = np.empty((6, n))
+    out = np.empty((LEVEL_TORQUES.rows, n))
     _level_kernel(
         gains, tuple(float(v) for v in limits), rows_of(angles, n), rows_of(rates, n), out
     )
-    rows = tuple(out)
-    return rows[0:3], rows[3:6]
+    return LEVEL_TORQUES.split(out)

@@ -15,6 +15,7 @@ import numpy as np
 from slung_model import dynamics
 from slung_model.actuation import QDroneActuation, rows_times
 from slung_model.dynamics import SlungParams
+from slung_model.layouts import VEHICLE_STEP
 
 from . import cable
 from .cable import Ground
@@ -414,8 +415,11 @@ class SlungPlant:
         values = out.tolist()
         if not math.isfinite(sum(values)):  # the square root of a negative number: NaN here
             raise ValueError("the cable passed horizontal (non-finite state)")
-        self._outputs_at_new_state = (out[17:20], values[20])
-        return out[:17]
+        self._outputs_at_new_state = (
+            out[VEHICLE_STEP["drone_acceleration"]],
+            values[VEHICLE_STEP.start("tension")],
+        )
+        return out[VEHICLE_STEP["state"]]
 
     def _batch_inputs(self, throttle, drone_force, payload_force):
         u = np.asarray(throttle, dtype=float)
