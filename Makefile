@@ -43,6 +43,7 @@ build: $(BUILD_STAMP)
 $(BUILD_STAMP): $(VENV_STAMP) $(SRC_FILES) colcon.meta
 	SLUNG_SKIP_OVERLAY=1 $(IN_ENV) colcon --log-base log build --base-paths src --metas colcon.meta $(COLCON_SKIP) \
 	  --event-handlers console_cohesion+ summary+ --cmake-args -DBUILD_TESTING=OFF -Wno-dev
+	$(IN_ENV) python tools/warm_kernels.py
 	touch $@
 
 DEMO_OUT ?= bags/demo
