@@ -15,6 +15,7 @@ from timing import best_of
 from slung_control.core.controller import CascadeController, ControllerConfig
 from slung_control.core.gains import TABLE_6_1
 from slung_control.core.mixer import Mixer
+from slung_tuning.batch_control import BatchCascadeController
 
 PERIOD = 1e-3
 
@@ -37,7 +38,7 @@ def main() -> None:
             ("one setpoint (the tuner's swarm: one compiled call)", (0.0, 0.0, 1.3)),
             ("a setpoint per column", (z, z, o * 1.3)),
         ):
-            batch = CascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
+            batch = BatchCascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
             batch.reset(np.zeros(n))
             tb = best_of(
                 lambda: batch.step(setpoint, np.array([z, z, o * 1.1]), [o, z, z, z], [z, z, z]),

@@ -22,6 +22,7 @@ from slung_sim.core.plant import PlantConfig, PlantModelError
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_sim.core.wind import WindConfig
 
+from .batch_control import make_batch_controller
 from .closed_loop import ClosedLoop, LoopRecord
 from .objective import StepObjective, StepTargets
 
@@ -61,7 +62,8 @@ class TuningProblem:
         sim = VehicleSimulation(
             self.plant, state, self.sensors, wind=self.wind, hold_failed=batch is not None
         )
-        controller = make_controller(self.config_for(flat))
+        config = self.config_for(flat)
+        controller = make_controller(config) if batch is None else make_batch_controller(config)
         return ClosedLoop(
             sim,
             controller,

@@ -11,15 +11,14 @@ so IO uses the rate directly (eq. 6.27) and FO adds the fractional remainder.
 Force to command (eqs. 6.17-6.20): thrust = F_z (+ hover feed-forward (M+m)g), τx = −F_y L_roll/2,
 τy = F_x L_pitch/2, τz = 0; the attitude torques are added.
 
-Inputs and outputs are floats (one controller) or arrays with a trailing batch axis (the tuner).
+Inputs and outputs are floats; the tuner's swarm flies the same laws compiled over its columns
+(``slung_tuning.batch_control``, a subclass).
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 from typing import Any
-
-import numpy as np
 
 from slung_model.rotations import euler_from_quaternion
 
@@ -156,7 +155,6 @@ class CascadeController:
             + [FractionalOperator(g.zeta - 1.0, c.operator) for g in attitude]
         )
         self._primed = False
-        self._gain_rows: np.ndarray | None = None  # ``gains`` as (15, N) rows, for a batch
 
     def reset(self, like: Any = 0.0) -> None:
         """Zero every filter; the D operators are primed again on the next step."""
@@ -165,12 +163,6 @@ class CascadeController:
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period from position setpoint/measurement (map), attitude and body rates."""
-        if (  # a batch after its first step, flown to one setpoint
-            self._primed
-            and self.bank.stacked is not None
-            and all(type(v) is float for v in setpoint)  # noqa: E721
-        ):
-            return self._step_columns(setpoint, position, quaternion, body_rates)
         errors = tuple(s - p for s, p in zip(setpoint, position))
         d_inputs = errors if self.derivative_on_error else tuple(-p for p in position)
         if not self._primed:  # the D inputs are taken as constant before the first sample: no kick
@@ -178,53 +170,16 @@ class CascadeController:
                 self.bank.prime(3 + k, d)
             self._primed = True
         outputs, pending = self.bank.evaluate([*errors, *d_inputs, *(-w for w in body_rates)])
-        if isinstance(outputs, np.ndarray):  # a batch: the law compiled over its columns
-            from .compiled import cascade_law_columns
-
-            law = cascade_law_columns(
-                self._gains_for(outputs.shape[1]), self.limits, errors, outputs, quaternion
-            )
-        else:
-            law = cascade_law(self.gains, self.limits, errors, outputs, quaternion)
+        law = self._law(errors, outputs, quaternion)
         thrust, torque, force, p, i, d, frozen, saturated, attitude_error = law
         self.bank.commit(pending, [*frozen] + [False] * 6)
         return ControllerOutput(
             thrust, torque, force, errors, attitude_error, p, i, d, saturated, any_of(frozen)
         )
 
-    def _gains_for(self, n: int) -> np.ndarray:
-        """Return ``gains`` as (15, n) rows (they hold over a run: built once)."""
-        from .compiled import rows_of
-
-        if self._gain_rows is None or self._gain_rows.shape[1] != n:
-            self._gain_rows = rows_of(self.gains, n)
-        return self._gain_rows
-
-    def _step_columns(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
-        """``step`` of a batch in one compiled call: the same lines, column by column.
-
-        The stacked operators' state advances in place (the integrators' anti-windup mask
-        applied as ``commit`` does).
-        """
-        from .compiled import cascade_controller_columns
-
-        coeffs, state = self.bank.stacked.arrays()
-        n = coeffs.shape[2] // len(self.bank.operators)
-        law = cascade_controller_columns(
-            coeffs,
-            state,
-            self._gains_for(n),
-            self.limits,
-            setpoint,
-            position,
-            self.derivative_on_error,
-            quaternion,
-            body_rates,
-        )
-        thrust, torque, force, p, i, d, frozen, saturated, attitude_error, errors = law
-        return ControllerOutput(
-            thrust, torque, force, errors, attitude_error, p, i, d, saturated, any_of(frozen)
-        )
+    def _law(self, errors, outputs, quaternion) -> tuple:
+        """``cascade_law`` of one vehicle's operator outputs."""
+        return cascade_law(self.gains, self.limits, errors, outputs, quaternion)
 
     def _attitude(self, quaternion, rate_outputs):
         """τ of the attitude PDs to zero attitude (eqs. 6.27-6.32), and the attitude error."""

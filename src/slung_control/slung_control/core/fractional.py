@@ -482,9 +482,10 @@ def section_step(coeffs, state, x):
 class StackedOperator(FractionalOperator):
     """k operators over N columns each as one cascade on (S, ·, k·N) arrays (``stack``).
 
-    ``evaluate`` runs ``section_step`` compiled, column by column (``compiled``), and
-    ``commit`` is one masked copy; the state is an (S, 2, k·N) array that ``prime`` and ``reset``
-    see as the list of (s1, s2) rows every operator has.
+    ``evaluate`` runs ``section_step`` on the arrays, section after section (the tuner's batch
+    layer runs the same function compiled, column by column: ``slung_tuning.control_kernels``),
+    and ``commit`` is one masked copy; the state is an (S, 2, k·N) array that ``prime`` and
+    ``reset`` see as the list of (s1, s2) rows every operator has.
     """
 
     @property
@@ -500,15 +501,17 @@ class StackedOperator(FractionalOperator):
 
     def evaluate(self, x: Any) -> tuple[Any, Any]:
         """Output for the (k·N,) inputs ``x`` and the pending (S, 2, k·N) state."""
-        from .compiled import cascade_columns  # numba: only where a batch is flown
-
-        return cascade_columns(self._coeff_array, self._state_array, x)
+        y = np.asarray(x, dtype=float)
+        pending = np.empty_like(self._state_array)
+        for s, (coeffs, state) in enumerate(zip(self._coeff_array, self._state_array)):
+            y, (pending[s, 0], pending[s, 1]) = section_step(coeffs, state, y)
+        return y, pending
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the (S, 5, k·N) coefficients and the (S, 2, k·N) state.
 
-        A compiled controller step (``compiled.cascade_controller_columns``) advances the state
-        in place.
+        A compiled controller step (``slung_tuning.control_kernels.cascade_controller_columns``)
+        advances the state in place.
         """
         return self._coeff_array, self._state_array
 

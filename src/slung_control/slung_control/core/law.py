@@ -174,7 +174,8 @@ class ControllerOutput:
 def clip(x, low, high):
     """``x`` limited to [low, high]; floats or arrays.
 
-    Compiles with numba too (``compiled``: the SMC law), which resolves the float branch.
+    Compiles with numba too (``slung_tuning.control_kernels``: the SMC law), which resolves the
+    float branch.
     """
     if isinstance(x, float):
         return min(max(x, low), high)

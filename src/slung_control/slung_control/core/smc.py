@@ -31,8 +31,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from slung_model.rotations import euler_from_quaternion
 
 from .fractional import FractionalOperator
@@ -160,20 +158,12 @@ class SlidingModeController:
         self.limits = (c.gravity, c.max_tilt, c.total_mass, c.thrust_max, c.torque_limit) + tuple(
             c.inertia
         )
-        self._gain_rows: np.ndarray | None = None  # ``gains`` as (20, N) rows, for a batch
 
     def reset(self, like: Any = 0.0) -> None:
         """Zero every filter; the derivatives are primed on the next step."""
         for op in self.velocity:
             op.reset(like)
         self._primed = False
-
-    def _rows(self, n: int) -> np.ndarray:
-        from .compiled import rows_of
-
-        if self._gain_rows is None or self._gain_rows.shape[1] != n:
-            self._gain_rows = rows_of(self.gains, n)
-        return self._gain_rows
 
     def step(self, setpoint, position, quaternion, body_rates) -> ControllerOutput:
         """One control period (same signature and output as ``CascadeController.step``)."""
@@ -183,21 +173,7 @@ class SlidingModeController:
             self._primed = True
         errors = tuple(s - p for s, p in zip(setpoint, position))
         velocity = tuple(op.step(p) for op, p in zip(self.velocity, position))
-        if isinstance(velocity[0], np.ndarray):  # a batch: the law compiled over its columns
-            from .compiled import sliding_mode_law_columns
-
-            law = sliding_mode_law_columns(
-                self._rows(velocity[0].shape[0]),
-                self.limits,
-                errors,
-                velocity,
-                quaternion,
-                body_rates,
-            )
-        else:
-            law = sliding_mode_law(
-                self.gains, self.limits, errors, velocity, quaternion, body_rates
-            )
+        law = self._law(errors, velocity, quaternion, body_rates)
         thrust, torque, accel, att_errors, equivalent, switching, saturated = law
         m = self.config.total_mass
         zero = 0.0 * thrust
@@ -219,14 +195,16 @@ class SlidingModeController:
         c = self.config
         angles = euler_from_quaternion(*quaternion)
         zero = 0.0 * angles[0]
-        if isinstance(zero, np.ndarray):
-            from .compiled import attitude_torques_columns
-
-            torque, att_errors = attitude_torques_columns(
-                self._rows(zero.shape[0]), self.limits, angles, body_rates
-            )
-        else:
-            torque, _, att_errors = attitude_torques(
-                self.gains, self.limits, (zero, zero, zero), angles, body_rates
-            )
+        torque, att_errors = self._level(angles, body_rates)
         return ControllerOutput.level_hover(c.hover_thrust, torque, att_errors, zero)
+
+    def _law(self, errors, velocity, quaternion, body_rates) -> tuple:
+        """``sliding_mode_law`` of one vehicle."""
+        return sliding_mode_law(self.gains, self.limits, errors, velocity, quaternion, body_rates)
+
+    def _level(self, angles, body_rates) -> tuple:
+        """``attitude_torques`` to level attitude: (torque, attitude error)."""
+        torque, _, att_errors = attitude_torques(
+            self.gains, self.limits, (0.0, 0.0, 0.0), angles, body_rates
+        )
+        return torque, att_errors

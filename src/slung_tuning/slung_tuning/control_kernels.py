@@ -1,4 +1,4 @@
-"""The control core's element-wise functions compiled with numba for a batch, ROS-free.
+"""The control core's element-wise functions compiled with numba for a swarm, ROS-free.
 
 ``fractional.section_step`` (one second-order section), ``controller.cascade_law`` (one
 vehicle's cascade from its operators' outputs) and ``smc.sliding_mode_law`` (one vehicle's
@@ -16,12 +16,11 @@ from typing import Any
 import numba
 import numpy as np
 
+from slung_control.core import controller, fractional, smc
 from slung_model import compiled as model_compiled
 from slung_model import layouts, rotations
 from slung_model.compiled import ROTATIONS, compile_functions, kernel_options
 from slung_model.layouts import CASCADE_CONTROLLER, CASCADE_LAW, LEVEL_TORQUES, SLIDING_MODE_LAW
-
-from . import controller, fractional, smc
 
 _KERNEL = kernel_options(
     sys.modules[__name__], fractional, controller, smc, rotations, model_compiled, layouts
@@ -43,7 +42,7 @@ _SMC = compile_functions(
         "attitude_torques",
         "sliding_mode_law",
     ),
-    overrides=ROTATIONS,
+    overrides=ROTATIONS | {"np": np},  # ``law.clip``'s array branch, which numba types away
     options=_KERNEL,
 )
 _sliding_mode_law = _SMC["sliding_mode_law"]
