@@ -28,8 +28,9 @@ from slung_model.parameters import ParamSpec
 from slung_sim.core.config import PLANT_PARAMETERS, build_simulation
 from slung_sim.core.wind import WindConfig
 from slung_tuning.cluster import SwarmEvaluator
+from slung_tuning.objective import step_targets
 from slung_tuning.pso import ParticleSwarm, PsoConfig, PsoResult, SwarmState
-from slung_tuning.tuning import TuningProblem, step_targets
+from slung_tuning.tuning import TuningProblem
 
 from .core.configuration import node_values
 from .core.scenario import Scenario, share_dirs

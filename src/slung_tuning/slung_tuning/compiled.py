@@ -73,3 +73,14 @@ def observe_columns(accumulator: objective.StepObjective, plant) -> None:
         accumulator.attitude_sse,
         accumulator.max_swing,
     )
+
+
+class BatchStepObjective(objective.StepObjective):
+    """``StepObjective`` of a swarm: each step's samples accounted for in one compiled call."""
+
+    def observe(self, loop, command, throttle) -> None:
+        """Account for the batch plant's state at this step, every column."""
+        p = loop.sim.plant
+        if self.last_outside is None:
+            self._start(p.batch_shape, p.config.dt)
+        observe_columns(self, p)

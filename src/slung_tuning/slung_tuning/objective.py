@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from slung_control.core.trajectory import StepTrajectory
+from slung_model import dynamics
 from slung_model.rotations import euler_from_quaternion
 
 #: Cost of a particle whose plant left the model's domain (diverged).
@@ -67,7 +69,8 @@ def sample_update(t, position, angles, swing, targets, last_outside, attitude_ss
 class StepObjective:
     """Observer of a ``ClosedLoop`` that accumulates eq. 6.46 step by step.
 
-    One vehicle runs ``sample_update`` on floats; a batch runs it compiled over its columns.
+    One vehicle runs ``sample_update`` on floats; a swarm runs it compiled over its columns
+    (``slung_tuning.compiled.BatchStepObjective``, the same accumulators).
     """
 
     def __init__(self, targets: StepTargets, duration: float):
@@ -100,15 +103,12 @@ class StepObjective:
         self.dt = dt
 
     def observe(self, loop, command, throttle) -> None:
-        """Account for the state at this step."""
+        """Account for the state at this step (one vehicle; a swarm: ``BatchStepObjective``)."""
         p = loop.sim.plant
+        if p.batch_shape:
+            raise ValueError("a batch's objective is slung_tuning.compiled.BatchStepObjective")
         if self.last_outside is None:
             self._start(p.batch_shape, p.config.dt)
-        if p.batch_shape:
-            from .compiled import observe_columns
-
-            observe_columns(self, p)
-            return
         self.observe_sample(
             p.time, p.payload_position.tolist(), p.quaternion.tolist(), float(p.swing_angle)
         )
@@ -179,6 +179,31 @@ def flight_objective(
         accumulator.observe_sample(time, position, attitude, float(angle))
     accumulator.attitude_sse *= period / control_period
     return accumulator
+
+
+def step_targets(
+    trajectory: StepTrajectory,
+    initial_state: np.ndarray,
+    params: dynamics.SlungParams,
+    band: float = 0.02,
+) -> StepTargets:
+    """Return the payload's steps in a step trajectory.
+
+    Initial payload position, final setpoint (z − L), and for each axis the time of the last
+    waypoint that changes it.
+    """
+    start = dynamics.payload_position(np.asarray(initial_state, dtype=float), params)
+    final = trajectory.waypoints[-1]
+    target = (final.x, final.y, final.z - params.cable_length)
+    times = []
+    for axis in ("x", "y", "z"):
+        changes = [
+            w.time
+            for prev, w in zip(trajectory.waypoints, trajectory.waypoints[1:])
+            if getattr(prev, axis) != getattr(w, axis)
+        ]
+        times.append(changes[-1] if changes else trajectory.waypoints[0].time)
+    return StepTargets(tuple(float(v) for v in start), target, tuple(times), band)
 
 
 def chattering(torque: np.ndarray, dt: float, limit: float) -> dict[str, list[float]]:

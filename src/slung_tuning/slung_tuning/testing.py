@@ -9,7 +9,8 @@ from slung_model import dynamics
 from slung_sim.core.plant import PlantConfig
 from slung_sim.core.simulation import SensorConfig
 
-from .tuning import TuningProblem, step_targets
+from .objective import step_targets
+from .tuning import TuningProblem
 
 
 def thesis_step_problem(

@@ -17,13 +17,13 @@ from slung_control.core.controller import ControllerConfig, make_controller
 from slung_control.core.gains import from_flat
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory
-from slung_model import dynamics
 from slung_sim.core.plant import PlantConfig, PlantModelError
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_sim.core.wind import WindConfig
 
 from .batch_control import make_batch_controller
 from .closed_loop import ClosedLoop, LoopRecord
+from .compiled import BatchStepObjective
 from .objective import StepObjective, StepTargets
 
 #: Modes whose law runs on one vehicle only (its gains are matrices from a Riccati equation).
@@ -79,7 +79,7 @@ class TuningProblem:
             return np.array([self.evaluate_one(names, row) for row in positions])
         flat = {name: positions[:, j].copy() for j, name in enumerate(names)}
         loop = self.loop(flat, batch=len(positions))
-        objective = StepObjective(self.targets, self.duration)
+        objective = BatchStepObjective(self.targets, self.duration)
         loop.run(self.duration, [objective])
         return np.asarray(objective.cost(loop.sim.plant.failed), dtype=float)
 
@@ -103,28 +103,3 @@ class TuningProblem:
         )
         self.loop(flat or {}).run(self.duration, [record, objective])
         return record, objective
-
-
-def step_targets(
-    trajectory: StepTrajectory,
-    initial_state: np.ndarray,
-    params: dynamics.SlungParams,
-    band: float = 0.02,
-) -> StepTargets:
-    """Return the payload's steps in a step trajectory.
-
-    Initial payload position, final setpoint (z − L), and for each axis the time of the last
-    waypoint that changes it.
-    """
-    start = dynamics.payload_position(np.asarray(initial_state, dtype=float), params)
-    final = trajectory.waypoints[-1]
-    target = (final.x, final.y, final.z - params.cable_length)
-    times = []
-    for axis in ("x", "y", "z"):
-        changes = [
-            w.time
-            for prev, w in zip(trajectory.waypoints, trajectory.waypoints[1:])
-            if getattr(prev, axis) != getattr(w, axis)
-        ]
-        times.append(changes[-1] if changes else trajectory.waypoints[0].time)
-    return StepTargets(tuple(float(v) for v in start), target, tuple(times), band)

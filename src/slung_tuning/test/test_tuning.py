@@ -179,6 +179,7 @@ def test_the_objective_of_a_batch_through_slack_cables_equals_each_vehicle_s():
 
     from slung_model import dynamics
     from slung_sim.core.plant import PlantConfig, SlungPlant
+    from slung_tuning.compiled import BatchStepObjective
     from slung_tuning.objective import StepObjective, StepTargets
 
     starts = [
@@ -191,7 +192,9 @@ def test_the_objective_of_a_batch_through_slack_cables_equals_each_vehicle_s():
     batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=True)
     singles = [SlungPlant(PlantConfig(), s) for s in states]
     targets = StepTargets((0.0, 0.0, 0.0), (0.05, 0.05, 1.0), (0.0, 0.0, 0.0))
-    objectives = [StepObjective(targets, 1.5) for _ in range(4)]
+    objectives = [BatchStepObjective(targets, 1.5)] + [
+        StepObjective(targets, 1.5) for _ in range(3)
+    ]
     saw_slack = False
     for _ in range(1500):
         batch.step(np.tile(throttles, (4, 1)))

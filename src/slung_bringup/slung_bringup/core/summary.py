@@ -16,8 +16,13 @@ from scipy.stats import chi2, skew
 from slung_control.core.config import TRAJECTORY_PARAMETERS, build_trajectory
 from slung_model.dynamics import SlungParams
 from slung_sim.core.config import PLANT_PARAMETERS, initial_state_of
-from slung_tuning.objective import FAILED_COST, StepTargets, chattering, flight_objective
-from slung_tuning.tuning import step_targets
+from slung_tuning.objective import (
+    FAILED_COST,
+    StepTargets,
+    chattering,
+    flight_objective,
+    step_targets,
+)
 
 from .configuration import node_values
 from .metrics import attitude_sse, step_metrics
