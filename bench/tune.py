@@ -10,7 +10,11 @@ run
 The ratio is per particle. Also shown: one particle through the batch path (a batch of 1), and
 the FO swarm's operator design, scipy's chain per order against the closed form, and the time
 numba takes to compile the batch kernels (paid once per process, kept out of the table). The wall
-time of a full tuning is measured by ``slung tune`` itself (tune.json, README).
+time of a full tuning is measured by ``slung tune`` itself (tune.json, README). The last column
+is the batch's throughput in vehicle-steps (one vehicle's 1 ms control period: plant substeps,
+IMU, controller, mixer, objective sample) per second of one core (the batch runs in this
+process on one core), the unit simulator papers quote: QuadSwarm (Huang et al. 2023) publishes
+48.5k samples/s on 16 cores for its quadrotor alone.
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/tune.py [duration]``.
 """
@@ -51,13 +55,13 @@ def main() -> None:
     print(f"{DURATION:g} s flights of thesis_step (step at 1 s), costs per particle")
     print(
         "| controller | one by one (float path) | batch of 1 | batch of 100 | ratio @100 | batch "
-        "of 300 | "
-        "ratio @300 |"
+        "of 300 | ratio @300 | vehicle-steps/s per core @300 |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     compile_s = warm_up()
     for mode in ("io", "fo", "smc"):
         problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
+        steps = round(DURATION / problem.plant.dt)
         names, swarm = particles(mode, 300)
         single = (
             seconds(lambda: [problem.evaluate_one(names, p) for p in swarm[:SINGLES]]) / SINGLES
@@ -70,7 +74,7 @@ def main() -> None:
             f"| {mode.upper()} ({len(names)} gains) | {single * 1e3:.0f} ms | "
             f"{batch_of_one * 1e3:.0f} ms | "
             f"{per[100] * 1e3:.1f} ms | {single / per[100]:.1f}x | {per[300] * 1e3:.1f} ms | "
-            f"{single / per[300]:.1f}x |"
+            f"{single / per[300]:.1f}x | {steps / per[300] / 1e3:.0f}k |"
         )
 
     print(
