@@ -13,8 +13,8 @@ numba takes to compile the batch kernels (paid once per process, kept out of the
 time of a full tuning is measured by ``slung tune`` itself (tune.json, README). The last column
 is the batch's throughput in vehicle-steps (one vehicle's 1 ms control period: plant substeps,
 IMU, controller, mixer, objective sample) per second of one core (the batch runs in this
-process on one core), the unit simulator papers quote: QuadSwarm (Huang et al. 2023) publishes
-48.5k samples/s on 16 cores for its quadrotor alone.
+process on one core), the unit simulator papers quote: QuadSwarm's paper reports 48.5k samples/s
+on 16 cores for a quadrotor alone.
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/tune.py [duration]``.
 """
