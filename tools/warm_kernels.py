@@ -20,20 +20,15 @@ import numpy as np
 
 def main() -> int:
     """Fly the tiny swarms and one vehicle; print how long the compiling took."""
-    from slung_bringup.core.scenario import load_scenario
-    from slung_bringup.tune import load_bounds, tuning_problem
     from slung_control.core.gains import DEFAULT_GAINS
-    from slung_tuning.tuning import SCALAR_MODES
+    from slung_tuning.testing import thesis_step_problem
 
     started = time.perf_counter()
-    scenario = load_scenario("thesis_step", ["duration=0.02"])
-    for mode in ("io", "fo", "smc"):
-        if mode in SCALAR_MODES:
-            continue
-        names, _, _ = load_bounds(mode)
+    for mode in ("io", "fo", "smc"):  # every law with a batch (lqi flies one vehicle at a time)
+        names = DEFAULT_GAINS[mode].tunable_names(mode)
         start = DEFAULT_GAINS[mode].to_flat()
         particles = np.array([[start[n] for n in names]] * 2)
-        problem = tuning_problem(scenario, mode)
+        problem = thesis_step_problem(mode, duration=0.02, step_time=0.01)
         problem.evaluate(names, particles)  # the batch kernels
         problem.evaluate_one(names, particles[0])  # the one vehicle's
     print(f"numba kernels ready in {time.perf_counter() - started:.1f} s", file=sys.stderr)

@@ -60,16 +60,6 @@ def _cascade_kernel(coeffs, state, x, y, pending):
         y[k] = v
 
 
-def cascade_columns(
-    coeffs: np.ndarray, state: np.ndarray, x: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Run K cascades (S, 5, K) in state (S, 2, K) on inputs ``x``: outputs (K,), new state."""
-    y = np.empty(coeffs.shape[2])
-    pending = np.empty_like(state)
-    _cascade_kernel(coeffs, state, np.ascontiguousarray(x, dtype=float), y, pending)
-    return y, pending
-
-
 @numba.njit(**_KERNEL)
 def _store(out, c, thrust, vectors):
     """Column ``c`` of a law kernel's output: the thrust, then each 3-vector's rows in turn.

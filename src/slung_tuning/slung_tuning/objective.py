@@ -108,7 +108,7 @@ class StepObjective:
         if p.batch_shape:
             raise ValueError("a batch's objective is slung_tuning.compiled.BatchStepObjective")
         if self.last_outside is None:
-            self._start(p.batch_shape, p.config.dt)
+            self._start((), p.config.dt)
         self.observe_sample(
             p.time, p.payload_position.tolist(), p.quaternion.tolist(), float(p.swing_angle)
         )

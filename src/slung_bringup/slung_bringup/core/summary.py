@@ -29,19 +29,10 @@ from .metrics import attitude_sse, step_metrics
 from .series import AXES, EstimateSeries, RunSeries
 
 
-def flight_targets(nodes: dict[str, dict[str, Any]]) -> StepTargets:
-    """Return eq. 6.46's step targets of a run from its nodes' parameters (its configuration).
-
-    ``ValueError`` for a schedule that does not step every axis (the objective is not defined).
-    """
-    plant = node_values(nodes["plant"], PLANT_PARAMETERS, "plant")
-    trajectory = build_trajectory(
-        node_values(nodes["trajectory"], TRAJECTORY_PARAMETERS, "trajectory")
-    )
-    targets = step_targets(trajectory, initial_state_of(plant), SlungParams.from_mapping(plant))
-    if not all(a != b for a, b in zip(targets.initial, targets.target)):
-        raise ValueError("the schedule does not step every axis")
-    return targets
+def flight_targets(plant: dict[str, Any], trajectory: dict[str, Any]) -> StepTargets:
+    """Return eq. 6.46's step targets of a run from its plant's and trajectory's parameters."""
+    schedule = build_trajectory(node_values(trajectory, TRAJECTORY_PARAMETERS, "trajectory"))
+    return step_targets(schedule, initial_state_of(plant), SlungParams.from_mapping(plant))
 
 
 def objective_summary(series: RunSeries, failed: bool) -> dict[str, Any] | None:
@@ -49,27 +40,27 @@ def objective_summary(series: RunSeries, failed: bool) -> dict[str, Any] | None:
 
     ``failed``: the plant left its model (``FAILED_COST``, as the tuner counts such a flight).
     None for a bag without its run's configuration or a schedule that does not step every
-    axis. Computed from the recorded states (``slung/state``): at the control rate
-    (``plant.state_rate`` = ``control_rate``) it is the tuner's cost of the same flight; at
-    the default 100 Hz the settling times have 10 ms resolution and the sums are scaled.
+    axis (``StepObjective`` refuses it). Computed from the recorded states (``slung/state``):
+    at the control rate (``plant.state_rate`` = ``control_rate``) it is the tuner's cost of the
+    same flight; at the default 100 Hz the settling times have 10 ms resolution and the sums
+    are scaled.
     """
     scenario, nodes = series.configuration.get("scenario"), series.configuration.get("nodes")
     if not scenario or not nodes or "plant" not in nodes or "trajectory" not in nodes:
         return None
+    plant = node_values(nodes["plant"], PLANT_PARAMETERS, "plant")
     try:
-        targets = flight_targets(nodes)
+        accumulator = flight_objective(
+            flight_targets(plant, nodes["trajectory"]),
+            float(scenario["duration"]),
+            series.t,
+            series.payload,
+            series.quaternion,
+            series.swing,
+            1.0 / plant["control_rate"],
+        )
     except ValueError:
         return None
-    control_period = 1.0 / node_values(nodes["plant"], PLANT_PARAMETERS, "plant")["control_rate"]
-    accumulator = flight_objective(
-        targets,
-        float(scenario["duration"]),
-        series.t,
-        series.payload,
-        series.quaternion,
-        series.swing,
-        control_period,
-    )
     settling = accumulator.settling_times()
     return {
         "cost": FAILED_COST if failed else float(accumulator.cost()),
