@@ -15,6 +15,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{PACKAGE}/studies", glob("studies/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

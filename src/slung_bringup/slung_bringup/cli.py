@@ -308,6 +308,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return code
 
 
+def cmd_study_plants(args: argparse.Namespace) -> int:
+    """Tune IO and FO on every plant of a grid, fly them three ways, write study.md (resumable)."""
+    from .study import run_study
+
+    if args.seeds < 1:
+        print("slung study plants: --seeds must be >= 1", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out)
+    seeds = list(range(args.seed, args.seed + args.seeds))
+    print(f"slung study plants: grid {args.grid} on {args.scenario}, seeds {seeds} -> {out}")
+
+    def study(client, _domain) -> None:
+        run_study(
+            args.scenario, args.grid, out, args.iterations, args.swarm, seeds, client, args.set
+        )
+
+    code = _cluster_study(args, "study plants", study)
+    if code == 0:
+        print(f"  wrote {out / 'study.md'}, {out / 'study.json'} and {out / 'study.png'}")
+    return code
+
+
 def cmd_robustness(args: argparse.Namespace) -> int:
     """Fly the EKF over the envelope of model error and wind, thesis filter and ours."""
     from .robustness import run_robustness
@@ -740,6 +762,31 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _cluster_options(sweep)
     sweep.set_defaults(func=cmd_sweep)
+    study = sub.add_parser("study", help="studies over many tunings")
+    study_sub = study.add_subparsers(dest="study_command", required=True)
+    plants = study_sub.add_parser(
+        "plants", help="IO against FO, each tuned, on every plant of a grid (resumable)"
+    )
+    plants.add_argument(
+        "--grid",
+        default="reduced",
+        help="grid name (reduced, full) or a grid YAML with 'axes' or 'plants'",
+    )
+    plants.add_argument("--scenario", default="thesis_step")
+    plants.add_argument(
+        "--iterations", type=int, default=300, help="safety cap on PSO iterations per tuning"
+    )
+    plants.add_argument(
+        "--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))"
+    )
+    plants.add_argument("--seed", type=int, default=0, help="first seed")
+    plants.add_argument("--seeds", type=int, default=3, help="tunings per controller and plant")
+    plants.add_argument("--out", default="bags/study-plants")
+    plants.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
+    )
+    _cluster_options(plants)
+    plants.set_defaults(func=cmd_study_plants, domain_id=None)
     bag = sub.add_parser("bag", help="bag tools")
     bag_sub = bag.add_subparsers(dest="bag_command", required=True)
     reindex = bag_sub.add_parser(
