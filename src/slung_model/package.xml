@@ -8,7 +8,6 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
 
   <test_depend>python3-scipy</test_depend>
   <test_depend>python3-pytest</test_depend>

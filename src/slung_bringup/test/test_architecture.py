@@ -96,6 +96,32 @@ def test_a_package_imports_only_the_layers_below_it(package):
     assert imported - {package} <= ALLOWED[package]
 
 
+def function_level_imports(files) -> list[str]:
+    """Return ``file:line`` of every import of the workspace made inside a function."""
+    found = []
+    for path in files:
+        for function in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(function, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(function):
+                relative = isinstance(node, ast.ImportFrom) and node.level > 0
+                absolute = (
+                    isinstance(node, ast.ImportFrom) and (node.module or "").startswith("slung")
+                ) or (
+                    isinstance(node, ast.Import)
+                    and any(a.name.startswith("slung") for a in node.names)
+                )
+                if relative or absolute:
+                    found.append(f"{path.relative_to(SRC)}:{node.lineno}")
+    return found
+
+
+@pytest.mark.parametrize("package", sorted(set(ALLOWED) - {"slung_bringup"}))
+def test_the_cores_import_the_workspace_at_module_level_only(package):
+    """No deferred import hides a cycle (the CLI alone defers its commands' imports)."""
+    assert function_level_imports(modules_of(package)) == []
+
+
 def test_flight_nodes_build_where_the_simulator_cannot_be_imported():
     """The vehicle has neither the simulator, the tuner nor numba (the batch kernels' compiler)."""
     code = f"""

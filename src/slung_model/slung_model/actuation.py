@@ -52,6 +52,14 @@ class QDroneActuation:
         return total_mass * gravity / (4.0 * self.kf)
 
 
+def clipped_throttle(u: float) -> float:
+    """Return a motor's throttle held in its physical range [0, 1] (thesis eq. 6.38's input).
+
+    The one-vehicle plant's clipping on Python floats, and compiled in the batch plant's kernel.
+    """
+    return min(max(u, 0.0), 1.0)
+
+
 def rows_times(rows, values) -> tuple[float, float, float, float]:
     """Return a 4 × 4 matrix (nested lists, or an array) times four floats, as a 4-tuple.
 

@@ -349,36 +349,13 @@ def state_derivative(
     return np.array(rows), tension
 
 
-def rk4_step(
-    state: np.ndarray,
-    dt: float,
-    thrust,
-    torque,
-    drone_force_ext,
-    payload_force,
-    params: SlungParams,
-) -> tuple[np.ndarray, Any]:
-    """One classical Runge-Kutta step with inputs held over ``dt``; renormalizes the quaternion.
-
-    Returns the new state and the cable tension at the start of the step. One vehicle runs
-    ``rk4_rows`` on Python floats (numpy's per-call cost would dominate 17 scalars); a batch
-    (17, N) runs the same function compiled, column by column (``slung_model.compiled``, which
-    also has the simulated plant's one-vehicle kernel, ``vehicle_step``).
-    """
-    if _is_batch(state):
-        from . import compiled  # numba is loaded only where a batch is flown
-
-        return compiled.rk4_columns(
-            state, dt, thrust, torque, drone_force_ext, payload_force, params
-        )
-    new, tension = rk4_rows(
-        state.tolist(), dt, thrust, torque, drone_force_ext, payload_force, params, math.sqrt
-    )
-    return np.array(new), tension
-
-
 def rk4_rows(x0, dt, thrust, torque, drone_force_ext, payload_force, params, sqrt):
-    """Step one vehicle's 17 rows (floats) as ``rk4_step``: new rows, tension at the start."""
+    """One classical Runge-Kutta step of 17 rows, inputs held; the quaternion renormalized.
+
+    Returns the new rows and the cable tension at the start of the step. On Python floats
+    (one vehicle, ``math.sqrt``); compiled for the simulator's kernels
+    (``slung_sim.core.dynamics_kernels``).
+    """
     inputs = (thrust, torque, drone_force_ext, payload_force, params, sqrt)
     k1, tension = _derivative_rows(x0, *inputs)
     k2, _ = _derivative_rows(advanced(x0, 0.5 * dt, k1), *inputs)
@@ -392,7 +369,7 @@ def rk4_rows(x0, dt, thrust, torque, drone_force_ext, payload_force, params, sqr
 
 
 def advanced(x, h, k):
-    """Return x + h k item by item (a list; ``slung_model.compiled`` has an array twin)."""
+    """Return x + h k item by item (a list; the simulator's kernels have an array twin)."""
     return [a + h * b for a, b in zip(x, k)]
 
 

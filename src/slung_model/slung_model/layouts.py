@@ -46,8 +46,8 @@ class RowLayout:
         return tuple(parts)
 
 
-#: ``slung_model.compiled.vehicle_step``: the state after the period (thesis eq. 4.28's 17 rows
-#: of ``dynamics``), the drone's acceleration and the cable tension at it
+#: ``slung_sim.core.dynamics_kernels.vehicle_step``: the state after the period (thesis eq.
+#: 4.28's 17 rows of ``dynamics``), the drone's acceleration and the cable tension at it
 VEHICLE_STEP = RowLayout(("state", 17), ("drone_acceleration", 3), ("tension", 1))
 #: the cascade law (``controller.cascade_law``) of a batch column: thrust, torques, position
 #: forces, their P, I and D parts, the attitude error

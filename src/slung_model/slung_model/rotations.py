@@ -64,7 +64,7 @@ def rotation_matrices(q: np.ndarray) -> np.ndarray:
 def euler_from_quaternion(qw, qx, qy, qz):
     """Roll, pitch, yaw (ZYX) [rad] of a unit quaternion (w, x, y, z); floats or arrays.
 
-    Compiles with numba too (``slung_model.compiled``), which resolves the float branch.
+    Compiles with numba too (``slung_sim.core.dynamics_kernels``), which resolves the float branch.
     """
     if isinstance(qw, float):
         atan2, asin = math.atan2, math.asin

@@ -20,6 +20,7 @@ from slung_model import dynamics
 from slung_model.dynamics import SlungParams
 from slung_model.terrain import Terrain
 from slung_sim.core import cable
+from slung_sim.core.batch import BatchPlant
 from slung_sim.core.cable import Ground
 from slung_sim.core.plant import PlantConfig, PlantCrash, SlungPlant
 
@@ -152,8 +153,7 @@ def test_a_drone_starting_on_the_ground_is_refused():
         SlungPlant(PlantConfig(), dynamics.initial_state((0.0, 0.0, 0.0)))
 
 
-@pytest.mark.parametrize("hold_failed", [False, True])  # True: the compiled taut batch step
-def test_a_batch_equals_single_plants_through_slack_jerk_and_ground(hold_failed):
+def test_a_batch_equals_single_plants_through_slack_jerk_and_ground():
     params = SlungParams()
     starts = [
         ((0.0, 0.0, 0.5), (0.3, 0.0)),
@@ -165,10 +165,9 @@ def test_a_batch_equals_single_plants_through_slack_jerk_and_ground(hold_failed)
         SlungPlant(PlantConfig(params), dynamics.initial_state(d, payload_offset=o))
         for d, o in starts
     ]
-    batch = SlungPlant(
+    batch = BatchPlant(
         PlantConfig(params),
         np.stack([dynamics.initial_state(d, payload_offset=o) for d, o in starts], axis=1),
-        hold_failed=hold_failed,
     )
     saw_slack = set()
     for _ in range(1500):
@@ -230,8 +229,8 @@ def test_the_drone_crashes_on_a_mound_at_the_mound_height_not_the_base():
         SlungPlant(config, dynamics.initial_state((0.0, 0.0, 0.45)))
 
 
-def test_the_tuners_held_batch_refuses_uneven_ground():
+def test_the_tuners_batch_refuses_uneven_ground():
     config = PlantConfig(ground=Ground(terrain=Terrain(slope=(SLOPE, 0.0))))
     state = np.tile(dynamics.initial_state((0.0, 0.0, 1.5))[:, None], (1, 3))
     with pytest.raises(ValueError, match="flat ground"):
-        SlungPlant(config, state, hold_failed=True)
+        BatchPlant(config, state)

@@ -13,6 +13,8 @@ from scipy.special import ellipk
 from slung_model import dynamics
 from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams
+from slung_sim.core import dynamics_kernels
+from slung_sim.core.batch import BatchPlant
 from slung_sim.core.cable import Ground
 from slung_sim.core.plant import PlantConfig, PlantModelError, SlungPlant
 
@@ -229,8 +231,7 @@ def test_zero_thrust_free_fall_keeps_the_cable_taut_only_through_the_swing():
     assert not plant.slack
 
 
-@pytest.mark.parametrize("hold_failed", [False, True])  # True: the compiled taut batch step
-def test_a_batch_steps_exactly_like_single_plants(hold_failed):
+def test_a_batch_steps_exactly_like_single_plants():
     rng = np.random.default_rng(4)
     n = 6
     states = [
@@ -242,7 +243,7 @@ def test_a_batch_steps_exactly_like_single_plants(hold_failed):
         for _ in range(n)
     ]
     throttles = rng.uniform(0.55, 0.68, (4, n))
-    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=hold_failed)
+    batch = BatchPlant(PlantConfig(), np.stack(states, axis=1))
     singles = [SlungPlant(PlantConfig(), s) for s in states]
     for _ in range(300):
         batch.step(throttles)
@@ -257,8 +258,6 @@ def test_a_batch_steps_exactly_like_single_plants(hold_failed):
 @pytest.mark.parametrize("substeps", [1, 3])
 def test_one_vehicle_compiled_step_equals_the_python_float_path(substeps):
     """The plant's compiled one-vehicle step against ``dynamics.rk4_rows`` run by Python."""
-    from slung_model import compiled
-
     rng = np.random.default_rng(8)
     params = SlungParams()
     for _ in range(40):
@@ -281,8 +280,15 @@ def test_one_vehicle_compiled_step_equals_the_python_float_path(substeps):
         qdd, tension = dynamics.drone_driven_acceleration(
             rows, thrust, drone_f, payload_f, params, math.sqrt
         )
-        out = compiled.vehicle_step(
-            state, h, substeps, thrust, torque, drone_f, payload_f, compiled.params_tuple(params)
+        out = dynamics_kernels.vehicle_step(
+            state,
+            h,
+            substeps,
+            thrust,
+            torque,
+            drone_f,
+            payload_f,
+            dynamics_kernels.params_tuple(params),
         )
         assert out[:17].tolist() == rows
         assert out[17:20].tolist() == list(qdd[:3]) and out[20] == tension
@@ -295,7 +301,7 @@ def test_a_batch_column_that_leaves_the_model_is_held_and_the_others_fly_on():
         dynamics.initial_state(payload_offset=(0.999, 0.0), payload_relative_velocity=(30.0, 0)),
         dynamics.initial_state(payload_offset=(0.0, -0.2)),
     ]
-    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=True)
+    batch = BatchPlant(PlantConfig(), np.stack(states, axis=1))
     singles = [SlungPlant(PlantConfig(), states[i]) for i in (0, 2)]
     throttle = np.full((4, 3), 0.6)
     held = batch.state[:, 1].copy()
@@ -318,7 +324,7 @@ def test_the_kernel_cache_moves_when_any_of_its_sources_changes(tmp_path):
 
     import numba
 
-    from slung_model.compiled import kernel_options
+    from slung_sim.core.dynamics_kernels import kernel_options
 
     first, second = tmp_path / "kernels.py", tmp_path / "law.py"
     first.write_text("KERNEL = 1\n")

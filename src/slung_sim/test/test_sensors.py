@@ -82,13 +82,14 @@ def test_batched_rotation_matrices_equal_the_single_ones():
 
 def test_a_batch_imu_sample_is_each_vehicles_own_sample_with_the_same_draw():
     """The compiled batch IMU against one vehicle's float path: same noise, same reading."""
+    from slung_sim.core.batch import BatchImu
     from slung_sim.core.sensors import Imu
 
     rng = np.random.default_rng(11)
     quats = rng.normal((1.0, 0.0, 0.0, 0.0), 0.2, (6, 4))
     quats /= np.linalg.norm(quats, axis=1, keepdims=True)
     rates, accels = rng.normal(0.0, 1.0, (6, 3)), rng.normal(0.0, 2.0, (6, 3))
-    batch = Imu(rng=np.random.default_rng(5)).sample(0, quats.T, rates.T, accels.T)
+    batch = BatchImu(rng=np.random.default_rng(5)).sample(0, quats.T, rates.T, accels.T)
     for k in range(6):
         one = Imu(rng=np.random.default_rng(5)).sample(0, quats[k], rates[k], accels[k])
         for field in ("orientation", "angular_velocity", "linear_acceleration"):
@@ -96,6 +97,6 @@ def test_a_batch_imu_sample_is_each_vehicles_own_sample_with_the_same_draw():
                 getattr(batch, field)[:, k], getattr(one, field), rtol=0, atol=1e-15
             )
     # the specific force is Rᵀ (a + g ẑ): its norm does not depend on the attitude
-    noiseless = Imu(0.0, 0.0, 0.0, gravity=9.81).sample(0, quats.T, rates.T, accels.T)
+    noiseless = BatchImu(0.0, 0.0, 0.0, gravity=9.81).sample(0, quats.T, rates.T, accels.T)
     expected = np.linalg.norm(accels + (0.0, 0.0, 9.81), axis=1)
     np.testing.assert_allclose(np.linalg.norm(noiseless.linear_acceleration, axis=0), expected)

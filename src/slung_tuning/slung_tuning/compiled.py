@@ -2,9 +2,10 @@
 
 ``objective.sample_update`` (eq. 6.46's terms of one sample) is written once on floats; one
 vehicle runs it as it is, a batch runs its nopython twin over every column here
-(``slung_model.compiled.compile_functions``), with the payload's position and swing angle and
-the drone's Euler angles taken from the plant's state in the same call (``dynamics.cable_height``,
-``cable_swing``, ``rotations.euler_from_quaternion``) instead of ~40 numpy calls on N-vectors.
+(``slung_sim.core.dynamics_kernels.compile_functions``), with the payload's position and
+swing angle and the drone's Euler angles taken from the plant's state in the same call
+(``dynamics.cable_height``, ``cable_swing``, ``rotations.euler_from_quaternion``) instead of
+~40 numpy calls on N-vectors.
 """
 
 from __future__ import annotations
@@ -15,17 +16,17 @@ import sys
 import numba
 import numpy as np
 
-from slung_model import compiled as model_compiled
 from slung_model import dynamics, rotations
-from slung_model.compiled import compile_functions, kernel_options
+from slung_sim.core import dynamics_kernels
+from slung_sim.core.dynamics_kernels import compile_functions, kernel_options
 
 from . import objective
 
-_KERNEL = kernel_options(sys.modules[__name__], objective, dynamics, rotations, model_compiled)
+_KERNEL = kernel_options(sys.modules[__name__], objective, dynamics, rotations, dynamics_kernels)
 _sample_update = compile_functions(objective, ("axis_outside", "sample_update"), options=_KERNEL)[
     "sample_update"
 ]
-_euler_from_quaternion = model_compiled.ROTATIONS["euler_from_quaternion"]
+_euler_from_quaternion = dynamics_kernels.ROTATIONS["euler_from_quaternion"]
 
 
 @numba.njit(**_KERNEL)
@@ -35,9 +36,9 @@ def _observe_kernel(t, state, length, views, targets, last_outside, outside_now,
     for c in range(state.shape[1]):
         if not slack[c]:  # a taut cable: the payload's views follow from the state
             dx, dy = state[3, c] - state[0, c], state[4, c] - state[1, c]
-            height = model_compiled.cable_height(dx, dy, length, math.sqrt)
+            height = dynamics_kernels.cable_height(dx, dy, length, math.sqrt)
             position = (state[3, c], state[4, c], state[2, c] - height)
-            swing = model_compiled.cable_swing(dx, dy, height, math.sqrt, math.atan2)
+            swing = dynamics_kernels.cable_swing(dx, dy, height, math.sqrt, math.atan2)
         else:
             position = (positions[0, c], positions[1, c], positions[2, c])
             swing = swings[c]

@@ -4,8 +4,8 @@
 vehicle's cascade from its operators' outputs) and ``smc.sliding_mode_law`` (one vehicle's
 sliding-mode command) are the only places that arithmetic is written;
 one controller runs them on Python floats, the tuner's batch runs their nopython twins
-(``slung_model.compiled.compile_functions``) over every column, which replaces the ~10 numpy
-calls per section and the ~80 per law step that a batch otherwise pays each sample.
+(``slung_sim.core.dynamics_kernels.compile_functions``) over every column, which replaces the
+~10 numpy calls per section and the ~80 per law step that a batch otherwise pays each sample.
 """
 
 from __future__ import annotations
@@ -17,13 +17,13 @@ import numba
 import numpy as np
 
 from slung_control.core import controller, fractional, smc
-from slung_model import compiled as model_compiled
 from slung_model import layouts, rotations
-from slung_model.compiled import ROTATIONS, compile_functions, kernel_options
 from slung_model.layouts import CASCADE_CONTROLLER, CASCADE_LAW, LEVEL_TORQUES, SLIDING_MODE_LAW
+from slung_sim.core import dynamics_kernels
+from slung_sim.core.dynamics_kernels import ROTATIONS, compile_functions, kernel_options
 
 _KERNEL = kernel_options(
-    sys.modules[__name__], fractional, controller, smc, rotations, model_compiled, layouts
+    sys.modules[__name__], fractional, controller, smc, rotations, dynamics_kernels, layouts
 )
 _section_step = compile_functions(fractional, ("section_step",), options=_KERNEL)["section_step"]
 _cascade_law = compile_functions(

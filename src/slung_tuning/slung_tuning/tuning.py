@@ -17,6 +17,7 @@ from slung_control.core.controller import ControllerConfig, make_controller
 from slung_control.core.gains import from_flat
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory
+from slung_sim.core.batch import BatchSimulation
 from slung_sim.core.plant import PlantConfig, PlantModelError
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_sim.core.wind import WindConfig
@@ -59,9 +60,8 @@ class TuningProblem:
             if batch is None
             else np.repeat(self.initial_state[:, None], batch, axis=1)
         )
-        sim = VehicleSimulation(
-            self.plant, state, self.sensors, wind=self.wind, hold_failed=batch is not None
-        )
+        simulation = VehicleSimulation if batch is None else BatchSimulation
+        sim = simulation(self.plant, state, self.sensors, wind=self.wind)
         config = self.config_for(flat)
         controller = make_controller(config) if batch is None else make_batch_controller(config)
         return ClosedLoop(

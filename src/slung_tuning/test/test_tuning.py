@@ -178,6 +178,7 @@ def test_the_objective_of_a_batch_through_slack_cables_equals_each_vehicle_s():
     from types import SimpleNamespace
 
     from slung_model import dynamics
+    from slung_sim.core.batch import BatchPlant
     from slung_sim.core.plant import PlantConfig, SlungPlant
     from slung_tuning.compiled import BatchStepObjective
     from slung_tuning.objective import StepObjective, StepTargets
@@ -189,7 +190,7 @@ def test_the_objective_of_a_batch_through_slack_cables_equals_each_vehicle_s():
     ]
     states = [dynamics.initial_state(d, payload_offset=o) for d, o in starts]
     throttles = np.array([0.8, 0.612, 0.7])
-    batch = SlungPlant(PlantConfig(), np.stack(states, axis=1), hold_failed=True)
+    batch = BatchPlant(PlantConfig(), np.stack(states, axis=1))
     singles = [SlungPlant(PlantConfig(), s) for s in states]
     targets = StepTargets((0.0, 0.0, 0.0), (0.05, 0.05, 1.0), (0.0, 0.0, 0.0))
     objectives = [BatchStepObjective(targets, 1.5)] + [

@@ -41,7 +41,7 @@ from .adaptive import (
 )
 from .ekf import ExtendedKalmanFilter, UpdateResult
 from .ground import GroundObservation, GroundReading, ground_reading
-from .models import DisturbanceModel, FreeBodiesModel, SlungModel
+from .models import DisturbanceModel, FreeBodiesModel, PendulumModel, SlungModel
 from .quantization import RingQuantization
 
 #: the measurements after which an estimate is returned; the accelerations refine the filter
@@ -1054,8 +1054,6 @@ class PendulumEstimator:
     """4-state EKF of thesis eq. 4.17 on LiDAR detections only (payload relative to the rig)."""
 
     def __init__(self, config: PendulumConfig, x0: np.ndarray, t0_ns: int):
-        from .models import PendulumModel
-
         self.config = config
         self.filter = ExtendedKalmanFilter(
             PendulumModel(config.params),

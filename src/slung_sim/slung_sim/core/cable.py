@@ -36,6 +36,16 @@ from slung_model.terrain import Terrain
 
 FREE_SIZE = dynamics.STATE_SIZE + 2
 ZP, VZP = 17, 18
+#: A tension below this (N) flags the cable as slack; the margin only hides round-off at zero.
+SLACK_TENSION_N = -1e-6
+
+
+def goes_slack(tension: float, payload_z: float, payload_floor: float) -> bool:
+    """Say whether a taut cable goes slack: it would push, or the payload reached its floor.
+
+    The one-vehicle plant's test on floats, and compiled in the batch plant's kernel.
+    """
+    return tension < SLACK_TENSION_N or payload_z < payload_floor
 
 
 @dataclass(frozen=True)
@@ -148,6 +158,12 @@ def free_rk4_step(
 def payload_relative(s: Sequence[float]) -> tuple[float, float, float]:
     """Return payload − drone of a free state [m]."""
     return (s[3] - s[0], s[4] - s[1], s[ZP] - s[2])
+
+
+def free_swing(s: Sequence[float]) -> float:
+    """Return the angle of the drone → payload line from the downward vertical [rad]."""
+    dx, dy, dz = payload_relative(s)
+    return math.atan2(math.hypot(dx, dy), -dz)
 
 
 def free_energy(s: Sequence[float], params: SlungParams) -> float:

@@ -3,15 +3,16 @@
 ``sensors.imu_reading`` (and what it calls: ``sensors.perturbed``,
 ``slung_model.rotations.quaternion_product`` and ``vector_into_body``) is written once on scalars;
 one vehicle runs it on Python floats, a batch (the tuner's swarm) runs its nopython twin over
-every column here (``slung_model.compiled.compile_functions``), instead of ~40 numpy calls on
+every column here (``dynamics_kernels.compile_functions``), instead of ~40 numpy calls on
 N-vectors each step. Every column sees the same noise draw (common random numbers).
 
 ``taut_batch_step`` is a batch plant's whole control period while every cable is taut (the
 tuner's common case): throttles clipped and mixed, the RK4 substeps, the domain checks that hold
 a column as failed, the drone's acceleration and the tension at the new state, and the columns
 whose cable goes slack now — in one call, where the plant otherwise pays ~30 numpy calls on
-N-vectors. It calls the dynamics' own compiled functions (``slung_model.compiled``); the plant
-handles the rare slack columns it reports with the same code as before.
+N-vectors. It calls the dynamics' own compiled functions (``dynamics_kernels``); the batch
+plant (``batch.BatchPlant``) handles the rare slack columns it reports with the one-vehicle
+code.
 """
 
 from __future__ import annotations
@@ -23,19 +24,20 @@ import numba
 import numpy as np
 
 from slung_model import actuation, dynamics, rotations
-from slung_model import compiled as model_compiled
-from slung_model.compiled import compile_functions, kernel_options
 
-from . import sensors
+from . import cable, dynamics_kernels, sensors
+from .dynamics_kernels import compile_functions, kernel_options
 
 _KERNEL = kernel_options(
-    sys.modules[__name__], sensors, rotations, dynamics, actuation, model_compiled
+    sys.modules[__name__], sensors, cable, rotations, dynamics, actuation, dynamics_kernels
 )
-_rk4_rows = model_compiled._rk4_rows
-_rows_times = compile_functions(actuation, ("rows_times",), options=_KERNEL)["rows_times"]
-_drone_driven_acceleration = model_compiled._drone_driven_acceleration
+_rk4_rows = dynamics_kernels._rk4_rows
+_ACTUATION = compile_functions(actuation, ("rows_times", "clipped_throttle"), options=_KERNEL)
+_rows_times, _clipped_throttle = _ACTUATION["rows_times"], _ACTUATION["clipped_throttle"]
+_goes_slack = compile_functions(cable, ("goes_slack",), options=_KERNEL)["goes_slack"]
+_drone_driven_acceleration = dynamics_kernels._drone_driven_acceleration
 _imu_reading = compile_functions(
-    sensors, ("perturbed", "imu_reading"), overrides=model_compiled.ROTATIONS, options=_KERNEL
+    sensors, ("perturbed", "imu_reading"), overrides=dynamics_kernels.ROTATIONS, options=_KERNEL
 )["imu_reading"]
 
 
@@ -106,7 +108,7 @@ def _taut_kernel(
     previous, u, mix, h, substeps, drone_force, payload_force, params, limits, skip, out
 ):
     new, wrench, clipped, acceleration, tension, failed, leaving = out
-    length, crash_height, payload_floor, slack_tension = limits
+    length, crash_height, payload_floor = limits
     if not _finite_inputs(u, drone_force, payload_force):
         return STEP_NON_FINITE_INPUT
     for c in range(previous.shape[1]):
@@ -114,7 +116,7 @@ def _taut_kernel(
         fd = (drone_force[0, d], drone_force[1, d], drone_force[2, d])
         fp = (payload_force[0, p], payload_force[1, p], payload_force[2, p])
         for j in range(4):
-            clipped[j, c] = min(max(u[j, c], 0.0), 1.0)
+            clipped[j, c] = _clipped_throttle(u[j, c])
         mixed = _rows_times(mix, (clipped[0, c], clipped[1, c], clipped[2, c], clipped[3, c]))
         for i in range(4):
             wrench[i, c] = mixed[i]
@@ -133,8 +135,8 @@ def _taut_kernel(
         for i in range(3):
             acceleration[i, c] = qdd[i]
         dx, dy = x[3] - x[0], x[4] - x[1]
-        zp = x[2] - model_compiled.cable_height(dx, dy, length, math.sqrt)
-        leaving[c] = not failed[c] and (tension[c] < slack_tension or zp < payload_floor)
+        zp = x[2] - dynamics_kernels.cable_height(dx, dy, length, math.sqrt)
+        leaving[c] = not failed[c] and _goes_slack(tension[c], zp, payload_floor)
     return STEP_OK
 
 
@@ -147,14 +149,14 @@ def taut_batch_step(
     drone_force: np.ndarray,
     payload_force: np.ndarray,
     params,
-    limits: tuple[float, float, float, float],
+    limits: tuple[float, float, float],
     failed: np.ndarray,
     skip: list[int],
 ):
-    """One control period of a batch's taut columns (``SlungPlant.step``'s lines).
+    """One control period of a batch's taut columns (``BatchPlant.step``; ``SlungPlant``'s lines).
 
-    ``limits``: cable length, the drone's crash height (-inf without a ground), the payload's
-    floor and the slack tension. ``failed`` (N,) is updated in place: a column that leaves the
+    ``limits``: cable length, the drone's crash height (-inf without a ground) and the
+    payload's floor. ``failed`` (N,) is updated in place: a column that leaves the
     model's domain is held at ``previous``. The columns ``skip`` (slack cables) keep their
     state; their acceleration and tension are not meaningful. Returns None for non-finite
     throttles or forces (no state is touched), else (new state, wrench (4, N), clipped
@@ -174,12 +176,12 @@ def taut_batch_step(
     )
     code = _taut_kernel(
         np.ascontiguousarray(previous, dtype=float),
-        model_compiled._columns(throttle, 4, n),
+        dynamics_kernels._columns(throttle, 4, n),
         mix,
         float(h),
         int(substeps),
-        model_compiled._columns(drone_force, 3, n, shared=True),
-        model_compiled._columns(payload_force, 3, n, shared=True),
+        dynamics_kernels._columns(drone_force, 3, n, shared=True),
+        dynamics_kernels._columns(payload_force, 3, n, shared=True),
         params,
         limits,
         skipped,

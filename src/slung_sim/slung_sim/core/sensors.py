@@ -187,22 +187,13 @@ class Imu:
         acceleration_world: np.ndarray,
     ) -> ImuSample:
         """Return the noisy reading at ``time_ns``; accelerometer: Rᵀ (a − g), g = (0, 0, −g)."""
-        noise = self._draw()
-        scales = (self.orientation_noise, self.gyro_noise, self.accel_noise)
-        if np.ndim(angular_velocity) == 1:  # one vehicle: on Python floats
-            values = imu_reading(
-                *np.asarray(orientation, dtype=float).tolist(),
-                *np.asarray(angular_velocity, dtype=float).tolist(),
-                *np.asarray(acceleration_world, dtype=float).tolist(),
-                noise.tolist(),
-                self.gravity,
-                scales,
-            )
-            rows = np.array(values)
-        else:  # a batch: the same function compiled over its columns
-            from .compiled import imu_columns
-
-            rows = imu_columns(
-                orientation, angular_velocity, acceleration_world, noise, self.gravity, scales
-            )
+        values = imu_reading(
+            *np.asarray(orientation, dtype=float).tolist(),
+            *np.asarray(angular_velocity, dtype=float).tolist(),
+            *np.asarray(acceleration_world, dtype=float).tolist(),
+            self._draw().tolist(),
+            self.gravity,
+            (self.orientation_noise, self.gyro_noise, self.accel_noise),
+        )
+        rows = np.array(values)
         return ImuSample(time_ns, rows[0:4], rows[4:7], rows[7:10])

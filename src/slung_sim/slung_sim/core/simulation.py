@@ -37,8 +37,11 @@ class StepOutputs:
 class VehicleSimulation:
     """A ``SlungPlant`` with a motion capture and an IMU attached.
 
-    One vehicle, or a batch (state (17, N)) whose vehicles all see the same sensor noise draws.
+    ``batch.BatchSimulation`` is the same for N vehicles that all see the same noise draws.
     """
+
+    plant_type: type = SlungPlant
+    imu_type: type = Imu
 
     def __init__(
         self,
@@ -48,10 +51,9 @@ class VehicleSimulation:
         payload_force=(0.0, 0.0, 0.0),
         drone_force=(0.0, 0.0, 0.0),
         wind: WindConfig | None = None,
-        hold_failed: bool = False,
     ):
         self.sensors = sensors or SensorConfig()
-        self.plant = SlungPlant(config, state, hold_failed=hold_failed)
+        self.plant = self.plant_type(config, state)
         self.wind = DrydenWind(wind, config.dt) if wind is not None and wind.active else None
         mocap_rng, imu_rng = sensor_generators(self.sensors.seed, 2)
         s = self.sensors
@@ -62,7 +64,7 @@ class VehicleSimulation:
             s.mocap_orientation_noise,
             mocap_rng,
         )
-        self.imu = Imu(
+        self.imu = self.imu_type(
             s.imu_orientation_noise,
             s.imu_gyro_noise,
             s.imu_accel_noise,

@@ -1,12 +1,14 @@
-"""The dynamics' own lines compiled with numba, looped over the columns of a batch, ROS-free.
+"""The model's dynamics compiled with numba for the simulator and the tuner, ROS-free.
 
-``dynamics`` writes the physics element-wise on scalars. One vehicle runs those functions on
-Python floats; a batch of N vehicles (the tuner's swarm) runs *the same functions*, compiled:
-``compile_functions`` gives every listed function of a module a nopython twin built from its
-code object, with the module's names rebound to the twins, so no line of physics is written a
-second time. The kernels here only loop over the columns in machine code, which removes
-numpy's per-call cost (a batched step was ~60 numpy calls per RK4 stage). A column of the
-batch gives the float path's numbers up to rounding (the tests hold them to 1e-12).
+``slung_model.dynamics`` writes the physics element-wise on scalars and imports no compiler
+(a vehicle's flight nodes use the model without numba). The simulator runs *the same
+functions*, compiled: ``compile_functions`` gives every listed function of a module a nopython
+twin built from its code object, with the module's names rebound to the twins, so no line of
+physics is written a second time. ``vehicle_step`` is the one-vehicle plant's control period in
+one call (the float path's numbers to the bit); the batch kernels loop over the columns in
+machine code, which removes numpy's per-call cost (a batched step was ~60 numpy calls per RK4
+stage). A column of the batch gives the float path's numbers up to rounding (the tests hold
+them to 1e-12).
 
 Division by zero and the square root of a negative number give inf/NaN instead of raising
 (numba's ``error_model="numpy"``): the plant finds such columns afterwards and holds them as
@@ -33,8 +35,8 @@ from typing import Any
 import numba
 import numpy as np
 
-from . import dynamics, layouts, rotations
-from .layouts import VEHICLE_STEP
+from slung_model import dynamics, layouts, rotations
+from slung_model.layouts import VEHICLE_STEP
 
 OPTIONS = {"nogil": True, "error_model": "numpy"}
 
@@ -142,23 +144,6 @@ def params_tuple(params: dynamics.SlungParams) -> ParamsTuple:
 
 
 @numba.njit(**_KERNEL)
-def _rk4_kernel(state, dt, thrust, torque, drone_force, payload_force, params, new, tension):
-    for c in range(state.shape[1]):
-        d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
-        rows, tension[c] = _rk4_rows(
-            state[:, c],
-            dt,
-            thrust[c],
-            (torque[0, c], torque[1, c], torque[2, c]),
-            (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
-            (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
-            params,
-            math.sqrt,
-        )
-        new[:, c] = rows
-
-
-@numba.njit(**_KERNEL)
 def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acceleration, tension):
     for c in range(state.shape[1]):
         d, p = c % drone_force.shape[1], c % payload_force.shape[1]
@@ -245,27 +230,6 @@ def _inputs(state, thrust, drone_force, payload_force):
     n = state.shape[1]
     forces = (_columns(drone_force, 3, n, shared=True), _columns(payload_force, 3, n, shared=True))
     return np.ascontiguousarray(state, dtype=float), _vector(thrust, n), forces
-
-
-def rk4_columns(
-    state: np.ndarray, dt: float, thrust, torque, drone_force, payload_force, params
-) -> tuple[np.ndarray, np.ndarray]:
-    """``dynamics.rk4_step`` of a (17, N) batch: the new state and the tensions at the start."""
-    n = state.shape[1]
-    new = np.empty_like(state, dtype=float)
-    tension = np.empty(n)
-    state, thrust, forces = _inputs(state, thrust, drone_force, payload_force)
-    _rk4_kernel(
-        state,
-        float(dt),
-        thrust,
-        _columns(torque, 3, n),
-        *forces,
-        params_tuple(params),
-        new,
-        tension,
-    )
-    return new, tension
 
 
 def drone_acceleration_columns(
