@@ -28,10 +28,15 @@ from dataclasses import dataclass
 import math
 from typing import Sequence
 
-import numpy as np
-
 from slung_model import dynamics
-from slung_model.dynamics import SlungParams
+from slung_model.dynamics import (
+    SlungParams,
+    advanced,
+    attitude_derivative,
+    body_z_axis,
+    cable_height,
+    rk4_combined,
+)
 from slung_model.terrain import Terrain
 
 FREE_SIZE = dynamics.STATE_SIZE + 2
@@ -102,19 +107,27 @@ class Ground:
 
 
 def free_state(taut: Sequence[float], params: SlungParams) -> list[float]:
-    """Return the free state (FREE_SIZE floats) of a taut state: the same bodies, same motion."""
-    state = np.asarray(taut, dtype=float)
-    zp = float(dynamics.payload_position(state, params)[2])
-    vzp = float(dynamics.payload_velocity(state, params)[2])
-    return state.tolist() + [zp, vzp]
+    """Return the free state (FREE_SIZE rows) of a taut state: the same bodies, same motion.
+
+    The payload's height and vertical velocity follow from the taut cable (thesis eqs.
+    3.20-3.21). On floats (a list); compiled for the batch plant (an array).
+    """
+    dx, dy = taut[3] - taut[0], taut[4] - taut[1]
+    h = cable_height(dx, dy, params.cable_length, math.sqrt)
+    vzp = taut[7] + (dx * (taut[8] - taut[5]) + dy * (taut[9] - taut[6])) / h
+    return extended(taut, taut[2] - h, vzp)
+
+
+def extended(taut: Sequence[float], zp: float, vzp: float) -> list[float]:
+    """Return the 17 taut rows with the payload's height and vertical velocity appended."""
+    return list(taut[: dynamics.STATE_SIZE]) + [zp, vzp]
 
 
 def free_derivative(
     s: Sequence[float], thrust: float, torque, drone_force, payload_force, params: SlungParams
-) -> list[float]:
+) -> tuple[float, ...]:
     """Return ẋ of a free state: both bodies fly on their own, the cable carries nothing."""
-    qw, qx, qy, qz = s[10], s[11], s[12], s[13]
-    zbx, zby, zbz = dynamics.body_z_axis(qw, qx, qy, qz)
+    zbx, zby, zbz = body_z_axis(s[10], s[11], s[12], s[13])
     b, g = params.damping, params.gravity
     dvx, dvy, dvz = s[8] - s[5], s[9] - s[6], s[VZP] - s[7]
     if params.fixed_drone:
@@ -132,27 +145,57 @@ def free_derivative(
         (payload_force[1] - b * dvy) * inv_p,
         (payload_force[2] - b * dvz) * inv_p - g,
     )
-    dquat, domega = dynamics.attitude_derivative(s, torque, params)
-    return [*s[5:8], s[8], s[9], *ad, ap[0], ap[1], *dquat, *domega, s[VZP], ap[2]]
+    dquat, domega = attitude_derivative(s, torque, params)
+    return (s[5], s[6], s[7], s[8], s[9]) + ad + (ap[0], ap[1]) + dquat + domega + (s[VZP], ap[2])
 
 
 def free_rk4_step(
     s: list[float], dt: float, thrust, torque, drone_force, payload_force, params: SlungParams
 ) -> list[float]:
     """Return one RK4 step of the free state with the inputs held (quaternion renormalized)."""
-
-    def f(x):
-        return free_derivative(x, thrust, torque, drone_force, payload_force, params)
-
-    half = 0.5 * dt
-    k1 = f(s)
-    k2 = f([x + half * k for x, k in zip(s, k1)])
-    k3 = f([x + half * k for x, k in zip(s, k2)])
-    k4 = f([x + dt * k for x, k in zip(s, k3)])
-    new = [x + dt / 6.0 * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(s, k1, k2, k3, k4)]
-    norm = math.sqrt(sum(v * v for v in new[10:14]))
-    new[10:14] = [v / norm for v in new[10:14]]
+    k1 = free_derivative(s, thrust, torque, drone_force, payload_force, params)
+    k2 = free_derivative(
+        advanced(s, 0.5 * dt, k1), thrust, torque, drone_force, payload_force, params
+    )
+    k3 = free_derivative(
+        advanced(s, 0.5 * dt, k2), thrust, torque, drone_force, payload_force, params
+    )
+    k4 = free_derivative(advanced(s, dt, k3), thrust, torque, drone_force, payload_force, params)
+    new = rk4_combined(s, dt, k1, k2, k3, k4)
+    norm = math.sqrt(new[10] * new[10] + new[11] * new[11] + new[12] * new[12] + new[13] * new[13])
+    for i in range(10, 14):
+        new[i] = new[i] / norm
     return new
+
+
+def free_period(
+    s: list[float],
+    h: float,
+    substeps: int,
+    thrust: float,
+    torque,
+    drone_force,
+    payload_force,
+    params: SlungParams,
+    ground,
+    restitution: float,
+) -> tuple[list[float], bool]:
+    """One control period of a slack cable: ``substeps`` RK4 steps of ``h``, the ground, the jerk.
+
+    Returns the new free state and whether the cable is taut again (it jerked to length with
+    no radial speed left, the payload below the drone). ``ground``: what ``contact_at`` reads
+    (a ``Ground``; the batch kernel's flat ground as a tuple).
+    """
+    for _ in range(substeps):
+        s = free_rk4_step(s, h, thrust, torque, drone_force, payload_force, params)
+        rest_on_ground(s, ground, h, payload_force, params)
+    dx, dy, dz = payload_relative(s)
+    if math.sqrt(dx * dx + dy * dy + dz * dz) >= params.cable_length:
+        radial = jerk(s, params, restitution)
+        rest_on_ground(s, ground, 0.0, payload_force, params)
+        if abs(radial) < 1e-9 and s[ZP] < s[2]:
+            return s, True
+    return s, False
 
 
 def payload_relative(s: Sequence[float]) -> tuple[float, float, float]:
@@ -188,21 +231,23 @@ def jerk(s: list[float], params: SlungParams, restitution: float) -> float:
     The impulse J = (1 + e) v_n / (1/m + 1/M) along −n on the payload and +n on the drone sets
     the radial relative velocity to −e v_n; the payload is then put at distance L along n.
     """
-    d = payload_relative(s)
-    distance = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
-    n = (d[0] / distance, d[1] / distance, d[2] / distance)
-    vd = (s[5], s[6], s[7])
-    vp = (s[8], s[9], s[VZP])
-    vn = sum(n[i] * (vp[i] - vd[i]) for i in range(3))
+    dx, dy, dz = payload_relative(s)
+    distance = math.sqrt(dx * dx + dy * dy + dz * dz)
+    nx, ny, nz = dx / distance, dy / distance, dz / distance
+    vn = nx * (s[8] - s[5]) + ny * (s[9] - s[6]) + nz * (s[VZP] - s[7])
     if vn > 0.0:
         inv_drone = 0.0 if params.fixed_drone else 1.0 / params.drone_mass
         inv_payload = 1.0 / params.payload_mass
         impulse = (1.0 + restitution) * vn / (inv_payload + inv_drone)
-        s[8], s[9], s[VZP] = (vp[i] - impulse * inv_payload * n[i] for i in range(3))
-        s[5], s[6], s[7] = (vd[i] + impulse * inv_drone * n[i] for i in range(3))
+        s[8] = s[8] - impulse * inv_payload * nx
+        s[9] = s[9] - impulse * inv_payload * ny
+        s[VZP] = s[VZP] - impulse * inv_payload * nz
+        s[5] = s[5] + impulse * inv_drone * nx
+        s[6] = s[6] + impulse * inv_drone * ny
+        s[7] = s[7] + impulse * inv_drone * nz
         vn = -restitution * vn
     length = params.cable_length
-    s[3], s[4], s[ZP] = (s[i] + length * n[j] for j, i in enumerate((0, 1, 2)))
+    s[3], s[4], s[ZP] = s[0] + length * nx, s[1] + length * ny, s[2] + length * nz
     return vn
 
 
@@ -211,25 +256,35 @@ def taut_state(s: Sequence[float]) -> list[float]:
     return list(s[: dynamics.STATE_SIZE])
 
 
-def rest_on_ground(
-    s: list[float], ground: Ground, dt: float, payload_force, params: SlungParams
-) -> bool:
-    """Keep the payload above the ground (in place); friction while it rests. True if it rests."""
-    floor = ground.payload_floor_at(s[3], s[4])
+def contact_at(ground: Ground, x: float, y: float) -> tuple[float, tuple, float]:
+    """Return the payload's floor under (x, y), the ground's upward unit normal there, friction."""
+    if ground.flat:
+        normal = (0.0, 0.0, 1.0)
+    else:
+        nx, ny, nz = ground.surface.normal_at(x, y).tolist()
+        normal = (nx, ny, nz)
+    return ground.payload_floor_at(x, y), normal, ground.friction
+
+
+def rest_on_ground(s: list[float], ground, dt: float, payload_force, params: SlungParams) -> bool:
+    """Keep the payload above the ground (in place); friction while it rests. True if it rests.
+
+    ``ground`` as ``contact_at`` reads it.
+    """
+    floor, n, friction = contact_at(ground, s[3], s[4])
     if s[ZP] > floor:
         return False
     s[ZP] = floor
-    n = ground.surface.normal_at(s[3], s[4]).tolist() if not ground.flat else [0.0, 0.0, 1.0]
-    v = [s[8], s[9], s[VZP]]
-    away = sum(a * b for a, b in zip(v, n))
-    along = [a - away * b for a, b in zip(v, n)]  # the motion along the ground
+    vx, vy, vz = s[8], s[9], s[VZP]
+    away = vx * n[0] + vy * n[1] + vz * n[2]
+    along = (vx - away * n[0], vy - away * n[1], vz - away * n[2])  # the motion along the ground
     m = params.payload_mass
-    push = [payload_force[0], payload_force[1], payload_force[2] - m * params.gravity]
-    normal = max(-sum(a * b for a, b in zip(push, n)), 0.0)
-    speed = math.hypot(*along)
+    push_z = payload_force[2] - m * params.gravity
+    normal = max(-(payload_force[0] * n[0] + payload_force[1] * n[1] + push_z * n[2]), 0.0)
+    speed = math.sqrt(along[0] * along[0] + along[1] * along[1] + along[2] * along[2])
     if speed > 0.0:
-        slowed = max(speed - ground.friction * normal / m * dt, 0.0)
-        along = [a * slowed / speed for a in along]
+        slowed = max(speed - friction * normal / m * dt, 0.0)
+        along = (along[0] * slowed / speed, along[1] * slowed / speed, along[2] * slowed / speed)
     away = max(away, 0.0)  # the velocity into the ground is removed
-    s[8], s[9], s[VZP] = (a + away * b for a, b in zip(along, n))
+    s[8], s[9], s[VZP] = along[0] + away * n[0], along[1] + away * n[1], along[2] + away * n[2]
     return True

@@ -150,20 +150,23 @@ class PlantBase:
     def _step_free(self, state: np.ndarray, c: int | None, inputs) -> None:
         """One control period of a slack cable (column ``c``); taut again when it jerks."""
         thrust, torque, drone_f, payload_f = inputs
-        params, ground = self.config.params, self.config.ground
-        h = self.config.dt / self.config.substeps
-        s = self._free[c]
-        for _ in range(self.config.substeps):
-            s = cable.free_rk4_step(s, h, thrust, torque, drone_f, payload_f, params)
-            cable.rest_on_ground(s, ground, h, payload_f, params)
-        if math.dist(s[0:3], (s[3], s[4], s[cable.ZP])) >= params.cable_length:
-            radial = cable.jerk(s, params, ground.restitution)
-            cable.rest_on_ground(s, ground, 0.0, payload_f, params)
-            if abs(radial) < 1e-9 and s[cable.ZP] < s[2]:
-                del self._free[c]
-                self._store(state, c, cable.taut_state(s))
-                return
-        self._free[c] = s
+        config = self.config
+        s, taut = cable.free_period(
+            self._free[c],
+            config.dt / config.substeps,
+            config.substeps,
+            thrust,
+            torque,
+            drone_f,
+            payload_f,
+            config.params,
+            config.ground,
+            config.ground.restitution,
+        )
+        if taut:
+            del self._free[c]
+        else:
+            self._free[c] = s
         self._store(state, c, cable.taut_state(s))
 
     def _go_slack(self, c: int | None, payload_force) -> None:
