@@ -32,7 +32,7 @@ DURATION = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
 COUNT = int(sys.argv[2]) if len(sys.argv) > 2 else 100
 PARTS = ("plant", "controller", "IMU", "objective")
 KERNELS = (
-    (sim_kernels, "_taut_kernel", "plant"),
+    (sim_kernels, "_batch_kernel", "plant"),
     (sim_kernels, "_imu_kernel", "IMU"),
     (control_kernels, "_controller_kernel", "controller"),
     (control_kernels, "_law_kernel", "controller"),

@@ -234,3 +234,30 @@ def test_the_tuners_batch_refuses_uneven_ground():
     state = np.tile(dynamics.initial_state((0.0, 0.0, 1.5))[:, None], (1, 3))
     with pytest.raises(ValueError, match="flat ground"):
         BatchPlant(config, state)
+
+
+def test_a_slack_batch_column_that_crashes_is_held_where_one_plant_raises():
+    """A drone falling on the payload that rests on the ground: the crash of a slack column."""
+    starts = [dynamics.initial_state((0.0, 0.0, 0.6)), dynamics.initial_state((0.0, 0.0, 1.1))]
+    throttles = np.array([[0.0, 0.612]] * 4)  # column 0 falls; column 1 about hovers
+    batch = BatchPlant(PlantConfig(), np.stack(starts, axis=1))
+    falling, hovering = (SlungPlant(PlantConfig(), s) for s in starts)
+    assert batch.slack.tolist() == [True, False] and falling.slack
+    held = None
+    for _ in range(2000):
+        before = falling.state.copy()
+        try:
+            falling.step(throttles[:, 0])
+        except PlantCrash:
+            held = before
+            break
+        batch.step(throttles)
+        hovering.step(throttles[:, 1])
+        assert not batch.failed[0]
+    assert held is not None, "the falling drone never reached the ground"
+    batch.step(throttles)  # the step that crashes column 0
+    hovering.step(throttles[:, 1])
+    assert batch.failed.tolist() == [True, False]
+    assert not batch.slack[0]  # held as failed, no longer flown
+    np.testing.assert_allclose(batch.state[:, 0], held, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(batch.state[:, 1], hovering.state, rtol=0, atol=1e-12)

@@ -2,10 +2,10 @@
 
 A batch is N independent vehicles (state (17, N), throttles (4, N)) that share the sensor-noise
 and gust draws (common random numbers). It is kept apart from the one-vehicle classes the
-nodes fly (as RotorPy keeps its batched simulator apart): ``BatchPlant`` runs the taut columns'
-control period in one compiled call (``compiled.taut_batch_step``) and holds a column that
-leaves the model's domain as failed instead of stopping the swarm; its slack columns fly with
-the one-vehicle code of ``PlantBase``. ``BatchImu`` reads every column with the compiled twin
+nodes fly (as RotorPy keeps its batched simulator apart): ``BatchPlant`` runs every column's
+control period, taut or slack, in one compiled call (``compiled.batch_step``: the one-vehicle
+plant's lines, compiled) and holds a column that leaves the model's domain as failed instead of
+stopping the swarm. ``BatchImu`` reads every column with the compiled twin
 of ``sensors.imu_reading``. A column equals the one-vehicle plant to round-off (the tests hold
 them to 1e-12).
 """
@@ -24,13 +24,15 @@ class BatchPlant(PlantBase):
     """N drone + payload vehicles; a vehicle that leaves the model's domain is held as failed.
 
     ``failed`` (N,) flags the held vehicles (the tuner's unstable particles): each stays at its
-    last valid state. The batch flies over flat ground only.
+    last valid state. A slack column's free state (``cable.FREE_SIZE`` rows) is kept in
+    ``free_rows``. The batch flies over flat ground only.
     """
 
     def __init__(self, config: PlantConfig, state: np.ndarray):
         """Start the batch at ``state`` (17, N)."""
         super().__init__(config, state, ndim=2)
-        if not config.ground.flat:
+        ground = config.ground
+        if not ground.flat:
             raise ValueError(
                 "a batch (the tuner's) flies over flat ground only: set no ground_slope, "
                 "ground_mounds or ground_grid"
@@ -39,12 +41,18 @@ class BatchPlant(PlantBase):
         self.failed = np.zeros(n, dtype=bool)
         self.throttle = np.zeros((4, n))
         self.slack = np.zeros(n, dtype=bool)
-        self.slack_count = np.zeros(n, dtype=int)
-        #: cable length, the drone's crash height, the payload's floor (the kernel's limits)
-        self._limits = (
-            float(config.params.cable_length),
-            self._crash_height,
-            float(config.ground.payload_floor),
+        self.slack_count = np.zeros(n, dtype=np.int64)
+        self.free_rows = np.zeros((cable.FREE_SIZE, n))
+        #: ``compiled.batch_step``'s inputs: RK4 step, substeps, period, parameters, limits
+        #: (cable length, the drone's crash height, the payload's floor), ground, restitution
+        self._inputs = (
+            config.dt / config.substeps,
+            config.substeps,
+            config.dt,
+            self._kernel_params,
+            (float(config.params.cable_length), self._crash_height, ground.payload_floor),
+            (ground.payload_floor, float(ground.friction)),
+            float(ground.restitution),
         )
         self._taut_views: tuple[np.ndarray, ...] | None = None  # ``free_payload_views``
         self._start_on_the_ground()
@@ -52,71 +60,26 @@ class BatchPlant(PlantBase):
         self.drone_acceleration, self.tension = dynamics_kernels.drone_acceleration_columns(
             self.state, np.zeros(n), zero, zero, config.params
         )
-        self._free_flight_outputs(None)
+        self._free_flight_outputs(None)  # the columns that start on the ground fly slack
+        for c, free in self._free.items():
+            self.free_rows[:, c] = free
+        self._free.clear()  # from here on, ``free_rows`` and ``slack`` hold them
 
     def step(self, throttle, drone_force=(0.0, 0.0, 0.0), payload_force=(0.0, 0.0, 0.0)) -> None:
         """Advance one control period with throttles (4, N) held, external forces in map [N].
 
         Forces are (3,) or (3, 1) for every vehicle, or (3, N). Raises ``ValueError`` for
-        non-finite inputs (no state is touched). The taut columns' period runs as the
-        one-vehicle plant's lines (mixing, RK4, the domain checks that hold a column as failed,
-        the outputs at the new state) and reports those whose cable goes slack; the slack
-        columns fly and leave with the one-vehicle code.
+        non-finite inputs (no state is touched). Every column, taut or slack, advances in one
+        compiled call (``compiled.batch_step``) with the one-vehicle plant's lines.
         """
-        c, free = self.config, list(self._free)
-        previous = self.state
-        result = compiled.taut_batch_step(
-            previous,
-            throttle,
-            self._mix,
-            c.dt / c.substeps,
-            c.substeps,
-            drone_force,
-            payload_force,
-            self._kernel_params,
-            self._limits,
-            self.failed,
-            free,
+        state = (self.free_rows, self.slack, self.failed, self.slack_count)
+        result = compiled.batch_step(
+            self.state, throttle, self._mix, drone_force, payload_force, self._inputs, state
         )
         if result is None:
             raise ValueError("non-finite throttle or external force rejected by the plant")
-        state, wrench, self.throttle, acceleration, tension, leaving = result
-        going = np.flatnonzero(leaving)
-        if not (free or going.size):  # the common case: every cable taut before and after
-            self.state, self.drone_acceleration, self.tension = state, acceleration, tension
-            self.step_count += 1
-            if self.slack.any():
-                self.slack = np.zeros(self.batch_shape, dtype=bool)
-            return
-        forces = [np.asarray(f, dtype=float).reshape(3, -1) for f in (drone_force, payload_force)]
-        inputs = (wrench[0], wrench[1:4], *forces, self.throttle)
-        for k in free:
-            self._step_free(state, k, self._inputs_of(inputs, k))
-        self._hold_failed_free_columns(previous, state, free)
-        for k in free:  # taut again: the outputs of the taut model at the new state
-            if k not in self._free and not self.failed[k]:
-                acceleration[:, k], tension[k] = self._taut_outputs(state, inputs, k)
-        self.state, self.drone_acceleration, self.tension = state, acceleration, tension
+        self.state, _, self.throttle, self.drone_acceleration, self.tension = result
         self.step_count += 1
-        self._enter_slack([int(k) for k in going], inputs)
-        self._free_flight_outputs(inputs)
-
-    def _taut_outputs(self, state, inputs, k: int) -> tuple[np.ndarray, float]:
-        """Return the drone's acceleration (3,) and the tension of column ``k`` (taut model)."""
-        thrust, _, drone_f, payload_f = self._inputs_of(inputs, k)
-        acceleration, tension = dynamics_kernels.drone_acceleration_columns(
-            state[:, k : k + 1], thrust, drone_f, payload_f, self.config.params
-        )
-        return acceleration[:, 0], float(tension[0])
-
-    def _hold_failed_free_columns(self, previous, state, free: list[int]) -> None:
-        """Hold the slack columns among ``free`` that left the model's domain (as the kernel)."""
-        length, crash_height = self._limits[:2]
-        for k in free:
-            if compiled.column_left_domain(state[:, k], length, crash_height):
-                state[:, k] = previous[:, k]
-                self._free.pop(k, None)
-                self.failed[k] = True
 
     def free_payload_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return which columns fly slack, and their payload positions (3, N) and swing (N,).
@@ -125,16 +88,27 @@ class BatchPlant(PlantBase):
         kernel reads only the slack ones, without ``payload_position``'s numpy.
         """
         n = self.batch_shape[0]
-        if not self._free:  # every cable taut: the same all-false views each step
+        if not self.slack.any():  # every cable taut: the same all-false views each step
             if self._taut_views is None:
                 self._taut_views = (np.zeros(n, dtype=bool), np.zeros((3, n)), np.zeros(n))
             return self._taut_views
-        slack, positions, swing = np.zeros(n, dtype=bool), np.zeros((3, n)), np.zeros(n)
-        for k, free in self._free.items():
-            slack[k] = True
+        positions, swing = np.zeros((3, n)), np.zeros(n)
+        for k in np.flatnonzero(self.slack):
+            free = self.free_rows[:, k].tolist()
             positions[:, k] = (free[3], free[4], free[cable.ZP])
             swing[k] = cable.free_swing(free)
-        return slack, positions, swing
+        return self.slack.copy(), positions, swing
+
+    def _with_free(self, taut_values: np.ndarray, rows) -> np.ndarray:
+        """Return ``taut_values`` with the slack columns' values from their free states."""
+        if not self.slack.any():
+            return taut_values
+        values = np.array(taut_values, dtype=float)
+        for c in np.flatnonzero(self.slack):
+            free = self.free_rows[:, c].tolist()
+            picked = [f(free) if callable(f) else free[f] for f in rows]
+            values[..., c] = picked if values.ndim > 1 else picked[0]
+        return values
 
 
 class BatchImu(Imu):

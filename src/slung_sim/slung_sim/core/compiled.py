@@ -6,13 +6,13 @@ one vehicle runs it on Python floats, a batch (the tuner's swarm) runs its nopyt
 every column here (``dynamics_kernels.compile_functions``), instead of ~40 numpy calls on
 N-vectors each step. Every column sees the same noise draw (common random numbers).
 
-``taut_batch_step`` is a batch plant's whole control period while every cable is taut (the
-tuner's common case): throttles clipped and mixed, the RK4 substeps, the domain checks that hold
-a column as failed, the drone's acceleration and the tension at the new state, and the columns
-whose cable goes slack now — in one call, where the plant otherwise pays ~30 numpy calls on
-N-vectors. It calls the dynamics' own compiled functions (``dynamics_kernels``); the batch
-plant (``batch.BatchPlant``) handles the rare slack columns it reports with the one-vehicle
-code.
+``batch_step`` is a batch plant's whole control period (``batch.BatchPlant``): throttles
+clipped and mixed, the RK4 substeps of the taut columns, the free flight of the slack ones
+(``cable.free_period``, compiled: the same lines the one-vehicle plant runs on floats), the
+domain checks that hold a column as failed, the drone's acceleration and the tension at the new
+state, and the columns whose cable goes slack now — in one call, where the plant otherwise
+pays ~30 numpy calls on N-vectors and a Python free flight per slack column. It calls the
+dynamics' own compiled functions (``dynamics_kernels``).
 """
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ def imu_columns(quaternion, rates, acceleration, noise, gravity: float, scales) 
     return out
 
 
-#: ``taut_batch_step``'s result codes
+#: ``batch_step``'s result codes
 STEP_OK, STEP_NON_FINITE_INPUT = 0, 1
 
 
@@ -104,11 +104,87 @@ def column_left_domain(x, length, crash_height):
 
 
 @numba.njit(**_KERNEL)
-def _taut_kernel(
-    previous, u, mix, h, substeps, drone_force, payload_force, params, limits, skip, out
-):
-    new, wrench, clipped, acceleration, tension, failed, leaving = out
-    length, crash_height, payload_floor = limits
+def _extended(taut, zp, vzp):
+    """``cable.extended`` into an array."""
+    out = np.empty(cable.FREE_SIZE)
+    for i in range(dynamics.STATE_SIZE):
+        out[i] = taut[i]
+    out[cable.ZP], out[cable.VZP] = zp, vzp
+    return out
+
+
+@numba.njit(**_KERNEL)
+def _flat_contact(ground, x, y):
+    """``cable.contact_at`` of flat ground given as (payload floor, friction)."""
+    return ground[0], (0.0, 0.0, 1.0), ground[1]
+
+
+_CABLE = compile_functions(
+    cable,
+    (
+        "free_state",
+        "free_derivative",
+        "free_rk4_step",
+        "payload_relative",
+        "jerk",
+        "rest_on_ground",
+        "free_period",
+    ),
+    overrides={
+        "extended": _extended,
+        "contact_at": _flat_contact,
+        "advanced": dynamics_kernels._advanced,
+        "rk4_combined": dynamics_kernels._rk4_combined,
+        "attitude_derivative": dynamics_kernels._DYNAMICS["attitude_derivative"],
+        "body_z_axis": dynamics_kernels._DYNAMICS["body_z_axis"],
+        "cable_height": dynamics_kernels.cable_height,
+    },
+    options=_KERNEL,
+)
+_free_state, _free_derivative = _CABLE["free_state"], _CABLE["free_derivative"]
+_rest_on_ground, _free_period = _CABLE["rest_on_ground"], _CABLE["free_period"]
+
+
+@numba.njit(**_KERNEL)
+def _free_outputs(free, thrust, torque, fd, fp, params, acceleration, tension, c):
+    """No tension; the drone's acceleration of the free flight (``PlantBase._free_outputs``)."""
+    rates = _free_derivative(free, thrust, torque, fd, fp, params)
+    acceleration[0, c], acceleration[1, c], acceleration[2, c] = rates[5], rates[6], rates[7]
+    tension[c] = 0.0
+
+
+@numba.njit(**_KERNEL)
+def _column_period(x, held, c, thrust, torque, fd, fp, inputs, free, slack, failed):
+    """Advance column ``c``'s state ``x`` in place, slack or taut; back to ``held`` if it fails."""
+    h, substeps, _, params, limits, ground, restitution = inputs
+    if failed[c]:
+        return
+    if slack[c]:
+        s, taut = _free_period(
+            free[:, c].copy(), h, substeps, thrust, torque, fd, fp, params, ground, restitution
+        )
+        for i in range(dynamics.STATE_SIZE):
+            x[i] = s[i]
+        if taut:
+            slack[c] = False
+        else:
+            free[:, c] = s
+    else:
+        y = x
+        for _ in range(substeps):
+            y, _ = _rk4_rows(y, h, thrust, torque, fd, fp, params, math.sqrt)
+        x[:] = y
+    if column_left_domain(x, limits[0], limits[1]):
+        x[:] = held  # its last valid state
+        failed[c], slack[c] = True, False
+
+
+@numba.njit(**_KERNEL)
+def _batch_kernel(previous, u, mix, drone_force, payload_force, inputs, state, out):
+    """One control period of every column (``BatchPlant.step``); ``state``: free, slack, failed."""
+    new, wrench, clipped, acceleration, tension = out
+    free, slack, failed, slack_count = state
+    _, _, dt, params, limits, ground, _ = inputs
     if not _finite_inputs(u, drone_force, payload_force):
         return STEP_NON_FINITE_INPUT
     for c in range(previous.shape[1]):
@@ -120,71 +196,64 @@ def _taut_kernel(
         mixed = _rows_times(mix, (clipped[0, c], clipped[1, c], clipped[2, c], clipped[3, c]))
         for i in range(4):
             wrench[i, c] = mixed[i]
-        torque = (mixed[1], mixed[2], mixed[3])
+        thrust, torque = mixed[0], (mixed[1], mixed[2], mixed[3])
+        was_taut = not slack[c]
         x = previous[:, c].copy()
-        if skip[c]:  # a slack cable: the plant flies this column itself
-            new[:, c], leaving[c] = x, False
-            continue
-        for _ in range(substeps):
-            x, _ = _rk4_rows(x, h, wrench[0, c], torque, fd, fp, params, math.sqrt)
-        if failed[c] or column_left_domain(x, length, crash_height):
-            x = previous[:, c].copy()  # held at its last valid state
-            failed[c] = True
+        _column_period(x, previous[:, c], c, thrust, torque, fd, fp, inputs, free, slack, failed)
         new[:, c] = x
-        qdd, tension[c] = _drone_driven_acceleration(x, wrench[0, c], fd, fp, params, math.sqrt)
-        for i in range(3):
-            acceleration[i, c] = qdd[i]
-        dx, dy = x[3] - x[0], x[4] - x[1]
-        zp = x[2] - dynamics_kernels.cable_height(dx, dy, length, math.sqrt)
-        leaving[c] = not failed[c] and _goes_slack(tension[c], zp, payload_floor)
+        if slack[c]:
+            _free_outputs(free[:, c], thrust, torque, fd, fp, params, acceleration, tension, c)
+        else:
+            qdd, tension[c] = _drone_driven_acceleration(x, thrust, fd, fp, params, math.sqrt)
+            for i in range(3):
+                acceleration[i, c] = qdd[i]
+            dx, dy = x[3] - x[0], x[4] - x[1]
+            zp = x[2] - dynamics_kernels.cable_height(dx, dy, limits[0], math.sqrt)
+            if was_taut and not failed[c] and _goes_slack(tension[c], zp, limits[2]):
+                entering = _free_state(x, params)  # it would push, or the payload is down
+                _rest_on_ground(entering, ground, dt, fp, params)
+                free[:, c] = entering
+                slack[c] = True
+                _free_outputs(entering, thrust, torque, fd, fp, params, acceleration, tension, c)
+        slack_count[c] += slack[c]
     return STEP_OK
 
 
-def taut_batch_step(
+def batch_step(
     previous: np.ndarray,
     throttle,
     mix: np.ndarray,
-    h: float,
-    substeps: int,
-    drone_force: np.ndarray,
-    payload_force: np.ndarray,
-    params,
-    limits: tuple[float, float, float],
-    failed: np.ndarray,
-    skip: list[int],
+    drone_force,
+    payload_force,
+    inputs: tuple,
+    state: tuple,
 ):
-    """One control period of a batch's taut columns (``BatchPlant.step``; ``SlungPlant``'s lines).
+    """One control period of a batch (``BatchPlant.step``'s lines), slack cables included.
 
-    ``limits``: cable length, the drone's crash height (-inf without a ground) and the
-    payload's floor. ``failed`` (N,) is updated in place: a column that leaves the
-    model's domain is held at ``previous``. The columns ``skip`` (slack cables) keep their
-    state; their acceleration and tension are not meaningful. Returns None for non-finite
-    throttles or forces (no state is touched), else (new state, wrench (4, N), clipped
-    throttles, drone acceleration, tension, columns whose cable goes slack now).
+    ``inputs``: (RK4 step h, substeps, control period, the parameters' tuple, limits (cable
+    length, the drone's crash height, -inf without a ground, and the payload's floor), flat
+    ground (payload floor, friction), restitution); ``state``: the free states (19, N), and the
+    slack, failed (bool) and slack-step count (int) of each column, all updated in place. A
+    column that leaves the model's domain is held at ``previous`` and flagged failed. Returns
+    None for non-finite throttles or forces (nothing is touched), else (new state, wrench
+    (4, N), clipped throttles, drone acceleration, tension).
     """
     n = previous.shape[1]
-    skipped = np.zeros(n, dtype=np.bool_)
-    skipped[skip] = True
     out = (
         np.empty((dynamics.STATE_SIZE, n)),
         np.empty((4, n)),
         np.empty((4, n)),
         np.empty((3, n)),
         np.empty(n),
-        failed,
-        np.empty(n, dtype=np.bool_),
     )
-    code = _taut_kernel(
+    code = _batch_kernel(
         np.ascontiguousarray(previous, dtype=float),
         dynamics_kernels._columns(throttle, 4, n),
         mix,
-        float(h),
-        int(substeps),
         dynamics_kernels._columns(drone_force, 3, n, shared=True),
         dynamics_kernels._columns(payload_force, 3, n, shared=True),
-        params,
-        limits,
-        skipped,
+        inputs,
+        state,
         out,
     )
-    return None if code == STEP_NON_FINITE_INPUT else out[:5] + out[6:]
+    return None if code == STEP_NON_FINITE_INPUT else out

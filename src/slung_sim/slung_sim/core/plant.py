@@ -125,56 +125,11 @@ class PlantBase:
         """Sim time [s] of the current state."""
         return self.time_ns * 1e-9
 
-    def _inputs_of(self, inputs, c: int | None):
-        """Return (thrust, torque, drone force, payload force) of column ``c`` as floats."""
-        thrust, torque, drone_f, payload_f, _ = inputs
-        if c is None:
-            return thrust, tuple(torque), list(drone_f), list(payload_f)
-
-        def column(force: np.ndarray) -> list[float]:  # (3, 1): one force for every column
-            return force[:, c if force.shape[1] > 1 else 0].tolist()
-
-        return (
-            float(thrust[c]),
-            (float(torque[0][c]), float(torque[1][c]), float(torque[2][c])),
-            column(drone_f),
-            column(payload_f),
-        )
-
     def _store(self, state: np.ndarray, c: int | None, rows: list[float]) -> None:
         if c is None:
             state[:] = rows
         else:
             state[:, c] = rows
-
-    def _step_free(self, state: np.ndarray, c: int | None, inputs) -> None:
-        """One control period of a slack cable (column ``c``); taut again when it jerks."""
-        thrust, torque, drone_f, payload_f = inputs
-        config = self.config
-        s, taut = cable.free_period(
-            self._free[c],
-            config.dt / config.substeps,
-            config.substeps,
-            thrust,
-            torque,
-            drone_f,
-            payload_f,
-            config.params,
-            config.ground,
-            config.ground.restitution,
-        )
-        if taut:
-            del self._free[c]
-        else:
-            self._free[c] = s
-        self._store(state, c, cable.taut_state(s))
-
-    def _go_slack(self, c: int | None, payload_force) -> None:
-        """Column ``c``'s cable goes slack (it would push, or the payload reached the ground)."""
-        params, ground = self.config.params, self.config.ground
-        free = cable.free_state(self._column(self.state, c), params)
-        cable.rest_on_ground(free, ground, self.config.dt, payload_force, params)
-        self._free[c] = free
 
     def _crashed_columns(self, state: np.ndarray) -> np.ndarray:
         """Say, per vehicle, whether the drone is at or below the ground under it."""
@@ -192,15 +147,13 @@ class PlantBase:
         if not np.all(self.config.params.cable_length**2 - dx * dx - dy * dy > 0.0):
             raise PlantModelError(f"payload at or above the drone at t={self.time:.3f} s")
 
-    def _enter_slack(self, going, inputs) -> None:
-        """Take the columns ``going`` from the taut model into free flight."""
-        for c in going:
-            self._go_slack(c, self._inputs_of(inputs, c)[3])
+    def _free_flight_outputs(self, inputs=None) -> None:
+        """Set the slack columns' outputs from their free states; the slack flags and counts.
 
-    def _free_flight_outputs(self, inputs) -> None:
-        """Set the slack columns' outputs from their free states; the slack flags and counts."""
+        ``inputs``: one vehicle's (thrust, torque, drone force, payload force), or None (zero).
+        """
         for c, free in self._free.items():
-            self._free_outputs(c, free, self._inputs_of(inputs, c) if inputs else None)
+            self._free_outputs(c, free, inputs)
         if self.batch_shape:
             self.slack = np.zeros(self.batch_shape, dtype=bool)
             self.slack[list(self._free)] = True
@@ -318,13 +271,47 @@ class SlungPlant(PlantBase):
             state = self._integrate_taut(self.state, thrust, torque, drone_f, payload_f)
         else:
             state = self.state.copy()
-            self._step_free(state, None, self._inputs_of(inputs, None))
+            self._step_free(state, self._inputs_of(inputs))
         self._check_drone_above_ground(state)  # before committing: the last state is kept
         self.state = state
         self.throttle = u
         self.step_count += 1
         self._check_state()
         self._update_outputs(thrust, drone_f, payload_f, taut, inputs)
+
+    def _inputs_of(self, inputs):
+        """Return (thrust, torque, drone force, payload force) of ``_inputs``' tuple as floats."""
+        thrust, torque, drone_f, payload_f, _ = inputs
+        return thrust, tuple(torque), list(drone_f), list(payload_f)
+
+    def _step_free(self, state: np.ndarray, inputs) -> None:
+        """One control period of the slack cable (``cable.free_period``); taut again at a jerk."""
+        thrust, torque, drone_f, payload_f = inputs
+        config = self.config
+        s, taut = cable.free_period(
+            self._free[None],
+            config.dt / config.substeps,
+            config.substeps,
+            thrust,
+            torque,
+            drone_f,
+            payload_f,
+            config.params,
+            config.ground,
+            config.ground.restitution,
+        )
+        if taut:
+            del self._free[None]
+        else:
+            self._free[None] = s
+        state[:] = cable.taut_state(s)
+
+    def _go_slack(self, payload_force) -> None:
+        """Let the cable go slack (it would push, or the payload reached the ground)."""
+        params, ground = self.config.params, self.config.ground
+        free = cable.free_state(self.state.tolist(), params)
+        cable.rest_on_ground(free, ground, self.config.dt, payload_force, params)
+        self._free[None] = free
 
     def _inputs(self, throttle, drone_force, payload_force):
         """Return thrust, torques, forces and clipped throttles on Python floats."""
@@ -409,5 +396,5 @@ class SlungPlant(PlantBase):
             zp = s[2] - dynamics.cable_height(s[3] - s[0], s[4] - s[1], length, math.sqrt)
             floor = self.config.ground.payload_floor_at(s[3], s[4])
             if cable.goes_slack(tension, zp, floor):
-                self._enter_slack([None], inputs)
-        self._free_flight_outputs(inputs)
+                self._go_slack(payload_force)
+        self._free_flight_outputs(self._inputs_of(inputs) if inputs else None)
