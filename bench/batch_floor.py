@@ -31,6 +31,9 @@ from slung_tuning.testing import thesis_step_problem  # noqa: E402
 DURATION = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
 COUNT = int(sys.argv[2]) if len(sys.argv) > 2 else 100
 PARTS = ("plant", "controller", "IMU", "objective")
+TUNE_FLIGHT_S = 3 * 100 * 30.0  # the start swarm and 2 iterations of 100 particles, 30 s each
+TUNE_STEPS = TUNE_FLIGHT_S / 1e-3  # vehicle-steps of 1 ms
+CORES = 2  # the embedded LocalCluster's workers here
 KERNELS = (
     (sim_kernels, "_batch_kernel", "plant"),
     (sim_kernels, "_imu_kernel", "IMU"),
@@ -82,6 +85,7 @@ def main() -> None:
         "whole: vehicle-steps/s | kernels alone: vehicle-steps/s |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
+    rates = {}
     for mode in ("io", "fo", "smc"):
         problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
         names, swarm = particles(mode, COUNT)
@@ -101,6 +105,14 @@ def main() -> None:
             f"| {mode.upper()} | {ns(whole)} | {ns(kernels)} | " + " | ".join(parts) + " | "
             f"{steps / whole / 1e6:.2f}M | {steps / kernels / 1e6:.2f}M |"
         )
+        rates[mode] = (steps / whole, steps / kernels)
+    whole, kernels = rates["fo"]
+    print(
+        f"\nslung tune --controller fo --swarm 100 --iterations 2: {TUNE_STEPS / 1e6:.0f}M "
+        f"vehicle-steps on {CORES} cores take at these rates {TUNE_STEPS / CORES / whole:.1f} s "
+        f"(the whole step), {TUNE_STEPS / CORES / kernels:.1f} s (the kernels alone); 3000x real "
+        f"time is {TUNE_FLIGHT_S / 3000:.0f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -220,11 +220,14 @@ def fo_wins(entry: dict[str, Any], condition: str) -> tuple[int, int]:
 
 def study_markdown(study: dict[str, Any]) -> str:
     """Return the report: the verdict per plant and condition, then per figure of merit."""
+    tunings = [t for e in study["plants"] for t in e["tunings"]]
+    capped = sum(t["stop_reason"].startswith("iteration cap") for t in tunings)
     lines = [
         f"# IO against FO across plants ({study['grid']} grid, {study['scenario']})",
         "",
-        f"Seeds {study['seeds']}, PSO to the stall rule (cap {study['iterations_cap']} "
-        f"iterations), overrides {study['overrides'] or 'none'}; cluster "
+        f"Seeds {study['seeds']}; PSO until the stall rule or the cap of "
+        f"{study['iterations_cap']} iterations ({capped} of {len(tunings)} tunings stopped by "
+        f"the cap); overrides {study['overrides'] or 'none'}; cluster "
         f"{study['cluster']['workers']} workers, {study['cluster']['threads']} threads "
         f"({study['cluster']['machine']}); wall time {study.get('wall_time_s', 0) / 60:.1f} min.",
         "",
