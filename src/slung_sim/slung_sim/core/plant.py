@@ -1,10 +1,12 @@
 """Stateful plant: the dynamics of ``dynamics`` driven by QDrone throttles, ROS-free.
 
 ``SlungPlant`` is one vehicle (state (17,)), what the plant node flies; ``batch.BatchPlant``
-steps N vehicles together (state (17, N)) for the tuner. Both keep what a plant is apart from
-its taut step in ``PlantBase``: the configuration, the clock (integer nanoseconds, so stamps
-never drift), the slack cable's free flight and the ground, column by column with the same
-code, so a batch stays equal to single plants.
+steps N vehicles together (state (17, N)) for the tuner. ``PlantBase`` holds what they share:
+the configuration, the clock (integer nanoseconds, so stamps never drift), the start on the
+ground, the slack columns' outputs and the views. Both step with the same lines (``dynamics``'
+RK4 while the cable is taut, ``cable.free_period`` while it is slack): one vehicle on Python
+floats and compiled calls, the batch in one compiled call, so a batch stays equal to single
+plants.
 """
 
 from __future__ import annotations
@@ -61,10 +63,11 @@ class PlantConfig:
 class PlantBase:
     """What one vehicle and a batch share: configuration, clock, slack cable, ground, views.
 
-    The cable is taut (the rigid-cable model of ``slung_model.dynamics``, the subclass's step)
-    or slack (both bodies free, ``cable``); the payload rests on the ground rather than passing
-    through it. A vehicle whose cable is slack keeps its free state (payload height and vertical
-    velocity added) in ``_free``, keyed by its batch column (None for one vehicle).
+    The cable is taut (the rigid-cable model of ``slung_model.dynamics``) or slack (both
+    bodies free, ``cable``); the payload rests on the ground rather than passing through it. A
+    vehicle whose cable is slack keeps its free state (payload height and vertical velocity
+    added) in ``_free``, keyed by its batch column (None for one vehicle; the batch moves them
+    into its arrays once it has started).
     """
 
     def __init__(self, config: PlantConfig, state: np.ndarray, ndim: int):
