@@ -23,6 +23,7 @@ from dataclasses import replace
 import json
 import math
 import pathlib
+import threading
 import time
 from typing import Any
 
@@ -66,6 +67,7 @@ GUST = WindConfig(
 FEEDBACK_DELAY_STEPS = 10
 CONDITIONS = ("nominal", "delay_10ms", "gust")
 HOLD_WINDOW_S = 10.0  # drift is measured over the last 10 s (the hold after the step)
+_PLOTTING = threading.Lock()
 
 
 def condition_problem(problem: TuningProblem, condition: str) -> TuningProblem:
@@ -218,17 +220,19 @@ def run_compare(
     overrides: tuple[str, ...] = (),
     rows: tuple[str, ...] = GRAPH_ROWS,
     tunings: pathlib.Path | None = None,
+    threads: int | None = None,
 ) -> dict[str, Any]:
     """Tune every controller for every seed, fly, report; returns the ``compare.json`` mapping.
 
     ``rows``: the graph rows to fly (none without ``graph``); ``tunings``: an earlier
-    ``compare.json`` whose tunings are taken instead of running PSO.
+    ``compare.json`` whose tunings are taken instead of running PSO; ``threads``: the cluster's
+    threads this comparison may fill (default: all of them).
     """
     started = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     problems = {mode: tuning_problem(scenario, mode) for mode in modes}
     if tunings is None:
-        outcomes = tune_all(problems, out, iterations, swarm, seeds, client)
+        outcomes = tune_all(problems, out, iterations, swarm, seeds, client, threads)
     else:
         outcomes = read_tunings(tunings, modes, seeds)
     chosen = {m: min(seeds, key=lambda s: outcomes[(m, s)].result.best_cost) for m in modes}
@@ -314,15 +318,17 @@ def tune_all(
     swarm: int | None,
     seeds: list[int],
     client,
+    threads: int | None = None,
 ) -> dict[tuple[str, int], TuneOutcome]:
     """PSO for every (controller, seed), side by side, each checkpointed (a stopped run resumes).
 
-    A swarm step costs about the same for 50 particles as for 100 (the Python between the
-    compiled kernels, not the arithmetic, sets it), so the cluster's threads go to separate
-    tunings first, and only the threads left over split a swarm.
+    Separate tunings use the cluster's ``threads`` (default: all) better than a split swarm
+    (the Python between the compiled kernels costs a swarm step the same for 50 particles as
+    for 100), so they go to separate tunings first, and only the threads left over split a
+    swarm.
     """
     jobs = [(mode, seed) for mode in problems for seed in seeds]
-    threads = cluster_threads(client)
+    threads = threads or cluster_threads(client)
     side_by_side = min(threads, len(jobs))
     blocks = max(1, threads // side_by_side)
 
@@ -481,7 +487,16 @@ def graph_check(
 
 
 def plot_compare(series, out: pathlib.Path, modes, problems) -> None:
-    """Thesis figs. 6.9-6.12 and 6.17-6.19 for the tuned controllers, and the robustness runs."""
+    """Thesis figs. 6.9-6.12 and 6.17-6.19 for the tuned controllers, and the robustness runs.
+
+    One figure set at a time (pyplot's state is the process's; ``slung study`` compares several
+    plants at once).
+    """
+    with _PLOTTING:
+        _plot_compare(series, out, modes, problems)
+
+
+def _plot_compare(series, out: pathlib.Path, modes, problems) -> None:
     import matplotlib
 
     matplotlib.use("Agg")

@@ -19,17 +19,19 @@ the plants.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 import itertools
 import json
 import pathlib
+import threading
 import time
 from typing import Any
 
 import yaml
 
 from slung_model.parameters import PHYSICAL_PARAMETERS
-from slung_tuning.cluster import describe
+from slung_tuning.cluster import cluster_threads, describe
 
 from .compare import CONDITIONS, HEADLINE, HEADLINE_LABELS, run_compare
 from .core.scenario import Scenario, ScenarioError, load_scenario, share_dirs
@@ -37,6 +39,7 @@ from .core.scenario import Scenario, ScenarioError, load_scenario, share_dirs
 MODES = ("io", "fo")
 AXES = ("cable_length", "mass_ratio", "damping_scale")
 VERDICT_CODE = {"FO": 1, "overlap": 0, "IO": -1}
+_WRITING = threading.Lock()  # study.json, written by the plants' threads
 
 
 @dataclass(frozen=True)
@@ -129,6 +132,7 @@ def study_plant(
     seeds: list[int],
     client,
     overrides: list[str],
+    threads: int | None = None,
 ) -> dict[str, Any]:
     """Tune and fly IO and FO on one plant (or read its finished ``compare.json``)."""
     scenario = plant_scenario(scenario_name, plant, overrides)
@@ -142,7 +146,7 @@ def study_plant(
             return earlier
     print(f"slung study: {plant.name} ({', '.join(settings[:3])})", flush=True)
     summary = run_compare(
-        scenario, out, iterations, swarm, seeds, client, graph=False, modes=MODES
+        scenario, out, iterations, swarm, seeds, client, graph=False, modes=MODES, threads=threads
     )
     summary["study_key"] = key
     done.write_text(json.dumps(summary, indent=2, default=float))
@@ -182,8 +186,9 @@ def run_study(
 ) -> dict[str, Any]:
     """Study every plant of ``grid`` in turn; write ``study.json``, ``study.md``, ``study.png``.
 
-    Each plant's tunings run side by side on the cluster (``compare.tune_all``); the plants run
-    one after another, and ``study.json`` is rewritten after each.
+    Each plant's tunings run side by side on the cluster (``compare.tune_all``), and as many
+    plants at once as the cluster has threads for all their tunings (one plant at a time on 2
+    cores; a cluster of 64 threads flies ten); ``study.json`` is rewritten after each plant.
     """
     started = time.perf_counter()
     overrides = list(overrides or [])
@@ -200,13 +205,31 @@ def run_study(
         "cluster": describe(client),
         "plants": [],
     }
-    for plant in plants:
+    threads = cluster_threads(client)
+    at_once = max(1, min(len(plants), threads // (len(MODES) * len(seeds))))
+    done: dict[Plant, dict[str, Any]] = {}
+
+    def one(plant: Plant) -> None:
         summary = study_plant(
-            scenario_name, plant, out / plant.name, iterations, swarm, seeds, client, overrides
+            scenario_name,
+            plant,
+            out / plant.name,
+            iterations,
+            swarm,
+            seeds,
+            client,
+            overrides,
+            threads // at_once,
         )
-        study["plants"].append(plant_entry(plant, summary))
-        study["wall_time_s"] = time.perf_counter() - started
-        (out / "study.json").write_text(json.dumps(study, indent=2, default=float))
+        with _WRITING:  # study.json holds the plants done so far, in the grid's order
+            done[plant] = plant_entry(plant, summary)
+            study["plants"] = [done[p] for p in plants if p in done]
+            study["wall_time_s"] = time.perf_counter() - started
+            study["plants_wall_time_s"] = sum(e["wall_time_s"] for e in study["plants"])
+            (out / "study.json").write_text(json.dumps(study, indent=2, default=float))
+
+    with ThreadPoolExecutor(at_once) as pool:
+        list(pool.map(one, plants))
     (out / "study.md").write_text(study_markdown(study))
     plot_study(study, out / "study.png")
     return study
@@ -229,7 +252,9 @@ def study_markdown(study: dict[str, Any]) -> str:
         f"{study['iterations_cap']} iterations ({capped} of {len(tunings)} tunings stopped by "
         f"the cap); overrides {study['overrides'] or 'none'}; cluster "
         f"{study['cluster']['workers']} workers, {study['cluster']['threads']} threads "
-        f"({study['cluster']['machine']}); wall time {study.get('wall_time_s', 0) / 60:.1f} min.",
+        f"({study['cluster']['machine']}); the plants' tunings and flights took "
+        f"{study['plants_wall_time_s'] / 60:.1f} min (this run, which read back the plants done "
+        f"before it: {study['wall_time_s'] / 60:.1f} min).",
         "",
         "A figure counts for one controller only when every seed of it beats every seed of the "
         "other (`slung compare`'s rule). Cells: figures FO wins / figures IO wins, of "

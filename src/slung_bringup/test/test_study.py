@@ -50,7 +50,7 @@ def test_grids_list_plants_or_span_every_combination_of_their_axes(tmp_path):
         load_grid("nonexistent")
 
 
-def _study(grid, out, iterations=1) -> int:
+def _study(grid, out, iterations=1, workers=1) -> int:
     return main(
         [
             "study",
@@ -64,7 +64,7 @@ def _study(grid, out, iterations=1) -> int:
             "--iterations",
             str(iterations),
             "--workers",
-            "1",
+            str(workers),
             *set_arguments(SHORT_STEP),
             "--out",
             str(out),
@@ -96,3 +96,16 @@ def test_a_study_reports_every_plant_and_resumes_without_tuning_again(tmp_path, 
     again = json.loads((out / "study.json").read_text())
     assert again["plants"] == first["plants"]
     assert _study(grid, out, iterations=2) == 1  # other settings: the plant is studied afresh
+
+
+def test_plants_fly_side_by_side_where_the_cluster_has_threads_for_them(tmp_path):
+    grid = tmp_path / "grid.yaml"
+    grid.write_text("axes: {cable_length: [0.8, 1.2], mass_ratio: [0.2], damping_scale: [1.0]}\n")
+    out = tmp_path / "study"
+    assert _study(grid, out, workers=4) == 0  # 4 threads: both plants' 2 tunings at once
+    study = json.loads((out / "study.json").read_text())
+    assert [e["name"] for e in study["plants"]] == ["L0.8-r0.2-b1", "L1.2-r0.2-b1"]
+    for entry in study["plants"]:  # each plant flew its own cable
+        compare = json.loads((out / entry["name"] / "compare.json").read_text())
+        assert f"plant.cable_length={entry['cable_length']!r}" in compare["study_key"]["plant"]
+    assert study["plants_wall_time_s"] > study["wall_time_s"]  # the plants overlapped in time
