@@ -3,7 +3,7 @@
 
 Measures, in the same run on the same machine:
   * slung's plant core, one vehicle (``SlungPlant.step``, RK4 at 1 ms, drone + payload + attitude);
-  * slung's plant core, a batch of 100 vehicles stepped together (the tuner's form);
+  * slung's plant core, a batch of 100 vehicles stepped together (``BatchPlant``, the tuner's);
   * RotorPy's ``Multirotor.step`` (PyPI ``rotorpy``; no payload; its default solve_ivp integrator)
     advancing the same 1 ms, as the peer.
 Run: ``make bench`` (installs rotorpy into the venv first) or ``python bench/plant.py``.
@@ -16,6 +16,7 @@ from timing import best_of
 
 from slung_model import dynamics
 from slung_model.actuation import QDroneActuation
+from slung_sim.core.batch import BatchPlant
 from slung_sim.core.plant import PlantConfig, SlungPlant
 
 DT = 1e-3
@@ -28,7 +29,7 @@ def slung_single() -> float:
 
 
 def slung_batch(n: int = 100) -> float:
-    plant = SlungPlant(PlantConfig(), dynamics.initial_state(payload_offset=(0.1, -0.05), batch=n))
+    plant = BatchPlant(PlantConfig(), dynamics.initial_state(payload_offset=(0.1, -0.05), batch=n))
     u = np.full((4, n), QDroneActuation().hover_throttle(1.275))
     return best_of(lambda: plant.step(u), number=200)
 
