@@ -19,6 +19,9 @@ COLCON_SKIP :=
 endif
 SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 PYTEST_ARGS ?=
+# The suite runs on a pytest-xdist worker per core, a test file to a worker (its module fixtures
+# built once); each worker's graphs get their own ROS domains (conftest.py).
+TEST_WORKERS ?= $(shell nproc)
 # The tests write bags of tens of MB each: on a RAM disk where there is one, so that a slow disk
 # does not set the pace of the suite.
 TEST_TMP := $(shell test -d /dev/shm -a -w /dev/shm && echo /dev/shm/slung-pytest-$$(id -u))
@@ -61,7 +64,7 @@ demo: $(BUILD_STAMP)
 	@echo "  $(DEMO_OUT)/pendulum_rig/                                       the plant alone: fixed-drone rig swing"
 
 test: $(BUILD_STAMP)
-	$(IN_ENV) python -m pytest $(if $(TEST_TMP),--basetemp=$(TEST_TMP)) $(PYTEST_ARGS)
+	$(IN_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile $(if $(TEST_TMP),--basetemp=$(TEST_TMP)) $(PYTEST_ARGS)
 
 bench: $(BUILD_STAMP)
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/bench.txt

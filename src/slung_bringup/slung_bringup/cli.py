@@ -15,6 +15,8 @@ import os
 import pathlib
 import sys
 
+from slung_ros import domains
+
 from .core.scenario import ScenarioError, load_scenario
 
 _RUNS_STARTED = itertools.count()
@@ -26,7 +28,7 @@ def _default_domain_id() -> int:
     Runs started one after the other by one process (tests, scripts calling ``main``) then do
     not share a domain with what the previous run left in discovery.
     """
-    return 1 + (os.getpid() + next(_RUNS_STARTED)) % 100
+    return domains.domain_at(os.getpid() + next(_RUNS_STARTED))
 
 
 def _scenario_or_none(args: argparse.Namespace, command: str):

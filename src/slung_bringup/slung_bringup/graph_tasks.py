@@ -18,10 +18,9 @@ import subprocess
 import sys
 from typing import Any
 
-from .graph import as_child_process
+from slung_ros import domains
 
-#: ROS domains usable on Linux without port clashes with the ephemeral range: 1..101.
-DOMAIN_RANGE = 101
+from .graph import as_child_process
 
 
 @dataclass(frozen=True)
@@ -43,10 +42,12 @@ class GraphJob:
 
 
 def domain_ids(base: int, count: int) -> list[int]:
-    """Return ``count`` distinct ROS domain ids from ``base`` on, wrapping within 1..101."""
-    if count > DOMAIN_RANGE:
-        raise ValueError(f"{count} concurrent graph runs need more than {DOMAIN_RANGE} domains")
-    return [1 + (base - 1 + i) % DOMAIN_RANGE for i in range(count)]
+    """Return ``count`` distinct ROS domain ids from ``base`` on, wrapping within the span."""
+    size = domains.span_size()
+    if count > size:
+        raise ValueError(f"{count} concurrent graph runs need more than the {size} domains")
+    first = domains.span()[0]
+    return [domains.domain_at(base - first + i) for i in range(count)]
 
 
 def run_graph_job(job: GraphJob, domain_id: int) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from slung_bringup.core.scenario import load_scenario
 from slung_bringup.graph_tasks import GraphJob, domain_ids, run_graph_jobs
 from slung_bringup.testing import SHORT_STEP, WITHOUT_SENSING, comparable, set_arguments
 from slung_bringup.tune import load_bounds, tuning_problem
+from slung_ros import domains
 from slung_tuning.cluster import SwarmEvaluator, dask_client
 
 SHORT = SHORT_STEP
@@ -145,7 +146,9 @@ def test_graph_runs_on_workers_each_in_its_own_domain(tmp_path):
         )
         for name in ("a", "b")
     ]
-    assert domain_ids(base, 2) == [40, 41] and domain_ids(101, 2) == [101, 1]
+    first, last = domains.span()
+    assert domain_ids(first + 3, 2) == [first + 3, first + 4]
+    assert domain_ids(last, 2) == [last, first]  # wraps within the span
     with dask_client(workers=2) as client:
         a, b = run_graph_jobs(client, jobs, base)
     assert "error" not in a and "error" not in b, (a, b)

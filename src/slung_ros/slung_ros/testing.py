@@ -16,12 +16,14 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from . import domains
+
 _domain_counter = itertools.count()
 
 
 def _next_domain_id() -> int:
-    # 1..100, different per process and per harness, away from the default 0
-    return 1 + (os.getpid() * 7 + next(_domain_counter)) % 100
+    # within ``domains.span()`` (away from the default 0), different per process and harness
+    return domains.domain_at(os.getpid() * 7 + next(_domain_counter))
 
 
 class RosHarness:

@@ -10,6 +10,7 @@ import time
 from ament_index_python.packages import get_packages_with_prefixes
 import pytest
 
+from slung_ros import domains
 from slung_ros.executors import resolve_executable
 
 #: The executables of docs/architecture.md.
@@ -58,7 +59,8 @@ def test_resolution_fails_clearly_for_unknown_names():
 
 
 def _start(package, executable, *ros_args, args=()):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(60 + os.getpid() % 30), PYTHONUNBUFFERED="1")
+    domain = domains.domain_at(os.getpid() + 50)  # away from the in-process harness's picks
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     cmd = [resolve_executable(package, executable), *args, "--ros-args", *ros_args]
     return subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
