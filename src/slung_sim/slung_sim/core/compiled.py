@@ -31,11 +31,11 @@ from .dynamics_kernels import compile_functions, kernel_options
 _KERNEL = kernel_options(
     sys.modules[__name__], sensors, cable, rotations, dynamics, actuation, dynamics_kernels
 )
-_rk4_rows = dynamics_kernels._rk4_rows
+_rk4_rows = dynamics_kernels.rk4_rows
 _ACTUATION = compile_functions(actuation, ("rows_times", "clipped_throttle"), options=_KERNEL)
 _rows_times, _clipped_throttle = _ACTUATION["rows_times"], _ACTUATION["clipped_throttle"]
 _goes_slack = compile_functions(cable, ("goes_slack",), options=_KERNEL)["goes_slack"]
-_drone_driven_acceleration = dynamics_kernels._drone_driven_acceleration
+_drone_driven_acceleration = dynamics_kernels.drone_driven_acceleration
 _imu_reading = compile_functions(
     sensors, ("perturbed", "imu_reading"), overrides=dynamics_kernels.ROTATIONS, options=_KERNEL
 )["imu_reading"]
@@ -133,10 +133,10 @@ _CABLE = compile_functions(
     overrides={
         "extended": _extended,
         "contact_at": _flat_contact,
-        "advanced": dynamics_kernels._advanced,
-        "rk4_combined": dynamics_kernels._rk4_combined,
-        "attitude_derivative": dynamics_kernels._DYNAMICS["attitude_derivative"],
-        "body_z_axis": dynamics_kernels._DYNAMICS["body_z_axis"],
+        "advanced": dynamics_kernels.advanced_array,
+        "rk4_combined": dynamics_kernels.rk4_combined_array,
+        "attitude_derivative": dynamics_kernels.DYNAMICS["attitude_derivative"],
+        "body_z_axis": dynamics_kernels.DYNAMICS["body_z_axis"],
         "cable_height": dynamics_kernels.cable_height,
     },
     options=_KERNEL,
@@ -248,10 +248,10 @@ def batch_step(
     )
     code = _batch_kernel(
         np.ascontiguousarray(previous, dtype=float),
-        dynamics_kernels._columns(throttle, 4, n),
+        dynamics_kernels.columns(throttle, 4, n),
         mix,
-        dynamics_kernels._columns(drone_force, 3, n, shared=True),
-        dynamics_kernels._columns(payload_force, 3, n, shared=True),
+        dynamics_kernels.columns(drone_force, 3, n, shared=True),
+        dynamics_kernels.columns(payload_force, 3, n, shared=True),
         inputs,
         state,
         out,

@@ -96,7 +96,7 @@ ROTATIONS = compile_functions(
 
 
 @numba.njit(**_KERNEL)
-def _advanced(x, h, k):
+def advanced_array(x, h, k):
     """``dynamics.advanced`` into an array: numba's lists grow item by item (2x the RK4)."""
     out = np.empty(len(x))
     for i in range(len(x)):
@@ -105,7 +105,7 @@ def _advanced(x, h, k):
 
 
 @numba.njit(**_KERNEL)
-def _rk4_combined(x0, dt, k1, k2, k3, k4):
+def rk4_combined_array(x0, dt, k1, k2, k3, k4):
     """``dynamics.rk4_combined`` into an array."""
     out = np.empty(len(x0))
     sixth = dt / 6.0
@@ -114,7 +114,7 @@ def _rk4_combined(x0, dt, k1, k2, k3, k4):
     return out
 
 
-_DYNAMICS = compile_functions(
+DYNAMICS = compile_functions(
     dynamics,
     (
         "body_z_axis",
@@ -126,12 +126,12 @@ _DYNAMICS = compile_functions(
         "_derivative_rows",
         "rk4_rows",
     ),
-    overrides={"advanced": _advanced, "rk4_combined": _rk4_combined},
+    overrides={"advanced": advanced_array, "rk4_combined": rk4_combined_array},
     options=_KERNEL,
 )
-_rk4_rows = _DYNAMICS["rk4_rows"]
-_drone_driven_acceleration = _DYNAMICS["drone_driven_acceleration"]
-cable_height, cable_swing = _DYNAMICS["cable_height"], _DYNAMICS["cable_swing"]
+rk4_rows = DYNAMICS["rk4_rows"]
+drone_driven_acceleration = DYNAMICS["drone_driven_acceleration"]
+cable_height, cable_swing = DYNAMICS["cable_height"], DYNAMICS["cable_swing"]
 
 #: ``SlungParams`` as numba sees it: a named tuple with the same field names.
 ParamsTuple = namedtuple("ParamsTuple", [f.name for f in fields(dynamics.SlungParams)])
@@ -147,7 +147,7 @@ def params_tuple(params: dynamics.SlungParams) -> ParamsTuple:
 def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acceleration, tension):
     for c in range(state.shape[1]):
         d, p = c % drone_force.shape[1], c % payload_force.shape[1]
-        qdd, tension[c] = _drone_driven_acceleration(
+        qdd, tension[c] = drone_driven_acceleration(
             state[:, c],
             thrust[c],
             (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
@@ -169,9 +169,9 @@ _TENSION = VEHICLE_STEP.start("tension")
 def _vehicle_kernel(state, h, substeps, thrust, torque, drone_force, payload_force, params, out):
     x = state
     for _ in range(substeps):
-        x, _ = _rk4_rows(x, h, thrust, torque, drone_force, payload_force, params, math.sqrt)
+        x, _ = rk4_rows(x, h, thrust, torque, drone_force, payload_force, params, math.sqrt)
     out[:_STATE_END] = x
-    qdd, out[_TENSION] = _drone_driven_acceleration(
+    qdd, out[_TENSION] = drone_driven_acceleration(
         out, thrust, drone_force, payload_force, params, math.sqrt
     )
     for i in range(3):
@@ -201,7 +201,7 @@ def vehicle_step(
     return out
 
 
-def _columns(values: Any, rows: int, n: int, shared: bool = False) -> np.ndarray:
+def columns(values: Any, rows: int, n: int, shared: bool = False) -> np.ndarray:
     """``values`` as a contiguous (rows, n) float array; ``shared``: (rows, 1) is kept as is."""
     shapes = ((rows, n), (rows, 1)) if shared else ((rows, n),)
     if (
@@ -228,7 +228,7 @@ def _vector(values: Any, n: int) -> np.ndarray:
 def _inputs(state, thrust, drone_force, payload_force):
     """Return the state, thrust and (drone, payload) forces as the arrays the kernels take."""
     n = state.shape[1]
-    forces = (_columns(drone_force, 3, n, shared=True), _columns(payload_force, 3, n, shared=True))
+    forces = (columns(drone_force, 3, n, shared=True), columns(payload_force, 3, n, shared=True))
     return np.ascontiguousarray(state, dtype=float), _vector(thrust, n), forces
 
 
