@@ -114,11 +114,16 @@ def load_grid(name_or_path: str) -> tuple[str, list[Plant]]:
     return path.stem, plants
 
 
-def plant_scenario(scenario_name: str, plant: Plant, overrides: list[str]) -> Scenario:
-    """Return the scenario of ``plant``: the base with ``overrides``, then the plant's settings."""
-    base = load_scenario(scenario_name, overrides)
+def plant_scenario(
+    scenario_name: str, plant: Plant, overrides: list[str]
+) -> tuple[Scenario, list[str]]:
+    """Return the scenario of ``plant`` and the plant's ``--set`` settings.
+
+    The scenario is the base with ``overrides``, then those settings.
+    """
+    settings = plant.settings(load_scenario(scenario_name, overrides))
     try:
-        return load_scenario(scenario_name, [*overrides, *plant.settings(base)])
+        return load_scenario(scenario_name, [*overrides, *settings]), settings
     except ScenarioError as exc:
         raise ValueError(f"plant {plant.name}: {exc}") from exc
 
@@ -135,8 +140,7 @@ def study_plant(
     threads: int | None = None,
 ) -> dict[str, Any]:
     """Tune and fly IO and FO on one plant (or read its finished ``compare.json``)."""
-    scenario = plant_scenario(scenario_name, plant, overrides)
-    settings = plant.settings(load_scenario(scenario_name, overrides))
+    scenario, settings = plant_scenario(scenario_name, plant, overrides)
     key = {"overrides": list(overrides), "plant": settings, "seeds": seeds, "cap": iterations}
     done = out / "compare.json"
     if done.exists():

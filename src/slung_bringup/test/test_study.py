@@ -23,7 +23,7 @@ def _payload_height(problem) -> float:
 def test_a_plant_of_the_grid_is_the_plant_that_flies_and_starts_as_high_as_the_scenario():
     base = tuning_problem(load_scenario("thesis_step"), "io")
     plant = Plant(cable_length=2.0, mass_ratio=0.4, damping_scale=4.0)
-    problem = tuning_problem(plant_scenario("thesis_step", plant, []), "io")
+    problem = tuning_problem(plant_scenario("thesis_step", plant, [])[0], "io")
     p = problem.plant.params
     assert p.cable_length == 2.0
     assert p.payload_mass == pytest.approx(0.4 * p.drone_mass)

@@ -361,11 +361,21 @@ def rk4_rows(x0, dt, thrust, torque, drone_force_ext, payload_force, params, sqr
     k2, _ = _derivative_rows(advanced(x0, 0.5 * dt, k1), *inputs)
     k3, _ = _derivative_rows(advanced(x0, 0.5 * dt, k2), *inputs)
     k4, _ = _derivative_rows(advanced(x0, dt, k3), *inputs)
-    new = rk4_combined(x0, dt, k1, k2, k3, k4)
-    norm = sqrt(new[10] * new[10] + new[11] * new[11] + new[12] * new[12] + new[13] * new[13])
+    return renormalize_quaternion(rk4_combined(x0, dt, k1, k2, k3, k4), sqrt), tension
+
+
+def renormalize_quaternion(rows, sqrt):
+    """Divide the quaternion rows 10-13 by their norm, in place; return ``rows``.
+
+    After an RK4 step of the taut state (``rk4_rows``) and of the slack cable's free state
+    (``slung_sim.core.cable.free_rk4_step``); compiles with numba.
+    """
+    norm = sqrt(
+        rows[10] * rows[10] + rows[11] * rows[11] + rows[12] * rows[12] + rows[13] * rows[13]
+    )
     for i in range(10, 14):
-        new[i] = new[i] / norm
-    return new, tension
+        rows[i] = rows[i] / norm
+    return rows
 
 
 def advanced(x, h, k):

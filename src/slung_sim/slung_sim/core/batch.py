@@ -88,27 +88,20 @@ class BatchPlant(PlantBase):
         kernel reads only the slack ones, without ``payload_position``'s numpy.
         """
         n = self.batch_shape[0]
-        if not self.slack.any():  # every cable taut: the same all-false views each step
+        free_states = self._free_states()
+        if not free_states:  # every cable taut: the same all-false views each step
             if self._taut_views is None:
                 self._taut_views = (np.zeros(n, dtype=bool), np.zeros((3, n)), np.zeros(n))
             return self._taut_views
         positions, swing = np.zeros((3, n)), np.zeros(n)
-        for k in np.flatnonzero(self.slack):
-            free = self.free_rows[:, k].tolist()
+        for k, free in free_states:
             positions[:, k] = (free[3], free[4], free[cable.ZP])
             swing[k] = cable.free_swing(free)
         return self.slack.copy(), positions, swing
 
-    def _with_free(self, taut_values: np.ndarray, rows) -> np.ndarray:
-        """Return ``taut_values`` with the slack columns' values from their free states."""
-        if not self.slack.any():
-            return taut_values
-        values = np.array(taut_values, dtype=float)
-        for c in np.flatnonzero(self.slack):
-            free = self.free_rows[:, c].tolist()
-            picked = [f(free) if callable(f) else free[f] for f in rows]
-            values[..., c] = picked if values.ndim > 1 else picked[0]
-        return values
+    def _free_states(self) -> list[tuple[int, list[float]]]:
+        """Return (column, free state) of every slack column, from ``free_rows``."""
+        return [(int(c), self.free_rows[:, c].tolist()) for c in np.flatnonzero(self.slack)]
 
 
 class BatchImu(Imu):

@@ -35,6 +35,7 @@ from slung_model.dynamics import (
     attitude_derivative,
     body_z_axis,
     cable_height,
+    renormalize_quaternion,
     rk4_combined,
 )
 from slung_model.terrain import Terrain
@@ -161,11 +162,7 @@ def free_rk4_step(
         advanced(s, 0.5 * dt, k2), thrust, torque, drone_force, payload_force, params
     )
     k4 = free_derivative(advanced(s, dt, k3), thrust, torque, drone_force, payload_force, params)
-    new = rk4_combined(s, dt, k1, k2, k3, k4)
-    norm = math.sqrt(new[10] * new[10] + new[11] * new[11] + new[12] * new[12] + new[13] * new[13])
-    for i in range(10, 14):
-        new[i] = new[i] / norm
-    return new
+    return renormalize_quaternion(rk4_combined(s, dt, k1, k2, k3, k4), math.sqrt)
 
 
 def free_period(

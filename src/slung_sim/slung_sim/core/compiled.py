@@ -138,6 +138,7 @@ _CABLE = compile_functions(
         "attitude_derivative": dynamics_kernels.DYNAMICS["attitude_derivative"],
         "body_z_axis": dynamics_kernels.DYNAMICS["body_z_axis"],
         "cable_height": dynamics_kernels.cable_height,
+        "renormalize_quaternion": dynamics_kernels.DYNAMICS["renormalize_quaternion"],
     },
     options=_KERNEL,
 )

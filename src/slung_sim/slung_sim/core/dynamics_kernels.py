@@ -124,6 +124,7 @@ DYNAMICS = compile_functions(
         "drone_driven_acceleration",
         "attitude_derivative",
         "_derivative_rows",
+        "renormalize_quaternion",
         "rk4_rows",
     ),
     overrides={"advanced": advanced_array, "rk4_combined": rk4_combined_array},

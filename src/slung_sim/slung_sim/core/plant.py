@@ -196,12 +196,17 @@ class PlantBase:
         """Body rates (FLU) [rad/s]."""
         return self.state[dynamics.OMEGA_SLICE]
 
+    def _free_states(self) -> list[tuple[int | None, list[float]]]:
+        """Return (column, free state) of every slack column (None: the one vehicle)."""
+        return list(self._free.items())
+
     def _with_free(self, taut_values: np.ndarray, rows) -> np.ndarray:
         """Return ``taut_values`` with the slack columns' values from their free states."""
-        if not self._free:
+        free_states = self._free_states()
+        if not free_states:
             return taut_values
         values = np.array(taut_values, dtype=float)
-        for c, free in self._free.items():
+        for c, free in free_states:
             picked = [f(free) if callable(f) else free[f] for f in rows]
             if c is None:
                 values = np.array(picked, dtype=float) if values.ndim else np.float64(picked[0])
