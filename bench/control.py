@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Benchmark (not a test): controller (IO, FO) and mixer steps against the 1 ms period.
 
-One controller step (IO and FO) and one mixer step, as a ratio to the 1 ms control period, plus the
-batched controller (100 controllers per call) for the tuner.
+One controller step (IO and FO) and one mixer step, as a ratio to the 1 ms control period. The
+tuner's swarm runs the same laws compiled inside its loop: ``bench/batch_floor.py`` times them.
 
 Run: ``make bench`` or ``source tools/env.sh && python bench/control.py``.
 """
@@ -15,7 +15,6 @@ from timing import best_of
 from slung_control.core.controller import CascadeController, ControllerConfig
 from slung_control.core.gains import TABLE_6_1
 from slung_control.core.mixer import Mixer
-from slung_tuning.batch_control import BatchCascadeController
 
 PERIOD = 1e-3
 
@@ -32,22 +31,6 @@ def main() -> None:
             f"| controller step, {mode.upper()} (Oustaloup N=5 for FO) | {t * 1e6:.1f} µs | "
             f"{t / PERIOD:.1%} |"
         )
-        n = 100
-        z, o = np.zeros(n), np.ones(n)
-        for what, setpoint in (
-            ("one setpoint (the tuner's swarm: one compiled call)", (0.0, 0.0, 1.3)),
-            ("a setpoint per column", (z, z, o * 1.3)),
-        ):
-            batch = BatchCascadeController(ControllerConfig(mode=mode, gains=TABLE_6_1[mode]))
-            batch.reset(np.zeros(n))
-            tb = best_of(
-                lambda: batch.step(setpoint, np.array([z, z, o * 1.1]), [o, z, z, z], [z, z, z]),
-                number=500,
-            )
-            print(
-                f"| controller step, {mode.upper()}, batch of {n}, {what} | {tb * 1e6:.1f} µs | "
-                f"{tb / PERIOD:.1%} ({tb / n * 1e6:.2f} µs per controller) |"
-            )
     m = Mixer()
     w = np.array([12.5, 0.01, -0.01, 0.0])
     t = best_of(lambda: m.mix(w), number=2000)

@@ -414,12 +414,20 @@ def payload_position(state: np.ndarray, params: SlungParams) -> np.ndarray:
     return np.array([state[3], state[4], state[2] - payload_height_below_drone(state, params)])
 
 
+def payload_vertical(s, length, sqrt):
+    """Return the payload's height zp and vertical speed żp, cable taut (thesis eqs. 3.20-3.21).
+
+    ``s``: the state's rows (scalars, or (N,) rows with numpy's ``sqrt``). Compiles with numba.
+    """
+    dx, dy = s[3] - s[0], s[4] - s[1]
+    h = cable_height(dx, dy, length, sqrt)
+    return s[2] - h, s[7] + (dx * (s[8] - s[5]) + dy * (s[9] - s[6])) / h
+
+
 def payload_velocity(state: np.ndarray, params: SlungParams) -> np.ndarray:
     """Payload velocity (ẋp, ẏp, żp) in map [m/s] (thesis eq. 3.21)."""
-    h = payload_height_below_drone(state, params)
-    dx, dy = state[3] - state[0], state[4] - state[1]
-    dvx, dvy = state[8] - state[5], state[9] - state[6]
-    return np.array([state[8], state[9], state[7] + (dx * dvx + dy * dvy) / h])
+    _, vzp = payload_vertical(_rows(state), params.cable_length, _sqrt_for(state))
+    return np.array([state[8], state[9], vzp])
 
 
 def swing_angle(state: np.ndarray, params: SlungParams):

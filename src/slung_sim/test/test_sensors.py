@@ -80,23 +80,25 @@ def test_batched_rotation_matrices_equal_the_single_ones():
     assert np.allclose(rotation_matrices(q), [rotation_matrix(row) for row in q], atol=1e-15)
 
 
-def test_a_batch_imu_sample_is_each_vehicles_own_sample_with_the_same_draw():
-    """The compiled batch IMU against one vehicle's float path: same noise, same reading."""
-    from slung_sim.core.batch import BatchImu
+def test_the_compiled_imu_reading_is_the_float_paths_with_the_same_draw():
+    """The swarm's compiled IMU (``compiled.imu_reading``) against one vehicle's ``Imu``."""
+    from slung_sim.core import compiled
     from slung_sim.core.sensors import Imu
 
     rng = np.random.default_rng(11)
     quats = rng.normal((1.0, 0.0, 0.0, 0.0), 0.2, (6, 4))
     quats /= np.linalg.norm(quats, axis=1, keepdims=True)
     rates, accels = rng.normal(0.0, 1.0, (6, 3)), rng.normal(0.0, 2.0, (6, 3))
-    batch = BatchImu(rng=np.random.default_rng(5)).sample(0, quats.T, rates.T, accels.T)
     for k in range(6):
-        one = Imu(rng=np.random.default_rng(5)).sample(0, quats[k], rates[k], accels[k])
-        for field in ("orientation", "angular_velocity", "linear_acceleration"):
-            np.testing.assert_allclose(
-                getattr(batch, field)[:, k], getattr(one, field), rtol=0, atol=1e-15
-            )
+        imu = Imu(rng=np.random.default_rng(5))
+        noise = Imu(rng=np.random.default_rng(5)).draws(1)[0]
+        one = imu.sample(0, quats[k], rates[k], accels[k])
+        scales = (imu.orientation_noise, imu.gyro_noise, imu.accel_noise)
+        got = compiled.imu_reading(*quats[k], *rates[k], *accels[k], noise, 9.81, scales)
+        wanted = [*one.orientation, *one.angular_velocity, *one.linear_acceleration]
+        np.testing.assert_allclose(got, wanted, rtol=0, atol=1e-15)
     # the specific force is Rᵀ (a + g ẑ): its norm does not depend on the attitude
-    noiseless = BatchImu(0.0, 0.0, 0.0, gravity=9.81).sample(0, quats.T, rates.T, accels.T)
-    expected = np.linalg.norm(accels + (0.0, 0.0, 9.81), axis=1)
-    np.testing.assert_allclose(np.linalg.norm(noiseless.linear_acceleration, axis=0), expected)
+    for q, w, a in zip(quats, rates, accels):
+        noiseless = Imu(0.0, 0.0, 0.0, gravity=9.81).sample(0, q, w, a)
+        expected = np.linalg.norm(a + (0.0, 0.0, 9.81))
+        assert np.linalg.norm(noiseless.linear_acceleration) == pytest.approx(expected)

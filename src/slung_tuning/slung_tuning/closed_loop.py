@@ -5,10 +5,10 @@ motion-capture samples released at t_k reach the controller (poses first), the c
 wrench goes through the mixer, and the plant advances one period with those throttles. The tuner,
 the comparison and the tests use it; the nodes use the same core objects one message at a time.
 
-One class serves one vehicle (floats, the nodes' path) and a batch of N vehicles (arrays with a
-trailing axis, the PSO swarm): a batch is N independent loops that share the sensor-noise and
-gust draws. ``feedback_delay_steps`` holds every sensor output back that many control periods
-(the 10 ms feedback delay of the flight tests, thesis §6.3).
+It flies one vehicle on Python floats (the nodes' path); the tuner's swarm flies the same loop
+compiled end to end (``batch_loop``), each column equal to this loop on its particle.
+``feedback_delay_steps`` holds every sensor output back that many control periods (the 10 ms
+feedback delay of the flight tests, thesis §6.3; ``Feedback`` holds the rules both apply).
 
 Mode lqi (one vehicle) flies on payload estimates: here the payload's truth relative to the
 drone at each motion-capture sample (``truth_estimate``: no estimation error modelled; the
@@ -24,12 +24,13 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
-from slung_control.core.controller import ControllerOutput
+from slung_control.core.controller import ControllerConfig, ControllerOutput
 from slung_control.core.feedback import PayloadEstimate
 from slung_control.core.lqi import LqiController
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory
 from slung_model.rotations import euler_from_quaternion
+from slung_sim.core.sensors import MocapSample
 from slung_sim.core.simulation import StepOutputs, VehicleSimulation
 
 
@@ -75,13 +76,8 @@ class LoopRecord:
         self.saturated.append(command.saturated)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """Every series as a numpy array (batch runs: the batch axis last)."""
+        """Every series as a numpy array."""
         return {k: np.asarray(v) for k, v in self.__dict__.items() if isinstance(v, list)}
-
-
-def _rows(a: np.ndarray) -> Any:
-    """Floats of a (k,) array (the fast single path), or a (k, N) batch as it is (its rows)."""
-    return a.tolist() if a.ndim == 1 else a
 
 
 def truth_estimate(loop: "ClosedLoop", stamp_ns: int, count: int) -> PayloadEstimate:
@@ -94,8 +90,43 @@ def truth_estimate(loop: "ClosedLoop", stamp_ns: int, count: int) -> PayloadEsti
     )
 
 
+class Feedback:
+    """What the controller sees at each step: the loop's delay and pose rules, in one place.
+
+    The sensor data of ``delay_steps`` control periods ago (the 10 ms feedback delay of the
+    flight tests, thesis §6.3; None for the first ``delay_steps`` steps), the newest pose among
+    what has been seen, and whether a step flies the law (``ControllerConfig.flies``: the
+    controller node's pose timeout). ``ClosedLoop`` and the compiled batch loop's schedule
+    (``batch_loop.LoopSchedule``) both apply it.
+    """
+
+    def __init__(self, delay_steps: int, config: ControllerConfig):
+        if not (isinstance(delay_steps, int) and delay_steps >= 0):
+            raise ValueError(f"feedback_delay_steps must be an integer >= 0, got {delay_steps!r}")
+        self.delay, self.config = delay_steps, config
+        self.pose: MocapSample | None = None
+        self._held: deque[StepOutputs] = deque()
+
+    def see(self, out: StepOutputs) -> StepOutputs | None:
+        """Take this step's sensor data; return what the controller sees now (None: nothing)."""
+        seen = out
+        if self.delay:
+            self._held.append(out)
+            seen = self._held.popleft() if len(self._held) > self.delay else None
+        if seen is not None and seen.mocap:
+            self.pose = seen.mocap[-1]
+        return seen
+
+    def flies(self, seen: StepOutputs | None) -> bool:
+        """Say whether the step that sees ``seen`` flies the law (else it fails safe)."""
+        if seen is None:
+            return False
+        pose_stamp = self.pose.stamp_ns if self.pose is not None else None
+        return self.config.flies(seen.time_ns, pose_stamp)
+
+
 class ClosedLoop:
-    """One vehicle, or a batch, flown by a controller through the mixer, in lockstep."""
+    """One vehicle flown by a controller through the mixer, in lockstep."""
 
     def __init__(
         self,
@@ -106,52 +137,33 @@ class ClosedLoop:
         feedback_delay_steps: int = 0,
         payload_estimates: Callable[["ClosedLoop", int, int], PayloadEstimate] = truth_estimate,
     ):
-        if not (isinstance(feedback_delay_steps, int) and feedback_delay_steps >= 0):
-            raise ValueError(
-                f"feedback_delay_steps must be an integer >= 0, got {feedback_delay_steps!r}"
-            )
         self.sim, self.controller, self.mixer, self.trajectory = sim, controller, mixer, trajectory
-        self.batch = bool(sim.plant.batch_shape)
-        self.pose = None
-        self._delayed: deque[StepOutputs] = deque()
-        self.delay = feedback_delay_steps
+        self.feedback = Feedback(feedback_delay_steps, controller.config)
         self.payload_estimates = payload_estimates
         self._estimates = 0
 
-    def _feedback(self, out: StepOutputs) -> StepOutputs | None:
-        """Return the sensor data the controller sees now: ``out`` from ``delay`` steps ago."""
-        if not self.delay:
-            return out
-        self._delayed.append(out)
-        return self._delayed.popleft() if len(self._delayed) > self.delay else None
+    @property
+    def pose(self):
+        """The newest motion-capture pose the controller has seen (None before the first)."""
+        return self.feedback.pose
 
     def control(self, out: StepOutputs) -> tuple[ControllerOutput, np.ndarray]:
         """Run controller + mixer on one step's sensor data; return the output and throttles."""
-        seen = self._feedback(out)
-        if seen is not None and seen.mocap:
-            self.pose = seen.mocap[-1]
+        seen = self.feedback.see(out)
         imu = seen.imu if seen is not None else out.imu
         wp = self.trajectory.at(out.time_ns * 1e-9)
         if isinstance(self.controller, LqiController):
             cmd = self._payload_control(out, seen, imu, (wp.x, wp.y, wp.z))
-        elif seen is None or not self._flies(seen):
-            cmd = self.controller.failsafe(_rows(imu.orientation), _rows(imu.angular_velocity))
+        elif not self.feedback.flies(seen):
+            cmd = self.controller.failsafe(imu.orientation.tolist(), imu.angular_velocity.tolist())
         else:
             cmd = self.controller.step(
                 (wp.x, wp.y, wp.z),
-                _rows(self.pose.position),
-                _rows(imu.orientation),
-                _rows(imu.angular_velocity),
+                self.pose.position.tolist(),
+                imu.orientation.tolist(),
+                imu.angular_velocity.tolist(),
             )
-        wrench = cmd.wrench
-        if self.batch:  # a diverged particle's non-finite command must not stop the swarm
-            wrench = np.where(np.isfinite(wrench), wrench, 0.0)
-        return cmd, self.mixer.mix(wrench).throttle
-
-    def _flies(self, seen: StepOutputs) -> bool:
-        """Say whether the IMU sample ``seen`` flies the law (the controller node's pose rule)."""
-        pose_stamp = self.pose.stamp_ns if self.pose is not None else None
-        return self.controller.config.flies(seen.time_ns, pose_stamp)
+        return cmd, self.mixer.mix(cmd.wrench).throttle
 
     def _payload_control(self, out: StepOutputs, seen, imu, setpoint) -> ControllerOutput:
         """Mode lqi: poses and a payload estimate at each mocap sample, then the step."""
@@ -163,7 +175,7 @@ class ClosedLoop:
             for pose in seen.mocap:
                 law.on_pose(pose.stamp_ns, pose.position.tolist())
         cmd = None
-        if seen is not None and self._flies(seen):
+        if self.feedback.flies(seen):
             cmd = law.step(
                 out.time_ns,
                 setpoint,

@@ -69,8 +69,8 @@ def sample_update(t, position, angles, swing, targets, last_outside, attitude_ss
 class StepObjective:
     """Observer of a ``ClosedLoop`` that accumulates eq. 6.46 step by step.
 
-    One vehicle runs ``sample_update`` on floats; a swarm runs it compiled over its columns
-    (``slung_tuning.compiled.BatchStepObjective``, the same accumulators).
+    One vehicle runs ``sample_update`` on floats; a swarm runs it compiled on each column
+    (``slung_tuning.batch_loop``, into the same accumulators: ``accumulators``).
     """
 
     def __init__(self, targets: StepTargets, duration: float):
@@ -93,7 +93,7 @@ class StepObjective:
         self.max_swing = None
         self.dt = None
 
-    def _start(self, batch_shape: tuple[int, ...], dt: float) -> None:
+    def start(self, batch_shape: tuple[int, ...], dt: float) -> None:
         """Zero the accumulators for a vehicle (``()``) or a batch, sampled every ``dt`` s."""
         shape = (3,) + batch_shape
         self.last_outside = np.full(shape, -np.inf)
@@ -102,13 +102,18 @@ class StepObjective:
         self.max_swing = np.zeros(batch_shape)
         self.dt = dt
 
+    def accumulators(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Return the arrays a compiled batch updates in place.
+
+        The last time outside the band, outside now, the attitude sums, the peak swing.
+        """
+        return self.last_outside, self.outside_now, self.attitude_sse, self.max_swing
+
     def observe(self, loop, command, throttle) -> None:
-        """Account for the state at this step (one vehicle; a swarm: ``BatchStepObjective``)."""
+        """Account for the one vehicle's state at this step."""
         p = loop.sim.plant
-        if p.batch_shape:
-            raise ValueError("a batch's objective is slung_tuning.compiled.BatchStepObjective")
         if self.last_outside is None:
-            self._start((), p.config.dt)
+            self.start((), p.config.dt)
         self.observe_sample(
             p.time, p.payload_position.tolist(), p.quaternion.tolist(), float(p.swing_angle)
         )
@@ -173,7 +178,7 @@ def flight_objective(
     t = np.asarray(t, dtype=float)[keep]
     period = float(np.median(np.diff(t))) if len(t) > 1 else control_period
     accumulator = StepObjective(targets, duration)
-    accumulator._start((), period)
+    accumulator.start((), period)
     rows = zip(t.tolist(), payload[keep].tolist(), quaternion[keep].tolist(), swing[keep])
     for time, position, attitude, angle in rows:
         accumulator.observe_sample(time, position, attitude, float(angle))

@@ -1,8 +1,8 @@
 """The PSO problem of thesis §6.2.2: a whole swarm flown as one batched closed loop, ROS-free.
 
 A particle is a vector of flat gain names (``GainSet.tunable_names``: 15 IO, 24 FO; 20 SMC). The
-swarm is one ``ClosedLoop`` over a batch of N vehicles: the same plant, operators, controllers and
-mixer the nodes run, with one column per particle (no per-particle Python loop). ``evaluate_one``
+swarm flies as one closed loop compiled end to end (``batch_loop.fly_swarm``: the plant,
+sensors, operators, laws and mixer the nodes run, one column per particle). ``evaluate_one``
 flies one particle on the single-vehicle float path (the nodes' path); the two agree to round-off.
 """
 
@@ -17,14 +17,12 @@ from slung_control.core.controller import ControllerConfig, make_controller
 from slung_control.core.gains import from_flat
 from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory
-from slung_sim.core.batch import BatchSimulation
 from slung_sim.core.plant import PlantConfig, PlantModelError
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 from slung_sim.core.wind import WindConfig
 
-from .batch_control import make_batch_controller
+from .batch_loop import fly_swarm
 from .closed_loop import ClosedLoop, LoopRecord
-from .compiled import BatchStepObjective
 from .objective import StepObjective, StepTargets
 
 #: Modes whose law runs on one vehicle only (its gains are matrices from a Riccati equation).
@@ -53,20 +51,12 @@ class TuningProblem:
         """Return the same scenario flown by another controller."""
         return replace(self, controller=controller)
 
-    def loop(self, flat: dict[str, Any], batch: int | None = None) -> ClosedLoop:
-        """Return a closed loop with ``flat`` gains; ``batch`` columns (a swarm) or None (one)."""
-        state = (
-            self.initial_state
-            if batch is None
-            else np.repeat(self.initial_state[:, None], batch, axis=1)
-        )
-        simulation = VehicleSimulation if batch is None else BatchSimulation
-        sim = simulation(self.plant, state, self.sensors, wind=self.wind)
-        config = self.config_for(flat)
-        controller = make_controller(config) if batch is None else make_batch_controller(config)
+    def loop(self, flat: dict[str, Any]) -> ClosedLoop:
+        """Return the one-vehicle closed loop with ``flat`` gains (floats)."""
+        sim = VehicleSimulation(self.plant, self.initial_state, self.sensors, wind=self.wind)
         return ClosedLoop(
             sim,
-            controller,
+            make_controller(self.config_for(flat)),
             Mixer(self.plant.actuation),
             self.trajectory,
             self.feedback_delay_steps,
@@ -78,10 +68,8 @@ class TuningProblem:
         if self.controller.mode in SCALAR_MODES:  # no batch path: one vehicle at a time
             return np.array([self.evaluate_one(names, row) for row in positions])
         flat = {name: positions[:, j].copy() for j, name in enumerate(names)}
-        loop = self.loop(flat, batch=len(positions))
-        objective = BatchStepObjective(self.targets, self.duration)
-        loop.run(self.duration, [objective])
-        return np.asarray(objective.cost(loop.sim.plant.failed), dtype=float)
+        objective, plant = fly_swarm(self, self.config_for(flat), len(positions))
+        return np.asarray(objective.cost(plant.failed), dtype=float)
 
     def evaluate_one(self, names: list[str], position: np.ndarray) -> float:
         """Eq. 6.46 for one particle on the single-vehicle float path."""

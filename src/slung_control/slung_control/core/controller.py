@@ -12,7 +12,7 @@ Force to command (eqs. 6.17-6.20): thrust = F_z (+ hover feed-forward (M+m)g), �
 τy = F_x L_pitch/2, τz = 0; the attitude torques are added.
 
 Inputs and outputs are floats; the tuner's swarm flies the same laws compiled over its columns
-(``slung_tuning.batch_control``, a subclass).
+(``slung_tuning.batch_loop``, the scalar laws compiled).
 """
 
 from __future__ import annotations

@@ -371,17 +371,15 @@ class FractionalOperator:
         previous = self._state
         x = x0
         state = []
-        for b0, b1, b2, a1, a2 in self._coeffs:
-            den = 1.0 + a1 + a2
-            singular = np.abs(den) < 1e-12
+        for coeffs in self._coeffs:
+            singular = np.abs(1.0 + coeffs[3] + coeffs[4]) < 1e-12
             if where is not None:  # other columns (an integrator, say) are left as they are
                 singular = singular & where
-                den = np.where(where, den, 1.0)
             if np.any(singular):
                 raise ValueError("an operator with an integrator has no steady state to prime")
-            y = (b0 + b1 + b2) / den * x
-            state.append(((b1 + b2) * x - (a1 + a2) * y, b2 * x - a2 * y))
-            x = y
+            with np.errstate(divide="ignore", invalid="ignore"):  # the columns left as they are
+                x, after = section_prime(coeffs, x)
+            state.append(after)
         if where is not None:
             state = [
                 (np.where(where, new[0], old[0]), np.where(where, new[1], old[1]))
@@ -479,11 +477,22 @@ def section_step(coeffs, state, x):
     return y, (b1 * x - a1 * y + s2, b2 * x - a2 * y)
 
 
+def section_prime(coeffs, x):
+    """Return a section's output and state after a constant input ``x`` forever (steady state).
+
+    ``coeffs`` as ``section_step``'s; floats or arrays alike. The DC gain (b0 + b1 + b2) /
+    (1 + a1 + a2) must be finite (no pole at z = 1).
+    """
+    b0, b1, b2, a1, a2 = coeffs
+    y = (b0 + b1 + b2) / (1.0 + a1 + a2) * x
+    return y, ((b1 + b2) * x - (a1 + a2) * y, b2 * x - a2 * y)
+
+
 class StackedOperator(FractionalOperator):
     """k operators over N columns each as one cascade on (S, ·, k·N) arrays (``stack``).
 
     ``evaluate`` runs ``section_step`` on the arrays, section after section (the tuner's batch
-    layer runs the same function compiled, column by column: ``slung_tuning.control_kernels``),
+    loop runs the same function compiled, column by column: ``slung_tuning.batch_loop``),
     and ``commit`` is one masked copy; the state is an (S, 2, k·N) array that ``prime`` and
     ``reset`` see as the list of (s1, s2) rows every operator has.
     """
@@ -510,7 +519,7 @@ class StackedOperator(FractionalOperator):
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the (S, 5, k·N) coefficients and the (S, 2, k·N) state.
 
-        A compiled controller step (``slung_tuning.control_kernels.cascade_controller_columns``)
+        The tuner's compiled loop (``slung_tuning.batch_loop``) reads them per column and
         advances the state in place.
         """
         return self._coeff_array, self._state_array

@@ -174,7 +174,7 @@ class ControllerOutput:
 def clip(x, low, high):
     """``x`` limited to [low, high]; floats or arrays.
 
-    Compiles with numba too (``slung_tuning.control_kernels``: the SMC law), which resolves the
+    Compiles with numba too (``slung_tuning.batch_loop``: the SMC law), which resolves the
     float branch.
     """
     if isinstance(x, float):

@@ -28,8 +28,9 @@ class Mixer:
     def __init__(self, actuation: QDroneActuation = QDroneActuation()):
         actuation.validate()
         self.actuation = actuation
-        self._inverse = np.linalg.inv(actuation.matrix())
-        self._inverse_rows = self._inverse.tolist()
+        #: M⁻¹ (4, 4): wrench → throttles before clipping
+        self.inverse = np.linalg.inv(actuation.matrix())
+        self._inverse_rows = self.inverse.tolist()
 
     def mix(self, wrench) -> MixResult:
         """Throttles for [F, τx, τy, τz] (shape (4,) or (4, N)); ``ValueError`` if not finite."""
@@ -38,7 +39,7 @@ class Mixer:
         w = np.asarray(wrench, dtype=float)
         if w.shape[0] != 4 or not np.isfinite(w).all():
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w.tolist()}")
-        raw = self._inverse @ w
+        raw = self.inverse @ w
         throttle = raw.clip(0.0, 1.0)
         return MixResult(throttle, (throttle != raw).any(axis=0))
 

@@ -1,13 +1,13 @@
-"""N vehicles stepped together for the tuner's swarm: plant, IMU and simulation, ROS-free.
+"""N plants stepped together for the tuner's swarm, ROS-free.
 
-A batch is N independent vehicles (state (17, N), throttles (4, N)) that share the sensor-noise
-and gust draws (common random numbers). It is kept apart from the one-vehicle classes the
-nodes fly (as RotorPy keeps its batched simulator apart): ``BatchPlant`` runs every column's
-control period, taut or slack, in one compiled call (``compiled.batch_step``: the one-vehicle
-plant's lines, compiled) and holds a column that leaves the model's domain as failed instead of
-stopping the swarm. ``BatchImu`` reads every column with the compiled twin
-of ``sensors.imu_reading``. A column equals the one-vehicle plant to round-off (the tests hold
-them to 1e-12).
+A batch is N independent vehicles (state (17, N), throttles (4, N)). It is kept apart from the
+one-vehicle plant the nodes fly (as RotorPy keeps its batched simulator apart): ``BatchPlant``
+runs every column's control period, taut or slack, in one compiled call (``compiled.batch_step``:
+the one-vehicle plant's lines, compiled) and holds a column that leaves the model's domain as
+failed instead of stopping the swarm. The tuner's compiled closed loop
+(``slung_tuning.batch_loop``) starts from it and steps its columns with the same compiled
+period (``compiled.column_step``). A column equals the one-vehicle plant to round-off (the tests
+hold them to 1e-12).
 """
 
 from __future__ import annotations
@@ -16,8 +16,6 @@ import numpy as np
 
 from . import cable, compiled, dynamics_kernels
 from .plant import PlantBase, PlantConfig
-from .sensors import Imu, ImuSample
-from .simulation import VehicleSimulation
 
 
 class BatchPlant(PlantBase):
@@ -54,7 +52,6 @@ class BatchPlant(PlantBase):
             (ground.payload_floor, float(ground.friction)),
             float(ground.restitution),
         )
-        self._taut_views: tuple[np.ndarray, ...] | None = None  # ``free_payload_views``
         self._start_on_the_ground()
         zero = np.zeros((3, 1))
         self.drone_acceleration, self.tension = dynamics_kernels.drone_acceleration_columns(
@@ -81,43 +78,14 @@ class BatchPlant(PlantBase):
         self.state, _, self.throttle, self.drone_acceleration, self.tension = result
         self.step_count += 1
 
-    def free_payload_views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return which columns fly slack, and their payload positions (3, N) and swing (N,).
+    def kernel_arrays(self) -> tuple[np.ndarray, tuple, tuple]:
+        """Return the mixing matrix, ``compiled.batch_step``'s inputs and the columns' slack state.
 
-        The taut columns get zeros here (their views follow from the state); the objective's
-        kernel reads only the slack ones, without ``payload_position``'s numpy.
+        For a compiled loop that steps the columns itself (``compiled.column_step``): the free
+        states, slack, failed and slack-step count, which it updates in place.
         """
-        n = self.batch_shape[0]
-        free_states = self._free_states()
-        if not free_states:  # every cable taut: the same all-false views each step
-            if self._taut_views is None:
-                self._taut_views = (np.zeros(n, dtype=bool), np.zeros((3, n)), np.zeros(n))
-            return self._taut_views
-        positions, swing = np.zeros((3, n)), np.zeros(n)
-        for k, free in free_states:
-            positions[:, k] = (free[3], free[4], free[cable.ZP])
-            swing[k] = cable.free_swing(free)
-        return self.slack.copy(), positions, swing
+        return self._mix, self._inputs, (self.free_rows, self.slack, self.failed, self.slack_count)
 
     def _free_states(self) -> list[tuple[int, list[float]]]:
         """Return (column, free state) of every slack column, from ``free_rows``."""
         return [(int(c), self.free_rows[:, c].tolist()) for c in np.flatnonzero(self.slack)]
-
-
-class BatchImu(Imu):
-    """``Imu`` of a batch: every column read with the compiled ``sensors.imu_reading``."""
-
-    def sample(self, time_ns, orientation, angular_velocity, acceleration_world) -> ImuSample:
-        """Return the columns' readings (rows (4, N), (3, N), (3, N)), one noise draw for all."""
-        scales = (self.orientation_noise, self.gyro_noise, self.accel_noise)
-        rows = compiled.imu_columns(
-            orientation, angular_velocity, acceleration_world, self._draw(), self.gravity, scales
-        )
-        return ImuSample(time_ns, rows[0:4], rows[4:7], rows[7:10])
-
-
-class BatchSimulation(VehicleSimulation):
-    """``VehicleSimulation`` of a batch: a ``BatchPlant`` with a shared motion capture and IMU."""
-
-    plant_type = BatchPlant
-    imu_type = BatchImu

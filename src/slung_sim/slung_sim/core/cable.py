@@ -34,7 +34,7 @@ from slung_model.dynamics import (
     advanced,
     attitude_derivative,
     body_z_axis,
-    cable_height,
+    payload_vertical,
     renormalize_quaternion,
     rk4_combined,
 )
@@ -113,10 +113,8 @@ def free_state(taut: Sequence[float], params: SlungParams) -> list[float]:
     The payload's height and vertical velocity follow from the taut cable (thesis eqs.
     3.20-3.21). On floats (a list); compiled for the batch plant (an array).
     """
-    dx, dy = taut[3] - taut[0], taut[4] - taut[1]
-    h = cable_height(dx, dy, params.cable_length, math.sqrt)
-    vzp = taut[7] + (dx * (taut[8] - taut[5]) + dy * (taut[9] - taut[6])) / h
-    return extended(taut, taut[2] - h, vzp)
+    zp, vzp = payload_vertical(taut, params.cable_length, math.sqrt)
+    return extended(taut, zp, vzp)
 
 
 def extended(taut: Sequence[float], zp: float, vzp: float) -> list[float]:

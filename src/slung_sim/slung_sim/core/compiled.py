@@ -2,9 +2,9 @@
 
 ``sensors.imu_reading`` (and what it calls: ``sensors.perturbed``,
 ``slung_model.rotations.quaternion_product`` and ``vector_into_body``) is written once on scalars;
-one vehicle runs it on Python floats, a batch (the tuner's swarm) runs its nopython twin over
-every column here (``dynamics_kernels.compile_functions``), instead of ~40 numpy calls on
-N-vectors each step. Every column sees the same noise draw (common random numbers).
+one vehicle runs it on Python floats, the tuner's compiled closed loop runs its nopython twin
+here (``dynamics_kernels.compile_functions``, ``imu_reading``) on every column, with one noise
+draw for all (common random numbers).
 
 ``batch_step`` is a batch plant's whole control period (``batch.BatchPlant``): throttles
 clipped and mixed, the RK4 substeps of the taut columns, the free flight of the slack ones
@@ -31,52 +31,15 @@ from .dynamics_kernels import compile_functions, kernel_options
 _KERNEL = kernel_options(
     sys.modules[__name__], sensors, cable, rotations, dynamics, actuation, dynamics_kernels
 )
-_rk4_rows = dynamics_kernels.rk4_rows
 _ACTUATION = compile_functions(actuation, ("rows_times", "clipped_throttle"), options=_KERNEL)
+#: helpers inlined into the batch's period: no call passes its tuples of arrays on
+_INLINED = _KERNEL | {"inline": "always"}
 _rows_times, _clipped_throttle = _ACTUATION["rows_times"], _ACTUATION["clipped_throttle"]
 _goes_slack = compile_functions(cable, ("goes_slack",), options=_KERNEL)["goes_slack"]
 _drone_driven_acceleration = dynamics_kernels.drone_driven_acceleration
-_imu_reading = compile_functions(
+imu_reading = compile_functions(
     sensors, ("perturbed", "imu_reading"), overrides=dynamics_kernels.ROTATIONS, options=_KERNEL
 )["imu_reading"]
-
-
-@numba.njit(**_KERNEL)
-def _imu_kernel(quaternion, rates, acceleration, noise, gravity, scales, out):
-    for c in range(quaternion.shape[1]):
-        values = _imu_reading(
-            quaternion[0, c],
-            quaternion[1, c],
-            quaternion[2, c],
-            quaternion[3, c],
-            rates[0, c],
-            rates[1, c],
-            rates[2, c],
-            acceleration[0, c],
-            acceleration[1, c],
-            acceleration[2, c],
-            noise,
-            gravity,
-            scales,
-        )
-        for i in range(10):
-            out[i, c] = values[i]
-
-
-def imu_columns(quaternion, rates, acceleration, noise, gravity: float, scales) -> np.ndarray:
-    """``sensors.imu_reading`` of every column of a batch: (10, N) rows (orientation, rates, f)."""
-    quaternion = np.ascontiguousarray(quaternion, dtype=float)
-    out = np.empty((10, quaternion.shape[1]))
-    _imu_kernel(
-        quaternion,
-        np.ascontiguousarray(rates, dtype=float),
-        np.ascontiguousarray(acceleration, dtype=float),
-        np.ascontiguousarray(noise, dtype=float),
-        float(gravity),
-        tuple(float(v) for v in scales),
-        out,
-    )
-    return out
 
 
 #: ``batch_step``'s result codes
@@ -93,17 +56,20 @@ def _finite_inputs(u, drone_force, payload_force):
     return math.isfinite(total)
 
 
-@numba.njit(**_KERNEL)
-def column_left_domain(x, length, crash_height):
-    """Say whether a new state is non-finite, its payload at or above the drone, or crashed."""
+@numba.njit(**_INLINED)
+def _left_domain(x, c, length, crash_height):
+    """Say whether column c's new state left the model's domain (``PlantBase``'s checks).
+
+    Non-finite, the drone crashed, or the payload level with the drone or above it.
+    """
     for i in range(x.shape[0]):
-        if not math.isfinite(x[i]):
+        if not math.isfinite(x[i, c]):
             return True
-    dx, dy = x[3] - x[0], x[4] - x[1]
-    return not (length * length - dx * dx - dy * dy > 0.0) or x[2] <= crash_height
+    dx, dy = x[3, c] - x[0, c], x[4, c] - x[1, c]
+    return not (length * length - dx * dx - dy * dy > 0.0) or x[2, c] <= crash_height
 
 
-@numba.njit(**_KERNEL)
+@numba.njit(**_INLINED)
 def _extended(taut, zp, vzp):
     """``cable.extended`` into an array."""
     out = np.empty(cable.FREE_SIZE)
@@ -113,7 +79,7 @@ def _extended(taut, zp, vzp):
     return out
 
 
-@numba.njit(**_KERNEL)
+@numba.njit(**_INLINED)
 def _flat_contact(ground, x, y):
     """``cable.contact_at`` of flat ground given as (payload floor, friction)."""
     return ground[0], (0.0, 0.0, 1.0), ground[1]
@@ -129,6 +95,7 @@ _CABLE = compile_functions(
         "jerk",
         "rest_on_ground",
         "free_period",
+        "free_swing",
     ),
     overrides={
         "extended": _extended,
@@ -137,16 +104,18 @@ _CABLE = compile_functions(
         "rk4_combined": dynamics_kernels.rk4_combined_array,
         "attitude_derivative": dynamics_kernels.DYNAMICS["attitude_derivative"],
         "body_z_axis": dynamics_kernels.DYNAMICS["body_z_axis"],
-        "cable_height": dynamics_kernels.cable_height,
+        "payload_vertical": dynamics_kernels.DYNAMICS["payload_vertical"],
         "renormalize_quaternion": dynamics_kernels.DYNAMICS["renormalize_quaternion"],
     },
     options=_KERNEL,
 )
 _free_state, _free_derivative = _CABLE["free_state"], _CABLE["free_derivative"]
 _rest_on_ground, _free_period = _CABLE["rest_on_ground"], _CABLE["free_period"]
+#: the swing of a slack column's free state, for the batch's objective
+free_swing = _CABLE["free_swing"]
 
 
-@numba.njit(**_KERNEL)
+@numba.njit(**_INLINED)
 def _free_outputs(free, thrust, torque, fd, fp, params, acceleration, tension, c):
     """No tension; the drone's acceleration of the free flight (``PlantBase._free_outputs``)."""
     rates = _free_derivative(free, thrust, torque, fd, fp, params)
@@ -154,69 +123,100 @@ def _free_outputs(free, thrust, torque, fd, fp, params, acceleration, tension, c
     tension[c] = 0.0
 
 
-@numba.njit(**_KERNEL)
-def _column_period(x, held, c, thrust, torque, fd, fp, inputs, free, slack, failed):
-    """Advance column ``c``'s state ``x`` in place, slack or taut; back to ``held`` if it fails."""
+@numba.njit(**_INLINED)
+def _column_period(previous, taut, new, c, thrust, torque, fd, fp, inputs, state):
+    """Column ``c``'s new state into ``new``: slack (its free flight), else ``taut``'s RK4.
+
+    A column that leaves the model's domain is held at ``previous`` and flagged failed.
+    """
     h, substeps, _, params, limits, ground, restitution = inputs
+    free, slack, failed, _ = state
+    n_rows = previous.shape[0]
     if failed[c]:
+        for i in range(n_rows):
+            new[i, c] = previous[i, c]
         return
     if slack[c]:
-        s, taut = _free_period(
+        s, now_taut = _free_period(
             free[:, c].copy(), h, substeps, thrust, torque, fd, fp, params, ground, restitution
         )
-        for i in range(dynamics.STATE_SIZE):
-            x[i] = s[i]
-        if taut:
+        for i in range(n_rows):
+            new[i, c] = s[i]
+        if now_taut:
             slack[c] = False
         else:
             free[:, c] = s
     else:
-        y = x
-        for _ in range(substeps):
-            y, _ = _rk4_rows(y, h, thrust, torque, fd, fp, params, math.sqrt)
-        x[:] = y
-    if column_left_domain(x, limits[0], limits[1]):
-        x[:] = held  # its last valid state
+        for i in range(n_rows):
+            new[i, c] = taut[i, c]
+    if _left_domain(new, c, limits[0], limits[1]):
+        for i in range(n_rows):
+            new[i, c] = previous[i, c]  # its last valid state
         failed[c], slack[c] = True, False
 
 
-@numba.njit(**_KERNEL)
-def _batch_kernel(previous, u, mix, drone_force, payload_force, inputs, state, out):
-    """One control period of every column (``BatchPlant.step``); ``state``: free, slack, failed."""
-    new, wrench, clipped, acceleration, tension = out
+@numba.njit(**_INLINED)
+def _mix_column(u, mix, clipped, wrench, c):
+    """Column c's throttles clipped to [0, 1] and mixed into its wrench (thrust, torques)."""
+    for j in range(4):
+        clipped[j, c] = _clipped_throttle(u[j, c])
+    mixed = _rows_times(mix, (clipped[0, c], clipped[1, c], clipped[2, c], clipped[3, c]))
+    for i in range(4):
+        wrench[i, c] = mixed[i]
+
+
+@numba.njit(**_INLINED)
+def _finish_column(previous, taut, c, fd, fp, inputs, state, out):
+    """Column c after the taut RK4: its period, outputs at the new state, a cable going slack."""
+    new, wrench, _, acceleration, tension = out
     free, slack, failed, slack_count = state
     _, _, dt, params, limits, ground, _ = inputs
+    thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
+    was_taut = not slack[c]
+    _column_period(previous, taut, new, c, thrust, torque, fd, fp, inputs, state)
+    if slack[c]:
+        _free_outputs(free[:, c], thrust, torque, fd, fp, params, acceleration, tension, c)
+    else:
+        x = dynamics_kernels.column_of(new, c)
+        qdd, tension[c] = _drone_driven_acceleration(x, thrust, fd, fp, params, math.sqrt)
+        for i in range(3):
+            acceleration[i, c] = qdd[i]
+        dx, dy = x[3] - x[0], x[4] - x[1]
+        zp = x[2] - dynamics_kernels.cable_height(dx, dy, limits[0], math.sqrt)
+        if was_taut and not failed[c] and _goes_slack(tension[c], zp, limits[2]):
+            entering = _free_state(new[:, c], params)  # it would push, or the payload is down
+            _rest_on_ground(entering, ground, dt, fp, params)
+            free[:, c] = entering
+            slack[c] = True
+            _free_outputs(entering, thrust, torque, fd, fp, params, acceleration, tension, c)
+    slack_count[c] += slack[c]
+
+
+@numba.njit(**_KERNEL)
+def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, out):
+    """One control period of every column (``batch_step``; the compiled swarm's plant too).
+
+    Throttles ``u`` (4, N) clipped and mixed; the taut RK4 substeps of all columns in lockstep
+    (``dynamics_kernels.rk4_columns``); then each column: a slack one's free flight instead,
+    the domain check, the drone's acceleration and the tension at the new state, a cable that
+    goes slack now. ``state``: free states, slack, failed, slack-step counts, updated in place.
+    """
     if not _finite_inputs(u, drone_force, payload_force):
         return STEP_NON_FINITE_INPUT
+    wrench, clipped = out[1], out[2]
+    h, substeps, params = inputs[0], inputs[1], inputs[3]
+    for c in range(previous.shape[1]):
+        _mix_column(u, mix, clipped, wrench, c)
+    taut = previous
+    for _ in range(substeps):
+        taut, _ = dynamics_kernels.rk4_columns(
+            taut, h, wrench[0], wrench[1:4], drone_force, payload_force, params, math.sqrt
+        )
     for c in range(previous.shape[1]):
         d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
         fd = (drone_force[0, d], drone_force[1, d], drone_force[2, d])
         fp = (payload_force[0, p], payload_force[1, p], payload_force[2, p])
-        for j in range(4):
-            clipped[j, c] = _clipped_throttle(u[j, c])
-        mixed = _rows_times(mix, (clipped[0, c], clipped[1, c], clipped[2, c], clipped[3, c]))
-        for i in range(4):
-            wrench[i, c] = mixed[i]
-        thrust, torque = mixed[0], (mixed[1], mixed[2], mixed[3])
-        was_taut = not slack[c]
-        x = previous[:, c].copy()
-        _column_period(x, previous[:, c], c, thrust, torque, fd, fp, inputs, free, slack, failed)
-        new[:, c] = x
-        if slack[c]:
-            _free_outputs(free[:, c], thrust, torque, fd, fp, params, acceleration, tension, c)
-        else:
-            qdd, tension[c] = _drone_driven_acceleration(x, thrust, fd, fp, params, math.sqrt)
-            for i in range(3):
-                acceleration[i, c] = qdd[i]
-            dx, dy = x[3] - x[0], x[4] - x[1]
-            zp = x[2] - dynamics_kernels.cable_height(dx, dy, limits[0], math.sqrt)
-            if was_taut and not failed[c] and _goes_slack(tension[c], zp, limits[2]):
-                entering = _free_state(x, params)  # it would push, or the payload is down
-                _rest_on_ground(entering, ground, dt, fp, params)
-                free[:, c] = entering
-                slack[c] = True
-                _free_outputs(entering, thrust, torque, fd, fp, params, acceleration, tension, c)
-        slack_count[c] += slack[c]
+        _finish_column(previous, taut, c, fd, fp, inputs, state, out)
     return STEP_OK
 
 
@@ -247,7 +247,7 @@ def batch_step(
         np.empty((3, n)),
         np.empty(n),
     )
-    code = _batch_kernel(
+    code = batch_period(
         np.ascontiguousarray(previous, dtype=float),
         dynamics_kernels.columns(throttle, 4, n),
         mix,

@@ -171,6 +171,10 @@ class Imu:
         self._noise = np.empty((0, 9))
         self._next = 0
 
+    def draws(self, count: int) -> np.ndarray:
+        """Return the noise of the next ``count`` samples (count, 9): standard normal, unscaled."""
+        return np.array([self._draw() for _ in range(count)]).reshape(count, 9)
+
     def _draw(self) -> np.ndarray:
         if self._next >= len(self._noise):
             self._noise = self.rng.normal(0.0, 1.0, (self._block, 9))

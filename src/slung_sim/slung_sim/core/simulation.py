@@ -34,14 +34,19 @@ class StepOutputs:
     mocap: list[MocapSample] = field(default_factory=list)
 
 
+def drone_sensors(sensors: SensorConfig, gravity: float) -> tuple[MotionCapture, Imu]:
+    """Return the motion capture and the IMU of ``sensors``, each with its own seeded stream."""
+    mocap_rng, imu_rng = sensor_generators(sensors.seed, 2)
+    s = sensors
+    mocap = MotionCapture(
+        s.mocap_rate, s.mocap_delay, s.mocap_position_noise, s.mocap_orientation_noise, mocap_rng
+    )
+    imu = Imu(s.imu_orientation_noise, s.imu_gyro_noise, s.imu_accel_noise, gravity, imu_rng)
+    return mocap, imu
+
+
 class VehicleSimulation:
-    """A ``SlungPlant`` with a motion capture and an IMU attached.
-
-    ``batch.BatchSimulation`` is the same for N vehicles that all see the same noise draws.
-    """
-
-    plant_type: type = SlungPlant
-    imu_type: type = Imu
+    """A ``SlungPlant`` with a motion capture and an IMU attached."""
 
     def __init__(
         self,
@@ -53,24 +58,9 @@ class VehicleSimulation:
         wind: WindConfig | None = None,
     ):
         self.sensors = sensors or SensorConfig()
-        self.plant = self.plant_type(config, state)
+        self.plant = SlungPlant(config, state)
         self.wind = DrydenWind(wind, config.dt) if wind is not None and wind.active else None
-        mocap_rng, imu_rng = sensor_generators(self.sensors.seed, 2)
-        s = self.sensors
-        self.mocap = MotionCapture(
-            s.mocap_rate,
-            s.mocap_delay,
-            s.mocap_position_noise,
-            s.mocap_orientation_noise,
-            mocap_rng,
-        )
-        self.imu = self.imu_type(
-            s.imu_orientation_noise,
-            s.imu_gyro_noise,
-            s.imu_accel_noise,
-            config.params.gravity,
-            imu_rng,
-        )
+        self.mocap, self.imu = drone_sensors(self.sensors, config.params.gravity)
         self.payload_force = np.asarray(payload_force, dtype=float)
         self.drone_force = np.asarray(drone_force, dtype=float)
         self._outputs = self._measure()

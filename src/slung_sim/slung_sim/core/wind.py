@@ -118,7 +118,14 @@ class DrydenWind:
 
 def drag(relative: np.ndarray, linear: float, area: float, density: float) -> np.ndarray:
     """F = c r + ½ ρ C_d A |r| r for relative air velocities ``r`` ((3,) or (3, N))."""
-    force = linear * relative
-    if area > 0.0:
-        force = force + 0.5 * density * area * np.linalg.norm(relative, axis=0) * relative
-    return force
+    sqrt = math.sqrt if np.ndim(relative) == 1 else np.sqrt
+    rows = relative.tolist() if np.ndim(relative) == 1 else relative
+    return np.array(drag_components(*rows, linear, area, density, sqrt))
+
+
+def drag_components(rx, ry, rz, linear, area, density, sqrt):
+    """``drag`` of one relative air velocity (rx, ry, rz), on scalars or (N,) rows; compiles."""
+    if not area > 0.0:
+        return linear * rx, linear * ry, linear * rz
+    k = 0.5 * density * area * sqrt(rx * rx + ry * ry + rz * rz)
+    return linear * rx + k * rx, linear * ry + k * ry, linear * rz + k * rz
