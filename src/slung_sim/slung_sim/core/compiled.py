@@ -56,17 +56,22 @@ def _finite_inputs(u, drone_force, payload_force):
     return math.isfinite(total)
 
 
-@numba.njit(**_INLINED)
-def _left_domain(x, c, length, crash_height):
-    """Say whether column c's new state left the model's domain (``PlantBase``'s checks).
+@numba.njit(**_KERNEL)
+def _left_domain(x, length, crash_height):
+    """Say for every column whether its new state left the model's domain (``PlantBase``'s).
 
-    Non-finite, the drone crashed, or the payload level with the drone or above it.
+    Non-finite, the drone crashed, or the payload level with the drone or above it. Loops
+    over rows of columns (they vectorize).
     """
+    n = x.shape[1]
+    left = np.zeros(n, dtype=np.bool_)
     for i in range(x.shape[0]):
-        if not math.isfinite(x[i, c]):
-            return True
-    dx, dy = x[3, c] - x[0, c], x[4, c] - x[1, c]
-    return not (length * length - dx * dx - dy * dy > 0.0) or x[2, c] <= crash_height
+        for c in range(n):
+            left[c] |= not math.isfinite(x[i, c])
+    for c in range(n):
+        dx, dy = x[3, c] - x[0, c], x[4, c] - x[1, c]
+        left[c] |= not (length * length - dx * dx - dy * dy > 0.0) or x[2, c] <= crash_height
+    return left
 
 
 @numba.njit(**_INLINED)
@@ -124,35 +129,20 @@ def _free_outputs(free, thrust, torque, fd, fp, params, acceleration, tension, c
 
 
 @numba.njit(**_INLINED)
-def _column_period(previous, taut, new, c, thrust, torque, fd, fp, inputs, state):
-    """Column ``c``'s new state into ``new``: slack (its free flight), else ``taut``'s RK4.
-
-    A column that leaves the model's domain is held at ``previous`` and flagged failed.
-    """
-    h, substeps, _, params, limits, ground, restitution = inputs
-    free, slack, failed, _ = state
-    n_rows = previous.shape[0]
-    if failed[c]:
-        for i in range(n_rows):
-            new[i, c] = previous[i, c]
-        return
-    if slack[c]:
-        s, now_taut = _free_period(
-            free[:, c].copy(), h, substeps, thrust, torque, fd, fp, params, ground, restitution
-        )
-        for i in range(n_rows):
-            new[i, c] = s[i]
-        if now_taut:
-            slack[c] = False
-        else:
-            free[:, c] = s
+def _slack_period(new, c, forces, inputs, state, wrench):
+    """Column ``c``'s period with its cable slack: its free flight into ``new``."""
+    h, substeps, _, params, _, ground, restitution = inputs
+    free, slack = state[0], state[1]
+    thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
+    s, now_taut = _free_period(
+        free[:, c].copy(), h, substeps, thrust, torque, *forces, params, ground, restitution
+    )
+    for i in range(new.shape[0]):
+        new[i, c] = s[i]
+    if now_taut:
+        slack[c] = False
     else:
-        for i in range(n_rows):
-            new[i, c] = taut[i, c]
-    if _left_domain(new, c, limits[0], limits[1]):
-        for i in range(n_rows):
-            new[i, c] = previous[i, c]  # its last valid state
-        failed[c], slack[c] = True, False
+        free[:, c] = s
 
 
 @numba.njit(**_INLINED)
@@ -166,23 +156,30 @@ def _mix_column(u, mix, clipped, wrench, c):
 
 
 @numba.njit(**_INLINED)
-def _finish_column(previous, taut, c, fd, fp, inputs, state, out):
-    """Column c after the taut RK4: its period, outputs at the new state, a cable going slack."""
+def _forces(drone_force, payload_force, c):
+    """Column c's external forces on drone and payload; (3, 1) arrays hold one for all."""
+    d, p = c % drone_force.shape[1], c % payload_force.shape[1]
+    return (
+        (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
+        (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
+    )
+
+
+@numba.njit(**_INLINED)
+def _finish_column(c, was_taut, forces, inputs, state, out, qdd):
+    """Column c at its new state: its outputs (``qdd``: the taut model's there), going slack."""
     new, wrench, _, acceleration, tension = out
     free, slack, failed, slack_count = state
     _, _, dt, params, limits, ground, _ = inputs
+    fd, fp = forces
     thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
-    was_taut = not slack[c]
-    _column_period(previous, taut, new, c, thrust, torque, fd, fp, inputs, state)
     if slack[c]:
         _free_outputs(free[:, c], thrust, torque, fd, fp, params, acceleration, tension, c)
     else:
-        x = dynamics_kernels.column_of(new, c)
-        qdd, tension[c] = _drone_driven_acceleration(x, thrust, fd, fp, params, math.sqrt)
         for i in range(3):
-            acceleration[i, c] = qdd[i]
-        dx, dy = x[3] - x[0], x[4] - x[1]
-        zp = x[2] - dynamics_kernels.cable_height(dx, dy, limits[0], math.sqrt)
+            acceleration[i, c] = qdd[i, c]
+        dx, dy = new[3, c] - new[0, c], new[4, c] - new[1, c]
+        zp = new[2, c] - dynamics_kernels.cable_height(dx, dy, limits[0], math.sqrt)
         if was_taut and not failed[c] and _goes_slack(tension[c], zp, limits[2]):
             entering = _free_state(new[:, c], params)  # it would push, or the payload is down
             _rest_on_ground(entering, ground, dt, fp, params)
@@ -197,26 +194,45 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
     """One control period of every column (``batch_step``; the compiled swarm's plant too).
 
     Throttles ``u`` (4, N) clipped and mixed; the taut RK4 substeps of all columns in lockstep
-    (``dynamics_kernels.rk4_columns``); then each column: a slack one's free flight instead,
-    the domain check, the drone's acceleration and the tension at the new state, a cable that
-    goes slack now. ``state``: free states, slack, failed, slack-step counts, updated in place.
+    (``dynamics_kernels.rk4_columns``); a slack column's free flight instead; the domain
+    check (a column that leaves it is held at ``previous`` and flagged failed); the drone's
+    acceleration and the tension at the new states in lockstep; then each column's outputs and
+    a cable that goes slack now. ``state``: free states, slack, failed, slack-step counts,
+    updated in place. The work on all columns runs in loops over rows of columns (they
+    vectorize); only the rare columns (slack, failed) take a path of their own.
     """
     if not _finite_inputs(u, drone_force, payload_force):
         return STEP_NON_FINITE_INPUT
-    wrench, clipped = out[1], out[2]
-    h, substeps, params = inputs[0], inputs[1], inputs[3]
-    for c in range(previous.shape[1]):
+    new, wrench, clipped, _, tension = out
+    h, substeps, params, limits = inputs[0], inputs[1], inputs[3], inputs[4]
+    free, slack, failed, _ = state
+    n = previous.shape[1]
+    for c in range(n):
         _mix_column(u, mix, clipped, wrench, c)
     taut = previous
     for _ in range(substeps):
         taut, _ = dynamics_kernels.rk4_columns(
             taut, h, wrench[0], wrench[1:4], drone_force, payload_force, params, math.sqrt
         )
-    for c in range(previous.shape[1]):
-        d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
-        fd = (drone_force[0, d], drone_force[1, d], drone_force[2, d])
-        fp = (payload_force[0, p], payload_force[1, p], payload_force[2, p])
-        _finish_column(previous, taut, c, fd, fp, inputs, state, out)
+    new[:] = taut
+    was_taut = ~slack
+    for c in range(n):
+        if slack[c] and not failed[c]:
+            _slack_period(new, c, _forces(drone_force, payload_force, c), inputs, state, wrench)
+    left = _left_domain(new, limits[0], limits[1])
+    for c in range(n):
+        if failed[c] or left[c]:  # held at its last valid state
+            for i in range(new.shape[0]):
+                new[i, c] = previous[i, c]
+            failed[c], slack[c] = True, False
+    qdd, taut_tension = dynamics_kernels.translational_columns(  # the taut model's, at new
+        new, wrench[0], drone_force, payload_force, params
+    )
+    tension[:] = taut_tension
+    for c in range(n):
+        _finish_column(
+            c, was_taut[c], _forces(drone_force, payload_force, c), inputs, state, out, qdd
+        )
     return STEP_OK
 
 

@@ -132,7 +132,20 @@ DYNAMICS = compile_functions(
     options=_KERNEL,
 )
 rk4_rows = DYNAMICS["rk4_rows"]
-_derivative_rows = DYNAMICS["_derivative_rows"]
+#: the derivative's parts inlined into the loops over columns below (so they vectorize)
+_INLINED = compile_functions(
+    dynamics,
+    (
+        "body_z_axis",
+        "cable_height",
+        "translational_acceleration",
+        "drone_driven_acceleration",
+        "attitude_derivative",
+    ),
+    options=_KERNEL | {"inline": "always"},
+)
+_drone_driven_acceleration_inlined = _INLINED["drone_driven_acceleration"]
+_attitude_derivative_inlined = _INLINED["attitude_derivative"]
 
 
 @numba.njit(**_KERNEL)
@@ -160,23 +173,57 @@ def column_of(x, c):
 
 
 @numba.njit(**_KERNEL)
-def _derivative_columns(x, thrust, torque, drone_force, payload_force, params, sqrt):
-    """``dynamics._derivative_rows`` of every column of ``x`` (17, N): ẋ (17, N), tensions."""
+def translational_columns(x, thrust, drone_force, payload_force, params):
+    """``dynamics.drone_driven_acceleration`` of every column of ``x`` (17, N), in one loop.
+
+    Returns q̈ (5, N) and the tensions (N,). Forces (3, N), or (3, 1) for all. The compiler
+    turns such a short loop into vector instructions, several columns at once, where it writes
+    only fresh arrays, reads a tuple only at constant indices (else it sits in memory), passes
+    no array to a helper (a reference count) and the forces need no gather.
+    """
     n = x.shape[1]
-    rates, tension = np.empty((dynamics.STATE_SIZE, n)), np.empty(n)
-    for c in range(n):
+    qdd, tension = np.empty((5, n)), np.empty(n)
+    if drone_force.shape[1] == 1 and payload_force.shape[1] == 1:
+        fd = (drone_force[0, 0], drone_force[1, 0], drone_force[2, 0])
+        fp = (payload_force[0, 0], payload_force[1, 0], payload_force[2, 0])
+        for c in range(n):
+            a, tension[c] = _drone_driven_acceleration_inlined(
+                column_of(x, c), thrust[c], fd, fp, params, math.sqrt
+            )
+            qdd[0, c], qdd[1, c], qdd[2, c], qdd[3, c], qdd[4, c] = a[0], a[1], a[2], a[3], a[4]
+        return qdd, tension
+    for c in range(n):  # a force per column (gusts)
         d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
-        rows, tension[c] = _derivative_rows(
+        a, tension[c] = _drone_driven_acceleration_inlined(
             column_of(x, c),
             thrust[c],
-            (torque[0, c], torque[1, c], torque[2, c]),
             (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
             (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
             params,
-            sqrt,
+            math.sqrt,
         )
-        for i in range(dynamics.STATE_SIZE):
-            rates[i, c] = rows[i]
+        qdd[0, c], qdd[1, c], qdd[2, c], qdd[3, c], qdd[4, c] = a[0], a[1], a[2], a[3], a[4]
+    return qdd, tension
+
+
+@numba.njit(**_KERNEL)
+def _derivative_columns(x, thrust, torque, drone_force, payload_force, params, sqrt):
+    """``dynamics._derivative_rows`` of every column of ``x`` (17, N): ẋ (17, N), tensions.
+
+    Its parts each in a loop of its own over the columns (short loops vectorize): the
+    velocities, the translational accelerations with the tension, the attitude's rates.
+    """
+    n = x.shape[1]
+    rates = np.empty((dynamics.STATE_SIZE, n))
+    rates[:5] = x[5:10]
+    qdd, tension = translational_columns(x, thrust, drone_force, payload_force, params)
+    rates[5:10] = qdd
+    for c in range(n):
+        q, w = _attitude_derivative_inlined(
+            column_of(x, c), (torque[0, c], torque[1, c], torque[2, c]), params
+        )
+        rates[10, c], rates[11, c], rates[12, c], rates[13, c] = q[0], q[1], q[2], q[3]
+        rates[14, c], rates[15, c], rates[16, c] = w[0], w[1], w[2]
     return rates, tension
 
 
