@@ -230,126 +230,166 @@ def _gain_rows(gains: tuple, n: int) -> np.ndarray:
     return np.ascontiguousarray(rows.T)
 
 
-# --- the controllers, one column at a time ----------------------------------------------------
+# --- the controllers: every column in lockstep -----------------------------------------------
+#
+# The schedule is common to the swarm, so every column flies the law (or fails safe) at the
+# same steps. An operator's sections then run over all columns at once, in loops over columns
+# the compiler vectorizes (coefficients and state laid out (operators, sections, ·, N)); the
+# laws themselves run column by column.
 
 
 @numba.njit(**_INLINED)
-def _section(coeffs, col, k, s):
-    """Section s of operator k of column ``col``: (b0, b1, b2, a1, a2), read without a view."""
+def _section(coeffs, k, s, c):
+    """Section s of operator k of column c: (b0, b1, b2, a1, a2)."""
     return (
-        coeffs[col, k, s, 0],
-        coeffs[col, k, s, 1],
-        coeffs[col, k, s, 2],
-        coeffs[col, k, s, 3],
-        coeffs[col, k, s, 4],
+        coeffs[k, s, 0, c],
+        coeffs[k, s, 1, c],
+        coeffs[k, s, 2, c],
+        coeffs[k, s, 3, c],
+        coeffs[k, s, 4, c],
     )
 
 
-@numba.njit(**_INLINED)
-def _prime(coeffs, col, k, state, c, x):
-    """``FractionalOperator.prime`` of column c's operator k: its sections steady at input x."""
-    for s in range(coeffs.shape[2]):
-        x, (state[c, k, s, 0], state[c, k, s, 1]) = _section_prime(_section(coeffs, col, k, s), x)
+@numba.njit(**_KERNEL)
+def _prime_columns(coeffs, state, k, x):
+    """``FractionalOperator.prime`` of operator k of every column at its input ``x`` (N,)."""
+    y = x.copy()
+    for s in range(coeffs.shape[1]):
+        for c in range(y.shape[0]):
+            y[c], (state[k, s, 0, c], state[k, s, 1, c]) = _section_prime(
+                _section(coeffs, k, s, c), y[c]
+            )
+
+
+@numba.njit(**_KERNEL)
+def _advance_columns(coeffs, state, k, signal):
+    """Run one sample of operator k of every column, in place: ``signal`` (N,) in, output out."""
+    for s in range(coeffs.shape[1]):
+        for c in range(signal.shape[0]):
+            signal[c], (state[k, s, 0, c], state[k, s, 1, c]) = _section_step(
+                _section(coeffs, k, s, c), (state[k, s, 0, c], state[k, s, 1, c]), signal[c]
+            )
+
+
+@numba.njit(**_KERNEL)
+def _evaluate_columns(coeffs, state, k, signal, pending):
+    """``_advance_columns`` with the state it would leave written to ``pending`` (S, 2, N)."""
+    for s in range(coeffs.shape[1]):
+        for c in range(signal.shape[0]):
+            signal[c], (pending[s, 0, c], pending[s, 1, c]) = _section_step(
+                _section(coeffs, k, s, c), (state[k, s, 0, c], state[k, s, 1, c]), signal[c]
+            )
 
 
 @numba.njit(**_INLINED)
-def _filter(coeffs, col, k, state, c, x, pending):
-    """One sample of column c's operator k: its output; the state it would leave, in pending."""
-    for s in range(coeffs.shape[2]):
-        x, (pending[k, s, 0], pending[k, s, 1]) = _section_step(
-            _section(coeffs, col, k, s), (state[c, k, s, 0], state[c, k, s, 1]), x
-        )
-    return x
+def _vector(rows, c):
+    """Column c of three rows as a tuple."""
+    return rows[0, c], rows[1, c], rows[2, c]
 
 
-@numba.njit(**_INLINED)
-def _advance(coeffs, col, k, state, c, x):
-    """One sample of column c's operator k, its state advanced in place: its output."""
-    for s in range(coeffs.shape[2]):
-        x, (state[c, k, s, 0], state[c, k, s, 1]) = _section_step(
-            _section(coeffs, col, k, s), (state[c, k, s, 0], state[c, k, s, 1]), x
-        )
-    return x
-
-
-@numba.njit(**_INLINED)
-def _keep(state, c, pending, k):
-    """Make operator k's pending state column c's state (``FractionalOperator.commit``)."""
-    for s in range(state.shape[2]):
-        state[c, k, s, 0], state[c, k, s, 1] = pending[k, s, 0], pending[k, s, 1]
-
-
-@numba.njit(**_INLINED)
-def _cascade_step(law, c, state, setpoint, position, quaternion, rates, prime, scratch):
-    """``CascadeController.step`` of column ``c`` (``state``: (N, 9, S, 2), the operators')."""
+@numba.njit(**_KERNEL)
+def _cascade_columns(law, state, setpoint, seen, prime, scratch, command):
+    """``CascadeController.step`` of every column: the nine operators, the law, the commit."""
     coeffs, gains, limits, on_error, _ = law
-    pending, outputs = scratch
-    errors = (setpoint[0] - position[0], setpoint[1] - position[1], setpoint[2] - position[2])
-    d_inputs = errors if on_error else (-position[0], -position[1], -position[2])
+    quaternions, rates, positions = seen
+    signals, pending = scratch
+    thrust, torque = command
+    n = positions.shape[1]
+    for c in range(n):  # the operators' inputs: errors, D inputs, -ω
+        for i in range(3):
+            error = setpoint[i] - positions[i, c]
+            signals[i, c] = error
+            signals[3 + i, c] = error if on_error else -positions[i, c]
+            signals[6 + i, c] = -rates[i, c]
     if prime:  # the D inputs taken as constant before the first sample: no kick
-        for k in range(3):
-            _prime(coeffs, c, 3 + k, state, c, d_inputs[k])
-    inputs = (*errors, *d_inputs, -rates[0], -rates[1], -rates[2])
+        for k in range(3, 6):
+            _prime_columns(coeffs, state, k, signals[k])
     for k in range(3):  # the integrators advance once the law says whether they are frozen
-        outputs[k] = _filter(coeffs, c, k, state, c, inputs[k], pending)
-    for k in range(3, 9):  # the others always advance
-        outputs[k] = _advance(coeffs, c, k, state, c, inputs[k])
-    thrust, torque, _, _, _, _, frozen, _, _ = _cascade_law(
-        gains[c], limits, errors, outputs, quaternion
-    )
-    for k in range(3):  # a frozen integrator holds (conditional integration)
-        if not frozen[k]:
-            _keep(state, c, pending, k)
-    return thrust, torque
+        _evaluate_columns(coeffs, state, k, signals[k], pending[k])
+    for k in range(3, 9):
+        _advance_columns(coeffs, state, k, signals[k])
+    for c in range(n):
+        position = _vector(positions, c)
+        errors = (setpoint[0] - position[0], setpoint[1] - position[1], setpoint[2] - position[2])
+        thrust[c], (torque[0, c], torque[1, c], torque[2, c]), _, _, _, _, frozen, _, _ = (
+            _cascade_law(
+                gains[c],
+                limits,
+                errors,
+                signals[:, c],
+                (quaternions[0, c], quaternions[1, c], quaternions[2, c], quaternions[3, c]),
+            )
+        )
+        for k in range(3):  # a frozen integrator holds (conditional integration)
+            if not frozen[k]:
+                for s in range(state.shape[1]):
+                    state[k, s, 0, c], state[k, s, 1, c] = pending[k, s, 0, c], pending[k, s, 1, c]
 
 
-@numba.njit(**_INLINED)
-def _cascade_failsafe(law, c, state, quaternion, rates, scratch):
-    """``CascadeController.failsafe`` of column ``c``: only the attitude operators advance."""
+@numba.njit(**_KERNEL)
+def _cascade_failsafe_columns(law, state, seen, scratch, command):
+    """``CascadeController.failsafe`` of every column: only the attitude operators advance."""
     coeffs, gains, limits, _, hover_thrust = law
-    outputs = scratch[1]
-    for k in range(6, 9):
-        outputs[k] = _advance(coeffs, c, k, state, c, -rates[k - 6])
-    roll, pitch, yaw = _euler(quaternion[0], quaternion[1], quaternion[2], quaternion[3])
-    raw = _attitude_torque(gains[c], roll, pitch, yaw, outputs[6], outputs[7], outputs[8])
-    limit = limits[7]
-    torque = (
-        min(max(raw[0], -limit), limit),
-        min(max(raw[1], -limit), limit),
-        min(max(raw[2], -limit), limit),
-    )
-    return hover_thrust, torque
-
-
-@numba.njit(**_INLINED)
-def _smc_step(law, c, state, setpoint, position, quaternion, rates, prime, scratch):
-    """``SlidingModeController.step`` of column ``c`` (``state``: the velocity filters')."""
-    coeffs, gains, limits, _ = law
-    velocity = scratch[1]
-    if prime:  # the position taken as constant before the first sample
-        for k in range(3):
-            _prime(coeffs, 0, k, state, c, position[k])
-    errors = (setpoint[0] - position[0], setpoint[1] - position[1], setpoint[2] - position[2])
+    quaternions, rates, _ = seen
+    signals = scratch[0]
+    thrust, torque = command
+    n = rates.shape[1]
     for k in range(3):
-        velocity[k] = _advance(coeffs, 0, k, state, c, position[k])
-    thrust, torque, _, _, _, _, _ = _sliding_mode_law(
-        gains[c],
-        limits,
-        errors,
-        (velocity[0], velocity[1], velocity[2]),
-        quaternion,
-        rates,
-    )
-    return thrust, torque
+        for c in range(n):
+            signals[6 + k, c] = -rates[k, c]
+        _advance_columns(coeffs, state, 6 + k, signals[6 + k])
+    limit = limits[7]
+    for c in range(n):
+        roll, pitch, yaw = _euler(
+            quaternions[0, c], quaternions[1, c], quaternions[2, c], quaternions[3, c]
+        )
+        raw = _attitude_torque(
+            gains[c], roll, pitch, yaw, signals[6, c], signals[7, c], signals[8, c]
+        )
+        thrust[c] = hover_thrust
+        for i in range(3):
+            torque[i, c] = min(max(raw[i], -limit), limit)
 
 
-@numba.njit(**_INLINED)
-def _smc_failsafe(law, c, quaternion, rates):
-    """``SlidingModeController.failsafe`` of column ``c``: level attitude, hover thrust."""
+@numba.njit(**_KERNEL)
+def _smc_columns(law, state, setpoint, seen, prime, scratch, command):
+    """``SlidingModeController.step`` of every column (``state``: the velocity filters')."""
+    coeffs, gains, limits, _ = law
+    quaternions, rates, positions = seen
+    velocity = scratch[0]
+    thrust, torque = command
+    n = positions.shape[1]
+    for k in range(3):
+        if prime:  # the position taken as constant before the first sample
+            _prime_columns(coeffs, state, k, positions[k])
+        velocity[k] = positions[k]
+        _advance_columns(coeffs, state, k, velocity[k])
+    for c in range(n):
+        position = _vector(positions, c)
+        errors = (setpoint[0] - position[0], setpoint[1] - position[1], setpoint[2] - position[2])
+        thrust[c], (torque[0, c], torque[1, c], torque[2, c]), _, _, _, _, _ = _sliding_mode_law(
+            gains[c],
+            limits,
+            errors,
+            _vector(velocity, c),
+            (quaternions[0, c], quaternions[1, c], quaternions[2, c], quaternions[3, c]),
+            _vector(rates, c),
+        )
+
+
+@numba.njit(**_KERNEL)
+def _smc_failsafe_columns(law, seen, command):
+    """``SlidingModeController.failsafe`` of every column: level attitude, hover thrust."""
     _, gains, limits, hover_thrust = law
-    angles = _euler(quaternion[0], quaternion[1], quaternion[2], quaternion[3])
-    torque, _, _ = _attitude_torques(gains[c], limits, (0.0, 0.0, 0.0), angles, rates)
-    return hover_thrust, torque
+    quaternions, rates, _ = seen
+    thrust, torque = command
+    for c in range(rates.shape[1]):
+        angles = _euler(quaternions[0, c], quaternions[1, c], quaternions[2, c], quaternions[3, c])
+        level, _, _ = _attitude_torques(
+            gains[c], limits, (0.0, 0.0, 0.0), angles, _vector(rates, c)
+        )
+        thrust[c] = hover_thrust
+        torque[0, c], torque[1, c], torque[2, c] = level
 
 
 @numba.njit(**_INLINED)
@@ -422,11 +462,12 @@ def _imu_column(state, acceleration, c, noise, gravity, scales):
 
 
 @numba.njit(**_INLINED)
-def _measure(k, c, state, acceleration, imu_model, schedule, held):
-    """Step k's IMU sample into the delay's ring, its pose (if one is taken) into the poses'."""
+def _measure(k, c, state, acceleration, imu_model, imu_noise, pose, ring, poses):
+    """Step k's IMU sample into the delay's ring, its pose (if one is taken) into the poses'.
+
+    ``pose``: the schedule's pose taken at k (-1: none) and the poses' noise.
+    """
     gravity, scales = imu_model
-    imu_noise, pose_taken, pose_noise = schedule[1], schedule[3], schedule[6]
-    ring, poses = held
     noise = (
         imu_noise[k, 0],
         imu_noise[k, 1],
@@ -442,99 +483,83 @@ def _measure(k, c, state, acceleration, imu_model, schedule, held):
     slot = k % ring.shape[0]
     for i in range(7):
         ring[slot, i, c] = reading[i]
-    j = pose_taken[k]
+    j, pose_noise = pose
     if j >= 0:
         for i in range(3):
             poses[j % poses.shape[0], i, c] = state[i, c] + pose_noise[j, i]
 
 
-@numba.njit(**_INLINED)
-def _command(k, c, law, schedule, held, operators, primed, scratch):
-    """Step k's (thrust, torque) from what the controller sees: the law, or its failsafe."""
+@numba.njit(**_KERNEL)
+def _command_columns(k, law, schedule, held, operators, primed, scratch, command):
+    """Step k's thrust and torques of every column: the law on what it sees, or the failsafe."""
     code, cascade, sliding = law
     setpoints, imu_seen, pose_seen, flies = schedule[0], schedule[2], schedule[4], schedule[5]
     ring, poses = held
-    seen = imu_seen[k] % ring.shape[0]
-    quaternion = (ring[seen, 0, c], ring[seen, 1, c], ring[seen, 2, c], ring[seen, 3, c])
-    rates = (ring[seen, 4, c], ring[seen, 5, c], ring[seen, 6, c])
-    if flies[k]:
-        p = pose_seen[k] % poses.shape[0]
-        position = (poses[p, 0, c], poses[p, 1, c], poses[p, 2, c])
-        setpoint = (setpoints[k, 0], setpoints[k, 1], setpoints[k, 2])
-        if code == CASCADE:
-            return _cascade_step(
-                cascade, c, operators, setpoint, position, quaternion, rates, not primed, scratch
-            )
-        return _smc_step(
-            sliding, c, operators, setpoint, position, quaternion, rates, not primed, scratch
-        )
-    if code == CASCADE:
-        return _cascade_failsafe(cascade, c, operators, quaternion, rates, scratch)
-    return _smc_failsafe(sliding, c, quaternion, rates)
-
-
-@numba.njit(**_INLINED)
-def _control_column(k, c, plant, imu_model, schedule, law, loop, memory):
-    """Column c at step k: sensors, command and throttles, the objective's sample, the gusts."""
-    state, free, slack, _, _, acceleration, _, _, _ = plant
-    inverse, drag, windy, _, _, dt_ns, length, targets, accumulators = loop
-    held, operators, primed, scratch, u, forces = memory
-    _measure(k, c, state, acceleration, imu_model, schedule, held)
-    thrust, torque = _command(k, c, law, schedule, held, operators, primed[c], scratch)
-    primed[c] = primed[c] or schedule[5][k]
-    throttle = _throttle(inverse, thrust, torque)
-    for j in range(4):
-        u[j, c] = throttle[j]
-    t = (k * dt_ns) * 1e-9
-    objective_kernels.observe_column(t, state, free, slack, length, targets, accumulators, c)
-    if windy:
-        fd, fp = _gust_forces(schedule[7][k], state, free, slack, c, drag, length)
-        for i in range(3):
-            forces[0][i, c], forces[1][i, c] = fd[i], fp[i]
+    sample = ring[imu_seen[k] % ring.shape[0]]
+    seen = (sample[0:4], sample[4:7], poses[max(pose_seen[k], 0) % poses.shape[0]])
+    setpoint = (setpoints[k, 0], setpoints[k, 1], setpoints[k, 2])
+    if flies[k] and code == CASCADE:
+        _cascade_columns(cascade, operators, setpoint, seen, not primed, scratch, command)
+    elif flies[k]:
+        _smc_columns(sliding, operators, setpoint, seen, not primed, scratch, command)
+    elif code == CASCADE:
+        _cascade_failsafe_columns(cascade, operators, seen, scratch, command)
+    else:
+        _smc_failsafe_columns(sliding, seen, command)
 
 
 @numba.njit(**_KERNEL)
 def _fly_kernel(plant, imu_model, schedule, law, loop):
     """Fly every column for the schedule's steps (``fly_swarm``); the plant's arrays in place.
 
-    Step by step, each live column's sensors, command and objective, then every column's
-    plant period in lockstep (``compiled.batch_period``). A failed column is held and left out.
+    Step by step: each live column's sensors; every column's command in lockstep; each live
+    column's throttles and objective sample; every column's plant period in lockstep
+    (``compiled.batch_period``). A failed column is held and its sensors and samples left out.
+    The loop's arrays are taken out of their tuples once, here: unpacking them in a helper
+    each column and step costs more than the helper's arithmetic.
     """
     state, free, slack, failed, slack_count, acceleration, tension, mix, inputs = plant
-    _, _, windy, delay, operator_shape, _, _, _, _ = loop
+    imu_noise, pose_taken, pose_noise = schedule[1], schedule[3], schedule[6]
+    flies, air = schedule[5], schedule[7]
+    inverse, drag, windy, delay, operator_shape, dt_ns, length, targets, accumulators = loop
     n, steps = state.shape[1], schedule[0].shape[0]
     out = (np.empty_like(state), np.empty((4, n)), np.empty((4, n)), acceleration, tension)
-    ring = np.empty((delay + 1, 7, n))  # the IMU samples the feedback delay holds back
-    poses = np.empty((schedule[8], 3, n))  # the newest poses, slot = sample % slots
-    operators = np.zeros((n,) + operator_shape)  # (N, operators, sections, 2)
-    scratch = (np.empty(operator_shape), np.empty(operator_shape[0]))
+    ring, poses = np.zeros((delay + 1, 7, n)), np.zeros((schedule[8], 3, n))
+    operators = np.zeros(operator_shape + (n,))  # (operators, sections, 2, N)
+    scratch = (np.empty((operator_shape[0], n)), np.empty((3,) + operator_shape[1:] + (n,)))
+    thrust, torque, u = np.empty(n), np.empty((3, n)), np.zeros((4, n))
     width = n if windy else 1
-    forces = (np.zeros((3, width)), np.zeros((3, width)))
-    memory = (
-        (ring, poses),
-        operators,
-        np.zeros(n, dtype=np.bool_),
-        scratch,
-        np.zeros((4, n)),
-        forces,
-    )
+    drone_force, payload_force = np.zeros((3, width)), np.zeros((3, width))
+    primed = False
     for k in range(steps):
         live = 0
         for c in range(n):
             if not failed[c]:
                 live += 1
-                _control_column(k, c, plant, imu_model, schedule, law, loop, memory)
+                pose = (pose_taken[k], pose_noise)
+                _measure(k, c, state, acceleration, imu_model, imu_noise, pose, ring, poses)
         if live == 0:
             return
+        held, command = (ring, poses), (thrust, torque)
+        _command_columns(k, law, schedule, held, operators, primed, scratch, command)
+        primed = primed or flies[k]
+        t = (k * dt_ns) * 1e-9
+        for c in range(n):
+            if failed[c]:
+                continue
+            throttle = _throttle(inverse, thrust[c], _vector(torque, c))
+            for j in range(4):
+                u[j, c] = throttle[j]
+            objective_kernels.observe_column(
+                t, state, free, slack, length, targets, accumulators, c
+            )
+            if windy:
+                fd, fp = _gust_forces(air[k], state, free, slack, c, drag, length)
+                for i in range(3):
+                    drone_force[i, c], payload_force[i, c] = fd[i], fp[i]
+        plant_state = (free, slack, failed, slack_count)
         code = sim_kernels.batch_period(
-            state,
-            memory[4],
-            mix,
-            forces[0],
-            forces[1],
-            inputs,
-            (free, slack, failed, slack_count),
-            out,
+            state, u, mix, drone_force, payload_force, inputs, plant_state, out
         )
         if code != sim_kernels.STEP_OK:
             raise ValueError("a non-finite throttle or force reached the swarm's plant")
@@ -542,12 +567,12 @@ def _fly_kernel(plant, imu_model, schedule, law, loop):
 
 
 def _cascade_arrays(law: CascadeController, n: int) -> tuple:
-    """Return the cascade's sections a column and operator (n, 9, S, 5), gains (n, 15), limits."""
+    """Return the cascade's sections (9, S, 5, N), gains (N, 15), limits and rules."""
     coeffs, _ = fractional.FractionalOperator.stack(law.bank.operators, n).arrays()
     sections = coeffs.shape[0]
-    per_column = coeffs.reshape(sections, 5, 9, n).transpose(3, 2, 0, 1)
+    per_operator = coeffs.reshape(sections, 5, 9, n).transpose(2, 0, 1, 3)
     return (
-        np.ascontiguousarray(per_column),
+        np.ascontiguousarray(per_operator),
         _gain_rows(law.gains, n),
         law.limits,
         law.derivative_on_error,
@@ -556,10 +581,10 @@ def _cascade_arrays(law: CascadeController, n: int) -> tuple:
 
 
 def _smc_arrays(law: SlidingModeController, n: int) -> tuple:
-    """Return the SMC's velocity filters' sections (1, 3, S, 5), gains (n, 20) and limits."""
-    sections = np.array(law.velocity[0]._coeffs, dtype=float)  # every axis alike
+    """Return the SMC's velocity filters' sections (3, S, 5, N), gains (N, 20) and limits."""
+    sections = np.array(law.velocity[0]._coeffs, dtype=float)  # every axis and column alike
     return (
-        np.ascontiguousarray(np.repeat(sections[None, None], 3, axis=1)),  # (1, 3, S, 5)
+        np.ascontiguousarray(np.broadcast_to(sections[None, :, :, None], (3, *sections.shape, n))),
         _gain_rows(law.gains, n),
         tuple(float(v) for v in law.limits),
         float(law.config.hover_thrust),
@@ -567,8 +592,8 @@ def _smc_arrays(law: SlidingModeController, n: int) -> tuple:
 
 
 #: the arguments of the law a swarm does not fly (the kernel takes both laws' types)
-_NO_CASCADE = (np.zeros((0, 9, 1, 5)), np.zeros((0, 15)), (0.0,) * 9, False, 0.0)
-_NO_SMC = (np.zeros((1, 3, 1, 5)), np.zeros((0, 20)), (0.0,) * 8, 0.0)
+_NO_CASCADE = (np.zeros((9, 1, 5, 0)), np.zeros((0, 15)), (0.0,) * 9, False, 0.0)
+_NO_SMC = (np.zeros((3, 1, 5, 0)), np.zeros((0, 20)), (0.0,) * 8, 0.0)
 
 
 def _imu_scales(s: SensorConfig) -> tuple[float, float, float]:
@@ -624,7 +649,7 @@ def fly_swarm(problem, config: ControllerConfig, n: int) -> tuple[StepObjective,
             _drag_coefficients(gusts),
             bool(gusts.active),
             schedule.delay_steps,
-            (flown[0].shape[1], flown[0].shape[2], 2),  # the flown law's operator state
+            (flown[0].shape[0], flown[0].shape[1], 2),  # the flown law's operator state
             int(round(problem.plant.dt * 1e9)),
             float(problem.plant.params.cable_length),
             accumulator.axis_targets,

@@ -165,28 +165,28 @@ def _forces(drone_force, payload_force, c):
     )
 
 
-@numba.njit(**_INLINED)
-def _finish_column(c, was_taut, forces, inputs, state, out, qdd):
-    """Column c at its new state: its outputs (``qdd``: the taut model's there), going slack."""
-    new, wrench, _, acceleration, tension = out
-    free, slack, failed, slack_count = state
-    _, _, dt, params, limits, ground, _ = inputs
+@numba.njit(**_KERNEL)
+def _go_slack(new, c, forces, inputs, state, out):
+    """Column c's cable goes slack now: its free state (resting on the ground), its outputs."""
+    _, wrench, _, acceleration, tension = out
+    free, slack = state[0], state[1]
+    _, _, dt, params, _, ground, _ = inputs
+    fd, fp = forces
+    entering = _free_state(new[:, c], params)  # it would push, or the payload is down
+    _rest_on_ground(entering, ground, dt, fp, params)
+    free[:, c] = entering
+    slack[c] = True
+    thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
+    _free_outputs(entering, thrust, torque, fd, fp, params, acceleration, tension, c)
+
+
+@numba.njit(**_KERNEL)
+def _slack_outputs(c, forces, inputs, state, out):
+    """Column c flying slack: the free flight's drone acceleration, no tension."""
+    _, wrench, _, acceleration, tension = out
     fd, fp = forces
     thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
-    if slack[c]:
-        _free_outputs(free[:, c], thrust, torque, fd, fp, params, acceleration, tension, c)
-    else:
-        for i in range(3):
-            acceleration[i, c] = qdd[i, c]
-        dx, dy = new[3, c] - new[0, c], new[4, c] - new[1, c]
-        zp = new[2, c] - dynamics_kernels.cable_height(dx, dy, limits[0], math.sqrt)
-        if was_taut and not failed[c] and _goes_slack(tension[c], zp, limits[2]):
-            entering = _free_state(new[:, c], params)  # it would push, or the payload is down
-            _rest_on_ground(entering, ground, dt, fp, params)
-            free[:, c] = entering
-            slack[c] = True
-            _free_outputs(entering, thrust, torque, fd, fp, params, acceleration, tension, c)
-    slack_count[c] += slack[c]
+    _free_outputs(state[0][:, c], thrust, torque, fd, fp, inputs[3], acceleration, tension, c)
 
 
 @numba.njit(**_KERNEL)
@@ -199,13 +199,14 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
     acceleration and the tension at the new states in lockstep; then each column's outputs and
     a cable that goes slack now. ``state``: free states, slack, failed, slack-step counts,
     updated in place. The work on all columns runs in loops over rows of columns (they
-    vectorize); only the rare columns (slack, failed) take a path of their own.
+    vectorize), its arrays taken out of their tuples once; only the rare columns (slack,
+    failed, going slack) take a path of their own.
     """
     if not _finite_inputs(u, drone_force, payload_force):
         return STEP_NON_FINITE_INPUT
-    new, wrench, clipped, _, tension = out
+    new, wrench, clipped, acceleration, tension = out
     h, substeps, params, limits = inputs[0], inputs[1], inputs[3], inputs[4]
-    free, slack, failed, _ = state
+    free, slack, failed, slack_count = state
     n = previous.shape[1]
     for c in range(n):
         _mix_column(u, mix, clipped, wrench, c)
@@ -229,10 +230,17 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
         new, wrench[0], drone_force, payload_force, params
     )
     tension[:] = taut_tension
+    acceleration[:] = qdd[:3]
+    length, floor = limits[0], limits[2]
     for c in range(n):
-        _finish_column(
-            c, was_taut[c], _forces(drone_force, payload_force, c), inputs, state, out, qdd
-        )
+        if slack[c]:
+            _slack_outputs(c, _forces(drone_force, payload_force, c), inputs, state, out)
+        elif was_taut[c] and not failed[c]:
+            dx, dy = new[3, c] - new[0, c], new[4, c] - new[1, c]
+            zp = new[2, c] - dynamics_kernels.cable_height(dx, dy, length, math.sqrt)
+            if _goes_slack(tension[c], zp, floor):
+                _go_slack(new, c, _forces(drone_force, payload_force, c), inputs, state, out)
+        slack_count[c] += slack[c]
     return STEP_OK
 
 
