@@ -108,9 +108,13 @@ def test_a_seeded_tuning_on_the_cluster_equals_the_local_one(scheduler, tmp_path
 
 
 def test_a_lost_worker_is_replaced_and_the_costs_are_unchanged(scheduler):
-    problem = tuning_problem(load_scenario("thesis_step", ["duration=6", "step_time=1"]), "io")
+    problem = tuning_problem(load_scenario("thesis_step", ["duration=20", "step_time=1"]), "io")
     names, lower, upper = load_bounds("io")
-    positions = lower + np.random.default_rng(5).random((8, len(names))) * (upper - lower)
+    # blocks that fly long enough (~1 s each) to be seen busy and killed mid-flight: particles
+    # near the default gains fly the whole 20 s (most drawn anywhere in the bounds fail early)
+    flat = problem.controller.gains.to_flat()
+    start = np.clip([flat[n] for n in names], lower, upper)
+    positions = start * np.random.default_rng(5).uniform(0.9, 1.1, (300, len(names)))
     expected = problem.evaluate(names, positions)  # one batch, in this process, no Dask
     with distributed.Client(scheduler) as client:
         evaluate = SwarmEvaluator(problem, names, client)
@@ -123,7 +127,7 @@ def test_a_lost_worker_is_replaced_and_the_costs_are_unchanged(scheduler):
             busy = [w for w, tasks in client.processing().items() if tasks]
             if len(busy) == 2:
                 break
-            time.sleep(0.05)
+            time.sleep(0.01)
         assert len(busy) == 2, "both workers should be flying a block"
         pids = client.run(os.getpid)
         os.kill(pids[busy[0]], signal.SIGKILL)  # its nanny starts a new worker
