@@ -1,27 +1,31 @@
 #!/usr/bin/env python3
-"""Benchmark (not a test): how much of the tuner's batched step is compiled arithmetic.
+"""Benchmark (not a test): the tuner's compiled swarm loop per vehicle-step, and its plant's share.
 
-A swarm's control period runs the compiled kernels (plant RK4, the controller's operators and
-law, the IMU, the objective's sample) with Python between them (the closed loop's bookkeeping,
-the kernels' wrappers, the mixer in numpy). This flies ``thesis_step`` swarms of IO, FO and SMC
-through ``TuningProblem.evaluate`` with every kernel's call timed, and reports per vehicle-step
-(one vehicle's 1 ms control period): the whole step, the kernels alone, and what a loop with no
-Python between the kernels could reach at best with today's kernels (their time alone), in
-vehicle-steps per second of one core. ``slung tune --controller fo --swarm 100 --iterations 2``
-flies 9000 s of flight (3 evaluations of 100 particles × 30 s), 9M vehicle-steps: at 3000x real
-time, 3 s on 2 cores, 1.5M vehicle-steps/s a core.
+``TuningProblem.evaluate`` flies a swarm as one compiled closed loop (``slung_tuning.batch_loop``):
+sensors, controller, mixer, objective and plant, every column of every step in one call. This
+flies ``thesis_step`` swarms of IO, FO and SMC particles (the default gains ±20 %) and reports per
+vehicle-step (one vehicle's 1 ms control period) the whole loop, and the plant's period alone
+(``compiled.batch_period`` on the same number of hovering columns: the RK4 and the slack and
+domain logic, the largest part), in this process on one core. ``slung tune --controller fo
+--swarm 100 --iterations 2`` flies 9000 s of flight (3 evaluations of 100 particles × 30 s), 9M
+vehicle-steps: at 3000x real time, 3 s on 2 cores, i.e. 667 ns a vehicle-step on each. A particle
+whose plant fails stops there, so a swarm with failures runs fewer steps than it counts.
 
 Run: ``source tools/env.sh && python bench/batch_floor.py [duration] [particles]``.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
-from slung_sim.core import compiled as sim_kernels
-from slung_tuning import compiled as objective_kernels
-from slung_tuning import control_kernels
+import numba
+import numpy as np
+
+from slung_control.core.mixer import Mixer
+from slung_sim.core import compiled
+from slung_sim.core.batch import BatchPlant
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from tune import particles, warm_up  # noqa: E402
@@ -30,88 +34,82 @@ from slung_tuning.testing import thesis_step_problem  # noqa: E402
 
 DURATION = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
 COUNT = int(sys.argv[2]) if len(sys.argv) > 2 else 100
-PARTS = ("plant", "controller", "IMU", "objective")
 TUNE_FLIGHT_S = 3 * 100 * 30.0  # the start swarm and 2 iterations of 100 particles, 30 s each
 TUNE_STEPS = TUNE_FLIGHT_S / 1e-3  # vehicle-steps of 1 ms
 CORES = 2  # the embedded LocalCluster's workers here
-KERNELS = (
-    (sim_kernels, "_batch_kernel", "plant"),
-    (sim_kernels, "_imu_kernel", "IMU"),
-    (control_kernels, "_controller_kernel", "controller"),
-    (control_kernels, "_law_kernel", "controller"),
-    (control_kernels, "_smc_kernel", "controller"),
-    (control_kernels, "_level_kernel", "controller"),
-    (control_kernels, "_cascade_kernel", "controller"),
-    (objective_kernels, "_observe_kernel", "objective"),
-)
+REPEATS = 3
 
 
-class KernelClock:
-    """Replace each kernel by a wrapper that adds its call's time to its part's total."""
+@numba.njit
+def _hover(state, u, mix, force, inputs, plant_state, out, steps):
+    for _ in range(steps):
+        compiled.batch_period(state, u, mix, force, force, inputs, plant_state, out)
+        state[:] = out[0]
 
-    def __init__(self):
-        self.seconds: dict[str, float] = {}
-        self._saved = []
 
-    def __enter__(self) -> "KernelClock":
-        for module, name, part in KERNELS:
-            kernel = getattr(module, name)
-            self._saved.append((module, name, kernel))
-            setattr(module, name, self._timed(kernel, part))
-        return self
+def plant_period_ns(count: int, steps: int) -> float:
+    """Return the best ns per column of ``batch_period`` on ``count`` hovering columns."""
+    problem = thesis_step_problem("io")
+    plant = BatchPlant(problem.plant, np.repeat(problem.initial_state[:, None], count, axis=1))
+    mix, inputs, plant_state = plant.kernel_arrays()
+    hover = Mixer(problem.plant.actuation).mix(np.array([problem.controller.hover_thrust, 0, 0, 0]))
+    u = np.ascontiguousarray(np.repeat(hover.throttle[:, None], count, axis=1))
+    out = (
+        np.empty_like(plant.state),
+        np.empty((4, count)),
+        np.empty((4, count)),
+        plant.drone_acceleration,
+        plant.tension,
+    )
+    force = np.zeros((3, 1))
+    args = (plant.state, u, mix, force, inputs, plant_state, out)
+    _hover(*args, 2)
+    best = math.inf
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        _hover(*args, steps)
+        best = min(best, time.perf_counter() - start)
+    assert not plant.failed.any()
+    return best / (steps * count) * 1e9
 
-    def _timed(self, kernel, part: str):
-        def call(*args):
-            start = time.perf_counter()
-            result = kernel(*args)
-            self.seconds[part] = self.seconds.get(part, 0.0) + time.perf_counter() - start
-            return result
 
-        return call
-
-    def __exit__(self, *exc) -> None:
-        for module, name, kernel in self._saved:
-            setattr(module, name, kernel)
+def loop_ns(mode: str, count: int) -> tuple[float, int]:
+    """Return the best ns per vehicle-step of the whole compiled loop, and the failed particles."""
+    problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
+    names, swarm = particles(mode, count)
+    best = math.inf
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        costs = problem.evaluate(names, swarm)
+        best = min(best, time.perf_counter() - start)
+    steps = round(DURATION / problem.plant.dt) * count
+    return best / steps * 1e9, int(np.sum(costs >= 1e4))
 
 
 def main() -> None:
     warm_up()
     print(
-        f"{DURATION:g} s flights of thesis_step, {COUNT} particles in one process "
-        "(per vehicle-step: one vehicle's 1 ms control period)"
+        f"{DURATION:g} s flights of thesis_step, {COUNT} particles in one process, best of "
+        f"{REPEATS} (per vehicle-step: one vehicle's 1 ms control period)\n"
     )
-    print(
-        "| controller | whole step | kernels | plant | controller | IMU | objective | "
-        "whole: vehicle-steps/s | kernels alone: vehicle-steps/s |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| controller | whole loop | vehicle-steps/s (one core) | particles failed |")
+    print("|---|---|---|---|")
     rates = {}
     for mode in ("io", "fo", "smc"):
-        problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
-        names, swarm = particles(mode, COUNT)
-        steps = round(DURATION / problem.plant.dt) * COUNT
-        start = time.perf_counter()
-        problem.evaluate(names, swarm)
-        whole = time.perf_counter() - start
-        with KernelClock() as clock:
-            problem.evaluate(names, swarm)
-        kernels = sum(clock.seconds.values())
-
-        def ns(seconds: float) -> str:
-            return f"{seconds / steps * 1e9:.0f} ns"
-
-        parts = [ns(clock.seconds.get(p, 0.0)) for p in PARTS]
-        print(
-            f"| {mode.upper()} | {ns(whole)} | {ns(kernels)} | " + " | ".join(parts) + " | "
-            f"{steps / whole / 1e6:.2f}M | {steps / kernels / 1e6:.2f}M |"
-        )
-        rates[mode] = (steps / whole, steps / kernels)
-    whole, kernels = rates["fo"]
+        ns, failed = loop_ns(mode, COUNT)
+        rates[mode] = ns
+        print(f"| {mode.upper()} | {ns:.0f} ns | {1e3 / ns:.2f}M | {failed} of {COUNT} |")
+    plant = plant_period_ns(COUNT, 2000)
     print(
-        f"\nslung tune --controller fo --swarm 100 --iterations 2: {TUNE_STEPS / 1e6:.0f}M "
-        f"vehicle-steps on {CORES} cores take at these rates {TUNE_STEPS / CORES / whole:.1f} s "
-        f"(the whole step), {TUNE_STEPS / CORES / kernels:.1f} s (the kernels alone); 3000x real "
-        f"time is {TUNE_FLIGHT_S / 3000:.0f} s"
+        f"\nThe plant's period alone (batch_period, {COUNT} hovering columns): {plant:.0f} ns a "
+        f"column, {plant / rates['fo']:.0%} of the FO loop."
+    )
+    print(
+        f"slung tune --controller fo --swarm 100 --iterations 2: {TUNE_STEPS / 1e6:.0f}M "
+        f"vehicle-steps on {CORES} cores take at the FO rate "
+        f"{TUNE_STEPS / CORES * rates['fo'] * 1e-9:.1f} s of flying; 3000x real time is "
+        f"{TUNE_FLIGHT_S / 3000:.0f} s ({TUNE_FLIGHT_S / 3000 * CORES / TUNE_STEPS * 1e9:.0f} ns "
+        "a vehicle-step)"
     )
 
 
