@@ -52,8 +52,9 @@ def plant_period_ns(count: int, steps: int) -> float:
     problem = thesis_step_problem("io")
     plant = BatchPlant(problem.plant, np.repeat(problem.initial_state[:, None], count, axis=1))
     mix, inputs, plant_state = plant.kernel_arrays()
-    hover = Mixer(problem.plant.actuation).mix(np.array([problem.controller.hover_thrust, 0, 0, 0]))
-    u = np.ascontiguousarray(np.repeat(hover.throttle[:, None], count, axis=1))
+    wrench = np.array([problem.controller.hover_thrust, 0.0, 0.0, 0.0])
+    hover = Mixer(problem.plant.actuation).mix(wrench).throttle
+    u = np.ascontiguousarray(np.repeat(hover[:, None], count, axis=1))
     out = (
         np.empty_like(plant.state),
         np.empty((4, count)),

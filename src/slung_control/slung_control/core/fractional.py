@@ -25,7 +25,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 Zpk = tuple[np.ndarray, np.ndarray, float]
 
@@ -193,8 +192,21 @@ def continuous_zpk(alpha: float, spec: OperatorSpec) -> Zpk:
     return np.array(zeros, dtype=complex), np.array(poles, dtype=complex), gain
 
 
+def _signal():
+    """Return ``scipy.signal``, imported on first use.
+
+    Only the designs without a closed form (CFE, Matsuda, matched) and the frequency responses
+    need it; the default Oustaloup + Tustin design does not, and importing ``scipy.signal``
+    costs half a second, in every process that builds a controller (each tuner worker's start).
+    """
+    from scipy import signal
+
+    return signal
+
+
 def discretize(zpk: Zpk, dt: float, method: str = "tustin") -> np.ndarray:
     """Second-order sections (rows b0 b1 b2 a0 a1 a2) of the discrete operator."""
+    signal = _signal()
     zeros, poles, gain = zpk
     if method == "tustin":
         zd, pd, kd = signal.bilinear_zpk(zeros, poles, gain, 1.0 / dt)
@@ -212,6 +224,7 @@ def discretize(zpk: Zpk, dt: float, method: str = "tustin") -> np.ndarray:
 def _dc_or_unit_gain_ratio(zc, pc, zd, pd, dt) -> float:
     """Return the gain matching the matched-pole-zero filter to the continuous one at 1/(10 dt)."""
     w = 0.1 / dt
+    signal = _signal()
     _, hc = signal.freqs_zpk(zc, pc, 1.0, [w])
     _, hd = signal.freqz_zpk(zd, pd, 1.0, [w * dt])
     return float(abs(hc[0]) / abs(hd[0]))
@@ -462,7 +475,7 @@ class FractionalOperator:
 
     def frequency_response(self, w: np.ndarray) -> np.ndarray:
         """Discrete frequency response at angular frequencies ``w`` [rad/s]."""
-        _, h = signal.sosfreqz(self.sos, worN=np.asarray(w) * self.spec.dt)
+        _, h = _signal().sosfreqz(self.sos, worN=np.asarray(w) * self.spec.dt)
         return h
 
 

@@ -7,7 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.stats import chi2
+from scipy.special import chdtri
 
 from .models import rk4
 
@@ -34,8 +34,12 @@ def van_loan(
 
 @lru_cache(maxsize=64)
 def gate_bound(probability: float, dimension: int) -> float:
-    """Return the χ² quantile of the innovation gate (scipy's ppf costs ~0.1 ms a call)."""
-    return float(chi2.ppf(probability, dimension))
+    """Return the χ² quantile of the innovation gate (cached: ~0.1 ms a call).
+
+    ``scipy.special.chdtri`` is what ``scipy.stats.chi2.ppf`` evaluates (the same number), without
+    importing ``scipy.stats`` (a third of a second in every process that loads the EKF).
+    """
+    return float(chdtri(dimension, 1.0 - probability))
 
 
 @dataclass
