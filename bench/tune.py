@@ -63,6 +63,7 @@ def main() -> None:
         problem = thesis_step_problem(mode, duration=DURATION, step_time=1.0)
         steps = round(DURATION / problem.plant.dt)
         names, swarm = particles(mode, 300)
+        problem.evaluate(names, swarm[:1])  # the loop's schedule, built once a problem
         single = (
             seconds(lambda: [problem.evaluate_one(names, p) for p in swarm[:SINGLES]]) / SINGLES
         )
