@@ -2,7 +2,7 @@
 
 Thesis ch. 6. For each controller and seed: PSO on the scenario (``slung tune``'s code,
 checkpointed) until the thesis's stall rule, the iteration cap only as a safety. Then, as Dask
-tasks, flights of the start gains (Table 6.1; our hand-set SMC) and of every tuned gain set
+tasks, flights of the start gains (Table 6.1; the hand-set SMC gains) and of every tuned gain set
 through the core closed loop under three conditions — nominal, a 10 ms feedback delay on top of
 the motion capture's own 10 ms (thesis §6.3: the flight tests' delay), and Dryden gusts on drone
 and payload — and, unless ``graph=False``, each controller's representative gains (its seed of
@@ -670,8 +670,8 @@ def _tuning_section(summary, modes) -> list[str]:
         )
     return lines + [
         "",
-        "The start gains (Table 6.1 for IO/FO, our hand-set SMC gains) are one particle of every "
-        "initial swarm, so a tuned cost is never above its start cost.",
+        "The start gains (Table 6.1 for IO/FO, slung's hand-set SMC gains) are one particle of "
+        "every initial swarm, so a tuned cost is never above its start cost.",
         "",
     ]
 
@@ -836,7 +836,7 @@ def _verdict_section(summary, modes) -> list[str]:
 
 def _gains_section(summary, modes) -> list[str]:
     lines = [
-        "## Table 6.1 beside our tuned gains (representative seed: the lowest cost)",
+        "## Table 6.1 beside the tuned gains (representative seed: the lowest cost)",
         "",
         "| gain | IO thesis | IO tuned | FO thesis | FO tuned |",
         "|---|---|---|---|---|",
@@ -861,7 +861,7 @@ def _gains_section(summary, modes) -> list[str]:
 
 def _table_7_1_section(summary, modes) -> list[str]:
     lines = [
-        "## Table 7.1 beside ours (payload, core closed loop, nominal, representative seed)",
+        "## Table 7.1 beside slung's (payload, core closed loop, nominal, representative seed)",
         "",
         "| controller | gains | settling x | overshoot x | settling y | overshoot y | SSE x / y | "
         "max swing |",
