@@ -9,7 +9,7 @@ conditional integration, slack cables, gusts and a particle that diverges.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -37,7 +37,6 @@ class Branches:
     anti_windup: int = 0
     saturated: int = 0
     slack: int = 0
-    seen: list = field(default_factory=list)
 
     def observe(self, loop, command, throttle) -> None:
         self.failsafe += bool(command.failsafe)
