@@ -2,20 +2,22 @@
 
 A swarm is N independent vehicles that share the noise and gust draws (common random
 numbers). ``ClosedLoop`` flies one of them on Python floats, step by step as the node graph
-does; ``fly_swarm`` flies all N in one compiled call. For each column, every control period
-runs the IMU's reading, the motion capture's sample, the controller (the cascade's nine
+does; ``fly_swarm`` flies all N in one compiled call. Every control period runs, for every
+column, the IMU's reading, the motion capture's sample, the controller (the cascade's nine
 fractional operators with priming, conditional integration and failsafe, or the SMC with its
 velocity filters), the mixer, the objective's sample of eq. 6.46 and the plant's period (a
 slack cable included), each the scalar function the one-vehicle path runs, compiled
-(``compile_functions``): no line of them is written again here.
+(``compile_functions``): no line of them is written again here. The work done on every column
+alike (the operators' sections, the plant's RK4) runs in loops over the columns, which the
+compiler turns into vector instructions; the laws run column by column.
 
 What the loop's rules decide from the clock alone does not depend on the state: which IMU
 sample and which pose the controller sees after the feedback delay, whether a step flies the
 law or fails safe (``closed_loop.Feedback``, the pose timeout), the setpoint, and every noise
 and gust draw. ``loop_schedule`` works it out before the kernel runs, with the simulator's own
 ``MotionCapture``, ``Imu`` and ``DrydenWind``. A column equals ``ClosedLoop`` flying that
-particle to round-off (``test_batch_loop.py``). A column whose plant leaves the model's domain
-stops there: its cost is ``objective.FAILED_COST`` whatever it would do next.
+particle to the bit on the tests' flights (``test_batch_loop.py``). A column whose plant leaves
+the model's domain stops there: its cost is ``objective.FAILED_COST`` whatever it would do next.
 """
 
 from __future__ import annotations
@@ -493,7 +495,7 @@ def _measure(k, c, state, acceleration, imu_model, imu_noise, pose, ring, poses)
 def _command_columns(k, law, schedule, held, operators, primed, scratch, command):
     """Step k's thrust and torques of every column: the law on what it sees, or the failsafe."""
     code, cascade, sliding = law
-    setpoints, imu_seen, pose_seen, flies = schedule[0], schedule[2], schedule[4], schedule[5]
+    setpoints, _, imu_seen, _, pose_seen, flies, _, _, _ = schedule
     ring, poses = held
     sample = ring[imu_seen[k] % ring.shape[0]]
     seen = (sample[0:4], sample[4:7], poses[max(pose_seen[k], 0) % poses.shape[0]])
@@ -519,12 +521,11 @@ def _fly_kernel(plant, imu_model, schedule, law, loop):
     each column and step costs more than the helper's arithmetic.
     """
     state, free, slack, failed, slack_count, acceleration, tension, mix, inputs = plant
-    imu_noise, pose_taken, pose_noise = schedule[1], schedule[3], schedule[6]
-    flies, air = schedule[5], schedule[7]
+    setpoints, imu_noise, _, pose_taken, _, flies, pose_noise, air, pose_slots = schedule
     inverse, drag, windy, delay, operator_shape, dt_ns, length, targets, accumulators = loop
-    n, steps = state.shape[1], schedule[0].shape[0]
+    n, steps = state.shape[1], setpoints.shape[0]
     out = (np.empty_like(state), np.empty((4, n)), np.empty((4, n)), acceleration, tension)
-    ring, poses = np.zeros((delay + 1, 7, n)), np.zeros((schedule[8], 3, n))
+    ring, poses = np.zeros((delay + 1, 7, n)), np.zeros((pose_slots, 3, n))
     operators = np.zeros(operator_shape + (n,))  # (operators, sections, 2, N)
     scratch = (np.empty((operator_shape[0], n)), np.empty((3,) + operator_shape[1:] + (n,)))
     thrust, torque, u = np.empty(n), np.empty((3, n)), np.zeros((4, n))
