@@ -29,7 +29,7 @@ import sys
 import numba
 import numpy as np
 
-from slung_control.core import controller, fractional, smc
+from slung_control.core import controller, fractional, law, smc
 from slung_control.core.controller import CascadeController, ControllerConfig, make_controller
 from slung_control.core.mixer import Mixer
 from slung_control.core.smc import SlidingModeController
@@ -43,13 +43,15 @@ from slung_sim.core.simulation import SensorConfig, StepOutputs, drone_sensors
 from slung_sim.core.wind import DrydenWind, WindConfig
 
 from . import compiled as objective_kernels
+from . import objective
 from .closed_loop import Feedback
 from .objective import StepObjective
 
-_KERNEL = kernel_options(
+_KERNEL = kernel_options(  # every source the kernels compile or inline: a change recompiles
     sys.modules[__name__],
     fractional,
     controller,
+    law,
     smc,
     actuation,
     dynamics,
@@ -60,6 +62,7 @@ _KERNEL = kernel_options(
     dynamics_kernels,
     sim_kernels,
     objective_kernels,
+    objective,
 )
 #: the loop's helpers are inlined into it: no call passes the loop's tuples of arrays on
 _INLINED = _KERNEL | {"inline": "always"}
