@@ -29,7 +29,7 @@ import sys
 import numba
 import numpy as np
 
-from slung_control.core import controller, fractional, law, smc
+from slung_control.core import controller, fractional, law, mixer, smc
 from slung_control.core.controller import CascadeController, ControllerConfig, make_controller
 from slung_control.core.mixer import Mixer
 from slung_control.core.smc import SlidingModeController
@@ -52,6 +52,7 @@ _KERNEL = kernel_options(  # every source the kernels compile or inline: a chang
     fractional,
     controller,
     law,
+    mixer,
     smc,
     actuation,
     dynamics,
@@ -89,7 +90,12 @@ _SMC = compile_functions(
     options=_KERNEL,
 )
 _sliding_mode_law, _attitude_torques = _SMC["sliding_mode_law"], _SMC["attitude_torques"]
-_rows_times = compile_functions(actuation, ("rows_times",), options=_KERNEL)["rows_times"]
+_mixed_throttles = compile_functions(
+    mixer,
+    ("mixed_throttles",),
+    overrides=compile_functions(actuation, ("rows_times", "clipped_throttle"), options=_KERNEL),
+    options=_KERNEL,
+)["mixed_throttles"]
 _drag = compile_functions(wind, ("drag_components",), options=_KERNEL)["drag_components"]
 _payload_vertical = dynamics_kernels.DYNAMICS["payload_vertical"]
 _euler = ROTATIONS["euler_from_quaternion"]
@@ -407,13 +413,7 @@ def _throttle(inverse, thrust, torque):
         wrench[2] if math.isfinite(wrench[2]) else 0.0,
         wrench[3] if math.isfinite(wrench[3]) else 0.0,
     )
-    raw = _rows_times(inverse, finite)
-    return (
-        min(max(raw[0], 0.0), 1.0),
-        min(max(raw[1], 0.0), 1.0),
-        min(max(raw[2], 0.0), 1.0),
-        min(max(raw[3], 0.0), 1.0),
-    )
+    return _mixed_throttles(inverse, finite)[1]
 
 
 @numba.njit(**_INLINED)

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from slung_model.actuation import QDroneActuation, rows_times
+from slung_model.actuation import QDroneActuation, clipped_throttle, rows_times
 
 
 @dataclass
@@ -20,6 +20,21 @@ class MixResult:
 
     throttle: np.ndarray
     saturated: bool | np.ndarray
+
+
+def mixed_throttles(inverse, wrench):
+    """Return u = M⁻¹ w and u held in [0, 1] for one vehicle's wrench (eqs. 6.37-6.38), on floats.
+
+    ``inverse``: M⁻¹ as nested lists or an array. The mixer's arithmetic for one vehicle, and
+    compiled in the tuner's swarm loop (``slung_tuning.batch_loop``).
+    """
+    raw = rows_times(inverse, wrench)
+    return raw, (
+        clipped_throttle(raw[0]),
+        clipped_throttle(raw[1]),
+        clipped_throttle(raw[2]),
+        clipped_throttle(raw[3]),
+    )
 
 
 class Mixer:
@@ -52,6 +67,5 @@ class Mixer:
         w = wrench.tolist() if isinstance(wrench, np.ndarray) else [float(v) for v in wrench]
         if len(w) != 4 or not all(map(math.isfinite, w)):
             raise ValueError(f"wrench must be 4 finite numbers [F, tx, ty, tz], got {w}")
-        raw = rows_times(self._inverse_rows, w)
-        throttle = tuple(min(max(v, 0.0), 1.0) for v in raw)
+        raw, throttle = mixed_throttles(self._inverse_rows, w)
         return MixResult(np.array(throttle), throttle != raw)

@@ -155,16 +155,6 @@ def _mix_column(u, mix, clipped, wrench, c):
         wrench[i, c] = mixed[i]
 
 
-@numba.njit(**_INLINED)
-def _forces(drone_force, payload_force, c):
-    """Column c's external forces on drone and payload; (3, 1) arrays hold one for all."""
-    d, p = c % drone_force.shape[1], c % payload_force.shape[1]
-    return (
-        (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
-        (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
-    )
-
-
 @numba.njit(**_KERNEL)
 def _go_slack(new, c, forces, inputs, state, out):
     """Column c's cable goes slack now: its free state (resting on the ground), its outputs."""
@@ -219,7 +209,14 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
     was_taut = ~slack
     for c in range(n):
         if slack[c] and not failed[c]:
-            _slack_period(new, c, _forces(drone_force, payload_force, c), inputs, state, wrench)
+            _slack_period(
+                new,
+                c,
+                dynamics_kernels.forces_of(drone_force, payload_force, c),
+                inputs,
+                state,
+                wrench,
+            )
     left = _left_domain(new, limits[0], limits[1])
     for c in range(n):
         if failed[c] or left[c]:  # held at its last valid state
@@ -234,12 +231,21 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
     length, floor = limits[0], limits[2]
     for c in range(n):
         if slack[c]:
-            _slack_outputs(c, _forces(drone_force, payload_force, c), inputs, state, out)
+            _slack_outputs(
+                c, dynamics_kernels.forces_of(drone_force, payload_force, c), inputs, state, out
+            )
         elif was_taut[c] and not failed[c]:
             dx, dy = new[3, c] - new[0, c], new[4, c] - new[1, c]
             zp = new[2, c] - dynamics_kernels.cable_height(dx, dy, length, math.sqrt)
             if _goes_slack(tension[c], zp, floor):
-                _go_slack(new, c, _forces(drone_force, payload_force, c), inputs, state, out)
+                _go_slack(
+                    new,
+                    c,
+                    dynamics_kernels.forces_of(drone_force, payload_force, c),
+                    inputs,
+                    state,
+                    out,
+                )
         slack_count[c] += slack[c]
     return STEP_OK
 

@@ -172,6 +172,16 @@ def column_of(x, c):
     )
 
 
+@numba.njit(**_KERNEL | {"inline": "always"})
+def forces_of(drone_force, payload_force, c):
+    """Return column c's external forces on drone and payload; (3, 1) arrays hold one for all."""
+    d, p = c % drone_force.shape[1], c % payload_force.shape[1]
+    return (
+        (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
+        (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
+    )
+
+
 @numba.njit(**_KERNEL)
 def translational_columns(x, thrust, drone_force, payload_force, params):
     """``dynamics.drone_driven_acceleration`` of every column of ``x`` (17, N), in one loop.
@@ -193,14 +203,9 @@ def translational_columns(x, thrust, drone_force, payload_force, params):
             qdd[0, c], qdd[1, c], qdd[2, c], qdd[3, c], qdd[4, c] = a[0], a[1], a[2], a[3], a[4]
         return qdd, tension
     for c in range(n):  # a force per column (gusts)
-        d, p = c % drone_force.shape[1], c % payload_force.shape[1]  # (3, 1): one for all
+        fd, fp = forces_of(drone_force, payload_force, c)
         a, tension[c] = _drone_driven_acceleration_inlined(
-            column_of(x, c),
-            thrust[c],
-            (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
-            (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
-            params,
-            math.sqrt,
+            column_of(x, c), thrust[c], fd, fp, params, math.sqrt
         )
         qdd[0, c], qdd[1, c], qdd[2, c], qdd[3, c], qdd[4, c] = a[0], a[1], a[2], a[3], a[4]
     return qdd, tension
@@ -288,22 +293,6 @@ def params_tuple(params: dynamics.SlungParams) -> ParamsTuple:
     return ParamsTuple(*(float(v) if not isinstance(v, bool) else v for v in astuple(params)))
 
 
-@numba.njit(**_KERNEL)
-def _acceleration_kernel(state, thrust, drone_force, payload_force, params, acceleration, tension):
-    for c in range(state.shape[1]):
-        d, p = c % drone_force.shape[1], c % payload_force.shape[1]
-        qdd, tension[c] = drone_driven_acceleration(
-            state[:, c],
-            thrust[c],
-            (drone_force[0, d], drone_force[1, d], drone_force[2, d]),
-            (payload_force[0, p], payload_force[1, p], payload_force[2, p]),
-            params,
-            math.sqrt,
-        )
-        for i in range(3):
-            acceleration[i, c] = qdd[i]
-
-
 #: ``VEHICLE_STEP``'s rows as the kernel's constants
 _STATE_END = VEHICLE_STEP["state"].stop
 _ACCELERATION = VEHICLE_STEP.start("drone_acceleration")
@@ -381,9 +370,6 @@ def drone_acceleration_columns(
     state: np.ndarray, thrust, drone_force, payload_force, params
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return the drone's acceleration (3, N) and the tension (N,) of a taut batch at ``state``."""
-    n = state.shape[1]
-    acceleration = np.empty((3, n))
-    tension = np.empty(n)
     state, thrust, forces = _inputs(state, thrust, drone_force, payload_force)
-    _acceleration_kernel(state, thrust, *forces, params_tuple(params), acceleration, tension)
-    return acceleration, tension
+    qdd, tension = translational_columns(state, thrust, *forces, params_tuple(params))
+    return np.ascontiguousarray(qdd[:3]), tension
