@@ -192,7 +192,7 @@ def run_graph(layout: str, *extra: str) -> tuple[dict, float]:
 
 
 def main() -> int:
-    from slung_bringup.testing import WITHOUT_SENSING
+    from slung_cli.testing import WITHOUT_SENSING
 
     floors = {
         "in-process ring": ring_floor(with_recorder=False, in_process=True),

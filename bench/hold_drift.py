@@ -19,10 +19,10 @@ import pathlib
 import subprocess
 import tempfile
 
-from slung_bringup.compare import GUST
-from slung_bringup.compare_graph import wind_settings
-from slung_bringup.core.metrics import hold_drift
-from slung_bringup.core.series import load_series
+from slung_analysis.core.metrics import hold_drift
+from slung_analysis.core.series import load_series
+from slung_experiments.compare import GUST
+from slung_experiments.compare_graph import wind_settings
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 THESIS_W = (4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2)

@@ -89,8 +89,8 @@ def effective_samples(indicator: np.ndarray) -> float:
 
 def recorded(bags: list[pathlib.Path]) -> None:
     """Print each bag's share, effective sample count and the share's standard error."""
-    from slung_bringup.core.summary import nees_values
-    from slung_bringup.tune_ekf import estimates_with, load_run
+    from slung_analysis.core.summary import nees_values
+    from slung_experiments.tune_ekf import estimates_with, load_run
 
     print("| run | estimates | share inside | effective samples | standard error |")
     print("|---|---|---|---|---|")

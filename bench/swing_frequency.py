@@ -17,8 +17,8 @@ import math
 import numpy as np
 
 from slung_bringup.core.scenario import load_scenario
-from slung_bringup.tune import tuning_problem
 from slung_control.core.shaper import swing_mode
+from slung_experiments.tune import tuning_problem
 
 
 def swing_period(mode: str, duration: float = 20.0, after: float = 9.0) -> float:

@@ -21,8 +21,8 @@ import pathlib
 import numpy as np
 import yaml
 
-from slung_bringup.core.summary import nees_inside_pct, nees_values
-from slung_bringup.tune_ekf import estimates_with, load_run
+from slung_analysis.core.summary import nees_inside_pct, nees_values
+from slung_experiments.tune_ekf import estimates_with, load_run
 
 STATES = ("x", "y", "z", "px", "py", "vx", "vy", "vz", "pvx", "pvy")
 

@@ -26,9 +26,9 @@ import sys
 
 import numpy as np
 
-from slung_bringup.tune_ekf import load_run
 from slung_estimation.core.config import FITTED_RING_ERROR
 from slung_estimation.core.quantization import RingQuantization, ring_coordinate
+from slung_experiments.tune_ekf import load_run
 from slung_model.frames import RING_SPACING_DEG as RING_DEG
 from slung_model.rotations import rotation_matrix
 from slung_ros.stamps import from_time_msg

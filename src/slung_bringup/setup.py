@@ -15,17 +15,15 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
-        (f"share/{PACKAGE}/studies", glob("studies/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="slung developers",
     maintainer_email="slung-dev@example.com",
-    description="Scenarios, the slung CLI, graph runner, recorder, player and report.",
+    description="Runs the graph: scenarios, runner, container, recorder, player, live view.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "slung = slung_bringup.cli:main",
             "recorder = slung_bringup.nodes.recorder:main",
             "player = slung_bringup.nodes.player:main",
             "container = slung_bringup.container:main",

@@ -1,1 +1,1 @@
-"""Scenarios, the slung CLI, graph runner, recorder, player and report."""
+"""Runs the graph: scenarios, runner, container, recorder, player, live view."""

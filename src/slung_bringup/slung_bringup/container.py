@@ -14,9 +14,8 @@ import sys
 
 from rclpy.utilities import remove_ros_args
 
+from slung_bringup.core.scenario import NODES
 from slung_ros.executors import run_nodes
-
-from .core.scenario import NODES
 
 #: The runner's own nodes: not scenario nodes, but they compose like them.
 RUNNER_NODES = {

@@ -20,9 +20,10 @@ import sys
 import time
 from typing import Callable
 
-from .core.bagio import annotate_bag, reindex
-from .core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
-from .outputs import RunDirectory
+from slung_bringup.core.bagio import annotate_bag
+from slung_bringup.core.reindex import reindex
+from slung_bringup.core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
+from slung_bringup.outputs import RunDirectory
 
 #: Seconds after a signal by which the bag is in ``--out`` and the run has ended.
 SIGNAL_GRACE_S = 5.0

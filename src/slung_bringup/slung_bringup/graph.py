@@ -31,6 +31,10 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMessage
 import yaml
 
+from slung_bringup.container import RUNNER_NODES, node_class
+from slung_bringup.core.configuration import configuration_yaml, resolve_run
+from slung_bringup.core.scenario import CLOCK_READERS, NODES, Scenario, ScenarioError, check_known
+from slung_bringup.core.scene import scene_model
 from slung_ros.executors import (
     make_executor,
     resolve_executable,
@@ -39,11 +43,6 @@ from slung_ros.executors import (
     watching_signals,
     wind_down,
 )
-
-from .container import RUNNER_NODES, node_class
-from .core.configuration import configuration_yaml, resolve_run
-from .core.scenario import CLOCK_READERS, NODES, Scenario, ScenarioError, check_known
-from .core.scene import scene_model
 
 #: The lockstep path (plant → controller → mixer → plant) and the setpoints it follows.
 LOOP_NODES = ("plant", "controller", "mixer", "trajectory")

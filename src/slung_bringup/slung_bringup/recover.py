@@ -13,10 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 import pathlib
 
-from .core.bagio import annotate_bag, reindex
-from .core.configuration import bag_configuration
-from .core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
-from .outputs import RunDirectory
+from slung_bringup.core.bagio import annotate_bag
+from slung_bringup.core.configuration import bag_configuration
+from slung_bringup.core.reindex import reindex
+from slung_bringup.core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
+from slung_bringup.outputs import RunDirectory
 
 
 class RecoverError(RuntimeError):

@@ -39,8 +39,10 @@ def residual_swing(shaper: str, omega_error: float = 0.0) -> float:
 def test_zv_and_zvd_leave_under_5_percent_of_the_unshaped_residual_swing():
     unshaped = residual_swing("none")
     assert unshaped > math.radians(2.0)  # the step does swing the payload
-    assert residual_swing("zv") <= 0.05 * unshaped
-    assert residual_swing("zvd") <= 0.05 * unshaped
+    zv, zvd = residual_swing("zv"), residual_swing("zvd")
+    print(f"residual swing of the unshaped: ZV {zv / unshaped:.2%}, ZVD {zvd / unshaped:.3%}")
+    assert zv <= 0.05 * unshaped
+    assert zvd <= 0.05 * unshaped
 
 
 def test_zvd_is_the_robust_one_to_a_frequency_error():

@@ -20,7 +20,7 @@ EXPECTED = [
     ("slung_control", "mixer"),
     ("slung_control", "trajectory"),
     ("slung_bringup", "recorder"),
-    ("slung_bringup", "slung"),
+    ("slung_cli", "slung"),
     ("slung_lidar", "vlp16"),
     ("slung_lidar", "tracker"),
     ("slung_estimation", "ekf"),
@@ -155,7 +155,7 @@ def test_the_cli_answers_help_on_every_subcommand():
         ["approx"],
     ):
         result = subprocess.run(
-            [resolve_executable("slung_bringup", "slung"), *args, "--help"],
+            [resolve_executable("slung_cli", "slung"), *args, "--help"],
             capture_output=True,
             text=True,
             timeout=60,

@@ -10,10 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import os
 import pathlib
-import shutil
 import struct
 import sys
-import tempfile
 from typing import Any, Iterator
 import zlib
 
@@ -244,11 +242,11 @@ def _stream_mcap(bag: pathlib.Path):
 
     Rows are (topic, msgtype, log_time_ns, raw CDR), in log-time order.
     """
-    for topic, msgtype, log_time, data, _ in _stream_records(bag):
+    for topic, msgtype, log_time, data, _ in stream_records(bag):
         yield topic, msgtype, log_time, data
 
 
-def _stream_records(bag: pathlib.Path) -> list[tuple[str, str, int, bytes, QosSpec]]:
+def stream_records(bag: pathlib.Path) -> list[tuple[str, str, int, bytes, QosSpec]]:
     """Return what an MCAP file holds up to its first damaged record, sorted by log time.
 
     Rows are (topic, msgtype, log_time_ns, raw CDR, the QoS its channel was offered with).
@@ -302,65 +300,3 @@ def _qos_of(profiles_yaml: str) -> QosSpec:
         transient_local=str(first.get("durability", "volatile")) == "transient_local",
         depth=int(first.get("depth", 10)),
     )
-
-
-def _scene_model(writer: BagWriter, custom_data_key: str) -> tuple:
-    """Return (box size, cable length, terrain) of the bag being rebuilt (its configuration's)."""
-    import yaml
-
-    from slung_model.parameters import default
-
-    from .scene import scene_model, scene_terrain  # scene builds on this module
-
-    text = writer.custom_data.get(custom_data_key, "")
-    values = scene_model(yaml.safe_load(text) or {}) if text else {}
-    return (
-        values.get("box_size", default("box_size")),
-        values.get("cable_length", default("cable_length")),
-        scene_terrain(values),
-    )
-
-
-def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -> int:
-    """Rebuild a bag whose writer was killed: a complete MCAP and its ``metadata.yaml``.
-
-    As ``ros2 bag reindex`` does, the bag is made readable again; because a killed MCAP also
-    lacks its summary and footer, everything the file holds up to its last complete record is
-    written anew into a complete file that replaces it (same topics, types and QoS). The run's
-    configuration, if the bag recorded one on ``configuration_topic``, goes back into
-    ``custom_data``. A bag without ``/tf`` gets its scene (``scene.SceneWriter``) from its
-    states. Returns the number of messages recovered.
-    """
-    from .scene import TF_TOPIC, SceneWriter, source_kind  # scene builds on this module
-
-    bag = pathlib.Path(bag)
-    rows = _stream_records(bag)
-    if not rows:
-        raise BagDamaged(f"{bag}: no readable message to rebuild it from (left as it is)")
-    with_scene = not any(row[0] == TF_TOPIC for row in rows)
-    work = pathlib.Path(tempfile.mkdtemp(prefix=f".{bag.name}.reindex-", dir=bag.parent))
-    rebuilt = work / bag.name  # the same name: the same file names inside metadata.yaml
-    writer = BagWriter(rebuilt)
-    scene = None
-    try:
-        for topic, msgtype, log_time, data, qos in rows:
-            if topic not in writer.counts:
-                writer.add_topic(topic, msgtype, qos)
-            writer.write(topic, log_time, data)
-            if topic == configuration_topic:
-                text = typestore().deserialize_cdr(data, msgtype).data
-                writer.set_custom_data(custom_data_key, text)
-            kind = source_kind(topic) if with_scene else None
-            if kind is not None:
-                if scene is None:
-                    box, length, terrain = _scene_model(writer, custom_data_key)
-                    scene = SceneWriter(writer, box, length, terrain=terrain)
-                scene.take(kind, log_time, typestore().deserialize_cdr(data, msgtype))
-    finally:
-        writer.close()
-    for old in bag.iterdir():
-        old.unlink()
-    for new in rebuilt.iterdir():
-        os.replace(new, bag / new.name)
-    shutil.rmtree(work)
-    return len(rows)

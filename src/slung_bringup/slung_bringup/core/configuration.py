@@ -15,6 +15,9 @@ from typing import Any, Callable, Iterable
 
 import yaml
 
+from slung_bringup.core.bagio import read_raw, typestore
+from slung_bringup.core.scenario import Scenario, check_known
+from slung_bringup.core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC, PARAMETERS_TYPE
 from slung_control.core.config import (
     MIXER_PARAMETERS,
     MODE_PARAMETER,
@@ -25,9 +28,6 @@ from slung_estimation.core.config import ekf_table
 from slung_lidar.core.config import TRACKER_PARAMETERS, VLP16_PARAMETERS
 from slung_model.parameters import ParamSpec, resolve_parameters
 from slung_sim.core.config import PLANT_PARAMETERS
-
-from .scenario import Scenario, check_known
-from .topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC, PARAMETERS_TYPE
 
 #: Node name → its parameter table, given the node's own values (the controller's depends on
 #: its mode).
@@ -87,7 +87,6 @@ def bag_configuration(bag: str | pathlib.Path) -> dict[str, Any] | None:
         text = (info.get("custom_data") or {}).get(CUSTOM_DATA_KEY)
         if text:
             return yaml.safe_load(text)
-    from .bagio import read_raw, typestore
 
     for topic, msgtype, _, raw in read_raw(pathlib.Path(bag)):
         if topic == PARAMETERS_TOPIC and msgtype == PARAMETERS_TYPE:

@@ -15,7 +15,12 @@ from typing import Any
 
 import yaml
 
+from slung_bringup.core.planned_survey import SECTION, SurveySectionError, expand_survey
+from slung_control.core.law import ControllerConfig
+from slung_estimation.core.estimator import EstimatorConfig
+from slung_model.parameters import default
 from slung_model.terrain import TERRAIN_PARAMETERS
+from slung_sim.core.simulation import SensorConfig
 
 #: Node name → (package, executable, module:Class). The executable is what ``ros2 run`` starts.
 NODES: dict[str, tuple[str, str, str]] = {
@@ -205,11 +210,6 @@ def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
     an EKF ``lag`` below the delay less a pose period (the EKF holds back what is newer than its
     newest input less ``lag``).
     """
-    from slung_control.core.law import ControllerConfig
-    from slung_estimation.core.estimator import EstimatorConfig
-    from slung_model.parameters import default
-    from slung_sim.core.simulation import SensorConfig
-
     controller = nodes.get("controller", {})
     waits = controller.get("mode") == "lqi" or controller.get("height_reference") == "ground"
     if not waits or not controller.get("lockstep", True):
@@ -257,6 +257,9 @@ def with_overrides(data: dict, overrides: list[str]) -> dict:
         key, value = parse_override(text)
         if "." in key:
             node, param = key.split(".", 1)
+            if node == SECTION and isinstance(data.get(SECTION), dict):
+                data[SECTION][param] = value  # the plan's own field: expanded after
+                continue
             if node not in nodes:
                 raise ScenarioError(
                     f"override '{text}': node '{node}' is not in this scenario "
@@ -281,6 +284,10 @@ def scenario_from_dict(
 ) -> Scenario:
     """Validate a scenario mapping and apply overrides."""
     data = with_overrides(data, overrides)
+    try:
+        data = expand_survey(data)
+    except SurveySectionError as exc:
+        raise ScenarioError(str(exc)) from exc
     nodes = data["nodes"]
     for name in [n for n, params in nodes.items() if params.pop("enabled", True) is False]:
         del nodes[name]  # `--set vlp16.enabled=false` leaves a node out

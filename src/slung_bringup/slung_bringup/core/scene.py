@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from slung_bringup.core.bagio import BagWriter, QosSpec, typestore
 from slung_estimation.core.estimator import payload_relative_covariance
 from slung_model.frames import (
     MAP_FRAME,
@@ -25,8 +26,6 @@ from slung_model.frames import (
     vehicle_transforms,
 )
 from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
-
-from .bagio import BagWriter, QosSpec, typestore
 
 TF_TOPIC, TF_STATIC_TOPIC = "/tf", "/tf_static"
 MARKERS_TOPIC = "/slung/scene/markers"

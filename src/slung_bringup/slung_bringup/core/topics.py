@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slung_bringup.core.bagio import QosSpec
 from slung_model.parameters import MAX_WAYPOINTS
-
-from .bagio import QosSpec
 
 
 @dataclass(frozen=True)

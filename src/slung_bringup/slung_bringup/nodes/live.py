@@ -24,6 +24,7 @@ from geometry_msgs.msg import PoseStamped
 import numpy as np
 from sensor_msgs.msg import PointCloud2
 
+from slung_bringup.core.scene import Marker, SceneState, scene_terrain, static_transforms
 from slung_model.frames import LIDAR_FRAME, MAP_FRAME, Transform
 from slung_model.parameters import ParamSpec, physical
 from slung_model.terrain import TERRAIN_PARAMETERS
@@ -33,8 +34,6 @@ from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import SETPOINT_QOS, stream_qos
 from slung_ros.stamps import from_time_msg
-
-from ..core.scene import Marker, SceneState, scene_terrain, static_transforms
 
 LIVE_PARAMETERS = (
     ParamSpec("host", "127.0.0.1", "address the WebSocket server listens on"),

@@ -14,15 +14,14 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 
+from slung_bringup.core.bagio import read_raw
+from slung_bringup.core.topics import GRAPH_TOPICS, import_message_class
 from slung_model.parameters import ParameterRangeError, ParamSpec
 from slung_ros.executors import run_node
 from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import CLOCK_QOS
 from slung_ros.stamps import to_time_msg
-
-from ..core.bagio import read_raw
-from ..core.topics import GRAPH_TOPICS, import_message_class
 
 PLAYER_PARAMETERS = (
     ParamSpec("bag", "", "rosbag2 directory to play"),

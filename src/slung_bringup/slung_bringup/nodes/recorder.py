@@ -18,6 +18,15 @@ from rclpy.serialization import serialize_message
 from rclpy.task import Future
 from std_msgs.msg import Header, String
 
+from slung_bringup.core.bagio import BagWriter, QosSpec, typestore
+from slung_bringup.core.scene import SceneWriter, scene_terrain, source_kind
+from slung_bringup.core.topics import (
+    CUSTOM_DATA_KEY,
+    GRAPH_TOPICS,
+    PARAMETERS_TOPIC,
+    PARAMETERS_TYPE,
+    import_message_class,
+)
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 from slung_model.terrain import TERRAIN_PARAMETERS
 from slung_ros.executors import QuietClock, run_node
@@ -25,16 +34,6 @@ from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
 from slung_ros.qos import LATCHED_QOS, LOCKSTEP_QOS
 from slung_ros.stamps import to_time_msg
-
-from ..core.bagio import BagWriter, QosSpec, typestore
-from ..core.scene import SceneWriter, scene_terrain, source_kind
-from ..core.topics import (
-    CUSTOM_DATA_KEY,
-    GRAPH_TOPICS,
-    PARAMETERS_TOPIC,
-    PARAMETERS_TYPE,
-    import_message_class,
-)
 
 RECORDER_PARAMETERS = (
     ParamSpec("output", "", "bag directory to create (default bags/slung-<date-time>)"),

@@ -1,0 +1,1 @@
+"""Bags in, results out: series, summary, metrics, report, figures, offline replay."""

@@ -1,0 +1,72 @@
+"""``slung bag reindex``: a bag whose writer was killed, made whole again, ROS-free.
+
+Apart from ``bagio`` because a rebuilt bag without ``/tf`` gets its scene (``scene``) from its
+states, and the scene writes through ``bagio``.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import shutil
+import tempfile
+
+import yaml
+
+from slung_bringup.core.bagio import BagDamaged, BagWriter, stream_records, typestore
+from slung_bringup.core.scene import TF_TOPIC, SceneWriter, scene_model, scene_terrain, source_kind
+from slung_model.parameters import default
+
+
+def _scene_model(writer: BagWriter, custom_data_key: str) -> tuple:
+    """Return (box size, cable length, terrain) of the bag being rebuilt (its configuration's)."""
+    text = writer.custom_data.get(custom_data_key, "")
+    values = scene_model(yaml.safe_load(text) or {}) if text else {}
+    return (
+        values.get("box_size", default("box_size")),
+        values.get("cable_length", default("cable_length")),
+        scene_terrain(values),
+    )
+
+
+def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -> int:
+    """Rebuild a bag whose writer was killed: a complete MCAP and its ``metadata.yaml``.
+
+    As ``ros2 bag reindex`` does, the bag is made readable again; because a killed MCAP also
+    lacks its summary and footer, everything the file holds up to its last complete record is
+    written anew into a complete file that replaces it (same topics, types and QoS). The run's
+    configuration, if the bag recorded one on ``configuration_topic``, goes back into
+    ``custom_data``. A bag without ``/tf`` gets its scene (``scene.SceneWriter``) from its
+    states. Returns the number of messages recovered.
+    """
+    bag = pathlib.Path(bag)
+    rows = stream_records(bag)
+    if not rows:
+        raise BagDamaged(f"{bag}: no readable message to rebuild it from (left as it is)")
+    with_scene = not any(row[0] == TF_TOPIC for row in rows)
+    work = pathlib.Path(tempfile.mkdtemp(prefix=f".{bag.name}.reindex-", dir=bag.parent))
+    rebuilt = work / bag.name  # the same name: the same file names inside metadata.yaml
+    writer = BagWriter(rebuilt)
+    scene = None
+    try:
+        for topic, msgtype, log_time, data, qos in rows:
+            if topic not in writer.counts:
+                writer.add_topic(topic, msgtype, qos)
+            writer.write(topic, log_time, data)
+            if topic == configuration_topic:
+                text = typestore().deserialize_cdr(data, msgtype).data
+                writer.set_custom_data(custom_data_key, text)
+            kind = source_kind(topic) if with_scene else None
+            if kind is not None:
+                if scene is None:
+                    box, length, terrain = _scene_model(writer, custom_data_key)
+                    scene = SceneWriter(writer, box, length, terrain=terrain)
+                scene.take(kind, log_time, typestore().deserialize_cdr(data, msgtype))
+    finally:
+        writer.close()
+    for old in bag.iterdir():
+        old.unlink()
+    for new in rebuilt.iterdir():
+        os.replace(new, bag / new.name)
+    shutil.rmtree(work)
+    return len(rows)

@@ -1,0 +1,26 @@
+"""ament_python package slung_cli (ros2 pkg create layout)."""
+
+from setuptools import find_packages, setup
+
+PACKAGE = "slung_cli"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="slung developers",
+    maintainer_email="slung-dev@example.com",
+    description="The slung command line: parses arguments, calls the packages doing the work.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "slung = slung_cli.main:main",
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""The slung command line: parses arguments, calls the packages doing the work."""

@@ -1,0 +1,27 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>slung_experiments</name>
+  <version>0.1.0</version>
+  <description>Studies over many runs: tuning, comparison, plant studies, sweeps, robustness.</description>
+  <maintainer email="slung-dev@example.com">slung developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>slung_analysis</exec_depend>
+  <exec_depend>slung_bringup</exec_depend>
+  <exec_depend>slung_control</exec_depend>
+  <exec_depend>slung_estimation</exec_depend>
+  <exec_depend>slung_model</exec_depend>
+  <exec_depend>slung_ros</exec_depend>
+  <exec_depend>slung_sim</exec_depend>
+  <exec_depend>slung_tuning</exec_depend>
+
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

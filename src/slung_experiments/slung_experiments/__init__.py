@@ -1,0 +1,1 @@
+"""Studies over many runs: tuning, comparison, plant studies, sweeps, robustness."""

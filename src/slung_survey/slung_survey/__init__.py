@@ -1,0 +1,1 @@
+"""The GPR survey: plan a survey scenario, its traces, their formats, geodesy."""
