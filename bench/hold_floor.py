@@ -44,8 +44,9 @@ import numpy as np
 from slung_analysis.core.series import load_series
 from slung_bringup.core.scenario import load_scenario
 from slung_control.core.feedback import PayloadEstimate
-from slung_experiments.compare import GUST, HOLD_WINDOW_S
+from slung_experiments.compare import GUST
 from slung_experiments.compare_graph import row_settings, truth_scenario
+from slung_experiments.compare_stats import HOLD_WINDOW_S
 from slung_experiments.tune import tuning_problem
 from slung_lidar.core.tracker import TrackerConfig
 from slung_lidar.core.vlp16 import ELEVATIONS_DEG

@@ -5,7 +5,8 @@ Usage: python tools/same_summaries.py BEFORE AFTER
 BEFORE and AFTER are folders of runs with the same layout (each run a folder holding
 ``summary.json``, a compare holding ``compare.json``). Every JSON value is compared exactly, key
 by key, except what depends on the machine or the place: wall times, real-time factors, the
-Dask cluster's description, paths. Prints each difference; exits 1 if there is one.
+Dask cluster's description, the tracker's processing latencies (wall clock), paths. Prints each
+difference; exits 1 if there is one.
 """
 
 from __future__ import annotations
@@ -20,7 +21,13 @@ MACHINE_KEYS = {"real_time_factor", "bag", "cluster", "span_s", "tunings", "out"
 
 
 def machine_dependent(key: str) -> bool:
-    return key in MACHINE_KEYS or "wall" in key or key.endswith("_path")
+    """Whether ``key`` holds a wall-clock figure (times, latencies) or a place."""
+    return (
+        key in MACHINE_KEYS
+        or "wall" in key
+        or "latency" in key
+        or key.endswith(("_lag_ms", "_path"))
+    )
 
 
 def differences(before: Any, after: Any, where: str = "") -> list[str]:

@@ -16,8 +16,10 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from slung_analysis.core.series import load_series
+from slung_bringup.core.scenario import load_scenario
 from slung_cli.main import main as slung
 from slung_cli.testing import run_arguments
 from slung_control.core.survey_plan import SurveySpec, plan_survey
@@ -66,6 +68,28 @@ def test_a_bad_area_is_refused_with_the_reason(tmp_path, capsys):
     assert "at least 3 vertices" in capsys.readouterr().err
     assert slung(["survey", "plan", "--area-geodetic", "46,6 46,7 47,7", "--out", out]) == 2
     assert "needs --datum" in capsys.readouterr().err
+
+
+def test_a_plan_writes_what_was_given_and_shared_quantities_to_the_plant_alone(tmp_path, capsys):
+    out = tmp_path / "s.yaml"
+    argv = ["survey", "plan", "--rect", "0,0,4,2", "--spacing", "0.8", "--set", "cable_length=1.2"]
+    assert slung([*argv, "--out", str(out)]) == 0
+    data = yaml.safe_load(out.read_text())
+    assert data["survey"] == {"area": [[0, 0], [4, 0], [4, 2], [0, 2]], "spacing": 0.8}
+    assert data["nodes"]["plant"]["cable_length"] == 1.2
+    others = {k for n, params in data["nodes"].items() if n != "plant" for k in params}
+    assert "cable_length" not in others and "ground_mounds" not in others
+    assert "waypoints" not in out.read_text()
+    ekf = load_scenario(str(out)).node_parameters("ekf")  # at load, every node models it
+    assert ekf["cable_length"] == 1.2
+
+
+def test_survey_plan_help_shows_the_planners_defaults(capsys):
+    with pytest.raises(SystemExit):
+        slung(["survey", "plan", "--help"])
+    shown = " ".join(capsys.readouterr().out.split())
+    for name, value in (("spacing", 1.0), ("speed", 1.0), ("max-acceleration", 0.5), ("rate", 50)):
+        assert f"--{name}" in shown and f"(default: {value:g})" in shown
 
 
 @pytest.fixture(scope="module")

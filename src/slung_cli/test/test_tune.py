@@ -14,13 +14,10 @@ from slung_bringup.core.scenario import load_scenario
 from slung_cli.main import main
 from slung_cli.testing import SHORT_STEP, set_arguments
 from slung_control.core.gains import DEFAULT_GAINS, TABLE_6_1
-from slung_experiments.compare import (
-    aggregate,
-    better_beyond_spread,
-    condition_problem,
-    swing_limited_time,
-)
+from slung_experiments.compare import condition_problem
 from slung_experiments.compare_graph import condition_settings, row_settings
+from slung_experiments.compare_markdown import swing_limited_time
+from slung_experiments.compare_stats import aggregate, better_beyond_spread
 from slung_experiments.tune import load_bounds, read_gains_yaml, tuning_problem
 
 SHORT = SHORT_STEP

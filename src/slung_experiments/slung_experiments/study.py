@@ -31,13 +31,9 @@ from typing import Any
 import yaml
 
 from slung_bringup.core.scenario import Scenario, ScenarioError, load_scenario, share_dirs
-from slung_experiments.compare import (
-    CONDITIONS,
-    HEADLINE,
-    HEADLINE_LABELS,
-    condition_definitions,
-    run_compare,
-)
+from slung_experiments.compare import condition_definitions, run_compare
+from slung_experiments.compare_markdown import HEADLINE_LABELS
+from slung_experiments.compare_stats import CONDITIONS, HEADLINE
 from slung_model.parameters import PHYSICAL_PARAMETERS
 from slung_tuning.cluster import cluster_threads, describe
 
