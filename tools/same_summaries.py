@@ -17,7 +17,7 @@ import sys
 from typing import Any
 
 #: Keys whose values depend on the machine, its load or where the run was written.
-MACHINE_KEYS = {"real_time_factor", "bag", "cluster", "span_s", "tunings", "out"}
+MACHINE_KEYS = {"real_time_factor", "bag", "cluster", "plant_spans_s", "tunings", "out"}
 
 
 def machine_dependent(key: str) -> bool:

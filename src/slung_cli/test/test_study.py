@@ -108,5 +108,5 @@ def test_plants_fly_side_by_side_where_the_cluster_has_threads_for_them(tmp_path
     for entry in study["plants"]:  # each plant flew its own cable
         compare = json.loads((out / entry["name"] / "compare.json").read_text())
         assert f"plant.cable_length={entry['cable_length']!r}" in compare["study_key"]["plant"]
-    spans = [entry["span_s"] for entry in study["plants"]]  # the plants overlapped in time:
+    spans = list(study["plant_spans_s"].values())  # the plants overlapped in time:
     assert max(s[0] for s in spans) < min(s[1] for s in spans)  # each began before any ended

@@ -220,6 +220,7 @@ def run_study(
     threads = cluster_threads(client)
     at_once = max(1, min(len(plants), threads // (len(MODES) * len(seeds))))
     done: dict[Plant, dict[str, Any]] = {}
+    spans: dict[str, list[float]] = {}
 
     def one(plant: Plant) -> None:
         began = time.perf_counter() - started
@@ -236,8 +237,9 @@ def run_study(
         )
         with _WRITING:  # study.json holds the plants done so far, in the grid's order
             done[plant] = plant_entry(plant, summary)
-            # when this plant ran within the study (s from its start): shows which overlapped
-            done[plant]["span_s"] = [began, time.perf_counter() - started]
+            # when each plant ran within this study (s from its start): shows which overlapped
+            spans[plant.name] = [began, time.perf_counter() - started]
+            study["plant_spans_s"] = spans
             study["plants"] = [done[p] for p in plants if p in done]
             study["wall_time_s"] = time.perf_counter() - started
             study["plants_wall_time_s"] = sum(e["wall_time_s"] for e in study["plants"])
