@@ -10,6 +10,7 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>python3-foxglove-sdk</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

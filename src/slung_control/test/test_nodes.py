@@ -206,3 +206,19 @@ def test_negative_boundary_width_stops_the_node_naming_it(ros):
                 Parameter("attitude_boundary", value=-0.1),
             ],
         )
+
+
+def test_a_plan_longer_than_any_dds_history_reaches_a_controller_started_after_it(ros):
+    """30 minutes at 50 Hz: 90,000 setpoints, where Fast DDS hands a late joiner at most 5000."""
+    from slung_control.nodes.trajectory import TrajectoryNode
+
+    n = 90_000
+    flat = [v for k in range(n) for v in (0.02 * k, 0.001 * k, -0.001 * k, 1.0 + 1e-5 * k)]
+    overrides = [Parameter("waypoints", value=flat), Parameter("use_sim_time", value=True)]
+    ros.add(TrajectoryNode(context=ros.context, parameter_overrides=overrides))
+    rig = ControllerRig(ros)  # created after the plan went out: a late joiner
+    assert ros.spin_until(lambda: rig.node.setpoint_count == n, 60.0)
+    stamp = 1_234 * 20_000_000  # waypoint 1234 holds from its time on, until the next
+    assert rig.node.setpoint_at(stamp + 19_000_000) == pytest.approx(
+        (1.234, -1.234, 1.0 + 1234e-5)
+    )

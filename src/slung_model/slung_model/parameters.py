@@ -16,10 +16,6 @@ from dataclasses import dataclass
 import math
 from typing import Any, Iterable
 
-#: The most waypoints a setpoint schedule holds: its latched topic keeps every one for late
-#: joiners (a planned survey gives one every 20 ms: 10000 are 200 s of flight)
-MAX_WAYPOINTS = 10000
-
 
 class ParameterRangeError(ValueError):
     """A parameter is out of its documented range; the message names it."""
@@ -70,22 +66,32 @@ class ParamSpec:
             for item in value:
                 if isinstance(item, float) and not math.isfinite(item):
                     raise ParameterRangeError(
-                        f"parameter '{self.name}' must be finite, got {list(value)}"
+                        f"parameter '{self.name}' must be finite, got {_shown(value)}"
                     )
-                self._check_bounds(item, list(value))
+                self._check_bounds(item, value)
         elif isinstance(value, (int, float)) and not isinstance(value, bool):
             if isinstance(value, float) and not math.isfinite(value):
                 raise ParameterRangeError(f"parameter '{self.name}' must be finite, got {value}")
             self._check_bounds(value, value)
 
-    def _check_bounds(self, item: float, shown: Any) -> None:
+    def _check_bounds(self, item: float, value: Any) -> None:
+        """Raise if ``item`` (``value`` or one of its elements) is out of range."""
         if (self.low is not None and item < self.low) or (
             self.high is not None and item > self.high
         ):
+            shown = _shown(value) if isinstance(value, (list, tuple)) else value
             raise ParameterRangeError(
                 f"parameter '{self.name}' = {shown} is out of range [{self.low}, {self.high}]: "
                 f"{self.description}"
             )
+
+
+def _shown(values) -> str:
+    """A list parameter as an error message shows it: whole if short, else its first elements."""
+    values = list(values)
+    if len(values) <= 12:
+        return str(values)
+    return f"[{', '.join(map(str, values[:12]))}, … ({len(values)} elements)]"
 
 
 def _as_float(value: Any) -> Any:

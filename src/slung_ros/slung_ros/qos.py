@@ -10,8 +10,6 @@ from rclpy.qos import (
     qos_profile_sensor_data,
 )
 
-from slung_model.parameters import MAX_WAYPOINTS
-
 #: Lockstep streams: nothing may be dropped, so reliable with a queue deep enough for a reader
 #: in another process (the recorder, the EKF) to fall 10 s of a 1 kHz stream behind: a reliable
 #: KEEP_LAST writer drops its oldest unacknowledged sample when its history is full (seen with
@@ -60,10 +58,19 @@ def stream_qos(lockstep: bool) -> QoSProfile:
     return LOCKSTEP_QOS if lockstep else qos_profile_sensor_data
 
 
-#: Setpoints: reliable, latched, deep enough to hold a whole scenario schedule.
+#: The active setpoint, published as each waypoint comes due: reliable and latched, so that a late
+#: joiner gets the one that holds (and those just before it).
 SETPOINT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=MAX_WAYPOINTS,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+#: The whole schedule as one ``nav_msgs/Path``, latched: one message however long the survey, so
+#: that no DDS history bounds it (Fast DDS hands a late joiner at most 5000 samples of a topic).
+PLAN_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )

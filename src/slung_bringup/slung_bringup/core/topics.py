@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from slung_bringup.core.bagio import QosSpec
-from slung_model.parameters import MAX_WAYPOINTS
 
 
 @dataclass(frozen=True)
@@ -27,8 +26,9 @@ GRAPH_TOPICS = (
     TopicSpec(
         "slung/setpoint",
         "geometry_msgs/msg/PoseStamped",
-        QosSpec(transient_local=True, depth=MAX_WAYPOINTS),
+        QosSpec(transient_local=True, depth=100),
     ),
+    TopicSpec("slung/plan", "nav_msgs/msg/Path", QosSpec(transient_local=True, depth=1)),
     TopicSpec("slung/wrench_cmd", "geometry_msgs/msg/WrenchStamped"),
     TopicSpec("slung/motor_cmd", "slung_msgs/msg/MotorCommand"),
     TopicSpec("slung/controller/status", "slung_msgs/msg/ControllerStatus"),

@@ -6,8 +6,6 @@ import bisect
 from dataclasses import dataclass
 import math
 
-from slung_model.parameters import MAX_WAYPOINTS
-
 
 @dataclass(frozen=True)
 class Waypoint:
@@ -26,11 +24,6 @@ class StepTrajectory:
     def __init__(self, waypoints: list[Waypoint]):
         if not waypoints:
             raise ValueError("parameter 'waypoints' needs at least one waypoint")
-        if len(waypoints) > MAX_WAYPOINTS:
-            raise ValueError(
-                f"parameter 'waypoints' holds {len(waypoints)} waypoints, at most {MAX_WAYPOINTS} "
-                "(what the latched setpoint topic keeps)"
-            )
         ordered = sorted(waypoints, key=lambda w: w.time)
         for w in ordered:
             if not all(math.isfinite(v) for v in (w.time, w.x, w.y, w.z, w.yaw)):
@@ -44,7 +37,16 @@ class StepTrajectory:
 
     def at(self, t: float) -> Waypoint:
         """Setpoint at sim time ``t`` [s]."""
-        return self.waypoints[max(0, bisect.bisect_right(self._times, t) - 1)]
+        return self.waypoints[self.index_at(t)]
+
+    def index_at(self, t: float) -> int:
+        """Index of the waypoint that holds at sim time ``t`` [s]."""
+        return max(0, bisect.bisect_right(self._times, t) - 1)
+
+    def shortest_gap(self) -> float | None:
+        """Return the shortest time between two waypoints [s] (None for a single one)."""
+        gaps = [b - a for a, b in zip(self._times, self._times[1:]) if b > a]
+        return min(gaps) if gaps else None
 
     @classmethod
     def from_flat(cls, flat: list[float]) -> "StepTrajectory":

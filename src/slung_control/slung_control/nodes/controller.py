@@ -5,8 +5,10 @@ of ``slung_control.core.smc`` (its status reports the equivalent part as p_term,
 part as d_term). Gains are one parameter each (``x_kp``, ..., ``x_lam``, ``attitude_boundary``), so
 a gains YAML from ``slung tune`` loads with ``--ros-args --params-file``.
 
-Subscribes ``slung/mocap/pose`` (PoseStamped, map), ``slung/imu`` (Imu, base_link) and
-``slung/setpoint`` (PoseStamped, map; a setpoint holds from its header stamp on). Each IMU sample
+Subscribes ``slung/mocap/pose`` (PoseStamped, map), ``slung/imu`` (Imu, base_link), the schedule
+``slung/plan`` (nav_msgs/Path, latched) and ``slung/setpoint`` (PoseStamped, map); a setpoint holds
+from its header stamp on, and both topics fill one table. In lockstep a sample waits while no
+setpoint holds, or while a plan is published and has not come yet. Each IMU sample
 triggers one control step: the wrench goes out on ``slung/wrench_cmd`` stamped with the IMU stamp
 (the lockstep key), the internals on ``slung/controller/status``. A sample of a stamp already
 answered (the plant re-sends its outputs when no command came in time) gets the same command again
@@ -36,6 +38,7 @@ import bisect
 import math
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Path
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
@@ -44,7 +47,7 @@ from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
 from slung_ros.guarded import GuardedNode
 from slung_ros.parameters import declare_parameters
-from slung_ros.qos import SETPOINT_QOS, stream_qos
+from slung_ros.qos import PLAN_QOS, SETPOINT_QOS, stream_qos
 from slung_ros.serialized import IMU_FIELDS, WRENCH_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
@@ -77,6 +80,7 @@ class ControllerNode(GuardedNode):
         self.controller = make_controller(self.config)
         self._setpoint_times: list[int] = []
         self._setpoints: list[tuple[float, float, float]] = []
+        self._plan_received = False  # slung/plan came (lockstep waits for it while published)
         self._pose: tuple[int, list[float]] | None = None
         self._last_imu_ns: int | None = None
         self._last_imu: tuple[list[float], list[float]] | None = None
@@ -127,6 +131,7 @@ class ControllerNode(GuardedNode):
         self.create_subscription(
             PoseStamped, "slung/mocap/pose", self._on_pose, stream_qos(lockstep)
         )
+        self.create_subscription(Path, "slung/plan", self._on_plan, PLAN_QOS)
         self.create_subscription(PoseStamped, "slung/setpoint", self._on_setpoint, SETPOINT_QOS)
         template = Imu()
         template.header.frame_id = BASE_FRAME
@@ -242,21 +247,49 @@ class ControllerNode(GuardedNode):
             held, self._held = self._held, None
             self._command(*held)
 
+    def _on_plan(self, msg: Path) -> None:
+        """Take a whole schedule at once (its poses as ``slung/setpoint`` would bring them)."""
+        table = dict(zip(self._setpoint_times, self._setpoints))
+        for pose in msg.poses:
+            entry = self._setpoint_entry(pose)
+            if entry is not None:
+                table[entry[0]] = entry[1]
+        self._setpoint_times = sorted(table)
+        self._setpoints = [table[t] for t in self._setpoint_times]
+        self._plan_received = True
+
     def _on_setpoint(self, msg: PoseStamped) -> None:
+        entry = self._setpoint_entry(msg)
+        if entry is None:
+            return
+        stamp, point = entry
+        index = bisect.bisect_left(self._setpoint_times, stamp)
+        if index < len(self._setpoint_times) and self._setpoint_times[index] == stamp:
+            self._setpoints[index] = point  # a re-publication (heartbeat, or also in the plan)
+        else:
+            self._setpoint_times.insert(index, stamp)
+            self._setpoints.insert(index, point)
+
+    def _setpoint_entry(self, msg: PoseStamped) -> tuple[int, tuple[float, float, float]] | None:
+        """(stamp [ns], (x, y, z)) of a setpoint, or None (counted) when it is not finite."""
         p = msg.pose.position
         if not _finite(p.x, p.y, p.z):
             self.counters["rejected_setpoint"] += 1
             self.get_logger().warn("rejected non-finite setpoint", throttle_duration_sec=1.0)
-            return
-        stamp = from_time_msg(msg.header.stamp)
-        index = bisect.bisect_left(self._setpoint_times, stamp)
-        if index < len(self._setpoint_times) and self._setpoint_times[index] == stamp:
-            self._setpoints[index] = (p.x, p.y, p.z)  # a re-publication (heartbeat)
-        else:
-            self._setpoint_times.insert(index, stamp)
-            self._setpoints.insert(index, (p.x, p.y, p.z))
+            return None
+        return from_time_msg(msg.header.stamp), (p.x, p.y, p.z)
 
-    def _setpoint_at(self, stamp_ns: int) -> tuple[float, float, float] | None:
+    def _plan_coming(self) -> bool:
+        """Whether a plan is published and not here yet (lockstep waits for the whole schedule)."""
+        return not self._plan_received and self.count_publishers("slung/plan") > 0
+
+    @property
+    def setpoint_count(self) -> int:
+        """How many setpoints the controller knows (from the plan and the setpoint topic)."""
+        return len(self._setpoint_times)
+
+    def setpoint_at(self, stamp_ns: int) -> tuple[float, float, float] | None:
+        """Return the setpoint (x, y, z) holding at ``stamp_ns`` (None: none yet)."""
         index = bisect.bisect_right(self._setpoint_times, stamp_ns) - 1
         return self._setpoints[index] if index >= 0 else None
 
@@ -281,8 +314,8 @@ class ControllerNode(GuardedNode):
         self._last_imu_ns = stamp
         quat, rates = [qw, qx, qy, qz], [wx, wy, wz]
         self._last_imu = (quat, rates)
-        setpoint = self._setpoint_at(stamp)
-        if setpoint is None and self.p["lockstep"]:
+        setpoint = self.setpoint_at(stamp)
+        if self.p["lockstep"] and (setpoint is None or self._plan_coming()):
             self.counters["waiting_for_setpoint"] += 1
             return
         sample = (stamp, setpoint, quat, rates, (ax, ay, az))
