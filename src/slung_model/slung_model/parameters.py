@@ -87,7 +87,7 @@ class ParamSpec:
 
 
 def _shown(values) -> str:
-    """A list parameter as an error message shows it: whole if short, else its first elements."""
+    """Return a list parameter as an error shows it: whole if short, else its first elements."""
     values = list(values)
     if len(values) <= 12:
         return str(values)
