@@ -19,8 +19,10 @@ from timing import best_of
 
 from slung_estimation.core.config import DISTURBANCE_NOISE, OUTDOOR
 from slung_estimation.core.ekf import ExtendedKalmanFilter, van_loan
-from slung_estimation.core.estimator import H_POSE, EstimatorConfig, SlungEstimator
+from slung_estimation.core.estimator import SlungEstimator
+from slung_estimation.core.measurements import H_POSE
 from slung_estimation.core.models import SlungModel
+from slung_estimation.core.settings import EstimatorConfig
 from slung_model.dynamics import SlungParams
 
 

@@ -42,7 +42,7 @@ from slung_bringup.core.topics import (
     PARAMETERS_TYPE,
 )
 from slung_estimation.core.config import EKF_PARAMETERS, ekf_table, front_end
-from slung_estimation.core.estimator import EstimatorFrontEnd
+from slung_estimation.core.front_end import EstimatorFrontEnd
 from slung_estimation.messages import estimate_message, ground_message, ground_observation
 from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
 from slung_lidar.messages import detect, detection_message

@@ -13,12 +13,10 @@ from slung_control.core.mixer import Mixer
 from slung_control.core.trajectory import StepTrajectory, Waypoint
 from slung_estimation.core.adaptive import AdaptationConfig
 from slung_estimation.core.config import DISTURBANCE_NOISE
-from slung_estimation.core.estimator import (
-    EstimatorConfig,
-    SlungEstimator,
-    acceleration_in_map,
-)
+from slung_estimation.core.estimator import SlungEstimator
+from slung_estimation.core.measurements import acceleration_in_map
 from slung_estimation.core.quantization import RingQuantization, ring_coordinate
+from slung_estimation.core.settings import EstimatorConfig
 from slung_model import dynamics
 from slung_model.rotations import rotation_matrix
 from slung_sim.core.plant import PlantConfig
@@ -222,7 +220,8 @@ def test_late_and_non_finite_measurements_are_counted_not_applied():
 
 def test_pendulum_filter_tracks_the_rig_within_the_thesis_bounds():
     """Thesis §4.3.1.2 rig: L 1.71 m, m 0.65 kg, y0 0.65 m; LiDAR-like x, y at 10 Hz."""
-    from slung_estimation.core.estimator import PendulumConfig, PendulumEstimator
+    from slung_estimation.core.pendulum import PendulumEstimator
+    from slung_estimation.core.settings import PendulumConfig
     from slung_model.dynamics import SlungParams
     from slung_sim.core.plant import SlungPlant
 

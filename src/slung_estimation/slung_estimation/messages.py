@@ -11,8 +11,9 @@ from slung_model.frames import MAP_FRAME
 from slung_msgs.msg import GroundEstimate, SlungEstimate
 from slung_ros.stamps import to_time_msg
 
-from .core.estimator import Estimate, payload_relative
+from .core.estimator import Estimate
 from .core.ground import GroundObservation, GroundReading
+from .core.measurements import payload_relative
 
 
 def estimate_message(e: Estimate, est) -> SlungEstimate:

@@ -72,7 +72,8 @@ def test_the_drones_height_uncertainty_widens_the_ground_not_the_antenna_height(
 
 def test_the_front_end_composes_each_scans_ground_found_or_not_with_its_estimate():
     """A valid detection's ground takes the estimate at its stamp, a lost one's the next."""
-    from slung_estimation.core.estimator import EstimatorConfig, EstimatorFrontEnd
+    from slung_estimation.core.front_end import EstimatorFrontEnd
+    from slung_estimation.core.settings import EstimatorConfig
     from slung_model.dynamics import SlungParams
     from slung_model.parameters import default
 

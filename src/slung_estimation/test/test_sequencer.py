@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from slung_estimation.core.config import EKF_PARAMETERS, front_end
-from slung_estimation.core.estimator import EstimatorConfig, EstimatorFrontEnd
+from slung_estimation.core.front_end import EstimatorFrontEnd
+from slung_estimation.core.settings import EstimatorConfig
 from slung_model.dynamics import SlungParams
 from slung_model.parameters import ParameterRangeError, resolve_parameters
 

@@ -32,7 +32,7 @@ from slung_analysis.core.summary import nees_inside_pct, nees_values
 from slung_analysis.replay import feed, is_estimator_input, plan_replay
 from slung_bringup.core.bagio import read_raw, typestore
 from slung_estimation.core.config import EKF_PARAMETERS, RING_BINS, front_end
-from slung_estimation.core.estimator import (
+from slung_estimation.core.measurements import (
     acceleration_in_map,
     payload_relative,
     period_ending_at,

@@ -15,7 +15,7 @@ import numpy as np
 
 from slung_analysis.core.series import RunSeries, stamp_seconds
 from slung_bringup.core.bagio import typestore
-from slung_estimation.core.estimator import payload_relative_covariance
+from slung_estimation.core.measurements import payload_relative_covariance
 from slung_lidar.core import cloud as cloud_format
 from slung_model.frames import R_BASE_LIDAR
 from slung_model.rotations import rotation_matrices

@@ -17,7 +17,7 @@ import yaml
 
 from slung_bringup.core.planned_survey import SECTION, SurveySectionError, expand_survey
 from slung_control.core.law import ControllerConfig
-from slung_estimation.core.estimator import EstimatorConfig
+from slung_estimation.core.settings import EstimatorConfig
 from slung_model.parameters import default
 from slung_model.terrain import TERRAIN_PARAMETERS
 from slung_sim.core.simulation import SensorConfig

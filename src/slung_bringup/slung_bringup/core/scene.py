@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slung_bringup.core.bagio import BagWriter, QosSpec, typestore
-from slung_estimation.core.estimator import payload_relative_covariance
+from slung_estimation.core.measurements import payload_relative_covariance
 from slung_model.frames import (
     MAP_FRAME,
     Transform,

@@ -15,7 +15,9 @@ from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
 
 from .adaptive import AdaptationConfig
-from .estimator import EstimatorConfig, EstimatorFrontEnd, PendulumConfig
+from .front_end import EstimatorFrontEnd
+from .pendulum import PendulumFrontEnd
+from .settings import EstimatorConfig, PendulumConfig
 
 MODELS = ("slung", "disturbance", "pendulum")
 #: phase bins of the ring-quantization table (``ring_error``)
@@ -230,19 +232,17 @@ def ekf_table(preset: str = "thesis") -> list[ParamSpec]:
 EKF_PARAMETERS = ekf_parameters()
 
 
-def front_end(p: dict) -> EstimatorFrontEnd:
+def front_end(p: dict) -> EstimatorFrontEnd | PendulumFrontEnd:
     """Return the estimator front end the parameters ask for (node and replay)."""
     if p["model"] not in MODELS:
         raise ParameterRangeError(
             f"parameter 'model' must be one of {', '.join(MODELS)}, got '{p['model']}'"
         )
     config = estimator_config(p)
-    pendulum = (
-        PendulumConfig(config.params, gate_probability=p["gate_probability"])
-        if p["model"] == "pendulum"
-        else None
-    )
-    return EstimatorFrontEnd(config, pendulum=pendulum)
+    if p["model"] == "pendulum":
+        pendulum = PendulumConfig(config.params, gate_probability=p["gate_probability"])
+        return PendulumFrontEnd(config, pendulum)
+    return EstimatorFrontEnd(config)
 
 
 def estimator_config(p: dict) -> EstimatorConfig:

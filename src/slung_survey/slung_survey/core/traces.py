@@ -17,7 +17,7 @@ import numpy as np
 
 from slung_analysis.core.series import RunSeries
 from slung_control.core.trajectory import SurveyLine, survey_lines_from_flat
-from slung_estimation.core.estimator import payload_relative_covariance
+from slung_estimation.core.measurements import payload_relative_covariance
 
 
 @dataclass(frozen=True)
