@@ -5,7 +5,7 @@
 sensors, controller, mixer, objective and plant, every column of every step in one call. This
 flies ``thesis_step`` swarms of IO, FO and SMC particles (the default gains ±20 %) and reports per
 vehicle-step (one vehicle's 1 ms control period) the whole loop, and the plant's period alone
-(``compiled.batch_period`` on the same number of hovering columns: the RK4 and the slack and
+(``plant_kernels.batch_period`` on the same number of hovering columns: the RK4 and the slack and
 domain logic, the largest part), in this process on one core. ``slung tune --controller fo
 --swarm 100 --iterations 2`` flies 9000 s of flight (3 evaluations of 100 particles × 30 s), 9M
 vehicle-steps: at 3000x real time, 3 s on 2 cores, i.e. 667 ns a vehicle-step on each. A particle
@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from slung_control.core.mixer import Mixer
-from slung_sim.core import compiled
+from slung_sim.core import plant_kernels
 from slung_sim.core.batch import BatchPlant
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
@@ -43,7 +43,7 @@ REPEATS = 3
 @numba.njit
 def _hover(state, u, mix, force, inputs, plant_state, out, steps):
     for _ in range(steps):
-        compiled.batch_period(state, u, mix, force, force, inputs, plant_state, out)
+        plant_kernels.batch_period(state, u, mix, force, force, inputs, plant_state, out)
         state[:] = out[0]
 
 

@@ -290,7 +290,7 @@ def drone_driven_acceleration(
     )
 
 
-def _derivative_rows(
+def derivative_rows(
     s: Sequence[Any], thrust, torque, drone_force_ext, payload_force, params: SlungParams, sqrt
 ) -> tuple[tuple[Any, ...], Any]:
     """ẋ as a tuple of rows, and the cable tension, from the rows ``s`` of a state."""
@@ -343,7 +343,7 @@ def state_derivative(
     base_link (thesis eqs. 6.39-6.41); ``drone_force_ext`` and ``payload_force`` (3 items each)
     in map [N]. In the fixed-drone rig the drone does not move and its attitude is frozen.
     """
-    rows, tension = _derivative_rows(
+    rows, tension = derivative_rows(
         _rows(state), thrust, torque, drone_force_ext, payload_force, params, _sqrt_for(state)
     )
     return np.array(rows), tension
@@ -357,10 +357,10 @@ def rk4_rows(x0, dt, thrust, torque, drone_force_ext, payload_force, params, sqr
     (``slung_sim.core.dynamics_kernels``).
     """
     inputs = (thrust, torque, drone_force_ext, payload_force, params, sqrt)
-    k1, tension = _derivative_rows(x0, *inputs)
-    k2, _ = _derivative_rows(advanced(x0, 0.5 * dt, k1), *inputs)
-    k3, _ = _derivative_rows(advanced(x0, 0.5 * dt, k2), *inputs)
-    k4, _ = _derivative_rows(advanced(x0, dt, k3), *inputs)
+    k1, tension = derivative_rows(x0, *inputs)
+    k2, _ = derivative_rows(advanced(x0, 0.5 * dt, k1), *inputs)
+    k3, _ = derivative_rows(advanced(x0, 0.5 * dt, k2), *inputs)
+    k4, _ = derivative_rows(advanced(x0, dt, k3), *inputs)
     return renormalize_quaternion(rk4_combined(x0, dt, k1, k2, k3, k4), sqrt), tension
 
 
@@ -383,10 +383,18 @@ def advanced(x, h, k):
     return [a + h * b for a, b in zip(x, k)]
 
 
+def rk4_combination(x, dt, k1, k2, k3, k4):
+    """Return x + dt/6 (k1 + 2 k2 + 2 k3 + k4): classical RK4's step, the one place it is written.
+
+    Of floats or numpy arrays alike (the estimator's models); the simulator's kernels compile
+    it and apply it row by row (``slung_sim.core.dynamics_kernels``).
+    """
+    return x + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+
+
 def rk4_combined(x0, dt, k1, k2, k3, k4):
-    """Return x0 + dt/6 (k1 + 2 k2 + 2 k3 + k4) item by item (``compiled`` has a twin)."""
-    sixth = dt / 6.0
-    return [x + sixth * (a + 2.0 * (b + c) + d) for x, a, b, c, d in zip(x0, k1, k2, k3, k4)]
+    """Return ``rk4_combination`` item by item (a list; the kernels have array twins)."""
+    return [rk4_combination(x, dt, a, b, c, d) for x, a, b, c, d in zip(x0, k1, k2, k3, k4)]
 
 
 def cable_height(dx, dy, length, sqrt):

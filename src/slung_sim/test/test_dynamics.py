@@ -320,27 +320,52 @@ def test_a_batch_column_that_leaves_the_model_is_held_and_the_others_fly_on():
 
 def test_the_kernel_cache_moves_when_any_of_its_sources_changes(tmp_path):
     """A stale kernel is never loaded: the cache directory is keyed by every source's bytes."""
-    import types
-
     import numba
 
-    from slung_sim.core.dynamics_kernels import kernel_options
+    from slung_sim.core.dynamics_kernels import cache_options
 
     first, second = tmp_path / "kernels.py", tmp_path / "law.py"
     first.write_text("KERNEL = 1\n")
     second.write_text("LAW = 1\n")
-    sources = [types.SimpleNamespace(__file__=str(f)) for f in (first, second)]
     previous = numba.config.CACHE_DIR
     try:
-        assert kernel_options(*sources)["cache"] is True
+        assert cache_options([first, second])["cache"] is True
         before = numba.config.CACHE_DIR
         second.write_text("LAW = 2\n")  # an edit in a source other than the kernels' own file
-        kernel_options(*sources)
+        cache_options([first, second])
         after = numba.config.CACHE_DIR
     finally:
         numba.config.CACHE_DIR = previous
     assert before != after
     assert {pathlib.Path(d).parent for d in (before, after)} == {tmp_path / "__pycache__"}
+
+
+def test_the_kernels_sources_are_found_from_their_names_not_a_list():
+    """Every module the swarm loop compiles or inlines, as once listed by hand, is reached."""
+    from slung_sim.core.dynamics_kernels import kernel_sources
+    from slung_tuning import batch_loop
+
+    found = {m.__name__ for m in kernel_sources(batch_loop)}
+    listed_by_hand = {
+        "slung_tuning.batch_loop",
+        "slung_control.core.fractional",
+        "slung_control.core.controller",
+        "slung_control.core.law",
+        "slung_control.core.mixer",
+        "slung_control.core.smc",
+        "slung_model.actuation",
+        "slung_model.dynamics",
+        "slung_model.rotations",
+        "slung_sim.core.cable",
+        "slung_sim.core.sensors",
+        "slung_sim.core.wind",
+        "slung_sim.core.dynamics_kernels",
+        "slung_sim.core.plant_kernels",
+        "slung_tuning.objective_kernels",
+        "slung_tuning.objective",
+    }
+    assert listed_by_hand <= found
+    assert all(name.startswith("slung_") for name in found)  # numpy, numba: their own caches
 
 
 def test_bad_inputs_are_rejected_without_touching_the_state():

@@ -81,8 +81,8 @@ def test_batched_rotation_matrices_equal_the_single_ones():
 
 
 def test_the_compiled_imu_reading_is_the_float_paths_with_the_same_draw():
-    """The swarm's compiled IMU (``compiled.imu_reading``) against one vehicle's ``Imu``."""
-    from slung_sim.core import compiled
+    """The swarm's compiled IMU (``plant_kernels.imu_reading``) against one vehicle's ``Imu``."""
+    from slung_sim.core import plant_kernels
     from slung_sim.core.sensors import Imu
 
     rng = np.random.default_rng(11)
@@ -94,7 +94,7 @@ def test_the_compiled_imu_reading_is_the_float_paths_with_the_same_draw():
         noise = Imu(rng=np.random.default_rng(5)).draws(1)[0]
         one = imu.sample(0, quats[k], rates[k], accels[k])
         scales = (imu.orientation_noise, imu.gyro_noise, imu.accel_noise)
-        got = compiled.imu_reading(*quats[k], *rates[k], *accels[k], noise, 9.81, scales)
+        got = plant_kernels.imu_reading(*quats[k], *rates[k], *accels[k], noise, 9.81, scales)
         wanted = [*one.orientation, *one.angular_velocity, *one.linear_acceleration]
         np.testing.assert_allclose(got, wanted, rtol=0, atol=1e-15)
     # the specific force is Rᵀ (a + g ẑ): its norm does not depend on the attitude

@@ -16,7 +16,7 @@ controller holds (the motion capture releases each one after its transport delay
 flies the law or fails safe (``closed_loop.Feedback``, the pose timeout), the setpoint, and every
 noise and gust draw. ``loop_schedule`` works it out before the kernel runs, with the simulator's
 own ``MotionCapture``, ``Imu`` and ``DrydenWind``. A column equals ``ClosedLoop`` flying that
-particle to the bit on the tests' flights (``test_batch_loop.py``). A column whose plant leaves the
+particle to 1e-9 on the tests' flights (``test_batch_loop.py``). A column whose plant leaves the
 model's domain stops there: its cost is ``objective.FAILED_COST`` whatever it would do next.
 """
 
@@ -25,46 +25,33 @@ from __future__ import annotations
 from dataclasses import astuple, dataclass
 import math
 import sys
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from slung_control.core import controller, fractional, law, mixer, smc
-from slung_control.core.controller import CascadeController, ControllerConfig, make_controller
+from slung_control.core import controller, fractional, mixer, smc
+from slung_control.core.controller import (
+    CascadeController,
+    CascadeLimits,
+    ControllerConfig,
+    make_controller,
+)
 from slung_control.core.mixer import Mixer
-from slung_control.core.smc import SlidingModeController
+from slung_control.core.smc import SlidingModeController, SmcLimits
 from slung_control.core.trajectory import StepTrajectory
-from slung_model import actuation, dynamics, rotations
-from slung_sim.core import cable, dynamics_kernels, sensors, wind
-from slung_sim.core import compiled as sim_kernels
+from slung_model import actuation, dynamics
+from slung_sim.core import cable, dynamics_kernels, plant_kernels, wind
 from slung_sim.core.batch import BatchPlant
 from slung_sim.core.dynamics_kernels import ROTATIONS, compile_functions, kernel_options
 from slung_sim.core.simulation import SensorConfig, StepOutputs, drone_sensors
 from slung_sim.core.wind import DrydenWind, WindConfig
 
-from . import compiled as objective_kernels
-from . import objective
+from . import objective_kernels
 from .closed_loop import Feedback
 from .objective import StepObjective
 
-_KERNEL = kernel_options(  # every source the kernels compile or inline: a change recompiles
-    sys.modules[__name__],
-    fractional,
-    controller,
-    law,
-    mixer,
-    smc,
-    actuation,
-    dynamics,
-    rotations,
-    cable,
-    sensors,
-    wind,
-    dynamics_kernels,
-    sim_kernels,
-    objective_kernels,
-    objective,
-)
+_KERNEL = kernel_options(sys.modules[__name__])  # its sources: every module it reaches
 #: the loop's helpers are inlined into it: no call passes the loop's tuples of arrays on
 _INLINED = _KERNEL | {"inline": "always"}
 _OPERATOR = compile_functions(fractional, ("section_step", "section_prime"), options=_KERNEL)
@@ -102,6 +89,100 @@ _euler = ROTATIONS["euler_from_quaternion"]
 
 #: the laws ``fly_swarm`` compiles
 CASCADE, SLIDING_MODE = 0, 1
+#: the rows of the state (``slung_model.dynamics``) the loop reads by name: the drone's velocity,
+#: the payload's horizontal velocity, the attitude quaternion (w x y z) and the body rates
+DRONE_VELOCITY = dynamics.QDOT_SLICE.start
+PAYLOAD_VELOCITY = DRONE_VELOCITY + 3
+QUATERNION = dynamics.QUAT_SLICE.start
+BODY_RATES = dynamics.OMEGA_SLICE.start
+
+
+class CascadeArrays(NamedTuple):
+    """The cascade as the kernel flies it: sections (9, S, 5, N), gains (N, 15), limits."""
+
+    coeffs: np.ndarray
+    gains: np.ndarray
+    limits: CascadeLimits
+    derivative_on_error: bool
+    hover_thrust: float
+
+
+class SmcArrays(NamedTuple):
+    """The SMC as the kernel flies it: velocity filters' sections (3, S, 5, N), gains (N, 20)."""
+
+    coeffs: np.ndarray
+    gains: np.ndarray
+    limits: SmcLimits
+    hover_thrust: float
+
+
+class SwarmLaws(NamedTuple):
+    """Which law the swarm flies (``CASCADE``, ``SLIDING_MODE``), and both laws' arrays.
+
+    The law not flown has empty arrays: the kernel is typed for both.
+    """
+
+    code: int
+    cascade: CascadeArrays
+    sliding: SmcArrays
+
+
+class ImuModel(NamedTuple):
+    """The IMU's gravity [m/s²] and noise scales (orientation, gyro, accelerometer)."""
+
+    gravity: float
+    scales: tuple[float, float, float]
+
+
+class ScheduleArrays(NamedTuple):
+    """``LoopSchedule`` as the kernel takes it, with the pose slots it needs."""
+
+    setpoints: np.ndarray
+    imu_noise: np.ndarray
+    pose_taken: np.ndarray
+    pose_seen: np.ndarray
+    flies: np.ndarray
+    pose_noise: np.ndarray
+    air: np.ndarray
+    pose_slots: int
+
+
+class DragCoefficients(NamedTuple):
+    """The drag laws' coefficients (``wind.drag_components``) of the drone and the payload."""
+
+    drone_linear: float
+    drone_area: float
+    payload_linear: float
+    payload_area: float
+    air_density: float
+
+
+class SwarmPlant(NamedTuple):
+    """The batch plant's arrays the kernel steps in place (``BatchPlant.kernel_arrays``)."""
+
+    state: np.ndarray
+    slack_state: plant_kernels.SlackState
+    acceleration: np.ndarray
+    tension: np.ndarray
+    mix: np.ndarray
+    inputs: plant_kernels.PlantInputs
+
+
+class LoopConstants(NamedTuple):
+    """The rest of a flight.
+
+    The mixer's inverse, drag, whether it is windy, the flown law's operator state shape, the
+    control period [ns], the cable length, the objective's targets and accumulators.
+    """
+
+    inverse: np.ndarray
+    drag: DragCoefficients
+    windy: bool
+    operator_shape: tuple[int, int, int]
+    dt_ns: int
+    length: float
+    targets: tuple
+    accumulators: tuple
 
 
 @dataclass(frozen=True)
@@ -129,9 +210,9 @@ class LoopSchedule:
         seen = self.pose_seen >= 0
         return int((newest[seen] - self.pose_seen[seen]).max(initial=0)) + 1
 
-    def arrays(self) -> tuple:
+    def arrays(self) -> ScheduleArrays:
         """Return the schedule as the kernel takes it."""
-        return (
+        return ScheduleArrays(
             self.setpoints,
             self.imu_noise,
             self.pose_taken,
@@ -292,7 +373,7 @@ def _vector(rows, c):
 @numba.njit(**_KERNEL)
 def _cascade_columns(law, state, setpoint, seen, prime, scratch, command):
     """``CascadeController.step`` of every column: the nine operators, the law, the commit."""
-    coeffs, gains, limits, on_error, _ = law
+    coeffs, gains, limits = law.coeffs, law.gains, law.limits
     quaternions, rates, positions = seen
     signals, pending = scratch
     thrust, torque = command
@@ -301,7 +382,7 @@ def _cascade_columns(law, state, setpoint, seen, prime, scratch, command):
         for i in range(3):
             error = setpoint[i] - positions[i, c]
             signals[i, c] = error
-            signals[3 + i, c] = error if on_error else -positions[i, c]
+            signals[3 + i, c] = error if law.derivative_on_error else -positions[i, c]
             signals[6 + i, c] = -rates[i, c]
     if prime:  # the D inputs taken as constant before the first sample: no kick
         for k in range(3, 6):
@@ -331,7 +412,7 @@ def _cascade_columns(law, state, setpoint, seen, prime, scratch, command):
 @numba.njit(**_KERNEL)
 def _cascade_failsafe_columns(law, state, seen, scratch, command):
     """``CascadeController.failsafe`` of every column: only the attitude operators advance."""
-    coeffs, gains, limits, _, hover_thrust = law
+    coeffs, gains = law.coeffs, law.gains
     quaternions, rates, _ = seen
     signals = scratch[0]
     thrust, torque = command
@@ -340,7 +421,7 @@ def _cascade_failsafe_columns(law, state, seen, scratch, command):
         for c in range(n):
             signals[6 + k, c] = -rates[k, c]
         _advance_columns(coeffs, state, 6 + k, signals[6 + k])
-    limit = limits[7]
+    limit = law.limits.torque_limit
     for c in range(n):
         roll, pitch, yaw = _euler(
             quaternions[0, c], quaternions[1, c], quaternions[2, c], quaternions[3, c]
@@ -348,7 +429,7 @@ def _cascade_failsafe_columns(law, state, seen, scratch, command):
         raw = _attitude_torque(
             gains[c], roll, pitch, yaw, signals[6, c], signals[7, c], signals[8, c]
         )
-        thrust[c] = hover_thrust
+        thrust[c] = law.hover_thrust
         for i in range(3):
             torque[i, c] = min(max(raw[i], -limit), limit)
 
@@ -356,7 +437,7 @@ def _cascade_failsafe_columns(law, state, seen, scratch, command):
 @numba.njit(**_KERNEL)
 def _smc_columns(law, state, setpoint, seen, prime, scratch, command):
     """``SlidingModeController.step`` of every column (``state``: the velocity filters')."""
-    coeffs, gains, limits, _ = law
+    coeffs, gains, limits = law.coeffs, law.gains, law.limits
     quaternions, rates, positions = seen
     velocity = scratch[0]
     thrust, torque = command
@@ -382,15 +463,14 @@ def _smc_columns(law, state, setpoint, seen, prime, scratch, command):
 @numba.njit(**_KERNEL)
 def _smc_failsafe_columns(law, seen, command):
     """``SlidingModeController.failsafe`` of every column: level attitude, hover thrust."""
-    _, gains, limits, hover_thrust = law
     quaternions, rates, _ = seen
     thrust, torque = command
     for c in range(rates.shape[1]):
         angles = _euler(quaternions[0, c], quaternions[1, c], quaternions[2, c], quaternions[3, c])
         level, _, _ = _attitude_torques(
-            gains[c], limits, (0.0, 0.0, 0.0), angles, _vector(rates, c)
+            law.gains[c], law.limits, (0.0, 0.0, 0.0), angles, _vector(rates, c)
         )
-        thrust[c] = hover_thrust
+        thrust[c] = law.hover_thrust
         torque[0, c], torque[1, c], torque[2, c] = level
 
 
@@ -410,28 +490,28 @@ def _throttle(inverse, thrust, torque):
 @numba.njit(**_INLINED)
 def _gust_forces(air, state, free, slack, c, drag, length):
     """``DrydenWind.forces`` on column ``c``'s drone and payload for the air velocity ``air``."""
-    drone_linear, drone_area, payload_linear, payload_area, density = drag
+    v, p = DRONE_VELOCITY, PAYLOAD_VELOCITY
     if slack[c]:
-        payload_velocity = (free[8, c], free[9, c], free[cable.VZP, c])
+        payload_velocity = (free[p, c], free[p + 1, c], free[cable.VZP, c])
     else:
         _, vzp = _payload_vertical(state[:, c], length, math.sqrt)
-        payload_velocity = (state[8, c], state[9, c], vzp)
+        payload_velocity = (state[p, c], state[p + 1, c], vzp)
     drone = _drag(
-        air[0] - state[5, c],
-        air[1] - state[6, c],
-        air[2] - state[7, c],
-        drone_linear,
-        drone_area,
-        density,
+        air[0] - state[v, c],
+        air[1] - state[v + 1, c],
+        air[2] - state[v + 2, c],
+        drag.drone_linear,
+        drag.drone_area,
+        drag.air_density,
         math.sqrt,
     )
     payload = _drag(
         air[0] - payload_velocity[0],
         air[1] - payload_velocity[1],
         air[2] - payload_velocity[2],
-        payload_linear,
-        payload_area,
-        density,
+        drag.payload_linear,
+        drag.payload_area,
+        drag.air_density,
         math.sqrt,
     )
     return drone, payload
@@ -440,14 +520,15 @@ def _gust_forces(air, state, free, slack, c, drag, length):
 @numba.njit(**_INLINED)
 def _imu_column(state, acceleration, c, noise, gravity, scales):
     """``sensors.imu_reading`` of column ``c``: orientation and body rates (the first 7)."""
-    return sim_kernels.imu_reading(
-        state[10, c],
-        state[11, c],
-        state[12, c],
-        state[13, c],
-        state[14, c],
-        state[15, c],
-        state[16, c],
+    q, w = QUATERNION, BODY_RATES
+    return plant_kernels.imu_reading(
+        state[q, c],
+        state[q + 1, c],
+        state[q + 2, c],
+        state[q + 3, c],
+        state[w, c],
+        state[w + 1, c],
+        state[w + 2, c],
         acceleration[0, c],
         acceleration[1, c],
         acceleration[2, c],
@@ -463,7 +544,6 @@ def _measure(k, c, state, acceleration, imu_model, imu_noise, pose, sample, pose
 
     ``pose``: the schedule's pose taken at k (-1: none) and the poses' noise.
     """
-    gravity, scales = imu_model
     noise = (
         imu_noise[k, 0],
         imu_noise[k, 1],
@@ -475,7 +555,7 @@ def _measure(k, c, state, acceleration, imu_model, imu_noise, pose, sample, pose
         imu_noise[k, 7],
         imu_noise[k, 8],
     )
-    reading = _imu_column(state, acceleration, c, noise, gravity, scales)
+    reading = _imu_column(state, acceleration, c, noise, imu_model.gravity, imu_model.scales)
     for i in range(7):
         sample[i, c] = reading[i]
     j, pose_noise = pose
@@ -487,19 +567,18 @@ def _measure(k, c, state, acceleration, imu_model, imu_noise, pose, sample, pose
 @numba.njit(**_KERNEL)
 def _command_columns(k, law, schedule, held, operators, primed, scratch, command):
     """Step k's thrust and torques of every column: the law on what it sees, or the failsafe."""
-    code, cascade, sliding = law
-    setpoints, _, _, pose_seen, flies, _, _, _ = schedule
     sample, poses = held
-    seen = (sample[0:4], sample[4:7], poses[max(pose_seen[k], 0) % poses.shape[0]])
+    seen = (sample[0:4], sample[4:7], poses[max(schedule.pose_seen[k], 0) % poses.shape[0]])
+    setpoints, flies = schedule.setpoints, schedule.flies[k]
     setpoint = (setpoints[k, 0], setpoints[k, 1], setpoints[k, 2])
-    if flies[k] and code == CASCADE:
-        _cascade_columns(cascade, operators, setpoint, seen, not primed, scratch, command)
-    elif flies[k]:
-        _smc_columns(sliding, operators, setpoint, seen, not primed, scratch, command)
-    elif code == CASCADE:
-        _cascade_failsafe_columns(cascade, operators, seen, scratch, command)
+    if flies and law.code == CASCADE:
+        _cascade_columns(law.cascade, operators, setpoint, seen, not primed, scratch, command)
+    elif flies:
+        _smc_columns(law.sliding, operators, setpoint, seen, not primed, scratch, command)
+    elif law.code == CASCADE:
+        _cascade_failsafe_columns(law.cascade, operators, seen, scratch, command)
     else:
-        _smc_failsafe_columns(sliding, seen, command)
+        _smc_failsafe_columns(law.sliding, seen, command)
 
 
 @numba.njit(**_KERNEL)
@@ -508,16 +587,22 @@ def _fly_kernel(plant, imu_model, schedule, law, loop):
 
     Step by step: each live column's sensors; every column's command in lockstep; each live
     column's throttles and objective sample; every column's plant period in lockstep
-    (``compiled.batch_period``). A failed column is held and its sensors and samples left out.
+    (``plant_kernels.batch_period``). A failed column is held and its sensors and samples left out.
     The loop's arrays are taken out of their tuples once, here: unpacking them in a helper
     each column and step costs more than the helper's arithmetic.
     """
-    state, free, slack, failed, slack_count, acceleration, tension, mix, inputs = plant
-    setpoints, imu_noise, pose_taken, _, flies, pose_noise, air, pose_slots = schedule
-    inverse, drag, windy, operator_shape, dt_ns, length, targets, accumulators = loop
-    n, steps = state.shape[1], setpoints.shape[0]
-    out = (np.empty_like(state), np.empty((4, n)), np.empty((4, n)), acceleration, tension)
-    sample, poses = np.zeros((7, n)), np.zeros((pose_slots, 3, n))
+    state, acceleration, tension = plant.state, plant.acceleration, plant.tension
+    free, slack, failed = plant.slack_state.free, plant.slack_state.slack, plant.slack_state.failed
+    imu_noise, pose_taken, flies = schedule.imu_noise, schedule.pose_taken, schedule.flies
+    pose_noise, air = schedule.pose_noise, schedule.air
+    inverse, drag, windy, length = loop.inverse, loop.drag, loop.windy, loop.length
+    operator_shape, dt_ns = loop.operator_shape, loop.dt_ns
+    targets, accumulators = loop.targets, loop.accumulators
+    n, steps = state.shape[1], schedule.setpoints.shape[0]
+    out = plant_kernels.PeriodOutputs(
+        np.empty_like(state), np.empty((4, n)), np.empty((4, n)), acceleration, tension
+    )
+    sample, poses = np.zeros((7, n)), np.zeros((schedule.pose_slots, 3, n))
     operators = np.zeros(operator_shape + (n,))  # (operators, sections, 2, N)
     scratch = (np.empty((operator_shape[0], n)), np.empty((3,) + operator_shape[1:] + (n,)))
     thrust, torque, u = np.empty(n), np.empty((3, n)), np.zeros((4, n))
@@ -550,43 +635,51 @@ def _fly_kernel(plant, imu_model, schedule, law, loop):
                 fd, fp = _gust_forces(air[k], state, free, slack, c, drag, length)
                 for i in range(3):
                     drone_force[i, c], payload_force[i, c] = fd[i], fp[i]
-        plant_state = (free, slack, failed, slack_count)
-        code = sim_kernels.batch_period(
-            state, u, mix, drone_force, payload_force, inputs, plant_state, out
+        code = plant_kernels.batch_period(
+            state,
+            u,
+            plant.mix,
+            drone_force,
+            payload_force,
+            plant.inputs,
+            plant.slack_state,
+            out,
         )
-        if code != sim_kernels.STEP_OK:
+        if code != plant_kernels.STEP_OK:
             raise ValueError("a non-finite throttle or force reached the swarm's plant")
         state[:] = out[0]
 
 
-def _cascade_arrays(law: CascadeController, n: int) -> tuple:
+def _cascade_arrays(law: CascadeController, n: int) -> CascadeArrays:
     """Return the cascade's sections (9, S, 5, N), gains (N, 15), limits and rules."""
     coeffs, _ = fractional.FractionalOperator.stack(law.bank.operators, n).arrays()
     sections = coeffs.shape[0]
     per_operator = coeffs.reshape(sections, 5, 9, n).transpose(2, 0, 1, 3)
-    return (
+    return CascadeArrays(
         np.ascontiguousarray(per_operator),
         _gain_rows(law.gains, n),
         law.limits,
-        law.derivative_on_error,
+        bool(law.derivative_on_error),
         float(law.config.hover_thrust),
     )
 
 
-def _smc_arrays(law: SlidingModeController, n: int) -> tuple:
+def _smc_arrays(law: SlidingModeController, n: int) -> SmcArrays:
     """Return the SMC's velocity filters' sections (3, S, 5, N), gains (N, 20) and limits."""
-    sections = np.array(law.velocity[0]._coeffs, dtype=float)  # every axis and column alike
-    return (
+    sections = np.array(law.velocity[0].sections, dtype=float)  # every axis and column alike
+    return SmcArrays(
         np.ascontiguousarray(np.broadcast_to(sections[None, :, :, None], (3, *sections.shape, n))),
         _gain_rows(law.gains, n),
-        tuple(float(v) for v in law.limits),
+        law.limits,
         float(law.config.hover_thrust),
     )
 
 
 #: the arguments of the law a swarm does not fly (the kernel takes both laws' types)
-_NO_CASCADE = (np.zeros((9, 1, 5, 0)), np.zeros((0, 15)), (0.0,) * 9, False, 0.0)
-_NO_SMC = (np.zeros((3, 1, 5, 0)), np.zeros((0, 20)), (0.0,) * 8, 0.0)
+_NO_CASCADE = CascadeArrays(
+    np.zeros((9, 1, 5, 0)), np.zeros((0, 15)), CascadeLimits(*(0.0,) * 9), False, 0.0
+)
+_NO_SMC = SmcArrays(np.zeros((3, 1, 5, 0)), np.zeros((0, 20)), SmcLimits(*(0.0,) * 8), 0.0)
 
 
 def _imu_scales(s: SensorConfig) -> tuple[float, float, float]:
@@ -597,16 +690,18 @@ def _imu_scales(s: SensorConfig) -> tuple[float, float, float]:
     )
 
 
-def _drag_coefficients(gusts: WindConfig) -> tuple[float, ...]:
+def _drag_coefficients(gusts: WindConfig) -> DragCoefficients:
     """Return the drag laws' coefficients as ``_gust_forces`` takes them."""
-    return tuple(
-        float(v)
-        for v in (
-            gusts.drone_drag,
-            gusts.drone_drag_area,
-            gusts.payload_drag,
-            gusts.payload_drag_area,
-            gusts.air_density,
+    return DragCoefficients(
+        *(
+            float(v)
+            for v in (
+                gusts.drone_drag,
+                gusts.drone_drag_area,
+                gusts.payload_drag,
+                gusts.payload_drag_area,
+                gusts.air_density,
+            )
         )
     )
 
@@ -629,19 +724,19 @@ def fly_swarm(problem, config: ControllerConfig, n: int) -> tuple[StepObjective,
     plant = BatchPlant(problem.plant, np.repeat(problem.initial_state[:, None], n, axis=1))
     accumulator = StepObjective(problem.targets, problem.duration)
     accumulator.start((n,), problem.plant.dt)
-    mix, inputs, plant_state = plant.kernel_arrays()
+    mix, inputs, slack_state = plant.kernel_arrays()
     gusts = problem.wind if problem.wind is not None else WindConfig()
     flown = cascade if code == CASCADE else sliding
     _fly_kernel(
-        (plant.state, *plant_state, plant.drone_acceleration, plant.tension, mix, inputs),
-        (float(problem.plant.params.gravity), _imu_scales(problem.sensors)),
+        SwarmPlant(plant.state, slack_state, plant.drone_acceleration, plant.tension, mix, inputs),
+        ImuModel(float(problem.plant.params.gravity), _imu_scales(problem.sensors)),
         schedule.arrays(),
-        (code, cascade, sliding),
-        (
+        SwarmLaws(code, cascade, sliding),
+        LoopConstants(
             np.ascontiguousarray(Mixer(problem.plant.actuation).inverse),
             _drag_coefficients(gusts),
             bool(gusts.active),
-            (flown[0].shape[0], flown[0].shape[1], 2),  # the flown law's operator state
+            (flown.coeffs.shape[0], flown.coeffs.shape[1], 2),  # the flown law's operator state
             int(round(problem.plant.dt * 1e9)),
             float(problem.plant.params.cable_length),
             accumulator.axis_targets,

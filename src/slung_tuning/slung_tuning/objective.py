@@ -45,7 +45,7 @@ def sample_update(t, position, angles, swing, targets, last_outside, attitude_ss
     ``position``: the payload (3 floats); ``angles``: the drone's roll, pitch, yaw; ``targets``:
     per axis (step time, target, half width of the band); ``last_outside``: per axis the time of
     the last sample outside the band. Returns (last_outside, outside now, attitude SSE, max
-    swing), each per axis but the swing. Compiles with numba (``slung_tuning.compiled``).
+    swing), each per axis but the swing. Compiles with numba (``slung_tuning.objective_kernels``).
     """
     outside = (
         axis_outside(t, position[0], targets[0][0], targets[0][1], targets[0][2]),

@@ -18,7 +18,7 @@ Inputs and outputs are floats; the tuner's swarm flies the same laws compiled ov
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any
+from typing import Any, NamedTuple
 
 from slung_model.rotations import euler_from_quaternion
 
@@ -60,12 +60,25 @@ def attitude_torque(gains, roll, pitch, yaw, rate_x, rate_y, rate_z):
     )
 
 
+class CascadeLimits(NamedTuple):
+    """The cascade's limits [N, N m] and feed-forward (``cascade_law``)."""
+
+    xy_limit: float  # |F_x|, |F_y|
+    z_low: float  # F_z about the hover feed-forward, low and high
+    z_high: float
+    integral_band: float  # x, y integrate only this near the setpoint [m]
+    hover: float  # the hover thrust fed forward
+    l_roll: float  # the arms of the roll and pitch torques [m]
+    l_pitch: float
+    torque_limit: float  # |τ|
+    thrust_max: float
+
+
 def cascade_law(gains, limits, errors, outputs, quaternion):
     """One vehicle's command from its operators' outputs (thesis eqs. 6.11-6.32), on scalars.
 
-    ``gains``: kp ki kd of x, y, z, then kp kd of roll, pitch, yaw (15); ``limits``: |F_x|, |F_y|
-    limit, F_z low and high, x/y integral band, hover feed-forward, L_roll, L_pitch, |τ| limit,
-    thrust limit (``CascadeController.limits``); ``outputs``: the nine operators' outputs (s^−ξ of
+    ``gains``: kp ki kd of x, y, z, then kp kd of roll, pitch, yaw (15); ``limits``: a
+    ``CascadeLimits``; ``outputs``: the nine operators' outputs (s^−ξ of
     the errors, s^ζ of the D inputs, s^(ζ−1) of −ω). Returns (thrust, torque, force, p, i, d,
     frozen, saturated, attitude error). The controller runs it on Python floats; a batch runs it
     compiled, column by column.
@@ -133,18 +146,20 @@ class CascadeController:
         self.gains = tuple(v for g in position for v in (g.kp, g.ki, g.kd)) + tuple(
             v for g in attitude for v in (g.kp, g.kd)
         )
-        self.limits = tuple(
-            float(v)
-            for v in (
-                c.force_limit_xy,
-                0.0 - hover,
-                c.thrust_max - hover,
-                c.integral_band,  # x, y integrate only near the setpoint
-                hover,
-                c.l_roll,
-                c.l_pitch,
-                c.torque_limit,
-                c.thrust_max,
+        self.limits = CascadeLimits(
+            *(
+                float(v)
+                for v in (
+                    c.force_limit_xy,
+                    0.0 - hover,
+                    c.thrust_max - hover,
+                    c.integral_band,
+                    hover,
+                    c.l_roll,
+                    c.l_pitch,
+                    c.torque_limit,
+                    c.thrust_max,
+                )
             )
         )
         # operators 0-2: s^−ξ of the position errors; 3-5: s^ζ of the D inputs; 6-8: s^(ζ−1) of −ω

@@ -369,6 +369,11 @@ class FractionalOperator:
             ]
         self.reset()
 
+    @property
+    def sections(self) -> list[tuple]:
+        """Each second-order section's (b0, b1, b2, a1, a2), a0 = 1 (floats; arrays: a batch)."""
+        return self._coeffs
+
     def reset(self, value: Any = 0.0) -> None:
         """Zero state (shape of ``value`` for a batch)."""
         zero = value * 0.0

@@ -29,7 +29,7 @@ Inputs may be floats or arrays with a trailing batch axis (the tuner), gains lik
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 from slung_model.rotations import euler_from_quaternion
 
@@ -38,6 +38,19 @@ from .law import ControllerConfig, ControllerOutput, clip
 
 #: The smallest boundary width used in a division; narrower is the sign law.
 _MIN_WIDTH = 1e-12
+
+
+class SmcLimits(NamedTuple):
+    """The sliding-mode law's constants and limits (``sliding_mode_law``)."""
+
+    gravity: float  # m/s²
+    max_tilt: float  # rad
+    mass: float  # M + m [kg]
+    thrust_max: float  # N
+    torque_limit: float  # |τ| [N m]
+    ix: float  # the drone's inertia [kg m²]
+    iy: float
+    iz: float
 
 
 def saturation(s: float, width: float) -> float:
@@ -73,7 +86,7 @@ def attitude_torques(gains, limits, references, angles, rates):
 
     ``gains`` and ``limits`` as ``sliding_mode_law``'s. Returns (torque, raw torque, errors).
     """
-    torque_limit, ix, iy, iz = limits[4], limits[5], limits[6], limits[7]
+    torque_limit, ix, iy, iz = limits.torque_limit, limits.ix, limits.iy, limits.iz
     wx, wy, wz = rates
     gyroscopic = ((iz - iy) * wy * wz, (ix - iz) * wz * wx, (iy - ix) * wx * wy)
     inertia = (ix, iy, iz)
@@ -100,12 +113,16 @@ def sliding_mode_law(gains, limits, errors, velocity, quaternion, rates):
     """One vehicle's sliding-mode command (module docstring), on scalars.
 
     ``gains``: λ, η, k of x, y, z, roll, pitch, yaw (18), then the position and attitude
-    boundary widths (``SlidingModeController.gains``); ``limits``: g, max tilt, M+m, thrust
-    limit, |τ| limit, Ix, Iy, Iz. Returns (thrust, torque, acceleration, attitude error,
-    equivalent, switching, saturated). The controller runs it on Python floats; a batch runs
-    it compiled, column by column.
+    boundary widths (``SlidingModeController.gains``); ``limits``: a ``SmcLimits``. Returns
+    (thrust, torque, acceleration, attitude error, equivalent, switching, saturated). The
+    controller runs it on Python floats; a batch runs it compiled, column by column.
     """
-    gravity, max_tilt, mass, thrust_max = limits[0], limits[1], limits[2], limits[3]
+    gravity, max_tilt, mass, thrust_max = (
+        limits.gravity,
+        limits.max_tilt,
+        limits.mass,
+        limits.thrust_max,
+    )
     eq_x, sw_x = position_surface(gains[0], gains[1], gains[2], gains[18], errors[0], velocity[0])
     eq_y, sw_y = position_surface(gains[3], gains[4], gains[5], gains[18], errors[1], velocity[1])
     eq_z, sw_z = position_surface(gains[6], gains[7], gains[8], gains[18], errors[2], velocity[2])
@@ -155,8 +172,12 @@ class SlidingModeController:
             g.position_boundary,
             g.attitude_boundary,
         )
-        self.limits = (c.gravity, c.max_tilt, c.total_mass, c.thrust_max, c.torque_limit) + tuple(
-            c.inertia
+        self.limits = SmcLimits(
+            *(
+                float(v)
+                for v in (c.gravity, c.max_tilt, c.total_mass, c.thrust_max, c.torque_limit)
+                + tuple(c.inertia)
+            )
         )
 
     def reset(self, like: Any = 0.0) -> None:

@@ -24,7 +24,12 @@ import math
 
 import numpy as np
 
-from slung_model.dynamics import SlungParams, acceleration_jacobian, translational_acceleration
+from slung_model.dynamics import (
+    SlungParams,
+    acceleration_jacobian,
+    rk4_combination,
+    translational_acceleration,
+)
 
 COMPLEX_STEP = 1e-30
 
@@ -190,4 +195,4 @@ def rk4(f, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     k2 = f(x + 0.5 * dt * k1, u)
     k3 = f(x + 0.5 * dt * k2, u)
     k4 = f(x + dt * k3, u)
-    return x + dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+    return rk4_combination(x, dt, k1, k2, k3, k4)

@@ -2,19 +2,19 @@
 
 A batch is N independent vehicles (state (17, N), throttles (4, N)). It is kept apart from the
 one-vehicle plant the nodes fly (as RotorPy keeps its batched simulator apart): ``BatchPlant``
-runs every column's control period, taut or slack, in one compiled call (``compiled.batch_step``:
-the one-vehicle plant's lines, compiled) and holds a column that leaves the model's domain as
-failed instead of stopping the swarm. The tuner's compiled closed loop
-(``slung_tuning.batch_loop``) starts from it and steps its columns with the same compiled
-period (``compiled.column_step``). A column equals the one-vehicle plant to round-off (the tests
-hold them to 1e-12).
+runs every column's control period, taut or slack, in one compiled call
+(``plant_kernels.batch_step``: the one-vehicle plant's lines, compiled) and holds a column that
+leaves the model's domain as failed instead of stopping the swarm. The tuner's compiled closed
+loop (``slung_tuning.batch_loop``) starts from it and steps its columns with the same compiled
+period (``plant_kernels.batch_period``). A column equals the one-vehicle plant to round-off (the
+tests hold them to 1e-12).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import cable, compiled, dynamics_kernels
+from . import cable, dynamics_kernels, plant_kernels
 from .plant import PlantBase, PlantConfig
 
 
@@ -41,16 +41,17 @@ class BatchPlant(PlantBase):
         self.slack = np.zeros(n, dtype=bool)
         self.slack_count = np.zeros(n, dtype=np.int64)
         self.free_rows = np.zeros((cable.FREE_SIZE, n))
-        #: ``compiled.batch_step``'s inputs: RK4 step, substeps, period, parameters, limits
-        #: (cable length, the drone's crash height, the payload's floor), ground, restitution
-        self._inputs = (
-            config.dt / config.substeps,
-            config.substeps,
-            config.dt,
-            self._kernel_params,
-            (float(config.params.cable_length), self._crash_height, ground.payload_floor),
-            (ground.payload_floor, float(ground.friction)),
-            float(ground.restitution),
+        #: ``plant_kernels.batch_step``'s inputs
+        self._inputs = plant_kernels.PlantInputs(
+            step=config.dt / config.substeps,
+            substeps=config.substeps,
+            period=config.dt,
+            params=self._kernel_params,
+            limits=plant_kernels.DomainLimits(
+                float(config.params.cable_length), self._crash_height, ground.payload_floor
+            ),
+            ground=plant_kernels.FlatGround(ground.payload_floor, float(ground.friction)),
+            restitution=float(ground.restitution),
         )
         self._start_on_the_ground()
         zero = np.zeros((3, 1))
@@ -67,24 +68,37 @@ class BatchPlant(PlantBase):
 
         Forces are (3,) or (3, 1) for every vehicle, or (3, N). Raises ``ValueError`` for
         non-finite inputs (no state is touched). Every column, taut or slack, advances in one
-        compiled call (``compiled.batch_step``) with the one-vehicle plant's lines.
+        compiled call (``plant_kernels.batch_step``) with the one-vehicle plant's lines.
         """
-        state = (self.free_rows, self.slack, self.failed, self.slack_count)
-        result = compiled.batch_step(
-            self.state, throttle, self._mix, drone_force, payload_force, self._inputs, state
+        result = plant_kernels.batch_step(
+            self.state,
+            throttle,
+            self._mix,
+            drone_force,
+            payload_force,
+            self._inputs,
+            self.slack_state,
         )
         if result is None:
             raise ValueError("non-finite throttle or external force rejected by the plant")
-        self.state, _, self.throttle, self.drone_acceleration, self.tension = result
+        self.state, self.throttle = result.state, result.clipped
+        self.drone_acceleration, self.tension = result.acceleration, result.tension
         self.step_count += 1
 
-    def kernel_arrays(self) -> tuple[np.ndarray, tuple, tuple]:
-        """Return the mixing matrix, ``compiled.batch_step``'s inputs and the columns' slack state.
+    @property
+    def slack_state(self) -> plant_kernels.SlackState:
+        """The columns' free states, slack, failed and slack-step counts (views, updated)."""
+        return plant_kernels.SlackState(self.free_rows, self.slack, self.failed, self.slack_count)
 
-        For a compiled loop that steps the columns itself (``compiled.column_step``): the free
-        states, slack, failed and slack-step count, which it updates in place.
+    def kernel_arrays(
+        self,
+    ) -> tuple[np.ndarray, plant_kernels.PlantInputs, plant_kernels.SlackState]:
+        """Return the mixing matrix, ``plant_kernels.batch_step``'s inputs, the slack state.
+
+        For a compiled loop that steps the columns itself (``plant_kernels.batch_period``),
+        which updates the slack state in place.
         """
-        return self._mix, self._inputs, (self.free_rows, self.slack, self.failed, self.slack_count)
+        return self._mix, self._inputs, self.slack_state
 
     def _free_states(self) -> list[tuple[int, list[float]]]:
         """Return (column, free state) of every slack column, from ``free_rows``."""

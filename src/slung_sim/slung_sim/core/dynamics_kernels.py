@@ -35,25 +35,70 @@ from typing import Any
 import numba
 import numpy as np
 
-from slung_model import dynamics, layouts, rotations
+from slung_model import dynamics, rotations
 from slung_model.layouts import VEHICLE_STEP
 
 OPTIONS = {"nogil": True, "error_model": "numpy"}
 
 
-def kernel_options(*sources: types.ModuleType) -> dict[str, Any]:
-    """Return the njit options for kernels built from ``sources``, with an on-disk cache.
+#: The workspace's packages: a kernel's sources are the modules of these it reaches.
+WORKSPACE_PACKAGE_PREFIX = "slung_"
+
+
+def kernel_options(module: types.ModuleType) -> dict[str, Any]:
+    """Return the njit options for the kernels of ``module``, with an on-disk cache.
+
+    The cache is keyed by every source the kernels may compile or inline (``kernel_sources``);
+    call it right before decorating, as numba reads the directory when a function is decorated.
+    """
+    return cache_options([pathlib.Path(m.__file__) for m in kernel_sources(module)])
+
+
+def kernel_sources(module: types.ModuleType) -> list[types.ModuleType]:
+    """Return ``module`` and every workspace module it reaches through its names, transitively.
+
+    A name bound to a module, or to a function, class or compiled twin defined in one, leads to
+    that module; only the workspace's own modules count. Every source a kernel compiles or
+    inlines is reached so, and the digest needs no list of modules kept by hand.
+    """
+    found: dict[str, types.ModuleType] = {}
+    pending = [module]
+    while pending:
+        current = pending.pop()
+        if current.__name__ in found:
+            continue
+        found[current.__name__] = current
+        pending.extend(
+            owner
+            for owner in map(_workspace_module_of, list(vars(current).values()))
+            if owner is not None and owner.__name__ not in found
+        )
+    return [found[name] for name in sorted(found)]
+
+
+def _workspace_module_of(value: Any) -> types.ModuleType | None:
+    """Return the workspace module ``value`` is or was defined in (None: anything else)."""
+    if isinstance(value, types.ModuleType):
+        owner = value
+    else:
+        name = getattr(value, "__module__", None)
+        owner = sys.modules.get(name) if isinstance(name, str) else None
+    if owner is None or not getattr(owner, "__file__", None):
+        return None
+    return owner if owner.__name__.startswith(WORKSPACE_PACKAGE_PREFIX) else None
+
+
+def cache_options(sources: list[pathlib.Path]) -> dict[str, Any]:
+    """Return the njit options with numba's cache keyed by the bytes of ``sources``.
 
     Points numba's cache at ``__pycache__/numba-<digest>`` beside the first source, the digest
-    covering every source's bytes and numba's version; call it right before decorating, as
-    numba reads the directory when a function is decorated. Where that directory cannot be
-    written the kernels are compiled in memory only.
+    covering every source's bytes and numba's version. Where that directory cannot be written
+    the kernels are compiled in memory only.
     """
     digest = hashlib.sha256(numba.__version__.encode())
-    for module in sources:
-        digest.update(pathlib.Path(module.__file__).read_bytes())
-    first = pathlib.Path(sources[0].__file__).parent
-    directory = first / "__pycache__" / f"numba-{digest.hexdigest()[:16]}"
+    for source in sources:
+        digest.update(source.read_bytes())
+    directory = sources[0].parent / "__pycache__" / f"numba-{digest.hexdigest()[:16]}"
     try:
         directory.mkdir(parents=True, exist_ok=True)
         writable = os.access(directory, os.W_OK)
@@ -85,7 +130,7 @@ def compile_functions(
     return {name: namespace[name] for name in names}
 
 
-_KERNEL = kernel_options(sys.modules[__name__], dynamics, rotations, layouts)
+_KERNEL = kernel_options(sys.modules[__name__])
 
 #: ``rotations``' scalar functions compiled once, for every batch kernel that calls them
 ROTATIONS = compile_functions(
@@ -104,13 +149,18 @@ def advanced_array(x, h, k):
     return out
 
 
+#: ``dynamics.rk4_combination`` compiled: every RK4 of the kernels combines its stages with it
+rk4_combination = compile_functions(dynamics, ("rk4_combination",), options=_KERNEL)[
+    "rk4_combination"
+]
+
+
 @numba.njit(**_KERNEL)
 def rk4_combined_array(x0, dt, k1, k2, k3, k4):
     """``dynamics.rk4_combined`` into an array."""
     out = np.empty(len(x0))
-    sixth = dt / 6.0
     for i in range(len(x0)):
-        out[i] = x0[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+        out[i] = rk4_combination(x0[i], dt, k1[i], k2[i], k3[i], k4[i])
     return out
 
 
@@ -124,7 +174,7 @@ DYNAMICS = compile_functions(
         "translational_acceleration",
         "drone_driven_acceleration",
         "attitude_derivative",
-        "_derivative_rows",
+        "derivative_rows",
         "renormalize_quaternion",
         "rk4_rows",
     ),
@@ -213,7 +263,7 @@ def translational_columns(x, thrust, drone_force, payload_force, params):
 
 @numba.njit(**_KERNEL)
 def _derivative_columns(x, thrust, torque, drone_force, payload_force, params, sqrt):
-    """``dynamics._derivative_rows`` of every column of ``x`` (17, N): ẋ (17, N), tensions.
+    """``dynamics.derivative_rows`` of every column of ``x`` (17, N): ẋ (17, N), tensions.
 
     Its parts each in a loop of its own over the columns (short loops vectorize): the
     velocities, the translational accelerations with the tension, the attitude's rates.
@@ -246,10 +296,9 @@ def _advanced_columns(x, h, k):
 def _rk4_combined_columns(x0, dt, k1, k2, k3, k4):
     """``dynamics.rk4_combined`` of (17, N) columns."""
     out = np.empty_like(x0)
-    sixth = dt / 6.0
     for i in range(x0.shape[0]):
         for c in range(x0.shape[1]):
-            out[i, c] = x0[i, c] + sixth * (k1[i, c] + 2.0 * (k2[i, c] + k3[i, c]) + k4[i, c])
+            out[i, c] = rk4_combination(x0[i, c], dt, k1[i, c], k2[i, c], k3[i, c], k4[i, c])
     return out
 
 
@@ -273,7 +322,7 @@ rk4_columns = compile_functions(
     dynamics,
     ("rk4_rows",),
     overrides={
-        "_derivative_rows": _derivative_columns,
+        "derivative_rows": _derivative_columns,
         "advanced": _advanced_columns,
         "rk4_combined": _rk4_combined_columns,
         "renormalize_quaternion": _renormalize_columns,

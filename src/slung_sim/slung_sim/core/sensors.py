@@ -29,7 +29,7 @@ def perturbed(qw, qx, qy, qz, nx, ny, nz, sqrt):
     """(qw, qx, qy, qz) ⊗ exp(δθ/2), normalized: a small body-frame rotation error δθ [rad].
 
     The quaternion on scalars or rows (a batch; ``sqrt`` math's or numpy's), the rotation error
-    on scalars (one draw for every column). Compiles with numba (``slung_sim.core.compiled``).
+    on scalars (one draw for every column). Compiles with numba (``slung_sim.core.plant_kernels``).
     """
     angle = math.sqrt(nx * nx + ny * ny + nz * nz)
     if angle < 1e-12:

@@ -14,16 +14,12 @@ import sys
 
 import numba
 
-from slung_model import dynamics, rotations
-from slung_sim.core import cable, dynamics_kernels
-from slung_sim.core import compiled as sim_kernels
+from slung_sim.core import cable, dynamics_kernels, plant_kernels
 from slung_sim.core.dynamics_kernels import compile_functions, kernel_options
 
 from . import objective
 
-_KERNEL = kernel_options(
-    sys.modules[__name__], objective, dynamics, rotations, dynamics_kernels, cable, sim_kernels
-)
+_KERNEL = kernel_options(sys.modules[__name__])  # its sources: every module it reaches
 _sample_update = compile_functions(objective, ("axis_outside", "sample_update"), options=_KERNEL)[
     "sample_update"
 ]
@@ -46,7 +42,7 @@ def observe_column(t, state, free, slack, length, targets, accumulators, c):
         swing = dynamics_kernels.cable_swing(dx, dy, height, math.sqrt, math.atan2)
     else:
         position = (free[3, c], free[4, c], free[cable.ZP, c])
-        swing = sim_kernels.free_swing(free[:, c])
+        swing = plant_kernels.free_swing(free[:, c])
     angles = _euler_from_quaternion(state[10, c], state[11, c], state[12, c], state[13, c])
     last, outside, total, peak[c] = _sample_update(
         t,

@@ -19,18 +19,78 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 
-from slung_model import actuation, dynamics, rotations
+from slung_model import actuation, dynamics
 
 from . import cable, dynamics_kernels, sensors
 from .dynamics_kernels import compile_functions, kernel_options
 
-_KERNEL = kernel_options(
-    sys.modules[__name__], sensors, cable, rotations, dynamics, actuation, dynamics_kernels
-)
+
+class DomainLimits(NamedTuple):
+    """Where the plant's model holds [m].
+
+    The cable's length, the drone's crash height (-inf without a ground), the payload's floor.
+    """
+
+    cable_length: float
+    crash_height: float
+    payload_floor: float
+
+
+class FlatGround(NamedTuple):
+    """The flat ground a slack payload rests on: its floor [m] and friction."""
+
+    payload_floor: float
+    friction: float
+
+
+class PlantInputs(NamedTuple):
+    """What a batch period needs besides the state.
+
+    The RK4 step h [s], substeps, the control period [s], the parameters
+    (``dynamics_kernels.ParamsTuple``), the limits, the ground, the payload's restitution.
+    """
+
+    step: float
+    substeps: int
+    period: float
+    params: Any
+    limits: DomainLimits
+    ground: FlatGround
+    restitution: float
+
+
+class SlackState(NamedTuple):
+    """The columns' slack-cable state, updated in place.
+
+    Free states (19, N), slack and failed (bool), slack-step counts (int).
+    """
+
+    free: np.ndarray
+    slack: np.ndarray
+    failed: np.ndarray
+    slack_count: np.ndarray
+
+
+class PeriodOutputs(NamedTuple):
+    """A batch period's outputs.
+
+    State (17, N), wrench (4, N), clipped throttles (4, N), the drone's acceleration (3, N),
+    the cable tension (N,).
+    """
+
+    state: np.ndarray
+    wrench: np.ndarray
+    clipped: np.ndarray
+    acceleration: np.ndarray
+    tension: np.ndarray
+
+
+_KERNEL = kernel_options(sys.modules[__name__])  # its sources: every module it reaches
 _ACTUATION = compile_functions(actuation, ("rows_times", "clipped_throttle"), options=_KERNEL)
 #: helpers inlined into the batch's period: no call passes its tuples of arrays on
 _INLINED = _KERNEL | {"inline": "always"}
@@ -131,11 +191,18 @@ def _free_outputs(free, thrust, torque, fd, fp, params, acceleration, tension, c
 @numba.njit(**_INLINED)
 def _slack_period(new, c, forces, inputs, state, wrench):
     """Column ``c``'s period with its cable slack: its free flight into ``new``."""
-    h, substeps, _, params, _, ground, restitution = inputs
-    free, slack = state[0], state[1]
+    free, slack = state.free, state.slack
     thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
     s, now_taut = _free_period(
-        free[:, c].copy(), h, substeps, thrust, torque, *forces, params, ground, restitution
+        free[:, c].copy(),
+        inputs.step,
+        inputs.substeps,
+        thrust,
+        torque,
+        *forces,
+        inputs.params,
+        inputs.ground,
+        inputs.restitution,
     )
     for i in range(new.shape[0]):
         new[i, c] = s[i]
@@ -158,25 +225,25 @@ def _mix_column(u, mix, clipped, wrench, c):
 @numba.njit(**_KERNEL)
 def _go_slack(new, c, forces, inputs, state, out):
     """Column c's cable goes slack now: its free state (resting on the ground), its outputs."""
-    _, wrench, _, acceleration, tension = out
-    free, slack = state[0], state[1]
-    _, _, dt, params, _, ground, _ = inputs
+    wrench, params = out.wrench, inputs.params
     fd, fp = forces
     entering = _free_state(new[:, c], params)  # it would push, or the payload is down
-    _rest_on_ground(entering, ground, dt, fp, params)
-    free[:, c] = entering
-    slack[c] = True
+    _rest_on_ground(entering, inputs.ground, inputs.period, fp, params)
+    state.free[:, c] = entering
+    state.slack[c] = True
     thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
-    _free_outputs(entering, thrust, torque, fd, fp, params, acceleration, tension, c)
+    _free_outputs(entering, thrust, torque, fd, fp, params, out.acceleration, out.tension, c)
 
 
 @numba.njit(**_KERNEL)
 def _slack_outputs(c, forces, inputs, state, out):
     """Column c flying slack: the free flight's drone acceleration, no tension."""
-    _, wrench, _, acceleration, tension = out
+    wrench = out.wrench
     fd, fp = forces
     thrust, torque = wrench[0, c], (wrench[1, c], wrench[2, c], wrench[3, c])
-    _free_outputs(state[0][:, c], thrust, torque, fd, fp, inputs[3], acceleration, tension, c)
+    _free_outputs(
+        state.free[:, c], thrust, torque, fd, fp, inputs.params, out.acceleration, out.tension, c
+    )
 
 
 @numba.njit(**_KERNEL)
@@ -195,8 +262,8 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
     if not _finite_inputs(u, drone_force, payload_force):
         return STEP_NON_FINITE_INPUT
     new, wrench, clipped, acceleration, tension = out
-    h, substeps, params, limits = inputs[0], inputs[1], inputs[3], inputs[4]
-    free, slack, failed, slack_count = state
+    h, substeps, params, limits = inputs.step, inputs.substeps, inputs.params, inputs.limits
+    slack, failed, slack_count = state.slack, state.failed, state.slack_count
     n = previous.shape[1]
     for c in range(n):
         _mix_column(u, mix, clipped, wrench, c)
@@ -217,7 +284,7 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
                 state,
                 wrench,
             )
-    left = _left_domain(new, limits[0], limits[1])
+    left = _left_domain(new, limits.cable_length, limits.crash_height)
     for c in range(n):
         if failed[c] or left[c]:  # held at its last valid state
             for i in range(new.shape[0]):
@@ -228,7 +295,7 @@ def batch_period(previous, u, mix, drone_force, payload_force, inputs, state, ou
     )
     tension[:] = taut_tension
     acceleration[:] = qdd[:3]
-    length, floor = limits[0], limits[2]
+    length, floor = limits.cable_length, limits.payload_floor
     for c in range(n):
         if slack[c]:
             _slack_outputs(
@@ -256,21 +323,17 @@ def batch_step(
     mix: np.ndarray,
     drone_force,
     payload_force,
-    inputs: tuple,
-    state: tuple,
-):
+    inputs: PlantInputs,
+    state: SlackState,
+) -> PeriodOutputs | None:
     """One control period of a batch (``BatchPlant.step``'s lines), slack cables included.
 
-    ``inputs``: (RK4 step h, substeps, control period, the parameters' tuple, limits (cable
-    length, the drone's crash height, -inf without a ground, and the payload's floor), flat
-    ground (payload floor, friction), restitution); ``state``: the free states (19, N), and the
-    slack, failed (bool) and slack-step count (int) of each column, all updated in place. A
-    column that leaves the model's domain is held at ``previous`` and flagged failed. Returns
-    None for non-finite throttles or forces (nothing is touched), else (new state, wrench
-    (4, N), clipped throttles, drone acceleration, tension).
+    ``state`` is updated in place. A column that leaves the model's domain is held at
+    ``previous`` and flagged failed. Returns None for non-finite throttles or forces (nothing is
+    touched), else the period's outputs.
     """
     n = previous.shape[1]
-    out = (
+    out = PeriodOutputs(
         np.empty((dynamics.STATE_SIZE, n)),
         np.empty((4, n)),
         np.empty((4, n)),
