@@ -26,46 +26,26 @@ import tempfile
 import time
 
 from slung_bringup.finish import SIGNAL_GRACE_S
-from slung_cli.testing import slung_command
+from slung_cli.testing import child_started_from, start_run, wait_until_recording
 
 
 def start(out: pathlib.Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        slung_command("run", "thesis_step", "--set", "duration=60", "--out", str(out), *extra),
+    return start_run(
+        out,
+        "thesis_step",
+        "--set",
+        "duration=60",
+        *extra,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
 
 
-def recording(out: pathlib.Path, proc: subprocess.Popen, size: int = 3_000_000) -> None:
-    end = time.monotonic() + 120.0
-    while time.monotonic() < end and proc.poll() is None:
-        files = list(out.parent.glob(f".{out.name}.staging-*/bag/*.mcap"))
-        if files and files[0].stat().st_size > size:
-            return
-        time.sleep(0.05)
-    raise RuntimeError("the run did not start recording")
-
-
-def child_pid(proc: subprocess.Popen, executable: str) -> int:
-    for entry in pathlib.Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            argv = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if parent == proc.pid and any(a.endswith(executable.encode()) for a in argv):
-            return int(entry.name)
-    raise RuntimeError(f"no child {executable}")
-
-
 def killed_child(work: pathlib.Path, layout: tuple[str, ...], executable: str) -> float:
     out = work / f"kill{executable.replace('/', '-')}"
     proc = start(out, *layout)
-    recording(out, proc)
-    os.kill(child_pid(proc, executable), signal.SIGKILL)
+    wait_until_recording(out, proc, 3_000_000, timeout=120.0)
+    os.kill(child_started_from(proc, executable), signal.SIGKILL)
     killed = time.monotonic()
     proc.wait(timeout=120)
     return time.monotonic() - killed
@@ -74,7 +54,7 @@ def killed_child(work: pathlib.Path, layout: tuple[str, ...], executable: str) -
 def terminated(work: pathlib.Path) -> float:
     out = work / "term"
     proc = start(out)
-    recording(out, proc)
+    wait_until_recording(out, proc, 3_000_000, timeout=120.0)
     proc.send_signal(signal.SIGTERM)
     sent = time.monotonic()
     while not (out / "bag" / "metadata.yaml").exists() and time.monotonic() - sent < 60:

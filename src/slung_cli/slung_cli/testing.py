@@ -1,8 +1,12 @@
-"""Helpers the bringup tests share (not used by the tools): short runs and estimate comparisons."""
+"""Helpers the tests and benches share (not the tools): runs, their processes, estimates."""
 
 from __future__ import annotations
 
+import os
+import pathlib
+import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -12,6 +16,66 @@ from slung_bringup.core.bagio import read_bag
 def slung_command(*args: str) -> list[str]:
     """Return the command line that runs ``slung ARGS`` in this interpreter (a child process)."""
     return [sys.executable, "-m", "slung_cli.main", *args]
+
+
+def start_run(out: pathlib.Path, *arguments: str, **popen) -> subprocess.Popen:
+    """Start ``slung run ARGUMENTS --out OUT`` as a child process, its output unbuffered.
+
+    Its stdout and stderr come together as text on ``stdout`` unless ``popen`` says otherwise.
+    """
+    options = {"stdout": subprocess.PIPE, "stderr": subprocess.STDOUT, "text": True} | popen
+    return subprocess.Popen(
+        slung_command("run", *arguments, "--out", str(out)),
+        env=dict(os.environ, PYTHONUNBUFFERED="1"),
+        **options,
+    )
+
+
+def wait_until_recording(
+    out: pathlib.Path, proc: subprocess.Popen, size: int = 2_000_000, timeout: float = 90.0
+) -> None:
+    """Wait until the staged bag of the run into ``out`` holds an MCAP of ``size`` bytes.
+
+    Raises ``AssertionError`` if the run ended first or ``timeout`` [s] passed.
+    """
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and proc.poll() is None:
+        files = list(out.parent.glob(f".{out.name}.staging-*/bag/*.mcap"))
+        if files and files[0].stat().st_size > size:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"the run did not start recording: {proc.poll()}")
+
+
+def _process_stat(entry: pathlib.Path) -> list[str]:
+    """Return the fields of /proc/PID/stat after the command's name (state, parent, ...)."""
+    return (entry / "stat").read_text().rsplit(")", 1)[1].split()
+
+
+def children_of(pid: int) -> list[int]:
+    """Return the pids of the live (not zombie) children of ``pid``, from /proc."""
+    found = []
+    for entry in pathlib.Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = _process_stat(entry)
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                found.append(int(entry.name))
+    return found
+
+
+def child_started_from(proc: subprocess.Popen, executable: str) -> int:
+    """Return the pid of ``proc``'s child whose command line ends with ``executable``."""
+    for pid in children_of(proc.pid):
+        try:
+            argv = pathlib.Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if any(a.endswith(executable.encode()) for a in argv):
+            return pid
+    raise AssertionError(f"no child '{executable}' of {proc.pid}")
 
 
 #: A short step flight for tuning tests: 4 s, the x/y step at 1 s.

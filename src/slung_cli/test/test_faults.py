@@ -17,7 +17,6 @@ import os
 import pathlib
 import signal
 import subprocess
-import time
 
 import numpy as np
 import pytest
@@ -25,48 +24,14 @@ from rosbags.rosbag2 import Reader
 
 from slung_bringup.core.bagio import read_bag
 from slung_cli.main import main as slung
-from slung_cli.testing import slung_command
+from slung_cli.testing import child_started_from, start_run, wait_until_recording
 
 #: The flights' scenario duration [s of sim time]: a faulted run ends well before it.
 DURATION_S = 60.0
 
 
 def start(out: pathlib.Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        slung_command(
-            "run", "thesis_step", "--set", f"duration={DURATION_S:g}", "--out", str(out), *extra
-        ),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=dict(os.environ, PYTHONUNBUFFERED="1"),
-    )
-
-
-def flying(out: pathlib.Path, proc: subprocess.Popen, size: int = 3_000_000) -> None:
-    """Wait until the run's staged MCAP holds ``size`` bytes."""
-    end = time.monotonic() + 90.0
-    while time.monotonic() < end and proc.poll() is None:
-        files = list(out.parent.glob(f".{out.name}.staging-*/bag/*.mcap"))
-        if files and files[0].stat().st_size > size:
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"the run did not start: {proc.poll()}")
-
-
-def child(proc: subprocess.Popen, executable: str) -> int:
-    """Return the pid of the run's child process started from ``executable``."""
-    for entry in pathlib.Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            argv = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if int(stat[1]) == proc.pid and any(a.endswith(executable.encode()) for a in argv):
-            return int(entry.name)
-    raise AssertionError(f"no child '{executable}' of {proc.pid}")
+    return start_run(out, "thesis_step", "--set", f"duration={DURATION_S:g}", *extra)
 
 
 @pytest.mark.parametrize(
@@ -83,8 +48,8 @@ def test_a_killed_child_ends_the_run_promptly_and_the_recording_is_kept(
 ):
     out = tmp_path / "run"
     proc = start(out, *layout)
-    flying(out, proc)
-    os.kill(child(proc, executable), signal.SIGKILL)
+    wait_until_recording(out, proc, 3_000_000)
+    os.kill(child_started_from(proc, executable), signal.SIGKILL)
     output, _ = proc.communicate(timeout=120)  # a hang guard; promptness: bench/faults.py
     assert proc.returncode == 1, output
     summary = json.loads((out / "summary.json").read_text())
@@ -119,7 +84,7 @@ def test_a_full_disk_ends_the_run_with_no_space_left(tmp_path):
 def test_after_sigterm_the_bag_is_in_out_within_the_grace(tmp_path):
     out = tmp_path / "run"
     proc = start(out)
-    flying(out, proc)
+    wait_until_recording(out, proc, 3_000_000)
     proc.send_signal(signal.SIGTERM)
     output, _ = proc.communicate(timeout=60)  # a hang guard; the grace itself: bench/faults.py
     assert proc.returncode == 128 + signal.SIGTERM, output

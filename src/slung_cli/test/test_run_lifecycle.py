@@ -9,33 +9,23 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import pathlib
 import signal
 import subprocess
-import time
 
 import pytest
 
 from slung_bringup.core.bagio import read_bag
 from slung_cli.main import main as slung
-from slung_cli.testing import WITHOUT_SENSING, run_arguments, slung_command
+from slung_cli.testing import (
+    WITHOUT_SENSING,
+    children_of,
+    run_arguments,
+    start_run,
+    wait_until_recording,
+)
 
 FAST = WITHOUT_SENSING
-
-
-def children_of(pid: int) -> list[int]:
-    """Return the pids of the live children of ``pid`` (from /proc)."""
-    found = []
-    for entry in pathlib.Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid and fields[0] != "Z":
-                found.append(int(entry.name))
-    return found
 
 
 def alive(pid: int) -> bool:
@@ -46,28 +36,8 @@ def alive(pid: int) -> bool:
     return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
-def start_run(out: pathlib.Path, *extra: str) -> subprocess.Popen:
-    cmd = slung_command(
-        "run", "thesis_step", "--set", "duration=60", *FAST, "--out", str(out), *extra
-    )
-    return subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=dict(os.environ, PYTHONUNBUFFERED="1"),
-    )
-
-
-def wait_until_flying(out: pathlib.Path, proc: subprocess.Popen, timeout: float = 90.0) -> None:
-    """Wait until the staged bag of the run holds an MCAP file with data in it."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and proc.poll() is None:
-        files = list(out.parent.glob(f".{out.name}.staging-*/bag/*.mcap"))
-        if files and files[0].stat().st_size > 2_000_000:
-            return
-        time.sleep(0.2)
-    raise AssertionError(f"the run did not start: {proc.poll()}")
+def start(out: pathlib.Path, *extra: str) -> subprocess.Popen:
+    return start_run(out, "thesis_step", "--set", "duration=60", *FAST, *extra)
 
 
 @pytest.mark.parametrize(
@@ -75,8 +45,8 @@ def wait_until_flying(out: pathlib.Path, proc: subprocess.Popen, timeout: float 
 )
 def test_a_signal_ends_the_run_cleanly(tmp_path, isolated, sig):
     out = tmp_path / "run"
-    proc = start_run(out, *(["--isolated"] if isolated else []))
-    wait_until_flying(out, proc)
+    proc = start(out, *(["--isolated"] if isolated else []))
+    wait_until_recording(out, proc)
     descendants = children_of(proc.pid)
     if isolated:
         descendants += [c for p in list(descendants) for c in children_of(p)]
@@ -166,9 +136,8 @@ def test_reindex_recovers_a_bag_whose_run_was_killed_with_sigkill(tmp_path):
     from slung_bringup.core.configuration import bag_configuration
 
     out = tmp_path / "run"
-    proc = start_run(out)
-    wait_until_flying(out, proc)
-    time.sleep(1.0)
+    proc = start(out)
+    wait_until_recording(out, proc, 4_000_000)  # a few seconds of data
     proc.kill()  # SIGKILL: no handler runs, the MCAP has no summary and no footer
     output, _ = proc.communicate()
     (staging,) = tmp_path.glob(".run.staging-*")
@@ -195,9 +164,8 @@ def test_a_run_killed_hard_is_named_by_the_next_run_and_recovered_into_its_out(t
     from rosbags.rosbag2 import Reader
 
     out = tmp_path / "run"
-    proc = start_run(out)
-    wait_until_flying(out, proc)
-    time.sleep(1.0)
+    proc = start(out)
+    wait_until_recording(out, proc, 4_000_000)  # a few seconds of data
     proc.kill()
     proc.wait()
     (leftover,) = tmp_path.glob(".run.staging-*")
