@@ -340,34 +340,6 @@ def test_the_kernel_cache_moves_when_any_of_its_sources_changes(tmp_path):
     assert {pathlib.Path(d).parent for d in (before, after)} == {tmp_path / "__pycache__"}
 
 
-def test_the_kernels_sources_are_found_from_their_names_not_a_list():
-    """Every module the swarm loop compiles or inlines, as once listed by hand, is reached."""
-    from slung_sim.core.dynamics_kernels import kernel_sources
-    from slung_tuning import batch_loop
-
-    found = {m.__name__ for m in kernel_sources(batch_loop)}
-    listed_by_hand = {
-        "slung_tuning.batch_loop",
-        "slung_control.core.fractional",
-        "slung_control.core.controller",
-        "slung_control.core.law",
-        "slung_control.core.mixer",
-        "slung_control.core.smc",
-        "slung_model.actuation",
-        "slung_model.dynamics",
-        "slung_model.rotations",
-        "slung_sim.core.cable",
-        "slung_sim.core.sensors",
-        "slung_sim.core.wind",
-        "slung_sim.core.dynamics_kernels",
-        "slung_sim.core.plant_kernels",
-        "slung_tuning.objective_kernels",
-        "slung_tuning.objective",
-    }
-    assert listed_by_hand <= found
-    assert all(name.startswith("slung_") for name in found)  # numpy, numba: their own caches
-
-
 def test_bad_inputs_are_rejected_without_touching_the_state():
     plant = SlungPlant(PlantConfig(), dynamics.initial_state())
     before = plant.state.copy()

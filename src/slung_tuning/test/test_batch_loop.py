@@ -161,3 +161,31 @@ def test_only_the_batched_laws_fly_as_a_swarm():
     problem = thesis_step_problem("lqi", duration=0.1, step_time=0.05)
     with pytest.raises(ValueError, match="one vehicle at a time"):
         fly_swarm(problem, problem.controller, 2)
+
+
+def test_the_kernels_sources_are_found_from_their_names_not_a_list():
+    """Every module the swarm loop compiles or inlines, as once listed by hand, is reached."""
+    from slung_sim.core.dynamics_kernels import kernel_sources
+    from slung_tuning import batch_loop
+
+    found = {m.__name__ for m in kernel_sources(batch_loop)}
+    listed_by_hand = {
+        "slung_tuning.batch_loop",
+        "slung_control.core.fractional",
+        "slung_control.core.controller",
+        "slung_control.core.law",
+        "slung_control.core.mixer",
+        "slung_control.core.smc",
+        "slung_model.actuation",
+        "slung_model.dynamics",
+        "slung_model.rotations",
+        "slung_sim.core.cable",
+        "slung_sim.core.sensors",
+        "slung_sim.core.wind",
+        "slung_sim.core.dynamics_kernels",
+        "slung_sim.core.plant_kernels",
+        "slung_tuning.objective_kernels",
+        "slung_tuning.objective",
+    }
+    assert listed_by_hand <= found
+    assert all(name.startswith("slung_") for name in found)  # numpy, numba: their own caches
