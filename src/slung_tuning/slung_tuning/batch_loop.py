@@ -22,10 +22,8 @@ model's domain stops there: its cost is ``objective.FAILED_COST`` whatever it wo
 
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass
 import math
 import sys
-from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -39,17 +37,31 @@ from slung_control.core.controller import (
 )
 from slung_control.core.mixer import Mixer
 from slung_control.core.smc import SlidingModeController, SmcLimits
-from slung_control.core.trajectory import StepTrajectory
-from slung_model import actuation, dynamics
+from slung_model import actuation
 from slung_sim.core import cable, dynamics_kernels, plant_kernels, wind
 from slung_sim.core.batch import BatchPlant
 from slung_sim.core.dynamics_kernels import ROTATIONS, compile_functions, kernel_options
-from slung_sim.core.simulation import SensorConfig, StepOutputs, drone_sensors
-from slung_sim.core.wind import DrydenWind, WindConfig
+from slung_sim.core.simulation import SensorConfig
+from slung_sim.core.wind import WindConfig
 
 from . import objective_kernels
-from .closed_loop import Feedback
+from .loop_schedule import problem_schedule
 from .objective import StepObjective
+from .swarm_records import (
+    BODY_RATES,
+    CASCADE,
+    DRONE_VELOCITY,
+    PAYLOAD_VELOCITY,
+    QUATERNION,
+    SLIDING_MODE,
+    CascadeArrays,
+    DragCoefficients,
+    ImuModel,
+    LoopConstants,
+    SmcArrays,
+    SwarmLaws,
+    SwarmPlant,
+)
 
 _KERNEL = kernel_options(sys.modules[__name__])  # its sources: every module it reaches
 #: the loop's helpers are inlined into it: no call passes the loop's tuples of arrays on
@@ -86,225 +98,6 @@ _mixed_throttles = compile_functions(
 _drag = compile_functions(wind, ("drag_components",), options=_KERNEL)["drag_components"]
 _payload_vertical = dynamics_kernels.DYNAMICS["payload_vertical"]
 _euler = ROTATIONS["euler_from_quaternion"]
-
-#: the laws ``fly_swarm`` compiles
-CASCADE, SLIDING_MODE = 0, 1
-#: the rows of the state (``slung_model.dynamics``) the loop reads by name: the drone's velocity,
-#: the payload's horizontal velocity, the attitude quaternion (w x y z) and the body rates
-DRONE_VELOCITY = dynamics.QDOT_SLICE.start
-PAYLOAD_VELOCITY = DRONE_VELOCITY + 3
-QUATERNION = dynamics.QUAT_SLICE.start
-BODY_RATES = dynamics.OMEGA_SLICE.start
-
-
-class CascadeArrays(NamedTuple):
-    """The cascade as the kernel flies it: sections (9, S, 5, N), gains (N, 15), limits."""
-
-    coeffs: np.ndarray
-    gains: np.ndarray
-    limits: CascadeLimits
-    derivative_on_error: bool
-    hover_thrust: float
-
-
-class SmcArrays(NamedTuple):
-    """The SMC as the kernel flies it: velocity filters' sections (3, S, 5, N), gains (N, 20)."""
-
-    coeffs: np.ndarray
-    gains: np.ndarray
-    limits: SmcLimits
-    hover_thrust: float
-
-
-class SwarmLaws(NamedTuple):
-    """Which law the swarm flies (``CASCADE``, ``SLIDING_MODE``), and both laws' arrays.
-
-    The law not flown has empty arrays: the kernel is typed for both.
-    """
-
-    code: int
-    cascade: CascadeArrays
-    sliding: SmcArrays
-
-
-class ImuModel(NamedTuple):
-    """The IMU's gravity [m/s²] and noise scales (orientation, gyro, accelerometer)."""
-
-    gravity: float
-    scales: tuple[float, float, float]
-
-
-class ScheduleArrays(NamedTuple):
-    """``LoopSchedule`` as the kernel takes it, with the pose slots it needs."""
-
-    setpoints: np.ndarray
-    imu_noise: np.ndarray
-    pose_taken: np.ndarray
-    pose_seen: np.ndarray
-    flies: np.ndarray
-    pose_noise: np.ndarray
-    air: np.ndarray
-    pose_slots: int
-
-
-class DragCoefficients(NamedTuple):
-    """The drag laws' coefficients (``wind.drag_components``) of the drone and the payload."""
-
-    drone_linear: float
-    drone_area: float
-    payload_linear: float
-    payload_area: float
-    air_density: float
-
-
-class SwarmPlant(NamedTuple):
-    """The batch plant's arrays the kernel steps in place (``BatchPlant.kernel_arrays``)."""
-
-    state: np.ndarray
-    slack_state: plant_kernels.SlackState
-    acceleration: np.ndarray
-    tension: np.ndarray
-    mix: np.ndarray
-    inputs: plant_kernels.PlantInputs
-
-
-class LoopConstants(NamedTuple):
-    """The rest of a flight.
-
-    The mixer's inverse, drag, whether it is windy, the flown law's operator state shape, the
-    control period [ns], the cable length, the objective's targets and accumulators.
-    """
-
-    inverse: np.ndarray
-    drag: DragCoefficients
-    windy: bool
-    operator_shape: tuple[int, int, int]
-    dt_ns: int
-    length: float
-    targets: tuple
-    accumulators: tuple
-
-
-@dataclass(frozen=True)
-class LoopSchedule:
-    """Everything of a flight that the clock decides, step by step (``steps`` rows).
-
-    ``pose_taken[k]``: the motion-capture sample taken at step k (-1: none);
-    ``pose_seen[k]``: the newest pose seen by then (-1: none); ``flies[k]``: the step flies
-    the law (else it fails safe); ``pose_noise`` (samples, 3) and ``imu_noise`` (steps, 9)
-    the sensors' draws; ``air`` (steps, 3) the wind's velocity when the plant advances.
-    """
-
-    setpoints: np.ndarray
-    imu_noise: np.ndarray
-    pose_taken: np.ndarray
-    pose_seen: np.ndarray
-    flies: np.ndarray
-    pose_noise: np.ndarray
-    air: np.ndarray
-
-    @property
-    def pose_slots(self) -> int:
-        """How many of the newest poses the loop must hold: from a pose's capture to its use."""
-        newest = np.maximum.accumulate(self.pose_taken)
-        seen = self.pose_seen >= 0
-        return int((newest[seen] - self.pose_seen[seen]).max(initial=0)) + 1
-
-    def arrays(self) -> ScheduleArrays:
-        """Return the schedule as the kernel takes it."""
-        return ScheduleArrays(
-            self.setpoints,
-            self.imu_noise,
-            self.pose_taken,
-            self.pose_seen,
-            self.flies,
-            self.pose_noise,
-            self.air,
-            self.pose_slots,
-        )
-
-
-def loop_schedule(
-    sensor_config: SensorConfig,
-    gravity: float,
-    dt: float,
-    steps: int,
-    trajectory: StepTrajectory,
-    feedback: Feedback,
-    wind_config: WindConfig | None = None,
-) -> LoopSchedule:
-    """Work out the loop's clock-driven decisions and draws for ``steps`` control periods.
-
-    The motion capture and the IMU are the simulator's (``drone_sensors``, the same streams),
-    fed a drone at the origin: a pose's position is then its noise alone, which the kernel adds
-    to the drone's position at that step. ``feedback`` applies the closed loop's rules.
-    """
-    mocap, imu = drone_sensors(sensor_config, gravity)
-    dt_ns = int(round(dt * 1e9))
-    origin, level = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
-    pose_taken = np.full(steps, -1, dtype=np.int64)
-    pose_seen = np.full(steps, -1, dtype=np.int64)
-    flies = np.zeros(steps, dtype=np.bool_)
-    noise: list[np.ndarray] = []
-    index: dict[int, int] = {}  # a pose's stamp → its row of ``pose_noise``
-    for k in range(steps):
-        t = k * dt_ns
-        mocap.observe(t, origin, level)
-        released = mocap.release(t)
-        for sample in released:
-            index[sample.stamp_ns] = len(noise)
-            pose_taken[sample.stamp_ns // dt_ns] = len(noise)
-            noise.append(sample.position)
-        feedback.see(StepOutputs(t, k, released))  # type: ignore[arg-type]
-        flies[k] = feedback.flies(t)
-        if feedback.pose is not None:
-            pose_seen[k] = index[feedback.pose.stamp_ns]
-    air = np.zeros((steps, 3))
-    if wind_config is not None and wind_config.active:
-        gusts = DrydenWind(wind_config, dt)
-        for k in range(steps):
-            air[k] = gusts.air_velocity
-            gusts.advance()
-    times = [k * dt_ns * 1e-9 for k in range(steps)]
-    setpoints = np.array([(w.x, w.y, w.z) for w in map(trajectory.at, times)], dtype=float)
-    return LoopSchedule(
-        setpoints.reshape(steps, 3),
-        imu.draws(steps),
-        pose_taken,
-        pose_seen,
-        flies,
-        np.array(noise, dtype=float).reshape(len(noise), 3),
-        air,
-    )
-
-
-_SCHEDULES: dict[tuple, LoopSchedule] = {}
-
-
-def problem_schedule(problem) -> LoopSchedule:
-    """Return the schedule of a ``TuningProblem``, kept: a tuning's evaluations share it."""
-    key = (
-        astuple(problem.sensors),
-        problem.plant.params.gravity,
-        problem.plant.dt,
-        problem.duration,
-        tuple(problem.trajectory.waypoints),
-        problem.controller.pose_timeout,
-        problem.wind,
-    )
-    if key not in _SCHEDULES:
-        if len(_SCHEDULES) >= 8:  # a study's plants: the oldest goes
-            _SCHEDULES.pop(next(iter(_SCHEDULES)))
-        _SCHEDULES[key] = loop_schedule(
-            problem.sensors,
-            problem.plant.params.gravity,
-            problem.plant.dt,
-            int(round(problem.duration / problem.plant.dt)),
-            problem.trajectory,
-            Feedback(problem.controller),
-            problem.wind,
-        )
-    return _SCHEDULES[key]
 
 
 def _gain_rows(gains: tuple, n: int) -> np.ndarray:
