@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import pathlib
 import sys
+import time
 from typing import Any
 
 from geometry_msgs.msg import PointStamped
@@ -25,6 +26,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import String
 
+from slung_analysis.core.series import bag_metadata
 from slung_bringup.core.bagio import BagWriter, QosSpec, bag_topics, read_raw, typestore
 from slung_bringup.core.configuration import bag_configuration, configuration_yaml, differences
 from slung_bringup.core.scene import (
@@ -154,6 +156,7 @@ def replay(
     ``overrides`` are ekf parameters, ``tracker_overrides`` the tracker's (when clouds are
     tracked anew).
     """
+    began = time.monotonic()
     remap = remap or {}
     plan = plan_replay(bag, dict(overrides), remap, tracker_overrides)
     for note in plan.notes:
@@ -198,9 +201,22 @@ def replay(
                 estimates = feed(front, msgtype, store.deserialize_cdr(raw, msgtype))
                 counts["estimates"] += write_estimates(writer, front, estimates, scene)
         counts["estimates"] += write_estimates(writer, front, front.flush(), scene)
+        for key, value in replay_identity(bag, time.monotonic() - began).items():
+            writer.set_custom_data(key, value)
     finally:
         writer.close()
     return counts
+
+
+#: What a replayed bag keeps of the run it replays (its metadata.yaml's custom_data).
+IDENTITY_KEYS = ("scenario", "controller", "seed", "graph")
+
+
+def replay_identity(source: pathlib.Path, wall_time_s: float) -> dict[str, str]:
+    """Return the replayed bag's identity: the source run's, the source bag, the replay's time."""
+    recorded = bag_metadata(source)
+    identity = {k: recorded[k] for k in IDENTITY_KEYS if k in recorded}
+    return identity | {"replayed_from": str(source), "wall_time_s": f"{wall_time_s:.3f}"}
 
 
 def is_estimator_input(topic: str, msgtype: str) -> bool:

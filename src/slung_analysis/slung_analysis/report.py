@@ -6,6 +6,9 @@
 
 from __future__ import annotations
 
+import concurrent.futures
+import contextlib
+import multiprocessing
 import pathlib
 
 from slung_analysis.core.animation import animate_run
@@ -13,6 +16,7 @@ from slung_analysis.core.figures import plot_run
 from slung_analysis.core.markdown import report_markdown
 from slung_analysis.core.series import load_series
 from slung_analysis.core.summary import summarize, write_summary
+from slung_analysis.core.thesis import DIFFERENCES_NOTE
 from slung_bringup.core.configuration import bag_configuration
 
 
@@ -20,7 +24,7 @@ def write_outputs(
     bag: pathlib.Path,
     out: pathlib.Path,
     step_time: float,
-    notes: str = "",
+    notes: str | None = None,
     animate: bool = True,
     final: pathlib.Path | None = None,
     figures: bool = True,
@@ -28,38 +32,84 @@ def write_outputs(
     """summary.json, report.md, figures and (``animate``) animation.gif of a bag into ``out``.
 
     ``final``: where ``out`` will be moved (a staging directory's destination), for the paths
-    printed. ``figures=False``: summary and report only (what fits after a signal).
+    printed. ``figures=False``: summary and report only (what fits after a signal). ``notes``:
+    text for the report's end (None: the scenario's own, as ``scenario_notes`` gives it).
     """
     series = load_series(bag)
     summary = summarize(series, step_time)
     write_summary(out / "summary.json", summary)
     title = f"{summary.get('scenario')}, {summary.get('controller')}"
-    drawn = plot_run(series, out, title, step_time) if figures else []
     movie = out / "animation.gif"
-    if figures and animate and animate_run(bag, series, movie, title):
+    with _beside(animate_run, bag, series, movie, title, when=figures and animate) as animated:
+        drawn = plot_run(series, out, title, step_time) if figures else []
+    if animated():
         drawn = [movie, *drawn]
+    if notes is None:
+        notes = scenario_notes(summary.get("scenario"))
     (out / "report.md").write_text(report_markdown(summary, drawn, notes))
-    p = summary["payload"]
-    print(
-        f"  sim {summary['sim_time_s']:.2f} s in {summary['wall_time_s'] or float('nan'):.2f} s "
-        "wall "
-        f"(real-time factor {summary['real_time_factor'] or float('nan'):.2f}), missed steps "
-        f"{summary['missed_steps']}"
-    )
-    for axis in ("x", "y"):
-        m = p[axis]
-        if m["settling_time_s"] is not None or m["overshoot_pct"] is not None:
-            print(
-                f"  payload {axis}: settling {m['settling_time_s']} s, overshoot "
-                f"{m['overshoot_pct']:.2f} %, "
-                f"steady-state error {m['steady_state_error_m']:.4f} m"
-            )
+    print_summary(summary)
     shown = final or out
-    print(
-        f"  max swing {summary['max_swing_deg']:.1f} deg; bag {shown / bag.name}; "
-        f"report {shown / 'report.md'}"
-    )
+    # the bag's place once the run is where it goes: inside ``out``, or where it was read from
+    where = shown / bag.name if bag.parent.resolve() == out.resolve() else bag
+    print(f"  bag {where}; report {shown / 'report.md'}")
     return 0
+
+
+@contextlib.contextmanager
+def _beside(work, *args, when: bool = True):
+    """Run ``work(*args)`` in a forked process while the block runs; yield its result's getter.
+
+    The animation and the figures are each a core's work of matplotlib: side by side on two
+    cores the finish takes the longer of the two, not their sum. ``when`` False: nothing runs,
+    the getter gives False. An exception in ``work`` is raised by the getter.
+    """
+    if not when:
+        yield lambda: False
+        return
+    context = multiprocessing.get_context("fork")  # the series is shared, not pickled
+    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
+        future = pool.submit(work, *args)
+        yield future.result
+        future.result()
+
+
+def scenario_notes(scenario: str | None) -> str:
+    """Return what a scenario's report says at its end (thesis_step: why it differs)."""
+    return DIFFERENCES_NOTE if scenario == "thesis_step" else ""
+
+
+def print_summary(summary: dict) -> None:
+    """Print a run's figures for a person: the survey's for a survey, else the step's."""
+    wall = summary["wall_time_s"]
+    rate = f"real-time factor {summary['real_time_factor']:.2f}" if wall else "no wall time"
+    shown = f"{wall:.1f} s wall ({rate})" if wall else "(replayed: no wall time)"
+    print(
+        f"  sim {summary['sim_time_s']:.2f} s in {shown}, missed steps {summary['missed_steps']}"
+    )
+    survey, height = summary.get("survey"), summary.get("terrain_following")
+    if survey is not None and survey["lines"]:
+        print(
+            f"  survey: {survey['lines']} lines, coverage {survey['coverage_pct']:.0f} %, "
+            f"cross-track RMS {100 * survey['cross_track_rms_m']:.1f} cm "
+            f"(max {100 * survey['cross_track_max_m']:.1f} cm)"
+        )
+        if height is not None:
+            print(
+                f"  antenna height: RMS error {100 * height['antenna_height_rms_error_m']:.1f} cm "
+                f"(max {100 * height['antenna_height_max_error_m']:.1f} cm)"
+            )
+    else:
+        for axis in ("x", "y"):  # the step is in x and y
+            m = summary["payload"][axis]
+            if m["settling_time_s"] is None and m["overshoot_pct"] is None:
+                continue
+            settling = "-" if m["settling_time_s"] is None else f"{m['settling_time_s']:.2f} s"
+            overshoot = "-" if m["overshoot_pct"] is None else f"{m['overshoot_pct']:.1f} %"
+            print(
+                f"  payload {axis}: settling {settling}, overshoot {overshoot}, "
+                f"steady-state error {1000 * m['steady_state_error_m']:.1f} mm"
+            )
+    print(f"  max swing {summary['max_swing_deg']:.1f} deg")
 
 
 def step_time_of(given: float | None, bag: pathlib.Path) -> float:

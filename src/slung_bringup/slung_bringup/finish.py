@@ -52,7 +52,7 @@ def finish_interrupted(
     left = SIGNAL_GRACE_S - (time.monotonic() - (signal_at or time.monotonic()))
     print(
         f"  {final / 'bag'} in place {SIGNAL_GRACE_S - left:.1f} s after the signal; "
-        f"figures and the animation: slung report {final / 'bag'}",
+        f"figures and the animation: slung report {final} --force",
         file=sys.stderr,
     )
     outputs(final / "bag", final, figures=False, animate=False, final=final)

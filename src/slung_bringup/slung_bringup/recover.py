@@ -15,7 +15,7 @@ import pathlib
 
 from slung_bringup.core.bagio import annotate_bag
 from slung_bringup.core.configuration import bag_configuration
-from slung_bringup.core.reindex import reindex
+from slung_bringup.core.reindex import Reindexed, reindex
 from slung_bringup.core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
 from slung_bringup.outputs import RunDirectory
 
@@ -29,7 +29,7 @@ class Recovered:
     """What ``recover`` did: the staging directory it took, the messages kept, the others left."""
 
     staging: pathlib.Path
-    messages: int
+    messages: Reindexed
     others: list[pathlib.Path]
 
 
@@ -53,7 +53,7 @@ def recover(directory: pathlib.Path, force: bool = False) -> tuple[Recovered, pa
         raise RecoverError(f"{staging} holds no bag: the run was killed before it recorded")
     if target.holds_run() and not force:
         raise RecoverError(f"{directory} holds a run already; pass --force to replace it")
-    count = reindex(bag, CUSTOM_DATA_KEY, PARAMETERS_TOPIC)
+    counts = reindex(bag, CUSTOM_DATA_KEY, PARAMETERS_TOPIC)
     configuration = bag_configuration(bag) or {}
     scenario = configuration.get("scenario", {})
     controller = configuration.get("nodes", {}).get("controller", {})
@@ -67,7 +67,7 @@ def recover(directory: pathlib.Path, force: bool = False) -> tuple[Recovered, pa
             "interrupted": "true",
             "status": "interrupted",
             "status_detail": "killed before it ended; recovered by slung bag recover "
-            f"({count} messages up to the last complete record)",
+            f"({counts.recovered} messages up to the last complete record)",
         },
     )
-    return Recovered(staging, count, others), staging
+    return Recovered(staging, counts, others), staging

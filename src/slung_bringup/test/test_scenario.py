@@ -78,7 +78,7 @@ def test_unknown_scenario_lists_the_known_ones():
 @pytest.mark.parametrize(
     "scenario, overrides, message",
     [
-        ("thesis_step", ["controller.mode=lqi"], "ekf.lag 0.15 s"),
+        ("thesis_step", ["controller.mode=lqi", "ekf.lag=0.15"], "ekf.lag 0.15 s"),
         ("payload_step", ["controller.estimate_delay=0.05"], "shorter than a LiDAR scan"),
         ("payload_step", ["ekf.enabled=false"], "add the ekf node"),
     ],
@@ -93,6 +93,31 @@ def test_a_controller_on_the_estimate_that_would_wait_forever_is_refused(
     """
     with pytest.raises(ScenarioError, match=message):
         load_scenario(scenario, overrides)
+
+
+def test_one_word_makes_thesis_step_fly_the_lqi_with_an_ekf_lag_it_can_wait_for():
+    """The mode brings the EKF lag it needs: below estimate_delay less a pose period."""
+    nodes = load_scenario("thesis_step", ["controller.mode=lqi"]).nodes
+    delay = nodes["controller"].get("estimate_delay", 0.1)
+    pose_period = 1.0 / nodes["plant"].get("mocap_rate", 100.0)
+    assert nodes["ekf"]["lag"] + pose_period < delay
+    assert "lag" not in load_scenario("thesis_step").nodes["ekf"]  # an io run keeps its EKF
+
+
+def test_a_seed_that_is_no_integer_is_refused():
+    with pytest.raises(ScenarioError, match="integer"):
+        load_scenario("thesis_step", ["seed=1.5"])
+
+
+def test_a_misspelt_name_is_answered_with_the_nearest():
+    with pytest.raises(ScenarioError, match="did you mean 'mode'"):
+        from slung_bringup.core.configuration import resolve_run
+
+        resolve_run(load_scenario("thesis_step", ["controller.mdoe=fo"]))
+    with pytest.raises(ScenarioError, match="did you mean 'thesis_step'"):
+        load_scenario("thesis_stp")
+    with pytest.raises(ScenarioError, match="no such scenario file"):
+        load_scenario("/nonexistent/x.yaml")
 
 
 def test_the_payload_step_scenario_and_a_free_running_lqi_are_accepted():

@@ -13,11 +13,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     """Rebuild summary.json, report.md and figures from a recorded bag."""
     from slung_analysis.report import step_time_of, write_outputs
 
-    bag = pathlib.Path(args.bag)
-    if not (bag.is_dir() and any(bag.glob("*.mcap"))):
-        print(f"slung report: {bag} is not a rosbag2 MCAP directory", file=sys.stderr)
-        return 2
+    bag = pathlib.Path(args.bag)  # the parser found it (``existing_bag``)
     out = pathlib.Path(args.out) if args.out else bag.parent
+    held = [name for name in ("summary.json", "report.md") if (out / name).exists()]
+    if held and not args.force:
+        print(
+            f"slung report: {out} holds {' and '.join(held)} already; pass --force to replace "
+            "them, or --out DIR",
+            file=sys.stderr,
+        )
+        return 2
     out.mkdir(parents=True, exist_ok=True)
     try:
         return write_outputs(bag, out, step_time_of(args.step_time, bag), animate=args.animation)
@@ -34,12 +39,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
     """
     from slung_analysis.replay import parse_remap, replay
     from slung_analysis.report import step_time_of, write_outputs
+    from slung_bringup.core.bagio import annotate_bag
     from slung_bringup.outputs import RunDirectory
 
-    bag = pathlib.Path(args.bag)
-    if not bag.exists():
-        print(f"slung replay: {bag} does not exist", file=sys.stderr)
-        return 2
+    bag = pathlib.Path(args.bag)  # the parser found it (``existing_bag``)
     overrides = node_overrides(args.set, ("ekf", "tracker"), "replay")
     if overrides is None:
         return 2
@@ -66,6 +69,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         f"slung replay: {counts['in']} messages in, {counts['estimates']} estimates out -> "
         f"{target.path / 'bag'}"
     )
+    annotate_bag(staging / "bag", {"bag": target.path / "bag"})
     try:
         code = write_outputs(
             staging / "bag",

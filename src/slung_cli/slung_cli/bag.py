@@ -12,16 +12,16 @@ def cmd_bag_reindex(args: argparse.Namespace) -> int:
     from slung_bringup.core.reindex import reindex
     from slung_bringup.core.topics import CUSTOM_DATA_KEY, PARAMETERS_TOPIC
 
-    bag = pathlib.Path(args.bag)
+    bag = pathlib.Path(args.bag)  # the parser found it (``existing_bag``)
     if not bag.is_dir():
-        print(f"slung bag reindex: {bag} is not a bag directory", file=sys.stderr)
+        print(f"slung bag reindex: {bag} is a file; name the bag's directory", file=sys.stderr)
         return 2
     try:
-        count = reindex(bag, CUSTOM_DATA_KEY, PARAMETERS_TOPIC)
+        counts = reindex(bag, CUSTOM_DATA_KEY, PARAMETERS_TOPIC)
     except (OSError, ValueError, KeyError) as exc:
         print(f"slung bag reindex: {exc}", file=sys.stderr)
         return 2
-    print(f"slung bag reindex: {count} messages recovered into {bag} (metadata.yaml rebuilt)")
+    print(f"slung bag reindex: {counts} ({bag}, metadata.yaml rebuilt)")
     return 0
 
 
@@ -37,7 +37,7 @@ def cmd_bag_recover(args: argparse.Namespace) -> int:
     except (RecoverError, FileNotFoundError, ValueError, OSError) as exc:
         print(f"slung bag recover: {exc}", file=sys.stderr)
         return 2
-    print(f"slung bag recover: {recovered.messages} messages recovered from {recovered.staging}")
+    print(f"slung bag recover: {recovered.messages} (from {recovered.staging})")
     try:
         write_outputs(
             staging / "bag",

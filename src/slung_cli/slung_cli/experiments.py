@@ -181,11 +181,6 @@ def cmd_tune_ekf(args: argparse.Namespace) -> int:
 
     from slung_experiments.tune_ekf import TARGET_PCT, tune_ekf
 
-    bags = [pathlib.Path(b) for b in args.bags + args.test]
-    missing = [str(b) for b in bags if not b.is_dir()]
-    if missing:
-        print(f"slung tune-ekf: not a bag directory: {', '.join(missing)}", file=sys.stderr)
-        return 2
     overrides = node_overrides(args.set, ("ekf",), "tune-ekf")
     if overrides is None:
         return 2

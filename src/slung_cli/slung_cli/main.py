@@ -13,8 +13,11 @@ from slung_cli.parser import build_parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``slung`` console script."""
-    args = build_parser().parse_args(argv)
+    """Entry point of the ``slung`` console script; a refused command line exits 2 (argparse)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0), or a command line refused before anything ran (2)
+        return exc.code if isinstance(exc.code, int) else 2
     args.argv = list(sys.argv[1:] if argv is None else argv)
     return args.func(args)
 

@@ -45,14 +45,31 @@ def _animation_flag(parser: argparse.ArgumentParser) -> None:
     )
 
 
+class DefaultsShown(argparse.HelpFormatter):
+    """Help that shows each option's default, unless its text already speaks of it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        quiet = action.default in (None, False, argparse.SUPPRESS) or not action.option_strings
+        if quiet or "default" in text or "%(default)" in text:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class Parser(argparse.ArgumentParser):
+    """``slung``'s parsers: every subcommand's help shows the defaults (``DefaultsShown``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", DefaultsShown)
+        super().__init__(*args, **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``slung``."""
     from slung_estimation.core.config import PRESET_PARAMETER, PRESETS
 
     presets_help = f"ekf.preset: {PRESET_PARAMETER.description}"
-    parser = argparse.ArgumentParser(
-        prog="slung", description="slung: drone + slung-payload ROS 2 workspace CLI"
-    )
+    parser = Parser(prog="slung", description="slung: drone + slung-payload ROS 2 workspace CLI")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser(
         "run", help="run a scenario in lockstep, record a bag, write summary and report"
@@ -105,14 +122,22 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="serve the run over the Foxglove WebSocket protocol (open it in Foxglove)",
     )
+    run.add_argument(
+        "--live-wait",
+        action="store_true",
+        help="with --live: hold the flight's first step until a viewer subscribes",
+    )
     run.add_argument("--live-host", default="127.0.0.1", help="address of the live view")
     run.add_argument("--live-port", type=int, default=8765, help="port of the live view")
     run.set_defaults(func=cmd_run)
     report = sub.add_parser(
         "report", help="rebuild summary.json, report.md and figures from a bag"
     )
-    report.add_argument("bag")
+    report.add_argument("bag", type=existing_bag, help="a bag, or a run's folder")
     report.add_argument("--out", help="output directory (default: the bag's parent)")
+    report.add_argument(
+        "--force", action="store_true", help="replace a summary.json or report.md already there"
+    )
     report.add_argument(
         "--step-time",
         type=float,
@@ -124,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser(
         "replay", help="replay a bag's sensors through the estimator core (offline)"
     )
-    rep.add_argument("bag")
+    rep.add_argument("bag", type=existing_bag, help="a bag, or a run's folder")
     rep.add_argument("--out", help="output directory (default: <bag's parent>/replay)")
     rep.add_argument(
         "--set",
@@ -153,7 +178,11 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="cable-length study: qdrone_tracking for several L, error against L"
     )
     sweep.add_argument(
-        "--lengths", type=float, nargs="+", default=[0.6, 0.8, 1.0, 1.5, 2.0, 2.5, 3.0]
+        "--lengths",
+        type=float,
+        nargs="+",
+        default=[0.6, 0.8, 1.0, 1.5, 2.0, 2.5, 3.0],
+        help="cable lengths to fly [m]",
     )
     sweep.add_argument("--duration", type=float, default=40.0, help="sim seconds per run")
     sweep.add_argument("--out", default="bags/sweep", help="output directory")
@@ -172,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="reduced",
         help="grid name (reduced, full) or a grid YAML with 'axes' or 'plants'",
     )
-    plants.add_argument("--scenario", default="thesis_step")
+    plants.add_argument("--scenario", default="thesis_step", help="scenario the plants fly")
     plants.add_argument(
         "--iterations", type=int, default=300, help="safety cap on PSO iterations per tuning"
     )
@@ -181,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plants.add_argument("--seed", type=int, default=0, help="first seed")
     plants.add_argument("--seeds", type=int, default=3, help="tunings per controller and plant")
-    plants.add_argument("--out", default="bags/study-plants")
+    plants.add_argument("--out", default="bags/study-plants", help="output directory")
     plants.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
     )
@@ -192,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     reindex = bag_sub.add_parser(
         "reindex", help="rebuild a bag whose recorder was killed (as ros2 bag reindex)"
     )
-    reindex.add_argument("bag")
+    reindex.add_argument("bag", type=existing_bag, help="a bag, or a run's folder")
     reindex.set_defaults(func=cmd_bag_reindex)
     recover_p = bag_sub.add_parser(
         "recover",
@@ -203,12 +232,12 @@ def build_parser() -> argparse.ArgumentParser:
     _animation_flag(recover_p)
     recover_p.set_defaults(func=cmd_bag_recover)
     info = bag_sub.add_parser("info", help="topics, types and counts of a bag")
-    info.add_argument("bag")
+    info.add_argument("bag", type=existing_bag, help="a bag, or a run's folder")
     info.set_defaults(func=cmd_bag_info)
     play = bag_sub.add_parser(
         "play", help="publish a bag on its topics with /clock (feeds e.g. the ekf node)"
     )
-    play.add_argument("bag")
+    play.add_argument("bag", type=existing_bag, help="a bag, or a run's folder")
     play.add_argument("--rate", type=float, default=1.0, help="speed relative to the recording")
     play.add_argument(
         "--exclude", action="append", default=[], metavar="TOPIC", help="topic not to publish"
@@ -217,7 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
     tune = sub.add_parser(
         "tune", help="PSO tuning of a controller (thesis 6.2.2); writes a gains YAML"
     )
-    tune.add_argument("--controller", choices=("io", "fo", "smc", "lqi"), default="io")
+    tune.add_argument(
+        "--controller", choices=("io", "fo", "smc", "lqi"), default="io", help="law to tune"
+    )
     tune.add_argument("--scenario", default="thesis_step", help="scenario to tune on")
     tune.add_argument(
         "--swarm", type=int, default=None, help="swarm size (default min(100, 10 * variables))"
@@ -245,9 +276,13 @@ def build_parser() -> argparse.ArgumentParser:
         "compare",
         help="tune IO, FO, SMC alike, fly them and the payload rows, write compare.md",
     )
-    compare.add_argument("--scenario", default="thesis_step")
+    compare.add_argument("--scenario", default="thesis_step", help="scenario to tune and fly")
     compare.add_argument(
-        "--controllers", nargs="+", choices=("io", "fo", "smc"), default=["io", "fo", "smc"]
+        "--controllers",
+        nargs="+",
+        choices=("io", "fo", "smc"),
+        default=["io", "fo", "smc"],
+        help="laws to compare",
     )
     compare.add_argument(
         "--iterations",
@@ -266,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--domain-id", type=int, default=None, help="first ROS domain of the graph runs"
     )
     _cluster_options(compare)
-    compare.add_argument("--out", default="bags/compare")
+    compare.add_argument("--out", default="bags/compare", help="output directory")
     compare.add_argument(
         "--no-graph",
         action="store_true",
@@ -313,9 +348,16 @@ def build_parser() -> argparse.ArgumentParser:
         "tune-ekf",
         help="fit the EKF's noise to recorded runs: R measured, W by NEES consistency",
     )
-    tune_ekf.add_argument("bags", nargs="+", help="training bags (runs with truth)")
     tune_ekf.add_argument(
-        "--test", action="append", default=[], metavar="BAG", help="held-out bag to report on"
+        "bags", nargs="+", type=existing_bag, help="training bags (runs with truth)"
+    )
+    tune_ekf.add_argument(
+        "--test",
+        action="append",
+        default=[],
+        type=existing_bag,
+        metavar="BAG",
+        help="held-out bag to report on",
     )
     tune_ekf.add_argument(
         "--out", default="bags/tune-ekf/ekf_noise.yaml", help="ekf parameters file to write"
@@ -364,6 +406,50 @@ PLAN_HELP = {
 SURVEY_DEFAULTS = {f.name: f.default for f in dataclasses.fields(SurveySpec)}
 
 
+def _checked(check):
+    """Return an argparse ``type`` keeping the option's text once ``check(text)`` accepts it.
+
+    A ``ValueError`` of ``check`` becomes argparse's own error: exit 2, the option named.
+    """
+
+    def keep(text: str) -> str:
+        try:
+            check(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from exc
+        return text
+
+    return keep
+
+
+def _rect(text: str) -> None:
+    from slung_survey.survey import parse_numbers
+
+    parse_numbers(text, 4, "X0,Y0,X1,Y1", "0,0,6,2")
+
+
+def _points(text: str) -> None:
+    from slung_survey.survey import parse_points
+
+    parse_points(text)
+
+
+def _datum(text: str) -> None:
+    from slung_survey.core.geodesy import Datum
+
+    Datum.parse(text)
+
+
+def existing_bag(text: str) -> str:
+    """Return the bag ``text`` names (a run's folder: its ``bag/``); argparse's error if none."""
+    from slung_bringup.core.bagio import NoSuchBag, find_bag
+
+    try:
+        return str(find_bag(text))
+    except NoSuchBag as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from exc
+
+
 def _survey_commands(sub) -> None:
     """``slung survey plan`` and ``slung survey export``."""
     survey = sub.add_parser("survey", help="plan a GPR survey, export its traces")
@@ -371,12 +457,22 @@ def _survey_commands(sub) -> None:
     plan = survey_sub.add_parser(
         "plan", help="write the scenario of a lawnmower over an area (slung run flies it)"
     )
-    plan.add_argument("--rect", help="X0,Y0,X1,Y1: a rectangle in map [m]")
-    plan.add_argument("--area", help="'x,y x,y x,y ...': a polygon in map [m]")
     plan.add_argument(
-        "--area-geodetic", help="'lat,lon lat,lon ...': a polygon in WGS-84 (needs --datum)"
+        "--rect", type=_checked(_rect), help="X0,Y0,X1,Y1: a rectangle in map [m], e.g. 0,0,6,2"
     )
-    plan.add_argument("--datum", help="LAT,LON,ALT of map's origin (WGS-84, deg and m)")
+    plan.add_argument(
+        "--area", type=_checked(_points), help="'x,y x,y x,y ...': a polygon in map [m]"
+    )
+    plan.add_argument(
+        "--area-geodetic",
+        type=_checked(_points),
+        help="'lat,lon lat,lon ...': a polygon in WGS-84 (needs --datum)",
+    )
+    plan.add_argument(
+        "--datum",
+        type=_checked(_datum),
+        help="LAT,LON,ALT of map's origin (WGS-84, deg and m), e.g. 46.5197,6.5657,372",
+    )
     for name, meaning in PLAN_HELP.items():  # a default lives once: in SurveySpec
         given = SURVEY_DEFAULTS[name]
         shown = "spacing / 2" if name == "turn_radius" else f"{given:g}"
@@ -394,9 +490,13 @@ def _survey_commands(sub) -> None:
     plan.add_argument("--out", required=True, help="the scenario YAML to write")
     plan.set_defaults(func=_survey("cmd_survey_plan"))
     export = survey_sub.add_parser("export", help="a survey bag's traces for GPR software")
-    export.add_argument("bag")
+    export.add_argument("bag", type=existing_bag, help="a survey's bag, or its run's folder")
     export.add_argument("--out", required=True, help="directory for the trace files")
-    export.add_argument("--datum", help="LAT,LON,ALT of map's origin (needed but for csv)")
+    export.add_argument(
+        "--datum",
+        type=_checked(_datum),
+        help="LAT,LON,ALT of map's origin, e.g. 46.5197,6.5657,372 (needed but for csv)",
+    )
     export.add_argument(
         "--format",
         action="append",

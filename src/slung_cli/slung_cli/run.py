@@ -20,7 +20,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     ``--force``. SIGINT, SIGTERM and SIGHUP end the run cleanly: the bag is finished, the summary
     says ``interrupted``, and the exit code is 128 + the signal's number.
     """
-    from slung_analysis.core.thesis import DIFFERENCES_NOTE
     from slung_analysis.report import write_outputs
     from slung_bringup.core.bagio import annotate_bag
     from slung_bringup.core.configuration import resolve_run
@@ -32,6 +31,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = scenario_or_none(args, "run")
     if scenario is None:
         return 2
+    if args.live_wait:
+        if not args.live:
+            print("slung run: --live-wait needs --live", file=sys.stderr)
+            return 2
+        # the live node takes slung/state once a viewer is there: one more subscriber to wait for
+        waited = scenario.node_parameters("plant")["wait_for_subscribers"]
+        scenario.nodes.setdefault("plant", {})["wait_for_subscribers"] = waited + 1
     try:
         configuration = resolve_run(scenario)
     except (ParameterRangeError, ScenarioError) as exc:
@@ -55,6 +61,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     _name_leftovers(target, "run")
     staging = target.staging()
     print(f"  recording into {staging} (moved into {target.path} when the run ends)")
+    if args.live:
+        port = args.live_port or "a free port (the live node logs it)"
+        waits = "; the flight starts when a viewer subscribes" if args.live_wait else ""
+        print(f"  live view: ws://{args.live_host}:{port} (open it in Foxglove){waits}")
     annotation = {
         "scenario": scenario.name,
         "controller": scenario.controller_mode,
@@ -62,8 +72,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "bag": str(target.path / "bag"),
         "graph": mode,
     }
-    notes = DIFFERENCES_NOTE if scenario.name == "thesis_step" else ""
-    outputs = functools.partial(write_outputs, step_time=scenario.step_time, notes=notes)
+    outputs = functools.partial(write_outputs, step_time=scenario.step_time)
     try:
         outcome = run_graph(
             mode,
@@ -71,7 +80,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             staging / "bag",
             args.domain_id or default_domain_id(),
             configuration,
-            {"host": args.live_host, "port": args.live_port} if args.live else None,
+            {"host": args.live_host, "port": args.live_port, "wait_for_viewer": args.live_wait}
+            if args.live
+            else None,
         )
     except (RuntimeError, ParameterRangeError, ScenarioError, LookupError) as exc:
         detail = getattr(exc, "detail", str(exc).splitlines()[0] if str(exc) else repr(exc))

@@ -91,3 +91,30 @@ def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(t
     assert 1.0 < metrics["sim_time_s"] <= 12.0
     # the cable holds the payload: tension about its weight (0.175 kg)
     assert 0.5 < metrics["cable_tension_n"] < 5.0
+
+
+def test_live_wait_holds_the_flight_until_a_viewer_subscribes(tmp_path):
+    """A 3 s flight would be over before a viewer connects; with --live-wait it sees the start."""
+    port = _free_port()
+    cmd = slung_command(
+        "run",
+        "thesis_step",
+        "--set",
+        "duration=3",
+        "--live",
+        "--live-wait",
+        "--live-port",
+        str(port),
+        "--no-animation",
+        "--out",
+        str(tmp_path / "run"),
+    )
+    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=os.environ)
+    try:
+        _, first = asyncio.run(_first_message(port, "/metrics", lambda m: True))
+    finally:
+        out, _ = run.communicate(timeout=180)
+    text = out.decode()
+    assert run.returncode == 0, text[-3000:]
+    assert f"ws://127.0.0.1:{port}" in text  # the run says where to connect
+    assert first["sim_time_s"] < 0.5  # the viewer saw the flight from its first steps

@@ -71,7 +71,7 @@ def test_a_truncated_bag_replays_what_is_readable(recorded, tmp_path, capsys):
     out = tmp_path / "out"
     assert slung(["replay", str(damaged), "--out", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "damaged (" in err
+    assert "damaged bag " in err
     assert len(estimates(out / "bag")) > 50
 
 

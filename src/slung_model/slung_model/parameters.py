@@ -13,6 +13,7 @@ model's dataclasses (``SlungParams``, ``QDroneActuation``) take their defaults f
 from __future__ import annotations
 
 from dataclasses import dataclass
+import difflib
 import math
 from typing import Any, Iterable
 
@@ -31,6 +32,7 @@ class ParamSpec:
     low: float | None = None
     high: float | None = None
     length: int | None = None  # for array parameters: required number of elements
+    choices: tuple[str, ...] | None = None  # for a word: the ones it may be
 
     def coerce(self, value: Any) -> Any:
         """Return ``value`` converted to the default's type (int → float), or raise."""
@@ -57,7 +59,15 @@ class ParamSpec:
         return value
 
     def check(self, value: Any) -> None:
-        """Raise ``ParameterRangeError`` if ``value`` is out of range, not finite or mis-sized."""
+        """Raise ``ParameterRangeError`` for a value out of range, not finite, or mis-sized.
+
+        A word must be one of the ``choices`` (the message names the nearest).
+        """
+        if self.choices is not None and value not in self.choices:
+            raise ParameterRangeError(
+                f"parameter '{self.name}' must be one of {', '.join(self.choices)}, got "
+                f"{value!r}{nearest(str(value), self.choices)}"
+            )
         if isinstance(self.default, (list, tuple)):
             if self.length is not None and len(value) != self.length:
                 raise ParameterRangeError(
@@ -84,6 +94,12 @@ class ParamSpec:
                 f"parameter '{self.name}' = {shown} is out of range [{self.low}, {self.high}]: "
                 f"{self.description}"
             )
+
+
+def nearest(word: str, words: Iterable[str]) -> str:
+    """Return "; did you mean 'X'?" for the closest of ``words`` to ``word`` (or nothing)."""
+    close = difflib.get_close_matches(word, list(words), n=1)
+    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 def _shown(values) -> str:

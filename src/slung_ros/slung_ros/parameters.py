@@ -16,6 +16,8 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     text = spec.description
     # dynamic typing: a YAML 2 for a float parameter is accepted and converted in ``check``
     result = ParameterDescriptor(description=text, dynamic_typing=True)
+    if spec.choices is not None:
+        result.additional_constraints = f"one of: {', '.join(spec.choices)}"
     if isinstance(spec.default, bool) or spec.low is None or spec.high is None:
         return result
     if isinstance(spec.default, int):

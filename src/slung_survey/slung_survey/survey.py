@@ -46,6 +46,17 @@ PLAN_OPTIONS = (
 )
 
 
+def parse_numbers(text: str, count: int, layout: str, example: str) -> tuple[float, ...]:
+    """Return the ``count`` numbers of ``"a,b,..."``; ``ValueError`` showing ``example``."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != count:
+        raise ValueError(f"needs {layout} ({count} numbers), e.g. {example}; got '{text}'")
+    return values
+
+
 def parse_points(text: str) -> tuple[tuple[float, float], ...]:
     """Return the points of ``"a,b a,b ..."``; ``ValueError`` on anything else."""
     try:
@@ -63,7 +74,7 @@ def area_of(rect: str | None, area: str | None, geodetic: str | None, datum: str
     if len(given) != 1:
         raise ValueError("give the area once: --rect, --area or --area-geodetic")
     if rect:
-        x0, y0, x1, y1 = (float(v) for v in rect.split(","))
+        x0, y0, x1, y1 = parse_numbers(rect, 4, "X0,Y0,X1,Y1", "0,0,6,2")
         return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
     if area:
         return parse_points(area)

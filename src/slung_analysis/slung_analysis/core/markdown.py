@@ -62,10 +62,13 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
         f"{summary['missed_steps']}, cable-slack events {summary['cable_slack_events']}, seed "
         f"{summary.get('seed')}.",
         "",
-        "| metric | this run | thesis Table 7.1 |",
-        "|---|---|---|",
     ]
-    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    survey = summary.get("survey")
+    if survey and survey["lines"]:
+        lines += survey_table(survey)
+    else:
+        lines += ["| metric | this run | thesis Table 7.1 |", "|---|---|---|"]
+        lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
     sse = summary["attitude_sse"]
     lines += [
         "",
@@ -82,6 +85,25 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
         lines += [notes, ""]
     lines += [f"![{f.stem}]({f.name})" for f in figures]
     return "\n".join(lines) + "\n"
+
+
+def survey_table(survey: dict) -> list[str]:
+    """Return the survey's lines as flown by the antenna: cross-track distance and coverage."""
+    lines = [
+        f"Survey: {survey['lines']} lines; the antenna (the payload box, true) "
+        f"{_fmt(100 * survey['cross_track_rms_m'], ' cm', 1)} RMS off its lines "
+        f"(largest {_fmt(100 * survey['cross_track_max_m'], ' cm', 1)}), coverage "
+        f"{_fmt(survey['coverage_pct'], ' %', 0)}.",
+        "",
+        "| line | cross-track RMS | cross-track max | coverage |",
+        "|---|---|---|---|",
+    ]
+    lines += [
+        f"| {line['number']} | {100 * line['cross_track_rms_m']:.1f} cm | "
+        f"{100 * line['cross_track_max_m']:.1f} cm | {line['coverage_pct']:.0f} % |"
+        for line in survey["per_line"]
+    ]
+    return [*lines, ""]
 
 
 def objective_lines(objective: dict | None) -> list[str]:

@@ -17,6 +17,7 @@ from slung_analysis.core.metrics import attitude_sse, step_metrics
 from slung_analysis.core.series import AXES, EstimateSeries, RunSeries
 from slung_bringup.core.configuration import node_values
 from slung_control.core.config import TRAJECTORY_PARAMETERS, build_trajectory
+from slung_control.core.trajectory import line_at, survey_lines_from_flat
 from slung_model.dynamics import SlungParams
 from slung_sim.core.config import PLANT_PARAMETERS, initial_state_of
 from slung_tuning.objective import (
@@ -224,6 +225,50 @@ def georeferencing_summary(series: RunSeries, start: float) -> dict[str, Any] | 
     }
 
 
+def survey_summary(series: RunSeries) -> dict[str, Any] | None:
+    """Return how the antenna (the payload box, truth) flew the survey's lines, or None.
+
+    For each line of ``trajectory.survey_lines``, over the states with the antenna on it
+    (``trajectory.line_at``, what ``slung survey export`` writes traces of): the cross-track
+    distance from the line (RMS, largest) and the coverage, the share of the line's length the
+    antenna passed along it. None for a run without survey lines.
+    """
+    flat = series.configuration.get("nodes", {}).get("trajectory", {}).get("survey_lines", [])
+    lines = survey_lines_from_flat(flat)
+    if not lines:
+        return None
+    xy = series.payload[:, :2]
+    numbers = line_at(lines, series.t, xy)
+    per_line, errors = [], []
+    for line in lines:
+        on = numbers == line.number
+        if not np.any(on):
+            continue
+        cross = line.cross_track(xy[on, 0], xy[on, 1])
+        (x0, y0), (x1, y1) = line.start, line.end
+        length = math.hypot(x1 - x0, y1 - y0)
+        along = ((xy[on, 0] - x0) * (x1 - x0) + (xy[on, 1] - y0) * (y1 - y0)) / length
+        per_line.append(
+            {
+                "number": line.number,
+                "cross_track_rms_m": float(np.sqrt(np.mean(cross**2))),
+                "cross_track_max_m": float(np.max(np.abs(cross))),
+                "coverage_pct": 100.0 * float(along.max() - along.min()) / length,
+            }
+        )
+        errors.append(cross)
+    if not per_line:
+        return {"lines": 0, "per_line": []}
+    every = np.concatenate(errors)
+    return {
+        "lines": len(per_line),
+        "cross_track_rms_m": float(np.sqrt(np.mean(every**2))),
+        "cross_track_max_m": float(np.max(np.abs(every))),
+        "coverage_pct": float(np.mean([line["coverage_pct"] for line in per_line])),
+        "per_line": per_line,
+    }
+
+
 def tracker_summary(series: RunSeries) -> dict[str, Any]:
     """Return frames, validity, the tracker's latency and centroid error (detection − truth).
 
@@ -353,6 +398,7 @@ def summarize(
         "ground": ground_summary(series),
         "terrain_following": terrain_following_summary(series, step_time),
         "georeferencing": georeferencing_summary(series, step_time),
+        "survey": survey_summary(series),
         "cable_slack_steps": int(plant["cable_slack_steps"])
         if "cable_slack_steps" in plant
         else None,

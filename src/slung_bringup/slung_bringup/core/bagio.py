@@ -207,6 +207,28 @@ class BagDamaged(ValueError):
     """A bag holds no readable message; the message names the bag and the damage."""
 
 
+class NoSuchBag(ValueError):
+    """Nothing a bag could be read from is where the user pointed: "no such bag: PATH"."""
+
+
+def find_bag(path: str | pathlib.Path) -> pathlib.Path:
+    """Return the bag at ``path``: a bag directory, a run's folder (its ``bag/``) or an .mcap file.
+
+    Raises ``NoSuchBag`` when nothing is there, or a directory holds neither an .mcap file nor a
+    ``bag/`` that does. A bag that is there but damaged is ``read_raw``'s business.
+    """
+    path = pathlib.Path(path)
+    if path.is_file():
+        return path
+    if not path.is_dir():
+        raise NoSuchBag(f"no such bag: {path}")
+    if any(path.glob("*.mcap")):
+        return path
+    if (path / "bag").is_dir() and any((path / "bag").glob("*.mcap")):
+        return path / "bag"
+    raise NoSuchBag(f"no such bag: {path} (a directory with no .mcap file, nor a run's bag/)")
+
+
 def read_raw(bag: pathlib.Path, topics: list[str] | None = None):
     """(topic, msgtype, log_time_ns, raw CDR) of every readable message, in log-time order.
 
@@ -230,10 +252,10 @@ def read_raw(bag: pathlib.Path, topics: list[str] | None = None):
                 given += 1
         return
     except Exception as exc:  # noqa: BLE001 - a damaged bag: fall back to streaming its MCAP file
-        print(f"{bag}: damaged ({exc}); reading what its MCAP stream holds", file=sys.stderr)
+        print(f"damaged bag {bag} ({exc}); reading what its MCAP stream holds", file=sys.stderr)
     rows = [row for row in _stream_mcap(bag) if wanted is None or row[0] in wanted]
     if not rows and not given:
-        raise BagDamaged(f"{bag}: no readable message (the MCAP file is empty or damaged)")
+        raise BagDamaged(f"damaged bag {bag}: no readable message (its MCAP file is empty or cut)")
     yield from rows[given:]  # the stream is in log-time order too: skip what was given
 
 

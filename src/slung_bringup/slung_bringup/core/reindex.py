@@ -10,6 +10,7 @@ import os
 import pathlib
 import shutil
 import tempfile
+from typing import NamedTuple
 
 import yaml
 
@@ -29,7 +30,19 @@ def _scene_model(writer: BagWriter, custom_data_key: str) -> tuple:
     )
 
 
-def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -> int:
+class Reindexed(NamedTuple):
+    """What a rebuilt bag holds: the messages read back, and all it holds with the scene."""
+
+    recovered: int
+    written: int
+
+    def __str__(self) -> str:
+        added = self.written - self.recovered
+        scene = f", {added} scene messages made from the states" if added else ""
+        return f"{self.recovered} messages recovered{scene}: {self.written} in the bag"
+
+
+def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -> Reindexed:
     """Rebuild a bag whose writer was killed: a complete MCAP and its ``metadata.yaml``.
 
     As ``ros2 bag reindex`` does, the bag is made readable again; because a killed MCAP also
@@ -37,7 +50,8 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
     written anew into a complete file that replaces it (same topics, types and QoS). The run's
     configuration, if the bag recorded one on ``configuration_topic``, goes back into
     ``custom_data``. A bag without ``/tf`` gets its scene (``scene.SceneWriter``) from its
-    states. Returns the number of messages recovered.
+    states. Returns the messages recovered and those written (the scene's among them), the
+    counts its ``metadata.yaml`` declares.
     """
     bag = pathlib.Path(bag)
     rows = stream_records(bag)
@@ -64,9 +78,10 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
                 scene.take(kind, log_time, typestore().deserialize_cdr(data, msgtype))
     finally:
         writer.close()
+    written = sum(writer.counts.values())
     for old in bag.iterdir():
         old.unlink()
     for new in rebuilt.iterdir():
         os.replace(new, bag / new.name)
     shutil.rmtree(work)
-    return len(rows)
+    return Reindexed(len(rows), written)

@@ -18,7 +18,7 @@ import yaml
 from slung_bringup.core.planned_survey import SECTION, SurveySectionError, expand_survey
 from slung_control.core.law import ControllerConfig
 from slung_estimation.core.settings import EstimatorConfig
-from slung_model.parameters import default
+from slung_model.parameters import default, nearest
 from slung_model.terrain import TERRAIN_PARAMETERS
 from slung_sim.core.simulation import SensorConfig
 
@@ -71,7 +71,10 @@ def check_known(node: str, given: dict[str, Any], declared) -> None:
     """Raise ``ScenarioError`` for a parameter ``node`` does not declare (ROS would ignore it)."""
     unknown = sorted(k for k in given if k not in declared and k not in INJECTED)
     if unknown:
-        raise ScenarioError(f"node '{node}' has no parameter(s) {', '.join(unknown)}")
+        raise ScenarioError(
+            f"node '{node}' has no parameter(s) {', '.join(unknown)}"
+            f"{nearest(unknown[0], declared)} (its parameters: {', '.join(sorted(declared))})"
+        )
 
 
 @dataclass
@@ -155,14 +158,19 @@ def scenario_dirs() -> list[pathlib.Path]:
 def find_scenario(name_or_path: str) -> pathlib.Path:
     """Path of a scenario given its name (``thesis_step``) or a YAML path."""
     path = pathlib.Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") and path.exists():
-        return path
+    if path.suffix in (".yaml", ".yml"):
+        if path.is_file():
+            return path
+        raise ScenarioError(f"no such scenario file: {path}")
     for directory in scenario_dirs():
         candidate = directory / f"{name_or_path}.yaml"
         if candidate.exists():
             return candidate
     known = sorted({p.stem for d in scenario_dirs() if d.exists() for p in d.glob("*.yaml")})
-    raise ScenarioError(f"unknown scenario '{name_or_path}'; known: {', '.join(known)}")
+    raise ScenarioError(
+        f"unknown scenario '{name_or_path}'{nearest(name_or_path, known)} (known: "
+        f"{', '.join(known)}; or a path to a .yaml file)"
+    )
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -202,6 +210,28 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     return scenario_from_dict(data, overrides or [], default_name=path.stem)
 
 
+#: The EKF's lag a controller flying on its estimate brings when the scenario sets none [s]: below
+#: the default ``estimate_delay`` (0.1 s) less a pose period, as ``payload_step`` sets it.
+ESTIMATE_LOOP_LAG = 0.03
+
+
+def waits_for_estimates(nodes: dict[str, dict[str, Any]]) -> bool:
+    """Whether a lockstep controller flies on the EKF's estimate (lqi, terrain following)."""
+    controller = nodes.get("controller", {})
+    waits = controller.get("mode") == "lqi" or controller.get("height_reference") == "ground"
+    lockstep = controller.get("lockstep", True) and nodes.get("plant", {}).get("lockstep", True)
+    return bool(waits and lockstep)
+
+
+def bring_estimate_lag(nodes: dict[str, dict[str, Any]]) -> None:
+    """Give the EKF ``ESTIMATE_LOOP_LAG`` when the controller waits on it and no lag is set.
+
+    So one word (``--set controller.mode=lqi``) is enough on a scenario made for another law.
+    """
+    if waits_for_estimates(nodes) and "ekf" in nodes and "lag" not in nodes["ekf"]:
+        nodes["ekf"]["lag"] = ESTIMATE_LOOP_LAG
+
+
 def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
     """Refuse a lockstep controller on the EKF (lqi, terrain following) that would wait forever.
 
@@ -210,12 +240,9 @@ def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
     an EKF ``lag`` below the delay less a pose period (the EKF holds back what is newer than its
     newest input less ``lag``).
     """
-    controller = nodes.get("controller", {})
-    waits = controller.get("mode") == "lqi" or controller.get("height_reference") == "ground"
-    if not waits or not controller.get("lockstep", True):
+    if not waits_for_estimates(nodes):
         return
-    if not nodes.get("plant", {}).get("lockstep", True):
-        return
+    controller = nodes["controller"]
     if "ekf" not in nodes:
         raise ScenarioError(
             "controller mode 'lqi' and height_reference 'ground' fly on the EKF's estimate: add "
@@ -262,8 +289,8 @@ def with_overrides(data: dict, overrides: list[str]) -> dict:
                 continue
             if node not in nodes:
                 raise ScenarioError(
-                    f"override '{text}': node '{node}' is not in this scenario "
-                    f"(nodes: {', '.join(nodes)})"
+                    f"override '{text}': node '{node}' is not in this scenario"
+                    f"{nearest(node, nodes)} (nodes: {', '.join(nodes)})"
                 )
             nodes[node][param] = value
         elif key in TOP_LEVEL:
@@ -275,6 +302,7 @@ def with_overrides(data: dict, overrides: list[str]) -> dict:
             raise ScenarioError(
                 f"override '{text}': '{key}' is neither <node>.<parameter>, a shared quantity "
                 f"({', '.join(SHARED_QUANTITIES)}) nor one of {', '.join(TOP_LEVEL)}"
+                f"{nearest(key, (*SHARED_QUANTITIES, *TOP_LEVEL))}"
             )
     return data
 
@@ -293,12 +321,15 @@ def scenario_from_dict(
         del nodes[name]  # `--set vlp16.enabled=false` leaves a node out
     try:
         duration = float(data.get("duration", 10.0))
-        seed = int(data.get("seed", 0))
         step_time = float(data.get("step_time", 5.0))
     except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"'duration', 'seed' and 'step_time' must be numbers: {exc}") from exc
+        raise ScenarioError(f"'duration' and 'step_time' must be numbers: {exc}") from exc
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ScenarioError(f"'seed' must be an integer, got {seed!r} (e.g. --set seed=3)")
     if not duration > 0:
         raise ScenarioError(f"'duration' must be > 0, got {duration}")
+    bring_estimate_lag(nodes)
     check_estimate_loop(nodes)
     return Scenario(
         name=str(data.get("name", default_name)),

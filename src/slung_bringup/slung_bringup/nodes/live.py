@@ -15,6 +15,7 @@ viewer costs the run little. In Foxglove: "Open connection", ``ws://127.0.0.1:87
 
 from __future__ import annotations
 
+import threading
 import time
 
 import foxglove
@@ -42,6 +43,12 @@ LIVE_PARAMETERS = (
         "rate", 20.0, "most updates a wall second of transforms, scene, metrics", 0.1, 200.0
     ),
     ParamSpec("cloud_rate", 5.0, "most LiDAR scans a wall second", 0.1, 100.0),
+    ParamSpec(
+        "wait_for_viewer",
+        False,
+        "take slung/state only once a Foxglove client subscribes: a plant that waits for its "
+        "subscribers (wait_for_subscribers) holds its first step until a viewer is there",
+    ),
     *physical("box_size", "cable_length", *TERRAIN_PARAMETERS),
 )
 
@@ -108,6 +115,16 @@ def scene_update(markers: list[Marker], stamp_ns: int) -> fm.SceneUpdate:
     return fm.SceneUpdate(entities=entities)
 
 
+class _Viewers(foxglove.ServerListener):
+    """Sets ``event`` when a Foxglove client subscribes to a channel (from the server's thread)."""
+
+    def __init__(self, event: threading.Event):
+        self.event = event
+
+    def on_subscribe(self, client, channel) -> None:
+        self.event.set()
+
+
 class LiveViewNode(GuardedNode):
     """Graph topics → foxglove-sdk channels on a WebSocket server."""
 
@@ -117,7 +134,10 @@ class LiveViewNode(GuardedNode):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, LIVE_PARAMETERS)
         self.scene = SceneState(p["box_size"], p["cable_length"], scene_terrain(p))
-        self.server = foxglove.start_server(name="slung", host=p["host"], port=p["port"])
+        self._viewer = threading.Event()
+        self.server = foxglove.start_server(
+            name="slung", host=p["host"], port=p["port"], server_listener=_Viewers(self._viewer)
+        )
         self._tf = FrameTransformsChannel("/tf")
         self._scene = SceneUpdateChannel("/scene")
         self._points = PointCloudChannel("/points")
@@ -129,7 +149,10 @@ class LiveViewNode(GuardedNode):
         self._truth: SlungState | None = None
         self._error = float("nan")
         self.counters = {"updates": 0, "scans": 0}
-        self.create_subscription(SlungState, "slung/state", self._on_state, stream_qos(True))
+        if p["wait_for_viewer"]:
+            self._waiting = self.create_timer(0.1, self._take_state_once_viewed)
+        else:
+            self._take_state()
         self.create_subscription(
             PoseStamped, "slung/setpoint", self.scene.on_setpoint, SETPOINT_QOS
         )
@@ -142,6 +165,17 @@ class LiveViewNode(GuardedNode):
         self.get_logger().info(
             f"live view ready: ws://{p['host']}:{self.server.port} (open it in Foxglove)"
         )
+
+    def _take_state(self) -> None:
+        self.create_subscription(SlungState, "slung/state", self._on_state, stream_qos(True))
+
+    def _take_state_once_viewed(self) -> None:
+        """Subscribe slung/state once a viewer subscribed to a channel (``wait_for_viewer``)."""
+        if self._viewer.is_set() and self._waiting is not None:
+            self.destroy_timer(self._waiting)
+            self._waiting = None
+            self.get_logger().info("a viewer is connected: the flight starts")
+            self._take_state()
 
     def _on_estimate(self, msg: SlungEstimate) -> None:
         self.scene.on_estimate(msg)

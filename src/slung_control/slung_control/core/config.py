@@ -15,12 +15,12 @@ from .controller import MODES, ControllerConfig, make_controller
 from .fractional import APPROXIMATIONS, OperatorSpec
 from .gains import DEFAULT_GAINS, from_flat
 from .mixer import Mixer
-from .shaper import SHAPERS, impulses, shaped, swing_mode
+from .shaper import SHAPERS, SWING_MODELS, impulses, shaped, swing_mode
 from .terrain import TerrainFollowing, hanging_drop
 from .trajectory import StepTrajectory, survey_lines_from_flat
 
 #: The controller law; declared first because the gain parameters depend on it.
-MODE_PARAMETER = ParamSpec("mode", "io", f"controller law: {', '.join(MODES)}")
+MODE_PARAMETER = ParamSpec("mode", "io", f"controller law: {', '.join(MODES)}", choices=MODES)
 HEIGHT_REFERENCES = ("map", "ground")
 
 CONTROLLER_PARAMETERS = (
@@ -28,6 +28,7 @@ CONTROLLER_PARAMETERS = (
         "approximation",
         "oustaloup",
         f"fractional operator approximation: {', '.join(APPROXIMATIONS)}",
+        choices=APPROXIMATIONS,
     ),
     ParamSpec(
         "approximation_order", 5, "N of Oustaloup (2N+1 pairs) / degree of CFE and Matsuda", 1, 20
@@ -38,7 +39,12 @@ CONTROLLER_PARAMETERS = (
     ParamSpec(
         "band_high", 1e3, "upper band edge of the fractional approximation [rad/s]", 1.0, 1e5
     ),
-    ParamSpec("discretization", "tustin", "discretization of the operators: tustin | matched"),
+    ParamSpec(
+        "discretization",
+        "tustin",
+        "discretization of the operators: tustin | matched",
+        choices=("tustin", "matched"),
+    ),
     ParamSpec(
         "derivative_filter_tc",
         0.01,
@@ -50,6 +56,7 @@ CONTROLLER_PARAMETERS = (
         "derivative_on",
         "measurement",
         "D term on the measurement (no kick) or on the error (eqs. 6.14-6.16)",
+        choices=("measurement", "error"),
     ),
     ParamSpec(
         "derivative_dc_zero",
@@ -84,6 +91,7 @@ CONTROLLER_PARAMETERS = (
         f"what a setpoint's z is: {' | '.join(HEIGHT_REFERENCES)} (ground: the antenna's, the "
         "payload box's bottom, height above the ground the EKF senses on slung/ground: terrain "
         "following)",
+        choices=HEIGHT_REFERENCES,
     ),
     ParamSpec(
         "ground_timeout",
@@ -295,12 +303,14 @@ TRAJECTORY_PARAMETERS = (
         "shaper",
         "none",
         f"input shaper of the setpoint steps against the payload's swing: {', '.join(SHAPERS)}",
+        choices=SHAPERS,
     ),
     ParamSpec(
         "shaper_model",
         "free",
         "the swing frequency the shaper cancels: free (sqrt(g(M+m)/(M L)), the drone loosely "
         "held, what the IO cascade's closed loop shows) or held (sqrt(g/L), a drone held still)",
+        choices=SWING_MODELS,
     ),
     *physical("cable_length", "drone_mass", "payload_mass", "damping", "gravity"),
     ParamSpec(

@@ -6,6 +6,8 @@ import bisect
 from dataclasses import dataclass
 import math
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Waypoint:
@@ -96,3 +98,25 @@ def survey_lines_from_flat(flat: list[float]) -> list[SurveyLine]:
             )
         lines.append(SurveyLine(t_on, t_off, int(number), (x0, y0), (x1, y1)))
     return lines
+
+
+def line_at(lines: list[SurveyLine], t: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Return the number of the line the antenna is on at each time (−1: none).
+
+    On line k: from its first setpoint on it until the next line's (the antenna lags the
+    setpoints), with the antenna between the line's ends along it and nearer to it than half
+    the spacing to the other lines (1 m without any).
+    """
+    numbers = np.full(len(t), -1)
+    for k, line in enumerate(lines):
+        until = lines[k + 1].t_on if k + 1 < len(lines) else np.inf
+        others = [abs(line.cross_track(*o.start)) for o in lines if o is not line]
+        reach = 0.5 * min(others) if others else 1.0
+        dx, dy = line.end[0] - line.start[0], line.end[1] - line.start[1]
+        length = math.hypot(dx, dy)
+        along = ((xy[:, 0] - line.start[0]) * dx + (xy[:, 1] - line.start[1]) * dy) / length
+        near = np.abs(line.cross_track(xy[:, 0], xy[:, 1])) < reach
+        numbers[(t >= line.t_on) & (t < until) & (along >= 0.0) & (along <= length) & near] = (
+            line.number
+        )
+    return numbers

@@ -85,6 +85,7 @@ class ControllerNode(GuardedNode):
         self._last_imu_ns: int | None = None
         self._last_imu: tuple[list[float], list[float]] | None = None
         self._in_failsafe = False
+        self._starting = False  # the failsafe is the start's, before the first pose
         self._status_every_ns = int(1e9 / self.p["status_rate"])
         self._next_status_ns = 0
         self._next_diag_ns = 0
@@ -372,12 +373,16 @@ class ControllerNode(GuardedNode):
         """Send ``out`` (wrench, status and diagnostics when due); return the wrench's bytes."""
         if out.failsafe and not self._in_failsafe:
             self.counters["failsafe_entries"] += 1
-            self.get_logger().warn(
+            self._starting = self._first_pose_ns is None and not imu_stale
+            # before the first pose the failsafe is the normal start: said at debug level
+            log = self.get_logger().debug if self._starting else self.get_logger().warn
+            log(
                 f"failsafe at t={stamp_ns * 1e-9:.3f} s: "
                 f"{'IMU' if imu_stale else 'pose'} stale or missing; level attitude, hover thrust"
             )
         elif self._in_failsafe and not out.failsafe:
-            self.get_logger().info(f"failsafe cleared at t={stamp_ns * 1e-9:.3f} s")
+            log = self.get_logger().debug if self._starting else self.get_logger().info
+            log(f"failsafe cleared at t={stamp_ns * 1e-9:.3f} s")
         self._in_failsafe = out.failsafe
         self.counters["commands"] += 1
         self.counters["failsafe_commands"] += int(out.failsafe)

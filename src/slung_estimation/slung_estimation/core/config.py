@@ -65,6 +65,7 @@ PRESET_PARAMETER = ParamSpec(
     f"named set of defaults for the other parameters: {', '.join(PRESETS)} (thesis: the "
     "thesis's 10-state filter, R and W of eqs. 4.32/4.34; outdoor: the augmented filter with the "
     "ring model, adaptation and the accelerometer); a parameter set explicitly wins",
+    choices=tuple(PRESETS),
 )
 
 _THESIS_PARAMETERS = (
@@ -120,6 +121,7 @@ _THESIS_PARAMETERS = (
         "slung: 10-state drone + payload (eq. 4.28); disturbance: those 10 states plus the "
         "unknown forces on drone and payload (15, wind and model error); pendulum: 4-state rig "
         "(eq. 4.17)",
+        choices=MODELS,
     ),
     ParamSpec(
         "disturbance_noise",

@@ -24,13 +24,16 @@ class Datum:
 
     @classmethod
     def parse(cls, text: str) -> "Datum":
-        """Return the datum of ``LAT,LON[,ALT]``; ``ValueError`` naming what is wrong."""
+        """Return the datum of ``LAT,LON,ALT``; ``ValueError`` naming what is wrong."""
         try:
             values = [float(v) for v in text.split(",")]
         except ValueError as exc:
             raise ValueError(f"datum must read LAT,LON,ALT (degrees, m), got '{text}'") from exc
-        if len(values) not in (2, 3):
-            raise ValueError(f"datum must read LAT,LON,ALT (degrees, m), got '{text}'")
+        if len(values) != 3:
+            raise ValueError(
+                f"datum must read LAT,LON,ALT (degrees, degrees, m above the ellipsoid), e.g. "
+                f"46.5197,6.5657,372; got '{text}'"
+            )
         datum = cls(*values)
         if not (-90.0 <= datum.latitude <= 90.0 and -180.0 <= datum.longitude <= 180.0):
             raise ValueError(f"datum latitude/longitude out of range: '{text}'")

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slung_analysis.core.series import RunSeries
-from slung_control.core.trajectory import SurveyLine, survey_lines_from_flat
+from slung_control.core.trajectory import SurveyLine, line_at, survey_lines_from_flat
 from slung_estimation.core.measurements import payload_relative_covariance
 
 
@@ -75,28 +75,6 @@ def survey_lines(series: RunSeries) -> list[SurveyLine]:
     """Return the lines the run's trajectory flew (none for a run not planned as a survey)."""
     trajectory = series.configuration.get("nodes", {}).get("trajectory", {})
     return survey_lines_from_flat(trajectory.get("survey_lines", []))
-
-
-def line_at(lines: list[SurveyLine], t: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Return the number of the line the antenna is on at each time (−1: none).
-
-    On line k: from its first setpoint on it until the next line's (the antenna lags the
-    setpoints), with the antenna between the line's ends along it and nearer to it than half
-    the spacing to the other lines (1 m without any).
-    """
-    numbers = np.full(len(t), -1)
-    for k, line in enumerate(lines):
-        until = lines[k + 1].t_on if k + 1 < len(lines) else np.inf
-        others = [abs(line.cross_track(*o.start)) for o in lines if o is not line]
-        reach = 0.5 * min(others) if others else 1.0
-        dx, dy = line.end[0] - line.start[0], line.end[1] - line.start[1]
-        length = float(np.hypot(dx, dy))
-        along = ((xy[:, 0] - line.start[0]) * dx + (xy[:, 1] - line.start[1]) * dy) / length
-        near = np.abs(line.cross_track(xy[:, 0], xy[:, 1])) < reach
-        numbers[(t >= line.t_on) & (t < until) & (along >= 0.0) & (along <= length) & near] = (
-            line.number
-        )
-    return numbers
 
 
 def trace_times(
