@@ -257,7 +257,16 @@ def _run_here(
                 nodes.append(
                     node_class(name)(context=context, parameter_overrides=_overrides(params))
                 )
-            nodes.extend(_checked_node(n, configuration, context) for n in names if n != "plant")
+            # the plant is built now, while the other processes start (its kernels take
+            # seconds to load), and spun only once they are up: its first step waits till then
+            plant = _checked_node("plant", configuration, context)
+            try:
+                nodes.extend(
+                    _checked_node(n, configuration, context) for n in names if n != "plant"
+                )
+            except BaseException:
+                plant.destroy_node()
+                raise
             for node in nodes[1:]:
                 executor.add_node(node)
             if children is not None:
@@ -266,8 +275,8 @@ def _run_here(
             else:
                 _spin_for(executor, 0.3)  # let subscriptions match before the plant's first step
             if watch:
+                nodes.append(plant)  # destroyed with the others
                 return RunOutcome(pathlib.Path(), 0.0, 0.0, watch.signum, watch.first_at)
-            plant = _checked_node("plant", configuration, context)
             nodes.append(plant)
             executor.add_node(plant)
             start = time.monotonic()

@@ -95,7 +95,6 @@ def animate_run(bag: pathlib.Path, series: RunSeries, path: pathlib.Path, title:
     import matplotlib
 
     matplotlib.use("Agg")
-    from matplotlib import animation
     import matplotlib.pyplot as plt
 
     scans = scans_in_map(bag, series)
@@ -160,8 +159,41 @@ def animate_run(bag: pathlib.Path, series: RunSeries, path: pathlib.Path, title:
                 _ellipse(ax, mean[[i, j]], cov[np.ix_([i, j], [i, j])], fc="tab:blue", alpha=0.3)
             )
         clock.set_text(f"{title} — t = {t:5.1f} s sim (box {box[0]:.2f} m)")
+        return [*moving, *ellipses]
 
-    movie = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    movie.save(str(path), writer=animation.PillowWriter(fps=round(1 / FRAME_PERIOD_S)))
+    moving = [a for group in artists for a in group[2:]] + [clock]
+    _save_blitted(fig, moving, draw, frames, path)
     plt.close(fig)
     return True
+
+
+def _save_blitted(fig, moving: list, draw, frames, path: pathlib.Path) -> None:
+    """Write the GIF of ``draw(t)`` over ``frames``, the figure's still parts drawn once.
+
+    Each frame restores the still background (axes, ticks, legend, ground) and draws only what
+    moves (``draw`` returns those artists), as matplotlib's blitting does on screen; the frames
+    are the canvas's pixels, joined by Pillow at real time.
+    """
+    from PIL import Image
+
+    for artist in moving:
+        artist.set_animated(True)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
+    size = fig.canvas.get_width_height()
+    images = []
+    for t in frames:
+        fig.canvas.restore_region(background)
+        for artist in draw(t):
+            artist.set_animated(True)
+            (artist.axes or fig).draw_artist(artist)
+        images.append(
+            Image.frombuffer("RGBA", size, bytes(fig.canvas.buffer_rgba())).convert("RGB")
+        )
+    images[0].save(
+        path,
+        save_all=True,
+        append_images=images[1:],
+        duration=int(round(1000 * FRAME_PERIOD_S)),
+        loop=0,
+    )

@@ -12,7 +12,7 @@ import pathlib
 import numpy as np
 import yaml
 
-from slung_bringup.core.bagio import read_bag
+from slung_bringup.core.bagio import bag_topics, read_bag
 from slung_bringup.core.topics import PARAMETERS_TOPIC
 from slung_model.parameters import default
 from slung_model.rotations import euler_from_quaternion, rotation_matrices
@@ -177,12 +177,33 @@ def estimate_series(rows: list) -> EstimateSeries:
     )
 
 
+#: The message types a run's series is made of (the others, IMU and motor commands, clouds,
+#: markers, are not decoded at all).
+SERIES_TYPES = (
+    "geometry_msgs/msg/WrenchStamped",
+    "slung_msgs/msg/SlungEstimate",
+    "slung_msgs/msg/PayloadDetection",
+    "slung_msgs/msg/SlungState",
+    "slung_msgs/msg/GroundEstimate",
+    "diagnostic_msgs/msg/DiagnosticArray",
+)
+
+
+def series_topics(bag: str | pathlib.Path) -> list[str]:
+    """Return the topics of ``bag`` that ``load_series`` reads (by type, whatever the names)."""
+    return [
+        topic
+        for topic, msgtype in bag_topics(pathlib.Path(bag)).items()
+        if msgtype in SERIES_TYPES or topic == PARAMETERS_TOPIC or topic.endswith("slung/setpoint")
+    ]
+
+
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints, detections, estimates and last diagnostics from ``bag``."""
     rows, setpoints, diagnostics, detections, estimates, torques = [], {}, {}, [], [], []
     grounds = []
     configuration = {}
-    for item in read_bag(bag, None):
+    for item in read_bag(bag, series_topics(bag)):
         m = item.msg
         if item.topic == PARAMETERS_TOPIC:
             configuration = yaml.safe_load(m.data) or {}
