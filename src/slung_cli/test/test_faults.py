@@ -93,7 +93,7 @@ def test_after_sigterm_the_bag_is_in_out_within_the_grace(tmp_path):
     assert metadata.stat().st_mtime_ns <= summary.stat().st_mtime_ns, output
     with Reader(out / "bag") as reader:
         assert reader.message_count > 1000
-    assert f"slung report {out / 'bag'}" in output  # where the rest comes from
+    assert f"slung report {out} --force" in output  # where the rest comes from
 
 
 def _estimate_errors(bag: pathlib.Path):

@@ -85,8 +85,7 @@ def test_a_plan_writes_what_was_given_and_shared_quantities_to_the_plant_alone(t
 
 
 def test_survey_plan_help_shows_the_planners_defaults(capsys):
-    with pytest.raises(SystemExit):
-        slung(["survey", "plan", "--help"])
+    assert slung(["survey", "plan", "--help"]) == 0
     shown = " ".join(capsys.readouterr().out.split())
     for name, value in (("spacing", 1.0), ("speed", 1.0), ("max-acceleration", 0.5), ("rate", 50)):
         assert f"--{name}" in shown and f"(default: {value:g})" in shown

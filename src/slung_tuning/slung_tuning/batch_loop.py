@@ -523,7 +523,7 @@ def fly_swarm(problem, config: ControllerConfig, n: int) -> tuple[StepObjective,
     _fly_kernel(
         SwarmPlant(plant.state, slack_state, plant.drone_acceleration, plant.tension, mix, inputs),
         ImuModel(float(problem.plant.params.gravity), _imu_scales(problem.sensors)),
-        schedule.arrays(),
+        schedule,
         SwarmLaws(code, cascade, sliding),
         LoopConstants(
             np.ascontiguousarray(Mixer(problem.plant.actuation).inverse),

@@ -96,7 +96,7 @@ class Feedback:
 
     The newest motion-capture pose released so far, and whether a step flies the law
     (``ControllerConfig.flies``: the controller node's pose timeout). ``ClosedLoop`` and the
-    compiled batch loop's schedule (``loop_schedule.LoopSchedule``) both apply it.
+    compiled batch loop's schedule (``loop_schedule.loop_schedule``) both apply it.
     """
 
     def __init__(self, config: ControllerConfig):

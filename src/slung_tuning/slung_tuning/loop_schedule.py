@@ -9,7 +9,7 @@ noise and gust draw: ``loop_schedule`` finds them with the simulator's own ``Mot
 
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass
+from dataclasses import astuple
 
 import numpy as np
 
@@ -21,43 +21,11 @@ from .closed_loop import Feedback
 from .swarm_records import ScheduleArrays
 
 
-@dataclass(frozen=True)
-class LoopSchedule:
-    """Everything of a flight that the clock decides, step by step (``steps`` rows).
-
-    ``pose_taken[k]``: the motion-capture sample taken at step k (-1: none);
-    ``pose_seen[k]``: the newest pose seen by then (-1: none); ``flies[k]``: the step flies
-    the law (else it fails safe); ``pose_noise`` (samples, 3) and ``imu_noise`` (steps, 9)
-    the sensors' draws; ``air`` (steps, 3) the wind's velocity when the plant advances.
-    """
-
-    setpoints: np.ndarray
-    imu_noise: np.ndarray
-    pose_taken: np.ndarray
-    pose_seen: np.ndarray
-    flies: np.ndarray
-    pose_noise: np.ndarray
-    air: np.ndarray
-
-    @property
-    def pose_slots(self) -> int:
-        """How many of the newest poses the loop must hold: from a pose's capture to its use."""
-        newest = np.maximum.accumulate(self.pose_taken)
-        seen = self.pose_seen >= 0
-        return int((newest[seen] - self.pose_seen[seen]).max(initial=0)) + 1
-
-    def arrays(self) -> ScheduleArrays:
-        """Return the schedule as the kernel takes it."""
-        return ScheduleArrays(
-            self.setpoints,
-            self.imu_noise,
-            self.pose_taken,
-            self.pose_seen,
-            self.flies,
-            self.pose_noise,
-            self.air,
-            self.pose_slots,
-        )
+def pose_slots(pose_taken: np.ndarray, pose_seen: np.ndarray) -> int:
+    """Return how many of the newest poses the loop must hold: from a pose's capture to its use."""
+    newest = np.maximum.accumulate(pose_taken)
+    seen = pose_seen >= 0
+    return int((newest[seen] - pose_seen[seen]).max(initial=0)) + 1
 
 
 def loop_schedule(
@@ -68,7 +36,7 @@ def loop_schedule(
     trajectory: StepTrajectory,
     feedback: Feedback,
     wind_config: WindConfig | None = None,
-) -> LoopSchedule:
+) -> ScheduleArrays:
     """Work out the loop's clock-driven decisions and draws for ``steps`` control periods.
 
     The motion capture and the IMU are the simulator's (``drone_sensors``, the same streams),
@@ -103,7 +71,7 @@ def loop_schedule(
             gusts.advance()
     times = [k * dt_ns * 1e-9 for k in range(steps)]
     setpoints = np.array([(w.x, w.y, w.z) for w in map(trajectory.at, times)], dtype=float)
-    return LoopSchedule(
+    return ScheduleArrays(
         setpoints.reshape(steps, 3),
         imu.draws(steps),
         pose_taken,
@@ -111,13 +79,14 @@ def loop_schedule(
         flies,
         np.array(noise, dtype=float).reshape(len(noise), 3),
         air,
+        pose_slots(pose_taken, pose_seen),
     )
 
 
-_SCHEDULES: dict[tuple, LoopSchedule] = {}
+_SCHEDULES: dict[tuple, ScheduleArrays] = {}
 
 
-def problem_schedule(problem) -> LoopSchedule:
+def problem_schedule(problem) -> ScheduleArrays:
     """Return the schedule of a ``TuningProblem``, kept: a tuning's evaluations share it."""
     key = (
         astuple(problem.sensors),

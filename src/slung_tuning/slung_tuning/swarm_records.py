@@ -64,7 +64,14 @@ class ImuModel(NamedTuple):
 
 
 class ScheduleArrays(NamedTuple):
-    """``LoopSchedule`` as the kernel takes it, with the pose slots it needs."""
+    """Everything of a flight that the clock decides, step by step (``loop_schedule``).
+
+    ``pose_taken[k]``: the motion-capture sample taken at step k (-1: none);
+    ``pose_seen[k]``: the newest pose seen by then (-1: none); ``flies[k]``: the step flies
+    the law (else it fails safe); ``pose_noise`` (samples, 3) and ``imu_noise`` (steps, 9)
+    the sensors' draws; ``air`` (steps, 3) the wind's velocity when the plant advances;
+    ``pose_slots`` how many of the newest poses the loop holds.
+    """
 
     setpoints: np.ndarray
     imu_noise: np.ndarray
