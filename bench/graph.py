@@ -70,7 +70,7 @@ def member(index: int, ready, stop) -> None:
 
     import rclpy
 
-    from slung_bringup.graph import core_sets
+    from slung_bringup.children import core_sets
 
     os.sched_setaffinity(0, core_sets()[index < 0])
     from rclpy.context import Context
@@ -109,7 +109,7 @@ def ring_floor(with_recorder: bool, in_process: bool) -> float:
     from rclpy.context import Context
     from rclpy.task import Future
 
-    from slung_bringup.graph import core_sets
+    from slung_bringup.children import core_sets
     from slung_ros.executors import make_executor
 
     before = os.sched_getaffinity(0)

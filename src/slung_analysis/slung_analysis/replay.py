@@ -21,7 +21,6 @@ import sys
 import time
 from typing import Any
 
-from geometry_msgs.msg import PointStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import String
@@ -45,7 +44,12 @@ from slung_bringup.core.topics import (
 )
 from slung_estimation.core.config import EKF_PARAMETERS, ekf_table, front_end
 from slung_estimation.core.front_end import EstimatorFrontEnd
-from slung_estimation.messages import estimate_message, ground_message, ground_observation
+from slung_estimation.messages import (
+    estimate_message,
+    ground_message,
+    ground_observation,
+    relative_point,
+)
 from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
 from slung_lidar.messages import detect, detection_message
 from slung_model.parameters import default, resolve_parameters
@@ -270,14 +274,7 @@ def write_estimates(
         writer.write("/slung/estimate", e.stamp_ns, serialize_message(msg))
         if scene is not None:
             scene.take("estimate", e.stamp_ns, msg)
-        point = PointStamped()
-        point.header = msg.header
-        point.point.x, point.point.y, point.point.z = (
-            msg.payload_relative.x,
-            msg.payload_relative.y,
-            msg.payload_relative.z,
-        )
-        writer.write("/slung/payload/relative", e.stamp_ns, serialize_message(point))
+        writer.write("/slung/payload/relative", e.stamp_ns, serialize_message(relative_point(msg)))
     for reading in front.take_ground_readings():
         writer.write(GROUND_TOPIC, reading.stamp_ns, serialize_message(ground_message(reading)))
     return len(estimates)

@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+from geometry_msgs.msg import PointStamped
 import numpy as np
 
 from slung_model.frames import MAP_FRAME
@@ -37,6 +38,15 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
     msg.cable_model = e.cable
     msg.model_errors = c.get("model_errors", 0)
     return msg
+
+
+def relative_point(msg: SlungEstimate) -> PointStamped:
+    """Return an estimate's payload − drone offset as ``slung/payload/relative`` carries it."""
+    point = PointStamped()
+    point.header = msg.header
+    r = msg.payload_relative
+    point.point.x, point.point.y, point.point.z = r.x, r.y, r.z
+    return point
 
 
 def ground_observation(detection) -> GroundObservation | None:

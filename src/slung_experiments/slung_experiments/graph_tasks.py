@@ -18,7 +18,7 @@ import subprocess
 import sys
 from typing import Any
 
-from slung_bringup.graph import as_child_process
+from slung_bringup.children import as_child_process
 from slung_ros import domains
 
 

@@ -245,15 +245,13 @@ def survey_summary(series: RunSeries) -> dict[str, Any] | None:
         if not np.any(on):
             continue
         cross = line.cross_track(xy[on, 0], xy[on, 1])
-        (x0, y0), (x1, y1) = line.start, line.end
-        length = math.hypot(x1 - x0, y1 - y0)
-        along = ((xy[on, 0] - x0) * (x1 - x0) + (xy[on, 1] - y0) * (y1 - y0)) / length
+        along = line.along_track(xy[on, 0], xy[on, 1])
         per_line.append(
             {
                 "number": line.number,
                 "cross_track_rms_m": float(np.sqrt(np.mean(cross**2))),
                 "cross_track_max_m": float(np.max(np.abs(cross))),
-                "coverage_pct": 100.0 * float(along.max() - along.min()) / length,
+                "coverage_pct": 100.0 * float(along.max() - along.min()) / line.length,
             }
         )
         errors.append(cross)

@@ -73,11 +73,20 @@ class SurveyLine:
     start: tuple[float, float]
     end: tuple[float, float]
 
+    @property
+    def length(self) -> float:
+        """Return the line's length [m]."""
+        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
+
     def cross_track(self, x, y):
         """Return the signed distance of (x, y) from the line (left of its direction +) [m]."""
         dx, dy = self.end[0] - self.start[0], self.end[1] - self.start[1]
-        length = math.hypot(dx, dy)
-        return ((x - self.start[0]) * -dy + (y - self.start[1]) * dx) / length
+        return ((x - self.start[0]) * -dy + (y - self.start[1]) * dx) / self.length
+
+    def along_track(self, x, y):
+        """Return how far (x, y) lies along the line from its start (projected) [m]."""
+        dx, dy = self.end[0] - self.start[0], self.end[1] - self.start[1]
+        return ((x - self.start[0]) * dx + (y - self.start[1]) * dy) / self.length
 
 
 def survey_lines_from_flat(flat: list[float]) -> list[SurveyLine]:
@@ -112,11 +121,8 @@ def line_at(lines: list[SurveyLine], t: np.ndarray, xy: np.ndarray) -> np.ndarra
         until = lines[k + 1].t_on if k + 1 < len(lines) else np.inf
         others = [abs(line.cross_track(*o.start)) for o in lines if o is not line]
         reach = 0.5 * min(others) if others else 1.0
-        dx, dy = line.end[0] - line.start[0], line.end[1] - line.start[1]
-        length = math.hypot(dx, dy)
-        along = ((xy[:, 0] - line.start[0]) * dx + (xy[:, 1] - line.start[1]) * dy) / length
+        along = line.along_track(xy[:, 0], xy[:, 1])
         near = np.abs(line.cross_track(xy[:, 0], xy[:, 1])) < reach
-        numbers[(t >= line.t_on) & (t < until) & (along >= 0.0) & (along <= length) & near] = (
-            line.number
-        )
+        inside = (along >= 0.0) & (along <= line.length)
+        numbers[(t >= line.t_on) & (t < until) & inside & near] = line.number
     return numbers

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Path
@@ -66,6 +67,10 @@ def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
+#: How often a controller waiting in lockstep asks the graph whether a plan is published [s]
+PLAN_QUERY_S = 0.5
+
+
 class ControllerNode(GuardedNode):
     """Converts pose/IMU/setpoint messages for ``CascadeController`` and publishes its commands."""
 
@@ -81,6 +86,7 @@ class ControllerNode(GuardedNode):
         self._setpoint_times: list[int] = []
         self._setpoints: list[tuple[float, float, float]] = []
         self._plan_received = False  # slung/plan came (lockstep waits for it while published)
+        self._plan_published, self._plan_checked_at = False, -math.inf  # the graph's last answer
         self._pose: tuple[int, list[float]] | None = None
         self._last_imu_ns: int | None = None
         self._last_imu: tuple[list[float], list[float]] | None = None
@@ -281,8 +287,18 @@ class ControllerNode(GuardedNode):
         return from_time_msg(msg.header.stamp), (p.x, p.y, p.z)
 
     def _plan_coming(self) -> bool:
-        """Whether a plan is published and not here yet (lockstep waits for the whole schedule)."""
-        return not self._plan_received and self.count_publishers("slung/plan") > 0
+        """Whether a plan is published and not here yet (lockstep waits for the whole schedule).
+
+        The graph is asked at most every ``PLAN_QUERY_S`` of wall time, not on every IMU sample:
+        a controller fed by hand (no trajectory node) would otherwise ask it at 1 kHz.
+        """
+        if self._plan_received:
+            return False
+        now = time.monotonic()
+        if now >= self._plan_checked_at + PLAN_QUERY_S:
+            self._plan_checked_at = now
+            self._plan_published = self.count_publishers("slung/plan") > 0
+        return self._plan_published
 
     @property
     def setpoint_count(self) -> int:

@@ -37,7 +37,7 @@ from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import PRESET_PARAMETER, ekf_parameters, front_end
-from ..messages import estimate_message, ground_message, ground_observation
+from ..messages import estimate_message, ground_message, ground_observation, relative_point
 
 
 class EkfNode(GuardedNode):
@@ -140,14 +140,7 @@ class EkfNode(GuardedNode):
         for e in estimates:
             msg = estimate_message(e, est)
             self._pub.publish(msg)
-            point = PointStamped()
-            point.header = msg.header
-            point.point.x, point.point.y, point.point.z = (
-                msg.payload_relative.x,
-                msg.payload_relative.y,
-                msg.payload_relative.z,
-            )
-            self._rel_pub.publish(point)
+            self._rel_pub.publish(relative_point(msg))
             self.counters["estimates"] += 1
             if e.stamp_ns >= self._next_diag_ns:
                 self._next_diag_ns = e.stamp_ns + 1_000_000_000
