@@ -29,7 +29,13 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 from slung_bringup.children import Children, RunFailed
 from slung_bringup.container import RUNNER_NODES, node_class
 from slung_bringup.core.configuration import configuration_yaml, resolve_run
-from slung_bringup.core.scenario import CLOCK_READERS, Scenario, ScenarioError, check_known
+from slung_bringup.core.scenario import (
+    CLOCK_READERS,
+    Scenario,
+    ScenarioError,
+    check_known,
+    share_dirs,
+)
 from slung_bringup.core.scene import scene_model
 from slung_ros.executors import (
     make_executor,
@@ -42,6 +48,8 @@ from slung_ros.executors import (
 #: The lockstep path (plant → controller → mixer → plant) and the setpoints it follows.
 LOOP_NODES = ("plant", "controller", "mixer", "trajectory")
 LAYOUTS = ("composed", "split", "isolated")
+#: Where Fast DDS (2.x, Jazzy's) reads its default profiles from.
+DDS_PROFILES_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
 
 def default_layout(scenario: Scenario) -> str:
@@ -129,8 +137,24 @@ def run_graph(
     live: dict | None = None,
 ) -> RunOutcome:
     """Run ``scenario`` in ``layout`` (``LAYOUTS``) into ``bag`` (``live``: see runner_nodes)."""
+    use_run_dds_profile()
     runners = {"composed": run_composed, "split": run_split, "isolated": run_isolated}
     return runners[layout](scenario, bag, domain_id, configuration, live)
+
+
+def use_run_dds_profile() -> None:
+    """Give this process and the run's children ``config/fastdds.xml``, unless one is set.
+
+    Its short heartbeat lets the end of a run learn at once that every sample arrived
+    (``wait_for_acks``) instead of after Fast DDS's default 3 s period. A profile of the user's
+    own (the variable set already) is left as it is.
+    """
+    if os.environ.get(DDS_PROFILES_VARIABLE):
+        return
+    for directory in share_dirs("slung_bringup", "config"):
+        if (directory / "fastdds.xml").is_file():
+            os.environ[DDS_PROFILES_VARIABLE] = str(directory / "fastdds.xml")
+            return
 
 
 def run_composed(

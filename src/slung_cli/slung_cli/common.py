@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import itertools
 import os
 import sys
+import threading
 
 from slung_bringup.core.scenario import ScenarioError, load_scenario
 from slung_ros import domains
@@ -20,6 +22,20 @@ def default_domain_id() -> int:
     not share a domain with what the previous run left in discovery.
     """
     return domains.domain_at(os.getpid() + next(_RUNS_STARTED))
+
+
+def import_meanwhile(module: str) -> threading.Thread:
+    """Import ``module`` in a background thread while this one waits on other processes.
+
+    A run spends its start-up waiting for its container and for discovery; the summary's and the
+    figures' imports (matplotlib, scipy.stats: about a second) fit there, instead of after the
+    flight. A plain ``import`` later takes the module as loaded (or waits for the import to end).
+    """
+    thread = threading.Thread(
+        target=importlib.import_module, args=(module,), name=f"import {module}", daemon=True
+    )
+    thread.start()
+    return thread
 
 
 def scenario_or_none(args: argparse.Namespace, command: str):

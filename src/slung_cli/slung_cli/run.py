@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import functools
+import importlib
 import pathlib
 import sys
 
 from slung_bringup.core.scenario import ScenarioError
-from slung_cli.common import default_domain_id, scenario_or_none
+from slung_cli.common import default_domain_id, import_meanwhile, scenario_or_none
+
+#: What writes a run's summary, report and figures: imported while the graph starts.
+OUTPUTS_MODULE = "slung_analysis.report"
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -20,7 +23,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     ``--force``. SIGINT, SIGTERM and SIGHUP end the run cleanly: the bag is finished, the summary
     says ``interrupted``, and the exit code is 128 + the signal's number.
     """
-    from slung_analysis.report import write_outputs
     from slung_bringup.core.bagio import annotate_bag
     from slung_bringup.core.configuration import resolve_run
     from slung_bringup.finish import finish_failed, finish_interrupted
@@ -72,7 +74,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         "bag": str(target.path / "bag"),
         "graph": mode,
     }
-    outputs = functools.partial(write_outputs, step_time=scenario.step_time)
+    import_meanwhile(OUTPUTS_MODULE)
+
+    def outputs(*args, **kwargs) -> int:
+        write_outputs = importlib.import_module(OUTPUTS_MODULE).write_outputs
+        return write_outputs(*args, step_time=scenario.step_time, **kwargs)
+
     try:
         outcome = run_graph(
             mode,

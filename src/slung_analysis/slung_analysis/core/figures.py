@@ -184,8 +184,20 @@ def plot_estimation(series: RunSeries, out: pathlib.Path, label: str) -> list[pa
     return [_save(fig, out / "ekf_error.png")]
 
 
+#: Every figure's margins [inches]: tick and axis labels left and below, the title above.
+MARGINS_IN = {"left": 0.9, "right": 0.2, "bottom": 0.6, "top": 0.55}
+
+
 def _save(fig, path: pathlib.Path) -> pathlib.Path:
-    fig.tight_layout()
+    """Save ``fig`` with ``MARGINS_IN``: a fixed layout costs nothing, ``tight_layout`` 0.15 s."""
+    width, height = fig.get_size_inches()
+    fig.subplots_adjust(
+        left=MARGINS_IN["left"] / width,
+        right=1 - MARGINS_IN["right"] / width,
+        bottom=MARGINS_IN["bottom"] / height,
+        top=1 - MARGINS_IN["top"] / height,
+        hspace=0.45 / (height / len(fig.axes)),
+    )
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
