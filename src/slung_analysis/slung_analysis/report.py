@@ -9,10 +9,11 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import multiprocessing
+import os
 import pathlib
 
 from slung_analysis.core.animation import animate_run
-from slung_analysis.core.figures import plot_run
+from slung_analysis.core.figures import FIGURE_GROUPS, plot_run
 from slung_analysis.core.markdown import report_markdown
 from slung_analysis.core.series import load_series
 from slung_analysis.core.summary import summarize, write_summary
@@ -37,13 +38,16 @@ def write_outputs(
     """
     series = load_series(bag)
     summary = summarize(series, step_time)
-    write_summary(out / "summary.json", summary)
     title = f"{summary.get('scenario')}, {summary.get('controller')}"
     movie = out / "animation.gif"
-    with _beside(animate_run, bag, series, movie, title, when=figures and animate) as animated:
-        drawn = plot_run(series, out, title, step_time) if figures else []
-    if animated():
-        drawn = [movie, *drawn]
+    jobs = [(animate_run, bag, series, movie, title)] if figures and animate else []
+    if figures:
+        jobs += [(plot_run, series, out, title, step_time, g) for g in range(len(FIGURE_GROUPS))]
+    with _side_by_side(jobs) as results:
+        write_summary(out / "summary.json", summary)
+    done = results()
+    animated = done.pop(0) if figures and animate else False
+    drawn = ([movie] if animated else []) + [path for paths in done for path in paths]
     if notes is None:
         notes = scenario_notes(summary.get("scenario"))
     (out / "report.md").write_text(report_markdown(summary, drawn, notes))
@@ -56,21 +60,21 @@ def write_outputs(
 
 
 @contextlib.contextmanager
-def _beside(work, *args, when: bool = True):
-    """Run ``work(*args)`` in a forked process while the block runs; yield its result's getter.
+def _side_by_side(jobs: list[tuple]):
+    """Run each ``(function, *args)`` of ``jobs`` in forked processes, one per core, meanwhile.
 
-    The animation and the figures are each a core's work of matplotlib: side by side on two
-    cores the finish takes the longer of the two, not their sum. ``when`` False: nothing runs,
-    the getter gives False. An exception in ``work`` is raised by the getter.
+    The animation and the figures' groups are each a process's work of matplotlib: side by side
+    the finish takes about the longest of them, not their sum. Yields a getter of the results,
+    in the order of ``jobs``; an exception in one is raised by it.
     """
-    if not when:
-        yield lambda: False
+    if not jobs:
+        yield list
         return
-    context = multiprocessing.get_context("fork")  # the series is shared, not pickled
-    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
-        future = pool.submit(work, *args)
-        yield future.result
-        future.result()
+    context = multiprocessing.get_context("fork")  # the workers start with matplotlib imported
+    workers = min(len(jobs), len(os.sched_getaffinity(0)))
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        futures = [pool.submit(function, *args) for function, *args in jobs]
+        yield lambda: [future.result() for future in futures]
 
 
 def scenario_notes(scenario: str | None) -> str:

@@ -227,6 +227,9 @@ class QuietClock:
 #: How long a draining node must have seen no message, and the longest a drain may take [s].
 DRAIN_QUIET_S = 0.3
 DRAIN_MAX_S = 10.0
+#: The quiet that ends the drain after ``finish()``: what it published goes to readers in this
+#: process, delivered within milliseconds, not across processes [s].
+FINISH_QUIET_S = 0.1
 
 
 def wind_down(executor, nodes: Sequence[Node]) -> None:
@@ -242,7 +245,7 @@ def wind_down(executor, nodes: Sequence[Node]) -> None:
     for node in finishing:
         node.finish()
     if finishing:
-        drain(executor, nodes)
+        drain(executor, nodes, FINISH_QUIET_S)
     wait_for_acks(nodes)
 
 
@@ -255,8 +258,8 @@ def wait_for_acks(nodes: Sequence[Node], timeout_s: float = 10.0) -> None:
             publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
-def drain(executor, nodes: Sequence[Node]) -> None:
-    """Spin until every node with a ``quiet`` clock has been quiet for ``DRAIN_QUIET_S``.
+def drain(executor, nodes: Sequence[Node], quiet_s: float = DRAIN_QUIET_S) -> None:
+    """Spin until every node with a ``quiet`` clock has been quiet for ``quiet_s``.
 
     Quiet since the drain began, too: what was published just before it is taken.
     """
@@ -267,7 +270,7 @@ def drain(executor, nodes: Sequence[Node]) -> None:
     start = time.monotonic()
     while time.monotonic() < start + DRAIN_MAX_S:
         quiet = min(min(n.quiet_s for n in draining), time.monotonic() - start)
-        if quiet >= DRAIN_QUIET_S:  # nothing came for that long, counted from the start too
+        if quiet >= quiet_s:  # nothing came for that long, counted from the start too
             return
         executor.spin_until_future_complete(never, timeout_sec=0.05)
 

@@ -172,7 +172,7 @@ def _save_blitted(fig, moving: list, draw, frames, path: pathlib.Path) -> None:
 
     Each frame restores the still background (axes, ticks, legend, ground) and draws only what
     moves (``draw`` returns those artists), as matplotlib's blitting does on screen; the frames
-    are the canvas's pixels, joined by Pillow at real time.
+    are the canvas's pixels, quantized and joined by Pillow at real time.
     """
     from PIL import Image
 
@@ -187,9 +187,10 @@ def _save_blitted(fig, moving: list, draw, frames, path: pathlib.Path) -> None:
         for artist in draw(t):
             artist.set_animated(True)
             (artist.axes or fig).draw_artist(artist)
-        images.append(
-            Image.frombuffer("RGBA", size, bytes(fig.canvas.buffer_rgba())).convert("RGB")
-        )
+        rgb = Image.frombuffer("RGBA", size, bytes(fig.canvas.buffer_rgba())).convert("RGB")
+        # a GIF frame has 256 colours: the fast octree finds them in 3 ms a frame, Pillow's
+        # default median cut in 17 ms (a plot's few flat colours come out the same)
+        images.append(rgb.quantize(method=Image.Quantize.FASTOCTREE))
     images[0].save(
         path,
         save_all=True,

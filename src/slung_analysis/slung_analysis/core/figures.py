@@ -16,11 +16,30 @@ from slung_analysis.core.summary import payload_steps  # noqa: E402
 
 
 def plot_run(
-    series: RunSeries, out: pathlib.Path, label: str, step_time: float
+    series: RunSeries,
+    out: pathlib.Path,
+    label: str,
+    step_time: float,
+    group: int | None = None,
 ) -> list[pathlib.Path]:
-    """Draw thesis figs. 6.9 (drone), 6.10/6.11 (payload x/y, 2 % band), 6.12 (swing)."""
+    """Draw a run's figures into ``out``; ``group``: only ``FIGURE_GROUPS[group]``'s.
+
+    The groups take about as long each, so two processes draw a run's figures in half the time.
+    """
     out.mkdir(parents=True, exist_ok=True)
-    files = []
+    groups = FIGURE_GROUPS if group is None else FIGURE_GROUPS[group : group + 1]
+    return [
+        path
+        for drawers in groups
+        for draw in drawers
+        for path in draw(series, out, label, step_time)
+    ]
+
+
+def plot_drone_position(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
+    """Draw thesis fig. 6.9: the drone's position against the setpoint."""
     sp = series.setpoint_at(series.t) if series.setpoints else None
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for i, axis in enumerate(AXES):
@@ -32,12 +51,14 @@ def plot_run(
         axes[i].legend(loc="lower right")
     axes[-1].set_xlabel("sim time [s]")
     fig.suptitle(f"Drone position ({label}), cf. thesis fig. 6.9")
-    files.append(_save(fig, out / "drone_position.png"))
-    files.append(plot_heights_and_tension(series, out, label))
-    if not series.terrain().flat:
-        files.append(plot_terrain_following(series, out, label))
-    files += plot_tracking(series, out, label)
-    files += plot_estimation(series, out, label)
+    return [_save(fig, out / "drone_position.png")]
+
+
+def plot_payload_steps(
+    series: RunSeries, out: pathlib.Path, label: str, step_time: float
+) -> list[pathlib.Path]:
+    """Draw thesis figs. 6.10/6.11: the payload's x and y with the step's 2 % band."""
+    files = []
     steps = payload_steps(series, step_time)
     for i, axis in enumerate(("x", "y")):
         fig, ax = plt.subplots(figsize=(8, 4))
@@ -57,11 +78,18 @@ def plot_run(
             f"Payload {axis} ({label}), cf. thesis fig. {'6.10' if axis == 'x' else '6.11'}"
         )
         files.append(_save(fig, out / f"payload_{axis}.png"))
+    return files
+
+
+def plot_swing_and_heights(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
+    """Draw thesis fig. 6.12 (the swing) and both heights in the thesis's z-down convention."""
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(series.t, np.degrees(series.swing))
     ax.set_xlabel("sim time [s]"), ax.set_ylabel("swing angle [deg]"), ax.grid(True)
     ax.set_title(f"Payload swing ({label}), cf. thesis fig. 6.12")
-    files.append(_save(fig, out / "swing_angle.png"))
+    files = [_save(fig, out / "swing_angle.png")]
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(series.t, enu_z_to_thesis_z(series.drone[:, 2]), label="drone z")
     ax.plot(series.t, enu_z_to_thesis_z(series.payload[:, 2]), label="payload z")
@@ -75,7 +103,9 @@ def plot_run(
     return files
 
 
-def plot_heights_and_tension(series: RunSeries, out: pathlib.Path, label: str) -> pathlib.Path:
+def plot_heights_and_tension(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
     """Draw the heights over the ground under each body, the cable tension, slack shaded.
 
     Over uneven ground the payload's is its box's bottom (the antenna), with the EKF's sensed
@@ -110,17 +140,23 @@ def plot_heights_and_tension(series: RunSeries, out: pathlib.Path, label: str) -
         ax.grid(True)
     top.legend(loc="lower right")
     fig.suptitle(f"Heights and cable tension ({label})")
-    return _save(fig, out / "heights_tension.png")
+    return [_save(fig, out / "heights_tension.png")]
 
 
-def plot_terrain_following(series: RunSeries, out: pathlib.Path, label: str) -> pathlib.Path:
+def plot_terrain_following(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
     """Draw the ground under the payload and the antenna over it; the antenna's height error.
+
+    Nothing over flat ground.
 
     Top: the true ground under the payload, the EKF's sensed ground (``slung/ground``), the
     antenna (the box's bottom). Bottom: the antenna's true and sensed height above the ground
     less the setpoint's (its target with ``height_reference: ground``).
     """
     terrain = series.terrain()
+    if terrain.flat:
+        return []
     ground = terrain.height_at(series.payload[:, 0], series.payload[:, 1])
     antenna = series.antenna_height()
     target = series.setpoint_at(series.t)[:, 2] if series.setpoints else np.zeros(len(series.t))
@@ -141,10 +177,12 @@ def plot_terrain_following(series: RunSeries, out: pathlib.Path, label: str) -> 
         ax.grid(True)
         ax.legend(loc="best")
     fig.suptitle(f"Terrain following ({label})")
-    return _save(fig, out / "terrain_following.png")
+    return [_save(fig, out / "terrain_following.png")]
 
 
-def plot_tracking(series: RunSeries, out: pathlib.Path, label: str) -> list[pathlib.Path]:
+def plot_tracking(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
     """Draw thesis figs. 4.8-4.10: LiDAR centroid against the truth, per axis, in base_link."""
     det = series.detections
     valid = det[det[:, 2] > 0.5] if len(det) else det
@@ -163,7 +201,9 @@ def plot_tracking(series: RunSeries, out: pathlib.Path, label: str) -> list[path
     return [_save(fig, out / "lidar_centroid.png")]
 
 
-def plot_estimation(series: RunSeries, out: pathlib.Path, label: str) -> list[pathlib.Path]:
+def plot_estimation(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
     """Draw thesis figs. 4.21-4.24: the EKF's payload − drone error inside its ±1σ band."""
     est = series.estimates.within(series.t[0], series.t[-1])
     if not len(est):
@@ -183,6 +223,12 @@ def plot_estimation(series: RunSeries, out: pathlib.Path, label: str) -> list[pa
     fig.suptitle(f"EKF payload − drone error with ±1σ ({label}), cf. thesis figs. 4.21-4.24")
     return [_save(fig, out / "ekf_error.png")]
 
+
+#: The figures in two groups of about equal drawing time, each one process's share.
+FIGURE_GROUPS = (
+    (plot_drone_position, plot_heights_and_tension, plot_terrain_following, plot_tracking),
+    (plot_estimation, plot_payload_steps, plot_swing_and_heights),
+)
 
 #: Every figure's margins [inches]: tick and axis labels left and below, the title above.
 MARGINS_IN = {"left": 0.9, "right": 0.2, "bottom": 0.6, "top": 0.55}
