@@ -8,12 +8,12 @@
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-pyproj</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>slung_analysis</exec_depend>
   <exec_depend>slung_bringup</exec_depend>
   <exec_depend>slung_control</exec_depend>
   <exec_depend>slung_estimation</exec_depend>
+  <exec_depend>slung_model</exec_depend>
 
 
   <export>

@@ -55,7 +55,10 @@ def finish_interrupted(
         f"figures and the animation: slung report {final} --force",
         file=sys.stderr,
     )
-    outputs(final / "bag", final, figures=False, animate=False, final=final)
+    try:
+        outputs(final / "bag", final, figures=False, animate=False, final=final)
+    except (OSError, ValueError, KeyError) as exc:  # e.g. stopped before the first state
+        print(f"  no summary: {_why(exc)}", file=sys.stderr)
 
 
 def finish_failed(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 
 from slung_cli.analysis import cmd_replay, cmd_report
 from slung_cli.bag import cmd_bag_info, cmd_bag_play, cmd_bag_recover, cmd_bag_reindex
@@ -56,12 +57,22 @@ class DefaultsShown(argparse.HelpFormatter):
         return f"{text} (default: %(default)s)"
 
 
+#: What argparse takes for a negative number, not an option: its own -1 and -.5, and lists of
+#: numbers (a datum or a point in the southern or western hemisphere: -33.87,151.21,58).
+NEGATIVE_NUMBERS = re.compile(r"^-\d+$|^-\d*\.\d+$|^-\d*\.?\d+(,-?\d*\.?\d+)+$")
+
+
 class Parser(argparse.ArgumentParser):
-    """``slung``'s parsers: every subcommand's help shows the defaults (``DefaultsShown``)."""
+    """``slung``'s parsers: every subcommand's help shows the defaults (``DefaultsShown``).
+
+    A value such as ``--datum -33.87,151.21,58`` is a value, not an unknown option
+    (``NEGATIVE_NUMBERS``): argparse alone reads only single numbers so.
+    """
 
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("formatter_class", DefaultsShown)
         super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBERS
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -435,7 +446,7 @@ def _points(text: str) -> None:
 
 
 def _datum(text: str) -> None:
-    from slung_survey.core.geodesy import Datum
+    from slung_model.geodesy import Datum
 
     Datum.parse(text)
 

@@ -23,9 +23,9 @@ from slung_bringup.core.scenario import load_scenario
 from slung_cli.main import main as slung
 from slung_cli.testing import run_arguments
 from slung_control.core.survey_plan import SurveySpec, plan_survey
+from slung_model.geodesy import Datum
 from slung_model.terrain import terrain_from_parameters
 from slung_survey.core.formats import georeference, write_traces
-from slung_survey.core.geodesy import Datum
 from slung_survey.core.traces import trace_table
 
 DATUM = Datum(46.5197, 6.5657, 372.0)  # somewhere on Lake Geneva's shore

@@ -1,14 +1,17 @@
 """The EKF's outputs as messages and the ground a detection carries, for the node and the replay.
 
-``slung_msgs/SlungEstimate``, ``GroundEstimate``; the ground fields of ``PayloadDetection``.
+``slung_msgs/SlungEstimate``, ``GroundEstimate``, the drone's ``nav_msgs/Odometry``; the ground
+fields of ``PayloadDetection``.
 """
 
 from __future__ import annotations
 
 from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
 import numpy as np
 
-from slung_model.frames import MAP_FRAME
+from slung_model.frames import BASE_FRAME, MAP_FRAME
+from slung_model.rotations import rotation_matrix
 from slung_msgs.msg import GroundEstimate, SlungEstimate
 from slung_ros.stamps import to_time_msg
 
@@ -37,6 +40,34 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
     msg.late_measurements, msg.resets = c["late"], c["resets"]
     msg.cable_model = e.cable
     msg.model_errors = c.get("model_errors", 0)
+    return msg
+
+
+def odometry_message(e: Estimate, quaternion) -> Odometry:
+    """Return the drone's state of an estimate as ``nav_msgs/Odometry`` (map → base_link).
+
+    Position and its covariance from the filter; the orientation is the IMU's attitude at the
+    stamp (``quaternion`` w, x, y, z; None: identity), its covariance not carried (zeros); the
+    twist in ``base_link`` as REP-105 has it: the velocity rotated into the body, its covariance
+    likewise.
+    """
+    msg = Odometry()
+    msg.header.stamp = to_time_msg(e.stamp_ns)
+    msg.header.frame_id = MAP_FRAME
+    msg.child_frame_id = BASE_FRAME
+    q = [1.0, 0.0, 0.0, 0.0] if quaternion is None else [float(v) for v in quaternion]
+    p = msg.pose.pose
+    p.position.x, p.position.y, p.position.z = e.x[0:3].tolist()
+    p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = q
+    pose_cov = np.zeros((6, 6))
+    pose_cov[:3, :3] = e.P[0:3, 0:3]
+    msg.pose.covariance = pose_cov.ravel().tolist()
+    into_body = rotation_matrix(q).T
+    v = msg.twist.twist.linear
+    v.x, v.y, v.z = (into_body @ e.x[5:8]).tolist()
+    twist_cov = np.zeros((6, 6))
+    twist_cov[:3, :3] = into_body @ e.P[5:8, 5:8] @ into_body.T
+    msg.twist.covariance = twist_cov.ravel().tolist()
     return msg
 
 

@@ -182,6 +182,21 @@ PHYSICAL_PARAMETERS = {
             5.0,
             3,
         ),
+        ParamSpec(
+            "sensing",
+            "lab",
+            "how the drone is located: lab (motion capture + IMU) or outdoor (RTK GNSS + IMU, "
+            "the controllers on the EKF's state)",
+            choices=("lab", "outdoor"),
+        ),
+        ParamSpec(
+            "datum",
+            [46.5197, 6.5657, 372.0],
+            "map's origin: latitude, longitude [deg, WGS-84], height above the ellipsoid [m]",
+            -180.0,
+            100000.0,
+            3,
+        ),
     )
 }
 

@@ -28,8 +28,8 @@ from slung_bringup.core.scenario import (
     with_overrides,
 )
 from slung_control.core.survey_plan import SurveySpec, plan_survey, survey_lines
+from slung_model.geodesy import Datum
 from slung_survey.core.formats import FORMATS, georeference, write_traces
-from slung_survey.core.geodesy import Datum
 from slung_survey.core.traces import trace_accuracy, trace_table
 
 #: The plan's fields ``slung survey plan`` takes as options (the rest of ``SurveySpec``'s).

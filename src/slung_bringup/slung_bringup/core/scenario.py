@@ -20,6 +20,7 @@ from slung_control.core.law import ControllerConfig
 from slung_estimation.core.settings import EstimatorConfig
 from slung_model.parameters import default, nearest
 from slung_model.terrain import TERRAIN_PARAMETERS
+from slung_sim.core.gnss import GnssConfig
 from slung_sim.core.simulation import SensorConfig
 
 #: Node name → (package, executable, module:Class). The executable is what ``ros2 run`` starts.
@@ -53,6 +54,8 @@ SHARED_QUANTITIES = (
     "control_rate",
     *TERRAIN_PARAMETERS,
     "box_size",
+    "sensing",
+    "datum",
 )
 #: The nodes that model the VLP-16's scan timing (``rpm``; the vlp16 section's value).
 LIDAR_READERS = ("tracker", "ekf")
@@ -110,16 +113,20 @@ class Scenario:
             own["duration"] = float(self.duration)
             # the run's recorder (and the VLP-16) must see the first state: hold the first step
             own.setdefault("wait_for_subscribers", 1 + ("vlp16" in self.nodes))
-            # ... and every reader of the poses (the recorder, controller, EKF) has matched
-            own.setdefault(
-                "wait_for_pose_subscribers",
-                1 + ("controller" in self.nodes) + ("ekf" in self.nodes),
-            )
+            # ... and every reader of the poses (the recorder, controller, EKF) has matched;
+            # outdoors the GNSS fixes' (the recorder, the EKF: the controller flies on its state)
+            readers = ("ekf",) if self.outdoor else ("controller", "ekf")
+            own.setdefault("wait_for_pose_subscribers", 1 + sum(n in self.nodes for n in readers))
             # ... and the recorder may not fall behind more than this (nothing lost, the
             # sensing chain's latency bounded in sim time)
             own.setdefault("max_lead", 0.5)
         own["use_sim_time"] = node in CLOCK_READERS
         return own
+
+    @property
+    def outdoor(self) -> bool:
+        """Whether the drone flies on GNSS and the EKF's state (``sensing: outdoor``)."""
+        return outdoor(self.nodes)
 
     @property
     def lockstep(self) -> bool:
@@ -215,10 +222,27 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
 ESTIMATE_LOOP_LAG = 0.03
 
 
+#: Outdoors the EKF holds back this much more than the GNSS latency, so no fix comes late [s].
+GNSS_LAG_MARGIN = 0.02
+#: Outdoors the controller flies on estimates this old [s]: a LiDAR sweep (0.1 s) that may start
+#: anywhere between two states, and the EKF's lag behind it. At one sweep (the lab's 0.1 s) a
+#: sweep that began between two states held the loop forever.
+OUTDOOR_ESTIMATE_DELAY = 0.15
+
+
+def outdoor(nodes: dict[str, dict[str, Any]]) -> bool:
+    """Whether the scenario's drone is located by GNSS (``sensing: outdoor``)."""
+    return nodes.get("plant", {}).get("sensing", default("sensing")) == "outdoor"
+
+
 def waits_for_estimates(nodes: dict[str, dict[str, Any]]) -> bool:
-    """Whether a lockstep controller flies on the EKF's estimate (lqi, terrain following)."""
+    """Whether a lockstep controller flies on the EKF (lqi, terrain following, outdoors)."""
     controller = nodes.get("controller", {})
-    waits = controller.get("mode") == "lqi" or controller.get("height_reference") == "ground"
+    waits = (
+        controller.get("mode") == "lqi"
+        or controller.get("height_reference") == "ground"
+        or (outdoor(nodes) and "controller" in nodes)
+    )
     lockstep = controller.get("lockstep", True) and nodes.get("plant", {}).get("lockstep", True)
     return bool(waits and lockstep)
 
@@ -228,8 +252,19 @@ def bring_estimate_lag(nodes: dict[str, dict[str, Any]]) -> None:
 
     So one word (``--set controller.mode=lqi``) is enough on a scenario made for another law.
     """
+    if "ekf" in nodes and outdoor(nodes):
+        # the filter that flies the drone outdoors: with the wind's forces among its states
+        nodes["ekf"].setdefault("preset", "outdoor")
+        nodes["ekf"].setdefault("lag", gnss_latency(nodes) + GNSS_LAG_MARGIN)
+        if "controller" in nodes:
+            nodes["controller"].setdefault("estimate_delay", OUTDOOR_ESTIMATE_DELAY)
     if waits_for_estimates(nodes) and "ekf" in nodes and "lag" not in nodes["ekf"]:
         nodes["ekf"]["lag"] = ESTIMATE_LOOP_LAG
+
+
+def gnss_latency(nodes: dict[str, dict[str, Any]]) -> float:
+    """Return the plant's GNSS latency [s] (its parameter, or the receiver's default)."""
+    return float(nodes.get("plant", {}).get("gnss_latency", GnssConfig.latency))
 
 
 def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
@@ -245,8 +280,8 @@ def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
     controller = nodes["controller"]
     if "ekf" not in nodes:
         raise ScenarioError(
-            "controller mode 'lqi' and height_reference 'ground' fly on the EKF's estimate: add "
-            "the ekf node"
+            "controller mode 'lqi', height_reference 'ground' and sensing 'outdoor' fly on the "
+            "EKF's estimate: add the ekf node"
         )
     delay = float(controller.get("estimate_delay", ControllerConfig.estimate_delay))
     scan = 60.0 / float(nodes.get("vlp16", {}).get("rpm", default("rpm")))
@@ -257,12 +292,38 @@ def check_estimate_loop(nodes: dict[str, dict[str, Any]]) -> None:
             f"controller.estimate_delay {delay} s is shorter than a LiDAR scan ({scan:.3f} s): "
             "the controller would wait for a sweep still in the future"
         )
+    if outdoor(nodes):
+        check_gnss_loop(delay, lag, gnss_latency(nodes))
+        return
     if lag + pose >= delay:
         raise ScenarioError(
             f"ekf.lag {lag} s + a pose period ({pose:.3f} s) must stay below "
             f"controller.estimate_delay ({delay} s), or the controller waits for estimates the "
             "EKF holds back: e.g. --set ekf.lag=0.03 (scenario payload_step)"
         )
+
+
+def check_gnss_loop(delay: float, lag: float, latency: float) -> None:
+    """Refuse an outdoor loop whose EKF drops the fixes as late or holds the controller forever.
+
+    A fix reaches the EKF ``latency`` after its stamp: a ``lag`` not above it makes every fix
+    late. The controller's step at t waits for the EKF's progress to t − ``estimate_delay``,
+    which trails the inputs by ``lag``: the delay must exceed it.
+    """
+    if lag <= latency:
+        raise ScenarioError(
+            f"ekf.lag {lag} s must exceed the GNSS latency ({latency} s), or every fix comes late "
+            f"(e.g. --set ekf.lag={latency + GNSS_LAG_MARGIN:g})"
+        )
+    if lag + CONTROL_PERIOD_MARGIN >= delay:
+        raise ScenarioError(
+            f"ekf.lag {lag} s must stay below controller.estimate_delay ({delay} s) outdoors, or "
+            "the controller waits for estimates the EKF holds back"
+        )
+
+
+#: What the EKF's progress may trail its newest input by beyond ``lag`` [s] (a step or so).
+CONTROL_PERIOD_MARGIN = 0.005
 
 
 def with_overrides(data: dict, overrides: list[str]) -> dict:

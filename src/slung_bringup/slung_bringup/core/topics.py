@@ -22,6 +22,7 @@ class TopicSpec:
 GRAPH_TOPICS = (
     TopicSpec("slung/state", "slung_msgs/msg/SlungState"),
     TopicSpec("slung/mocap/pose", "geometry_msgs/msg/PoseStamped"),
+    TopicSpec("slung/gnss/fix", "sensor_msgs/msg/NavSatFix"),
     TopicSpec("slung/imu", "sensor_msgs/msg/Imu"),
     TopicSpec(
         "slung/setpoint",
@@ -36,6 +37,7 @@ GRAPH_TOPICS = (
     TopicSpec("slung/payload/detection", "slung_msgs/msg/PayloadDetection"),
     TopicSpec("slung/estimate", "slung_msgs/msg/SlungEstimate"),
     TopicSpec("slung/payload/relative", "geometry_msgs/msg/PointStamped"),
+    TopicSpec("slung/odometry", "nav_msgs/msg/Odometry"),
     TopicSpec("slung/ground", "slung_msgs/msg/GroundEstimate"),
     TopicSpec("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", QosSpec(depth=10)),
     TopicSpec("/tf", "tf2_msgs/msg/TFMessage", QosSpec(depth=100)),

@@ -84,7 +84,7 @@ CONTROLLER_PARAMETERS = (
         "inertia_y",
         "inertia_z",
     ),
-    *physical("cable_length", "damping", "box_size"),
+    *physical("cable_length", "damping", "box_size", "sensing"),
     ParamSpec(
         "height_reference",
         "map",
@@ -141,15 +141,17 @@ CONTROLLER_PARAMETERS = (
     ParamSpec(
         "velocity_bandwidth",
         ControllerConfig.velocity_bandwidth,
-        "lqi: bandwidth of the drone's position/velocity filter on mocap + accelerometer [rad/s]",
+        "bandwidth of the drone's position/velocity filter on poses + accelerometer (lqi; every "
+        "mode outdoors, on the EKF's odometry) [rad/s]",
         0.1,
         200.0,
     ),
     ParamSpec(
         "pose_wait",
         ControllerConfig.pose_wait,
-        "lqi: a mocap pose enters the drone's state filter at the first step this long after its "
-        "stamp, so every layout takes the same poses in the same steps (> the mocap delay) [s]",
+        "a pose enters the drone's state filter at the first step this long after its stamp, so "
+        "every layout takes the same poses in the same steps (> the mocap delay; outdoors at "
+        "least estimate_delay) [s]",
         0.001,
         1.0,
     ),
@@ -217,6 +219,27 @@ def build_terrain_following(p: dict) -> TerrainFollowing | None:
     return TerrainFollowing(hang, p["estimate_delay"], p["ground_timeout"])
 
 
+#: Outdoors the drone filter's bandwidth ω and its poses' wait τ keep ω τ at most this: the
+#: phase its delayed corrections lose (0.5 rad, 29°) leaves the α-β loop well damped; at 15 rad/s
+#: on the EKF's odometry 0.15 s late it diverged within 2 s (``velocity_bandwidth``'s default).
+DELAYED_FILTER_PHASE = 0.5
+
+
+def drone_filter(p: dict) -> dict[str, float]:
+    """Return the drone filter's bandwidth and wait: the parameters', bounded outdoors.
+
+    Outdoors the poses are the EKF's odometry, each in by t − ``estimate_delay`` (the lockstep
+    rule): the wait is at least that, and the bandwidth at most ``DELAYED_FILTER_PHASE`` / wait.
+    """
+    if p["sensing"] != "outdoor":
+        return {"velocity_bandwidth": p["velocity_bandwidth"], "pose_wait": p["pose_wait"]}
+    wait = max(p["pose_wait"], p["estimate_delay"])
+    return {
+        "velocity_bandwidth": min(p["velocity_bandwidth"], DELAYED_FILTER_PHASE / wait),
+        "pose_wait": wait,
+    }
+
+
 def build_config(p: dict) -> ControllerConfig:
     """Return the core controller configuration of parameter values."""
     spec = OperatorSpec(
@@ -261,8 +284,7 @@ def build_config(p: dict) -> ControllerConfig:
         estimate_delay=p["estimate_delay"],
         estimate_timeout=p["estimate_timeout"],
         handover_time=p["handover_time"],
-        velocity_bandwidth=p["velocity_bandwidth"],
-        pose_wait=p["pose_wait"],
+        **drone_filter(p),
         pose_timeout=p["pose_timeout"],
     )
     try:

@@ -22,25 +22,32 @@ FRESH, STALE, REJECTED = "fresh", "stale", "rejected"
 
 
 class DroneStateFilter:
-    """Position and velocity in map from the accelerometer (predict) and mocap (correct).
+    """Position and velocity in map from the accelerometer (predict) and poses (correct).
 
-    Gains of a second-order complementary filter of bandwidth ``bandwidth`` [rad/s], damping
-    0.7: a pose's residual moves the position by 2ζω Δ and the velocity by ω² Δ (Δ: the time
-    since the last pose), applied to the state now, the residual taken against the state at the
-    pose's stamp. A pose is applied at the first step ``wait`` s after its stamp, not when it
-    arrives: then the same poses enter the same steps whatever order the pose and IMU streams
-    happen to arrive in (``wait`` must exceed the motion capture's delay).
+    An α-β filter of bandwidth ``bandwidth`` [rad/s], damping ζ = 0.7, on the state now: with Δ
+    the time since the previous pose, a pose's residual moves the position by α and the velocity
+    by β/Δ, α = 1 − exp(−2ζωΔ) and β = α²/(2 − α) (Benedict-Bordner's critically damped pair).
+    For poses close together that is the complementary filter's 2ζωΔ and ≈ω²Δ²; after a gap α
+    stays below 1 and β below α, so the first pose after an outage (GNSS) moves the state toward
+    it, never past it. The residual is taken against the state at the pose's stamp. A pose is
+    applied at the first step ``wait`` s after its stamp, not when it arrives: then the same
+    poses enter the same steps whatever order the pose and IMU streams happen to arrive in
+    (``wait`` must exceed the pose's delay). The history of states covers ``wait`` and a
+    margin at the control period ``dt``.
     """
 
-    def __init__(self, bandwidth: float, wait: float, memory: int = 200) -> None:
+    ZETA = 0.7
+
+    def __init__(self, bandwidth: float, wait: float, dt: float = 0.001) -> None:
         self.bandwidth = bandwidth
         self.wait_ns = int(round(wait * 1e9))
         self.position: np.ndarray | None = None
         self.velocity = np.zeros(3)
+        memory = int(math.ceil((wait + HISTORY_MARGIN_S) / dt)) + 1
         self._times: deque = deque(maxlen=memory)
         self._positions: deque = deque(maxlen=memory)
         self._pending: list[tuple[int, np.ndarray]] = []
-        self._last_pose_ns: int | None = None
+        self.corrected_ns: int | None = None  # stamp of the last pose applied
 
     def add_pose(self, stamp_ns: int, measured) -> None:
         """Keep a pose stamped ``stamp_ns`` until its step (``wait`` later)."""
@@ -57,20 +64,29 @@ class DroneStateFilter:
         self._times.append(stamp_ns)
         self._positions.append(self.position)
 
+    def gains(self, span: float) -> tuple[float, float]:
+        """Return (α, β) after ``span`` [s] since the previous pose."""
+        alpha = 1.0 - math.exp(-2.0 * self.ZETA * self.bandwidth * span)
+        return alpha, alpha * alpha / (2.0 - alpha)
+
     def _correct(self, stamp_ns: int, measured: np.ndarray) -> None:
         if self.position is None:
             self.position = measured.copy()
-            self._last_pose_ns = stamp_ns
+            self.corrected_ns = stamp_ns
             return
         i = bisect.bisect_right(self._times, stamp_ns) - 1
         then = self._positions[i] if i >= 0 else self.position
-        span = 0.01 if self._last_pose_ns is None else (stamp_ns - self._last_pose_ns) * 1e-9
-        span = min(max(span, 1e-4), 0.1)
-        self._last_pose_ns = stamp_ns
+        span = 0.01 if self.corrected_ns is None else (stamp_ns - self.corrected_ns) * 1e-9
+        span = max(span, 1e-4)
+        self.corrected_ns = stamp_ns
         residual = measured - then
-        w = self.bandwidth
-        self.position = self.position + 2.0 * 0.7 * w * span * residual
-        self.velocity = self.velocity + w * w * span * residual
+        alpha, beta = self.gains(span)
+        self.position = self.position + alpha * residual
+        self.velocity = self.velocity + (beta / span) * residual
+
+
+#: The drone filter's history beyond ``wait`` [s]: a pose may arrive that much after its step.
+HISTORY_MARGIN_S = 0.2
 
 
 @dataclass(frozen=True)

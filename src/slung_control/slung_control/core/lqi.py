@@ -96,7 +96,7 @@ class LqiController:
         self.gains = [axis_gains(m, w) for m in self.models]  # (with the payload, drone-only)
         self.vertical = vertical_gain(c.total_mass, w)
         self.dt = c.operator.dt
-        self.drone = DroneStateFilter(c.velocity_bandwidth, c.pose_wait)
+        self.drone = DroneStateFilter(c.velocity_bandwidth, c.pose_wait, c.operator.dt)
         self.feedback = PayloadFeedback(
             c.cable_length,
             c.damping / c.payload_mass,

@@ -26,6 +26,11 @@ in lockstep it waits, the IMU sample held, until the EKF's progress says that es
 none is coming for it) has been published and received, so every layout flies the same commands.
 A stale or rejected estimate hands over to drone-only control (``ControllerStatus``' counters).
 
+With ``sensing: outdoor`` there is no motion capture: every mode flies on the EKF's
+``slung/odometry`` (nav_msgs/Odometry), its positions fed at their stamps into a drone-state
+filter on the accelerometer (``DroneStateFilter``) that gives the position at each step; in
+lockstep a step waits on the EKF's progress as the lqi's does.
+
 With ``height_reference: ground`` (terrain following, ``slung_control.core.terrain``, any mode) a
 setpoint's z is the antenna's height above the ground: it subscribes ``slung/ground``
 (GroundEstimate) and the progress, and waits in lockstep for the ground readings as for the
@@ -39,10 +44,12 @@ import math
 import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
+import numpy as np
 from sensor_msgs.msg import Imu
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
+from slung_model.rotations import rotation_matrix
 from slung_msgs.msg import ControllerStatus, EstimateProgress, GroundEstimate, SlungEstimate
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -59,7 +66,7 @@ from ..core.config import (
     controller_parameters,
 )
 from ..core.controller import ControllerOutput, make_controller
-from ..core.feedback import PayloadEstimate
+from ..core.feedback import DroneStateFilter, PayloadEstimate
 from ..core.terrain import GroundPlane
 
 
@@ -112,6 +119,15 @@ class ControllerNode(GuardedNode):
             "resent_while_waiting": 0,
         }
         self._payload = mode == "lqi"  # flies on the EKF's estimate
+        # outdoors the drone's position is the EKF's, through this filter (the lqi has its own)
+        self._outdoor = self.p["sensing"] == "outdoor"
+        c = self.config
+        self._drone = (
+            DroneStateFilter(c.velocity_bandwidth, c.pose_wait, c.operator.dt)
+            if self._outdoor
+            else None
+        )
+        self._odometry_received = 0
         self._terrain = build_terrain_following(self.p)  # or flies heights in map
         self._estimates_received = self._grounds_received = 0
         # (stamp processed through, estimates, ground readings published by then)
@@ -135,9 +151,14 @@ class ControllerNode(GuardedNode):
         self._diag = Diagnostics(self)
         # poses first: created first, so a pose and an IMU sample ready together are taken in that
         # order
-        self.create_subscription(
-            PoseStamped, "slung/mocap/pose", self._on_pose, stream_qos(lockstep)
-        )
+        if self._outdoor:
+            self.create_subscription(
+                Odometry, "slung/odometry", self._on_odometry, stream_qos(lockstep)
+            )
+        else:
+            self.create_subscription(
+                PoseStamped, "slung/mocap/pose", self._on_pose, stream_qos(lockstep)
+            )
         self.create_subscription(Path, "slung/plan", self._on_plan, PLAN_QOS)
         self.create_subscription(PoseStamped, "slung/setpoint", self._on_setpoint, SETPOINT_QOS)
         template = Imu()
@@ -152,7 +173,7 @@ class ControllerNode(GuardedNode):
             self.create_subscription(
                 GroundEstimate, "slung/ground", self._on_ground, stream_qos(lockstep)
             )
-        if self._payload or self._terrain is not None:
+        if self._payload or self._terrain is not None or self._outdoor:
             progress = "slung/estimate/progress"
             self.create_subscription(
                 EstimateProgress, progress, self._on_progress, stream_qos(lockstep)
@@ -180,6 +201,36 @@ class ControllerNode(GuardedNode):
             self._pose = (stamp, [p.x, p.y, p.z])
             if self._payload and newer:
                 self.controller.on_pose(stamp, self._pose[1])
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        """Outdoors: the EKF's drone position, into the drone filter(s) at its stamp."""
+        self._odometry_received += 1
+        p = msg.pose.pose.position
+        if not _finite(p.x, p.y, p.z):
+            self.counters["rejected_pose"] += 1
+            self.get_logger().warn("rejected a non-finite odometry", throttle_duration_sec=1.0)
+        else:
+            stamp = from_time_msg(msg.header.stamp)
+            if self._first_pose_ns is None:
+                self._first_pose_ns = stamp
+                self._hold_z = p.z
+            self._drone.add_pose(stamp, [p.x, p.y, p.z])
+            if self._payload:
+                self.controller.on_pose(stamp, [p.x, p.y, p.z])
+        self._release_held()
+
+    def _track_drone(self, stamp: int, quat, specific_force) -> None:
+        """Outdoors: advance the drone filter to this step; its state is the pose flown on.
+
+        The pose counts as taken when its last correction entered the filter (``pose_wait``
+        after its stamp): ``pose_timeout`` then applies as to a motion-capture pose.
+        """
+        acceleration = rotation_matrix(quat) @ specific_force
+        acceleration[2] -= self.config.gravity
+        self._drone.predict(stamp, self.config.operator.dt, acceleration)
+        if self._drone.position is not None:
+            entered = self._drone.corrected_ns + self._drone.wait_ns
+            self._pose = (entered, self._drone.position.tolist())
 
     def _on_estimate(self, msg: SlungEstimate) -> None:
         self._estimates_received += 1
@@ -227,15 +278,18 @@ class ControllerNode(GuardedNode):
         The EKF starts at a pose and estimates after it: nothing is waited for up to the first
         pose (nor without one: then the command is the failsafe's).
         """
-        if not ((self._payload or self._terrain is not None) and self.p["lockstep"]):
+        waits = self._payload or self._terrain is not None or self._outdoor
+        if not (waits and self.p["lockstep"]):
             return True
         needed = stamp_ns - int(round(self.p["estimate_delay"] * 1e9))
         if self._first_pose_ns is None or needed <= self._first_pose_ns:
             return True
         if self._progress is None or self._progress[0] < needed:
             return False
-        return (not self._payload or self._estimates_received >= self._progress[1]) and (
-            self._terrain is None or self._grounds_received >= self._progress[2]
+        return (
+            (not self._payload or self._estimates_received >= self._progress[1])
+            and (not self._outdoor or self._odometry_received >= self._progress[1])
+            and (self._terrain is None or self._grounds_received >= self._progress[2])
         )
 
     def _still_waiting(self, stamp: int) -> None:
@@ -344,6 +398,8 @@ class ControllerNode(GuardedNode):
 
     def _command(self, stamp, setpoint, quat, rates, specific_force) -> None:
         """Step the law on one IMU sample (or fail safe) and send the command."""
+        if self._outdoor:
+            self._track_drone(stamp, quat, np.asarray(specific_force, dtype=float))
         pose_fresh = self.config.flies(stamp, self._pose[0] if self._pose is not None else None)
         out = None
         if self._terrain is not None and setpoint is not None and self._pose is not None:

@@ -70,7 +70,14 @@ PRESET_PARAMETER = ParamSpec(
 
 _THESIS_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
-    *physical("ground_height", "box_size", "rpm"),
+    *physical("ground_height", "box_size", "rpm", "sensing", "datum"),
+    ParamSpec(
+        "gnss_max_range",
+        20000.0,
+        "outdoor: a GNSS fix farther than this from the datum is refused [m]",
+        1.0,
+        2.0e7,
+    ),
     ParamSpec(
         "input_noise",
         list(EstimatorConfig.input_noise),

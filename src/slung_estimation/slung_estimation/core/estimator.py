@@ -173,9 +173,12 @@ class SlungEstimator:
         )
         return True
 
-    def add_pose(self, stamp_ns: int, position) -> None:
-        """Queue a drone position (map) valid at ``stamp_ns``."""
-        self._push(stamp_ns, "pose", np.asarray(position, dtype=float))
+    def add_pose(self, stamp_ns: int, position, covariance=None) -> None:
+        """Queue a drone position (map) valid at ``stamp_ns``; ``covariance``: its R (3, 3).
+
+        Without one, R is ``pose_noise``'s (the motion capture's); a GNSS fix brings its own.
+        """
+        self._push(stamp_ns, "pose", np.asarray(position, dtype=float), covariance)
 
     def add_payload(self, stamp_ns: int, relative_world_xy, rotation=None) -> None:
         """Queue a payload − drone (x, y) measurement, world-aligned, valid at ``stamp_ns``.
@@ -231,11 +234,12 @@ class SlungEstimator:
         """Return the earliest stamp the next LiDAR detection can have."""
         return self._next_scan_ns
 
-    def _push(self, stamp_ns: int, kind: str, z: np.ndarray, rotation=None) -> None:
+    def _push(self, stamp_ns: int, kind: str, z: np.ndarray, context=None) -> None:
+        """Queue a measurement; ``context``: a detection's rotation, a pose's own covariance."""
         if kind != "cable" and not np.all(np.isfinite(z)):  # a cable event's height may be NaN
             self.counters[f"{kind}_rejected"] += 1
             return
-        heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z, rotation))
+        heapq.heappush(self._queue, (stamp_ns, next(self._order), kind, z, context))
         self._newest_ns = max(self._newest_ns, stamp_ns)
 
     @property
@@ -268,7 +272,7 @@ class SlungEstimator:
         horizon = self.horizon_ns
         out = []
         while self.failed is None and self._queue and (flush or self._queue[0][0] <= horizon):
-            stamp, _, kind, z, rotation = heapq.heappop(self._queue)
+            stamp, _, kind, z, context = heapq.heappop(self._queue)
             if stamp < self.time_ns:
                 if kind == "cable":  # a late word on the cable still holds: from now on
                     self._observe_cable(z)
@@ -280,7 +284,7 @@ class SlungEstimator:
                 if kind == "cable":
                     self._observe_cable(z)
                     continue
-                result = self._update(kind, z, rotation)
+                result = self._update(kind, z, context)
             except MODEL_ERRORS as exc:
                 self.counters["model_errors"] += 1
                 self.failed = f"{kind} at t={stamp * 1e-9:.3f} s: {type(exc).__name__}: {exc}"
@@ -348,13 +352,14 @@ class SlungEstimator:
         if self.cable.choose(self.filter):
             self.counters["cable_changes"] += 1
 
-    def _update(self, kind: str, z: np.ndarray, rotation=None):
+    def _update(self, kind: str, z: np.ndarray, context=None):
         x = self.filter.x
         if kind == "accel":
             return self._acceleration_update(z)
         if kind == "pose":
-            return self.filter.update(z, x[0:3], self.h_pose, np.diag(self.config.pose_noise))
-        predicted, H, quantization = self.detection.linearize(x, self.filter.P, rotation)
+            noise = np.diag(self.config.pose_noise) if context is None else context
+            return self.filter.update(z, x[0:3], self.h_pose, noise)
+        predicted, H, quantization = self.detection.linearize(x, self.filter.P, context)
         result = self.filter.update(z, predicted, H, self.payload_r.matrix + quantization)
         if result.accepted and self.config.payload_noise_adaptation > 0.0:
             P = self.filter.P

@@ -179,15 +179,18 @@ class EstimatorFrontEnd:
             else:
                 self.estimator.add_input(stamp, throttle, quat)
 
-    def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
-        """Take a drone position: initialize the filter or queue it; return what got processed."""
+    def on_pose(self, stamp_ns: int, position, covariance=None) -> list[Estimate]:
+        """Take a drone position: initialize the filter or queue it; return what got processed.
+
+        ``covariance`` (3, 3): the measurement's own (a GNSS fix's), else ``pose_noise``'s.
+        """
         z = np.asarray(position, dtype=float)
         self._newest_pose_ns = max(stamp_ns, self._newest_pose_ns or stamp_ns)
         if self.estimator is None:
             if np.all(np.isfinite(z)):
                 self._start(stamp_ns, z)
             return []
-        self.estimator.add_pose(stamp_ns, z)
+        self.estimator.add_pose(stamp_ns, z, covariance)
         return self._processed(self.estimator.process())
 
     def _start(self, stamp_ns: int, drone) -> None:

@@ -90,8 +90,8 @@ class PendulumFrontEnd:
         """Motor commands are no input of the rig's filter."""
         return []
 
-    def on_pose(self, stamp_ns: int, position) -> list[Estimate]:
-        """Take the fixed drone's position (where the estimates put it)."""
+    def on_pose(self, stamp_ns: int, position, covariance=None) -> list[Estimate]:
+        """Take the fixed drone's position (where the estimates put it; its covariance unused)."""
         z = np.asarray(position, dtype=float)
         self._newest_pose_ns = max(stamp_ns, self._newest_pose_ns or stamp_ns)
         if np.all(np.isfinite(z)):

@@ -1,26 +1,30 @@
 """``slung_estimation ekf``: the drone + payload EKF of thesis §4.2 / §4.3.2 as a node.
 
-Subscribes ``slung/mocap/pose`` (drone position), ``slung/imu`` (attitude, to turn throttles into
-world forces and detections into world-aligned offsets; with ``accel_noise`` its accelerometer is
-a measurement too), ``slung/motor_cmd`` (throttles → u of eq. 4.29) and
-``slung/payload/detection`` (LiDAR centroid in base_link). Publishes ``slung/estimate``
-(SlungEstimate) and ``slung/payload/relative`` (PointStamped, payload − drone, world-aligned
-axes, frame ``map``) after each processed pose and detection, ``slung/ground`` (GroundEstimate:
-the ground the detection carried, in map, with the estimate at it, or after it when the payload
-was not found), ``slung/estimate/progress`` (EstimateProgress: processed through which stamp,
-after how many estimates and grounds; the lqi and terrain-following controllers wait on it in
-lockstep) and ``/diagnostics``.
-Measurements are applied at their own stamps, in stamp order, after ``lag`` (see the core); at
-the end of a run (SIGINT, or the runner's wind-down) the ones still queued are applied and
-published too.
+Subscribes ``slung/mocap/pose`` (drone position; with ``sensing: outdoor`` ``slung/gnss/fix``,
+``sensor_msgs/NavSatFix`` through ``datum`` into ``map``, refused when it is no measurement — see
+``core.gnss`` — and counted), ``slung/imu`` (attitude, to turn throttles into world forces and
+detections into world-aligned offsets; with ``accel_noise`` its accelerometer is a measurement
+too), ``slung/motor_cmd`` (throttles → u of eq. 4.29) and ``slung/payload/detection`` (LiDAR
+centroid in base_link). Publishes ``slung/estimate`` (SlungEstimate), ``slung/payload/relative``
+(PointStamped, payload − drone, world-aligned axes, frame ``map``) and ``slung/odometry``
+(``nav_msgs/Odometry``, the drone in ``map``: what the controllers fly on outdoors) after each
+processed pose and detection, ``slung/ground`` (GroundEstimate: the ground the detection carried,
+in map, with the estimate at it, or after it when the payload was not found),
+``slung/estimate/progress`` (EstimateProgress: processed through which stamp, after how many
+estimates and grounds; the lqi and terrain-following controllers wait on it in lockstep) and
+``/diagnostics``. Measurements are applied at their own stamps, in stamp order, after ``lag`` (see
+the core); at the end of a run (SIGINT, or the runner's wind-down) the ones still queued are
+applied and published too.
 """
 
 from __future__ import annotations
 
 from geometry_msgs.msg import PointStamped, PoseStamped
-from sensor_msgs.msg import Imu
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Imu, NavSatFix
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME
+from slung_model.geodesy import Datum
 from slung_msgs.msg import (
     EstimateProgress,
     GroundEstimate,
@@ -37,7 +41,14 @@ from slung_ros.serialized import IMU_FIELDS, MOTOR_FIELDS, FixedLayout
 from slung_ros.stamps import from_time_msg, to_time_msg
 
 from ..core.config import PRESET_PARAMETER, ekf_parameters, front_end
-from ..messages import estimate_message, ground_message, ground_observation, relative_point
+from ..core.gnss import REFUSALS, GnssGate, GnssRefusal
+from ..messages import (
+    estimate_message,
+    ground_message,
+    ground_observation,
+    odometry_message,
+    relative_point,
+)
 
 
 class EkfNode(GuardedNode):
@@ -51,11 +62,16 @@ class EkfNode(GuardedNode):
         p = declare_parameters(self, ekf_parameters(preset))
         self.front = front_end(p)
         self.counters = {"estimates": 0, "grounds": 0, "malformed": 0}
+        self._gnss = None
+        if p["sensing"] == "outdoor":
+            self._gnss = GnssGate(Datum(*p["datum"]), p["gnss_max_range"])
+            self.counters.update({reason: 0 for reason in REFUSALS}, gnss_fixes=0)
         qos = DEEP_QOS if p["lockstep"] else stream_qos(False)
         self._pub = self.create_publisher(SlungEstimate, "slung/estimate", stream_qos(True))
         self._rel_pub = self.create_publisher(
             PointStamped, "slung/payload/relative", stream_qos(True)
         )
+        self._odometry_pub = self.create_publisher(Odometry, "slung/odometry", stream_qos(True))
         self._ground_pub = self.create_publisher(GroundEstimate, "slung/ground", stream_qos(True))
         self._progress_pub = self.create_publisher(
             EstimateProgress, "slung/estimate/progress", stream_qos(True)
@@ -79,10 +95,13 @@ class EkfNode(GuardedNode):
         )
         # the poses last: a lockstep plant starts once its pose readers have matched, and the
         # endpoints are announced in the order they are created, so the others are known by then
-        self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
+        if self._gnss is None:
+            self.create_subscription(PoseStamped, "slung/mocap/pose", self._on_pose, qos)
+        else:
+            self.create_subscription(NavSatFix, "slung/gnss/fix", self._on_fix, qos)
         self.get_logger().info(
             f"ekf ready: preset {preset}, model {p['model']}, L={p['cable_length']} m, "
-            f"lag {p['lag']} s"
+            f"lag {p['lag']} s, drone on {'GNSS' if self._gnss else 'motion capture'}"
         )
 
     def finish(self) -> None:
@@ -117,6 +136,25 @@ class EkfNode(GuardedNode):
         p = msg.pose.position
         self._publish(self.front.on_pose(from_time_msg(msg.header.stamp), (p.x, p.y, p.z)))
 
+    def _on_fix(self, msg: NavSatFix) -> None:
+        """Take a GNSS fix into map with its covariance, or refuse it (counted, logged)."""
+        self.quiet.tick()
+        self.counters["gnss_fixes"] += 1
+        fix = self._gnss.position(
+            from_time_msg(msg.header.stamp),
+            msg.latitude,
+            msg.longitude,
+            msg.altitude,
+            msg.status.status,
+            msg.position_covariance,
+            msg.position_covariance_type,
+        )
+        if isinstance(fix, GnssRefusal):
+            self.counters[fix.reason] += 1
+            self.get_logger().warn(f"refused a GNSS fix: {fix.detail}", throttle_duration_sec=1.0)
+            return
+        self._publish(self.front.on_pose(fix.stamp_ns, fix.position, fix.covariance))
+
     def _on_detection(self, msg: PayloadDetection) -> None:
         self.quiet.tick()
         c = msg.centroid
@@ -141,6 +179,7 @@ class EkfNode(GuardedNode):
             msg = estimate_message(e, est)
             self._pub.publish(msg)
             self._rel_pub.publish(relative_point(msg))
+            self._odometry_pub.publish(odometry_message(e, self.front.attitude_at(e.stamp_ns)))
             self.counters["estimates"] += 1
             if e.stamp_ns >= self._next_diag_ns:
                 self._next_diag_ns = e.stamp_ns + 1_000_000_000

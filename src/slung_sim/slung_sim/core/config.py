@@ -17,12 +17,57 @@ from slung_model.rotations import quaternion_from_rpy
 from slung_model.terrain import TERRAIN_PARAMETERS, terrain_from_parameters
 
 from .cable import Ground
+from .gnss import FIX_STATES, GnssConfig, parse_episodes
 from .plant import PlantConfig
 from .simulation import SensorConfig, VehicleSimulation
 from .wind import WindConfig
 
 #: The gust stream's seed is the node's seed plus this (independent of the sensor streams).
 WIND_SEED_OFFSET = 7919
+
+#: The RTK receiver's parameters (``sensing: outdoor``; ``gnss`` has the error model).
+GNSS_PARAMETERS = (
+    ParamSpec("gnss_rate", GnssConfig.rate, "GNSS fix rate [Hz]", 1.0, 100.0),
+    ParamSpec(
+        "gnss_latency",
+        GnssConfig.latency,
+        "GNSS latency from a fix's epoch to its release [s]",
+        0.0,
+        1.0,
+    ),
+    ParamSpec(
+        "gnss_multipath_horizontal",
+        GnssConfig.multipath_horizontal,
+        "GNSS multipath (Gauss-Markov) sigma east, north [m]",
+        0.0,
+        10.0,
+    ),
+    ParamSpec(
+        "gnss_multipath_vertical",
+        GnssConfig.multipath_vertical,
+        "GNSS multipath (Gauss-Markov) sigma up [m]",
+        0.0,
+        10.0,
+    ),
+    ParamSpec(
+        "gnss_multipath_time",
+        GnssConfig.multipath_time,
+        "GNSS multipath correlation time [s]",
+        0.01,
+        3600.0,
+    ),
+    ParamSpec(
+        "gnss_state",
+        GnssConfig.state,
+        "GNSS fix state outside the episodes",
+        choices=FIX_STATES,
+    ),
+    ParamSpec(
+        "gnss_episodes",
+        [""],
+        "GNSS fix-state episodes 'STATE START END' [s], e.g. 'float 20 30' 'none 40 45' ('' none)",
+    ),
+)
 
 PLANT_PARAMETERS = (
     *physical(
@@ -37,6 +82,7 @@ PLANT_PARAMETERS = (
         "l_pitch",
     ),
     *physical("inertia_x", "inertia_y", "inertia_z", *TERRAIN_PARAMETERS, "box_size"),
+    *physical("sensing", "datum"),
     ParamSpec("ground_contact", True, "the payload rests on the ground, the drone crashes on it"),
     ParamSpec("ground_friction", Ground.friction, "Coulomb friction payload-ground", 0.0, 5.0),
     ParamSpec(
@@ -219,6 +265,7 @@ PLANT_PARAMETERS = (
         10.0,
     ),
     ParamSpec("wind_air_density", 1.225, "air density rho [kg/m^3]", 0.1, 2.0),
+    *GNSS_PARAMETERS,
 )
 
 
@@ -285,8 +332,22 @@ def build_simulation(p: dict) -> VehicleSimulation:
         air_density=p["wind_air_density"],
     )
     try:
+        gnss = gnss_config(p) if p["sensing"] == "outdoor" else None
         return VehicleSimulation(
-            config, state, sensors, p["payload_force"], p["drone_force"], wind
+            config, state, sensors, p["payload_force"], p["drone_force"], wind, gnss
         )
     except ValueError as exc:
         raise ParameterRangeError(str(exc)) from exc
+
+
+def gnss_config(p: dict) -> GnssConfig:
+    """Return the receiver of parameter values; ``ValueError`` naming a bad episode."""
+    return GnssConfig(
+        p["gnss_rate"],
+        p["gnss_latency"],
+        p["gnss_multipath_horizontal"],
+        p["gnss_multipath_vertical"],
+        p["gnss_multipath_time"],
+        p["gnss_state"],
+        parse_episodes(e for e in p["gnss_episodes"] if e.strip()),
+    )

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .gnss import GnssConfig, GnssFix, GnssReceiver
 from .plant import PlantConfig, SlungPlant
 from .sensors import Imu, ImuSample, MocapSample, MotionCapture, sensor_generators
 from .wind import DrydenWind, WindConfig
@@ -27,16 +28,20 @@ class SensorConfig:
 
 @dataclass
 class StepOutputs:
-    """Sensor data available at ``time_ns``: an IMU sample and the mocap samples released now."""
+    """Sensor data at ``time_ns``: an IMU sample, the mocap samples and GNSS fixes released now.
+
+    Outdoors there is no motion capture, in the lab no GNSS.
+    """
 
     time_ns: int
     imu: ImuSample
     mocap: list[MocapSample] = field(default_factory=list)
+    gnss: list[GnssFix] = field(default_factory=list)
 
 
 def drone_sensors(sensors: SensorConfig, gravity: float) -> tuple[MotionCapture, Imu]:
     """Return the motion capture and the IMU of ``sensors``, each with its own seeded stream."""
-    mocap_rng, imu_rng = sensor_generators(sensors.seed, 2)
+    mocap_rng, imu_rng = sensor_generators(sensors.seed, SENSOR_STREAMS)[:2]
     s = sensors
     mocap = MotionCapture(
         s.mocap_rate, s.mocap_delay, s.mocap_position_noise, s.mocap_orientation_noise, mocap_rng
@@ -45,8 +50,13 @@ def drone_sensors(sensors: SensorConfig, gravity: float) -> tuple[MotionCapture,
     return mocap, imu
 
 
+#: Seeded noise streams: mocap, IMU, GNSS (a new sensor takes a new stream, the others keep
+#: theirs: ``SeedSequence.spawn`` gives the same first streams whatever the count).
+SENSOR_STREAMS = 3
+
+
 class VehicleSimulation:
-    """A ``SlungPlant`` with a motion capture and an IMU attached."""
+    """A ``SlungPlant`` with an IMU and a motion capture (the lab) or a GNSS receiver attached."""
 
     def __init__(
         self,
@@ -56,11 +66,18 @@ class VehicleSimulation:
         payload_force=(0.0, 0.0, 0.0),
         drone_force=(0.0, 0.0, 0.0),
         wind: WindConfig | None = None,
+        gnss: GnssConfig | None = None,
     ):
+        """``gnss``: outdoors, a receiver instead of the motion capture."""
         self.sensors = sensors or SensorConfig()
         self.plant = SlungPlant(config, state)
         self.wind = DrydenWind(wind, config.dt) if wind is not None and wind.active else None
         self.mocap, self.imu = drone_sensors(self.sensors, config.params.gravity)
+        self.gnss = (
+            None
+            if gnss is None
+            else GnssReceiver(gnss, sensor_generators(self.sensors.seed, SENSOR_STREAMS)[2])
+        )
         self.payload_force = np.asarray(payload_force, dtype=float)
         self.drone_force = np.asarray(drone_force, dtype=float)
         self._outputs = self._measure()
@@ -90,9 +107,9 @@ class VehicleSimulation:
     def _measure(self) -> StepOutputs:
         p = self.plant
         t = p.time_ns
+        imu = self.imu.sample(t, p.quaternion, p.angular_velocity, p.drone_acceleration)
+        if self.gnss is not None:
+            self.gnss.observe(t, p.drone_position)
+            return StepOutputs(t, imu, gnss=self.gnss.release(t))
         self.mocap.observe(t, p.drone_position, p.quaternion)
-        return StepOutputs(
-            t,
-            self.imu.sample(t, p.quaternion, p.angular_velocity, p.drone_acceleration),
-            self.mocap.release(t),
-        )
+        return StepOutputs(t, imu, self.mocap.release(t))

@@ -2,8 +2,10 @@
 
 Publishes ``/clock`` (at ``clock_rate``, and at the last step),
 ``slung/state`` (truth), ``/tf`` (the true ``map → base_link`` and ``map → payload``, with every
-state, as a simulator's ground-truth pose publisher does), ``slung/mocap/pose``, ``slung/imu`` and
-``/diagnostics``; subscribes ``slung/motor_cmd``. Names are relative so that a namespace or a
+state, as a simulator's ground-truth pose publisher does), ``slung/imu``, the drone's position
+sensor — ``slung/mocap/pose`` in the lab, ``slung/gnss/fix`` (``sensor_msgs/NavSatFix`` in WGS-84
+through ``datum``) with ``sensing: outdoor`` — and ``/diagnostics``; subscribes
+``slung/motor_cmd``. Names are relative so that a namespace or a
 remap moves them (``/slung/...`` in the root namespace).
 
 When it steps is the scheduler's business (``scheduling``): lockstep (default) on the motor command
@@ -19,10 +21,11 @@ from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 
 from slung_model.frames import BASE_FRAME, MAP_FRAME, vehicle_transforms
+from slung_model.geodesy import Datum
 from slung_msgs.msg import MotorCommand, SlungState
 from slung_ros.diagnostics import Diagnostics
 from slung_ros.executors import run_node
@@ -34,9 +37,18 @@ from slung_ros.stamps import from_time_msg, to_time_msg
 from slung_ros.tf import TransformPublisher
 
 from ..core.config import PLANT_PARAMETERS, build_simulation
+from ..core.gnss import GnssFix
 from ..core.plant import PlantModelError
 from ..core.simulation import StepOutputs
 from .scheduling import FreeRunningScheduler, LockstepScheduler
+
+#: NavSatStatus of each fix state: RTK (fixed or float) is a ground-based augmentation, as the
+#: u-blox and Septentrio drivers report it; the covariance tells fixed from float.
+NAVSAT_STATUS = {
+    "fixed": NavSatStatus.STATUS_GBAS_FIX,
+    "float": NavSatStatus.STATUS_GBAS_FIX,
+    "single": NavSatStatus.STATUS_FIX,
+}
 
 
 class PlantNode(GuardedNode):
@@ -57,7 +69,12 @@ class PlantNode(GuardedNode):
         qos = stream_qos(self._lockstep)
         self._clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS)
         self._state_pub = self.create_publisher(SlungState, "slung/state", stream_qos(True))
-        self._pose_pub = self.create_publisher(PoseStamped, "slung/mocap/pose", qos)
+        # the drone's position sensor: the motion capture (lab) or the GNSS receiver (outdoor)
+        if self.sim.gnss is None:
+            self._position_pub = self.create_publisher(PoseStamped, "slung/mocap/pose", qos)
+        else:
+            self._position_pub = self.create_publisher(NavSatFix, "slung/gnss/fix", qos)
+            self._datum = Datum(*self.p["datum"])
         self._imu_pub = self.create_publisher(Imu, "slung/imu", qos)
         self._tf = TransformPublisher(self, stream_qos(True) if self._lockstep else TF_QOS)
         self._diag = Diagnostics(self)
@@ -87,7 +104,7 @@ class PlantNode(GuardedNode):
                 ready=lambda: (
                     self._state_pub.get_subscription_count() >= self.p["wait_for_subscribers"]
                     and min(
-                        self._pose_pub.get_subscription_count(),
+                        self._position_pub.get_subscription_count(),
                         self._imu_pub.get_subscription_count(),
                     )
                     >= self.p["wait_for_pose_subscribers"]
@@ -246,7 +263,9 @@ class PlantNode(GuardedNode):
             )
             o = pose.pose.orientation
             o.w, o.x, o.y, o.z = sample.orientation.tolist()
-            self._pose_pub.publish(pose)
+            self._position_pub.publish(pose)
+        for fix in out.gnss:
+            self._position_pub.publish(self._fix_message(fix))
         imu = out.imu
         self._imu_pub.publish(
             self._imu_layout.encode(
@@ -258,6 +277,23 @@ class PlantNode(GuardedNode):
         )
         if step % self._diag_every == 0:
             self._publish_diagnostics()
+
+    def _fix_message(self, fix: GnssFix) -> NavSatFix:
+        """Return a fix as a receiver's driver gives it: WGS-84, ENU covariance, RTK as GBAS."""
+        msg = NavSatFix()
+        msg.header.stamp = to_time_msg(fix.stamp_ns)
+        msg.header.frame_id = BASE_FRAME  # the antenna at the body's origin
+        latitude, longitude, height = self._datum.to_geodetic(*fix.position.tolist())
+        msg.latitude, msg.longitude, msg.altitude = (
+            float(latitude),
+            float(longitude),
+            float(height),
+        )
+        msg.status.status = NAVSAT_STATUS[fix.state]
+        msg.status.service = NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GALILEO
+        msg.position_covariance = fix.covariance.ravel().tolist()
+        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+        return msg
 
     def _make_messages(self) -> None:
         """Build the reusable outgoing messages, with their constant fields filled in."""

@@ -24,7 +24,7 @@ import pathlib
 
 import numpy as np
 
-from slung_survey.core.geodesy import Datum
+from slung_model.geodesy import Datum
 from slung_survey.core.traces import TraceTable
 
 FORMATS = ("csv", "dzg", "cor", "impdar")

@@ -1,0 +1,116 @@
+"""The drone-state filter (poses + accelerometer) and the LQI's gains, on their linear models.
+
+- The filter's α-β correction is stable for every time between poses, a 5 s outage included
+  (eigenvalues of its error recursion inside the unit circle), and the first pose after a gap
+  moves the state toward it, never past it.
+- Outdoors its bandwidth is bounded by its poses' delay, and on delayed poses it converges.
+- The LQI's full gain, its drone-only gain and every blend the hand-over passes through are
+  stable on the drone + pendulum + attitude-loop model with the payload hanging (eigenvalues of
+  the closed loop in the left half-plane): drone-only control still flies a payload.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slung_control.core.config import (
+    DELAYED_FILTER_PHASE,
+    build_config,
+    controller_parameters,
+    drone_filter,
+)
+from slung_control.core.feedback import DroneStateFilter
+from slung_control.core.lqi import LqiController
+from slung_model.parameters import resolve_parameters
+
+MS = 1_000_000
+
+
+@pytest.mark.parametrize("span", [0.001, 0.01, 0.05, 0.1, 0.5, 5.0])
+def test_the_correction_is_stable_for_any_time_between_poses(span):
+    """Error recursion of a constant-velocity α-β filter: [e, ė] → inside the unit circle."""
+    alpha, beta = DroneStateFilter(15.0, 0.02).gains(span)
+    # predict over span, then correct with the residual r = −e (the pose is the truth)
+    predict = np.array([[1.0, span], [0.0, 1.0]])
+    correct = np.array([[1.0 - alpha, 0.0], [-beta / span, 1.0]])
+    radius = max(abs(np.linalg.eigvals(correct @ predict)))
+    assert radius < 1.0, (alpha, beta, radius)
+    assert 0.0 < alpha <= 1.0 and 0.0 < beta <= alpha
+
+
+def test_the_first_pose_after_an_outage_moves_the_state_toward_it_not_past_it():
+    f = DroneStateFilter(15.0, 0.0)
+    f.add_pose(0, [0.0, 0.0, 1.0])
+    for k in range(5001):  # 5 s without poses, a 0.02 m/s² accelerometer bias: it drifts
+        f.predict(k * MS, 0.001, np.array([0.02, 0.0, 0.0]))
+    drifted = f.position[0]
+    f.add_pose(5000 * MS, [0.0, 0.0, 1.0])
+    f.predict(5001 * MS, 0.001, np.zeros(3))
+    assert drifted > 0.2
+    assert 0.0 <= f.position[0] < drifted
+
+
+def test_outdoors_the_filter_waits_for_the_estimate_and_its_bandwidth_follows_the_wait():
+    p = resolve_parameters(controller_parameters("io"), {"sensing": "outdoor"}, "controller")
+    got = drone_filter(p)
+    assert got["pose_wait"] == p["estimate_delay"]
+    assert got["velocity_bandwidth"] * got["pose_wait"] == pytest.approx(DELAYED_FILTER_PHASE)
+    lab = drone_filter(resolve_parameters(controller_parameters("io"), {}, "controller"))
+    assert lab["velocity_bandwidth"] == p["velocity_bandwidth"]
+
+
+def test_on_poses_150_ms_late_the_outdoor_filter_follows_a_moving_drone():
+    """A drone at 1 m/s² for 2 s, poses at 20 Hz with 1 cm noise applied 0.15 s late."""
+    p = resolve_parameters(controller_parameters("io"), {"sensing": "outdoor"}, "controller")
+    p["mode"] = "io"
+    c = build_config(p)
+    f = DroneStateFilter(c.velocity_bandwidth, c.pose_wait, 0.001)
+    rng = np.random.default_rng(0)
+    errors = []
+    for k in range(4000):
+        t = k * 0.001
+        a = 1.0 if t < 2.0 else -1.0
+        truth = 0.5 * t * t if t < 2.0 else 2.0 + 2.0 * (t - 2.0) - 0.5 * (t - 2.0) ** 2
+        if k % 50 == 0:
+            f.add_pose(k * MS, [truth + rng.normal(0.0, 0.01), 0.0, 1.0])
+        f.predict(k * MS, 0.001, np.array([a + rng.normal(0.0, 0.05), 0.0, 0.0]))
+        if f.position is not None and t > 1.0:
+            errors.append(f.position[0] - truth)
+    assert np.sqrt(np.mean(np.square(errors))) < 0.01
+    assert max(abs(e) for e in errors) < 0.03
+
+
+def closed_loop(model, full, drone_only, alpha: float) -> np.ndarray:
+    """Return the axis with the payload under the blended law of ``LqiController._axis``.
+
+    States [x_d, v_d, r, ṙ, θ, q, ξ]; ξ integrates x_d + α r, the law's position error.
+    """
+    A, B = model.matrices(payload=True)
+    A = A.copy()
+    A[6, 2] = alpha
+    gain = np.array(
+        [
+            alpha * full[0] + (1 - alpha) * drone_only[0],
+            alpha * full[1] + (1 - alpha) * drone_only[1],
+            alpha * full[2],
+            alpha * full[3],
+            alpha * full[4] + (1 - alpha) * drone_only[2],
+            alpha * full[5] + (1 - alpha) * drone_only[3],
+            alpha * full[6] + (1 - alpha) * drone_only[4],
+        ]
+    )
+    return A - B @ gain[None, :]
+
+
+@pytest.mark.parametrize("cable_length", [0.5, 1.0, 1.5, 2.5])
+def test_every_blend_of_the_lqi_gains_is_stable_with_the_payload(cable_length):
+    p = resolve_parameters(
+        controller_parameters("lqi"), {"cable_length": cable_length}, "controller"
+    )
+    p["mode"] = "lqi"
+    lqi = LqiController(build_config(p))
+    for model, (full, drone_only) in zip(lqi.models, lqi.gains):
+        for alpha in np.linspace(0.0, 1.0, 21):
+            poles = np.linalg.eigvals(closed_loop(model, full, drone_only, alpha))
+            assert poles.real.max() < 0.0, (alpha, poles)
