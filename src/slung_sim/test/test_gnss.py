@@ -14,7 +14,8 @@ from scipy import stats
 
 from slung_model import dynamics
 from slung_model.actuation import QDroneActuation
-from slung_sim.core.gnss import ACCURACY, GnssConfig, GnssReceiver, parse_episodes
+from slung_model.receivers import ACCURACY
+from slung_sim.core.gnss import GnssConfig, GnssReceiver, parse_episodes
 from slung_sim.core.plant import PlantConfig
 from slung_sim.core.simulation import SensorConfig, VehicleSimulation
 

@@ -72,6 +72,15 @@ _THESIS_PARAMETERS = (
     *physical("drone_mass", "payload_mass", "cable_length", "damping", "gravity", "kf"),
     *physical("ground_height", "box_size", "rpm", "sensing", "datum"),
     ParamSpec(
+        "gnss_bias_sigma",
+        list(EstimatorConfig.gnss_bias_sigma),
+        "outdoor: sigma of the slowly varying (multipath) share of a fix's error, horizontal and "
+        "vertical [m]: out of each fix's R, into the absolute positions' covariance",
+        0.0,
+        100.0,
+        2,
+    ),
+    ParamSpec(
         "gnss_max_range",
         20000.0,
         "outdoor: a GNSS fix farther than this from the datum is refused [m]",
@@ -262,6 +271,7 @@ def estimator_config(p: dict) -> EstimatorConfig:
         p["kf"],
         tuple(p["input_noise"]),
         tuple(p["pose_noise"]),
+        tuple(p["gnss_bias_sigma"]),
         tuple(p["payload_noise"]),
         p["max_step"],
         p["lag"],

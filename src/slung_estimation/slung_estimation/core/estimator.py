@@ -150,6 +150,7 @@ class SlungEstimator:
             "widened": 0,
         }
         self.last_nis = float("nan")
+        self._gnss_fused = False  # a GNSS fix came: the estimates carry its bias (``consider``)
         self.failed: str | None = None  # why the filter cannot go on (the front end restarts)
         self._poses_rejected_in_a_row = 0
         self._choose_model()  # a start too low for the payload to hang: resting from the start
@@ -315,11 +316,44 @@ class SlungEstimator:
         self._forget_inputs()
         return out
 
+    def _white(self, covariance: np.ndarray) -> np.ndarray:
+        """Return a GNSS fix's R less its slowly varying share (``gnss_bias_sigma``).
+
+        What is left is the share that averages away over fixes; at least a tenth of the fix's
+        own. From the first such fix on, the estimates carry the share back (``consider``).
+        """
+        self._gnss_fused = True
+        horizontal, vertical = self.config.gnss_bias_sigma
+        white = covariance - np.diag([horizontal**2, horizontal**2, vertical**2])
+        if np.linalg.eigvalsh(white)[0] <= 0.1 * np.linalg.eigvalsh(covariance)[0]:
+            return 0.1 * covariance
+        return white
+
+    @property
+    def consider(self) -> np.ndarray:
+        """The covariance the fixes' common bias adds to the absolute positions (n × n).
+
+        A Schmidt-Kalman "consider" term: the drone's position and the payload's (x, y) share
+        one bias of σ ``gnss_bias_sigma`` per axis (a constant over the filter's memory, which is
+        far shorter than the multipath's time constant), so it adds b² to each and to their
+        cross-covariance, and nothing to the payload relative to the drone. Zero until a GNSS
+        fix came (the lab).
+        """
+        n = len(self.filter.x)
+        out = np.zeros((n, n))
+        if not self._gnss_fused:
+            return out
+        horizontal, vertical = self.config.gnss_bias_sigma
+        for drone, payload in ((0, 3), (1, 4)):
+            out[np.ix_([drone, payload], [drone, payload])] = horizontal**2
+        out[2, 2] = vertical**2
+        return out
+
     def _estimate(self, stamp: int, nis: float, kind: str) -> Estimate:
         return Estimate(
             stamp,
             self.filter.x.copy(),
-            self.filter.P.copy(),
+            self.filter.P + self.consider,
             nis,
             kind,
             self.cable.state,
@@ -357,7 +391,7 @@ class SlungEstimator:
         if kind == "accel":
             return self._acceleration_update(z)
         if kind == "pose":
-            noise = np.diag(self.config.pose_noise) if context is None else context
+            noise = np.diag(self.config.pose_noise) if context is None else self._white(context)
             return self.filter.update(z, x[0:3], self.h_pose, noise)
         predicted, H, quantization = self.detection.linearize(x, self.filter.P, context)
         result = self.filter.update(z, predicted, H, self.payload_r.matrix + quantization)

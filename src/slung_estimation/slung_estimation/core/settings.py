@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from slung_model.dynamics import SlungParams
 from slung_model.frames import LIDAR_MOUNT_OFFSET
 from slung_model.parameters import ParameterRangeError, default
+from slung_model.receivers import MULTIPATH_SIGMA
 
 from .adaptive import AdaptationConfig
 
@@ -23,6 +24,10 @@ class EstimatorConfig:
     kf: float = default("kf")
     input_noise: tuple[float, ...] = (4.9e-3, 4.9e-3, 4.9e-3, 1.44e-2, 1.44e-2)  # W, N²
     pose_noise: tuple[float, float, float] = (1e-6, 1e-6, 1e-6)  # R drone, m²
+    # m, σ (horizontal per axis, vertical) of the slowly varying share of a GNSS fix's error
+    # (multipath): taken out of each fix's R and added back to the absolute positions'
+    # covariance (``SlungEstimator.consider``), since the fixes do not average it away
+    gnss_bias_sigma: tuple[float, float] = MULTIPATH_SIGMA
     payload_noise: tuple[float, float] = (8e-5, 9e-6)  # R payload x, y, m²
     max_step: float = 0.005  # s, longest single prediction step
     lag: float = 0.15  # s, how long measurements wait for older ones

@@ -13,11 +13,12 @@ import numpy as np
 from slung_model.actuation import QDroneActuation
 from slung_model.dynamics import SlungParams, initial_state
 from slung_model.parameters import ParameterRangeError, ParamSpec, physical
+from slung_model.receivers import FIX_STATES
 from slung_model.rotations import quaternion_from_rpy
 from slung_model.terrain import TERRAIN_PARAMETERS, terrain_from_parameters
 
 from .cable import Ground
-from .gnss import FIX_STATES, GnssConfig, parse_episodes
+from .gnss import GnssConfig, parse_episodes
 from .plant import PlantConfig
 from .simulation import SensorConfig, VehicleSimulation
 from .wind import WindConfig

@@ -2,8 +2,9 @@
 
 Each fix is the true position plus three errors, per map axis (east, north, up):
 
-- white noise of the fix state's σ (RTK fixed about 1 cm horizontal and twice that vertical, as
-  u-blox ZED-F9P-class receivers state; float decimetres; single metres);
+- white noise of the fix state's σ (``slung_model.receivers``: RTK fixed about 1 cm horizontal
+  and twice that vertical, as u-blox ZED-F9P-class receivers state; float decimetres; single
+  metres);
 - multipath, a first-order Gauss-Markov process of time constant τ and stationary σ_m,
   discretized exactly at the fix rate: m[k+1] = a m[k] + σ_m √(1 − a²) n[k], a = exp(−Δt/τ);
 - in RTK float, a bias drawn when the state is entered and held over the episode (the float
@@ -23,28 +24,7 @@ import math
 
 import numpy as np
 
-#: The fix states, best first, with NMEA GGA's quality indicator of each (0: no fix).
-FIX_STATES = ("fixed", "float", "single", "none")
-GGA_QUALITY = {"fixed": 4, "float": 5, "single": 1, "none": 0}
-
-
-@dataclass(frozen=True)
-class FixAccuracy:
-    """One fix state's errors [m, 1σ]: white noise, and (float) the bias drawn on entering it."""
-
-    horizontal: float
-    vertical: float
-    bias_horizontal: float = 0.0
-    bias_vertical: float = 0.0
-
-
-#: RTK fixed: 1 cm CEP is 0.85 cm per axis (CEP = 1.1774 σ), vertical twice the horizontal;
-#: float: decimetres, with a bias of the same order; single: metres.
-ACCURACY = {
-    "fixed": FixAccuracy(0.006, 0.012),
-    "float": FixAccuracy(0.2, 0.4, 0.2, 0.4),
-    "single": FixAccuracy(1.0, 2.0, 1.0, 2.0),
-}
+from slung_model.receivers import ACCURACY, FIX_STATES, MULTIPATH_SIGMA, MULTIPATH_TIME
 
 
 @dataclass(frozen=True)
@@ -95,9 +75,9 @@ class GnssConfig:
 
     rate: float = 10.0  # Hz
     latency: float = 0.05  # s from the epoch to the solution's release
-    multipath_horizontal: float = 0.006  # σ_m [m]
-    multipath_vertical: float = 0.012  # σ_m [m]
-    multipath_time: float = 30.0  # τ [s]
+    multipath_horizontal: float = MULTIPATH_SIGMA[0]  # σ_m [m]
+    multipath_vertical: float = MULTIPATH_SIGMA[1]  # σ_m [m]
+    multipath_time: float = MULTIPATH_TIME  # τ [s]
     state: str = "fixed"  # outside the episodes
     episodes: tuple[FixEpisode, ...] = field(default_factory=tuple)
 
