@@ -47,11 +47,15 @@ def _animation_flag(parser: argparse.ArgumentParser) -> None:
 
 
 class DefaultsShown(argparse.HelpFormatter):
-    """Help that shows each option's default, unless its text already speaks of it."""
+    """Help that shows each option's default, unless its text already speaks of it.
+
+    A flag (``--force``, ``--no-animation``) has no default to show: its name says what it does.
+    """
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
-        quiet = action.default in (None, False, argparse.SUPPRESS) or not action.option_strings
+        flag = action.nargs == 0  # store_true / store_false / store_const
+        quiet = flag or action.default in (None, argparse.SUPPRESS) or not action.option_strings
         if quiet or "default" in text or "%(default)" in text:
             return text
         return f"{text} (default: %(default)s)"

@@ -8,6 +8,7 @@ with exit 2, a message that names it, and nothing written.
 
 from __future__ import annotations
 
+import json
 import pathlib
 import re
 import shlex
@@ -152,3 +153,29 @@ def test_every_help_shows_its_defaults(capfd):
     for argv in (["survey", "plan"], ["sweep"], ["approx"], ["run"]):
         code, text = answer(capfd, [*argv, "--help"])
         assert code == 0 and "(default:" in text, argv
+
+
+def test_a_datum_in_the_south_and_west_is_a_value_not_an_option(walk):
+    """``--datum -33.87,151.21,58``: argparse alone takes the leading minus for an option."""
+    args = cli_parser.build_parser().parse_args(
+        ["survey", "export", str(walk / "fo"), "--datum", "-33.87,-151.21,58", "--out", "t"]
+    )
+    assert args.datum == "-33.87,-151.21,58"
+
+
+def test_one_word_flies_outdoors_on_gnss_and_the_ekf(walk, capfd):
+    """``sensing=outdoor``: no motion capture in the bag; the fixes and the EKF's odometry."""
+    from slung_bringup.core.bagio import bag_topics, read_bag
+
+    out = walk / "outdoor"
+    argv = ["run", "thesis_step", "--set", "sensing=outdoor", "--set", "duration=3"]
+    code, text = answer(capfd, [*argv, "--no-animation", "--out", str(out)])
+    assert code == 0, text
+    topics = bag_topics(out / "bag")
+    assert topics["/slung/gnss/fix"] == "sensor_msgs/msg/NavSatFix"
+    assert topics["/slung/odometry"] == "nav_msgs/msg/Odometry"
+    assert not list(read_bag(out / "bag", ["/slung/mocap/pose"]))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["missed_steps"] == 0
+    # RTK fixes of about 1 cm (2 cm vertical): the EKF's drone within a few cm of the truth
+    assert max(summary["estimation"]["drone_rms_m"].values()) < 0.04
