@@ -18,3 +18,7 @@ uint32 late_measurements              # measurements older than the filter time,
 uint32 resets                         # filter re-initializations after divergence
 string cable_model                    # the model the filter ran: taut | slack | resting (ground)
 uint32 model_errors                   # filter steps its model could not evaluate (then restarted)
+
+# The augmented filter's estimate of the external forces it does not model (the wind's drag) [N]
+# in map: on the drone x y z, on the payload x y. Empty for the 10-state filter.
+float64[] disturbance

@@ -99,6 +99,18 @@ class PayloadEstimate:
     accepted: int  # payload updates accepted so far
     rejected: int  # payload updates rejected so far
     taut: bool
+    # the EKF's estimate of the unmodelled forces [N] (drone x y z, payload x y): () if none
+    disturbance: tuple[float, ...] = ()
+
+    @property
+    def payload_force(self) -> tuple[float, float]:
+        """The external force on the payload (x, y) [N]; zero without a disturbance estimate."""
+        return tuple(self.disturbance[3:5]) if len(self.disturbance) >= 5 else (0.0, 0.0)
+
+    @property
+    def drone_force(self) -> tuple[float, float]:
+        """The external force on the drone (x, y) [N]; zero without a disturbance estimate."""
+        return tuple(self.disturbance[0:2]) if len(self.disturbance) >= 5 else (0.0, 0.0)
 
 
 class PayloadFeedback:
@@ -117,7 +129,10 @@ class PayloadFeedback:
         dt: float,
         delay: float,
         timeout: float,
+        payload_mass: float,
     ) -> None:
+        self.payload_mass = payload_mass
+        self._payload_acceleration = (0.0, 0.0)  # F_p / m of the estimate in use
         self.delay_ns = int(round(delay * 1e9))
         self.timeout_ns = int(round(timeout * 1e9))
         self.dt = dt
@@ -183,6 +198,13 @@ class PayloadFeedback:
         self._used = estimate
         self._state = np.array([estimate.offset, estimate.rate], dtype=float)
         self._time_ns = estimate.stamp_ns
+        # the wind's force on the payload drives r like −a_d does: r̈ = … − a_d + F_p / m
+        self._payload_acceleration = tuple(f / self.payload_mass for f in estimate.payload_force)
+
+    @property
+    def used(self) -> PayloadEstimate | None:
+        """The estimate the offsets are carried from (None before the first)."""
+        return self._used
 
     def _advance_to(self, stamp_ns: int) -> None:
         """Carry the state from ``_time_ns`` to ``stamp_ns``, a control period at a time.
@@ -201,12 +223,14 @@ class PayloadFeedback:
                 break
         window.reverse()
         p00, p01, p10, p11, g0, g1 = self._step_coefficients
+        wind_x, wind_y = self._payload_acceleration
         (rx, ry), (vx, vy) = self._state.tolist()
         j, time_ns = 0, self._time_ns
         while time_ns + step_ns <= stamp_ns:
             while j + 1 < len(window) and window[j + 1][0] <= time_ns:
                 j += 1
             ax, ay = window[j][1:] if window else (0.0, 0.0)
+            ax, ay = ax - wind_x, ay - wind_y
             rx, vx = p00 * rx + p01 * vx + g0 * ax, p10 * rx + p11 * vx + g1 * ax
             ry, vy = p00 * ry + p01 * vy + g0 * ay, p10 * ry + p11 * vy + g1 * ay
             time_ns += step_ns

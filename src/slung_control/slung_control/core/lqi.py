@@ -27,6 +27,7 @@ Vertical: an LQI on the lumped mass, (M+m) v̇_z = thrust − (M+m) g. Yaw: the 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -104,6 +105,7 @@ class LqiController:
             self.dt,
             c.estimate_delay,
             c.estimate_timeout,
+            c.payload_mass,
         )
         self.reference = FlatReference(self.models, self.dt)
         self.max_acceleration = c.gravity * math.tan(c.max_swing)
@@ -151,8 +153,11 @@ class LqiController:
         roll, pitch, yaw = euler_from_quaternion(*quaternion)
         tilts = ((pitch, body_rates[1]), (-roll, -body_rates[0]))
         forces, parts = [], []
-        for axis in range(2):
-            force, part = self._axis(axis, references[axis], relative[:, axis], tilts[axis])
+        used = self.feedback.used
+        winds = zip(*(used.drone_force, used.payload_force)) if used else [(0.0, 0.0)] * 2
+        for axis, wind in enumerate(winds):
+            ref = self._in_wind(axis, references[axis], *wind)
+            force, part = self._axis(axis, ref, relative[:, axis], tilts[axis])
             forces.append(force)
             parts.append(part)
         fz, part_z = self._vertical(setpoint[2])
@@ -169,6 +174,30 @@ class LqiController:
         self.counters["estimate" if fresh else status] += 1
         rate = self.dt / max(self.config.handover_time, self.dt)
         self.weight = min(max(self.weight + (rate if fresh else -rate), 0.0), 1.0)
+
+    def _in_wind(
+        self, axis: int, ref: ReferenceState, drone_force: float, payload_force: float
+    ) -> ReferenceState:
+        """Return the reference shifted to the equilibrium under the EKF's external forces.
+
+        A steady force F_p on the payload hangs it r_eq = L F_p / (m g) downwind; F_d + F_p on
+        the vehicle need the tilt θ_eq = −(F_d + F_p) / ((M + m) g), which the attitude loop
+        holds with the input kp θ_eq / arm (``AxisModel``'s equilibrium). The payload stays on
+        the reference: the drone holds r_eq upwind of it (the payload feedback's share α of
+        it, as ``_axis`` blends). Without forces (the thesis filter) the reference as it was.
+        """
+        if drone_force == 0.0 and payload_force == 0.0:
+            return ref
+        c, model = self.config, self.models[axis]
+        hang = c.cable_length * payload_force / (c.payload_mass * c.gravity)
+        tilt = -(drone_force + payload_force) / (c.total_mass * c.gravity)
+        return dataclasses.replace(
+            ref,
+            drone=ref.drone - self.weight * hang,
+            swing=ref.swing + hang,
+            tilt=ref.tilt + tilt,
+            force=ref.force + model.att_kp * tilt / model.arm,
+        )
 
     def _axis(self, axis: int, ref: ReferenceState, relative, tilt) -> tuple[float, tuple]:
         """Return F of one horizontal axis and its (feed-forward + drone, integral, payload)."""
