@@ -17,6 +17,7 @@
   <exec_depend>slung_ros</exec_depend>
 
   <test_depend>python3-filterpy</test_depend>
+  <test_depend>rclpy</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

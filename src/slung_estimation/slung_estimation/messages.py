@@ -40,7 +40,8 @@ def estimate_message(e: Estimate, est) -> SlungEstimate:
     msg.late_measurements, msg.resets = c["late"], c["resets"]
     msg.cable_model = e.cable
     msg.model_errors = c.get("model_errors", 0)
-    msg.disturbance = e.x[10:15].tolist()  # the augmented filter's forces (none: empty)
+    msg.has_disturbance = len(e.x) >= 15  # the augmented filter's forces
+    msg.disturbance = e.x[10:15].tolist() if msg.has_disturbance else [0.0] * 5
     return msg
 
 

@@ -20,5 +20,7 @@ string cable_model                    # the model the filter ran: taut | slack |
 uint32 model_errors                   # filter steps its model could not evaluate (then restarted)
 
 # The augmented filter's estimate of the external forces it does not model (the wind's drag) [N]
-# in map: on the drone x y z, on the payload x y. Empty for the 10-state filter.
-float64[] disturbance
+# in map: on the drone x y z, on the payload x y; has_disturbance false (zeros) for the 10-state
+# filter. (A fixed array: an empty trailing sequence serializes with padding rosbags refuses.)
+bool has_disturbance
+float64[5] disturbance

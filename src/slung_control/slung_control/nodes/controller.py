@@ -236,7 +236,8 @@ class ControllerNode(GuardedNode):
         self._estimates_received += 1
         rel, state = msg.payload_relative, msg.state
         rate = (state[8] - state[5], state[9] - state[6])
-        if not _finite(rel.x, rel.y, *rate, *getattr(msg, "disturbance", ())):
+        disturbance = tuple(msg.disturbance) if getattr(msg, "has_disturbance", False) else ()
+        if not _finite(rel.x, rel.y, *rate, *disturbance):
             self.counters["rejected_estimate"] += 1
             self.get_logger().warn("rejected a non-finite estimate", throttle_duration_sec=1.0)
         else:
@@ -248,7 +249,7 @@ class ControllerNode(GuardedNode):
                     msg.payload_updates_accepted,
                     msg.payload_updates_rejected,
                     msg.cable_model in ("", "taut"),
-                    tuple(getattr(msg, "disturbance", ())),
+                    disturbance,
                 )
             )
         self._release_held()
