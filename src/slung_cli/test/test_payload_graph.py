@@ -83,3 +83,24 @@ def test_the_lqi_status_and_summary_say_what_flew(layouts):
     assert summary["controller"] == "lqi"
     assert summary["status"] == "completed"
     assert summary["max_swing_deg"] < 2.5  # a short, small step: within the planned swing
+
+
+def test_outdoors_every_layout_flies_the_same_commands(tmp_path):
+    """On GNSS the drone's pose is the EKF's, as late as it comes: the lockstep rule still holds.
+
+    The first outdoor flights differed run to run: the controller flew before the first
+    odometry arrived or after, as the container's timing had it.
+    """
+    runs = []
+    for layout in ("composed", "split"):
+        out = tmp_path / layout
+        argv = run_arguments(
+            "thesis_step", out, f"--{layout}", settings=["duration=2", "sensing=outdoor"]
+        )
+        assert slung(argv) == 0
+        runs.append(out)
+    summaries = [comparable(json.loads((out / "summary.json").read_text())) for out in runs]
+    assert summaries[1] == summaries[0]
+    wrenches = [commands(out / "bag") for out in runs]
+    assert len(wrenches[0]) == 2001
+    np.testing.assert_array_equal(wrenches[1], wrenches[0])

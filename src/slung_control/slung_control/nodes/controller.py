@@ -277,14 +277,20 @@ class ControllerNode(GuardedNode):
     def _estimate_ready(self, stamp_ns: int) -> bool:
         """Whether every estimate stamped ≤ stamp − delay is here (lockstep: the EKF said so).
 
-        The EKF starts at a pose and estimates after it: nothing is waited for up to the first
-        pose (nor without one: then the command is the failsafe's).
+        The EKF starts at a pose and estimates after it: in the lab nothing is waited for up to
+        the first motion-capture pose (nor without one: then the command is the failsafe's).
+        Outdoors the first pose is the EKF's own, as late as it comes: every step from
+        ``estimate_delay`` on waits (a flight that never gets a fix waits, and says so).
         """
         waits = self._payload or self._terrain is not None or self._outdoor
         if not (waits and self.p["lockstep"]):
             return True
         needed = stamp_ns - int(round(self.p["estimate_delay"] * 1e9))
-        if self._first_pose_ns is None or needed <= self._first_pose_ns:
+        if self._outdoor:
+            # the poses are the EKF's: the first comes when it comes, so waited for from the start
+            if needed < 0:
+                return True
+        elif self._first_pose_ns is None or needed <= self._first_pose_ns:
             return True
         if self._progress is None or self._progress[0] < needed:
             return False
