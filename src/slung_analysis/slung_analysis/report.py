@@ -102,6 +102,8 @@ def print_summary(summary: dict) -> None:
                 f"  antenna height: RMS error {100 * height['antenna_height_rms_error_m']:.1f} cm "
                 f"(max {100 * height['antenna_height_max_error_m']:.1f} cm)"
             )
+    elif survey is not None:
+        print("  survey: the antenna was never on a line (farther than half a spacing off)")
     else:
         for axis in ("x", "y"):  # the step is in x and y
             m = summary["payload"][axis]
