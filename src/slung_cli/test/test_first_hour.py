@@ -169,6 +169,7 @@ def test_one_word_flies_outdoors_on_gnss_and_the_ekf(walk, capfd):
 
     out = walk / "outdoor"
     argv = ["run", "thesis_step", "--set", "sensing=outdoor", "--set", "duration=3"]
+    argv += ["--set", "plant.gnss_episodes=['float 1.0 2.0']"]
     code, text = answer(capfd, [*argv, "--no-animation", "--out", str(out)])
     assert code == 0, text
     topics = bag_topics(out / "bag")
@@ -179,3 +180,14 @@ def test_one_word_flies_outdoors_on_gnss_and_the_ekf(walk, capfd):
     assert summary["status"] == "completed" and summary["missed_steps"] == 0
     # RTK fixes of about 1 cm (2 cm vertical): the EKF's drone within a few cm of the truth
     assert max(summary["estimation"]["drone_rms_m"].values()) < 0.04
+
+    # the exported traces carry the fix quality of their time: RTK float 5 in its episode, else 4
+    argv = ["survey", "export", str(out), "--datum", "-33.87,151.21,58", "--all"]
+    code, text = answer(capfd, [*argv, "--format", "dzg", "--out", str(walk / "traces")])
+    assert code == 0, text
+    (dzg,) = (walk / "traces").glob("*.DZG")
+    ticks = [int(line.split(",")[2]) for line in dzg.read_text().splitlines() if "GSSIS" in line]
+    qualities = [int(line.split(",")[6]) for line in dzg.read_text().splitlines() if "GGA" in line]
+    by_time = dict(zip(ticks, qualities))
+    assert {q for t, q in by_time.items() if 1100 <= t < 2000} == {5}
+    assert {q for t, q in by_time.items() if t >= 2100 or 100 <= t < 1000} == {4}

@@ -36,3 +36,22 @@ ACCURACY = {
 #: The multipath's stationary σ [m] (horizontal per axis, vertical) and time constant [s].
 MULTIPATH_SIGMA = (0.006, 0.012)
 MULTIPATH_TIME = 30.0
+
+#: A fix's horizontal σ [m] below which an RTK solution is fixed, above it float: between the two
+#: states' σ (about 1 cm and 20 cm), as NavSatFix itself tells only "RTK" (STATUS_GBAS_FIX).
+RTK_FIXED_BELOW = 0.05
+
+#: sensor_msgs/NavSatStatus: STATUS_NO_FIX, STATUS_FIX, STATUS_SBAS_FIX, STATUS_GBAS_FIX.
+NAVSAT_NO_FIX, NAVSAT_FIX, NAVSAT_SBAS_FIX, NAVSAT_GBAS_FIX = -1, 0, 1, 2
+
+
+def gga_quality(status: int, horizontal_sigma: float) -> int:
+    """Return NMEA GGA's fix quality of a NavSatFix's status and horizontal σ [m].
+
+    4 RTK fixed, 5 RTK float (``RTK_FIXED_BELOW``), 2 SBAS (differential), 1 single, 0 none.
+    """
+    if status >= NAVSAT_GBAS_FIX:
+        return GGA_QUALITY["fixed"] if horizontal_sigma < RTK_FIXED_BELOW else GGA_QUALITY["float"]
+    if status == NAVSAT_SBAS_FIX:
+        return 2
+    return GGA_QUALITY["single"] if status == NAVSAT_FIX else GGA_QUALITY["none"]

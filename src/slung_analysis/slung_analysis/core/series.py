@@ -7,6 +7,7 @@ exactly what ``slung run`` wrote.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 import pathlib
 
 import numpy as np
@@ -15,6 +16,7 @@ import yaml
 from slung_bringup.core.bagio import bag_topics, read_bag
 from slung_bringup.core.topics import PARAMETERS_TOPIC
 from slung_model.parameters import default
+from slung_model.receivers import gga_quality
 from slung_model.rotations import euler_from_quaternion, rotation_matrices
 from slung_model.terrain import Terrain, terrain_from_parameters
 
@@ -87,6 +89,23 @@ class RunSeries:
     # the EKF's ground readings (``slung/ground``): t, x, y, ground z, its σ, the antenna's
     # height above it and its σ
     grounds: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    # the GNSS fixes (outdoors): stamp, NMEA GGA quality (``receivers.gga_quality``)
+    fixes: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+
+    def fix_quality_at(self, t: np.ndarray) -> np.ndarray:
+        """Return GGA's fix quality at times ``t``: the newest fix's at or before each time.
+
+        8 (NMEA's "simulation") in a bag without fixes (the lab); 6 ("estimated": the EKF's
+        position carried without a fix) before the first fix and after a fix older than a second
+        (an outage).
+        """
+        t = np.asarray(t, dtype=float)
+        if not len(self.fixes):
+            return np.full(len(t), 8, dtype=int)
+        index = np.searchsorted(self.fixes[:, 0], t, side="right") - 1
+        quality = self.fixes[np.maximum(index, 0), 1].astype(int)
+        stale = (index < 0) | (t - self.fixes[np.maximum(index, 0), 0] > 1.0)
+        return np.where(stale, ESTIMATED_QUALITY, quality)
 
     def terrain(self) -> Terrain:
         """Return the run's ground (the plant's height field; flat for a bag without one)."""
@@ -186,6 +205,7 @@ SERIES_TYPES = (
     "slung_msgs/msg/SlungState",
     "slung_msgs/msg/GroundEstimate",
     "diagnostic_msgs/msg/DiagnosticArray",
+    "sensor_msgs/msg/NavSatFix",
 )
 
 
@@ -198,10 +218,14 @@ def series_topics(bag: str | pathlib.Path) -> list[str]:
     ]
 
 
+#: NMEA GGA's fix quality 6, "estimated (dead reckoning)": a position with no fix behind it.
+ESTIMATED_QUALITY = 6
+
+
 def load_series(bag: str | pathlib.Path) -> RunSeries:
     """Read the state, setpoints, detections, estimates and last diagnostics from ``bag``."""
     rows, setpoints, diagnostics, detections, estimates, torques = [], {}, {}, [], [], []
-    grounds = []
+    grounds, fixes = [], []
     configuration = {}
     for item in read_bag(bag, series_topics(bag)):
         m = item.msg
@@ -243,6 +267,9 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
             )
         elif item.topic.endswith("slung/setpoint"):
             setpoints[stamp_seconds(m.header)] = np.array(_vector(m.pose.position))
+        elif item.msgtype == "sensor_msgs/msg/NavSatFix":
+            sigma = math.sqrt(max(m.position_covariance[0], m.position_covariance[4], 0.0))
+            fixes.append((stamp_seconds(m.header), gga_quality(m.status.status, sigma)))
         elif item.msgtype == "diagnostic_msgs/msg/DiagnosticArray":
             for status in m.status:
                 diagnostics[status.name.rsplit("/", 1)[-1]] = {
@@ -271,6 +298,7 @@ def load_series(bag: str | pathlib.Path) -> RunSeries:
         torque=np.array(sorted(torques)) if torques else np.zeros((0, 4)),
         configuration=configuration,
         grounds=np.array(sorted(grounds)) if grounds else np.zeros((0, 7)),
+        fixes=np.array(sorted(fixes)) if fixes else np.zeros((0, 2)),
     )
 
 

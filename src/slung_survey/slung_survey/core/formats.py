@@ -4,7 +4,9 @@
 - ``dzg`` (GSSI, read by readgssi and RADAN): per trace ``$GSSIS,<trace>,<tick>`` (the tick:
   milliseconds since sim time 0) and a ``$GPGGA`` sentence with its NMEA checksum. Latitude and
   longitude carry 7 decimals of arc minutes (0.2 mm), the altitude the ellipsoidal height to the
-  millimetre with a geoid separation of 0, the fix quality 8 (NMEA's "simulation") and the time
+  millimetre with a geoid separation of 0, the fix quality of the trace's time (4 RTK fixed, 5
+  float, 1 single, 6 "estimated" in an outage, from the bag's GNSS fixes; 8, NMEA's
+  "simulation", in a lab bag) and the time
   UTC to the centisecond. No ``$GPRMC``: a survey crossing UTC midnight needs it.
 - ``cor`` (MALÅ RAMAC, read by ImpDAR's ``load_ramac``): tab-separated ``trace date time lat N|S
   lon E|W elevation M pdop``, decimal degrees (9 decimals), time to the second (the format's),
@@ -69,14 +71,16 @@ def _nmea_angle(value: float, degree_digits: int) -> tuple[str, bool]:
     return f"{degrees:0{degree_digits}d}{minutes:010.7f}", value >= 0.0
 
 
-def gga(utc: datetime.datetime, latitude: float, longitude: float, height: float) -> str:
-    """Return a ``$GPGGA`` sentence (fix quality 8: simulated) with its checksum."""
+def gga(
+    utc: datetime.datetime, latitude: float, longitude: float, height: float, quality: int = 8
+) -> str:
+    """Return a ``$GPGGA`` sentence of fix ``quality`` (8: simulated) with its checksum."""
     lat, north = _nmea_angle(latitude, 2)
     lon, east = _nmea_angle(longitude, 3)
     hhmmss = f"{utc:%H%M%S}.{utc.microsecond // 10000:02d}"
     body = (
-        f"GPGGA,{hhmmss},{lat},{'N' if north else 'S'},{lon},{'E' if east else 'W'},8,12,1.0,"
-        f"{height:.3f},M,0.000,M,,"
+        f"GPGGA,{hhmmss},{lat},{'N' if north else 'S'},{lon},{'E' if east else 'W'},"
+        f"{quality},12,1.0,{height:.3f},M,0.000,M,,"
     )
     return _sentence(body)
 
@@ -87,7 +91,8 @@ def dzg_text(geo: GeoTraces) -> str:
     for i, trace in enumerate(geo.table.trace):
         tick = int(round(geo.table.time[i] * 1000.0))
         lines.append(f"$GSSIS,{trace},{tick}")
-        lines.append(gga(geo.utc[i], geo.latitude[i], geo.longitude[i], geo.height[i]))
+        quality = int(geo.table.quality[i])
+        lines.append(gga(geo.utc[i], geo.latitude[i], geo.longitude[i], geo.height[i], quality))
         lines.append("")
     return "\n".join(lines)
 
@@ -133,7 +138,7 @@ def impdar_text(geo: GeoTraces) -> str:
 
 CSV_COLUMNS = (
     "trace,time_s,line,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m,height_above_ground_m,"
-    "sigma_height_m"
+    "sigma_height_m,gga_quality"
 )
 
 
@@ -146,7 +151,7 @@ def csv_text(table: TraceTable, geo: GeoTraces | None) -> str:
         row = (
             f"{table.trace[i]},{table.time[i]:.4f},{table.line[i]},{p[0]:.5f},{p[1]:.5f},"
             f"{p[2]:.5f},{s[0]:.5f},{s[1]:.5f},{s[2]:.5f},{table.height[i]:.5f},"
-            f"{table.height_sigma[i]:.5f}"
+            f"{table.height_sigma[i]:.5f},{table.quality[i]}"
         )
         if geo:
             row += (

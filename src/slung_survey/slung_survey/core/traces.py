@@ -46,6 +46,9 @@ class TraceTable:
     sigma: np.ndarray  # (n, 3) [m]
     height: np.ndarray  # (n,) antenna above the ground [m] (NaN: no ground reading)
     height_sigma: np.ndarray  # (n,) [m]
+    # (n,) NMEA GGA fix quality of the GNSS fix in effect (4 RTK fixed, 5 float, 1 single, 0
+    # none; 8, "simulation", in a lab bag without fixes)
+    quality: np.ndarray
 
     def __len__(self) -> int:
         return len(self.trace)
@@ -136,6 +139,7 @@ def trace_table(
         sigma,
         height,
         height_sigma,
+        series.fix_quality_at(times),
     )
 
 
