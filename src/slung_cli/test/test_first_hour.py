@@ -168,10 +168,11 @@ def test_one_word_flies_outdoors_on_gnss_and_the_ekf(walk, capfd):
     from slung_bringup.core.bagio import bag_topics, read_bag
 
     out = walk / "outdoor"
-    argv = ["run", "thesis_step", "--set", "sensing=outdoor", "--set", "duration=3"]
-    argv += ["--set", "plant.gnss_episodes=['float 1.0 2.0']"]
+    argv = ["run", "thesis_step", "--set", "sensing=outdoor", "--set", "duration=4"]
+    argv += ["--set", "plant.gnss_episodes=['float 1.0 2.0', 'none 2.5 4.0']"]
     code, text = answer(capfd, [*argv, "--no-animation", "--out", str(out)])
     assert code == 0, text
+    assert "failsafe at" not in text  # a 1.5 s outage: the drone flies on the EKF's estimate
     topics = bag_topics(out / "bag")
     assert topics["/slung/gnss/fix"] == "sensor_msgs/msg/NavSatFix"
     assert topics["/slung/odometry"] == "nav_msgs/msg/Odometry"
@@ -190,4 +191,5 @@ def test_one_word_flies_outdoors_on_gnss_and_the_ekf(walk, capfd):
     qualities = [int(line.split(",")[6]) for line in dzg.read_text().splitlines() if "GGA" in line]
     by_time = dict(zip(ticks, qualities))
     assert {q for t, q in by_time.items() if 1100 <= t < 2000} == {5}
-    assert {q for t, q in by_time.items() if t >= 2100 or 100 <= t < 1000} == {4}
+    assert {q for t, q in by_time.items() if 2100 <= t < 2500 or 100 <= t < 1000} == {4}
+    assert {q for t, q in by_time.items() if t >= 3600} == {6}  # no fix for over a second

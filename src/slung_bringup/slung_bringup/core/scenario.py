@@ -228,6 +228,10 @@ GNSS_LAG_MARGIN = 0.02
 #: anywhere between two states, and the EKF's lag behind it. At one sweep (the lab's 0.1 s) a
 #: sweep that began between two states held the loop forever.
 OUTDOOR_ESTIMATE_DELAY = 0.15
+#: Outdoors the drone filter is corrected at the EKF's estimate rate, 10 Hz alone in a GNSS
+#: outage (the LiDAR's), and carried on the accelerometer between: a failsafe only after five
+#: estimates missed [s]. The lab's 0.1 s failed safe in the first outage, an estimate 0.1 s late.
+OUTDOOR_POSE_TIMEOUT = 0.5
 
 
 def outdoor(nodes: dict[str, dict[str, Any]]) -> bool:
@@ -258,6 +262,7 @@ def bring_estimate_lag(nodes: dict[str, dict[str, Any]]) -> None:
         nodes["ekf"].setdefault("lag", gnss_latency(nodes) + GNSS_LAG_MARGIN)
         if "controller" in nodes:
             nodes["controller"].setdefault("estimate_delay", OUTDOOR_ESTIMATE_DELAY)
+            nodes["controller"].setdefault("pose_timeout", OUTDOOR_POSE_TIMEOUT)
     if waits_for_estimates(nodes) and "ekf" in nodes and "lag" not in nodes["ekf"]:
         nodes["ekf"]["lag"] = ESTIMATE_LOOP_LAG
 
