@@ -63,14 +63,20 @@ async def _first_message(
                     return channels, message
 
 
-def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(tmp_path):
+def _live_run(tmp_path, duration: float, accept, *extra: str) -> tuple[int, str, int, dict, dict]:
+    """Fly thesis_step with ``--live``; return (port, output, exit code, channels, message).
+
+    The message is the first ``/metrics`` one that ``accept`` takes, from a client that
+    subscribes as soon as the server is up.
+    """
     port = _free_port()
     cmd = slung_command(
         "run",
         "thesis_step",
         "--set",
-        "duration=12",
+        f"duration={duration:g}",
         "--live",
+        *extra,
         "--live-port",
         str(port),
         "--no-animation",
@@ -79,12 +85,15 @@ def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(t
     )
     run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=os.environ)
     try:
-        channels, metrics = asyncio.run(
-            _first_message(port, "/metrics", lambda m: m["sim_time_s"] > 1.0)
-        )
+        channels, message = asyncio.run(_first_message(port, "/metrics", accept))
     finally:
         out, _ = run.communicate(timeout=180)
-    assert run.returncode == 0, out.decode()[-3000:]
+    return port, out.decode(), run.returncode, channels, message
+
+
+def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(tmp_path):
+    _, text, code, channels, metrics = _live_run(tmp_path, 12, lambda m: m["sim_time_s"] > 1.0)
+    assert code == 0, text[-3000:]
     assert {"/tf", "/scene", "/points", "/metrics"} <= set(channels)
     assert channels["/tf"]["schemaName"] == "foxglove.FrameTransforms"
     assert channels["/metrics"]["encoding"] == "json"
@@ -95,26 +104,7 @@ def test_a_websocket_client_subscribes_to_the_live_run_and_decodes_its_metrics(t
 
 def test_live_wait_holds_the_flight_until_a_viewer_subscribes(tmp_path):
     """A 3 s flight would be over before a viewer connects; with --live-wait it sees the start."""
-    port = _free_port()
-    cmd = slung_command(
-        "run",
-        "thesis_step",
-        "--set",
-        "duration=3",
-        "--live",
-        "--live-wait",
-        "--live-port",
-        str(port),
-        "--no-animation",
-        "--out",
-        str(tmp_path / "run"),
-    )
-    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=os.environ)
-    try:
-        _, first = asyncio.run(_first_message(port, "/metrics", lambda m: True))
-    finally:
-        out, _ = run.communicate(timeout=180)
-    text = out.decode()
-    assert run.returncode == 0, text[-3000:]
+    port, text, code, _, first = _live_run(tmp_path, 3, lambda m: True, "--live-wait")
+    assert code == 0, text[-3000:]
     assert f"ws://127.0.0.1:{port}" in text  # the run says where to connect
     assert first["sim_time_s"] < 0.5  # the viewer saw the flight from its first steps

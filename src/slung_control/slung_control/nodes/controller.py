@@ -193,14 +193,18 @@ class ControllerNode(GuardedNode):
             self.get_logger().warn("rejected non-finite pose", throttle_duration_sec=1.0)
             return
         stamp = from_time_msg(msg.header.stamp)
-        if self._first_pose_ns is None:
-            self._first_pose_ns = stamp
-            self._hold_z = p.z  # terrain following holds it until the first ground reading
+        self._note_first_pose(stamp, p.z)
         if self._pose is None or stamp >= self._pose[0]:
             newer = self._pose is None or stamp > self._pose[0]  # not the plant's re-send
             self._pose = (stamp, [p.x, p.y, p.z])
             if self._payload and newer:
                 self.controller.on_pose(stamp, self._pose[1])
+
+    def _note_first_pose(self, stamp: int, z: float) -> None:
+        """Keep the first pose's stamp and height (held by terrain following till a ground)."""
+        if self._first_pose_ns is None:
+            self._first_pose_ns = stamp
+            self._hold_z = z
 
     def _on_odometry(self, msg: Odometry) -> None:
         """Outdoors: the EKF's drone position, into the drone filter(s) at its stamp."""
@@ -211,9 +215,7 @@ class ControllerNode(GuardedNode):
             self.get_logger().warn("rejected a non-finite odometry", throttle_duration_sec=1.0)
         else:
             stamp = from_time_msg(msg.header.stamp)
-            if self._first_pose_ns is None:
-                self._first_pose_ns = stamp
-                self._hold_z = p.z
+            self._note_first_pose(stamp, p.z)
             self._drone.add_pose(stamp, [p.x, p.y, p.z])
             if self._payload:
                 self.controller.on_pose(stamp, [p.x, p.y, p.z])
