@@ -35,9 +35,9 @@ help:
 
 setup: $(VENV_STAMP)
 
-$(VENV_STAMP): requirements/python.txt requirements/test.txt $(ROS_REQUIREMENTS)
+$(VENV_STAMP): requirements/python.txt requirements/test.txt requirements/radar.txt $(ROS_REQUIREMENTS)
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/python.txt -r requirements/test.txt $(addprefix -r ,$(ROS_REQUIREMENTS))
+	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/python.txt -r requirements/test.txt -r requirements/radar.txt $(addprefix -r ,$(ROS_REQUIREMENTS))
 	$(if $(ROS_REQUIREMENTS),$(VENV)/bin/python tools/fix_wheel_cmake.py $(VENV))
 	touch $@
 

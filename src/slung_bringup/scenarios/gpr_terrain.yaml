@@ -26,3 +26,9 @@ survey:
   spacing: 1.0
   speed: 1.0
   antenna_height: 0.5
+subsurface:
+  layers:
+  - {permittivity: 7.0, conductivity: 0.005}
+  pipes:
+  - {x: 2.0, y: 1.0, depth: 0.4, radius: 0.05, heading: 90.0, material: metal}
+  - {x: 4.5, y: 1.0, depth: 1.0, radius: 0.08, heading: 90.0, material: pvc_water}

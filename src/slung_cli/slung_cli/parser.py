@@ -17,6 +17,7 @@ from slung_cli.experiments import (
     cmd_tune,
     cmd_tune_ekf,
 )
+from slung_cli.radar_parser import SIM_EPOCH, radar_commands
 from slung_cli.run import cmd_run
 from slung_control.core.survey_plan import SurveySpec
 
@@ -466,7 +467,7 @@ def existing_bag(text: str) -> str:
 
 
 def _survey_commands(sub) -> None:
-    """``slung survey plan`` and ``slung survey export``."""
+    """``slung survey plan``, ``export``, and the radar's ``radargram``, ``georef``, ``locate``."""
     survey = sub.add_parser("survey", help="plan a GPR survey, export its traces")
     survey_sub = survey.add_subparsers(dest="survey_command", required=True)
     plan = survey_sub.add_parser(
@@ -486,7 +487,7 @@ def _survey_commands(sub) -> None:
     plan.add_argument(
         "--datum",
         type=_checked(_datum),
-        help="LAT,LON,ALT of map's origin (WGS-84, deg and m), e.g. 46.5197,6.5657,372",
+        help="LAT,LON,ALT of map's origin (WGS-84, deg and m), e.g. 46.5197,6.5657,422.3",
     )
     for name, meaning in PLAN_HELP.items():  # a default lives once: in SurveySpec
         given = SURVEY_DEFAULTS[name]
@@ -510,7 +511,7 @@ def _survey_commands(sub) -> None:
     export.add_argument(
         "--datum",
         type=_checked(_datum),
-        help="LAT,LON,ALT of map's origin, e.g. 46.5197,6.5657,372 (needed but for csv)",
+        help="LAT,LON,ALT of map's origin, e.g. 46.5197,6.5657,422.3 (needed but for csv)",
     )
     export.add_argument(
         "--format",
@@ -522,19 +523,18 @@ def _survey_commands(sub) -> None:
     trigger = export.add_mutually_exclusive_group()
     trigger.add_argument("--trace-rate", type=float, help="traces per second (default 20)")
     trigger.add_argument("--trace-distance", type=float, help="a trace every this many m")
-    export.add_argument(
-        "--utc-start", default="2026-06-01T12:00:00", help="UTC of sim time 0 (ISO 8601)"
-    )
+    export.add_argument("--utc-start", default=SIM_EPOCH, help="UTC of sim time 0 (ISO 8601)")
     export.add_argument(
         "--all", action="store_true", help="traces in the turns too (line -1), not the lines only"
     )
     export.set_defaults(func=_survey("cmd_survey_export"))
+    radar_commands(survey_sub, existing_bag, _survey)
 
 
-def _survey(name: str):
+def _survey(name: str, module: str = "survey"):
     def run(args: argparse.Namespace) -> int:
-        from slung_survey import survey
+        import importlib
 
-        return getattr(survey, name)(args)
+        return getattr(importlib.import_module(f"slung_survey.{module}"), name)(args)
 
     return run

@@ -140,7 +140,7 @@ def test_a_mistake_is_refused_before_anything_starts(argv, said, tmp_path, capfd
 def test_an_export_needs_the_datums_altitude(walk, capfd):
     argv = ["survey", "export", str(walk / "fo"), "--datum", "46.5,6.5", "--out", "t"]
     code, text = answer(capfd, argv)
-    assert code == 2 and "LAT,LON,ALT" in text and "46.5197,6.5657,372" in text
+    assert code == 2 and "LAT,LON,ALT" in text and "46.5197,6.5657,422.3" in text
 
 
 def test_one_word_flies_the_lqi_on_thesis_step(walk, capfd):

@@ -26,9 +26,10 @@ from slung_control.core.survey_plan import SurveySpec, plan_survey
 from slung_model.geodesy import Datum
 from slung_model.terrain import terrain_from_parameters
 from slung_survey.core.formats import georeference, write_traces
+from slung_survey.core.geoid import undulation
 from slung_survey.core.traces import trace_table
 
-DATUM = Datum(46.5197, 6.5657, 372.0)  # somewhere on Lake Geneva's shore
+DATUM = Datum(46.5197, 6.5657, 422.3)  # Lake Geneva's shore: 372 m above sea level, N = 50.3 m
 START = datetime.datetime(2026, 6, 1, 12, 0, 0, tzinfo=datetime.timezone.utc)
 
 
@@ -56,7 +57,7 @@ def test_a_geodetic_area_plans_the_lawnmower_of_its_map_rectangle():
     area = " ".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(lat, lon))
     from slung_survey.survey import area_of
 
-    polygon = area_of(None, None, area, "46.5197,6.5657,372")
+    polygon = area_of(None, None, area, "46.5197,6.5657,422.3")
     assert np.array(polygon) == pytest.approx(np.array(rectangle), abs=1e-6)
     geodetic, mapped = plan_survey(SurveySpec(polygon)), plan_survey(SurveySpec(rectangle))
     assert np.array(geodetic.segments) == pytest.approx(np.array(mapped.segments), abs=1e-6)
@@ -145,7 +146,10 @@ def exported(terrain_run):
     return table, dict(zip(formats, write_traces(table, formats, terrain_run, "traces", geo)))
 
 
-def back_to_map(lat, lon, height) -> np.ndarray:
+def back_to_map(lat, lon, height, sea_level: bool = False) -> np.ndarray:
+    """Return map positions of WGS-84 ones; ``sea_level``: ``height`` is above the geoid."""
+    if sea_level:
+        height = np.asarray(height, dtype=float) + undulation(lat, lon)
     return np.column_stack(DATUM.to_map(lat, lon, height))
 
 
@@ -171,7 +175,7 @@ def test_readgssi_reads_the_dzg_back_to_the_bags_positions(exported, monkeypatch
     header = {"rhf_spm": 0, "rhf_sps": 20, "rhb_cdt": START.replace(tzinfo=None)}
     frame = gps.readdzg(str(files["dzg"]), "dzg", header)
     assert frame["trace"].tolist() == table.trace.tolist()
-    read = back_to_map(frame["latitude"], frame["longitude"], frame["altitude"])
+    read = back_to_map(frame["latitude"], frame["longitude"], frame["altitude"], sea_level=True)
     assert np.abs(read - table.position).max() < 1e-3
 
 
@@ -185,7 +189,7 @@ def test_impdar_reads_the_cor_back_to_the_bags_positions(exported):
     stem.with_suffix(".rad").write_text("\n".join(header) + "\n")
     stem.with_suffix(".rd3").write_bytes(np.zeros((len(table), 4), dtype="<i2").tobytes())
     data = load_ramac(str(stem.with_suffix(".rad")))
-    read = back_to_map(data.lat, data.long, data.elev)
+    read = back_to_map(data.lat, data.long, data.elev, sea_level=True)
     assert np.abs(read - table.position).max() < 1e-3
 
 
@@ -202,8 +206,8 @@ def test_impdar_reads_the_kinematic_csv_back_to_the_bags_positions(exported):
     radar.trace_num = table.trace.astype(float)
     radar.decday = decimal_days(georeference(table, DATUM, START).utc)
     radar.lat, radar.long, radar.elev = (np.zeros(len(table)) for _ in range(3))
-    gpslib.kinematic_gps_csv(radar, str(files["impdar"]), delimiter=",")
-    read = back_to_map(radar.lat, radar.long, radar.elev)
+    gpslib.kinematic_gps_csv(radar, str(files["impdar"]))  # as impproc geolocate reads it
+    read = back_to_map(radar.lat, radar.long, radar.elev, sea_level=True)
     assert np.abs(read - table.position).max() < 1e-3
 
 

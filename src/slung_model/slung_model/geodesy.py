@@ -32,7 +32,7 @@ class Datum:
         if len(values) != 3:
             raise ValueError(
                 f"datum must read LAT,LON,ALT (degrees, degrees, m above the ellipsoid), e.g. "
-                f"46.5197,6.5657,372; got '{text}'"
+                f"46.5197,6.5657,422.3; got '{text}'"
             )
         datum = cls(*values)
         if not (-90.0 <= datum.latitude <= 90.0 and -180.0 <= datum.longitude <= 180.0):

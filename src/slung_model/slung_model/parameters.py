@@ -191,8 +191,10 @@ PHYSICAL_PARAMETERS = {
         ),
         ParamSpec(
             "datum",
-            [46.5197, 6.5657, 372.0],
-            "map's origin: latitude, longitude [deg, WGS-84], height above the ellipsoid [m]",
+            [46.5197, 6.5657, 422.3],
+            "map's origin: latitude, longitude [deg, WGS-84], height above the ellipsoid [m] "
+            "(not above sea level: the default is Lake Geneva's shore, 372 m above sea level "
+            "and 50.3 m of geoid)",
             -180.0,
             100000.0,
             3,

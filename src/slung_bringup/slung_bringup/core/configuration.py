@@ -71,6 +71,7 @@ def resolve_run(scenario: Scenario) -> dict[str, Any]:
             "step_time": scenario.step_time,
         },
         "nodes": {name: resolve_node(scenario, name) for name in scenario.nodes},
+        "subsurface": scenario.subsurface,
     }
 
 

@@ -18,7 +18,8 @@ import yaml
 from slung_bringup.core.planned_survey import SECTION, SurveySectionError, expand_survey
 from slung_control.core.law import ControllerConfig
 from slung_estimation.core.settings import EstimatorConfig
-from slung_model.parameters import default, nearest
+from slung_model.parameters import ParameterRangeError, default, nearest
+from slung_model.subsurface import subsurface_from_dict
 from slung_model.terrain import TERRAIN_PARAMETERS
 from slung_sim.core.gnss import GnssConfig
 from slung_sim.core.simulation import SensorConfig
@@ -90,6 +91,8 @@ class Scenario:
     description: str = ""
     step_time: float = 5.0
     nodes: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # the ``subsurface:`` section as validated (``slung_model.subsurface``)
+    subsurface: dict[str, Any] = field(default_factory=dict)
 
     def node_parameters(self, node: str) -> dict[str, Any]:
         """Parameters of ``node`` with the shared quantities and the seed resolved."""
@@ -397,6 +400,10 @@ def scenario_from_dict(
         raise ScenarioError(f"'duration' must be > 0, got {duration}")
     bring_estimate_lag(nodes)
     check_estimate_loop(nodes)
+    try:
+        subsurface = subsurface_from_dict(data.get("subsurface")).to_dict()
+    except ParameterRangeError as exc:
+        raise ScenarioError(str(exc)) from exc
     return Scenario(
         name=str(data.get("name", default_name)),
         duration=duration,
@@ -404,4 +411,5 @@ def scenario_from_dict(
         description=str(data.get("description", "")),
         step_time=step_time,
         nodes=nodes,
+        subsurface=subsurface,
     )

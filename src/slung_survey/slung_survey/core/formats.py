@@ -1,19 +1,24 @@
 """A trace table in the files GPR software reads, ROS-free.
 
-- ``csv``: every column of the table, map and (with a datum) WGS-84.
+One datum convention: positions are WGS-84 (latitude, longitude, height h above the
+ellipsoid), and where a format asks for an altitude it gets the height above mean sea level,
+H = h − N, N the EGM2008 geoid's separation (``core.geoid``).
+
+- ``csv``: every column of the table, map and (with a datum) WGS-84, h, N and H.
 - ``dzg`` (GSSI, read by readgssi and RADAN): per trace ``$GSSIS,<trace>,<tick>`` (the tick:
   milliseconds since sim time 0) and a ``$GPGGA`` sentence with its NMEA checksum. Latitude and
-  longitude carry 7 decimals of arc minutes (0.2 mm), the altitude the ellipsoidal height to the
-  millimetre with a geoid separation of 0, the fix quality of the trace's time (4 RTK fixed, 5
-  float, 1 single, 6 "estimated" in an outage, from the bag's GNSS fixes; 8, NMEA's
-  "simulation", in a lab bag) and the time
-  UTC to the centisecond. No ``$GPRMC``: a survey crossing UTC midnight needs it.
+  longitude carry 7 decimals of arc minutes (0.2 mm), the altitude H to the millimetre with N
+  in the geoid-separation field, the fix quality of the trace's time (4 RTK fixed, 5 float,
+  1 single, 6 "estimated" in an outage, from the bag's GNSS fixes; 8, NMEA's "simulation", in
+  a lab bag) and the time UTC to the millisecond (never one time for two traces below 1 kHz).
+  No ``$GPRMC``: a survey crossing UTC midnight needs it.
 - ``cor`` (MALÅ RAMAC, read by ImpDAR's ``load_ramac``): tab-separated ``trace date time lat N|S
-  lon E|W elevation M pdop``, decimal degrees (9 decimals), time to the second (the format's),
-  PDOP 1.00 (no GNSS: the σ are in the csv).
-- ``impdar`` (ImpDAR's kinematic GPS csv, ``kinematic_gps_csv(dats, fn, delimiter=",")``):
-  ``decday,long,lat,elev`` without a header, decday the days since 0001-01-01 00:00 UTC (as
-  ImpDAR's RAMAC loader counts them), matched to the radar's traces by time.
+  lon E|W elevation M pdop``, decimal degrees (9 decimals), H, PDOP 1.00 (the σ are in the
+  csv). Its time has whole seconds, the format's; ImpDAR interpolates a .cor by trace number,
+  so traces sharing a second are still placed apart.
+- ``impdar`` (ImpDAR's kinematic GPS file, read by ``impproc geolocate FILE``): ``decday long
+  lat elev`` space-separated without a header, decday the days since 0001-01-01 00:00 UTC (as
+  ImpDAR's RAMAC loader counts them), elev H, matched to the radar's traces by time.
 """
 
 from __future__ import annotations
@@ -27,10 +32,11 @@ import pathlib
 import numpy as np
 
 from slung_model.geodesy import Datum
+from slung_survey.core.geoid import undulation
 from slung_survey.core.traces import TraceTable
 
 FORMATS = ("csv", "dzg", "cor", "impdar")
-SUFFIX = {"csv": ".csv", "dzg": ".DZG", "cor": ".cor", "impdar": ".impdar.csv"}
+SUFFIX = {"csv": ".csv", "dzg": ".DZG", "cor": ".cor", "impdar": ".impdar.txt"}
 DAY_ZERO = datetime.datetime(1, 1, 1, tzinfo=datetime.timezone.utc)
 
 
@@ -43,13 +49,28 @@ class GeoTraces:
     longitude: np.ndarray
     height: np.ndarray  # ellipsoidal [m]
     utc: list[datetime.datetime]
+    separation: np.ndarray  # the geoid's height above the ellipsoid, N [m]
+
+    @property
+    def sea_level_height(self) -> np.ndarray:
+        """The height above mean sea level, H = h − N [m]."""
+        return self.height - self.separation
 
 
-def georeference(table: TraceTable, datum: Datum, utc_start: datetime.datetime) -> GeoTraces:
-    """Return the table in WGS-84 through ``datum``, its times from ``utc_start`` (sim t = 0)."""
+def georeference(
+    table: TraceTable,
+    datum: Datum,
+    utc_start: datetime.datetime,
+    utc: list[datetime.datetime] | None = None,
+) -> GeoTraces:
+    """Return the table in WGS-84 through ``datum``, with the geoid's separation at each trace.
+
+    Its UTC times are ``utc`` (a radar's own stamps) or ``utc_start`` + the sim time.
+    """
     lat, lon, height = datum.to_geodetic(*table.position.T)
-    utc = [utc_start + datetime.timedelta(seconds=float(t)) for t in table.time]
-    return GeoTraces(table, lat, lon, height, utc)
+    if utc is None:
+        utc = [utc_start + datetime.timedelta(seconds=float(t)) for t in table.time]
+    return GeoTraces(table, lat, lon, height, utc, undulation(lat, lon))
 
 
 def nmea_checksum(body: str) -> str:
@@ -72,15 +93,25 @@ def _nmea_angle(value: float, degree_digits: int) -> tuple[str, bool]:
 
 
 def gga(
-    utc: datetime.datetime, latitude: float, longitude: float, height: float, quality: int = 8
+    utc: datetime.datetime,
+    latitude: float,
+    longitude: float,
+    altitude: float,
+    separation: float,
+    quality: int = 8,
 ) -> str:
-    """Return a ``$GPGGA`` sentence of fix ``quality`` (8: simulated) with its checksum."""
+    """Return a ``$GPGGA`` sentence of fix ``quality`` (8: simulated) with its checksum.
+
+    ``altitude`` is above mean sea level, ``separation`` the geoid's above the ellipsoid (GGA's
+    fields 9 and 11); the time carries milliseconds, so that no two traces share one below
+    1 kHz.
+    """
     lat, north = _nmea_angle(latitude, 2)
     lon, east = _nmea_angle(longitude, 3)
-    hhmmss = f"{utc:%H%M%S}.{utc.microsecond // 10000:02d}"
+    hhmmss = f"{utc:%H%M%S}.{utc.microsecond // 1000:03d}"
     body = (
         f"GPGGA,{hhmmss},{lat},{'N' if north else 'S'},{lon},{'E' if east else 'W'},"
-        f"{quality},12,1.0,{height:.3f},M,0.000,M,,"
+        f"{quality},12,1.0,{altitude:.3f},M,{separation:.3f},M,,"
     )
     return _sentence(body)
 
@@ -92,7 +123,16 @@ def dzg_text(geo: GeoTraces) -> str:
         tick = int(round(geo.table.time[i] * 1000.0))
         lines.append(f"$GSSIS,{trace},{tick}")
         quality = int(geo.table.quality[i])
-        lines.append(gga(geo.utc[i], geo.latitude[i], geo.longitude[i], geo.height[i], quality))
+        lines.append(
+            gga(
+                geo.utc[i],
+                geo.latitude[i],
+                geo.longitude[i],
+                geo.sea_level_height[i],
+                geo.separation[i],
+                quality,
+            )
+        )
         lines.append("")
     return "\n".join(lines)
 
@@ -112,7 +152,7 @@ def cor_text(geo: GeoTraces) -> str:
                     "N" if lat >= 0 else "S",
                     f"{abs(lon):.9f}",
                     "E" if lon >= 0 else "W",
-                    f"{geo.height[i]:.3f}",
+                    f"{geo.sea_level_height[i]:.3f}",
                     "M",
                     "1.00",
                 ]
@@ -127,11 +167,15 @@ def decimal_days(utc: list[datetime.datetime]) -> np.ndarray:
 
 
 def impdar_text(geo: GeoTraces) -> str:
-    """Return ImpDAR's kinematic GPS csv of ``geo`` (decday,long,lat,elev, no header)."""
+    """Return ImpDAR's kinematic GPS file of ``geo``: ``decday long lat elev``, no header.
+
+    Space-separated, as ``impproc geolocate`` reads it (numpy's default delimiter); ``elev``
+    above mean sea level.
+    """
     days = decimal_days(geo.utc)
     rows = [
-        f"{d:.12f},{lon:.10f},{lat:.10f},{h:.4f}"
-        for d, lon, lat, h in zip(days, geo.longitude, geo.latitude, geo.height)
+        f"{d:.12f} {lon:.10f} {lat:.10f} {h:.4f}"
+        for d, lon, lat, h in zip(days, geo.longitude, geo.latitude, geo.sea_level_height)
     ]
     return "\n".join(rows) + "\n"
 
@@ -144,7 +188,11 @@ CSV_COLUMNS = (
 
 def csv_text(table: TraceTable, geo: GeoTraces | None) -> str:
     """Return the plain csv: map columns, then UTC and WGS-84 ones when georeferenced."""
-    header = CSV_COLUMNS + (",utc,latitude_deg,longitude_deg,height_m" if geo else "")
+    header = CSV_COLUMNS + (
+        ",utc,latitude_deg,longitude_deg,height_m,geoid_separation_m,sea_level_height_m"
+        if geo
+        else ""
+    )
     rows = [header]
     for i in range(len(table)):
         p, s = table.position[i], table.sigma[i]
@@ -155,8 +203,9 @@ def csv_text(table: TraceTable, geo: GeoTraces | None) -> str:
         )
         if geo:
             row += (
-                f",{geo.utc[i].isoformat()},{geo.latitude[i]:.10f},{geo.longitude[i]:.10f},"
-                f"{geo.height[i]:.4f}"
+                f",{geo.utc[i].isoformat(timespec='microseconds')},{geo.latitude[i]:.10f},"
+                f"{geo.longitude[i]:.10f},{geo.height[i]:.4f},{geo.separation[i]:.4f},"
+                f"{geo.sea_level_height[i]:.4f}"
             )
         rows.append(row)
     return "\n".join(rows) + "\n"

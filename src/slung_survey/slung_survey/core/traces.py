@@ -80,6 +80,13 @@ def survey_lines(series: RunSeries) -> list[SurveyLine]:
     return survey_lines_from_flat(trajectory.get("survey_lines", []))
 
 
+def distance_marks(t: np.ndarray, xy: np.ndarray, distance: float) -> np.ndarray:
+    """Return the instants the path ``xy`` (at times ``t``) has run each ``distance`` metres."""
+    travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    marks = np.arange(0.0, travelled[-1] + 1e-12, distance)
+    return np.interp(marks, travelled, t)
+
+
 def trace_times(
     track: AntennaTrack,
     lines: list[SurveyLine],
@@ -105,10 +112,7 @@ def trace_times(
         if not distance > 0.0:
             raise ValueError(f"trace distance must be > 0, got {distance}")
         inside = (track.t >= start) & (track.t <= end)
-        t, xy = track.t[inside], track.position[inside, :2]
-        travelled = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
-        marks = np.arange(0.0, travelled[-1] + 1e-12, distance)
-        times = np.interp(marks, travelled, t)
+        times = distance_marks(track.t[inside], track.position[inside, :2], distance)
     if lines and not everywhere:
         times = times[line_at(lines, times, track.at(times)[0]) >= 0]
     return times
@@ -120,21 +124,76 @@ def trace_table(
     distance: float | None = None,
     everywhere: bool = False,
 ) -> TraceTable:
-    """Return the bag's traces (module docstring)."""
+    """Return the bag's traces on a trigger of slung's own (module docstring)."""
     track = antenna_track(series)
-    lines = survey_lines(series)
-    times = trace_times(track, lines, rate, distance, everywhere)
+    times = trace_times(track, survey_lines(series), rate, distance, everywhere)
+    return table_at(series, times, np.arange(1, len(times) + 1), track)
+
+
+#: Where a georeference puts the antenna: the payload estimate (slung's), the drone's estimate
+#: with the cable hanging straight down, or the planned line.
+POSITION_SOURCES = ("payload", "drone", "plan")
+
+
+def drone_hang_track(series: RunSeries) -> AntennaTrack:
+    """Return the antenna under the drone's estimate at the cable's length, hanging straight.
+
+    What a GPR integration that geotags traces with the autopilot's position assumes.
+    """
+    e = series.estimates
+    if not len(e):
+        raise ValueError("the bag has no EKF estimates (slung/estimate): no drone track")
+    hang = float(series.plant_parameter("cable_length")) + float(
+        series.plant_parameter("box_size")[2]
+    )
+    t, unique = np.unique(e.t, return_index=True)
+    position = e.x[unique, :3] - np.array([0.0, 0.0, hang])
+    sigma = np.sqrt(np.stack([e.P[unique, i, i] for i in range(3)], axis=1))
+    return AntennaTrack(t, position, sigma)
+
+
+def planned_track(series: RunSeries) -> AntennaTrack:
+    """Return the antenna on the plan: the setpoints' x-y, their height above the sensed ground.
+
+    σ is zero: a plan says nothing of how well it was flown.
+    """
+    if not series.setpoints or not len(series.grounds):
+        raise ValueError("the bag holds no setpoints or ground readings: no planned track")
+    t = np.array([s[0] for s in series.setpoints])
+    planned = np.array([s[1] for s in series.setpoints])
+    g = series.grounds
+    ground = np.interp(t, g[:, 0], g[:, 3])
+    position = np.column_stack([planned[:, 0], planned[:, 1], ground + planned[:, 2]])
+    return AntennaTrack(t, position, np.zeros_like(position))
+
+
+def track_of(series: RunSeries, source: str) -> AntennaTrack:
+    """Return the antenna's track by ``source`` (one of ``POSITION_SOURCES``)."""
+    builders = {"payload": antenna_track, "drone": drone_hang_track, "plan": planned_track}
+    if source not in builders:
+        raise ValueError(f"position source must be one of {', '.join(POSITION_SOURCES)}")
+    return builders[source](series)
+
+
+def table_at(
+    series: RunSeries, times: np.ndarray, numbers: np.ndarray, track: AntennaTrack
+) -> TraceTable:
+    """Return the traces ``numbers`` taken at ``times``: position and σ from ``track``.
+
+    Their height above the ground is the antenna's position less the EKF's sensed ground
+    (``slung/ground``) under it; NaN in a bag without ground readings.
+    """
     position, sigma = track.at(times)
     g = series.grounds
     if len(g):
-        height = np.interp(times, g[:, 0], g[:, 5])
+        height = position[:, 2] - np.interp(times, g[:, 0], g[:, 3])
         height_sigma = np.interp(times, g[:, 0], g[:, 6])
     else:
         height = height_sigma = np.full(len(times), np.nan)
     return TraceTable(
-        np.arange(1, len(times) + 1),
+        np.asarray(numbers),
         times,
-        line_at(lines, times, position),
+        line_at(survey_lines(series), times, position),
         position,
         sigma,
         height,

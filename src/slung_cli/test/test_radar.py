@@ -1,0 +1,98 @@
+"""The radar's commands on a short terrain run: radargram, georef, their refusals.
+
+Facts checked: the radargram's file holds one trace a radar trigger, its stamps the radar's
+own (not the bag's); georef places the radar's own trace numbers, with heights above sea
+level by the geoid; traces outside the bag, a table that is not the file's and a missing gprMax
+are refused with exit 2; a chunk gprMax fails on leaves no radar file, and the rerun solves that
+chunk alone, to the same traces.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+
+import numpy as np
+import pytest
+
+from slung_cli.main import main as slung
+from slung_cli.testing import run_arguments
+from slung_survey.core.radar_files import read_trace_table
+from slung_survey.core.radar_run import gprmax_available
+
+pytestmark = pytest.mark.skipif(gprmax_available() is not None, reason="gprMax not installed")
+COARSE = ["--frequency", "100", "--half-width", "0.5", "--trace-rate", "2", "--workers", "1"]
+
+
+@pytest.fixture(scope="module")
+def radar(tmp_path_factory):
+    """Fly gpr_terrain into its first line and simulate the line's radargram (coarse)."""
+    out = tmp_path_factory.mktemp("radar")
+    assert slung(run_arguments("gpr_terrain", out, settings=["duration=8"])) == 0
+    code = slung(
+        ["survey", "radargram", str(out), "--out", str(out / "radar"), "--quiet", *COARSE]
+    )
+    assert code == 0
+    return out
+
+
+def test_the_radar_stamps_its_own_traces_at_its_rate(radar):
+    numbers, stamps = read_trace_table(radar / "radar" / "LINE01.rad")
+    seconds = np.array([(s - stamps[0]).total_seconds() for s in stamps])
+    assert numbers.tolist() == list(range(1, len(numbers) + 1))
+    assert np.diff(seconds) == pytest.approx(0.5, abs=1e-6)
+    assert not (radar / "radar" / ".radargram").exists()  # the work is gone once complete
+
+
+def test_georef_needs_no_truth_and_writes_accuracy_only_with_it(radar, tmp_path):
+    out = tmp_path / "geo"
+    assert slung(["survey", "georef", str(radar / "radar"), str(radar), "--out", str(out)]) == 0
+    rows = np.genfromtxt(
+        out / "LINE01.csv", delimiter=",", names=True, dtype=None, encoding="utf-8"
+    )
+    numbers, _ = read_trace_table(radar / "radar" / "LINE01.rad")
+    assert rows["trace"].tolist() == numbers.tolist()  # the radar's own trace numbers
+    assert (out / "accuracy.json").exists()
+    # the heights above sea level: the ellipsoid's less the geoid's (50.3 m at the datum)
+    separation = rows["height_m"] - rows["sea_level_height_m"]
+    assert separation == pytest.approx(50.28, abs=0.05)
+
+
+def test_traces_outside_the_bag_or_a_table_not_the_files_are_refused(radar, tmp_path, capsys):
+    late = ["--utc-start", "2026-06-01T11:00:00"]
+    args = ["survey", "georef", str(radar / "radar"), str(radar), "--out", str(tmp_path), *late]
+    assert slung(args) == 2
+    assert "outside the bag's estimates" in capsys.readouterr().err
+    broken = tmp_path / "broken"
+    shutil.copytree(radar / "radar", broken)
+    table = broken / "LINE01.traces.csv"
+    table.write_text("\n".join(table.read_text().splitlines()[:-2]) + "\n")
+    args = ["survey", "georef", str(broken), str(radar), "--out", str(tmp_path / "o")]
+    assert slung(args) == 2
+    assert "not this file's" in capsys.readouterr().err
+
+
+def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
+    radar, tmp_path, capsys
+):
+    out = tmp_path / "again"
+    args = ["survey", "radargram", str(radar), "--out", str(out), "--quiet", *COARSE]
+    assert slung([*args, "--gprmax", f"{sys.executable} -m no_such_gprmax"]) == 2
+    assert "radar extra" in capsys.readouterr().err
+    marker = tmp_path / "failed-once"
+    flaky = tmp_path / "flaky_gprmax.sh"  # gprMax failing on its first model file, once
+    flaky.write_text(
+        f'if [ -e model.in ] && [ ! -e {marker} ]; then touch {marker}; echo boom; exit 3; fi'
+        "\n"
+        f'exec {sys.executable} -m gprMax "$@"\n'
+    )
+    flaky_args = [*args, "--chunk", "4", "--gprmax", f"sh {flaky}"]
+    assert slung(flaky_args) == 1
+    err = capsys.readouterr().err
+    assert "gprMax failed on chunk" in err and "boom" in err and "again" in err
+    assert not (out / "LINE01.rd3").exists()  # nothing half-written as if complete
+    solved = sorted((out / ".radargram" / "LINE01").glob("chunk*.npz"))
+    assert solved  # the other chunks are kept
+    assert slung(flaky_args) == 0
+    assert "1 chunks to solve" in capsys.readouterr().out
+    assert (out / "LINE01.rd3").read_bytes() == (radar / "radar" / "LINE01.rd3").read_bytes()
