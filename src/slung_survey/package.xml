@@ -22,6 +22,7 @@
   <exec_depend>slung_estimation</exec_depend>
   <exec_depend>slung_model</exec_depend>
 
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -82,7 +82,7 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
     marker = tmp_path / "failed-once"
     flaky = tmp_path / "flaky_gprmax.sh"  # gprMax failing on its first model file, once
     flaky.write_text(
-        f'if [ -e model.in ] && [ ! -e {marker} ]; then touch {marker}; echo boom; exit 3; fi'
+        f"if [ -e model.in ] && [ ! -e {marker} ]; then touch {marker}; echo boom; exit 3; fi"
         "\n"
         f'exec {sys.executable} -m gprMax "$@"\n'
     )

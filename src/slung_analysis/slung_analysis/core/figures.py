@@ -13,6 +13,8 @@ import numpy as np  # noqa: E402
 from slung_analysis.core.metrics import enu_z_to_thesis_z  # noqa: E402
 from slung_analysis.core.series import AXES, RunSeries  # noqa: E402
 from slung_analysis.core.summary import payload_steps  # noqa: E402
+from slung_control.core.trajectory import survey_lines_from_flat  # noqa: E402
+from slung_model.subsurface import subsurface_from_dict  # noqa: E402
 
 
 def plot_run(
@@ -180,6 +182,50 @@ def plot_terrain_following(
     return [_save(fig, out / "terrain_following.png")]
 
 
+def plot_survey_map(
+    series: RunSeries, out: pathlib.Path, label: str, _step_time: float
+) -> list[pathlib.Path]:
+    """Draw the survey from above: its lines, the antenna's true track, the buried pipes.
+
+    Nothing for a run without survey lines. A pipe is drawn along its axis across the area,
+    labelled with its crown's depth.
+    """
+    flat = series.configuration.get("nodes", {}).get("trajectory", {}).get("survey_lines", [])
+    lines = survey_lines_from_flat(flat)
+    if not lines:
+        return []
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for line in lines:
+        ax.plot(*np.transpose([line.start, line.end]), color="0.6", lw=3, alpha=0.5)
+    ax.plot(series.payload[:, 0], series.payload[:, 1], lw=1, label="antenna (true)")
+    ends = np.array([[line.start, line.end] for line in lines]).reshape(-1, 2)
+    reach = float(np.ptp(ends, axis=0).max()) + 2.0
+    centre = ends.mean(axis=0)
+    for number, pipe in enumerate(
+        subsurface_from_dict(series.configuration.get("subsurface")).pipes, start=1
+    ):
+        a = np.array([pipe.x, pipe.y])
+        s = np.dot(centre - a, pipe.direction)
+        span = a + np.outer([s - reach, s + reach], pipe.direction)
+        ax.plot(span[:, 0], span[:, 1], "--", color="saddlebrown", lw=1.5)
+        ax.annotate(
+            f"pipe {number}: {pipe.material}, crown {pipe.depth - pipe.radius:.2f} m",
+            (pipe.x, pipe.y),
+            fontsize=8,
+            color="saddlebrown",
+        )
+    low, high = ends.min(axis=0) - 1.0, ends.max(axis=0) + 1.0
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("map x [m] (east)")
+    ax.set_ylabel("map y [m] (north)")
+    ax.grid(True)
+    ax.legend(loc="best")
+    fig.suptitle(f"Survey and what lies under it ({label})")
+    return [_save(fig, out / "survey_map.png")]
+
+
 def plot_tracking(
     series: RunSeries, out: pathlib.Path, label: str, _step_time: float
 ) -> list[pathlib.Path]:
@@ -227,7 +273,7 @@ def plot_estimation(
 #: The figures in two groups of about equal drawing time, each one process's share.
 FIGURE_GROUPS = (
     (plot_drone_position, plot_heights_and_tension, plot_terrain_following, plot_tracking),
-    (plot_estimation, plot_payload_steps, plot_swing_and_heights),
+    (plot_estimation, plot_payload_steps, plot_swing_and_heights, plot_survey_map),
 )
 
 #: Every figure's margins [inches]: tick and axis labels left and below, the title above.

@@ -66,6 +66,7 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
     survey = summary.get("survey")
     if survey and survey["lines"]:
         lines += survey_table(survey)
+        lines += buried_table(summary.get("buried_pipes"))
     else:
         lines += ["| metric | this run | thesis Table 7.1 |", "|---|---|---|"]
         lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
@@ -85,6 +86,27 @@ def report_markdown(summary: dict, figures: list[pathlib.Path], notes: str = "")
         lines += [notes, ""]
     lines += [f"![{f.stem}]({f.name})" for f in figures]
     return "\n".join(lines) + "\n"
+
+
+def buried_table(pipes: list[dict] | None) -> list[str]:
+    """Return the buried pipes where they lie (empty without any)."""
+    if not pipes:
+        return []
+    lines = [
+        "Buried pipes (the scenario's subsurface; `slung survey radargram` images them):",
+        "",
+        "| pipe | map x, y | WGS-84 | axis depth | crown depth | radius | material | crossed "
+        "by lines (m along) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for number, p in enumerate(pipes, start=1):
+        crossed = ", ".join(f"{k}: {v:.2f}" for k, v in p["crossings_along_m"].items()) or "none"
+        lines.append(
+            f"| {number} | {p['x_m']:.2f}, {p['y_m']:.2f} m | {p['latitude_deg']:.7f}, "
+            f"{p['longitude_deg']:.7f} | {p['axis_depth_m']:.2f} m | {p['crown_depth_m']:.2f} m "
+            f"| {p['radius_m']:.3f} m | {p['material']} | {crossed} |"
+        )
+    return [*lines, ""]
 
 
 def survey_table(survey: dict) -> list[str]:

@@ -19,6 +19,8 @@ from slung_bringup.core.configuration import node_values
 from slung_control.core.config import TRAJECTORY_PARAMETERS, build_trajectory
 from slung_control.core.trajectory import line_at, survey_lines_from_flat
 from slung_model.dynamics import SlungParams
+from slung_model.geodesy import Datum
+from slung_model.subsurface import subsurface_from_dict
 from slung_sim.core.config import PLANT_PARAMETERS, initial_state_of
 from slung_tuning.objective import (
     FAILED_COST,
@@ -225,6 +227,47 @@ def georeferencing_summary(series: RunSeries, start: float) -> dict[str, Any] | 
     }
 
 
+def buried_summary(series: RunSeries) -> list[dict[str, Any]] | None:
+    """Return the pipes the scenario buried, placed: map and WGS-84, depth, where lines cross.
+
+    Each pipe's axis (``slung_model.subsurface``) at its (x, y), its crown's depth there, and
+    for each survey line it crosses, the distance along the line. None without pipes.
+    """
+    subsurface = subsurface_from_dict(series.configuration.get("subsurface"))
+    if not subsurface.pipes:
+        return None
+    terrain = series.terrain()
+    datum = Datum(*series.plant_parameter("datum"))
+    flat = series.configuration.get("nodes", {}).get("trajectory", {}).get("survey_lines", [])
+    lines = survey_lines_from_flat(flat)
+    placed = []
+    for pipe in subsurface.pipes:
+        axis = float(terrain.height_at(pipe.x, pipe.y)) - pipe.depth
+        lat, lon, _ = datum.to_geodetic([pipe.x], [pipe.y], [axis])
+        crossings = {}
+        for line in lines:
+            u = np.subtract(line.end, line.start) / line.length
+            s = pipe.crossing(np.asarray(line.start, dtype=float), u)
+            if s is not None and 0.0 <= s <= line.length:
+                crossings[str(line.number)] = s
+        placed.append(
+            {
+                "x_m": pipe.x,
+                "y_m": pipe.y,
+                "latitude_deg": float(lat[0]),
+                "longitude_deg": float(lon[0]),
+                "axis_height_m": axis,
+                "axis_depth_m": pipe.depth,
+                "crown_depth_m": pipe.depth - pipe.radius,
+                "radius_m": pipe.radius,
+                "heading_deg": pipe.heading,
+                "material": pipe.material,
+                "crossings_along_m": crossings,
+            }
+        )
+    return placed
+
+
 def survey_summary(series: RunSeries) -> dict[str, Any] | None:
     """Return how the antenna (the payload box, truth) flew the survey's lines, or None.
 
@@ -397,6 +440,7 @@ def summarize(
         "terrain_following": terrain_following_summary(series, step_time),
         "georeferencing": georeferencing_summary(series, step_time),
         "survey": survey_summary(series),
+        "buried_pipes": buried_summary(series),
         "cable_slack_steps": int(plant["cable_slack_steps"])
         if "cable_slack_steps" in plant
         else None,

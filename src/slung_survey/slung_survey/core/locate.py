@@ -8,12 +8,15 @@ each trace's own antenna position and height:
    (o the antenna offset), and the ground's echo is expected at t₀ + 2·√(h² + (o/2)²)/c (h
    the trace's height above the sensed ground);
 2. *picks*: with the line's mean trace removed (the direct wave and the flat ground go), the
-   strongest reflection below the ground is the pipe's apex; its arrival is followed trace by
-   trace outwards while it stays above a quarter of the apex's envelope;
+   strongest reflection below the ground is the pipe's apex (its envelope's peak); the apex's
+   wavelet is followed trace by trace outwards by cross-correlation while the envelope stays
+   above a quarter of the apex's;
 3. *fit*: t = t₀ + T(tx → axis) + T(axis → rx) − 2 r n / c, with T the least time (Fermat;
    Snell's law at the ground) through air, then soil of index n = √εr, across the sensed
    ground's profile under the line's traces, and (s, z) the pipe's axis along the line and
-   its height, r its radius; a robust least squares (soft-L1), σ from its Jacobian.
+   its height, r its radius; a robust least squares (soft-L1), each pick weighted by its
+   strength against the apex's (its timing error grows as its echo weakens), σ from the
+   Jacobian.
 
 The reflection comes from the pipe's crown, so its depth (axis depth − r) is what the times
 fix: the axis depth and the radius trade against each other along the hyperbola's curvature
@@ -34,6 +37,7 @@ FOLLOW_WINDOW = 0.6e-9  # a pick follows its neighbour's within this [s]
 FOLLOW_FLOOR = 0.25  # of the apex's envelope: below it the reflection is lost
 BELOW_GROUND = 1.5e-9  # picks start this long after the ground's reflection [s]
 MIN_PICKS = 9
+WAVELET_SPAN = 1.5e-9  # the apex's wavelet matched on the flanks reaches this either side [s]
 
 
 @dataclass(frozen=True)
@@ -58,7 +62,7 @@ class PipeFit:
     depth: float  # of its axis below the sensed ground above it [m]
     crown: float  # of its top (axis depth − radius): what the reflection times fix best [m]
     sigma: tuple[float, float, float]  # of along, axis, radius [m]
-    picks: np.ndarray  # (k, 2) trace index, arrival time [s]
+    picks: np.ndarray  # (k, 3) trace index, arrival time [s], strength against the apex's
     residual_rms: float  # s
 
 
@@ -136,7 +140,10 @@ def time_zero(traces: LineTraces) -> tuple[float, np.ndarray]:
 
 
 def pick_pipes(traces: LineTraces, ground_time: np.ndarray, count: int) -> list[np.ndarray]:
-    """Return up to ``count`` pipes' picks ((k, 2): trace index, time [s]) (step 2)."""
+    """Return up to ``count`` pipes' picks (step 2).
+
+    Each (k, 3): trace index, arrival [s], envelope against the apex's (the pick's weight).
+    """
     clean = traces.data - traces.data.mean(axis=1, keepdims=True)
     env = envelope(clean)
     t = np.arange(env.shape[0]) * traces.dt
@@ -151,33 +158,61 @@ def pick_pipes(traces: LineTraces, ground_time: np.ndarray, count: int) -> list[
             strongest = apex
         if apex < 0.15 * strongest or apex <= 0.0:
             break
-        picks = _follow(env, i, k, apex, traces.dt)
+        picks = _follow(clean, env, i, k, apex, traces.dt)
         if len(picks) >= MIN_PICKS:
             found.append(picks)
         _erase(env, picks, traces.dt)
     return found
 
 
-def _follow(env: np.ndarray, i0: int, k0: int, apex: float, dt: float) -> np.ndarray:
-    """Follow a reflection's envelope peak from its apex (trace i0, sample k0) both ways."""
+def _follow(
+    clean: np.ndarray, env: np.ndarray, i0: int, k0: int, apex: float, dt: float
+) -> np.ndarray:
+    """Follow a reflection from its apex (trace i0, sample k0) both ways.
+
+    The apex's time is its envelope peak; every other trace's is the apex's plus the lag that
+    best matches the apex's wavelet (cross-correlation, refined by a parabola), searched
+    within ``FOLLOW_WINDOW`` of its neighbour's, so that one feature of the wavelet is
+    followed whatever its envelope does along the flanks.
+    """
     window = max(2, int(FOLLOW_WINDOW / dt))
-    picks = {i0: _peak_time(env, i0, k0 - window, k0 + window + 1, dt)[0]}
+    half = max(2, int(WAVELET_SPAN / dt))
+    t_apex = _peak_time(env, i0, k0 - window, k0 + window + 1, dt)[0]
+    lo, hi = max(k0 - half, 0), min(k0 + half + 1, clean.shape[0])
+    template = clean[lo:hi, i0]
+    picks = {i0: (t_apex, 1.0)}
     for step in (-1, 1):
-        k, i = k0, i0 + step
-        while 0 <= i < env.shape[1]:
-            time, height = _peak_time(env, i, k - window, k + window + 1, dt)
-            if height < FOLLOW_FLOOR * apex:
+        lag, i = 0, i0 + step
+        while 0 <= i < clean.shape[1]:
+            strength = env[k0 + lag, i] / apex
+            if strength < FOLLOW_FLOOR:
                 break
-            picks[i], k = time, int(round(time / dt))
+            shift = _best_lag(clean[:, i], template, lo + lag, window)
+            lag = int(round(shift)) + lag
+            picks[i] = (t_apex + (lag + shift - round(shift)) * dt, strength)
             i += step
-    rows = sorted(picks.items())
-    return np.array(rows, dtype=float)
+    return np.array([(i, *picks[i]) for i in sorted(picks)], dtype=float)
+
+
+def _best_lag(trace: np.ndarray, template: np.ndarray, start: int, window: int) -> float:
+    """Return the lag (samples, from ``start``) within ±window where ``template`` fits best."""
+    n = len(template)
+    lags = np.arange(-window, window + 1)
+    lags = lags[(start + lags >= 0) & (start + lags + n <= len(trace))]
+    score = np.array([np.dot(trace[start + k : start + k + n], template) for k in lags])
+    j = int(np.argmax(score))
+    if 0 < j < len(score) - 1:
+        a, b, c = score[j - 1], score[j], score[j + 1]
+        bend = a - 2 * b + c
+        if bend < 0:
+            return float(lags[j] + 0.5 * (a - c) / bend)
+    return float(lags[j])
 
 
 def _erase(env: np.ndarray, picks: np.ndarray, dt: float) -> None:
     """Blank a followed reflection (and its ringing) so that the next strongest is another."""
     span = int(6e-9 / dt)
-    for i, time in picks:
+    for i, time, _ in picks:
         k = int(round(time / dt))
         env[max(k - span, 0) : k + 3 * span, int(i)] = 0.0
 
@@ -199,7 +234,7 @@ def fit_pipe(traces: LineTraces, picks: np.ndarray, n: float, t0: float) -> Pipe
     start = np.array([sub.along[apex], ground - max(depth0, 0.05) - 0.05, 0.05])
     bounds = ([sub.along.min(), ground - 10.0, 0.0], [sub.along.max(), ground - 0.01, 1.0])
     result = least_squares(
-        lambda p: (reflection_time(sub, n, t0, p) - picks[:, 1]) * 1e9,
+        lambda p: (reflection_time(sub, n, t0, p) - picks[:, 1]) * picks[:, 2] * 1e9,
         np.clip(start, bounds[0], bounds[1]),
         bounds=bounds,
         loss="soft_l1",

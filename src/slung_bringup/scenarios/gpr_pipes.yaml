@@ -1,0 +1,34 @@
+# A GPR survey planned by slung survey plan (docs/survey.md): the base scenario's nodes
+# and the plan (survey:), which slung run expands into the lawnmower's setpoints; a
+# setpoint's z is the antenna's height above the ground.
+# Planned by: slung survey plan --rect 0,0,6,4 --spacing 1 --speed 1 --antenna-height 0.45 --base gpr_terrain --set plant.ground_mounds=[3.0,2.0,0.15,1.5] --set plant.ground_slope=[0.05,0.0] --out src/slung_bringup/scenarios/gpr_pipes.yaml
+name: gpr_pipes
+description: 'GPR survey: 4 lines 1.0 m apart at 1.0 m/s, antenna 0.45 m above the ground (slung survey
+  plan)'
+seed: 0
+nodes:
+  plant:
+    cable_length: 1.0
+    ground_slope: [0.05, 0.0]
+    ground_mounds: [3.0, 2.0, 0.15, 1.5]
+  controller: {mode: io, height_reference: ground, derivative_on: error}
+  mixer: {}
+  vlp16: {}
+  tracker: {}
+  ekf: {preset: outdoor, lag: 0.03}
+  trajectory: {}
+subsurface:
+  layers:
+  - {permittivity: 7.0, conductivity: 0.005}
+  pipes:
+  - {x: 2.0, y: 1.0, depth: 0.4, radius: 0.05, heading: 90.0, material: metal}
+  - {x: 4.5, y: 1.0, depth: 1.0, radius: 0.08, heading: 90.0, material: pvc_water}
+survey:
+  area:
+  - [0.0, 0.0]
+  - [6.0, 0.0]
+  - [6.0, 4.0]
+  - [0.0, 4.0]
+  spacing: 1.0
+  speed: 1.0
+  antenna_height: 0.45
