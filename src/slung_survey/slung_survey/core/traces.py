@@ -143,7 +143,9 @@ def drone_hang_track(series: RunSeries) -> AntennaTrack:
     e = series.estimates
     if not len(e):
         raise ValueError("the bag has no EKF estimates (slung/estimate): no drone track")
-    hang = float(series.plant_parameter("cable_length")) + float(
+    # the payload box's centre hangs a cable's length under the drone, the antenna half a box
+    # lower
+    hang = float(series.plant_parameter("cable_length")) + 0.5 * float(
         series.plant_parameter("box_size")[2]
     )
     t, unique = np.unique(e.t, return_index=True)
