@@ -96,3 +96,20 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
     assert slung(flaky_args) == 0
     assert "1 chunks to solve" in capsys.readouterr().out
     assert (out / "LINE01.rd3").read_bytes() == (radar / "radar" / "LINE01.rd3").read_bytes()
+
+
+def test_the_report_places_the_buried_pipes_where_the_lines_cross_them(radar):
+    import json
+
+    pipes = json.loads((radar / "summary.json").read_text())["buried_pipes"]
+    assert [p["x_m"] for p in pipes] == [2.0, 4.5]
+    # line 0 runs from x = 0 east, line 1 from x = 6 west: a pipe along y at x crosses them
+    # x and 6 − x along
+    for pipe in pipes:
+        crossings = pipe["crossings_along_m"]
+        assert crossings["0"] == pytest.approx(pipe["x_m"], abs=1e-9)
+        assert crossings["1"] == pytest.approx(6.0 - pipe["x_m"], abs=1e-9)
+        assert pipe["crown_depth_m"] == pytest.approx(pipe["axis_depth_m"] - pipe["radius_m"])
+    report = (radar / "report.md").read_text()
+    assert "Buried pipes" in report and "pvc_water" in report
+    assert (radar / "survey_map.png").stat().st_size > 10_000

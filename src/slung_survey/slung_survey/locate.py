@@ -39,6 +39,7 @@ class Located:
     xy: np.ndarray  # map [m]
     latitude: float
     longitude: float
+    pipe: int | None  # the buried pipe it is nearest (the scenario's numbering from 1)
     horizontal_error: float | None  # from the true pipe's axis [m]
     depth_error: float | None  # located − true depth of the crown (the pipe's top) [m]
 
@@ -93,8 +94,8 @@ def true_crossings(subsurface: Subsurface, line: SurveyLine, terrain) -> list[di
 
 def place(
     fit: PipeFit, traces_xy: np.ndarray, line: SurveyLine, truths: list[dict]
-) -> tuple[np.ndarray, float | None, float | None]:
-    """Return the located pipe's map x-y and its horizontal and depth errors (None: no truth).
+) -> tuple[np.ndarray, int | None, float | None, float | None]:
+    """Return the located pipe's map x-y, the true pipe nearest, its two errors (None: no truth).
 
     The x-y lies on the line's track at the fitted distance, across it where the traces that
     saw the apex flew; the horizontal error is its distance from the true pipe's axis.
@@ -105,12 +106,12 @@ def place(
     cross = float(np.mean((traces_xy[index] - line.start) @ normal))
     xy = np.asarray(line.start) + fit.along * u + cross * normal
     if not truths:
-        return xy, None, None
+        return xy, None, None, None
     nearest = min(truths, key=lambda t: abs(t["along"] - fit.along))
     d = nearest["direction"]
     offset = xy - nearest["xy"]
     horizontal = abs(offset[0] * d[1] - offset[1] * d[0])
-    return xy, float(horizontal), float(fit.crown - nearest["crown"])
+    return xy, nearest["pipe"], float(horizontal), float(fit.crown - nearest["crown"])
 
 
 def locate_line(rad, series, line, source, utc_start, permittivity, datum, truths):
@@ -121,11 +122,13 @@ def locate_line(rad, series, line, source, utc_start, permittivity, datum, truth
     antenna = table.position[:, 2]
     traces = LineTraces(data, dt, along, antenna, antenna - table.height, offset)
     found = []
-    for fit in locate_pipes(traces, permittivity, count=len(truths) or 4):
-        xy, horizontal, depth = place(fit, table.position[:, :2], line, truths)
+    for fit in locate_pipes(traces, permittivity):
+        xy, pipe, horizontal, depth = place(fit, table.position[:, :2], line, truths)
         lat, lon, _ = datum.to_geodetic([xy[0]], [xy[1]], [fit.axis])
         found.append(
-            Located(rad.stem, source, fit, xy, float(lat[0]), float(lon[0]), horizontal, depth)
+            Located(
+                rad.stem, source, fit, xy, float(lat[0]), float(lon[0]), pipe, horizontal, depth
+            )
         )
     return found, traces
 
@@ -148,6 +151,7 @@ def summary(found: list[Located]) -> dict:
             "sigma_radius_m": f.fit.sigma[2],
             "picks": len(f.fit.picks),
             "residual_rms_ns": f.fit.residual_rms * 1e9,
+            "pipe": f.pipe,
             "horizontal_error_m": f.horizontal_error,
             "depth_error_m": f.depth_error,
         }
