@@ -7,7 +7,8 @@ each trace's own antenna position and height:
 1. *time zero*: the wavelet's delay t₀ is the direct wave's envelope peak less its path o/c
    (o the antenna offset), and the ground's echo is expected at t₀ + 2·√(h² + (o/2)²)/c (h
    the trace's height above the sensed ground);
-2. *picks*: with the line's mean trace removed (the direct wave and the flat ground go), the
+2. *picks*: with the background removed (``remove_background``: the direct wave and the
+   ground's echo go), the
    strongest reflection below the ground is the pipe's apex (its envelope's peak); the apex's
    wavelet is followed trace by trace outwards by cross-correlation while the envelope stays
    above a quarter of the apex's;
@@ -35,8 +36,13 @@ C0 = 299_792_458.0
 REFRACTION_POINTS = 121  # candidate ground crossings of a ray
 FOLLOW_WINDOW = 0.6e-9  # a pick follows its neighbour's within this [s]
 FOLLOW_FLOOR = 0.25  # of the apex's envelope: below it the reflection is lost
-BELOW_GROUND = 1.5e-9  # picks start this long after the ground's reflection [s]
+BELOW_GROUND = 2.0  # picks start this many wavelet lengths after the ground's echo
 MIN_PICKS = 9
+WEAKEST = 0.15  # of the strongest candidate's envelope: weaker ones are not pipes
+ATTEMPTS = 5  # candidates tried a pipe
+MAX_RESIDUAL = 0.15e-9  # a pipe's fit misses its picks by at most this (RMS) [s]
+MIN_CROWN = 0.05  # a pipe's crown lies at least this far under the ground [m]
+SAME_PIPE = 0.3  # fits closer than this along the line are one pipe [m]
 WAVELET_SPAN = 1.5e-9  # the apex's wavelet matched on the flanks reaches this either side [s]
 
 
@@ -125,42 +131,71 @@ def _peak_time(env: np.ndarray, i: int, lo: int, hi: int, dt: float) -> tuple[fl
     return (k + shift) * dt, float(b)
 
 
-def time_zero(traces: LineTraces) -> tuple[float, np.ndarray]:
-    """Return the wavelet's delay t₀ and each trace's expected ground-echo time (step 1).
+def time_zero(traces: LineTraces) -> tuple[float, np.ndarray, float]:
+    """Return the wavelet's delay t₀, each trace's expected ground-echo time (step 1) and the
+    wavelet's length.
 
     t₀ is the direct wave's envelope peak (the strongest, the same on every trace) less its
-    path o/c: GPR's usual time-zero.
+    path o/c: GPR's usual time-zero. The length is the time the direct wave's envelope stays
+    above half its peak after it.
     """
     env = envelope(traces.data.mean(axis=1, keepdims=True))[:, 0]
     k = int(np.argmax(env))
     direct, _ = _peak_time(env[:, None], 0, k - 2, k + 3, traces.dt)
     t0 = direct - traces.offset / C0
     air = 2.0 * np.hypot(traces.antenna - traces.ground, 0.5 * traces.offset) / C0
-    return t0, t0 + air
+    after = np.nonzero(env[k:] < 0.5 * env[k])[0]
+    length = (after[0] if len(after) else 1) * traces.dt
+    return t0, t0 + air, float(length)
 
 
-def pick_pipes(traces: LineTraces, ground_time: np.ndarray, count: int) -> list[np.ndarray]:
+def remove_background(data: np.ndarray, ground_time: np.ndarray, dt: float) -> np.ndarray:
+    """Return the traces without what every trace shares: the direct wave, the ground's echo.
+
+    The direct wave arrives at one time on every trace: the line's mean trace goes. The
+    ground's echo moves with the antenna's height: each trace is shifted to put its expected
+    echo at the line's median time, the mean of the shifted traces goes, and each is shifted
+    back. A pipe's echo, at a time of its own on each trace, stays.
+    """
+    clean = data - data.mean(axis=1, keepdims=True)
+    t = np.arange(clean.shape[0]) * dt
+    shift = ground_time - np.median(ground_time)
+    aligned = np.column_stack(
+        [np.interp(t + shift[i], t, clean[:, i]) for i in range(clean.shape[1])]
+    )
+    aligned -= aligned.mean(axis=1, keepdims=True)
+    return np.column_stack(
+        [np.interp(t - shift[i], t, aligned[:, i]) for i in range(clean.shape[1])]
+    )
+
+
+def pick_pipes(
+    traces: LineTraces, ground_time: np.ndarray, count: int, below: float = 1.5e-9
+) -> list[np.ndarray]:
     """Return up to ``count`` pipes' picks (step 2).
 
     Each (k, 3): trace index, arrival [s], envelope against the apex's (the pick's weight).
+    Candidates come strongest first; one that cannot be followed over ``MIN_PICKS`` traces
+    (what the ground's echo leaves where the antenna's height varied) is blanked and the next
+    tried, down to ``WEAKEST`` of the strongest and at most ``ATTEMPTS`` a pipe.
     """
-    clean = traces.data - traces.data.mean(axis=1, keepdims=True)
+    clean = remove_background(traces.data, ground_time, traces.dt)
     env = envelope(clean)
     t = np.arange(env.shape[0]) * traces.dt
-    mask = t[:, None] > (ground_time[None, :] + BELOW_GROUND)
+    mask = t[:, None] > (ground_time[None, :] + below)
     env = np.where(mask, env, 0.0)
     found = []
-    strongest = None
-    for _ in range(count):
+    strongest = float(env.max())
+    for _ in range(ATTEMPTS * count):
         k, i = np.unravel_index(int(np.argmax(env)), env.shape)
         apex = env[k, i]
-        if strongest is None:
-            strongest = apex
-        if apex < 0.15 * strongest or apex <= 0.0:
+        if apex < WEAKEST * strongest or apex <= 0.0:
             break
         picks = _follow(clean, env, i, k, apex, traces.dt)
         if len(picks) >= MIN_PICKS:
             found.append(picks)
+            if len(found) == count:
+                break
         _erase(env, picks, traces.dt)
     return found
 
@@ -264,7 +299,20 @@ def fit_pipe(traces: LineTraces, picks: np.ndarray, n: float, t0: float) -> Pipe
 
 
 def locate_pipes(traces: LineTraces, permittivity: float, count: int = 4) -> list[PipeFit]:
-    """Return the pipes found on one line, in the order of their strength."""
+    """Return the pipes found on one line, in the order of their strength.
+
+    A fit whose times miss its picks by more than ``MAX_RESIDUAL`` or whose crown lies within
+    ``MIN_CROWN`` of the ground is no pipe (an echo the background removal left); of fits
+    within ``SAME_PIPE`` of each other along the line (one reflection followed in pieces) the
+    one that fits best stays.
+    """
     n = float(np.sqrt(permittivity))
-    t0, ground_time = time_zero(traces)
-    return [fit_pipe(traces, p, n, t0) for p in pick_pipes(traces, ground_time, count)]
+    t0, ground_time, length = time_zero(traces)
+    below = BELOW_GROUND * length
+    fits = [fit_pipe(traces, p, n, t0) for p in pick_pipes(traces, ground_time, count, below)]
+    fits = [f for f in fits if f.residual_rms <= MAX_RESIDUAL and f.crown >= MIN_CROWN]
+    kept: list[PipeFit] = []
+    for fit in sorted(fits, key=lambda f: f.residual_rms):
+        if all(abs(fit.along - k.along) > SAME_PIPE for k in kept):
+            kept.append(fit)
+    return sorted(kept, key=fits.index)
