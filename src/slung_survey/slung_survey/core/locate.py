@@ -132,9 +132,9 @@ def _peak_time(env: np.ndarray, i: int, lo: int, hi: int, dt: float) -> tuple[fl
 
 
 def time_zero(traces: LineTraces) -> tuple[float, np.ndarray, float]:
-    """Return the wavelet's delay t₀, each trace's expected ground-echo time (step 1) and the
-    wavelet's length.
+    """Return the wavelet's delay t₀, each trace's expected ground echo, the wavelet's length.
 
+    Step 1 of the module docstring.
     t₀ is the direct wave's envelope peak (the strongest, the same on every trace) less its
     path o/c: GPR's usual time-zero. The length is the time the direct wave's envelope stays
     above half its peak after it.
