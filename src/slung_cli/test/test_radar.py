@@ -9,6 +9,7 @@ chunk alone, to the same traces.
 
 from __future__ import annotations
 
+import json
 import shutil
 import sys
 
@@ -21,14 +22,15 @@ from slung_survey.core.radar_files import read_trace_table
 from slung_survey.core.radar_run import gprmax_available
 
 pytestmark = pytest.mark.skipif(gprmax_available() is not None, reason="gprMax not installed")
-COARSE = ["--frequency", "100", "--half-width", "0.5", "--trace-rate", "2", "--workers", "1"]
+#: a coarse radar (200 MHz: 1.8 cm cells) at 10 traces/s, enough to see the metal pipe
+COARSE = ["--frequency", "200", "--half-width", "0.6", "--trace-rate", "10", "--workers", "2"]
 
 
 @pytest.fixture(scope="module")
 def radar(tmp_path_factory):
-    """Fly gpr_terrain into its first line and simulate the line's radargram (coarse)."""
+    """Fly gpr_terrain along its first line past the metal pipe; simulate its radargram."""
     out = tmp_path_factory.mktemp("radar")
-    assert slung(run_arguments("gpr_terrain", out, settings=["duration=8"])) == 0
+    assert slung(run_arguments("gpr_terrain", out, settings=["duration=9"])) == 0
     code = slung(
         ["survey", "radargram", str(out), "--out", str(out / "radar"), "--quiet", *COARSE]
     )
@@ -40,7 +42,7 @@ def test_the_radar_stamps_its_own_traces_at_its_rate(radar):
     numbers, stamps = read_trace_table(radar / "radar" / "LINE01.rad")
     seconds = np.array([(s - stamps[0]).total_seconds() for s in stamps])
     assert numbers.tolist() == list(range(1, len(numbers) + 1))
-    assert np.diff(seconds) == pytest.approx(0.5, abs=1e-6)
+    assert np.diff(seconds) == pytest.approx(0.1, abs=1e-6)
     assert not (radar / "radar" / ".radargram").exists()  # the work is gone once complete
 
 
@@ -99,8 +101,6 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
 
 
 def test_the_report_places_the_buried_pipes_where_the_lines_cross_them(radar):
-    import json
-
     pipes = json.loads((radar / "summary.json").read_text())["buried_pipes"]
     assert [p["x_m"] for p in pipes] == [2.0, 4.5]
     # line 0 runs from x = 0 east, line 1 from x = 6 west: a pipe along y at x crosses them
@@ -113,3 +113,16 @@ def test_the_report_places_the_buried_pipes_where_the_lines_cross_them(radar):
     report = (radar / "report.md").read_text()
     assert "Buried pipes" in report and "pvc_water" in report
     assert (radar / "survey_map.png").stat().st_size > 10_000
+
+
+def test_locate_finds_the_metal_pipe_where_it_lies(radar, tmp_path):
+    """The metal pipe buried at x = 2 m (the scenario's), found from the radargram alone."""
+    out = tmp_path / "locate"
+    assert slung(["survey", "locate", str(radar / "radar"), str(radar), "--out", str(out)]) == 0
+    found = json.loads((out / "locate.json").read_text())["pipes"]
+    mine = [f for f in found if f["georeference"] == "payload" and f["pipe"] == 1]
+    assert mine, found
+    assert abs(mine[0]["x_m"] - 2.0) < 0.05  # a coarse 200 MHz model: 1.8 cm cells
+    assert mine[0]["horizontal_error_m"] < 0.05
+    assert abs(mine[0]["depth_error_m"]) < 0.05
+    assert (out / "LINE01_radargram.png").stat().st_size > 10_000
