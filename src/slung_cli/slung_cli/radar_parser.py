@@ -73,14 +73,20 @@ def _radargram(survey_sub, existing_bag, command) -> None:
     radargram.set_defaults(func=command("cmd_survey_radargram", "radar"))
 
 
+def _radar_and_bag(parser, existing_bag, written: str) -> None:
+    """Add what georef and locate both take: the radar files, the bag, --out, --utc-start."""
+    parser.add_argument("radar", help="a radar file (.rad/.rd3) or a folder of them")
+    parser.add_argument("bag", type=existing_bag, help="the flight's bag, or its run's folder")
+    parser.add_argument("--out", required=True, help=f"directory for {written}")
+    parser.add_argument("--utc-start", default=SIM_EPOCH, help="UTC of sim time 0 (ISO 8601)")
+
+
 def _georef(survey_sub, existing_bag, command) -> None:
     georef = survey_sub.add_parser(
         "georef",
         help="positions for a radar file's own traces, from the bag's payload estimate",
     )
-    georef.add_argument("radar", help="a radar file (.rad/.rd3) or a folder of them")
-    georef.add_argument("bag", type=existing_bag, help="the flight's bag, or its run's folder")
-    georef.add_argument("--out", required=True, help="directory for the trace files")
+    _radar_and_bag(georef, existing_bag, "the trace files")
     georef.add_argument(
         "--datum", help="LAT,LON,H of map's origin (default: the bag's scenario's datum)"
     )
@@ -91,7 +97,6 @@ def _georef(survey_sub, existing_bag, command) -> None:
         help="payload: the EKF's payload estimate; drone: the drone's with the cable hanging "
         "straight down (common practice); plan: the planned line (default: payload)",
     )
-    georef.add_argument("--utc-start", default=SIM_EPOCH, help="UTC of sim time 0 (ISO 8601)")
     georef.set_defaults(func=command("cmd_survey_georef", "georef"))
 
 
@@ -100,11 +105,8 @@ def _locate(survey_sub, existing_bag, command) -> None:
         "locate",
         help="find the buried pipes in the radargrams, with slung's and two other georeferences",
     )
-    locate.add_argument("radar", help="the radargram folder (slung survey radargram --out)")
-    locate.add_argument("bag", type=existing_bag, help="the flight's bag, or its run's folder")
-    locate.add_argument("--out", required=True, help="directory for the report and figures")
+    _radar_and_bag(locate, existing_bag, "the findings and figures")
     locate.add_argument(
         "--permittivity", type=_positive, help="the soil's εr (default: the scenario's)"
     )
-    locate.add_argument("--utc-start", default=SIM_EPOCH, help="UTC of sim time 0 (ISO 8601)")
     locate.set_defaults(func=command("cmd_survey_locate", "locate"))

@@ -189,14 +189,7 @@ def draw_line(path, traces: LineTraces, found: list[Located], truths, permittivi
         index = picks[:, 0].astype(int)
         if f.source == "payload":
             ax.plot(traces.along[index], picks[:, 1] * 1e9, ".", ms=3, color="tab:cyan")
-            sub = LineTraces(
-                traces.data[:, index],
-                traces.dt,
-                traces.along[index],
-                traces.antenna[index],
-                traces.ground[index],
-                traces.offset,
-            )
+            sub = traces.subset(index)
             t0 = picks[:, 1] - reflection_time(
                 sub, n, 0.0, [f.fit.along, f.fit.axis, f.fit.radius]
             )

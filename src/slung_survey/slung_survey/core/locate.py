@@ -57,6 +57,17 @@ class LineTraces:
     ground: np.ndarray  # (traces,) the sensed ground's height under it in map [m]
     offset: float  # antenna separation [m]
 
+    def subset(self, index: np.ndarray) -> LineTraces:
+        """Return the traces ``index`` only."""
+        return LineTraces(
+            self.data[:, index],
+            self.dt,
+            self.along[index],
+            self.antenna[index],
+            self.ground[index],
+            self.offset,
+        )
+
 
 @dataclass(frozen=True)
 class PipeFit:
@@ -254,15 +265,7 @@ def _erase(env: np.ndarray, picks: np.ndarray, dt: float) -> None:
 
 def fit_pipe(traces: LineTraces, picks: np.ndarray, n: float, t0: float) -> PipeFit:
     """Fit a pipe's axis and radius to its picks (step 3)."""
-    index = picks[:, 0].astype(int)
-    sub = LineTraces(
-        traces.data[:, index],
-        traces.dt,
-        traces.along[index],
-        traces.antenna[index],
-        traces.ground[index],
-        traces.offset,
-    )
+    sub = traces.subset(picks[:, 0].astype(int))
     apex = int(np.argmin(picks[:, 1]))
     ground = float(sub.ground[apex])
     depth0 = (picks[apex, 1] - t0) * C0 / (2.0 * n) - (sub.antenna[apex] - ground) / n
