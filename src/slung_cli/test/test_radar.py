@@ -23,7 +23,10 @@ from slung_survey.core.radar_run import gprmax_available
 
 pytestmark = pytest.mark.skipif(gprmax_available() is not None, reason="gprMax not installed")
 #: a coarse radar (200 MHz: 1.8 cm cells) at 10 traces/s, enough to see the metal pipe
-COARSE = ["--frequency", "200", "--half-width", "0.6", "--trace-rate", "10", "--workers", "2"]
+#: one Dask worker, so that the other test worker keeps its core
+COARSE = ["--frequency", "200", "--half-width", "0.6", "--trace-rate", "10", "--workers", "1"]
+#: the cheapest radargram (100 MHz, 2 traces/s), for what does not look at the traces
+TINY = ["--frequency", "100", "--half-width", "0.5", "--trace-rate", "2", "--workers", "1"]
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +81,7 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
     radar, tmp_path, capsys
 ):
     out = tmp_path / "again"
-    args = ["survey", "radargram", str(radar), "--out", str(out), "--quiet", *COARSE]
+    args = ["survey", "radargram", str(radar), "--out", str(out), "--quiet", *TINY]
     assert slung([*args, "--gprmax", f"{sys.executable} -m no_such_gprmax"]) == 2
     assert "radar extra" in capsys.readouterr().err
     marker = tmp_path / "failed-once"
@@ -88,7 +91,7 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
         "\n"
         f'exec {sys.executable} -m gprMax "$@"\n'
     )
-    flaky_args = [*args, "--chunk", "4", "--gprmax", f"sh {flaky}"]
+    flaky_args = [*args, "--chunk", "8", "--gprmax", f"sh {flaky}"]
     assert slung(flaky_args) == 1
     err = capsys.readouterr().err
     assert "gprMax failed on chunk" in err and "boom" in err and "again" in err
@@ -97,7 +100,9 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
     assert solved  # the other chunks are kept
     assert slung(flaky_args) == 0
     assert "1 chunks to solve" in capsys.readouterr().out
-    assert (out / "LINE01.rd3").read_bytes() == (radar / "radar" / "LINE01.rd3").read_bytes()
+    clean = tmp_path / "clean"  # the same radargram without a failure: the same traces
+    assert slung(["survey", "radargram", str(radar), "--out", str(clean), "--quiet", *TINY]) == 0
+    assert (out / "LINE01.rd3").read_bytes() == (clean / "LINE01.rd3").read_bytes()
 
 
 def test_the_report_places_the_buried_pipes_where_the_lines_cross_them(radar):
