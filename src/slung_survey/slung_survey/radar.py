@@ -9,8 +9,6 @@ in the radargrams with each georeference (``core.locate``).
 
 from __future__ import annotations
 
-import datetime
-import json
 import pathlib
 import shutil
 import sys
@@ -34,6 +32,7 @@ from slung_survey.core.radargram import (
     survey_subsurface,
     trace_stamps,
 )
+from slung_survey.georef import utc_of
 
 WORK = ".radargram"  # the output folder's resumable work (chunks), removed once complete
 DEFAULT_TRACE_RATE = 20.0  # the radar's traces a second when no trigger is given
@@ -42,12 +41,6 @@ DEFAULT_TRACE_RATE = 20.0  # the radar's traces a second when no trigger is give
 def line_name(number: int) -> str:
     """Return a line's radar file name (MALÅ's own naming: one file a profile)."""
     return f"LINE{number + 1:02d}"
-
-
-def utc_of(text: str) -> datetime.datetime:
-    """Return the UTC instant of an ISO time (UTC when it names no zone)."""
-    start = datetime.datetime.fromisoformat(text)
-    return start if start.tzinfo else start.replace(tzinfo=datetime.timezone.utc)
 
 
 def _settings(args) -> RadarSettings:
@@ -156,9 +149,3 @@ def _assemble(folder, plan, inputs, trigger, settings, utc_start) -> RadarLine |
         offset=settings.offset,
         trace_interval=trigger.interval,
     )
-
-
-def write_json(path: pathlib.Path, data: dict) -> pathlib.Path:
-    """Write ``data`` as indented JSON; return the path."""
-    path.write_text(json.dumps(data, indent=2) + "\n")
-    return path
