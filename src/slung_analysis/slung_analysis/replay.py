@@ -35,6 +35,7 @@ from slung_bringup.core.scene import (
     scene_model,
     scene_terrain,
     source_kind,
+    subsurface_markers,
 )
 from slung_bringup.core.topics import (
     CUSTOM_DATA_KEY,
@@ -261,7 +262,12 @@ def scene_writer(
     values = scene_model(configuration)
     box = values.get("box_size", default("box_size"))
     return SceneWriter(
-        writer, box, ekf["cable_length"], transforms=transforms, terrain=scene_terrain(values)
+        writer,
+        box,
+        ekf["cable_length"],
+        transforms=transforms,
+        terrain=scene_terrain(values),
+        buried=subsurface_markers(values),
     )
 
 

@@ -234,6 +234,37 @@ def test_tune_ekf_recovers_a_known_ring_phase_noise(phase_noise):
     assert fitted == pytest.approx(phase_noise, abs=0.02)
 
 
+def test_the_ring_noise_search_finds_the_full_grids_best():
+    """The coarse-to-fine search over r against every (σ_n, r) of the grid, summed directly."""
+    from slung_estimation.core.quantization import RingQuantization, normal_quadrature
+    from slung_experiments.tune_ekf import (
+        PHASE_NOISE_GRID,
+        WHITE_VARIANCE_GRID,
+        ring_noise,
+        ring_table,
+    )
+
+    rng = np.random.default_rng(5)
+    ideal = RingQuantization(tuple(0.5 - (np.arange(200) + 0.5) / 200))
+    phase, spacing = rng.uniform(-3.0, 3.0, 400), np.full(400, 0.035)
+    error = spacing * ideal.error(phase + rng.normal(0.0, 0.07, 400))
+    samples = {"ring": phase, "spacing": spacing, "base_x": error + rng.normal(0, 2e-3, 400)}
+    nodes, weights = normal_quadrature(4.0, 81)
+    folds = [{k: v[:200] for k, v in samples.items()}, {k: v[200:] for k, v in samples.items()}]
+    total = np.zeros((len(PHASE_NOISE_GRID), len(WHITE_VARIANCE_GRID)))
+    for fit, held_out in (folds, folds[::-1]):
+        table = RingQuantization(tuple(ring_table(fit)))
+        for i, sigma in enumerate(PHASE_NOISE_GRID):
+            mean = held_out["spacing"][:, None] * table.error(
+                held_out["ring"][:, None] + sigma * nodes
+            )
+            for j, r in enumerate(WHITE_VARIANCE_GRID):
+                density = np.exp(-0.5 * (held_out["base_x"][:, None] - mean) ** 2 / r)
+                total[i, j] += np.log(density @ weights / np.sqrt(2 * np.pi * r) + 1e-300).sum()
+    i, j = np.unravel_index(np.argmax(total), total.shape)
+    assert ring_noise(samples) == (PHASE_NOISE_GRID[i], WHITE_VARIANCE_GRID[j])
+
+
 def recorded_parameter(bag, node: str, name: str):
     """Return a node's parameter as the bag's recorded configuration holds it."""
     from slung_analysis.core.series import load_series

@@ -174,3 +174,17 @@ def test_over_uneven_ground_the_terrain_grid_lies_on_it_and_comes_when_the_drone
     assert grids() == []  # the same cell: the grid sent persists
     scene.on_state(state(0.6))
     assert len(grids()) == 1  # another cell: the grid around it
+
+
+def test_the_live_view_sends_a_pipe_as_a_foxglove_cylinder():
+    """foxglove-sdk's messages expose only their encoding and repr: the repr is read here."""
+    from slung_bringup.core.scene import Marker
+    from slung_bringup.nodes.live import scene_update
+
+    pipe = Marker("pipe1", "cylinder", (2.0, 1.0, -0.4), (0.5, -0.5, 0.5, 0.5), (0.1, 0.1, 8.0))
+    text = repr(scene_update([pipe], 0))
+    assert 'id: "pipe1"' in text and "cubes: [], spheres: []" in text
+    cylinder = text[text.index("cylinders: [CylinderPrimitive") :]
+    assert "position: Some(Vector3 { x: 2.0, y: 1.0, z: -0.4 })" in cylinder
+    assert "size: Some(Vector3 { x: 0.1, y: 0.1, z: 8.0 })" in cylinder
+    assert "bottom_scale: 1.0, top_scale: 1.0" in cylinder

@@ -153,20 +153,10 @@ def back_to_map(lat, lon, height, sea_level: bool = False) -> np.ndarray:
     return np.column_stack(DATUM.to_map(lat, lon, height))
 
 
-def test_readgssi_reads_the_dzg_back_to_the_bags_positions(exported, monkeypatch):
-    import pandas as pd
+def test_readgssi_reads_the_dzg_back_to_the_bags_positions(exported, readgssi):
     import pynmea2
     from readgssi import gps
 
-    if not hasattr(pd.DataFrame, "append"):  # readgssi 0.0.22 calls what pandas 2 removed
-        monkeypatch.setattr(
-            pd.DataFrame,
-            "append",
-            lambda self, row, ignore_index=True: pd.concat(
-                [self, pd.DataFrame([row])], ignore_index=ignore_index
-            ),
-            raising=False,
-        )
     table, files = exported
     text = files["dzg"].read_text()
     for sentence in text.split():

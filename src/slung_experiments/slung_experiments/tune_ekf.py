@@ -210,6 +210,7 @@ def ring_table(
 #: the phase noises [ring spacings] and white variances [m²] ``ring_noise`` tries
 PHASE_NOISE_GRID = np.linspace(0.0, 0.2, 41)
 WHITE_VARIANCE_GRID = np.geomspace(1e-9, 1e-4, 101)
+WHITE_COARSE_STEP = 4
 
 
 def ring_noise(samples: dict[str, np.ndarray]) -> tuple[float, float]:
@@ -221,26 +222,52 @@ def ring_noise(samples: dict[str, np.ndarray]) -> tuple[float, float]:
     likelihood ∏ ∫ N(e; Δ g(φ + n), r) N(n; 0, σ_n²) dn (quadrature, grid search) *held out*:
     the samples are split into their first and second half in time, the table fitted on one
     half scores the other, both ways — a table scored on its own data would look exact.
+    For each σ_n the likelihood is unimodal in r: r's grid is searched every
+    ``WHITE_COARSE_STEP``-th point, then point by point around the best of those.
     """
     half = len(samples["ring"]) // 2
     folds = [{k: v[:half] for k, v in samples.items()}, {k: v[half:] for k, v in samples.items()}]
-    scores = sum(_ring_log_likelihood(fit, score) for fit, score in (folds, folds[::-1]))
-    i, j = np.unravel_index(np.argmax(scores), scores.shape)
+    nodes, weights = normal_quadrature(4.0, 81)  # coarser than the filter's: a grid search
+    models = [RingQuantization(tuple(ring_table(fit))) for fit in folds]
+    best = (-np.inf, 0, 0)
+    for i, sigma in enumerate(PHASE_NOISE_GRID):
+        squares = [
+            _half_squares(m, held_out, sigma, nodes) for m, held_out in zip(models, folds[::-1])
+        ]
+        j, value = _unimodal_argmax(
+            lambda j, squares=squares: _white_log_likelihood(
+                squares, weights, WHITE_VARIANCE_GRID[j]
+            ),
+            len(WHITE_VARIANCE_GRID),
+            WHITE_COARSE_STEP,
+        )
+        best = max(best, (value, i, j))
+    _, i, j = best
     return float(PHASE_NOISE_GRID[i]), float(WHITE_VARIANCE_GRID[j])
 
 
-def _ring_log_likelihood(fit: dict, score: dict) -> np.ndarray:
-    """Log-likelihood of ``score``'s errors under the table fitted on ``fit``, per grid point."""
-    nodes, weights = normal_quadrature(4.0, 81)  # coarser than the filter's: a grid search
-    model = RingQuantization(tuple(ring_table(fit)))
-    error, phase, spacing = score["base_x"], score["ring"], score["spacing"]
-    out = np.empty((len(PHASE_NOISE_GRID), len(WHITE_VARIANCE_GRID)))
-    for i, sigma in enumerate(PHASE_NOISE_GRID):
-        offset = error[:, None] - spacing[:, None] * model.error(phase[:, None] + sigma * nodes)
-        for j, r in enumerate(WHITE_VARIANCE_GRID):
-            density = np.exp(-0.5 * offset**2 / r) / math.sqrt(2.0 * math.pi * r)
-            out[i, j] = np.sum(np.log(density @ weights + 1e-300))
-    return out
+def _half_squares(model: RingQuantization, held_out: dict, sigma: float, nodes) -> np.ndarray:
+    """Return ½ (e − Δ g(φ + σ_n n))² of the held-out detections at each quadrature node n."""
+    mean = held_out["spacing"][:, None] * model.error(held_out["ring"][:, None] + sigma * nodes)
+    return 0.5 * (held_out["base_x"][:, None] - mean) ** 2
+
+
+def _white_log_likelihood(squares: list[np.ndarray], weights: np.ndarray, r: float) -> float:
+    """Return Σ log ∫ N(e; Δ g, r) N(n) dn over the folds' detections, at white variance r."""
+    scale = 1.0 / math.sqrt(2.0 * math.pi * r)
+    return sum(float(np.sum(np.log(scale * (np.exp(-q / r) @ weights) + 1e-300))) for q in squares)
+
+
+def _unimodal_argmax(score, count: int, step: int) -> tuple[int, float]:
+    """Return (index, value) of the largest ``score(j)``, j < count, of a unimodal score."""
+    coarse = {j: score(j) for j in range(0, count, step)}
+    centre = max(coarse, key=coarse.get)
+    fine = {
+        j: coarse.get(j) if j in coarse else score(j)
+        for j in range(max(centre - step + 1, 0), min(centre + step, count))
+    }
+    j = max(fine, key=fine.get)
+    return j, fine[j]
 
 
 def quantization_of(errors: dict[str, np.ndarray], table: list[float]) -> np.ndarray:

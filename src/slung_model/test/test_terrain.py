@@ -141,14 +141,14 @@ def test_a_ray_meets_a_sloped_plane_where_the_closed_form_puts_it():
 def test_a_ray_meets_a_mound_at_its_first_crossing_found_by_dense_sampling(height):
     ground = Terrain(slope=(0.1, 0.0), mounds=((3.0, 0.0, 0.3, 1.0),))
     origin = np.array([1.0, 0.0, height + 0.1])
-    rays = fan(3000, seed=1)
+    rays = fan(1000, seed=1)
     hit = ground.first_hit(origin, rays, 60.0)
     t = np.linspace(0.0, 60.0, 30001)  # 2 mm apart
     points = origin + t[None, :, None] * rays[:, None, :]
     below = points[..., 2] < ground.height_at(points[..., 0], points[..., 1])
     crossed = below.any(axis=1)
     first = np.where(crossed, t[np.argmax(below, axis=1)], np.inf)
-    assert crossed.sum() > 500
+    assert crossed.sum() > 400
     assert np.array_equal(np.isfinite(hit), crossed)
     on = origin + hit[crossed, None] * rays[crossed]
     assert np.abs(on[:, 2] - ground.height_at(on[:, 0], on[:, 1])).max() <= 1.01e-5

@@ -4,14 +4,17 @@ Each trace's number and time come from the radar (its ``.traces.csv``); its posi
 bag's payload estimate at that time (``--position``: or the drone's with the cable hanging
 straight, or the plan), with its σ and the antenna's height above the sensed ground. Only the
 sensor and estimate topics are needed; ``accuracy.json`` is written only when the bag holds the
-simulator's truth.
+simulator's truth. The radar's own files are linked beside their positions (``.rd3``/``.rad``
+with the ``.cor``, ``.DZT`` with the ``.DZG``), so that the folder is what GPR software opens.
 """
 
 from __future__ import annotations
 
 import datetime
 import json
+import os
 import pathlib
+import shutil
 import sys
 
 import numpy as np
@@ -59,6 +62,27 @@ def radar_table(
     return table_at(series, times, numbers, track_of(series, source)), stamps
 
 
+RADAR_DATA = (".rd3", ".rad", ".DZT")  # a radar file's own parts, placed beside its positions
+
+
+def place_beside(rad: pathlib.Path, out: pathlib.Path) -> list[pathlib.Path]:
+    """Link (or copy, across file systems) the radar file's data into ``out``; return them."""
+    if out.resolve() == rad.parent.resolve():
+        return []
+    placed = []
+    for source in (rad.with_suffix(s) for s in RADAR_DATA):
+        if not source.exists():
+            continue
+        target = out / source.name
+        target.unlink(missing_ok=True)
+        try:
+            os.link(source, target)
+        except OSError:
+            shutil.copy2(source, target)
+        placed.append(target)
+    return placed
+
+
 def cmd_survey_georef(args) -> int:
     """Write the positions of the radar's traces; 0, or 2 with the reason."""
     out = pathlib.Path(args.out)
@@ -71,6 +95,7 @@ def cmd_survey_georef(args) -> int:
             table, stamps = radar_table(rad, series, args.position, utc_start)
             geo = georeference(table, datum, utc_start, stamps)
             written += write_traces(table, list(FORMATS), out, rad.stem, geo)
+            written += place_beside(rad, out)
             if len(series.t):
                 accuracy[rad.stem] = trace_accuracy(table, series)
         if accuracy:

@@ -1,9 +1,9 @@
 """``slung survey radargram``, ``georef`` and ``locate``: the radar's traces from bag to pipe.
 
 ``radargram`` simulates what the GPR recorded along the flown path (``core.radargram``; gprMax
-as its own program on Dask, ``core.radar_run``) into one MALÅ radar file a line
+as its own program on Dask, ``core.radar_run``) into one radar file a line, MALÅ's and GSSI's
 (``core.radar_files``). ``georef`` gives those traces their positions from the bag's payload
-estimate (``core.georef``), in the formats GPR software reads. ``locate`` finds the buried pipes
+estimate (``georef``), in the formats GPR software reads. ``locate`` finds the buried pipes
 in the radargrams with each georeference (``core.locate``).
 """
 
@@ -72,7 +72,8 @@ def cmd_survey_radargram(args) -> int:
         missing = gprmax_available(command)
         if missing:
             raise ValueError(missing)
-        if needs_underresolved(survey_subsurface(series)):
+        subsurface = survey_subsurface(series)
+        if needs_underresolved(subsurface):
             command += ("--allow-underresolved",)
         work = out / WORK
         chunks, inputs = [], {}
@@ -100,8 +101,9 @@ def cmd_survey_radargram(args) -> int:
     written = []
     for plan in plans:
         name = line_name(plan.line.number)
-        line = _assemble(work / name, plan, inputs[plan.line.number], trigger, settings, utc_start)
-        if line is not None:
+        parts = chunk_parts(work / name, len(inputs[plan.line.number]))
+        if parts is not None:
+            line = radar_line(parts, plan, trigger, settings, utc_start, subsurface)
             written += write_radar_line(line, out, name)
     for message in failures:
         print(f"slung survey radargram: {message}", file=sys.stderr)
@@ -133,12 +135,16 @@ def _solve(chunks, args, command):
         return solve_chunks(chunks, args.workers, args.scheduler, command, bar.update)
 
 
-def _assemble(folder, plan, inputs, trigger, settings, utc_start) -> RadarLine | None:
-    """Return the line's radar file from its chunks, or None while one is missing."""
-    paths = [chunk_path(folder, i) for i in range(len(inputs))]
+def chunk_parts(folder: pathlib.Path, count: int) -> list | None:
+    """Return a line's solved chunks in order, or None while one is missing."""
+    paths = [chunk_path(folder, i) for i in range(count)]
     if not all(p.exists() for p in paths):
         return None
-    parts = [np.load(p) for p in paths]
+    return [np.load(p) for p in paths]
+
+
+def radar_line(parts, plan, trigger, settings, utc_start, subsurface) -> RadarLine:
+    """Return the line's radar file from its solved chunks."""
     data = np.concatenate([part["data"] for part in parts], axis=1)
     return RadarLine(
         data=data.astype(float),
@@ -148,4 +154,6 @@ def _assemble(folder, plan, inputs, trigger, settings, utc_start) -> RadarLine |
         frequency=settings.frequency,
         offset=settings.offset,
         trace_interval=trigger.interval,
+        by_distance=trigger.distance is not None,
+        permittivity=subsurface.layers[0].permittivity,
     )

@@ -74,6 +74,8 @@ def radar_line(traces=5, samples=64) -> RadarLine:
         frequency=400e6,
         offset=0.1,
         trace_interval=0.05,
+        by_distance=False,
+        permittivity=7.0,
     )
 
 
@@ -89,6 +91,28 @@ def test_impdar_reads_the_radar_file_back(tmp_path):
     assert scaled == pytest.approx(line.data / np.abs(line.data).max(), abs=1e-4)
     numbers, stamps = read_trace_table(tmp_path / "LINE01.rad")
     assert numbers.tolist() == [1, 2, 3, 4, 5] and stamps == line.utc
+
+
+def test_readgssi_reads_the_dzt_back(tmp_path):
+    """GSSI's header as readgssi decodes it: sampling, rate, range, εr, antenna, date, scans."""
+    from readgssi.dzt import readdzt
+
+    line = radar_line()
+    write_radar_line(line, tmp_path, "LINE01")
+    header, channels, _ = readdzt(str(tmp_path / "LINE01.DZT"))
+    samples, traces = line.data.shape
+    assert header["rh_nsamp"] == samples + 2 and header["rh_nchan"] == 1
+    assert header["rhf_sps"] == pytest.approx(20.0) and header["rhf_epsr"] == pytest.approx(7.0)
+    assert header["rhf_range"] == pytest.approx((samples + 2) * 0.025, rel=1e-6)
+    # readgssi's own μ0 and ε0 are rounded: its speed of light is 1.4e-4 off c
+    assert header["samp_freq"] == pytest.approx(1 / line.dt, rel=5e-4)
+    assert header["antfreq"][0] == 400 and header["rh_system"] == 0  # synthetic/gprMax
+    assert header["rhb_cdt"] == line.utc[0].replace(second=0, microsecond=0)
+    assert header["marks"] == []  # each scan's mark sample is 0
+    scans = channels[0]
+    assert scans.shape == (samples, traces)
+    expected = line.data / np.abs(line.data).max()
+    assert scans / np.abs(scans).max() == pytest.approx(expected, abs=1e-8)
 
 
 def test_a_truncated_or_mismatched_radar_file_is_refused(tmp_path):

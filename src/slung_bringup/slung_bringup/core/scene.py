@@ -1,8 +1,9 @@
 """The 3-D scene of a run: frame transforms and markers from its state and estimate streams.
 
 ROS-free. ``SceneState`` turns what the graph publishes (truth ``SlungState``, the setpoint, the
-EKF's ``SlungEstimate``) into markers for the payload box, the cable, the setpoint and the
-estimated payload with its 1σ ellipsoid, and into the transforms the graph publishes live on
+EKF's ``SlungEstimate``) into markers for the payload box, the cable, the setpoint, the
+estimated payload with its 1σ ellipsoid, the uneven ground and the buried pipes, and into the
+transforms the graph publishes live on
 ``/tf`` (the plant: ``map → base_link``, ``map → payload``) and ``/tf_static`` (the VLP-16 mount
 ``base_link → lidar_link``, REP-105). ``SceneWriter`` puts the markers into a bag as
 ``visualization_msgs/msg/MarkerArray`` on ``/slung/scene/markers`` and, for a bag recorded
@@ -14,6 +15,8 @@ may be rclpy's or rosbags' (same field names).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import json
+import math
 
 import numpy as np
 
@@ -25,12 +28,18 @@ from slung_model.frames import (
     lidar_mount_transform,
     vehicle_transforms,
 )
+from slung_model.parameters import ParamSpec
+from slung_model.subsurface import Pipe, subsurface_from_dict
 from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
 
 TF_TOPIC, TF_STATIC_TOPIC = "/tf", "/tf_static"
 MARKERS_TOPIC = "/slung/scene/markers"
 TF_TYPE = "tf2_msgs/msg/TFMessage"
 MARKERS_TYPE = "visualization_msgs/msg/MarkerArray"
+#: The recorder's and the live view's pipes to draw (the configuration's ``subsurface``).
+SUBSURFACE_PARAMETER = ParamSpec(
+    "subsurface", "", "the buried pipes drawn: the scenario's subsurface section as JSON ('' none)"
+)
 #: What the scene is computed from: topic names relative to the graph's namespace.
 SOURCES = {"slung/state": "state", "slung/setpoint": "setpoint", "slung/estimate": "estimate"}
 
@@ -45,7 +54,7 @@ def source_kind(topic: str) -> str | None:
 
 @dataclass(frozen=True)
 class Marker:
-    """A shape in ``map``: ``kind`` cube | sphere | lines, a pose, a size, an RGBA colour."""
+    """A shape in ``map``: cube | sphere | cylinder (along its z) | lines; pose, size, RGBA."""
 
     name: str
     kind: str
@@ -162,15 +171,59 @@ def terrain_marker(terrain: Terrain, centre) -> Marker:
     )
 
 
+#: A pipe is drawn this long, centred where the scenario places it [m]
+PIPE_DRAWN_LENGTH = 8.0
+PIPE_COLORS = {"metal": (0.75, 0.75, 0.8, 0.9), "pvc_water": (0.3, 0.6, 0.95, 0.9)}
+
+
+def pipe_markers(pipes: tuple[Pipe, ...], terrain: Terrain) -> list[Marker]:
+    """Return each pipe as a cylinder along its heading, its axis ``depth`` below the ground."""
+    out = []
+    for i, pipe in enumerate(pipes, start=1):
+        ground = float(terrain.height_at(np.array([pipe.x]), np.array([pipe.y]))[0])
+        yaw = math.radians(pipe.heading)  # the cylinder's z axis turned onto the pipe's axis
+        axis_to_x = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+        heading = np.array(
+            [[math.cos(yaw), -math.sin(yaw), 0.0], [math.sin(yaw), math.cos(yaw), 0.0], [0, 0, 1]]
+        )
+        out.append(
+            Marker(
+                f"pipe{i}",
+                "cylinder",
+                (pipe.x, pipe.y, ground - pipe.depth),
+                quaternion_of_matrix(heading @ axis_to_x),
+                (2.0 * pipe.radius, 2.0 * pipe.radius, PIPE_DRAWN_LENGTH),
+                PIPE_COLORS[pipe.material],
+                namespace="subsurface",
+            )
+        )
+    return out
+
+
 def scene_model(configuration: dict) -> dict:
-    """Return the values the scene is drawn with: the plant's box and ground, the EKF's L."""
+    """Return the values the scene is drawn with: the plant's box and ground, the EKF's L, pipes.
+
+    The pipes travel as ``SUBSURFACE_PARAMETER`` (JSON), as ROS parameters can carry them.
+    """
     nodes = configuration.get("nodes", {})
     plant = nodes.get("plant", {})
     model = nodes.get("ekf", plant)  # the estimate's ellipsoid: the EKF's cable length
+    subsurface = configuration.get("subsurface")
     return {
         **{k: plant[k] for k in ("box_size", *TERRAIN_PARAMETERS) if k in plant},
         **{k: model[k] for k in ("cable_length",) if k in model},
+        **({SUBSURFACE_PARAMETER.name: json.dumps(subsurface)} if subsurface else {}),
     }
+
+
+def subsurface_markers(values: dict) -> list[Marker]:
+    """Return the buried pipes of scene values under their ground (none when not given)."""
+    text = values.get(SUBSURFACE_PARAMETER.name, "")
+    if not text:
+        return []
+    return pipe_markers(
+        subsurface_from_dict(json.loads(text)).pipes, terrain_from_parameters(values)
+    )
 
 
 def scene_terrain(values: dict) -> Terrain | None:
@@ -183,13 +236,21 @@ class SceneState:
     """The latest state, setpoint and estimate of a run; its markers are built when asked for.
 
     Over uneven ground the terrain's grid around the drone comes too, when the drone has moved
-    to another cell of it (it persists in its own namespace).
+    to another cell of it (it persists in its own namespace); the ``buried`` pipes
+    (``subsurface_markers``) come once, with the first state's markers (in theirs).
     """
 
-    def __init__(self, box_size, cable_length: float, terrain: Terrain | None = None):
+    def __init__(
+        self,
+        box_size,
+        cable_length: float,
+        terrain: Terrain | None = None,
+        buried: list[Marker] = (),
+    ):
         self.box_size = tuple(box_size)  # x, y, z [m]
         self.cable_length = cable_length
         self.terrain = terrain
+        self._buried = list(buried)  # sent once
         self._state = self._setpoint = self._estimate = None
         self._terrain_centre: tuple[float, float] | None = None
 
@@ -219,6 +280,8 @@ class SceneState:
             if centre != self._terrain_centre:
                 self._terrain_centre = centre
                 out.append(terrain_marker(self.terrain, centre))
+        if self._state is not None:
+            out, self._buried = out + self._buried, []
         return out
 
 
@@ -256,7 +319,7 @@ def tf_message_cdr(transforms: list[Transform]) -> bytes:
     return bytes(store.serialize_cdr(t[TF_TYPE](transforms=stamped), TF_TYPE))
 
 
-_MARKER_KIND = {"cube": 1, "sphere": 2, "lines": 5}  # Marker.CUBE, SPHERE, LINE_LIST
+_MARKER_KIND = {"cube": 1, "sphere": 2, "cylinder": 3, "lines": 5}  # Marker.CUBE, …, LINE_LIST
 
 
 def marker_array_cdr(markers: list[Marker], stamp_ns: int) -> bytes:
@@ -319,9 +382,10 @@ class SceneWriter:
         marker_period_s: float = 0.05,
         transforms: bool = True,
         terrain: Terrain | None = None,
+        buried: list[Marker] = (),
     ):
         self.writer = writer
-        self.scene = SceneState(box_size, cable_length, terrain)
+        self.scene = SceneState(box_size, cable_length, terrain, buried)
         self._period_ns = int(marker_period_s * 1e9)
         self._next_markers_ns = 0
         self.transforms = transforms

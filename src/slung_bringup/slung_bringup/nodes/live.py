@@ -25,7 +25,14 @@ from geometry_msgs.msg import PoseStamped
 import numpy as np
 from sensor_msgs.msg import PointCloud2
 
-from slung_bringup.core.scene import Marker, SceneState, scene_terrain, static_transforms
+from slung_bringup.core.scene import (
+    SUBSURFACE_PARAMETER,
+    Marker,
+    SceneState,
+    scene_terrain,
+    static_transforms,
+    subsurface_markers,
+)
 from slung_model.frames import LIDAR_FRAME, MAP_FRAME, Transform
 from slung_model.parameters import ParamSpec, physical
 from slung_model.terrain import TERRAIN_PARAMETERS
@@ -50,6 +57,7 @@ LIVE_PARAMETERS = (
         "subscribers (wait_for_subscribers) holds its first step until a viewer is there",
     ),
     *physical("box_size", "cable_length", *TERRAIN_PARAMETERS),
+    SUBSURFACE_PARAMETER,
 )
 
 _FIELD_TYPES = {7: fm.PackedElementFieldNumericType.Float32}
@@ -100,6 +108,16 @@ def scene_update(markers: list[Marker], stamp_ns: int) -> fm.SceneUpdate:
             shape["spheres"] = [
                 fm.SpherePrimitive(pose=_pose(m.position, m.rotation), size=size, color=color)
             ]
+        elif m.kind == "cylinder":
+            shape["cylinders"] = [
+                fm.CylinderPrimitive(
+                    pose=_pose(m.position, m.rotation),
+                    size=size,
+                    bottom_scale=1.0,
+                    top_scale=1.0,
+                    color=color,
+                )
+            ]
         else:
             shape["lines"] = [
                 fm.LinePrimitive(
@@ -133,7 +151,9 @@ class LiveViewNode(GuardedNode):
     def __init__(self, **node_kwargs):
         super().__init__(self.NODE_NAME, **node_kwargs)
         p = declare_parameters(self, LIVE_PARAMETERS)
-        self.scene = SceneState(p["box_size"], p["cable_length"], scene_terrain(p))
+        self.scene = SceneState(
+            p["box_size"], p["cable_length"], scene_terrain(p), subsurface_markers(p)
+        )
         self._viewer = threading.Event()
         self.server = foxglove.start_server(
             name="slung", host=p["host"], port=p["port"], server_listener=_Viewers(self._viewer)

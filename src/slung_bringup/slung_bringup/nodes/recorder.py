@@ -19,7 +19,13 @@ from rclpy.task import Future
 from std_msgs.msg import Header, String
 
 from slung_bringup.core.bagio import BagWriter, QosSpec, typestore
-from slung_bringup.core.scene import SceneWriter, scene_terrain, source_kind
+from slung_bringup.core.scene import (
+    SUBSURFACE_PARAMETER,
+    SceneWriter,
+    scene_terrain,
+    source_kind,
+    subsurface_markers,
+)
 from slung_bringup.core.topics import (
     CUSTOM_DATA_KEY,
     GRAPH_TOPICS,
@@ -50,6 +56,7 @@ RECORDER_PARAMETERS = (
         "also record /slung/scene/markers, computed from the state, setpoint and estimate streams",
     ),
     *physical("box_size", "cable_length", *TERRAIN_PARAMETERS),
+    SUBSURFACE_PARAMETER,
     ParamSpec(
         "configuration",
         "",
@@ -85,6 +92,7 @@ class RecorderNode(GuardedNode):
                 p["cable_length"],
                 transforms=False,
                 terrain=scene_terrain(p),
+                buried=subsurface_markers(p),
             )
             if p["scene"]
             else None

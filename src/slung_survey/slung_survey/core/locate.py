@@ -29,10 +29,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.constants import c as C0  # m/s
 from scipy.optimize import least_squares
 from scipy.signal import hilbert
 
-C0 = 299_792_458.0
 REFRACTION_POINTS = 121  # candidate ground crossings of a ray
 FOLLOW_WINDOW = 0.6e-9  # a pick follows its neighbour's within this [s]
 FOLLOW_FLOOR = 0.25  # of the apex's envelope: below it the reflection is lost

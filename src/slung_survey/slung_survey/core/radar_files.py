@@ -4,6 +4,10 @@
   MALÅ's RAMAC units and ImpDAR's ``load_ramac`` read them.
 - ``.rad``: the RAMAC header, ``KEY:value`` lines in RAMAC's order (ImpDAR reads line 1
   SAMPLES, 2 FREQUENCY (the sampling frequency, MHz), 10 TIME INTERVAL and 23 LAST TRACE).
+- ``.DZT``: GSSI's format, as RADAN and readgssi read it: a 1024-byte header (one channel;
+  samples, bits, scans a second or a metre, range, creation time, εr, antenna name) and the
+  scans, 32-bit signed, each led by two samples as a SIR unit writes them — the scan's number
+  and its mark — that ``rh_zero = 2`` puts before time zero.
 - ``.traces.csv``: ``trace,utc,time_s`` — each trace's number and the radar's own time stamp
   (UTC, microseconds), ``time_s`` the seconds since the radar's first trace. Any reader matches
   positions to traces through it (``slung survey georef``).
@@ -14,10 +18,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 import datetime
 import pathlib
+import struct
 
 import numpy as np
+from scipy.constants import c as C0  # m/s
 
-FULL_SCALE = 32000  # int16 counts of the largest sample
+FULL_SCALE = 32000  # int16 counts of the largest sample (.rd3)
+DZT_FULL_SCALE = 2**30  # int32 counts of the largest sample (.DZT)
+DZT_HEADER = 1024  # bytes: GSSI's minimal one-channel header
+DZT_LEAD = 2  # samples before each scan's data: its number and its mark
+DZT_SYNTHETIC = 0  # GSSI's system code of a synthetic (gprMax) file
 
 
 class RadarFileError(ValueError):
@@ -35,6 +45,8 @@ class RadarLine:
     frequency: float  # antenna centre [Hz]
     offset: float  # antenna separation [m]
     trace_interval: float  # s (time trigger) or m (distance trigger)
+    by_distance: bool  # triggered by distance (else by time)
+    permittivity: float  # εr of the top soil layer (the depth scale readers show)
 
     @property
     def seconds(self) -> np.ndarray:
@@ -51,12 +63,12 @@ def rad_text(line: RadarLine, name: str) -> str:
         ("FREQUENCY STEPS", 1),
         ("SIGNAL POSITION", 0),
         ("RAW SIGNAL POSITION", 0),
-        ("DISTANCE FLAG", 0),
-        ("TIME FLAG", 1),
+        ("DISTANCE FLAG", int(line.by_distance)),
+        ("TIME FLAG", int(not line.by_distance)),
         ("PROGRAM FLAG", 0),
         ("EXTERNAL FLAG", 0),
-        ("TIME INTERVAL", f"{line.trace_interval:.6f}"),
-        ("DISTANCE INTERVAL", "0.000000"),
+        ("TIME INTERVAL", f"{0.0 if line.by_distance else line.trace_interval:.6f}"),
+        ("DISTANCE INTERVAL", f"{line.trace_interval if line.by_distance else 0.0:.6f}"),
         ("OPERATOR", "slung survey radargram"),
         ("CUSTOMER", ""),
         ("SITE", name),
@@ -85,14 +97,61 @@ def table_text(line: RadarLine) -> str:
     return "\n".join(rows) + "\n"
 
 
+def gssi_date(when: datetime.datetime) -> bytes:
+    """Return GSSI's 32-bit date: s/2, min, h, day, month, year − 1980 from the low bits up."""
+    when = when.astimezone(datetime.timezone.utc)
+    value = (
+        when.second // 2
+        | when.minute << 5
+        | when.hour << 11
+        | when.day << 16
+        | when.month << 21
+        | (when.year - 1980) << 25
+    )
+    return struct.pack("<I", value)
+
+
+def dzt_header(line: RadarLine, name: str) -> bytes:
+    """Return the 1024-byte header of ``line``'s DZT (GSSI's field offsets, one channel)."""
+    samples = line.data.shape[0] + DZT_LEAD
+    window = samples * line.dt  # two-way time of the whole scan [s]
+    per_unit = 1.0 / line.trace_interval
+    speed = C0 / np.sqrt(line.permittivity)
+    text = f"slung survey radargram {name}: gprMax, first trace {line.utc[0].isoformat()}"
+    header = bytearray(DZT_HEADER)
+    struct.pack_into("<5h", header, 0, 0x00FF, DZT_HEADER, samples, 32, DZT_LEAD)
+    scans_per_second, scans_per_metre = (0.0, per_unit) if line.by_distance else (per_unit, 0.0)
+    struct.pack_into(
+        "<5fh", header, 10, scans_per_second, scans_per_metre, 0.0, 0.0, window * 1e9, 0
+    )
+    header[32:36] = header[36:40] = gssi_date(line.utc[0])
+    struct.pack_into("<7h", header, 40, 0, 0, 128, len(text), 0, 0, 1)
+    struct.pack_into("<3f", header, 54, line.permittivity, 0.0, speed * window / 2.0)
+    header[98:112] = f"{line.frequency / 1e6:.0f}MHz".encode().ljust(14, b"\0")
+    header[113] = DZT_SYNTHETIC << 3 | 2  # system, and "GPS-capable" (positions in a DZG)
+    header[114:126] = name.encode()[:12].ljust(12, b"\0")
+    header[128 : 128 + len(text)] = text.encode()
+    return bytes(header)
+
+
+def dzt_bytes(line: RadarLine, name: str) -> bytes:
+    """Return ``line`` as a DZT file: header, then each scan's number, mark 0 and samples."""
+    peak = float(np.max(np.abs(line.data))) or 1.0
+    scans = np.zeros((line.data.shape[0] + DZT_LEAD, line.data.shape[1]), dtype="<i4")
+    scans[0] = line.trace
+    scans[DZT_LEAD:] = np.round(line.data / peak * DZT_FULL_SCALE)
+    return dzt_header(line, name) + scans.T.tobytes()
+
+
 def write_radar_line(line: RadarLine, folder: pathlib.Path, name: str) -> list[pathlib.Path]:
-    """Write ``name``.rd3/.rad/.traces.csv into ``folder``, each whole or not at all."""
+    """Write ``name``.rd3/.rad/.DZT/.traces.csv into ``folder``, each whole or not at all."""
     folder.mkdir(parents=True, exist_ok=True)
     peak = float(np.max(np.abs(line.data))) or 1.0
     counts = np.round(line.data / peak * FULL_SCALE).astype("<i2")
     contents = {
         folder / f"{name}.rd3": counts.T.tobytes(),  # trace after trace
         folder / f"{name}.rad": rad_text(line, name).encode(),
+        folder / f"{name}.DZT": dzt_bytes(line, name),
         folder / f"{name}.traces.csv": table_text(line).encode(),
     }
     for path, data in contents.items():

@@ -25,14 +25,15 @@ flank, plus the wavelet's delay; ten PML cells at every edge (gprMax's default).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from decimal import ROUND_HALF_DOWN, Decimal
 import math
 
 import numpy as np
+from scipy.constants import c as C0  # m/s
 
 from slung_model.subsurface import PVC, PVC_WALL, WATER, Pipe, Subsurface
 from slung_model.terrain import Terrain
 
-C0 = 299_792_458.0  # m/s
 #: A Ricker wavelet of centre f carries energy to about this many times f.
 RICKER_SPAN = 3.0
 CELLS_PER_WAVELENGTH = 10
@@ -180,17 +181,7 @@ def trace_commands(
     xy = place.position[:2] + np.outer(s, place.along)
     ground = terrain.height_at(xy[:, 0], xy[:, 1])
     base = float(ground.min()) - grid.below_ground  # map z of the model's y = 0
-    commands = []
-    for i, g in enumerate(ground):
-        top = g - base
-        for j, layer in enumerate(subsurface.layers):
-            bottom = max(top - layer.thickness, 0.0)
-            if top > bottom:
-                x0 = i * c
-                commands.append(
-                    f"#box: {x0:.4f} {bottom:.4f} 0 {x0 + c:.4f} {top:.4f} {c:.4f} soil{j + 1}"
-                )
-            top = bottom
+    commands = soil_boxes(ground - base, subsurface, c)
     for pipe in subsurface.pipes:
         commands += _pipe_commands(pipe, place, terrain, base, left, grid)
     antenna = place.position[2] - base
@@ -198,6 +189,43 @@ def trace_commands(
     tx, rx = centre - 0.5 * settings.offset, centre + 0.5 * settings.offset
     commands.append(f"#hertzian_dipole: z {tx:.4f} {antenna:.4f} 0 pulse")
     commands.append(f"#rx: {rx:.4f} {antenna:.4f} 0")
+    return commands
+
+
+def cell_index(value: float, cell: float) -> int:
+    """Return gprMax's cell index of a coordinate written ``%.4f``: the nearest, halves down."""
+    exact = Decimal(float(f"{value:.4f}") / cell)
+    return int(exact.quantize(Decimal(1), rounding=ROUND_HALF_DOWN))
+
+
+def soil_boxes(tops: np.ndarray, subsurface: Subsurface, cell: float) -> list[str]:
+    """Return the ``#box`` of each soil layer under a ground of column heights ``tops`` [m].
+
+    A column of ``cell`` width per ground height; the layers' edges in cells as gprMax rounds
+    them, and the neighbouring columns with the same cells in one box (the same voxels, built in
+    a tenth of the time: gprMax builds a box in Python).
+    """
+    columns = []
+    for top in tops:
+        edges = [cell_index(top, cell)]
+        for layer in subsurface.layers:
+            top = max(top - layer.thickness, 0.0)  # the last layer reaches the model's bottom
+            edges.append(cell_index(top, cell))
+        columns.append(tuple(edges))
+    commands = []
+    first = 0
+    for i in range(1, len(columns) + 1):
+        if i < len(columns) and columns[i] == columns[first]:
+            continue
+        edges = columns[first]
+        for j in range(len(subsurface.layers)):
+            top, bottom = edges[j], edges[j + 1]
+            if top > bottom:
+                commands.append(
+                    f"#box: {first * cell:.4f} {bottom * cell:.4f} 0 {i * cell:.4f} "
+                    f"{top * cell:.4f} {cell:.4f} soil{j + 1}"
+                )
+        first = i
     return commands
 
 
@@ -225,12 +253,17 @@ def input_file(common: list[str], traces: list[list[str]]) -> str:
 
     The shared commands stand once; each model's own commands are chosen by gprMax's
     ``current_model_run`` in a ``#python:`` block (gprMax 4 still reads them, deprecated).
+    The block also freezes what gprMax's process holds by then (``gc.freeze``): gprMax runs a
+    full ``gc.collect`` after every model, which otherwise walks its thousands of long-lived
+    module objects each time (60 ms a model, a quarter of the cost beyond the solving).
     """
     body = [repr("\n".join(commands)) for commands in traces]
     return "\n".join(
         common
         + [
             "#python:",
+            "import gc",
+            "gc.freeze()",
             "MODELS = [",
             *[f"    {text}," for text in body],
             "]",
