@@ -122,6 +122,14 @@ def test_a_truncated_or_mismatched_radar_file_is_refused(tmp_path):
     with pytest.raises(RadarFileError, match="truncated"):
         read_trace_table(tmp_path / "LINE01.rad")
     write_radar_line(radar_line(), tmp_path, "LINE01")
+    dzt = tmp_path / "LINE01.DZT"
+    dzt.write_bytes(dzt.read_bytes()[:-4])
+    with pytest.raises(RadarFileError, match="truncated"):
+        read_trace_table(tmp_path / "LINE01.rad")
+    dzt.write_bytes(b"\x00" * 1024)
+    with pytest.raises(RadarFileError, match="not a one-channel 32-bit DZT"):
+        read_trace_table(tmp_path / "LINE01.rad")
+    write_radar_line(radar_line(), tmp_path, "LINE01")
     table = tmp_path / "LINE01.traces.csv"
     table.write_text("\n".join(table.read_text().splitlines()[:-1]) + "\n")
     with pytest.raises(RadarFileError, match="declares 5"):
@@ -172,3 +180,42 @@ def test_a_gprmax_pipe_echo_arrives_at_the_ray_travel_time(tmp_path):
     # the FDTD echo's envelope peak and the ray's time agree to a fraction of the pulse (5 ns)
     assert np.abs(picked - expected).max() < 0.4e-9
     assert np.ptp(picked - expected) < 0.3e-9  # the hyperbola's shape, trace to trace
+
+
+@pytest.mark.skipif(gprmax_available() is not None, reason="gprMax is not installed")
+def test_merged_soil_boxes_are_the_same_model_as_a_box_a_column(tmp_path):
+    """Two soil layers under a slope and a mound: ``soil_boxes``' merged runs, bit for bit.
+
+    Against one box a column of the ground, written here, solved by gprMax the same way.
+    """
+    settings = RadarSettings(frequency=100e6, half_width=0.6, air_above=0.15, depth_below=0.2)
+    layers = [
+        {"thickness": 0.13, "permittivity": 4.0, "conductivity": 0.001},
+        {"permittivity": 9.0, "conductivity": 0.01},
+    ]
+    ground = subsurface_from_dict({"layers": layers})
+    terrain = terrain_from_parameters(
+        {"ground_slope": [0.07, 0.0], "ground_mounds": [0.3, 0.0, 0.08, 0.2]}
+    )
+    grid = model_grid(settings, ground, 0.4, 0.2)
+    place = TracePlace(np.array([0.0, 0.0, 0.45]), np.array([1.0, 0.0]))
+    merged = trace_commands(place, grid, settings, terrain, ground)
+    c = grid.cell
+    s = -0.5 * grid.width + (np.arange(round(grid.width / c)) + 0.5) * c
+    tops = terrain.height_at(s, np.zeros_like(s))
+    base = tops.min() - grid.below_ground
+    columns = []
+    for i, top in enumerate(tops - base):
+        middle = max(top - 0.13, 0.0)
+        columns.append(
+            f"#box: {i * c:.4f} {middle:.4f} 0 {(i + 1) * c:.4f} {top:.4f} {c:.4f} soil1"
+        )
+        columns.append(f"#box: {i * c:.4f} 0.0000 0 {(i + 1) * c:.4f} {middle:.4f} {c:.4f} soil2")
+    per_column = columns + [m for m in merged if not m.startswith("#box")]
+    assert sum(m.startswith("#box") for m in merged) < len(columns) / 4
+    common = common_commands(grid, settings, "test") + layer_materials(ground)
+    solved = [
+        np.load(solve_chunk(str(tmp_path / name), 0, input_file(common, [scene]), 1, 1).path)
+        for name, scene in (("merged", merged), ("columns", per_column))
+    ]
+    assert np.array_equal(solved[0]["data"], solved[1]["data"])

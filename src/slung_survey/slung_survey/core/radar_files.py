@@ -192,11 +192,28 @@ def _header(rad: pathlib.Path) -> dict[str, str]:
     return fields
 
 
+def check_dzt(dzt: pathlib.Path, samples: int, traces: int) -> None:
+    """Refuse a DZT beside the RD3 that is not its radargram or is truncated (none is fine)."""
+    if not dzt.exists():
+        return
+    head = dzt.read_bytes()[:DZT_HEADER]
+    fields = struct.unpack_from("<5h", head) if len(head) == DZT_HEADER else None
+    if fields is None or fields[0] != 0x00FF or fields[2:4] != (samples + DZT_LEAD, 32):
+        raise RadarFileError(f"{dzt}: not a one-channel 32-bit DZT of this radargram's samples")
+    size = dzt.stat().st_size
+    if size != DZT_HEADER + 4 * (samples + DZT_LEAD) * traces:
+        raise RadarFileError(
+            f"{dzt}: holds {size} bytes, {traces} scans of {samples + DZT_LEAD} samples need "
+            f"{DZT_HEADER + 4 * (samples + DZT_LEAD) * traces} (truncated or not this file's)"
+        )
+
+
 def read_trace_table(rad: pathlib.Path) -> tuple[np.ndarray, list[datetime.datetime]]:
     """Return a radar file's trace numbers and UTC stamps, checked against its header and data.
 
     Raises ``RadarFileError`` when the table is missing or unreadable, or when the header, the
-    ``.rd3`` and the table disagree on the number of traces (a truncated or mixed-up file).
+    ``.rd3``, the ``.DZT`` (when there is one) and the table disagree on the number of traces
+    (a truncated or mixed-up file).
     """
     table = rad.with_suffix(".traces.csv")
     header = _header(rad)
@@ -211,6 +228,7 @@ def read_trace_table(rad: pathlib.Path) -> tuple[np.ndarray, list[datetime.datet
             f"{rd3}: holds {max(size, 0)} bytes, the header's {traces} traces of {samples} "
             f"samples need {2 * samples * traces} (truncated or not this header's data)"
         )
+    check_dzt(rad.with_suffix(".DZT"), samples, traces)
     if not table.exists():
         raise RadarFileError(f"{rad}: no trace table {table.name} (trace,utc,time_s) beside it")
     numbers, stamps = [], []
