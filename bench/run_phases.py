@@ -66,10 +66,18 @@ def timed(command: list[str]) -> float:
     return time.monotonic() - began
 
 
+#: What the finish draws: everything, no animation, neither figures nor animation.
+FINISHES = (
+    ("with animation", ()),
+    ("--no-animation", ("--no-animation",)),
+    ("--no-figures", ("--no-figures",)),
+)
+
+
 def main() -> None:
-    """Print the median of each phase over ``REPEATS`` runs, with and without the animation."""
+    """Print the median of each phase over ``REPEATS`` runs, for each of ``FINISHES``."""
     with tempfile.TemporaryDirectory() as tmp:
-        for label, extra in (("with animation", ()), ("--no-animation", ("--no-animation",))):
+        for label, extra in FINISHES:
             runs = [phases(f"{tmp}/run", *extra) for _ in range(REPEATS)]
             median = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
             over = median["whole"] - median["flight"]
@@ -78,7 +86,7 @@ def main() -> None:
                 + ", ".join(f"{k} {v:5.2f} s" for k, v in median.items())
                 + f"; whole - flight {over:5.2f} s"
             )
-        for label, extra in (("with animation", ()), ("--no-animation", ("--no-animation",))):
+        for label, extra in FINISHES:
             report = [
                 timed(
                     slung_command("report", f"{tmp}/run", "--out", f"{tmp}/r", "--force", *extra)

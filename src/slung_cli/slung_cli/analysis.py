@@ -25,7 +25,13 @@ def cmd_report(args: argparse.Namespace) -> int:
         return 2
     out.mkdir(parents=True, exist_ok=True)
     try:
-        return write_outputs(bag, out, step_time_of(args.step_time, bag), animate=args.animation)
+        return write_outputs(
+            bag,
+            out,
+            step_time_of(args.step_time, bag),
+            animate=args.animation,
+            figures=args.figures,
+        )
     except (ValueError, OSError) as exc:  # a damaged bag (BagDamaged), a full disk
         print(f"slung report: {exc}", file=sys.stderr)
         return 2
@@ -76,6 +82,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
             staging,
             step_time_of(args.step_time, bag),
             animate=args.animation,
+            figures=args.figures,
             final=target.path,
         )
     except (ValueError, OSError) as exc:  # e.g. a damaged bag whose states were lost

@@ -44,6 +44,7 @@ def cmd_bag_recover(args: argparse.Namespace) -> int:
             staging,
             step_time_of(None, staging / "bag"),
             animate=args.animation,
+            figures=args.figures,
             final=directory,
         )
     except ValueError as exc:  # a bag with no state yet: kept, without a summary

@@ -39,11 +39,18 @@ def _cluster_options(parser: argparse.ArgumentParser) -> None:
 
 
 def _animation_flag(parser: argparse.ArgumentParser) -> None:
+    """Add ``--no-animation`` and ``--no-figures``: what a run's finish may skip."""
     parser.add_argument(
         "--no-animation",
         dest="animation",
         action="store_false",
         help="skip animation.gif (quicker for short runs)",
+    )
+    parser.add_argument(
+        "--no-figures",
+        dest="figures",
+        action="store_false",
+        help="skip the figures and the animation: summary.json and report.md only (quickest)",
     )
 
 

@@ -108,7 +108,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
         return 128 + outcome.signal
     annotate_bag(staging / "bag", annotation)
-    code = outputs(staging / "bag", staging, animate=args.animation, final=target.path)
+    code = outputs(
+        staging / "bag", staging, animate=args.animation, figures=args.figures, final=target.path
+    )
     target.replace_with(staging)
     return code
 

@@ -87,15 +87,18 @@ def set_arguments(settings: list[str]) -> list[str]:
     return [arg for setting in settings for arg in ("--set", setting)]
 
 
-def run_arguments(scenario: str, out, *options: str, settings: list[str] = ()) -> list[str]:
+def run_arguments(
+    scenario: str, out, *options: str, settings: list[str] = (), figures: bool = False
+) -> list[str]:
     """Return ``slung run`` of ``scenario`` into ``out``, without animation.gif (a test's run).
 
-    ``options`` go as they are (``--composed``, ``WITHOUT_SENSING``), ``settings`` as ``--set``.
+    ``options`` go as they are (``--composed``, ``WITHOUT_SENSING``), ``settings`` as ``--set``;
+    the figures only with ``figures``.
     """
     return [
         "run",
         scenario,
-        "--no-animation",
+        "--no-animation" if figures else "--no-figures",
         *options,
         *set_arguments(list(settings)),
         "--out",

@@ -46,6 +46,8 @@ def runs(tmp_path_factory):
 def test_the_drone_climbs_and_holds(runs):
     summary = json.loads((runs[0] / "summary.json").read_text())
     assert summary["missed_steps"] == 0 and summary["sim_time_s"] == pytest.approx(3.0)
+    assert not list(runs[0].glob("*.png"))  # --no-figures: the summary and the report only
+    assert "report.md" in {p.name for p in runs[0].iterdir()}
     z = summary["payload"]["z"]  # the 0.2 m climb from hover at 1.1 m
     assert z["steady_state_error_m"] < 0.01 and z["overshoot_pct"] < 10.0
     assert (

@@ -49,7 +49,7 @@ def scheduler():
 def radar(tmp_path_factory, scheduler):
     """Fly gpr_terrain along its first line past the metal pipe; simulate its radargram."""
     out = tmp_path_factory.mktemp("radar")
-    assert slung(run_arguments("gpr_terrain", out, settings=["duration=9"])) == 0
+    assert slung(run_arguments("gpr_terrain", out, settings=["duration=9"], figures=True)) == 0
     command = ["survey", "radargram", str(out), "--out", str(out / "radar"), "--quiet"]
     assert slung([*command, *COARSE, *scheduler]) == 0
     return out
