@@ -23,6 +23,7 @@
   <exec_depend>slung_model</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-readgssi</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

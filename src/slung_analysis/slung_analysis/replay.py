@@ -33,9 +33,7 @@ from slung_bringup.core.scene import (
     TF_TOPIC,
     SceneWriter,
     scene_model,
-    scene_terrain,
     source_kind,
-    subsurface_markers,
 )
 from slung_bringup.core.topics import (
     CUSTOM_DATA_KEY,
@@ -53,7 +51,7 @@ from slung_estimation.messages import (
 )
 from slung_lidar.core.config import TRACKER_PARAMETERS, build_tracker
 from slung_lidar.messages import detect, detection_message
-from slung_model.parameters import default, resolve_parameters
+from slung_model.parameters import resolve_parameters
 
 SENSOR_TYPES = (
     "sensor_msgs/msg/Imu",
@@ -259,15 +257,8 @@ def scene_writer(
 
     ``transforms``: compute ``/tf`` too (the bag has none; a recorded one is copied instead).
     """
-    values = scene_model(configuration)
-    box = values.get("box_size", default("box_size"))
-    return SceneWriter(
-        writer,
-        box,
-        ekf["cable_length"],
-        transforms=transforms,
-        terrain=scene_terrain(values),
-        buried=subsurface_markers(values),
+    return SceneWriter.from_values(
+        writer, scene_model(configuration), ekf["cable_length"], transforms=transforms
     )
 
 

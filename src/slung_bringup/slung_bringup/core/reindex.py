@@ -15,27 +15,13 @@ from typing import NamedTuple
 import yaml
 
 from slung_bringup.core.bagio import BagDamaged, BagWriter, stream_records, typestore
-from slung_bringup.core.scene import (
-    TF_TOPIC,
-    SceneWriter,
-    scene_model,
-    scene_terrain,
-    source_kind,
-    subsurface_markers,
-)
-from slung_model.parameters import default
+from slung_bringup.core.scene import TF_TOPIC, SceneWriter, scene_model, source_kind
 
 
-def _scene_model(writer: BagWriter, custom_data_key: str) -> tuple:
-    """Return (box size, cable length, terrain, pipes) of the rebuilt bag's configuration."""
+def _scene_values(writer: BagWriter, custom_data_key: str) -> dict:
+    """Return the scene values of the rebuilt bag's configuration (none without one)."""
     text = writer.custom_data.get(custom_data_key, "")
-    values = scene_model(yaml.safe_load(text) or {}) if text else {}
-    return (
-        values.get("box_size", default("box_size")),
-        values.get("cable_length", default("cable_length")),
-        scene_terrain(values),
-        subsurface_markers(values),
-    )
+    return scene_model(yaml.safe_load(text) or {}) if text else {}
 
 
 class Reindexed(NamedTuple):
@@ -81,8 +67,8 @@ def reindex(bag: pathlib.Path, custom_data_key: str, configuration_topic: str) -
             kind = source_kind(topic) if with_scene else None
             if kind is not None:
                 if scene is None:
-                    box, length, terrain, buried = _scene_model(writer, custom_data_key)
-                    scene = SceneWriter(writer, box, length, terrain=terrain, buried=buried)
+                    values = _scene_values(writer, custom_data_key)
+                    scene = SceneWriter.from_values(writer, values)
                 scene.take(kind, log_time, typestore().deserialize_cdr(data, msgtype))
     finally:
         writer.close()

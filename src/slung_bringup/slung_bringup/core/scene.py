@@ -28,7 +28,7 @@ from slung_model.frames import (
     lidar_mount_transform,
     vehicle_transforms,
 )
-from slung_model.parameters import ParamSpec
+from slung_model.parameters import ParamSpec, default
 from slung_model.subsurface import Pipe, subsurface_from_dict
 from slung_model.terrain import TERRAIN_PARAMETERS, Terrain, terrain_from_parameters
 
@@ -394,6 +394,29 @@ class SceneWriter:
             writer.add_topic(TF_TOPIC, TF_TYPE, QosSpec(depth=100))
             writer.write(TF_STATIC_TOPIC, 0, tf_message_cdr(static_transforms()))
         writer.add_topic(MARKERS_TOPIC, MARKERS_TYPE, QosSpec(depth=10))
+
+    @classmethod
+    def from_values(
+        cls,
+        writer: BagWriter,
+        values: dict,
+        cable_length: float | None = None,
+        transforms: bool = True,
+    ) -> SceneWriter:
+        """Return the scene of scene ``values`` (``scene_model``'s; a default for what lacks).
+
+        ``cable_length``: the estimate's, when it is not the values' (a replay's EKF).
+        """
+        return cls(
+            writer,
+            values.get("box_size", default("box_size")),
+            values.get("cable_length", default("cable_length"))
+            if cable_length is None
+            else cable_length,
+            transforms=transforms,
+            terrain=scene_terrain(values),
+            buried=subsurface_markers(values),
+        )
 
     def take(self, kind: str | None, log_ns: int, msg) -> None:
         """Take a decoded message of ``kind`` (``source_kind``; None is ignored)."""

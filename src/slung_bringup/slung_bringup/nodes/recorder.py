@@ -19,13 +19,7 @@ from rclpy.task import Future
 from std_msgs.msg import Header, String
 
 from slung_bringup.core.bagio import BagWriter, QosSpec, typestore
-from slung_bringup.core.scene import (
-    SUBSURFACE_PARAMETER,
-    SceneWriter,
-    scene_terrain,
-    source_kind,
-    subsurface_markers,
-)
+from slung_bringup.core.scene import SUBSURFACE_PARAMETER, SceneWriter, source_kind
 from slung_bringup.core.topics import (
     CUSTOM_DATA_KEY,
     GRAPH_TOPICS,
@@ -86,16 +80,7 @@ class RecorderNode(GuardedNode):
         # the newest state recorded: a lockstep plant with max_lead stays within reach of it
         self._progress = self.create_publisher(Header, "slung/recorder/progress", LOCKSTEP_QOS)
         self.scene = (
-            SceneWriter(
-                self.writer,
-                p["box_size"],
-                p["cable_length"],
-                transforms=False,
-                terrain=scene_terrain(p),
-                buried=subsurface_markers(p),
-            )
-            if p["scene"]
-            else None
+            SceneWriter.from_values(self.writer, p, transforms=False) if p["scene"] else None
         )
         known = {t.name: t.qos for t in GRAPH_TOPICS}
         for name, msgtype in zip(p["topics"], p["types"]):
