@@ -49,9 +49,9 @@ def damaged(intact: pathlib.Path, damage: str, where: pathlib.Path) -> pathlib.P
 
 def command_line(command: str, bag: pathlib.Path, out: pathlib.Path) -> list[str]:
     if command == "replay":
-        return ["replay", str(bag), "--out", str(out), "--no-animation"]
+        return ["replay", str(bag), "--out", str(out), "--no-figures"]
     if command == "report":
-        return ["report", str(bag), "--out", str(out), "--no-animation"]
+        return ["report", str(bag), "--out", str(out), "--no-figures"]
     if command == "play":
         return ["bag", "play", str(bag), "--rate", "50"]
     return ["bag", command, str(bag)]

@@ -146,7 +146,7 @@ def test_graph_runs_on_workers_each_in_its_own_domain(tmp_path):
             "thesis_step",
             str(tmp_path / name),
             ("duration=2",),
-            ("--no-animation", *WITHOUT_SENSING),
+            ("--no-figures", *WITHOUT_SENSING),
         )
         for name in ("a", "b")
     ]

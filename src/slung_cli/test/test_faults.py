@@ -31,7 +31,9 @@ DURATION_S = 60.0
 
 
 def start(out: pathlib.Path, *extra: str) -> subprocess.Popen:
-    return start_run(out, "thesis_step", "--set", f"duration={DURATION_S:g}", *extra)
+    return start_run(
+        out, "thesis_step", "--set", f"duration={DURATION_S:g}", "--no-figures", *extra
+    )
 
 
 @pytest.mark.parametrize(
@@ -71,7 +73,7 @@ def test_a_full_disk_ends_the_run_with_no_space_left(tmp_path):
         pytest.skip(f"cannot mount a small tmpfs here: {mounted.stderr.decode().strip()}")
     try:
         out = disk / "run"
-        proc = start(out, "--no-animation")
+        proc = start(out, "--no-figures")
         output, _ = proc.communicate(timeout=180)  # no hang
         assert proc.returncode == 1, output
         assert "no space left on device" in output
@@ -134,7 +136,7 @@ def test_the_ekf_outside_its_taut_model_switches_model_and_stays_honest(
 ):
     out = tmp_path / "run"
     args = [a for s in sets for a in ("--set", s)]
-    assert slung(["run", scenario, *args, "--out", str(out), "--no-animation"]) == 0
+    assert slung(["run", scenario, *args, "--out", str(out), "--no-figures"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed"
     rows = _estimate_errors(out / "bag")

@@ -79,7 +79,7 @@ def _live_run(tmp_path, duration: float, accept, *extra: str) -> tuple[int, str,
         *extra,
         "--live-port",
         str(port),
-        "--no-animation",
+        "--no-figures",
         "--out",
         str(tmp_path / "run"),
     )

@@ -26,7 +26,18 @@ from slung_survey.core.radar_run import gprmax_available
 pytestmark = pytest.mark.skipif(gprmax_available() is not None, reason="gprMax not installed")
 #: a coarse radar (200 MHz: 1.8 cm cells) at 10 traces/s, enough to see the metal pipe, its
 #: line in one chunk (one gprMax start)
-COARSE = ["--frequency", "200", "--half-width", "0.6", "--trace-rate", "10", "--chunk", "64"]
+COARSE = [
+    "--frequency",
+    "200",
+    "--half-width",
+    "0.6",
+    "--trace-rate",
+    "10",
+    "--chunk",
+    "64",
+    "--window",
+    "30",
+]
 #: the cheapest radargram (100 MHz, 2 traces/s), for what does not look at the traces
 TINY = ["--frequency", "100", "--half-width", "0.5", "--trace-rate", "2"]
 
@@ -49,7 +60,7 @@ def scheduler():
 def radar(tmp_path_factory, scheduler):
     """Fly gpr_terrain along its first line past the metal pipe; simulate its radargram."""
     out = tmp_path_factory.mktemp("radar")
-    assert slung(run_arguments("gpr_terrain", out, settings=["duration=9"], figures=True)) == 0
+    assert slung(run_arguments("gpr_terrain", out, settings=["duration=8"], figures=True)) == 0
     command = ["survey", "radargram", str(out), "--out", str(out / "radar"), "--quiet"]
     assert slung([*command, *COARSE, *scheduler]) == 0
     return out
@@ -127,7 +138,7 @@ def test_a_missing_gprmax_is_refused_and_a_failed_chunk_is_solved_on_the_rerun(
         "\n"
         f'exec {sys.executable} -m gprMax "$@"\n'
     )
-    flaky_args = [*args, "--chunk", "8", "--gprmax", f"sh {flaky}"]
+    flaky_args = [*args, "--chunk", "4", "--gprmax", f"sh {flaky}"]
     assert slung(flaky_args) == 1
     err = capsys.readouterr().err
     assert "gprMax failed on chunk" in err and "boom" in err and "again" in err

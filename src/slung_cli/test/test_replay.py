@@ -30,7 +30,7 @@ def recorded(tmp_path_factory):
 
 
 def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
-    assert slung(["replay", str(recorded), "--out", str(tmp_path)]) == 0
+    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--no-figures"]) == 0
     assert_same_estimates(estimates(recorded), estimates(tmp_path / "bag"))
     truth_topics = {m.topic for m in read_bag(tmp_path / "bag", ["/slung/state"])}
     assert truth_topics == {"/slung/state"}
@@ -69,7 +69,7 @@ def test_a_truncated_bag_replays_what_is_readable(recorded, tmp_path, capsys):
     data = mcap.read_bytes()
     mcap.write_bytes(data[: len(data) // 2])
     out = tmp_path / "out"
-    assert slung(["replay", str(damaged), "--out", str(out)]) == 0
+    assert slung(["replay", str(damaged), "--out", str(out), "--no-figures"]) == 0
     err = capsys.readouterr().err
     assert "damaged bag " in err
     assert len(estimates(out / "bag")) > 50
@@ -96,7 +96,20 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
 
     # Through DDS the topics may be taken out of step with each other (more so on a loaded
     # machine); a lag longer than that skew makes the order irrelevant. Both sides use it.
-    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--set", "ekf.lag=1.0"]) == 0
+    assert (
+        slung(
+            [
+                "replay",
+                str(recorded),
+                "--out",
+                str(tmp_path),
+                "--set",
+                "ekf.lag=1.0",
+                "--no-figures",
+            ]
+        )
+        == 0
+    )
     offline = estimates(tmp_path / "bag")
     ros = RosHarness()
     try:
@@ -151,7 +164,7 @@ def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded
                 "duration=3",
                 "--set",
                 "seed=7",
-                "--no-animation",
+                "--no-figures",
                 "--out",
                 str(held_out),
             ]
@@ -185,7 +198,7 @@ def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded
                 str(held_out / "bag"),
                 "--out",
                 str(replayed),
-                "--no-animation",
+                "--no-figures",
                 *[a for s in sets for a in ("--set", s)],
             ]
         )
@@ -305,7 +318,7 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
                 str(tmp_path / windy.name / "outdoor" / "bag"),
                 "--out",
                 str(tmp_path / "re"),
-                "--no-animation",
+                "--no-figures",
             ]
         )
         == 0
@@ -319,7 +332,7 @@ def test_the_disturbance_filter_holds_in_wind_and_model_error_where_the_thesis_f
     sets = ["ekf.ring_error=" + str([0.0] * 20), "ekf.payload_noise=[2.0e-5,4.1e-6]"]
     bag = str(tmp_path / windy.name / "outdoor" / "bag")
     args = [a for s in sets for a in ("--set", s)]
-    assert slung(["replay", bag, "--out", str(white), "--no-animation", *args]) == 0
+    assert slung(["replay", bag, "--out", str(white), "--no-figures", *args]) == 0
     white_summary = json.loads((white / "summary.json").read_text())["estimation"]
     assert white_summary["payload_rel_rms_m"]["x"] > ours["payload_rel_rms_m"]["x"]
     assert white_summary["nees_in_95_pct"] < ours["nees_in_95_pct"]

@@ -54,7 +54,7 @@ def test_the_bag_holds_every_nodes_resolved_parameters(recorded):
 
 
 def test_replay_without_set_reproduces_the_nodes_estimates(recorded, tmp_path, capsys):
-    assert slung(["replay", str(recorded), "--out", str(tmp_path)]) == 0
+    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--no-figures"]) == 0
     err = capsys.readouterr().err
     assert "cable_length=0.9" in err and "payload_mass=0.22" in err  # it says what it took
     assert_same_estimates(estimates(recorded), estimates(tmp_path / "bag"))
@@ -77,7 +77,7 @@ def copy_bag(source, target, rename=None, drop=()):
 def test_a_bag_without_configuration_uses_the_defaults_and_warns(recorded, tmp_path, capsys):
     foreign = tmp_path / "foreign"
     copy_bag(recorded, foreign)
-    assert slung(["replay", str(foreign), "--out", str(tmp_path / "out")]) == 0
+    assert slung(["replay", str(foreign), "--out", str(tmp_path / "out"), "--no-figures"]) == 0
     assert "carries no run configuration" in capsys.readouterr().err
     default = estimates(tmp_path / "out" / "bag")
     node = estimates(recorded)

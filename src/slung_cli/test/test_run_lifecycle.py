@@ -37,7 +37,7 @@ def alive(pid: int) -> bool:
 
 
 def start(out: pathlib.Path, *extra: str) -> subprocess.Popen:
-    return start_run(out, "thesis_step", "--set", "duration=60", *FAST, *extra)
+    return start_run(out, "thesis_step", "--set", "duration=60", *FAST, "--no-figures", *extra)
 
 
 @pytest.mark.parametrize(
@@ -173,8 +173,8 @@ def test_a_run_killed_hard_is_named_by_the_next_run_and_recovered_into_its_out(t
     capsys.readouterr()
     assert slung(run_arguments("thesis_step", out, *FAST, settings=["duration=0.2"])) == 0
     assert f"{leftover} holds a run into {out}" in capsys.readouterr().err
-    assert slung(["bag", "recover", str(out), "--no-animation"]) == 2  # it holds the new run
-    assert slung(["bag", "recover", str(out), "--force", "--no-animation"]) == 0
+    assert slung(["bag", "recover", str(out), "--no-figures"]) == 2  # it holds the new run
+    assert slung(["bag", "recover", str(out), "--force", "--no-figures"]) == 0
     assert not leftover.exists()
     bag = out / "bag"
     with Reader(bag) as reader:  # rosbags reads all of it
