@@ -20,7 +20,8 @@ endif
 SRC_FILES := $(shell find src -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 PYTEST_ARGS ?=
 # The suite runs on a pytest-xdist worker per core, a test file to a worker (its module fixtures
-# built once); each worker's graphs get their own ROS domains (conftest.py).
+# built once), the heaviest files first (conftest.py); each worker's graphs get their own ROS
+# domains (conftest.py).
 TEST_WORKERS ?= $(shell nproc)
 # The tests write bags of tens of MB each: on a RAM disk where there is one, so that a slow disk
 # does not set the pace of the suite.
@@ -64,7 +65,7 @@ demo: $(BUILD_STAMP)
 	@echo "  $(DEMO_OUT)/pendulum_rig/                                       the plant alone: fixed-drone rig swing"
 
 test: $(BUILD_STAMP)
-	$(IN_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile $(if $(TEST_TMP),--basetemp=$(TEST_TMP)) $(PYTEST_ARGS)
+	$(IN_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder $(if $(TEST_TMP),--basetemp=$(TEST_TMP)) $(PYTEST_ARGS)
 
 bench: $(BUILD_STAMP)
 	$(VENV)/bin/python -m pip install --quiet --disable-pip-version-check -r requirements/bench.txt

@@ -1,8 +1,7 @@
 """What a run's folder holds beside its bag: ``summary.json``, ``report.md``, figures, animation.
 
 ``write_outputs`` serves ``slung run`` (after the flight), ``slung report`` (a bag again),
-``slung replay`` and ``slung bag recover``. The figures' and the animation's modules
-(matplotlib) are imported only for a finish that draws.
+``slung replay`` and ``slung bag recover``.
 """
 
 from __future__ import annotations
@@ -13,6 +12,8 @@ import multiprocessing
 import os
 import pathlib
 
+from slung_analysis.core.animation import animate_run
+from slung_analysis.core.figures import FIGURE_GROUPS, plot_run
 from slung_analysis.core.markdown import report_markdown
 from slung_analysis.core.series import load_series
 from slung_analysis.core.summary import summarize, write_summary
@@ -35,9 +36,6 @@ def write_outputs(
     printed. ``figures=False``: summary and report only (what fits after a signal). ``notes``:
     text for the report's end (None: the scenario's own, as ``scenario_notes`` gives it).
     """
-    if figures:
-        from slung_analysis.core.animation import animate_run
-        from slung_analysis.core.figures import FIGURE_GROUPS, plot_run
     series = load_series(bag)
     summary = summarize(series, step_time)
     title = f"{summary.get('scenario')}, {summary.get('controller')}"

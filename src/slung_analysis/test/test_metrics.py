@@ -1,4 +1,4 @@
-"""Step metrics against responses whose settling time and overshoot are known in closed form."""
+"""Step metrics against closed-form responses; a run's status from its runner and its plant."""
 
 from __future__ import annotations
 
@@ -61,3 +61,19 @@ def test_chattering_counts_only_the_commands_the_plant_flew():
     assert flown["torque_total_variation_per_s"]["roll"] == pytest.approx(2 * k / 1e-3, rel=2e-3)
     series.torque = np.vstack([series.torque[:1], series.torque, [1.0, 5.0, 0.0, 0.0]])
     assert chattering_summary(series) == flown
+
+
+def test_an_interrupted_run_is_interrupted_though_the_plants_last_word_was_lost():
+    from slung_analysis.core.summary import run_status
+
+    running = {"stop_reason": "running", "stop_detail": "stepping"}
+    lost = run_status({"interrupted": "true"}, running, 3.63)
+    assert lost["status"] == "interrupted" and "t=3.630 s" in lost["status_detail"]
+    said = {"stop_reason": "interrupted", "stop_detail": "by SIGINT at t=3.620 s"}
+    assert run_status({"interrupted": "true"}, said, 3.63) == {
+        "status": "interrupted",
+        "status_detail": "by SIGINT at t=3.620 s",
+    }
+    failed = {"interrupted": "false", "status": "failed", "status_detail": "recorder died"}
+    assert run_status(failed, running, 3.63)["status"] == "failed"
+    assert run_status({"interrupted": "false"}, running, 3.63)["status"] == "running"

@@ -12,8 +12,6 @@ from slung_cli.common import default_domain_id, import_meanwhile, scenario_or_no
 
 #: What writes a run's summary, report and figures: imported while the graph starts.
 OUTPUTS_MODULE = "slung_analysis.report"
-#: what a finish that draws imports besides (matplotlib), unless --no-figures
-DRAWING_MODULES = ("slung_analysis.core.figures", "slung_analysis.core.animation")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -76,8 +74,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         "bag": str(target.path / "bag"),
         "graph": mode,
     }
-    for module in (OUTPUTS_MODULE, *(DRAWING_MODULES if args.figures else ())):
-        import_meanwhile(module)
+    import_meanwhile(OUTPUTS_MODULE)
 
     def outputs(*args, **kwargs) -> int:
         write_outputs = importlib.import_module(OUTPUTS_MODULE).write_outputs

@@ -395,6 +395,24 @@ def payload_steps(
     return steps
 
 
+def run_status(meta: dict, plant: dict, sim_time: float) -> dict[str, str | None]:
+    """Return the run's ``status`` and ``status_detail``.
+
+    The runner's word (a failed or recovered run) comes before the plant's last diagnostics.
+    A run the runner says was interrupted is ``interrupted`` even when the plant's last
+    diagnostics, sent as it stopped, did not reach the recorder (they still say ``running``).
+    """
+    status = meta.get("status") or plant.get("stop_reason")
+    detail = meta.get("status_detail") or plant.get("stop_detail")
+    if meta.get("interrupted") == "true" and status in (None, "running"):
+        status = "interrupted"
+        detail = (
+            f"by a signal at t={sim_time:.3f} s, the last state recorded (the plant's last "
+            "diagnostics were not)"
+        )
+    return {"status": status, "status_detail": detail}
+
+
 def summarize(
     series: RunSeries, step_time: float = 5.0, extra: dict[str, Any] | None = None
 ) -> dict[str, Any]:
@@ -446,9 +464,7 @@ def summarize(
         else None,
         "min_cable_tension_n": float(np.min(series.tension)),
         "seed": int(meta["seed"]) if "seed" in meta else None,
-        # the runner's word (a failed or recovered run) before the plant's last diagnostics
-        "status": meta.get("status") or plant.get("stop_reason"),
-        "status_detail": meta.get("status_detail") or plant.get("stop_detail"),
+        **run_status(meta, plant, sim_time),
         "interrupted": meta.get("interrupted") == "true" if "interrupted" in meta else None,
         "bag": meta.get("bag"),
     }
