@@ -87,17 +87,25 @@ def set_arguments(settings: list[str]) -> list[str]:
     return [arg for setting in settings for arg in ("--set", setting)]
 
 
+#: ``slung run``'s layout options.
+LAYOUTS = ("--composed", "--split", "--isolated")
+
+
 def run_arguments(
     scenario: str, out, *options: str, settings: list[str] = (), figures: bool = False
 ) -> list[str]:
     """Return ``slung run`` of ``scenario`` into ``out``, without animation.gif (a test's run).
 
-    ``options`` go as they are (``--composed``, ``WITHOUT_SENSING``), ``settings`` as ``--set``;
-    the figures only with ``figures``.
+    ``options`` go as they are (``--isolated``, ``WITHOUT_SENSING``), ``settings`` as ``--set``;
+    the figures only with ``figures``. In one process (``--composed``) unless ``options`` name
+    a layout: the layouts fly alike (``test_graph``, ``test_payload_graph``), and one process
+    costs the suite the least.
     """
+    layout = [] if set(options) & set(LAYOUTS) else ["--composed"]
     return [
         "run",
         scenario,
+        *layout,
         "--no-animation" if figures else "--no-figures",
         *options,
         *set_arguments(list(settings)),
