@@ -136,7 +136,7 @@ def test_the_ekf_outside_its_taut_model_switches_model_and_stays_honest(
 ):
     out = tmp_path / "run"
     args = [a for s in sets for a in ("--set", s)]
-    assert slung(["run", scenario, *args, "--out", str(out), "--no-figures"]) == 0
+    assert slung(["run", scenario, "--composed", *args, "--out", str(out), "--no-figures"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed"
     rows = _estimate_errors(out / "bag")

@@ -164,6 +164,7 @@ def test_tune_ekf_fits_w_for_a_consistent_nees_on_a_run_it_has_not_seen(recorded
                 "duration=3",
                 "--set",
                 "seed=7",
+                "--composed",
                 "--no-figures",
                 "--out",
                 str(held_out),

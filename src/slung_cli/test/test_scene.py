@@ -23,7 +23,9 @@ BOX_HEIGHT = default("box_size")[2]  # the run flies the default payload box
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("scene") / "run"
-    assert slung(["run", "thesis_step", "--set", "duration=2", "--out", str(out)]) == 0
+    assert (
+        slung(["run", "thesis_step", "--composed", "--set", "duration=2", "--out", str(out)]) == 0
+    )
     return out / "bag"
 
 
