@@ -29,8 +29,13 @@ def recorded(tmp_path_factory):
     return out / "bag"
 
 
+def replay(bag, out, *options: str) -> int:
+    """Return the exit code of ``slung replay BAG --out OUT OPTIONS`` (no figures)."""
+    return slung(["replay", str(bag), "--out", str(out), "--no-figures", *options])
+
+
 def test_offline_replay_gives_the_nodes_estimates(recorded, tmp_path):
-    assert slung(["replay", str(recorded), "--out", str(tmp_path), "--no-figures"]) == 0
+    assert replay(recorded, tmp_path) == 0
     assert_same_estimates(estimates(recorded), estimates(tmp_path / "bag"))
     truth_topics = {m.topic for m in read_bag(tmp_path / "bag", ["/slung/state"])}
     assert truth_topics == {"/slung/state"}
@@ -44,19 +49,7 @@ def test_reading_a_topic_the_bag_does_not_hold_yields_nothing(recorded):
 
 
 def test_replay_with_other_parameters_changes_the_estimates(recorded, tmp_path):
-    assert (
-        slung(
-            [
-                "replay",
-                str(recorded),
-                "--out",
-                str(tmp_path),
-                "--set",
-                "ekf.payload_noise=[1e-3, 1e-3]",
-            ]
-        )
-        == 0
-    )
+    assert replay(recorded, tmp_path, "--set", "ekf.payload_noise=[1e-3, 1e-3]") == 0
     a, b = estimates(recorded), estimates(tmp_path / "bag")
     assert not np.allclose(a[-1].covariance, b[len(a) - 1].covariance)
 
@@ -96,20 +89,7 @@ def test_bag_play_feeds_the_ekf_node_which_gives_the_offline_estimates(recorded,
 
     # Through DDS the topics may be taken out of step with each other (more so on a loaded
     # machine); a lag longer than that skew makes the order irrelevant. Both sides use it.
-    assert (
-        slung(
-            [
-                "replay",
-                str(recorded),
-                "--out",
-                str(tmp_path),
-                "--set",
-                "ekf.lag=1.0",
-                "--no-figures",
-            ]
-        )
-        == 0
-    )
+    assert replay(recorded, tmp_path, "--set", "ekf.lag=1.0") == 0
     offline = estimates(tmp_path / "bag")
     ros = RosHarness()
     try:

@@ -134,20 +134,23 @@ def dzt_header(line: RadarLine, name: str) -> bytes:
     return bytes(header)
 
 
+def peak(line: RadarLine) -> float:
+    """Return the largest |sample| of ``line`` (1 for an all-zero one): the files' full scale."""
+    return float(np.max(np.abs(line.data))) or 1.0
+
+
 def dzt_bytes(line: RadarLine, name: str) -> bytes:
     """Return ``line`` as a DZT file: header, then each scan's number, mark 0 and samples."""
-    peak = float(np.max(np.abs(line.data))) or 1.0
     scans = np.zeros((line.data.shape[0] + DZT_LEAD, line.data.shape[1]), dtype="<i4")
     scans[0] = line.trace
-    scans[DZT_LEAD:] = np.round(line.data / peak * DZT_FULL_SCALE)
+    scans[DZT_LEAD:] = np.round(line.data / peak(line) * DZT_FULL_SCALE)
     return dzt_header(line, name) + scans.T.tobytes()
 
 
 def write_radar_line(line: RadarLine, folder: pathlib.Path, name: str) -> list[pathlib.Path]:
     """Write ``name``.rd3/.rad/.DZT/.traces.csv into ``folder``, each whole or not at all."""
     folder.mkdir(parents=True, exist_ok=True)
-    peak = float(np.max(np.abs(line.data))) or 1.0
-    counts = np.round(line.data / peak * FULL_SCALE).astype("<i2")
+    counts = np.round(line.data / peak(line) * FULL_SCALE).astype("<i2")
     contents = {
         folder / f"{name}.rd3": counts.T.tobytes(),  # trace after trace
         folder / f"{name}.rad": rad_text(line, name).encode(),
