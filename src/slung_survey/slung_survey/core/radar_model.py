@@ -255,7 +255,7 @@ def input_file(common: list[str], traces: list[list[str]]) -> str:
     ``current_model_run`` in a ``#python:`` block (gprMax 4 still reads them, deprecated).
     The block also freezes what gprMax's process holds by then (``gc.freeze``): gprMax runs a
     full ``gc.collect`` after every model, which otherwise walks its thousands of long-lived
-    module objects each time (60 ms a model, a quarter of the cost beyond the solving).
+    module objects each time.
     """
     body = [repr("\n".join(commands)) for commands in traces]
     return "\n".join(
