@@ -5,6 +5,14 @@ which model the payload is in (``cable_state``): taut (its distance from the dro
 length), slack (nearer), or resting on the ground (its bottom at the ground's height). The
 filter runs ``FreeBodiesModel`` while the cable is not taut and the taut model when it is,
 switched at the detection's stamp (``CableModes``); each estimate names the model it ran.
+
+The ground is the one the LiDAR sensed under the payload at the newest detection that carried
+a fit (``ground_below``: its height relative to the drone, so the drone's own height error
+cancels), over terrain as over a floor; before any, the configured flat ``ground_height``. A
+model once entered is left only past a wider margin (hysteresis), so a detection noisy about a
+threshold does not switch the filter back and forth: slack ends only within half
+``cable_state_margin`` of the cable length, resting only with the box's bottom twice
+``ground_contact_margin`` above the ground (or when the drone has lifted it off).
 """
 
 from __future__ import annotations
@@ -23,32 +31,52 @@ TAUT, SLACK, RESTING = "taut", "slack", "resting"
 SLACK_HEIGHT_SIGMA = 0.05
 
 
-def must_rest(drone_z: float, config: EstimatorConfig) -> bool:
+#: A model is left only past this multiple of the margin that entered it: slack ends within
+#: half ``cable_state_margin`` of the cable length, resting with the box's bottom twice
+#: ``ground_contact_margin`` above the ground.
+SLACK_EXIT_SHARE, RESTING_EXIT_FACTOR = 0.5, 2.0
+
+
+def must_rest(drone_z: float, config: EstimatorConfig, ground_z: float | None = None) -> bool:
     """Whether the drone flies too low for the payload to hang: it rests on the ground.
 
-    The box's bottom would be below the ground (less ``cable_state_margin``) on a taut cable.
+    The box's bottom would be below the ground ``ground_z`` (default the configured flat one),
+    less ``cable_state_margin``, on a taut cable.
     """
+    ground = config.ground_height if ground_z is None else ground_z
     lowest = drone_z - config.params.cable_length - 0.5 * config.box_height
-    return lowest < config.ground_height - config.cable_state_margin
+    return lowest < ground - config.cable_state_margin
 
 
-def cable_state(relative: np.ndarray, drone_z: float, config: EstimatorConfig) -> str:
+def cable_state(
+    relative: np.ndarray,
+    drone_z: float,
+    config: EstimatorConfig,
+    ground_z: float | None = None,
+    current: str = TAUT,
+) -> str:
     """Return which model a detection's payload − drone offset (map axes) says holds.
 
-    Resting: the box's bottom within ``ground_contact_margin`` of the ground. Slack: the payload
-    nearer the drone than the cable length by more than ``cable_state_margin``. Taut otherwise.
+    Resting: the box's bottom within ``ground_contact_margin`` of the ground ``ground_z``
+    (default the configured flat one). Slack: the payload nearer the drone than the cable
+    length by more than ``cable_state_margin``. Taut otherwise. From the model ``current`` the
+    margins that leave it are wider (the module docstring).
     """
+    ground = config.ground_height if ground_z is None else ground_z
+    contact = config.ground_contact_margin * (RESTING_EXIT_FACTOR if current == RESTING else 1.0)
     bottom = drone_z + float(relative[2]) - 0.5 * config.box_height
-    if bottom <= config.ground_height + config.ground_contact_margin:
+    if bottom <= ground + contact:
         return RESTING
-    if float(np.linalg.norm(relative)) < config.params.cable_length - config.cable_state_margin:
+    margin = config.cable_state_margin * (SLACK_EXIT_SHARE if current == SLACK else 1.0)
+    if float(np.linalg.norm(relative)) < config.params.cable_length - margin:
         return SLACK
     return TAUT
 
 
-def ground_reach(drone_z: float, config: EstimatorConfig) -> float:
+def ground_reach(drone_z: float, config: EstimatorConfig, ground_z: float | None = None) -> float:
     """Return how far from below the drone a payload resting on the ground can lie [m]."""
-    drop = drone_z - config.ground_height - 0.5 * config.box_height
+    ground = config.ground_height if ground_z is None else ground_z
+    drop = drone_z - ground - 0.5 * config.box_height
     return math.sqrt(max(config.params.cable_length**2 - drop * drop, 0.0))
 
 
@@ -66,11 +94,23 @@ class CableModes:
         self.state = TAUT  # the model the filter runs
         self.detected = TAUT  # the model the newest detection says holds
         self.detected_height = math.nan  # the newest detection's height relative to the drone
+        self.ground_z: float | None = None  # the newest sensed ground under the payload, map
 
-    def observe(self, relative: np.ndarray, drone_z: float) -> None:
-        """Take a detection's payload − drone offset (map axes; its height may be NaN)."""
-        self.detected = cable_state(relative, drone_z, self.config)
+    def observe(self, relative: np.ndarray, drone_z: float, ground_below: float = math.nan) -> None:
+        """Take a detection's payload − drone offset (map axes; its height may be NaN).
+
+        ``ground_below``: the ground's height under the payload relative to the drone, as the
+        LiDAR sensed it at the same scan (NaN: no fit; the last one sensed holds).
+        """
+        if math.isfinite(ground_below):
+            self.ground_z = drone_z + ground_below
+        self.detected = cable_state(relative, drone_z, self.config, self.ground_z, self.state)
         self.detected_height = float(relative[2])
+
+    @property
+    def ground(self) -> float:
+        """Return the ground's height the models use [m]: the sensed one, else the configured."""
+        return self.config.ground_height if self.ground_z is None else self.ground_z
 
     def choose(self, kf: ExtendedKalmanFilter) -> bool:
         """Run the model that holds now on ``kf``; return whether it changed.
@@ -81,10 +121,10 @@ class CableModes:
         scans).
         """
         c, x = self.config, kf.x
-        if must_rest(float(x[2]), c):
+        if must_rest(float(x[2]), c, self.ground):
             return self._switch(kf, RESTING)
         if self.detected == RESTING:
-            drop = float(x[2]) - c.ground_height - 0.5 * c.box_height
+            drop = float(x[2]) - self.ground - 0.5 * c.box_height
             reach = math.sqrt((x[3] - x[0]) ** 2 + (x[4] - x[1]) ** 2 + drop**2)
             if reach >= c.params.cable_length - c.ground_contact_margin:
                 self.detected = TAUT  # lifted off
@@ -132,7 +172,7 @@ class CableModes:
     def payload_height(self, kf: ExtendedKalmanFilter) -> tuple[float, float] | None:
         """Return the payload's height below the drone and its σ while not taut (None: taut)."""
         if self.state == RESTING:  # the box on the ground, below the estimated drone
-            ground = self.config.ground_height + 0.5 * self.config.box_height
+            ground = self.ground + 0.5 * self.config.box_height
             return ground - float(kf.x[2]), math.sqrt(kf.P[2, 2])
         if self.state == SLACK:
             known = math.isfinite(self.detected_height)

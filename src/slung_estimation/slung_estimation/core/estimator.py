@@ -209,13 +209,16 @@ class SlungEstimator:
             stamp_ns - self._last_accel_ns >= 0.9 * self.config.accel_interval * 1e9
         )
 
-    def add_detected_offset(self, stamp_ns: int, relative) -> None:
+    def add_detected_offset(self, stamp_ns: int, relative, ground_below: float = math.nan) -> None:
         """Queue a detection's payload − drone offset (map axes, 3-D) at ``stamp_ns``.
 
         Applied in stamp order, before the detection's update: it says which cable model holds
         (``cable_state``, at the filter's drone height then). Queue it before the detection.
+        ``ground_below``: the sensed ground's height under the payload relative to the drone
+        (``ground.ground_below``; NaN: no fit with this detection).
         """
-        self._push(stamp_ns, "cable", np.asarray(relative, dtype=float))
+        event = np.append(np.asarray(relative, dtype=float), ground_below)
+        self._push(stamp_ns, "cable", event)
 
     def note_scan(self, stamp_ns: int, scan_start_ns: int | None = None) -> None:
         """Note that a LiDAR detection came, valid or not (``horizon_ns``).
@@ -376,9 +379,13 @@ class SlungEstimator:
         for i in (3, 4):
             P[i, i] = max(P[i, i], sigma**2)
 
-    def _observe_cable(self, relative: np.ndarray) -> None:
-        """Take a detection's word on the cable (at the filter's drone height then)."""
-        self.cable.observe(relative, float(self.filter.x[2]))
+    def _observe_cable(self, event: np.ndarray) -> None:
+        """Take a detection's word on the cable (at the filter's drone height then).
+
+        ``event``: the payload − drone offset (3) and the sensed ground below (``add_detected_
+        offset``).
+        """
+        self.cable.observe(event[:3], float(self.filter.x[2]), float(event[3]))
         self._choose_model()
 
     def _choose_model(self) -> None:

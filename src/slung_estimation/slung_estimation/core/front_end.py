@@ -18,7 +18,7 @@ from slung_model.rotations import rotation_matrix
 
 from .cable_modes import ground_reach, must_rest
 from .estimator import Estimate, SlungEstimator
-from .ground import GroundObservation, GroundReading, ground_reading
+from .ground import GroundObservation, GroundReading, ground_below, ground_reading
 from .measurements import acceleration_in_map, floats, payload_relative
 from .settings import EstimatorConfig
 
@@ -165,7 +165,9 @@ class EstimatorFrontEnd:
                 rotation = rotation_matrix(self.attitude_at(stamp))
                 relative = rotation @ c
                 self._last_relative = relative
-                self.estimator.add_detected_offset(stamp, relative)
+                ground = self._ground_waiting.get(stamp)
+                below = math.nan if ground is None else ground_below(relative, rotation, ground)
+                self.estimator.add_detected_offset(stamp, relative, below)
                 self.estimator.add_payload(stamp, relative[:2], rotation)
                 self._note_scan(stamp, scan)
         if not self._pending_motor:

@@ -56,6 +56,20 @@ class GroundReading:
         return float(self.point[2] + gx * (x - self.point[0]) + gy * (y - self.point[1]))
 
 
+def ground_below(
+    relative: np.ndarray, rotation: np.ndarray, observation: GroundObservation
+) -> float:
+    """Return the sensed ground's height under the payload relative to the drone [m].
+
+    The plane through R q_b with normal R n_b, at the payload's offset ``relative`` (map axes):
+    (R q_b)_z + g · (Δxy − (R q_b)_xy), what the cable's models compare the box with.
+    """
+    offset = rotation @ np.asarray(observation.point, dtype=float)
+    n = rotation @ np.asarray(observation.normal, dtype=float)
+    g = np.array([-n[0] / n[2], -n[1] / n[2]])
+    return float(offset[2] + g @ (np.asarray(relative[:2], dtype=float) - offset[:2]))
+
+
 def ground_reading(
     stamp_ns: int,
     drone: np.ndarray,
@@ -76,7 +90,7 @@ def ground_reading(
     height = float(q[2] + g @ (payload_xy - q[:2]))
     fit = observation.sigma**2
     height_var = fit + drone_z_variance + float(g @ payload_xy_covariance @ g)
-    antenna = float(relative[2] - 0.5 * box_height - offset[2] - g @ (relative[:2] - offset[:2]))
+    antenna = float(relative[2]) - 0.5 * box_height - ground_below(relative, rotation, observation)
     antenna_var = fit + relative_covariance[2, 2] + float(g @ relative_covariance[:2, :2] @ g)
     return GroundReading(
         stamp_ns,
