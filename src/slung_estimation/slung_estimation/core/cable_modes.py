@@ -96,7 +96,9 @@ class CableModes:
         self.detected_height = math.nan  # the newest detection's height relative to the drone
         self.ground_z: float | None = None  # the newest sensed ground under the payload, map
 
-    def observe(self, relative: np.ndarray, drone_z: float, ground_below: float = math.nan) -> None:
+    def observe(
+        self, relative: np.ndarray, drone_z: float, ground_below: float = math.nan
+    ) -> None:
         """Take a detection's payload − drone offset (map axes; its height may be NaN).
 
         ``ground_below``: the ground's height under the payload relative to the drone, as the
