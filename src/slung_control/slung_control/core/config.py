@@ -216,7 +216,7 @@ def build_terrain_following(p: dict) -> TerrainFollowing | None:
     if p["height_reference"] == "map":
         return None
     hang = hanging_drop(p["cable_length"], p["box_size"])
-    return TerrainFollowing(hang, p["estimate_delay"], p["ground_timeout"])
+    return TerrainFollowing(hang, p["cable_length"], p["estimate_delay"], p["ground_timeout"])
 
 
 #: Outdoors the drone filter's bandwidth ω and its poses' wait τ keep ω τ at most this: the
