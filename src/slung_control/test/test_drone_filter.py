@@ -7,6 +7,7 @@
 - The LQI's full gain, its drone-only gain and every blend the hand-over passes through are
   stable on the drone + pendulum + attitude-loop model with the payload hanging (eigenvalues of
   the closed loop in the left half-plane): drone-only control still flies a payload.
+- Through failsafe steps (no pose) the LQI's drone state follows the IMU's kinematics.
 """
 
 from __future__ import annotations
@@ -114,3 +115,27 @@ def test_every_blend_of_the_lqi_gains_is_stable_with_the_payload(cable_length):
         for alpha in np.linspace(0.0, 1.0, 21):
             poles = np.linalg.eigvals(closed_loop(model, full, drone_only, alpha))
             assert poles.real.max() < 0.0, (alpha, poles)
+
+
+def test_the_lqi_carries_its_drone_state_through_failsafe_steps():
+    """Poses stop for 1 s while the drone accelerates at 0.5 m/s²; the failsafe steps carry it.
+
+    At the end of the gap the filter's position and velocity are the kinematics' ½ a t² and a t
+    from the IMU alone; a state frozen at the gap's start would be 0.25 m and 0.5 m/s behind.
+    """
+    p = resolve_parameters(controller_parameters("lqi"), {}, "controller")
+    p["mode"] = "lqi"
+    lqi = LqiController(build_config(p))
+    level, g = [1.0, 0.0, 0.0, 0.0], lqi.config.gravity
+    rest = [0.0, 0.0, g]
+    lqi.on_pose(0, [0.0, 0.0, 1.0])
+    for k in range(1, 1001):  # hover on poses at 100 Hz, 1 s
+        if k % 10 == 0:
+            lqi.on_pose(k * MS, [0.0, 0.0, 1.0])
+        lqi.step(k * MS, (0.0, 0.0, 1.0), level, [0.0, 0.0, 0.0], rest)
+    a = 0.5
+    for k in range(1001, 2001):  # no pose: failsafe steps, the IMU feels the acceleration
+        lqi.propagate(k * MS, level, [a, 0.0, g])
+    elapsed = 1.0
+    assert lqi.drone.position[0] == pytest.approx(0.5 * a * elapsed**2, abs=2e-3)
+    assert lqi.drone.velocity[0] == pytest.approx(a * elapsed, abs=2e-3)

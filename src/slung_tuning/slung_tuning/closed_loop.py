@@ -162,14 +162,11 @@ class ClosedLoop:
         for pose in out.mocap:
             law.on_pose(pose.stamp_ns, pose.position.tolist())
         cmd = None
+        quaternion, force = imu.orientation.tolist(), imu.linear_acceleration.tolist()
         if self.feedback.flies(out.time_ns):
-            cmd = law.step(
-                out.time_ns,
-                setpoint,
-                imu.orientation.tolist(),
-                imu.angular_velocity.tolist(),
-                imu.linear_acceleration.tolist(),
-            )
+            cmd = law.step(out.time_ns, setpoint, quaternion, imu.angular_velocity.tolist(), force)
+        else:
+            law.propagate(out.time_ns, quaternion, force)  # the node's rule on a failsafe step
         return cmd if cmd is not None else law.failsafe(imu.orientation, imu.angular_velocity)
 
     def run(

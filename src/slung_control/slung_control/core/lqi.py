@@ -128,14 +128,22 @@ class LqiController:
         """Forget the integrals (the states are measured)."""
         self.integral[:] = 0.0
 
+    def propagate(self, stamp_ns: int, quaternion, specific_force) -> None:
+        """Carry the drone's state and the payload's prediction over one period on the IMU.
+
+        ``step`` does it first; a step that fails safe instead (a stale pose) calls it alone,
+        so that the drone filter's state is that of now when the poses return (the first of
+        them then corrects a state ``pose_wait`` old, not one frozen at the failsafe's start).
+        """
+        acceleration = rotation_matrix(quaternion) @ np.asarray(specific_force, dtype=float)
+        acceleration[2] -= self.config.gravity
+        self.drone.predict(stamp_ns, self.dt, acceleration)
+        self.feedback.add_acceleration(stamp_ns, acceleration[:2])
+
     def step(self, stamp_ns: int, setpoint, quaternion, body_rates, specific_force):
         """One control period at ``stamp_ns``; None before the first pose came."""
         c = self.config
-        rotation = rotation_matrix(quaternion)
-        acceleration = rotation @ np.asarray(specific_force, dtype=float)
-        acceleration[2] -= c.gravity
-        self.drone.predict(stamp_ns, self.dt, acceleration)
-        self.feedback.add_acceleration(stamp_ns, acceleration[:2])
+        self.propagate(stamp_ns, quaternion, specific_force)
         if self.drone.position is None:
             return None
         t = stamp_ns * 1e-9

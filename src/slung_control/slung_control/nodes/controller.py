@@ -420,6 +420,8 @@ class ControllerNode(GuardedNode):
             else:
                 out = self.controller.step(setpoint, self._pose[1], quat, rates)
         if out is None:
+            if self._payload and not pose_fresh:
+                self.controller.propagate(stamp, quat, specific_force)
             out = self.controller.failsafe(quat, rates)
         self._answered = (stamp, self._publish(stamp, out))
 
