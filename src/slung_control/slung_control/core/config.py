@@ -139,6 +139,14 @@ CONTROLLER_PARAMETERS = (
         60.0,
     ),
     ParamSpec(
+        "disturbance_bandwidth",
+        ControllerConfig.disturbance_bandwidth,
+        "lqi: bandwidth at which the EKF's external forces (the wind) are filtered for the "
+        "reference that holds the payload still under them; 0: their static equilibrium [rad/s]",
+        0.0,
+        100.0,
+    ),
+    ParamSpec(
         "velocity_bandwidth",
         ControllerConfig.velocity_bandwidth,
         "bandwidth of the drone's position/velocity filter on poses + accelerometer (lqi; every "
@@ -284,6 +292,7 @@ def build_config(p: dict) -> ControllerConfig:
         estimate_delay=p["estimate_delay"],
         estimate_timeout=p["estimate_timeout"],
         handover_time=p["handover_time"],
+        disturbance_bandwidth=p["disturbance_bandwidth"],
         **drone_filter(p),
         pose_timeout=p["pose_timeout"],
     )

@@ -61,6 +61,9 @@ class ControllerConfig:
     estimate_delay: float = 0.1  # d [s]: a step at t uses the estimate stamped <= t - d
     estimate_timeout: float = 0.3  # s without an accepted payload update: drone-only control
     handover_time: float = 0.5  # s for the payload feedback's share to go 0 <-> 1
+    # rad/s: the EKF's external forces are filtered at this bandwidth for the reference that
+    # holds the payload still under them (``disturbance``); 0: their static equilibrium only
+    disturbance_bandwidth: float = 0.0
     velocity_bandwidth: float = 15.0  # rad/s, the drone state filter (mocap + accelerometer)
     pose_wait: float = 0.02  # s after its stamp a pose enters that filter (> the mocap's delay)
     pose_timeout: float = 0.1  # s: an older pose (or none) makes a step fail safe
@@ -111,6 +114,11 @@ class ControllerConfig:
             )
         if not isinstance(self.gains, GAIN_TYPES[self.mode]):
             raise ValueError(f"mode '{self.mode}' needs {GAIN_TYPES[self.mode].__name__} gains")
+        if not (math.isfinite(self.disturbance_bandwidth) and self.disturbance_bandwidth >= 0.0):
+            raise ValueError(
+                "parameter 'disturbance_bandwidth' must be a finite number >= 0, got "
+                f"{self.disturbance_bandwidth}"
+            )
         if not (math.isfinite(self.estimate_delay) and self.estimate_delay >= 0.0):
             raise ValueError(f"parameter 'estimate_delay' must be >= 0, got {self.estimate_delay}")
         if self.payload_mass >= self.total_mass:

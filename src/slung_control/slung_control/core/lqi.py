@@ -35,6 +35,7 @@ from scipy.linalg import solve_continuous_are
 
 from slung_model.rotations import euler_from_quaternion, rotation_matrix
 
+from .disturbance import ForceFilter, hold_shift
 from .feedback import FRESH, DroneStateFilter, PayloadEstimate, PayloadFeedback
 from .gains import LqiWeights
 from .hover import AxisModel
@@ -108,6 +109,7 @@ class LqiController:
             c.payload_mass,
         )
         self.reference = FlatReference(self.models, self.dt)
+        self.forces = ForceFilter(c.disturbance_bandwidth, self.dt, 4)  # F_p x y, F_d x y
         self.max_acceleration = c.gravity * math.tan(c.max_swing)
         self.weight = 0.0  # α: the payload feedback's share
         self.integral = np.zeros(3)
@@ -161,10 +163,11 @@ class LqiController:
         roll, pitch, yaw = euler_from_quaternion(*quaternion)
         tilts = ((pitch, body_rates[1]), (-roll, -body_rates[0]))
         forces, parts = [], []
-        used = self.feedback.used
-        winds = zip(*(used.drone_force, used.payload_force)) if used else [(0.0, 0.0)] * 2
-        for axis, wind in enumerate(winds):
-            ref = self._in_wind(axis, references[axis], *wind)
+        winds = self._winds()
+        for axis in range(2):
+            ref = (
+                references[axis] if winds is None else self._in_wind(axis, references[axis], winds)
+            )
             force, part = self._axis(axis, ref, relative[:, axis], tilts[axis])
             forces.append(force)
             parts.append(part)
@@ -183,28 +186,44 @@ class LqiController:
         rate = self.dt / max(self.config.handover_time, self.dt)
         self.weight = min(max(self.weight + (rate if fresh else -rate), 0.0), 1.0)
 
-    def _in_wind(
-        self, axis: int, ref: ReferenceState, drone_force: float, payload_force: float
-    ) -> ReferenceState:
-        """Return the reference shifted to the equilibrium under the EKF's external forces.
+    def _winds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Return the EKF's forces filtered (F, Ḟ, F̈ of [F_p x, F_p y, F_d x, F_d y]), or None.
 
-        A steady force F_p on the payload hangs it r_eq = L F_p / (m g) downwind; F_d + F_p on
-        the vehicle need the tilt θ_eq = −(F_d + F_p) / ((M + m) g), which the attitude loop
-        holds with the input kp θ_eq / arm (``AxisModel``'s equilibrium). The payload stays on
-        the reference: the drone holds r_eq upwind of it (the payload feedback's share α of
-        it, as ``_axis`` blends). Without forces (the thesis filter) the reference as it was.
+        None without a disturbance estimate (the thesis filter). Bandwidth 0: the forces as
+        they are, with no rates (the static equilibrium).
         """
-        if drone_force == 0.0 and payload_force == 0.0:
-            return ref
-        c, model = self.config, self.models[axis]
-        hang = c.cable_length * payload_force / (c.payload_mass * c.gravity)
-        tilt = -(drone_force + payload_force) / (c.total_mass * c.gravity)
+        used = self.feedback.used
+        if used is None or not used.disturbance:
+            return None
+        raw = np.array([*used.payload_force, *used.drone_force], dtype=float)
+        if self.forces.bandwidth <= 0.0:
+            return raw, np.zeros(4), np.zeros(4)
+        return self.forces.step(raw)
+
+    def _in_wind(self, axis: int, ref: ReferenceState, winds) -> ReferenceState:
+        """Return the reference shifted to hold the payload still under the EKF's forces.
+
+        ``disturbance.hold_shift``: the payload's offset r = L F_p / (m g) and its rate, the
+        tilt and the input that fly the drone r upwind of the payload as the forces change.
+        The payload stays on the reference: the drone holds r upwind of it (the payload
+        feedback's share α of it, as ``_axis`` blends).
+        """
+        force, rate, acceleration = winds
+        shift = hold_shift(
+            self.models[axis],
+            (force[axis], rate[axis], acceleration[axis]),
+            (force[2 + axis], rate[2 + axis]),
+        )
+        alpha = self.weight
         return dataclasses.replace(
             ref,
-            drone=ref.drone - self.weight * hang,
-            swing=ref.swing + hang,
-            tilt=ref.tilt + tilt,
-            force=ref.force + model.att_kp * tilt / model.arm,
+            drone=ref.drone - alpha * shift.swing,
+            velocity=ref.velocity - alpha * shift.swing_rate,
+            swing=ref.swing + shift.swing,
+            swing_rate=ref.swing_rate + shift.swing_rate,
+            tilt=ref.tilt + shift.tilt,
+            tilt_rate=ref.tilt_rate + shift.tilt_rate,
+            force=ref.force + shift.force,
         )
 
     def _axis(self, axis: int, ref: ReferenceState, relative, tilt) -> tuple[float, tuple]:
