@@ -71,8 +71,9 @@ class ForceFilter:
 def hold_shift(
     model: AxisModel, payload: tuple[float, float, float], drone: tuple[float, float]
 ) -> HoldShift:
-    """Return the shift that holds the payload still: ``payload`` (F_p, Ḟ_p, F̈_p), ``drone``
-    (F_d, Ḟ_d) [N, N/s, N/s²] on one axis (module docstring).
+    """Return the shift that holds the payload still under the forces on one axis.
+
+    ``payload``: (F_p, Ḟ_p, F̈_p), ``drone``: (F_d, Ḟ_d) [N, N/s, N/s²] (module docstring).
     """
     M, m, L, g = model.drone_mass, model.payload_mass, model.cable_length, model.gravity
     thrust = (M + m) * g
