@@ -8,6 +8,7 @@
   stable on the drone + pendulum + attitude-loop model with the payload hanging (eigenvalues of
   the closed loop in the left half-plane): drone-only control still flies a payload.
 - Through failsafe steps (no pose) the LQI's drone state follows the IMU's kinematics.
+- The LQI's vertical loop follows a moving setpoint (terrain following) as its linear loop says.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from slung_control.core.config import (
     drone_filter,
 )
 from slung_control.core.feedback import DroneStateFilter
-from slung_control.core.lqi import LqiController
+from slung_control.core.lqi import SETPOINT_RATE_TIME, LqiController
 from slung_model.parameters import resolve_parameters
 
 MS = 1_000_000
@@ -139,3 +140,36 @@ def test_the_lqi_carries_its_drone_state_through_failsafe_steps():
     elapsed = 1.0
     assert lqi.drone.position[0] == pytest.approx(0.5 * a * elapsed**2, abs=2e-3)
     assert lqi.drone.velocity[0] == pytest.approx(a * elapsed, abs=2e-3)
+
+
+def test_the_lqi_vertical_tracks_a_moving_setpoint_as_its_linear_loop_predicts():
+    """A setpoint 5 cm × sin(2 t), a mound every 3 m at 1 m/s, on the lumped mass.
+
+    The loop F = −k_z e − k_v (v − ṙ) − k_ξ ∫e with ṙ the setpoint's first-order derivative
+    (τ) gives e / r = (k_v s (H − 1) − m s²) / (m s² + k_v s + k_z + k_ξ / s), H = 1 / (1 + τ s):
+    the flown error's amplitude is that, and under the half of what the velocity alone left.
+    """
+    p = resolve_parameters(controller_parameters("lqi"), {}, "controller")
+    p["mode"] = "lqi"
+    lqi = LqiController(build_config(p))
+    mass, (kz, kv, ki), dt = lqi.config.total_mass, lqi.vertical, lqi.dt
+    lqi.drone.position, lqi.drone.velocity = np.array([0.0, 0.0, 1.0]), np.zeros(3)
+    z, v, omega, amplitude = 1.0, 0.0, 2.0, 0.05
+    errors = []
+    for k in range(20000):
+        t = k * dt
+        setpoint = 1.0 + amplitude * np.sin(omega * t)
+        lqi.drone.position[2], lqi.drone.velocity[2] = z, v
+        force, _ = lqi._vertical(setpoint)
+        v += force / mass * dt
+        z += v * dt
+        if t > 10.0:
+            errors.append(z - setpoint)
+    s = 1j * omega
+    lag = 1.0 / (1.0 + SETPOINT_RATE_TIME * s)
+    loop = mass * s * s + kv * s + kz + ki / s
+    expected = abs((kv * s * (lag - 1.0) - mass * s * s) / loop) * amplitude
+    velocity_alone = abs((-kv * s - mass * s * s) / loop) * amplitude
+    flown = np.sqrt(2.0) * np.sqrt(np.mean(np.square(errors)))
+    assert flown == pytest.approx(expected, rel=0.05)
+    assert flown < 0.5 * velocity_alone

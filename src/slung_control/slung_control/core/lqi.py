@@ -75,6 +75,10 @@ def vertical_gain(total_mass: float, w: LqiWeights) -> np.ndarray:
     return lqr_gain(A, B, Q, np.array([[w.z_force]]))[0]
 
 
+#: Time constant of the differentiator that gives the vertical loop its setpoint's rate [s].
+SETPOINT_RATE_TIME = 0.1
+
+
 class LqiController:
     """The LQI of this module's model on the drone's state and the predicted payload offset.
 
@@ -113,6 +117,7 @@ class LqiController:
         self.max_acceleration = c.gravity * math.tan(c.max_swing)
         self.weight = 0.0  # α: the payload feedback's share
         self.integral = np.zeros(3)
+        self._z_lagged: float | None = None  # the z setpoint low-passed: its rate's filter
         self._started = False
         self._planned_to: tuple[float, float] | None = None
         self._fresh = False
@@ -260,10 +265,21 @@ class LqiController:
         return force, (ref.force - drone_part, -k_integral * self.integral[axis], -payload_part)
 
     def _vertical(self, z_setpoint: float) -> tuple[float, tuple]:
-        """Return thrust − (M+m) g of the vertical LQI and its (state, integral) parts."""
+        """Return thrust − (M+m) g of the vertical LQI and its (state, integral) parts.
+
+        The velocity error is taken against the setpoint's rate (a first-order differentiator
+        of time constant ``SETPOINT_RATE_TIME``): terrain following moves the setpoint with the
+        ground under the payload, 0.1 m/s on a 10 % slope at 1 m/s, and against the drone's
+        velocity alone the loop lagged such a ramp by k_v / k_z of it. A constant setpoint has
+        no rate: the hover and the lab's moves are as before.
+        """
         c, k = self.config, self.vertical
+        if self._z_lagged is None:
+            self._z_lagged = float(z_setpoint)
+        self._z_lagged += (self.dt / SETPOINT_RATE_TIME) * (z_setpoint - self._z_lagged)
+        rate = (z_setpoint - self._z_lagged) / SETPOINT_RATE_TIME
         error = self.drone.position[2] - z_setpoint
-        state = -(k[0] * error + k[1] * self.drone.velocity[2])
+        state = -(k[0] * error + k[1] * (self.drone.velocity[2] - rate))
         unclipped = state - k[2] * self.integral[2]
         low, high = -c.hover_thrust, c.thrust_max - c.hover_thrust
         force = clip(unclipped, low, high)
