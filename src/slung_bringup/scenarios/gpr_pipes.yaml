@@ -11,11 +11,26 @@ nodes:
     cable_length: 1.0
     ground_slope: [0.05, 0.0]
     ground_mounds: [3.0, 2.0, 0.15, 1.5]
-  controller: {mode: io, height_reference: ground, derivative_on: error}
+    # outdoors: RTK GNSS and the IMU, no motion capture (docs/outdoor.md), in a light breeze
+    # of 2 m/s from the south-west with Dryden gusts of sigma 0.5 m/s; pressure drag from the
+    # bodies' areas: the box's 0.2 x 0.15 m face at C_d 1.05, a quadrotor frame's 0.05 m^2
+    sensing: outdoor
+    wind_mean: [1.41, 1.41, 0.0]
+    wind_sigma_horizontal: 0.5
+    wind_payload_drag_area: 0.0315
+    wind_drone_drag_area: 0.05
+  # the payload on its line in wind: the LQI on the EKF's payload and forces; its vertical
+  # loop stiffer than the lab's for the ground's mounds
+  controller:
+    mode: lqi
+    height_reference: ground
+    lqi_z_position: 2500.0
+    lqi_z_velocity: 200.0
+    lqi_z_integral: 1000.0
   mixer: {}
   vlp16: {}
   tracker: {}
-  ekf: {preset: outdoor, lag: 0.03}
+  ekf: {preset: outdoor}
   trajectory: {}
 subsurface:
   layers:

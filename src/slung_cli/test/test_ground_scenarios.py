@@ -66,5 +66,6 @@ def test_the_survey_keeps_the_payload_clear_and_georeferences_it(tmp_path):
     assert ground["ground_strikes"] == 0 and ground["ground_contact_s"] == 0.0
     assert 0.3 < ground["payload_clearance_min_m"] and ground["payload_clearance_mean_m"] < 0.6
     geo = summary["georeferencing"]
-    assert geo["estimates"] > 1000 and geo["max_horizontal_m"] < 0.1
+    # outdoors an estimate a GNSS fix (10 Hz) and a LiDAR scan (10 Hz)
+    assert geo["estimates"] > 10 * 18 and geo["max_horizontal_m"] < 0.1
     assert max(geo["rms_m"].values()) < 0.03

@@ -58,9 +58,13 @@ def scheduler():
 
 @pytest.fixture(scope="module")
 def radar(tmp_path_factory, scheduler):
-    """Fly gpr_terrain along its first line past the metal pipe; simulate its radargram."""
+    """Fly gpr_terrain along its first line past the metal pipe; simulate its radargram.
+
+    Outdoors in the scenario's breeze the LQI brings the antenna over the pipe (x = 2 m) at
+    about t = 8 s: 9.5 s see its hyperbola's both flanks.
+    """
     out = tmp_path_factory.mktemp("radar")
-    assert slung(run_arguments("gpr_terrain", out, settings=["duration=8"], figures=True)) == 0
+    assert slung(run_arguments("gpr_terrain", out, settings=["duration=9.5"], figures=True)) == 0
     command = ["survey", "radargram", str(out), "--out", str(out / "radar"), "--quiet"]
     assert slung([*command, *COARSE, *scheduler]) == 0
     return out

@@ -112,8 +112,12 @@ def test_terrain_following_holds_the_antenna_height_over_the_slope(terrain_run):
     assert height[series.t > 1.0].min() > 0.3
     g = series.grounds
     assert len(g) > 60  # one a scan
-    truth = terrain.height_at(g[:, 1], g[:, 2])
-    assert np.sqrt(np.mean((g[:, 3] - truth) ** 2)) < 0.005  # the sensed ground, to mm
+    # the sensed ground in map carries the drone's height (outdoors the GNSS's 1-2 cm), which
+    # its σ says; the antenna's height above it does not, to the millimetre
+    error = g[:, 3] - terrain.height_at(g[:, 1], g[:, 2])
+    assert np.mean(np.abs(error) < 2.0 * g[:, 4]) > 0.9
+    sensed = g[:, 5] - np.interp(g[:, 0], series.t, height)
+    assert np.sqrt(np.mean(sensed**2)) < 0.005
 
 
 def wrench_commands(bag) -> np.ndarray:
