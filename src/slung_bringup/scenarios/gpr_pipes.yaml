@@ -19,14 +19,8 @@ nodes:
     wind_sigma_horizontal: 0.5
     wind_payload_drag_area: 0.0315
     wind_drone_drag_area: 0.05
-  # the payload on its line in wind: the LQI on the EKF's payload and forces; its vertical
-  # loop stiffer than the lab's for the ground's mounds
-  controller:
-    mode: lqi
-    height_reference: ground
-    lqi_z_position: 2500.0
-    lqi_z_velocity: 200.0
-    lqi_z_integral: 1000.0
+  # the payload on its line in wind: the LQI on the EKF's payload and its forces
+  controller: {mode: lqi, height_reference: ground}
   mixer: {}
   vlp16: {}
   tracker: {}

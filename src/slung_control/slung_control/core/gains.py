@@ -183,9 +183,11 @@ class LqiWeights:
     swing_rate: float = 40.0  # ṙ² [s²/m²]
     integral: float = 10.0  # ξ² [1/(m s)²]
     force: float = 1.0  # F² [1/N²] (R)
-    z_position: float = 200.0
-    z_velocity: float = 20.0
-    z_integral: float = 100.0
+    # vertical: stiff enough for terrain following to hold the antenna over a 0.3 m mound at
+    # 1 m/s (gpr_terrain: 1.3 cm RMS at 200 / 20 / 100, 0.8 cm at these)
+    z_position: float = 2500.0
+    z_velocity: float = 200.0
+    z_integral: float = 1000.0
     z_force: float = 1.0
 
     def validate(self) -> None:
