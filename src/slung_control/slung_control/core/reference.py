@@ -9,6 +9,7 @@ Sreenath, Lee and Kumar 2013, in the linear form of ``lqi``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import heapq
 import math
 
 import numpy as np
@@ -108,21 +109,26 @@ class FlatReference:
 
     From the payload's path x_p(t): r = −(L/g)(a_p + (b/m) ṙ) (payload equation), x_d = x_p − r,
     θ = (M v̇_d − m g r/L − b ṙ)/T (drone equation), F = (I θ̈ + k_p θ + k_d θ̇)/(l/2).
-    Derivatives are taken on the dt grid of the moves. Each move is kept as one table, (steps,
-    axis, ``FIELDS``) along its direction, so a control step reads one row per running move.
+    Derivatives are taken on the dt grid of the moves. Each move is a table, (steps, axis,
+    ``FIELDS``) along its direction; the model being linear, the moves superpose, so each table
+    is added once into a timeline of the reference's steps ahead, and a control step reads one
+    row of it, however many moves run (a survey's 50 Hz setpoints keep about a hundred running).
+    A finished move's end joins ``base``.
     """
 
     def __init__(self, models: tuple[AxisModel, AxisModel], dt: float) -> None:
         self.models = models  # x, y
         self.dt = dt
         self.base = np.zeros(2)  # where the payload rests once the moves have finished
-        self._moves: list[tuple[float, np.ndarray]] = []  # start, table
+        self._timeline = np.zeros((0, 2, len(FIELDS)))  # the running moves' sum, step by step
+        self._origin = 0  # the step of the timeline's first row
+        self._ends: list[tuple[int, float, float]] = []  # (step it ends, its end x, y): a heap
 
     @property
     def target(self) -> np.ndarray:
         """Return where the payload comes to rest once every move added has finished."""
-        ends = (table[-1, :, 0] for _, table in self._moves)
-        return self.base + sum(ends, np.zeros(2))
+        ends = np.array([[x, y] for _, x, y in self._ends]).reshape(-1, 2)
+        return self.base + ends.sum(axis=0)
 
     def add(self, start: float, target, max_acceleration: float, ramp: float) -> None:
         """Plan a move of the payload from ``target`` so far to ``target``, from ``start`` [s].
@@ -138,7 +144,22 @@ class FlatReference:
         table = np.stack(
             [d * self._profiles(model, move) for d, model in zip(direction, self.models)], axis=1
         )
-        self._moves.append((start, table))
+        first = int(round(start / self.dt))
+        if not self._ends:  # nothing runs: the timeline ahead is empty, start it here
+            self._timeline, self._origin = self._timeline[:0], first
+        self._reach(first + len(table))
+        offset = first - self._origin
+        self._timeline[offset : offset + len(table)] += table
+        end = first + len(table)  # from this step on the move has finished
+        heapq.heappush(self._ends, (end, float(table[-1, 0, 0]), float(table[-1, 1, 0])))
+
+    def _reach(self, step: int) -> None:
+        """Grow the timeline to hold the steps before ``step`` (doubling: amortized)."""
+        needed = step - self._origin
+        if needed > len(self._timeline):
+            grown = np.zeros((max(needed, 2 * len(self._timeline)), 2, len(FIELDS)))
+            grown[: len(self._timeline)] = self._timeline
+            self._timeline = grown
 
     def _profiles(self, c: AxisModel, move: SwingLimitedMove) -> np.ndarray:
         """Return the (steps, ``FIELDS``) profiles of a unit move along one axis."""
@@ -160,17 +181,28 @@ class FlatReference:
 
     def at(self, t: float) -> tuple[ReferenceState, ReferenceState]:
         """Return the x and y reference at ``t`` [s]; finished moves are folded into ``base``."""
-        keep = []
-        for start, table in self._moves:
-            if int(round((t - start) / self.dt)) >= len(table):
-                self.base = self.base + table[-1, :, 0]
-            else:
-                keep.append((start, table))
-        self._moves = keep
-        state = np.zeros((2, len(FIELDS)))
-        state[:, 0] = state[:, 1] = self.base
-        for start, table in self._moves:
-            k = int(round((t - start) / self.dt))
-            if k >= 0:
-                state += table[k]
-        return tuple(ReferenceState(*row) for row in state.tolist())
+        step = int(round(t / self.dt))
+        while self._ends and self._ends[0][0] <= step:
+            _, x, y = heapq.heappop(self._ends)
+            self.base = self.base + (x, y)
+        self._forget_before(step)
+        row = step - self._origin
+        state = (
+            self._timeline[row].copy()
+            if 0 <= row < len(self._timeline)
+            else np.zeros((2, len(FIELDS)))
+        )
+        state[:, 0] += self.base
+        state[:, 1] += self.base
+        return tuple(ReferenceState(*values) for values in state.tolist())
+
+    def _forget_before(self, step: int) -> None:
+        """Drop the timeline's rows before ``step`` now and then (the steps come in order)."""
+        if step - self._origin > FORGET_AFTER_STEPS:
+            cut = min(step - self._origin, len(self._timeline))
+            self._timeline = self._timeline[cut:].copy()
+            self._origin += cut
+
+
+#: Rows of the timeline already passed that are kept before it is cut (one copy per so many).
+FORGET_AFTER_STEPS = 4096
