@@ -173,6 +173,23 @@ def test_readgssi_reads_the_dzg_back_to_the_bags_positions(exported, readgssi):
     assert np.abs(read - table.position).max() < 1e-3
 
 
+def test_readgssi_reads_a_dzg_of_more_traces_than_milliseconds(terrain_run, readgssi, tmp_path):
+    """At 2000 traces/s two traces share a GGA millisecond: one record, readgssi reads it."""
+    from readgssi import gps
+
+    table = trace_table(load_series(terrain_run / "bag"), rate=2000.0)
+    geo = georeference(table, DATUM, START)
+    (path,) = write_traces(table, ["dzg"], tmp_path, "traces", geo)
+    header = {"rhf_spm": 0, "rhf_sps": 2000, "rhb_cdt": START.replace(tzinfo=None)}
+    frame = gps.readdzg(str(path), "dzg", header)  # divides by the time between records
+    traces = frame["trace"].to_numpy()
+    assert len(table) > 2000 and len(table) // 2 <= len(traces) < len(table)
+    assert np.all(np.diff(traces) > 0)
+    rows = np.searchsorted(table.trace, traces)
+    read = back_to_map(frame["latitude"], frame["longitude"], frame["altitude"], sea_level=True)
+    assert np.abs(read - table.position[rows]).max() < 1e-3
+
+
 def test_impdar_reads_the_cor_back_to_the_bags_positions(exported):
     from impdar.lib.load.load_ramac import load_ramac
 

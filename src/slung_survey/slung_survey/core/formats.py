@@ -10,7 +10,10 @@ H = h − N, N the EGM2008 geoid's separation (``core.geoid``).
   longitude carry 7 decimals of arc minutes (0.2 mm), the altitude H to the millimetre with N
   in the geoid-separation field, the fix quality of the trace's time (4 RTK fixed, 5 float,
   1 single, 6 "estimated" in an outage, from the bag's GNSS fixes; 8, NMEA's "simulation", in
-  a lab bag) and the time UTC to the millisecond (never one time for two traces below 1 kHz).
+  a lab bag) and the time UTC to the millisecond. Above 1000 traces/s two traces can fall in
+  one millisecond; only the first of them gets a record (readgssi divides by the time between
+  records, and a DZG of a receiver slower than the radar holds fewer records than traces too:
+  readers place the traces between records by their numbers).
   No ``$GPRMC``: a survey crossing UTC midnight needs it.
 - ``cor`` (MALÅ RAMAC, read by ImpDAR's ``load_ramac``): tab-separated ``trace date time lat N|S
   lon E|W elevation M pdop``, decimal degrees (9 decimals), H, PDOP 1.00 (the σ are in the
@@ -103,8 +106,8 @@ def gga(
     """Return a ``$GPGGA`` sentence of fix ``quality`` (8: simulated) with its checksum.
 
     ``altitude`` is above mean sea level, ``separation`` the geoid's above the ellipsoid (GGA's
-    fields 9 and 11); the time carries milliseconds, so that no two traces share one below
-    1 kHz.
+    fields 9 and 11); the time carries milliseconds (``dzg_text`` writes one record a
+    millisecond at most).
     """
     lat, north = _nmea_angle(latitude, 2)
     lon, east = _nmea_angle(longitude, 3)
@@ -117,10 +120,13 @@ def gga(
 
 
 def dzg_text(geo: GeoTraces) -> str:
-    """Return the DZG file of ``geo``."""
-    lines = []
+    """Return the DZG file of ``geo``: a record a trace, one a millisecond at most."""
+    lines, last_tick = [], None
     for i, trace in enumerate(geo.table.trace):
         tick = int(round(geo.table.time[i] * 1000.0))
+        if tick == last_tick:
+            continue  # the same millisecond as the record before: its GGA time too
+        last_tick = tick
         lines.append(f"$GSSIS,{trace},{tick}")
         quality = int(geo.table.quality[i])
         lines.append(
