@@ -22,9 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
-from .hover import AxisModel
+from .hover import AxisModel, zero_order_hold
 
 
 @dataclass(frozen=True)
@@ -48,12 +47,7 @@ class ForceFilter:
         self.bandwidth = bandwidth
         w = bandwidth
         A = np.array([[0.0, 1.0], [-w * w, -2.0 * w]])
-        # exact zero-order-hold discretization of the 2-state system (A, [0, ω²])
-        block = np.zeros((3, 3))
-        block[:2, :2] = A * dt
-        block[1, 2] = w * w * dt
-        phi = expm(block)
-        self._transition, self._input = phi[:2, :2], phi[:2, 2]
+        self._transition, self._input = zero_order_hold(A, np.array([0.0, w * w]), dt)
         self.state = np.zeros((2, size))  # rows: F, Ḟ
         self._started = False
 

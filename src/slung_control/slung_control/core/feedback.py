@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.linalg import expm
+
+from .hover import zero_order_hold
 
 FRESH, STALE, REJECTED = "fresh", "stale", "rejected"
 
@@ -139,8 +140,7 @@ class PayloadFeedback:
         A = np.array([[0.0, 1.0], [-gravity / cable_length, -damping_per_mass]])
         B = np.array([0.0, -1.0])
         # exact zero-order-hold discretization of [r, ṙ] over one control period
-        block = expm(np.block([[A, B[:, None]], [np.zeros((1, 3))]]) * dt)
-        self.phi, self.gamma = block[:2, :2], block[:2, 2]
+        self.phi, self.gamma = zero_order_hold(A, B, dt)
         self._step_coefficients = (*self.phi.ravel().tolist(), *self.gamma.tolist())
         self._estimates: deque = deque(maxlen=400)
         self._accelerations: deque = deque(maxlen=2000)  # (stamp, a_x, a_y) per control step

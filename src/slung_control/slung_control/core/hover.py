@@ -1,6 +1,7 @@
 """The drone + pendulum + attitude-loop model of one horizontal axis, linearized about hover.
 
-ROS-free; the equations are ``lqi``'s (its module docstring). States [x_d, v_d, r, ṙ, θ, q, ξ]
+ROS-free; the equations are ``lqi``'s (its module docstring); ``zero_order_hold`` steps such
+linear systems exactly over a control period. States [x_d, v_d, r, ṙ, θ, q, ξ]
 with the payload, [x_d, v_d, θ, q, ξ] for the lumped vehicle (drone and payload as one mass).
 """
 
@@ -9,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import cont2discrete
 
 
 @dataclass(frozen=True)
@@ -58,3 +60,12 @@ class AxisModel:
         B = np.zeros((7, 1))
         B[5, 0] = self.arm / self.inertia
         return A, B
+
+
+def zero_order_hold(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return (Φ, Γ) of ẋ = A x + B u with u held over ``dt`` (exact; B one input column)."""
+    n = len(A)
+    phi, gamma, *_ = cont2discrete(
+        (A, np.reshape(B, (n, 1)), np.zeros((1, n)), np.zeros((1, 1))), dt, method="zoh"
+    )
+    return phi, gamma[:, 0]
