@@ -37,13 +37,18 @@ SLACK_HEIGHT_SIGMA = 0.05
 SLACK_EXIT_SHARE, RESTING_EXIT_FACTOR = 0.5, 2.0
 
 
+def ground_height(config: EstimatorConfig, ground_z: float | None) -> float:
+    """Return the sensed ground's height ``ground_z``, or the configured flat one without it."""
+    return config.ground_height if ground_z is None else ground_z
+
+
 def must_rest(drone_z: float, config: EstimatorConfig, ground_z: float | None = None) -> bool:
     """Whether the drone flies too low for the payload to hang: it rests on the ground.
 
     The box's bottom would be below the ground ``ground_z`` (default the configured flat one),
     less ``cable_state_margin``, on a taut cable.
     """
-    ground = config.ground_height if ground_z is None else ground_z
+    ground = ground_height(config, ground_z)
     lowest = drone_z - config.params.cable_length - 0.5 * config.box_height
     return lowest < ground - config.cable_state_margin
 
@@ -62,7 +67,7 @@ def cable_state(
     length by more than ``cable_state_margin``. Taut otherwise. From the model ``current`` the
     margins that leave it are wider (the module docstring).
     """
-    ground = config.ground_height if ground_z is None else ground_z
+    ground = ground_height(config, ground_z)
     contact = config.ground_contact_margin * (RESTING_EXIT_FACTOR if current == RESTING else 1.0)
     bottom = drone_z + float(relative[2]) - 0.5 * config.box_height
     if bottom <= ground + contact:
@@ -75,7 +80,7 @@ def cable_state(
 
 def ground_reach(drone_z: float, config: EstimatorConfig, ground_z: float | None = None) -> float:
     """Return how far from below the drone a payload resting on the ground can lie [m]."""
-    ground = config.ground_height if ground_z is None else ground_z
+    ground = ground_height(config, ground_z)
     drop = drone_z - ground - 0.5 * config.box_height
     return math.sqrt(max(config.params.cable_length**2 - drop * drop, 0.0))
 
@@ -112,7 +117,7 @@ class CableModes:
     @property
     def ground(self) -> float:
         """Return the ground's height the models use [m]: the sensed one, else the configured."""
-        return self.config.ground_height if self.ground_z is None else self.ground_z
+        return ground_height(self.config, self.ground_z)
 
     def choose(self, kf: ExtendedKalmanFilter) -> bool:
         """Run the model that holds now on ``kf``; return whether it changed.

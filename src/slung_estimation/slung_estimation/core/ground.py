@@ -56,6 +56,15 @@ class GroundReading:
         return float(self.point[2] + gx * (x - self.point[0]) + gy * (y - self.point[1]))
 
 
+def plane_in_map(
+    rotation: np.ndarray, observation: GroundObservation
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return the fit in map axes: drone → ground point R q_b, normal R n_b, slope g."""
+    offset = rotation @ np.asarray(observation.point, dtype=float)
+    n = rotation @ np.asarray(observation.normal, dtype=float)
+    return offset, n, np.array([-n[0] / n[2], -n[1] / n[2]])
+
+
 def ground_below(
     relative: np.ndarray, rotation: np.ndarray, observation: GroundObservation
 ) -> float:
@@ -64,9 +73,11 @@ def ground_below(
     The plane through R q_b with normal R n_b, at the payload's offset ``relative`` (map axes):
     (R q_b)_z + g · (Δxy − (R q_b)_xy), what the cable's models compare the box with.
     """
-    offset = rotation @ np.asarray(observation.point, dtype=float)
-    n = rotation @ np.asarray(observation.normal, dtype=float)
-    g = np.array([-n[0] / n[2], -n[1] / n[2]])
+    offset, _, g = plane_in_map(rotation, observation)
+    return _below(relative, offset, g)
+
+
+def _below(relative: np.ndarray, offset: np.ndarray, g: np.ndarray) -> float:
     return float(offset[2] + g @ (np.asarray(relative[:2], dtype=float) - offset[:2]))
 
 
@@ -83,14 +94,12 @@ def ground_reading(
     box_height: float,
 ) -> GroundReading:
     """Return the ground under the payload in map (module docstring)."""
-    offset = rotation @ np.asarray(observation.point, dtype=float)  # drone → ground point, map
+    offset, n, g = plane_in_map(rotation, observation)
     q = drone + offset
-    n = rotation @ np.asarray(observation.normal, dtype=float)
-    g = np.array([-n[0] / n[2], -n[1] / n[2]])
     height = float(q[2] + g @ (payload_xy - q[:2]))
     fit = observation.sigma**2
     height_var = fit + drone_z_variance + float(g @ payload_xy_covariance @ g)
-    antenna = float(relative[2]) - 0.5 * box_height - ground_below(relative, rotation, observation)
+    antenna = float(relative[2]) - 0.5 * box_height - _below(relative, offset, g)
     antenna_var = fit + relative_covariance[2, 2] + float(g @ relative_covariance[:2, :2] @ g)
     return GroundReading(
         stamp_ns,
