@@ -37,7 +37,6 @@ from slung_analysis.core.series import load_series
 from slung_bringup.core.bagio import find_bag
 from slung_cli.testing import slung_command
 
-SEEDS = int(sys.argv[1]) if len(sys.argv) > 1 else 3
 WIND_SPEED, GUST_SIGMA = 4.0, 1.0
 #: per seed: cable [m], the lines' heading [deg from east], the wind's compass direction [deg]
 CASES = ((1.2, 20.0, 225.0), (1.0, 0.0, 270.0), (1.4, -30.0, 180.0))
@@ -50,15 +49,12 @@ def wind_from(compass_deg: float, speed: float) -> list[float]:
     return [round(speed * math.sin(heading), 3), round(speed * math.cos(heading), 3), 0.0]
 
 
-def swing_floor(run: pathlib.Path) -> float:
-    """Return the largest swing the payload's drag asked for while on a line [deg].
+def payload_drag(series) -> tuple[np.ndarray, np.ndarray]:
+    """Return the payload's external force from the truth, averaged over 0.2 s, and its window.
 
-    The payload's external force from the truth, F = m a_p − T u − m g (u the unit vector from
-    the payload to the drone, a_p from its velocity), averaged over 0.2 s (the velocity's
-    derivative is noisy at the states' rate): held against it at the velocity it flew, the cable
-    leans atan(|F_h| / (m g − F_z)) from the vertical.
+    F = m a_p − T u − m g (u the unit vector from the payload to the drone, a_p from its
+    velocity); the velocity's derivative is noisy at the states' rate, hence the average.
     """
-    series = load_series(find_bag(run))
     mass = float(series.plant_parameter("payload_mass"))
     acceleration = np.gradient(series.velocity[:, 3:6], series.t, axis=0)
     toward = series.drone - series.payload
@@ -68,6 +64,18 @@ def swing_floor(run: pathlib.Path) -> float:
     window = max(1, int(round(0.2 / float(np.median(np.diff(series.t))))))
     kernel = np.ones(window) / window
     smooth = np.column_stack([np.convolve(force[:, i], kernel, "same") for i in range(3)])
+    return smooth, window
+
+
+def swing_floor(run: pathlib.Path) -> float:
+    """Return the largest swing the payload's drag asked for [deg].
+
+    Held against its drag (``payload_drag``) at the velocity it flew, the cable leans
+    atan(|F_h| / (m g − F_z)) from the vertical.
+    """
+    series = load_series(find_bag(run))
+    mass = float(series.plant_parameter("payload_mass"))
+    smooth, window = payload_drag(series)
     lean = np.degrees(np.arctan2(np.hypot(smooth[:, 0], smooth[:, 1]), mass * 9.81 - smooth[:, 2]))
     return float(np.max(lean[window:-window]))
 
@@ -120,8 +128,9 @@ def fly(seed: int, folder: pathlib.Path) -> dict[str, float]:
 
 def main() -> None:
     """Fly every seed and print the table of the module docstring."""
+    seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 3
     with tempfile.TemporaryDirectory() as tmp:
-        rows = {seed: fly(seed, pathlib.Path(tmp)) for seed in range(SEEDS)}
+        rows = {seed: fly(seed, pathlib.Path(tmp)) for seed in range(seeds)}
     names = list(next(iter(rows.values())))
     print("figure".ljust(30) + "".join(f"seed {s}".rjust(9) for s in rows) + "   median")
     for name in names:

@@ -14,7 +14,7 @@ states give F, Ḟ and F̈; with ω = 0 (the default) the forces are taken as th
 rates: the static equilibrium (the drone r upwind, the tilt that holds both bodies). The
 rates pay only on forces known early: in the comparison's gusts, flown on the truth's forces
 0.1 s late, ω = 10 rad/s brings the payload's hold drift from 31-37 cm to 17-22 cm; on the
-EKF's forces (about 0.3 s late, 0.09 N RMS off) it does not (docs/outdoor.md).
+EKF's forces (0.25 s late, 0.05 N RMS off) it does not (``bench/wind_feedforward.py``).
 """
 
 from __future__ import annotations
